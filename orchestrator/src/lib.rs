@@ -1,0 +1,1 @@
+//! The drape co-simulation master.
