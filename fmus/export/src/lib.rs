@@ -1,1 +1,46 @@
-//! kit
+//! # drape-export: the FMI 2.0 Co-Simulation shell shared by every drape FMU
+//!
+//! An FMU crate provides a variable [`Table`] and a [`Model`] (pure physics behind
+//! three methods) and calls [`export_fmu!`] once. The kit supplies the rest:
+//!
+//! * every FMI 2.0 common and Co-Simulation function (`ffi`), each inside a panic
+//!   boundary that turns a panic into fmi2Fatal plus a log message;
+//! * the FMI 2.0.4 instance state machine (`instance`), typed checks of every argument,
+//!   FMU state get/set/serialize for rollback;
+//! * modelDescription.xml and the GUID generated from the table (`xml`), and
+//!   documentation/index.html (`docs`).
+//!
+//! There is no global mutable state besides a once-installed panic hook that keeps
+//! panic messages off stderr; instances are independent and may run on any thread.
+//! See `docs/architecture.md`.
+
+pub mod docs;
+pub mod ffi;
+pub mod ffi_types;
+pub mod instance;
+pub mod logger;
+pub mod model;
+pub mod table;
+pub mod units;
+pub mod values;
+pub mod xml;
+
+pub use instance::{parse_fault, Fault, FaultKind, FmuState};
+pub use model::{Ctx, Model, ModelError, StepOutcome};
+pub use table::{
+    Causality, DefaultExperiment, EnumType, Initial, Space, Start, Table, TableError, Var,
+    VarType, Variability, FAULT_INJECTION,
+};
+pub use values::Values;
+
+/// fmi2Status, ordered from best to worst so statuses can be escalated with `max`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(i32)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}

@@ -1,0 +1,970 @@
+//! The C boundary: every FMI 2.0 Co-Simulation function, generic over the model.
+//!
+//! [`crate::export_fmu!`] expands to `#[no_mangle] extern "C"` wrappers that call these.
+//! Every function converts its C arguments, checks NULL pointers, and runs inside a panic
+//! boundary: a panic becomes fmi2Fatal (NULL from fmi2Instantiate) plus a log message.
+//!
+//! # Safety
+//! The functions trust what FMI 2.0 makes the host responsible for: a non-NULL component
+//! is one this library returned and has not freed, and array arguments have the stated
+//! lengths.
+#![allow(clippy::missing_safety_doc)]
+
+use crate::ffi_types::*;
+use crate::instance::{Instance, Snapshot, MAGIC, STATUS};
+use crate::instance::{FmuState, ANY_BUT_FATAL, NONE};
+use crate::logger::Logger;
+use crate::model::Model;
+use crate::table::Space;
+use crate::Status;
+use std::cell::{Cell, RefCell};
+use std::ffi::{c_char, c_int, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::Once;
+
+thread_local! {
+    static IN_FMI: Cell<bool> = const { Cell::new(false) };
+    static LAST_PANIC: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+static HOOK: Once = Once::new();
+
+/// Install (once per process image of this library) a panic hook that keeps panics inside
+/// FMI calls off stderr; the boundary reports them through the host's logger instead.
+/// Panics outside FMI calls (e.g. in a test harness linking the crate) go to the old hook.
+fn install_hook() {
+    HOOK.call_once(|| {
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if IN_FMI.with(|c| c.get()) {
+                let loc = info
+                    .location()
+                    .map(|l| format!(" at {}:{}", l.file(), l.line()))
+                    .unwrap_or_default();
+                let msg = if let Some(s) = info.payload().downcast_ref::<&str>() {
+                    s.to_string()
+                } else if let Some(s) = info.payload().downcast_ref::<String>() {
+                    s.clone()
+                } else {
+                    "unknown panic payload".to_string()
+                };
+                LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{msg}{loc}")));
+            } else {
+                prev(info);
+            }
+        }));
+    });
+}
+
+/// Run `f` inside the panic boundary. `Err` carries the panic message.
+fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+    install_hook();
+    let was = IN_FMI.with(|c| c.replace(true));
+    let r = catch_unwind(AssertUnwindSafe(f));
+    IN_FMI.with(|c| c.set(was));
+    r.map_err(|_| {
+        LAST_PANIC
+            .with(|p| p.borrow_mut().take())
+            .unwrap_or_else(|| "panic".to_string())
+    })
+}
+
+unsafe fn instance<'a, M: Model>(c: Component) -> Option<&'a mut Instance<M>> {
+    let p = c as *mut Instance<M>;
+    if p.is_null() || (*p).magic != MAGIC {
+        return None;
+    }
+    Some(&mut *p)
+}
+
+/// Run `f` on the instance behind `c` inside the panic boundary.
+unsafe fn with<M: Model>(
+    c: Component,
+    func: &'static str,
+    f: impl FnOnce(&mut Instance<M>) -> Status,
+) -> c_int {
+    let p = c as *mut Instance<M>;
+    let Some(_) = instance::<M>(c) else {
+        return Status::Error as c_int;
+    };
+    match boundary(|| f(&mut *p)) {
+        Ok(s) => s as c_int,
+        Err(msg) => {
+            let inst = &mut *p;
+            inst.s.state = FmuState::Fatal;
+            let _ = boundary(|| inst.log.fatal(&format!("{func}: panic: {msg}")));
+            Status::Fatal as c_int
+        }
+    }
+}
+
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts(p, n))
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts_mut(p, n))
+    }
+}
+
+fn null_arg<M: Model>(inst: &Instance<M>, func: &str, arg: &str) -> Status {
+    inst.log.error(&format!("{func}: argument `{arg}` is NULL"));
+    Status::Error
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+unsafe fn cstr(p: FmiString) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        Some(CStr::from_ptr(p).to_string_lossy().into_owned())
+    }
+}
+
+/// Parse a `file:` URI (RFC 8089 forms file:///p, file:/p, file://localhost/p) into a path.
+pub fn resource_path(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = if let Some(r) = rest.strip_prefix("//") {
+        let slash = r.find('/')?;
+        let host = &r[..slash];
+        if !(host.is_empty() || host == "localhost") {
+            return None;
+        }
+        &r[slash..]
+    } else {
+        rest
+    };
+    // Percent-decoding.
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let h = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(h, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+pub unsafe fn instantiate<M: Model>(
+    instance_name: FmiString,
+    fmu_type: c_int,
+    guid: FmiString,
+    resource_location: FmiString,
+    functions: *const CallbackFunctions,
+    _visible: Boolean,
+    logging_on: Boolean,
+) -> Component {
+    if functions.is_null() {
+        return std::ptr::null_mut();
+    }
+    let funcs = *functions;
+    let r = boundary(|| {
+        let name = cstr(instance_name);
+        let log = Logger::new(
+            funcs.logger,
+            funcs.component_environment,
+            name.as_deref().unwrap_or("?"),
+            logging_on != FMI2_FALSE,
+        );
+        let Some(name) = name.filter(|n| !n.is_empty()) else {
+            log.error("fmi2Instantiate: instanceName is NULL or empty");
+            return std::ptr::null_mut();
+        };
+        let _ = name;
+        if fmu_type != FMI2_CO_SIMULATION {
+            log.error(&format!(
+                "fmi2Instantiate: fmuType {fmu_type} requested, but {} supports only Co-Simulation (fmi2CoSimulation = 1)",
+                M::TABLE.model_identifier
+            ));
+            return std::ptr::null_mut();
+        }
+        if let Err(e) = M::TABLE.validate() {
+            log.error(&format!("fmi2Instantiate: invalid variable table: {e}"));
+            return std::ptr::null_mut();
+        }
+        let expected = crate::xml::guid(M::TABLE);
+        match cstr(guid) {
+            Some(g) if g == expected => {}
+            Some(g) => {
+                log.error(&format!(
+                    "fmi2Instantiate: GUID mismatch: the host passed {g}, but this binary of {} has {expected}; the modelDescription.xml does not belong to this binary",
+                    M::TABLE.model_identifier
+                ));
+                return std::ptr::null_mut();
+            }
+            None => {
+                log.error("fmi2Instantiate: fmuGUID is NULL");
+                return std::ptr::null_mut();
+            }
+        }
+        let res = cstr(resource_location).and_then(|u| {
+            let p = resource_path(&u);
+            if p.is_none() {
+                log.log(
+                    Status::Warning,
+                    "logStatusWarning",
+                    &format!("fmi2Instantiate: fmuResourceLocation '{u}' is not a file: URI; resources unavailable"),
+                );
+            }
+            p
+        });
+        let inst: Box<Instance<M>> = Box::new(Instance::new(log, expected, res));
+        Box::into_raw(inst) as Component
+    });
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+pub unsafe fn free_instance<M: Model>(c: Component) {
+    let p = c as *mut Instance<M>;
+    if instance::<M>(c).is_none() {
+        return;
+    }
+    let _ = boundary(|| {
+        (*p).log.call("fmi2FreeInstance");
+        (*p).magic = 0;
+        drop(Box::from_raw(p));
+    });
+}
+
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Component,
+    on: Boolean,
+    n: usize,
+    cats: *const FmiString,
+) -> c_int {
+    with::<M>(c, "fmi2SetDebugLogging", |inst| {
+        if !inst.allowed("fmi2SetDebugLogging", ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        let Some(cs) = slice(cats, n) else {
+            return null_arg(inst, "fmi2SetDebugLogging", "categories");
+        };
+        let mut names = Vec::with_capacity(n);
+        for &p in cs {
+            match cstr(p) {
+                Some(s) => names.push(s),
+                None => return null_arg(inst, "fmi2SetDebugLogging", "categories[i]"),
+            }
+        }
+        let unknown = inst.log.set_debug(on != FMI2_FALSE, names);
+        if unknown.is_empty() {
+            Status::Ok
+        } else {
+            inst.log.error(&format!(
+                "fmi2SetDebugLogging: unknown log categories {unknown:?} (see LogCategories in modelDescription.xml)"
+            ));
+            Status::Error
+        }
+    })
+}
+
+pub unsafe fn setup_experiment<M: Model>(
+    c: Component,
+    _tol_defined: Boolean,
+    _tol: Real,
+    start: Real,
+    stop_defined: Boolean,
+    stop: Real,
+) -> c_int {
+    with::<M>(c, "fmi2SetupExperiment", |inst| {
+        inst.setup_experiment(start, (stop_defined != FMI2_FALSE).then_some(stop))
+    })
+}
+
+pub unsafe fn enter_initialization_mode<M: Model>(c: Component) -> c_int {
+    with::<M>(c, "fmi2EnterInitializationMode", |i| {
+        i.enter_initialization_mode()
+    })
+}
+
+pub unsafe fn exit_initialization_mode<M: Model>(c: Component) -> c_int {
+    with::<M>(c, "fmi2ExitInitializationMode", |i| {
+        i.exit_initialization_mode()
+    })
+}
+
+pub unsafe fn terminate<M: Model>(c: Component) -> c_int {
+    with::<M>(c, "fmi2Terminate", |i| i.terminate())
+}
+
+pub unsafe fn reset<M: Model>(c: Component) -> c_int {
+    with::<M>(c, "fmi2Reset", |i| i.reset())
+}
+
+macro_rules! getter {
+    ($fname:ident, $cname:literal, $space:expr, $t:ty, $field:ident, $conv:expr) => {
+        pub unsafe fn $fname<M: Model>(
+            c: Component,
+            vr: *const ValueReference,
+            n: usize,
+            out: *mut $t,
+        ) -> c_int {
+            with::<M>(c, $cname, |inst| {
+                let st = inst.begin_get($cname);
+                if st > Status::Warning {
+                    return st;
+                }
+                let Some(vrs) = slice(vr, n) else {
+                    return null_arg(inst, $cname, "vr");
+                };
+                let Some(out) = slice_mut(out, n) else {
+                    return null_arg(inst, $cname, "value");
+                };
+                let Some(slots) = inst.slots($cname, $space, vrs) else {
+                    return Status::Error;
+                };
+                for (o, s) in out.iter_mut().zip(slots) {
+                    *o = $conv(&inst.s.values.$field[s]);
+                }
+                st
+            })
+        }
+    };
+}
+
+getter!(get_real, "fmi2GetReal", Space::Real, Real, reals, |x: &f64| *x);
+getter!(
+    get_integer,
+    "fmi2GetInteger",
+    Space::Integer,
+    Integer,
+    integers,
+    |x: &i32| *x
+);
+getter!(
+    get_boolean,
+    "fmi2GetBoolean",
+    Space::Boolean,
+    Boolean,
+    booleans,
+    |x: &bool| if *x { FMI2_TRUE } else { FMI2_FALSE }
+);
+
+pub unsafe fn get_string<M: Model>(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    out: *mut FmiString,
+) -> c_int {
+    const F: &str = "fmi2GetString";
+    with::<M>(c, F, |inst| {
+        let st = inst.begin_get(F);
+        if st > Status::Warning {
+            return st;
+        }
+        let Some(vrs) = slice(vr, n) else {
+            return null_arg(inst, F, "vr");
+        };
+        let Some(out) = slice_mut(out, n) else {
+            return null_arg(inst, F, "value");
+        };
+        let Some(slots) = inst.slots(F, Space::String, vrs) else {
+            return Status::Error;
+        };
+        inst.string_out.clear();
+        for s in slots {
+            let cs = CString::new(inst.s.values.strings[s].replace('\0', "")).unwrap_or_default();
+            inst.string_out.push(cs);
+        }
+        for (o, s) in out.iter_mut().zip(&inst.string_out) {
+            *o = s.as_ptr();
+        }
+        st
+    })
+}
+
+pub unsafe fn set_real<M: Model>(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    v: *const Real,
+) -> c_int {
+    with::<M>(c, "fmi2SetReal", |inst| {
+        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
+            return null_arg(inst, "fmi2SetReal", "vr/value");
+        };
+        inst.set_reals(vrs, vals)
+    })
+}
+
+pub unsafe fn set_integer<M: Model>(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    v: *const Integer,
+) -> c_int {
+    with::<M>(c, "fmi2SetInteger", |inst| {
+        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
+            return null_arg(inst, "fmi2SetInteger", "vr/value");
+        };
+        inst.set_integers(vrs, vals)
+    })
+}
+
+pub unsafe fn set_boolean<M: Model>(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    v: *const Boolean,
+) -> c_int {
+    with::<M>(c, "fmi2SetBoolean", |inst| {
+        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
+            return null_arg(inst, "fmi2SetBoolean", "vr/value");
+        };
+        let b: Vec<bool> = vals.iter().map(|&x| x != FMI2_FALSE).collect();
+        inst.set_booleans(vrs, &b)
+    })
+}
+
+pub unsafe fn set_string<M: Model>(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    v: *const FmiString,
+) -> c_int {
+    const F: &str = "fmi2SetString";
+    with::<M>(c, F, |inst| {
+        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
+            return null_arg(inst, F, "vr/value");
+        };
+        let mut strs = Vec::with_capacity(n);
+        for (&p, &r) in vals.iter().zip(vrs) {
+            if p.is_null() {
+                return null_arg(inst, F, "value[i]");
+            }
+            match CStr::from_ptr(p).to_str() {
+                Ok(s) => strs.push(s.to_string()),
+                Err(_) => {
+                    let name = inst
+                        .s
+                        .values
+                        .index()
+                        .var(Space::String, r)
+                        .map(|v| v.name)
+                        .unwrap_or("?");
+                    inst.log
+                        .error(&format!("{F}: variable `{name}`: value is not valid UTF-8"));
+                    return Status::Error;
+                }
+            }
+        }
+        inst.set_strings(vrs, &strs)
+    })
+}
+
+const STATE_MAGIC: u64 = 0x4452_4150_455f_5354; // "DRAPE_ST"
+const SER_MAGIC: &[u8; 8] = b"DRAPEST1";
+
+struct StateBox<M> {
+    magic: u64,
+    snap: Snapshot<M>,
+}
+
+unsafe fn state_ref<'a, M>(s: FMUstate) -> Option<&'a mut StateBox<M>> {
+    let p = s as *mut StateBox<M>;
+    if p.is_null() || (*p).magic != STATE_MAGIC {
+        None
+    } else {
+        Some(&mut *p)
+    }
+}
+
+pub unsafe fn get_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
+    const F: &str = "fmi2GetFMUstate";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() {
+            return null_arg(inst, F, "FMUstate");
+        }
+        let snap = inst.snapshot();
+        if let Some(existing) = state_ref::<M>(*s) {
+            existing.snap = snap;
+        } else {
+            *s = Box::into_raw(Box::new(StateBox {
+                magic: STATE_MAGIC,
+                snap,
+            })) as FMUstate;
+        }
+        Status::Ok
+    })
+}
+
+pub unsafe fn set_fmu_state<M: Model>(c: Component, s: FMUstate) -> c_int {
+    const F: &str = "fmi2SetFMUstate";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        match state_ref::<M>(s) {
+            Some(b) => {
+                inst.restore(&b.snap);
+                Status::Ok
+            }
+            None => {
+                inst.log
+                    .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+                Status::Error
+            }
+        }
+    })
+}
+
+pub unsafe fn free_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
+    const F: &str = "fmi2FreeFMUstate";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() || (*s).is_null() {
+            return Status::Ok;
+        }
+        match state_ref::<M>(*s) {
+            Some(b) => {
+                b.magic = 0;
+                drop(Box::from_raw(b as *mut StateBox<M>));
+                *s = std::ptr::null_mut();
+                Status::Ok
+            }
+            None => {
+                inst.log
+                    .error(&format!("{F}: FMUstate was not made by this FMU (or freed twice)"));
+                Status::Error
+            }
+        }
+    })
+}
+
+fn serialize<M: Model>(guid: &str, snap: &Snapshot<M>) -> Result<Vec<u8>, postcard::Error> {
+    let mut out = SER_MAGIC.to_vec();
+    out.extend(postcard::to_allocvec(&(guid, snap))?);
+    Ok(out)
+}
+
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: Component,
+    s: FMUstate,
+    size: *mut usize,
+) -> c_int {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if size.is_null() {
+            return null_arg(inst, F, "size");
+        }
+        let Some(b) = state_ref::<M>(s) else {
+            inst.log
+                .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+            return Status::Error;
+        };
+        match serialize(&inst.guid, &b.snap) {
+            Ok(v) => {
+                *size = v.len();
+                Status::Ok
+            }
+            Err(e) => {
+                inst.log.error(&format!("{F}: {e}"));
+                Status::Error
+            }
+        }
+    })
+}
+
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: Component,
+    s: FMUstate,
+    buf: *mut Byte,
+    size: usize,
+) -> c_int {
+    const F: &str = "fmi2SerializeFMUstate";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        let Some(b) = state_ref::<M>(s) else {
+            inst.log
+                .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+            return Status::Error;
+        };
+        let v = match serialize(&inst.guid, &b.snap) {
+            Ok(v) => v,
+            Err(e) => {
+                inst.log.error(&format!("{F}: {e}"));
+                return Status::Error;
+            }
+        };
+        if v.len() != size {
+            inst.log.error(&format!(
+                "{F}: buffer size {size} differs from fmi2SerializedFMUstateSize = {}",
+                v.len()
+            ));
+            return Status::Error;
+        }
+        let Some(out) = slice_mut(buf as *mut u8, size) else {
+            return null_arg(inst, F, "serializedState");
+        };
+        out.copy_from_slice(&v);
+        Status::Ok
+    })
+}
+
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: Component,
+    buf: *const Byte,
+    size: usize,
+    s: *mut FMUstate,
+) -> c_int {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    with::<M>(c, F, |inst| {
+        if !inst.allowed(F, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() {
+            return null_arg(inst, F, "FMUstate");
+        }
+        let Some(bytes) = slice(buf as *const u8, size) else {
+            return null_arg(inst, F, "serializedState");
+        };
+        if bytes.len() < 8 || &bytes[..8] != SER_MAGIC {
+            inst.log
+                .error(&format!("{F}: not a drape FMU state (bad header)"));
+            return Status::Error;
+        }
+        let (guid, mut snap): (String, Snapshot<M>) = match postcard::from_bytes(&bytes[8..]) {
+            Ok(x) => x,
+            Err(e) => {
+                inst.log
+                    .error(&format!("{F}: corrupt serialized state: {e}"));
+                return Status::Error;
+            }
+        };
+        if guid != inst.guid {
+            inst.log.error(&format!(
+                "{F}: state was serialized by an FMU with GUID {guid}, this one is {}",
+                inst.guid
+            ));
+            return Status::Error;
+        }
+        if snap.values.reals.len() != inst.s.values.reals.len()
+            || snap.values.integers.len() != inst.s.values.integers.len()
+            || snap.values.booleans.len() != inst.s.values.booleans.len()
+            || snap.values.strings.len() != inst.s.values.strings.len()
+        {
+            inst.log
+                .error(&format!("{F}: serialized state has the wrong number of variables"));
+            return Status::Error;
+        }
+        snap.values.set_index(inst.s.values.index_arc());
+        if let Some(existing) = state_ref::<M>(*s) {
+            existing.snap = snap;
+        } else {
+            *s = Box::into_raw(Box::new(StateBox {
+                magic: STATE_MAGIC,
+                snap,
+            })) as FMUstate;
+        }
+        Status::Ok
+    })
+}
+
+fn unsupported<M: Model>(inst: &Instance<M>, func: &str, what: &str) -> Status {
+    if !inst.allowed(func, ANY_BUT_FATAL) {
+        return Status::Error;
+    }
+    inst.log.error(&format!(
+        "{func}: not supported by this FMU ({what} is false in modelDescription.xml)"
+    ));
+    Status::Error
+}
+
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: Component,
+    _a: *const ValueReference,
+    _na: usize,
+    _b: *const ValueReference,
+    _nb: usize,
+    _dv: *const Real,
+    _out: *mut Real,
+) -> c_int {
+    with::<M>(c, "fmi2GetDirectionalDerivative", |i| {
+        unsupported(i, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative")
+    })
+}
+
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: Component,
+    _vr: *const ValueReference,
+    _n: usize,
+    _order: *const Integer,
+    _v: *const Real,
+) -> c_int {
+    with::<M>(c, "fmi2SetRealInputDerivatives", |i| {
+        unsupported(i, "fmi2SetRealInputDerivatives", "canInterpolateInputs")
+    })
+}
+
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: Component,
+    _vr: *const ValueReference,
+    _n: usize,
+    _order: *const Integer,
+    _v: *mut Real,
+) -> c_int {
+    with::<M>(c, "fmi2GetRealOutputDerivatives", |i| {
+        unsupported(
+            i,
+            "fmi2GetRealOutputDerivatives",
+            "maxOutputDerivativeOrder > 0",
+        )
+    })
+}
+
+pub unsafe fn do_step<M: Model>(c: Component, t: Real, h: Real, _no_prior: Boolean) -> c_int {
+    with::<M>(c, "fmi2DoStep", |i| i.do_step(t, h))
+}
+
+pub unsafe fn cancel_step<M: Model>(c: Component) -> c_int {
+    with::<M>(c, "fmi2CancelStep", |i| {
+        // Steps run synchronously, so there is never a step in progress to cancel.
+        let _ = i.allowed("fmi2CancelStep", NONE);
+        Status::Error
+    })
+}
+
+unsafe fn status_query<M: Model, T>(
+    c: Component,
+    func: &'static str,
+    kind: c_int,
+    out: *mut T,
+    f: impl FnOnce(&Instance<M>, c_int) -> Option<T>,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, STATUS) {
+            return Status::Error;
+        }
+        if out.is_null() {
+            return null_arg(inst, func, "value");
+        }
+        match f(inst, kind) {
+            Some(v) => {
+                *out = v;
+                Status::Ok
+            }
+            None => {
+                // FMI 2.0: a status kind that does not apply returns fmi2Discard.
+                inst.log.log(
+                    Status::Discard,
+                    "logStatusDiscard",
+                    &format!("{func}: status kind {kind} is not available (no asynchronous steps)"),
+                );
+                Status::Discard
+            }
+        }
+    })
+}
+
+pub unsafe fn get_status<M: Model>(c: Component, kind: c_int, out: *mut c_int) -> c_int {
+    status_query::<M, c_int>(c, "fmi2GetStatus", kind, out, |_, _| None)
+}
+
+pub unsafe fn get_real_status<M: Model>(c: Component, kind: c_int, out: *mut Real) -> c_int {
+    status_query::<M, Real>(c, "fmi2GetRealStatus", kind, out, |i, k| {
+        (k == FMI2_LAST_SUCCESSFUL_TIME).then_some(i.s.time)
+    })
+}
+
+pub unsafe fn get_integer_status<M: Model>(c: Component, kind: c_int, out: *mut Integer) -> c_int {
+    status_query::<M, Integer>(c, "fmi2GetIntegerStatus", kind, out, |_, _| None)
+}
+
+pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, out: *mut Boolean) -> c_int {
+    status_query::<M, Boolean>(c, "fmi2GetBooleanStatus", kind, out, |i, k| {
+        (k == FMI2_TERMINATED).then_some(if i.s.terminated { FMI2_TRUE } else { FMI2_FALSE })
+    })
+}
+
+pub unsafe fn get_string_status<M: Model>(c: Component, kind: c_int, out: *mut FmiString) -> c_int {
+    status_query::<M, FmiString>(c, "fmi2GetStringStatus", kind, out, |_, _| None)
+}
+
+/// Generate every `extern "C"` FMI 2.0 Co-Simulation function for one model type.
+/// Use once per FMU crate: `drape_export::export_fmu!(MyModel);`
+#[macro_export]
+macro_rules! export_fmu {
+    ($m:ty) => {
+        /// The exported FMI 2.0 functions (generated by `drape_export::export_fmu!`).
+        #[allow(non_snake_case, clippy::missing_safety_doc)]
+        pub mod fmi2 {
+            use super::*;
+            use $crate::ffi as f;
+            use $crate::ffi_types::*;
+            use std::ffi::{c_char, c_int};
+            type M = $m;
+
+            #[no_mangle]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                f::get_types_platform()
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetVersion() -> *const c_char {
+                f::get_version()
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, on: Boolean, n: usize, cats: *const FmiString) -> c_int {
+                f::set_debug_logging::<M>(c, on, n, cats)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Instantiate(name: FmiString, ty: c_int, guid: FmiString, res: FmiString, funcs: *const CallbackFunctions, visible: Boolean, logging: Boolean) -> Component {
+                f::instantiate::<M>(name, ty, guid, res, funcs, visible, logging)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
+                f::free_instance::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: Component, tol_defined: Boolean, tol: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int {
+                f::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
+                f::enter_initialization_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
+                f::exit_initialization_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
+                f::terminate::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
+                f::reset::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const ValueReference, n: usize, v: *mut Real) -> c_int {
+                f::get_real::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, n: usize, v: *mut Integer) -> c_int {
+                f::get_integer::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBoolean(c: Component, vr: *const ValueReference, n: usize, v: *mut Boolean) -> c_int {
+                f::get_boolean::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, v: *mut FmiString) -> c_int {
+                f::get_string::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const ValueReference, n: usize, v: *const Real) -> c_int {
+                f::set_real::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, n: usize, v: *const Integer) -> c_int {
+                f::set_integer::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const ValueReference, n: usize, v: *const Boolean) -> c_int {
+                f::set_boolean::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, v: *const FmiString) -> c_int {
+                f::set_string::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, s: *mut FMUstate) -> c_int {
+                f::get_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, s: FMUstate) -> c_int {
+                f::set_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, s: *mut FMUstate) -> c_int {
+                f::free_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, s: FMUstate, size: *mut usize) -> c_int {
+                f::serialized_fmu_state_size::<M>(c, s, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, s: FMUstate, buf: *mut Byte, size: usize) -> c_int {
+                f::serialize_fmu_state::<M>(c, s, buf, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, buf: *const Byte, size: usize, s: *mut FMUstate) -> c_int {
+                f::deserialize_fmu_state::<M>(c, buf, size, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Component, a: *const ValueReference, na: usize, b: *const ValueReference, nb: usize, dv: *const Real, out: *mut Real) -> c_int {
+                f::get_directional_derivative::<M>(c, a, na, b, nb, dv, out)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Component, vr: *const ValueReference, n: usize, order: *const Integer, v: *const Real) -> c_int {
+                f::set_real_input_derivatives::<M>(c, vr, n, order, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Component, vr: *const ValueReference, n: usize, order: *const Integer, v: *mut Real) -> c_int {
+                f::get_real_output_derivatives::<M>(c, vr, n, order, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2DoStep(c: Component, t: Real, h: Real, no_prior: Boolean) -> c_int {
+                f::do_step::<M>(c, t, h, no_prior)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CancelStep(c: Component) -> c_int {
+                f::cancel_step::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStatus(c: Component, k: c_int, v: *mut c_int) -> c_int {
+                f::get_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, k: c_int, v: *mut Real) -> c_int {
+                f::get_real_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Component, k: c_int, v: *mut Integer) -> c_int {
+                f::get_integer_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, k: c_int, v: *mut Boolean) -> c_int {
+                f::get_boolean_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: Component, k: c_int, v: *mut FmiString) -> c_int {
+                f::get_string_status::<M>(c, k, v)
+            }
+        }
+    };
+}

@@ -1,0 +1,559 @@
+//! One FMU instance: the FMI 2.0.4 Co-Simulation state machine around a [`Model`].
+//!
+//! Everything here is safe Rust; `ffi` converts C arguments and catches panics.
+//! Rules (FMI 2.0.4 §4.2.4 state table):
+//! * a call not allowed in the current state returns fmi2Error, logs the function and the
+//!   state, and leaves the instance unchanged;
+//! * a rejected argument (unknown value reference, NaN, a fixed parameter after
+//!   initialization, …) returns fmi2Error naming the variable and leaves the instance unchanged;
+//! * a failure of the model itself moves the instance to `Error` (or `Fatal`).
+
+use crate::logger::Logger;
+use crate::model::{Ctx, Model, ModelError, StepOutcome};
+use crate::table::{Causality, Space, Var, VarType, Variability, FAULT_INJECTION};
+use crate::values::Values;
+use crate::Status;
+use serde::{Deserialize, Serialize};
+use std::ffi::CString;
+use std::path::PathBuf;
+
+/// The instance states of FMI 2.0.4 Co-Simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FmuState {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+/// Which states a function may be called in.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Allowed(&'static [FmuState]);
+
+use FmuState::*;
+pub(crate) const ANY_BUT_FATAL: Allowed = Allowed(&[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+]);
+pub(crate) const GETTERS: Allowed = Allowed(&[
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+]);
+pub(crate) const SETTERS: Allowed = Allowed(&[Instantiated, InitializationMode, StepComplete]);
+pub(crate) const ONLY_INSTANTIATED: Allowed = Allowed(&[Instantiated]);
+pub(crate) const ONLY_INIT: Allowed = Allowed(&[InitializationMode]);
+pub(crate) const ONLY_STEP_COMPLETE: Allowed = Allowed(&[StepComplete]);
+pub(crate) const TERMINATE: Allowed = Allowed(&[StepComplete, StepFailed]);
+pub(crate) const STATUS: Allowed = Allowed(&[StepComplete, StepFailed, Terminated]);
+pub(crate) const NONE: Allowed = Allowed(&[]);
+
+/// A test-only fault armed by the `fault_injection` parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FaultKind {
+    Error,
+    Discard,
+    Fatal,
+    Panic,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fault {
+    pub kind: FaultKind,
+    pub at_step: u64,
+}
+
+/// Parse `"<error|discard|fatal|panic>@<n>"`; empty = no fault.
+pub fn parse_fault(s: &str) -> Result<Option<Fault>, String> {
+    let s = s.trim();
+    if s.is_empty() {
+        return Ok(None);
+    }
+    let (k, n) = s
+        .split_once('@')
+        .ok_or_else(|| format!("expected '<kind>@<step>', got '{s}'"))?;
+    let kind = match k {
+        "error" => FaultKind::Error,
+        "discard" => FaultKind::Discard,
+        "fatal" => FaultKind::Fatal,
+        "panic" => FaultKind::Panic,
+        _ => return Err(format!("unknown fault kind '{k}' (error, discard, fatal, panic)")),
+    };
+    let at_step = n
+        .parse::<u64>()
+        .map_err(|_| format!("step '{n}' is not a non-negative integer"))?;
+    Ok(Some(Fault { kind, at_step }))
+}
+
+/// A saved FMU state (fmi2GetFMUstate / serialization).
+#[derive(Clone, Serialize, Deserialize)]
+pub(crate) struct Snapshot<M> {
+    pub state: FmuState,
+    pub values: Values,
+    pub model: Option<M>,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub steps_done: u64,
+    pub terminated: bool,
+    pub outputs_stale: bool,
+    pub fault: Option<Fault>,
+}
+
+pub struct Instance<M: Model> {
+    pub(crate) magic: u64,
+    pub(crate) log: Logger,
+    pub(crate) guid: String,
+    pub(crate) resource_dir: Option<PathBuf>,
+    pub(crate) s: Snapshot<M>,
+    /// Keeps the strings returned by fmi2GetString alive until the next call.
+    pub(crate) string_out: Vec<CString>,
+}
+
+pub(crate) const MAGIC: u64 = 0x4452_4150_455f_464d; // "DRAPE_FM"
+
+fn bad_value(name: &str, why: &str) -> String {
+    format!("variable `{name}`: {why}")
+}
+
+impl<M: Model> Instance<M> {
+    pub(crate) fn new(log: Logger, guid: String, resource_dir: Option<PathBuf>) -> Self {
+        Instance {
+            magic: MAGIC,
+            log,
+            guid,
+            resource_dir,
+            s: Self::fresh(),
+            string_out: Vec::new(),
+        }
+    }
+
+    fn fresh() -> Snapshot<M> {
+        Snapshot {
+            state: Instantiated,
+            values: Values::from_table(M::TABLE),
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            steps_done: 0,
+            terminated: false,
+            outputs_stale: true,
+            fault: None,
+        }
+    }
+
+    pub fn state(&self) -> FmuState {
+        self.s.state
+    }
+
+    /// Check the state table; log and return false when `func` is not allowed now.
+    pub(crate) fn allowed(&self, func: &str, a: Allowed) -> bool {
+        if a.0.contains(&self.s.state) {
+            self.log.call(func);
+            true
+        } else {
+            self.log.error(&format!(
+                "{func} is not allowed in state {:?} (FMI 2.0.4 §4.2.4)",
+                self.s.state
+            ));
+            false
+        }
+    }
+
+    /// Record a model failure: log it and move to Error/Fatal.
+    pub(crate) fn fail(&mut self, func: &str, e: &ModelError) -> Status {
+        let st = e.status();
+        let msg = format!("{func}: {e}");
+        if st == Status::Fatal {
+            self.s.state = Fatal;
+            self.log.fatal(&msg);
+        } else {
+            self.s.state = Error;
+            self.log.error(&msg);
+        }
+        st
+    }
+
+
+    /// Build the model from the current values if it is missing or stale, and compute outputs.
+    fn ensure_model(&mut self, func: &str) -> Status {
+        if !self.s.outputs_stale && self.s.model.is_some() {
+            return Status::Ok;
+        }
+        let fault = match parse_fault(self.s.values.string(&FAULT_INJECTION)) {
+            Ok(f) => f,
+            Err(e) => {
+                return self.fail(func, &ModelError::parameter(FAULT_INJECTION.name, e));
+            }
+        };
+        let res = {
+            let mut ctx = Ctx {
+                logger: &self.log,
+                resource_dir: self.resource_dir.as_deref(),
+                worst: Status::Ok,
+            };
+            let r = M::initialize(&self.s.values, &mut ctx);
+            (r, ctx.worst)
+        };
+        match res {
+            (Ok(mut m), worst) => {
+                m.calculate_outputs(&mut self.s.values);
+                self.s.model = Some(m);
+                self.s.fault = fault;
+                self.s.outputs_stale = false;
+                worst
+            }
+            (Err(e), _) => self.fail(func, &e),
+        }
+    }
+
+    pub(crate) fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        if !self.allowed("fmi2SetupExperiment", ONLY_INSTANTIATED) {
+            return Status::Error;
+        }
+        if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
+            self.log.error(&format!(
+                "fmi2SetupExperiment: invalid startTime {start} / stopTime {stop:?}"
+            ));
+            return Status::Error;
+        }
+        self.s.start_time = start;
+        self.s.time = start;
+        self.s.stop_time = stop;
+        Status::Ok
+    }
+
+    pub(crate) fn enter_initialization_mode(&mut self) -> Status {
+        if !self.allowed("fmi2EnterInitializationMode", ONLY_INSTANTIATED) {
+            return Status::Error;
+        }
+        self.s.state = InitializationMode;
+        self.s.outputs_stale = true;
+        Status::Ok
+    }
+
+    pub(crate) fn exit_initialization_mode(&mut self) -> Status {
+        if !self.allowed("fmi2ExitInitializationMode", ONLY_INIT) {
+            return Status::Error;
+        }
+        let st = self.ensure_model("fmi2ExitInitializationMode");
+        if st <= Status::Warning {
+            self.s.state = StepComplete;
+            self.log.log(
+                Status::Ok,
+                "logEvents",
+                &format!("initialized at t = {}", self.s.time),
+            );
+        }
+        st
+    }
+
+    pub(crate) fn terminate(&mut self) -> Status {
+        if !self.allowed("fmi2Terminate", TERMINATE) {
+            return Status::Error;
+        }
+        self.s.state = Terminated;
+        Status::Ok
+    }
+
+    pub(crate) fn reset(&mut self) -> Status {
+        if !self.allowed("fmi2Reset", ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        self.s = Self::fresh();
+        Status::Ok
+    }
+
+    /// Look up a variable for get/set, logging an unknown value reference.
+    fn lookup(&self, func: &str, space: Space, vr: u32) -> Option<&'static Var> {
+        let v = self.s.values.index().var(space, vr);
+        if v.is_none() {
+            self.log.error(&format!(
+                "{func}: unknown {} value reference {vr}",
+                space.name()
+            ));
+        }
+        v
+    }
+
+    /// Prepare a get: state check and, during initialization, fresh outputs.
+    pub(crate) fn begin_get(&mut self, func: &str) -> Status {
+        if !self.allowed(func, GETTERS) {
+            return Status::Error;
+        }
+        if self.s.state == InitializationMode {
+            return self.ensure_model(func);
+        }
+        Status::Ok
+    }
+
+    pub(crate) fn slots(&self, func: &str, space: Space, vrs: &[u32]) -> Option<Vec<usize>> {
+        let idx = self.s.values.index();
+        let mut out = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            self.lookup(func, space, vr)?;
+            out.push(idx.slot(space, vr)?);
+        }
+        Some(out)
+    }
+
+    /// Check that every variable of `vrs` may be set now. Names the first that may not.
+    pub(crate) fn check_settable(&self, func: &str, space: Space, vrs: &[u32]) -> bool {
+        for &vr in vrs {
+            let Some(v) = self.lookup(func, space, vr) else {
+                return false;
+            };
+            let why = if !matches!(v.causality, Causality::Parameter | Causality::Input) {
+                Some(format!("is an {} and cannot be set", v.causality.as_str()))
+            } else if v.variability == Variability::Constant {
+                Some("is a constant".to_string())
+            } else if self.s.state == StepComplete
+                && v.causality == Causality::Parameter
+                && v.variability != Variability::Tunable
+            {
+                Some("is a fixed parameter and cannot be set after initialization".to_string())
+            } else {
+                None
+            };
+            if let Some(w) = why {
+                self.log.error(&format!("{func}: {}", bad_value(v.name, &w)));
+                return false;
+            }
+        }
+        true
+    }
+
+    /// After a successful set: mark outputs stale during initialization; notify tunables.
+    pub(crate) fn after_set(&mut self, func: &str, vars: &[&'static Var]) -> Status {
+        match self.s.state {
+            Instantiated | InitializationMode => {
+                self.s.outputs_stale = true;
+                Status::Ok
+            }
+            _ => {
+                if vars.iter().any(|v| v.causality == Causality::Parameter) {
+                    let Some(mut m) = self.s.model.take() else {
+                        return Status::Ok;
+                    };
+                    let r = {
+                        let mut ctx = Ctx {
+                logger: &self.log,
+                resource_dir: self.resource_dir.as_deref(),
+                worst: Status::Ok,
+            };
+                        m.parameters_changed(&self.s.values, &mut ctx)
+                    };
+                    self.s.model = Some(m);
+                    if let Err(e) = r {
+                        return self.fail(func, &e);
+                    }
+                }
+                Status::Ok
+            }
+        }
+    }
+
+    pub(crate) fn set_reals(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
+        let func = "fmi2SetReal";
+        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Real, vrs) {
+            return Status::Error;
+        }
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            let Some(v) = self.lookup(func, Space::Real, vr) else {
+                return Status::Error;
+            };
+            if !x.is_finite() {
+                self.log
+                    .error(&format!("{func}: {}", bad_value(v.name, &format!("value {x} is not finite"))));
+                return Status::Error;
+            }
+            if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                self.log.error(&format!(
+                    "{func}: {}",
+                    bad_value(
+                        v.name,
+                        &format!("value {x} outside [{:?}, {:?}]", v.min, v.max)
+                    )
+                ));
+                return Status::Error;
+            }
+            vars.push(v);
+        }
+        for (v, &x) in vars.iter().zip(vals) {
+            self.s.values.set_real(v, x);
+        }
+        self.after_set(func, &vars)
+    }
+
+    pub(crate) fn set_integers(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
+        let func = "fmi2SetInteger";
+        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Integer, vrs) {
+            return Status::Error;
+        }
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            let Some(v) = self.lookup(func, Space::Integer, vr) else {
+                return Status::Error;
+            };
+            if let VarType::Enumeration(e) = v.ty {
+                if e.name_of(x).is_none() {
+                    self.log.error(&format!(
+                        "{func}: {}",
+                        bad_value(
+                            v.name,
+                            &format!("{x} is not an item of enumeration {} (1..={})", e.name, e.items.len())
+                        )
+                    ));
+                    return Status::Error;
+                }
+            }
+            vars.push(v);
+        }
+        for (v, &x) in vars.iter().zip(vals) {
+            self.s.values.set_integer(v, x);
+        }
+        self.after_set(func, &vars)
+    }
+
+    pub(crate) fn set_booleans(&mut self, vrs: &[u32], vals: &[bool]) -> Status {
+        let func = "fmi2SetBoolean";
+        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Boolean, vrs) {
+            return Status::Error;
+        }
+        let mut vars = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let Some(v) = self.lookup(func, Space::Boolean, vr) else {
+                return Status::Error;
+            };
+            vars.push(v);
+        }
+        for (v, &x) in vars.iter().zip(vals) {
+            self.s.values.set_boolean(v, x);
+        }
+        self.after_set(func, &vars)
+    }
+
+    pub(crate) fn set_strings(&mut self, vrs: &[u32], vals: &[String]) -> Status {
+        let func = "fmi2SetString";
+        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::String, vrs) {
+            return Status::Error;
+        }
+        let mut vars = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let Some(v) = self.lookup(func, Space::String, vr) else {
+                return Status::Error;
+            };
+            vars.push(v);
+        }
+        for (v, x) in vars.iter().zip(vals) {
+            self.s.values.set_string(v, x);
+        }
+        self.after_set(func, &vars)
+    }
+
+    pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Status {
+        let func = "fmi2DoStep";
+        if !self.allowed(func, ONLY_STEP_COMPLETE) {
+            return Status::Error;
+        }
+        if !h.is_finite() || h <= 0.0 {
+            self.log.error(&format!(
+                "{func}: communicationStepSize {h} must be positive and finite"
+            ));
+            return Status::Error;
+        }
+        let tol = 1e-9 * self.s.time.abs().max(1.0);
+        if !t.is_finite() || (t - self.s.time).abs() > tol {
+            self.log.error(&format!(
+                "{func}: currentCommunicationPoint {t} does not match the instance time {}",
+                self.s.time
+            ));
+            return Status::Error;
+        }
+        if let Some(f) = self.s.fault {
+            if f.at_step == self.s.steps_done {
+                let msg = format!("fault_injection: {:?} at step {}", f.kind, f.at_step);
+                match f.kind {
+                    FaultKind::Error => {
+                        return self.fail(func, &ModelError::Other(msg.into()));
+                    }
+                    FaultKind::Fatal => {
+                        return self.fail(func, &ModelError::Fatal(msg.into()));
+                    }
+                    FaultKind::Discard => {
+                        self.s.state = StepFailed;
+                        self.log.log(Status::Discard, "logStatusDiscard", &msg);
+                        return Status::Discard;
+                    }
+                    FaultKind::Panic => panic!("{msg}"),
+                }
+            }
+        }
+        let Some(mut m) = self.s.model.take() else {
+            return self.fail(
+                func,
+                &ModelError::Other("model missing after initialization (internal error)".into()),
+            );
+        };
+        let (res, worst) = {
+            let mut ctx = Ctx {
+                logger: &self.log,
+                resource_dir: self.resource_dir.as_deref(),
+                worst: Status::Ok,
+            };
+            let r = m.do_step(&mut self.s.values, t, h, &mut ctx);
+            (r, ctx.worst)
+        };
+        match res {
+            Ok(StepOutcome::Continue) => {
+                m.calculate_outputs(&mut self.s.values);
+                self.s.model = Some(m);
+                self.s.time = t + h;
+                self.s.steps_done += 1;
+                worst
+            }
+            Ok(StepOutcome::Terminate(why)) => {
+                m.calculate_outputs(&mut self.s.values);
+                self.s.model = Some(m);
+                self.s.time = t + h;
+                self.s.steps_done += 1;
+                self.s.terminated = true;
+                self.log
+                    .log(Status::Ok, "logEvents", &format!("model terminated: {why}"));
+                worst
+            }
+            Ok(StepOutcome::Discard(why)) => {
+                self.s.model = Some(m);
+                self.s.state = StepFailed;
+                self.log
+                    .log(Status::Discard, "logStatusDiscard", &format!("{func}: {why}"));
+                Status::Discard
+            }
+            Err(e) => {
+                self.s.model = Some(m);
+                self.fail(func, &e)
+            }
+        }
+    }
+
+    pub(crate) fn snapshot(&self) -> Snapshot<M> {
+        self.s.clone()
+    }
+
+    pub(crate) fn restore(&mut self, snap: &Snapshot<M>) {
+        let idx = self.s.values.index_arc();
+        self.s = snap.clone();
+        self.s.values.set_index(idx);
+    }
+}

@@ -1,0 +1,107 @@
+//! Logging through the host's fmi2CallbackLogger only (never stdout/stderr).
+
+use crate::ffi_types::{CallbackLogger, ComponentEnvironment};
+use crate::xml::LOG_CATEGORIES;
+use crate::Status;
+use std::ffi::CString;
+
+/// Per-instance logger: the host's callback plus the debug-logging switches.
+pub struct Logger {
+    callback: Option<CallbackLogger>,
+    env: ComponentEnvironment,
+    name: CString,
+    name_str: String,
+    debug: bool,
+    /// Enabled categories when debug logging is on; `None` = all.
+    categories: Option<Vec<String>>,
+}
+
+/// FMI's message argument is a printf format: make `%` literal.
+pub fn escape_percent(msg: &str) -> String {
+    msg.replace('%', "%%")
+}
+
+fn cstring_lossy(s: &str) -> CString {
+    CString::new(s.replace('\0', "\\0")).unwrap_or_default()
+}
+
+impl Logger {
+    pub(crate) fn new(
+        callback: Option<CallbackLogger>,
+        env: ComponentEnvironment,
+        name: &str,
+        debug: bool,
+    ) -> Logger {
+        Logger {
+            callback,
+            env,
+            name: cstring_lossy(name),
+            name_str: name.to_string(),
+            debug,
+            categories: None,
+        }
+    }
+
+    pub fn instance_name(&self) -> &str {
+        &self.name_str
+    }
+
+    /// Switch debug logging; an empty list enables every category. Unknown names are returned.
+    pub(crate) fn set_debug(&mut self, on: bool, cats: Vec<String>) -> Vec<String> {
+        let unknown: Vec<String> = cats
+            .iter()
+            .filter(|c| !LOG_CATEGORIES.iter().any(|(n, _)| n == c))
+            .cloned()
+            .collect();
+        self.debug = on;
+        self.categories = if cats.is_empty() { None } else { Some(cats) };
+        unknown
+    }
+
+    fn enabled(&self, status: Status, category: &str) -> bool {
+        // Errors are always reported: hosts rely on them to explain a failed call.
+        if status >= Status::Error {
+            return true;
+        }
+        let listed = |c: &str| self.categories.as_ref().is_none_or(|v| v.iter().any(|x| x == c));
+        match category {
+            // Warnings and discards are shown unless debug logging narrows the categories.
+            "logStatusWarning" | "logStatusDiscard" => !self.debug || listed(category),
+            _ => self.debug && listed(category),
+        }
+    }
+
+    /// Send one message to the host (if it gave a logger and the category is enabled).
+    pub fn log(&self, status: Status, category: &str, msg: &str) {
+        if !self.enabled(status, category) {
+            return;
+        }
+        if let Some(cb) = self.callback {
+            let cat = cstring_lossy(category);
+            let m = cstring_lossy(&escape_percent(msg));
+            // SAFETY: the host promised a valid logger for the instance's lifetime; all
+            // pointers are valid NUL-terminated strings for the duration of the call.
+            unsafe {
+                cb(
+                    self.env,
+                    self.name.as_ptr(),
+                    status as i32,
+                    cat.as_ptr(),
+                    m.as_ptr(),
+                )
+            };
+        }
+    }
+
+    pub fn error(&self, msg: &str) {
+        self.log(Status::Error, "logStatusError", msg);
+    }
+
+    pub fn fatal(&self, msg: &str) {
+        self.log(Status::Fatal, "logStatusFatal", msg);
+    }
+
+    pub fn call(&self, msg: &str) {
+        self.log(Status::Ok, "logCalls", msg);
+    }
+}

@@ -1,0 +1,488 @@
+//! The variable table: the single source of truth of an FMU's interface.
+//!
+//! Each FMU declares its variables as `const Var`s and lists them in one `const Table`.
+//! The same constants are the handles the model code uses (`values.real(&TAU)`), the
+//! input of the modelDescription.xml generator ([`crate::xml`]) and of the GUID.
+
+use crate::units::Unit;
+
+/// FMI base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    /// An FMI Enumeration; get and set through fmi2GetInteger / fmi2SetInteger.
+    Enumeration(&'static EnumType),
+}
+
+impl VarType {
+    /// The value-reference space this type lives in (Enumerations share the Integer space).
+    pub fn space(&self) -> Space {
+        match self {
+            VarType::Real => Space::Real,
+            VarType::Integer | VarType::Enumeration(_) => Space::Integer,
+            VarType::Boolean => Space::Boolean,
+            VarType::String => Space::String,
+        }
+    }
+}
+
+/// The four value-reference spaces of FMI 2.0 (one getter/setter pair each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Space {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Space {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Space::Real => "Real",
+            Space::Integer => "Integer",
+            Space::Boolean => "Boolean",
+            Space::String => "String",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+impl Causality {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Initial {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// A start value. `None` where the spec forbids one (initial = calculated).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    None,
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+/// An FMI Enumeration type; item values are 1..=n in order.
+#[derive(Debug, PartialEq, Eq)]
+pub struct EnumType {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// (name, description)
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+impl EnumType {
+    /// The value of item `name` (1-based), if it exists.
+    pub fn value_of(&self, name: &str) -> Option<i32> {
+        self.items
+            .iter()
+            .position(|(n, _)| *n == name)
+            .map(|i| i as i32 + 1)
+    }
+    /// The item name of `value`, if in range.
+    pub fn name_of(&self, value: i32) -> Option<&'static str> {
+        usize::try_from(value - 1)
+            .ok()
+            .and_then(|i| self.items.get(i))
+            .map(|(n, _)| *n)
+    }
+}
+
+/// One scalar variable. Build with the `const fn` constructors and modifiers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Var {
+    pub vr: u32,
+    pub name: &'static str,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Start,
+    pub unit: Option<&'static Unit>,
+    /// Display unit name (must be one of the unit's display units); defaults to the unit's first.
+    pub display_unit: Option<&'static str>,
+    pub description: &'static str,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Var {
+    const fn base(vr: u32, name: &'static str, ty: VarType) -> Var {
+        Var {
+            vr,
+            name,
+            ty,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            start: Start::None,
+            unit: None,
+            display_unit: None,
+            description: "",
+            min: None,
+            max: None,
+        }
+    }
+    pub const fn real(vr: u32, name: &'static str) -> Var {
+        Var::base(vr, name, VarType::Real)
+    }
+    pub const fn integer(vr: u32, name: &'static str) -> Var {
+        let mut v = Var::base(vr, name, VarType::Integer);
+        v.variability = Variability::Discrete;
+        v
+    }
+    pub const fn boolean(vr: u32, name: &'static str) -> Var {
+        let mut v = Var::base(vr, name, VarType::Boolean);
+        v.variability = Variability::Discrete;
+        v
+    }
+    pub const fn string(vr: u32, name: &'static str) -> Var {
+        let mut v = Var::base(vr, name, VarType::String);
+        v.variability = Variability::Discrete;
+        v
+    }
+    pub const fn enumeration(vr: u32, name: &'static str, ty: &'static EnumType) -> Var {
+        let mut v = Var::base(vr, name, VarType::Enumeration(ty));
+        v.variability = Variability::Discrete;
+        v
+    }
+
+    const fn time_variability(&self) -> Variability {
+        match self.ty {
+            VarType::Real => Variability::Continuous,
+            _ => Variability::Discrete,
+        }
+    }
+
+    /// A fixed parameter (set before initialization ends). Needs a start value.
+    pub const fn parameter(mut self) -> Var {
+        self.causality = Causality::Parameter;
+        self.variability = Variability::Fixed;
+        self.initial = Some(Initial::Exact);
+        self
+    }
+    /// A parameter that may also change between steps.
+    pub const fn tunable(mut self) -> Var {
+        self.causality = Causality::Parameter;
+        self.variability = Variability::Tunable;
+        self.initial = Some(Initial::Exact);
+        self
+    }
+    /// An input. Needs a start value.
+    pub const fn input(mut self) -> Var {
+        self.causality = Causality::Input;
+        self.variability = self.time_variability();
+        self.initial = None;
+        self
+    }
+    /// An output, computed by the model (initial = calculated, no start).
+    pub const fn output(mut self) -> Var {
+        self.causality = Causality::Output;
+        self.variability = self.time_variability();
+        self.initial = Some(Initial::Calculated);
+        self.start = Start::None;
+        self
+    }
+    /// A local variable (exposed for inspection, not for connection).
+    pub const fn local(mut self) -> Var {
+        self.causality = Causality::Local;
+        self.variability = self.time_variability();
+        self.initial = Some(Initial::Calculated);
+        self
+    }
+    pub const fn start(mut self, v: f64) -> Var {
+        self.start = Start::Real(v);
+        self
+    }
+    pub const fn start_int(mut self, v: i32) -> Var {
+        self.start = Start::Integer(v);
+        self
+    }
+    pub const fn start_bool(mut self, v: bool) -> Var {
+        self.start = Start::Boolean(v);
+        self
+    }
+    pub const fn start_str(mut self, v: &'static str) -> Var {
+        self.start = Start::String(v);
+        self
+    }
+    pub const fn unit(mut self, u: &'static Unit) -> Var {
+        self.unit = Some(u);
+        self
+    }
+    pub const fn display(mut self, display_unit: &'static str) -> Var {
+        self.display_unit = Some(display_unit);
+        self
+    }
+    pub const fn describe(mut self, d: &'static str) -> Var {
+        self.description = d;
+        self
+    }
+    pub const fn min(mut self, m: f64) -> Var {
+        self.min = Some(m);
+        self
+    }
+    pub const fn max(mut self, m: f64) -> Var {
+        self.max = Some(m);
+        self
+    }
+
+    pub fn space(&self) -> Space {
+        self.ty.space()
+    }
+
+    /// Whether a host may set this variable (in some state).
+    pub fn is_settable(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+            && self.variability != Variability::Constant
+    }
+}
+
+/// The default experiment written into the XML.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// One FMU's interface.
+#[derive(Debug)]
+pub struct Table {
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub variables: &'static [Var],
+    pub enum_types: &'static [&'static EnumType],
+    pub default_experiment: DefaultExperiment,
+    /// HTML fragment for documentation/index.html: the equations the FMU implements.
+    pub documentation: &'static str,
+}
+
+/// Value reference of the kit's own `fault_injection` String parameter, appended to every table.
+pub const FAULT_INJECTION_VR: u32 = 9000;
+
+/// Value references at or above this are reserved for the kit.
+pub const RESERVED_VR_START: u32 = 9000;
+
+/// The kit's test hook, present in every FMU: `"<kind>@<n>"` makes the n-th (0-based)
+/// `fmi2DoStep` call fail with kind `error`, `discard`, `fatal` or `panic`. Empty = off.
+pub const FAULT_INJECTION: Var = Var::string(FAULT_INJECTION_VR, "fault_injection")
+    .parameter()
+    .start_str("")
+    .describe(
+        "Testing hook: '<error|discard|fatal|panic>@<n>' fails the n-th (0-based) doStep; empty = off",
+    );
+
+/// A problem in a table, found by [`Table::validate`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    #[error("variable `{name}`: duplicate {space} value reference {vr} (also used by `{other}`)")]
+    DuplicateVr {
+        name: &'static str,
+        other: &'static str,
+        space: &'static str,
+        vr: u32,
+    },
+    #[error("variable `{0}` is declared twice")]
+    DuplicateName(&'static str),
+    #[error("variable `{name}`: value reference {vr} is reserved for the export kit (>= {RESERVED_VR_START})")]
+    ReservedVr { name: &'static str, vr: u32 },
+    #[error("variable `{name}`: {reason}")]
+    Invalid {
+        name: &'static str,
+        reason: &'static str,
+    },
+    #[error("variable `{name}`: display unit `{display}` is not declared by unit `{unit}`")]
+    UnknownDisplayUnit {
+        name: &'static str,
+        display: &'static str,
+        unit: &'static str,
+    },
+    #[error("variable `{name}`: enumeration type `{ty}` is not listed in the table's enum_types")]
+    UnlistedEnum { name: &'static str, ty: &'static str },
+}
+
+impl Table {
+    /// The table's variables followed by the kit's own.
+    pub fn all_variables(&self) -> impl Iterator<Item = &Var> {
+        self.variables.iter().chain(std::iter::once(&FAULT_INJECTION))
+    }
+
+    /// Check the table against the FMI 2.0 rules the kit relies on.
+    pub fn validate(&self) -> Result<(), TableError> {
+        let mut seen: Vec<&Var> = Vec::new();
+        for v in self.variables {
+            if v.vr >= RESERVED_VR_START {
+                return Err(TableError::ReservedVr {
+                    name: v.name,
+                    vr: v.vr,
+                });
+            }
+        }
+        for v in self.all_variables() {
+            for o in &seen {
+                if o.name == v.name {
+                    return Err(TableError::DuplicateName(v.name));
+                }
+                if o.vr == v.vr && o.space() == v.space() {
+                    return Err(TableError::DuplicateVr {
+                        name: v.name,
+                        other: o.name,
+                        space: v.space().name(),
+                        vr: v.vr,
+                    });
+                }
+            }
+            seen.push(v);
+            let needs_start = matches!(v.causality, Causality::Parameter | Causality::Input)
+                || v.initial == Some(Initial::Exact)
+                || v.initial == Some(Initial::Approx);
+            if needs_start && v.start == Start::None {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "parameters, inputs and initial=exact variables need a start value",
+                });
+            }
+            if v.initial == Some(Initial::Calculated) && v.start != Start::None {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "initial=calculated variables must not have a start value",
+                });
+            }
+            let start_ok = matches!(
+                (v.ty, v.start),
+                (_, Start::None)
+                    | (VarType::Real, Start::Real(_))
+                    | (VarType::Integer, Start::Integer(_))
+                    | (VarType::Enumeration(_), Start::Integer(_))
+                    | (VarType::Boolean, Start::Boolean(_))
+                    | (VarType::String, Start::String(_))
+            );
+            if !start_ok {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "start value does not match the variable's type",
+                });
+            }
+            if let (VarType::Enumeration(e), Start::Integer(i)) = (v.ty, v.start) {
+                if e.name_of(i).is_none() {
+                    return Err(TableError::Invalid {
+                        name: v.name,
+                        reason: "enumeration start value is not an item",
+                    });
+                }
+            }
+            if let VarType::Enumeration(e) = v.ty {
+                if !self.enum_types.iter().any(|t| std::ptr::eq(*t, e) || *t == e) {
+                    return Err(TableError::UnlistedEnum {
+                        name: v.name,
+                        ty: e.name,
+                    });
+                }
+            }
+            if v.ty != VarType::Real && (v.unit.is_some() || v.min.is_some() || v.max.is_some()) {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "unit, min and max are only supported on Real variables",
+                });
+            }
+            if v.ty != VarType::Real && v.variability == Variability::Continuous {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "only Real variables can be continuous",
+                });
+            }
+            if let (Some(d), Some(u)) = (v.display_unit, v.unit) {
+                if !u.display.iter().any(|du| du.name == d) {
+                    return Err(TableError::UnknownDisplayUnit {
+                        name: v.name,
+                        display: d,
+                        unit: u.name,
+                    });
+                }
+            }
+            if v.display_unit.is_some() && v.unit.is_none() {
+                return Err(TableError::Invalid {
+                    name: v.name,
+                    reason: "a display unit needs a unit",
+                });
+            }
+            if let Start::Real(x) = v.start {
+                if !x.is_finite() {
+                    return Err(TableError::Invalid {
+                        name: v.name,
+                        reason: "start value must be finite",
+                    });
+                }
+                if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                    return Err(TableError::Invalid {
+                        name: v.name,
+                        reason: "start value outside [min, max]",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Find a variable by name.
+    pub fn by_name(&self, name: &str) -> Option<&Var> {
+        self.all_variables().find(|v| v.name == name)
+    }
+}

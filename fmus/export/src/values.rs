@@ -1,0 +1,179 @@
+//! The current value of every variable of one instance, indexed by value reference.
+
+use crate::table::{Space, Start, Table, Var};
+use serde::{Deserialize, Serialize};
+
+const NONE: u32 = u32::MAX;
+
+/// Dense value-reference → slot maps, built once per instance from the table.
+#[derive(Debug, Clone)]
+pub(crate) struct Index {
+    real: Vec<u32>,
+    integer: Vec<u32>,
+    boolean: Vec<u32>,
+    string: Vec<u32>,
+    /// Position of each slot's variable in `table.all_variables()`, per space.
+    pub(crate) vars: [Vec<&'static Var>; 4],
+}
+
+fn space_idx(s: Space) -> usize {
+    match s {
+        Space::Real => 0,
+        Space::Integer => 1,
+        Space::Boolean => 2,
+        Space::String => 3,
+    }
+}
+
+impl Index {
+    fn map(&self, s: Space) -> &Vec<u32> {
+        match s {
+            Space::Real => &self.real,
+            Space::Integer => &self.integer,
+            Space::Boolean => &self.boolean,
+            Space::String => &self.string,
+        }
+    }
+
+    /// Slot of `vr` in space `s`, if the table declares it.
+    pub(crate) fn slot(&self, s: Space, vr: u32) -> Option<usize> {
+        match self.map(s).get(vr as usize) {
+            Some(&i) if i != NONE => Some(i as usize),
+            _ => None,
+        }
+    }
+
+    /// The variable behind `vr` in space `s`.
+    pub(crate) fn var(&self, s: Space, vr: u32) -> Option<&'static Var> {
+        self.slot(s, vr).map(|i| self.vars[space_idx(s)][i])
+    }
+}
+
+/// Variable values of one instance. Models read parameters and inputs and write outputs here.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Values {
+    pub(crate) reals: Vec<f64>,
+    pub(crate) integers: Vec<i32>,
+    pub(crate) booleans: Vec<bool>,
+    pub(crate) strings: Vec<String>,
+    #[serde(skip)]
+    index: Option<std::sync::Arc<Index>>,
+}
+
+impl PartialEq for Values {
+    /// Values are equal when every variable's value is (the index is derived from the table).
+    fn eq(&self, o: &Values) -> bool {
+        self.reals == o.reals
+            && self.integers == o.integers
+            && self.booleans == o.booleans
+            && self.strings == o.strings
+    }
+}
+
+impl Values {
+    /// Start values of every variable of `table` (zero/false/empty where there is none).
+    pub fn from_table(table: &'static Table) -> Values {
+        let mut maps: [Vec<u32>; 4] = Default::default();
+        let mut vars: [Vec<&'static Var>; 4] = Default::default();
+        let mut v = Values {
+            reals: Vec::new(),
+            integers: Vec::new(),
+            booleans: Vec::new(),
+            strings: Vec::new(),
+            index: None,
+        };
+        let all: Vec<&'static Var> = table
+            .variables
+            .iter()
+            .chain(std::iter::once(&crate::table::FAULT_INJECTION))
+            .collect();
+        for var in all {
+            let si = space_idx(var.space());
+            let slot = vars[si].len() as u32;
+            let map = &mut maps[si];
+            if map.len() <= var.vr as usize {
+                map.resize(var.vr as usize + 1, NONE);
+            }
+            map[var.vr as usize] = slot;
+            vars[si].push(var);
+            match (var.space(), var.start) {
+                (Space::Real, Start::Real(x)) => v.reals.push(x),
+                (Space::Real, _) => v.reals.push(0.0),
+                (Space::Integer, Start::Integer(i)) => v.integers.push(i),
+                (Space::Integer, _) => v.integers.push(0),
+                (Space::Boolean, Start::Boolean(b)) => v.booleans.push(b),
+                (Space::Boolean, _) => v.booleans.push(false),
+                (Space::String, Start::String(s)) => v.strings.push(s.to_string()),
+                (Space::String, _) => v.strings.push(String::new()),
+            }
+        }
+        let [real, integer, boolean, string] = maps;
+        v.index = Some(std::sync::Arc::new(Index {
+            real,
+            integer,
+            boolean,
+            string,
+            vars,
+        }));
+        v
+    }
+
+    pub(crate) fn index(&self) -> &Index {
+        // Always set by from_table; restored by `restore_index` after deserialization.
+        match &self.index {
+            Some(i) => i,
+            None => panic!("drape-export: Values used without an index (internal error)"),
+        }
+    }
+
+    pub(crate) fn index_arc(&self) -> Option<std::sync::Arc<Index>> {
+        self.index.clone()
+    }
+
+    pub(crate) fn set_index(&mut self, i: Option<std::sync::Arc<Index>>) {
+        self.index = i;
+    }
+
+    fn slot(&self, v: &Var, s: Space) -> usize {
+        match self.index().slot(s, v.vr) {
+            Some(i) if v.space() == s => i,
+            _ => panic!(
+                "drape-export: variable `{}` (vr {}) is not a {} of this table (model bug)",
+                v.name,
+                v.vr,
+                s.name()
+            ),
+        }
+    }
+
+    /// Value of a Real variable.
+    pub fn real(&self, v: &Var) -> f64 {
+        self.reals[self.slot(v, Space::Real)]
+    }
+    pub fn set_real(&mut self, v: &Var, x: f64) {
+        let i = self.slot(v, Space::Real);
+        self.reals[i] = x;
+    }
+    /// Value of an Integer or Enumeration variable.
+    pub fn integer(&self, v: &Var) -> i32 {
+        self.integers[self.slot(v, Space::Integer)]
+    }
+    pub fn set_integer(&mut self, v: &Var, x: i32) {
+        let i = self.slot(v, Space::Integer);
+        self.integers[i] = x;
+    }
+    pub fn boolean(&self, v: &Var) -> bool {
+        self.booleans[self.slot(v, Space::Boolean)]
+    }
+    pub fn set_boolean(&mut self, v: &Var, x: bool) {
+        let i = self.slot(v, Space::Boolean);
+        self.booleans[i] = x;
+    }
+    pub fn string(&self, v: &Var) -> &str {
+        &self.strings[self.slot(v, Space::String)]
+    }
+    pub fn set_string(&mut self, v: &Var, x: &str) {
+        let i = self.slot(v, Space::String);
+        self.strings[i] = x.to_string();
+    }
+}

@@ -1,0 +1,290 @@
+//! modelDescription.xml and GUID generation from a [`Table`] (FMI 2.0, Co-Simulation).
+//!
+//! The GUID is the SHA-256 of the XML generated with an empty guid attribute, so it
+//! changes whenever anything in the table (or in this generator) changes.
+
+use crate::table::{Causality, Initial, Start, Table, Var, VarType};
+use crate::units::Unit;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use quick_xml::Writer;
+use sha2::{Digest, Sha256};
+
+/// The log categories every drape FMU declares (FMI 2.0 §2.2.4 standard names).
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logEvents", "Initialization, termination and model events (e.g. saturation, warnings)"),
+    ("logStatusWarning", "Calls that return fmi2Warning"),
+    ("logStatusDiscard", "Calls that return fmi2Discard"),
+    ("logStatusError", "Calls that return fmi2Error"),
+    ("logStatusFatal", "Calls that return fmi2Fatal"),
+    ("logCalls", "Every FMI function call (verbose)"),
+];
+
+fn fmt_real(x: f64) -> String {
+    // Rust's Display is the shortest string that round-trips.
+    format!("{x}")
+}
+
+fn units_used(table: &Table) -> Vec<&'static Unit> {
+    let mut out: Vec<&'static Unit> = Vec::new();
+    for v in table.all_variables() {
+        if let Some(u) = v.unit {
+            if !out.iter().any(|o| o.name == u.name) {
+                out.push(u);
+            }
+        }
+    }
+    out.sort_by_key(|u| u.name);
+    out
+}
+
+type W = Writer<Vec<u8>>;
+
+fn start(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+    let mut e = BytesStart::new(name);
+    for (k, v) in attrs {
+        e.push_attribute((*k, v.as_str()));
+    }
+    // Writing to a Vec cannot fail.
+    let _ = w.write_event(Event::Start(e));
+}
+
+fn empty(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+    let mut e = BytesStart::new(name);
+    for (k, v) in attrs {
+        e.push_attribute((*k, v.as_str()));
+    }
+    let _ = w.write_event(Event::Empty(e));
+}
+
+fn end(w: &mut W, name: &str) {
+    let _ = w.write_event(Event::End(BytesEnd::new(name)));
+}
+
+fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
+    let mut a = vec![
+        ("name", v.name.to_string()),
+        ("valueReference", v.vr.to_string()),
+    ];
+    if !v.description.is_empty() {
+        a.push(("description", v.description.to_string()));
+    }
+    a.push(("causality", v.causality.as_str().to_string()));
+    a.push(("variability", v.variability.as_str().to_string()));
+    // `initial` is written where the spec allows a choice; inputs never carry it.
+    if let Some(i) = v.initial {
+        if v.causality != Causality::Input {
+            a.push(("initial", i.as_str().to_string()));
+        }
+    }
+    a
+}
+
+fn type_attrs(v: &Var) -> Vec<(&'static str, String)> {
+    let mut a = Vec::new();
+    if let VarType::Enumeration(e) = v.ty {
+        a.push(("declaredType", e.name.to_string()));
+    }
+    if let Some(u) = v.unit {
+        a.push(("unit", u.name.to_string()));
+        if let Some(d) = v.display_unit.or_else(|| u.default_display()) {
+            a.push(("displayUnit", d.to_string()));
+        }
+    }
+    if let Some(m) = v.min {
+        a.push(("min", fmt_real(m)));
+    }
+    if let Some(m) = v.max {
+        a.push(("max", fmt_real(m)));
+    }
+    match v.start {
+        Start::None => {}
+        Start::Real(x) => a.push(("start", fmt_real(x))),
+        Start::Integer(i) => a.push(("start", i.to_string())),
+        Start::Boolean(b) => a.push(("start", b.to_string())),
+        Start::String(s) => a.push(("start", s.to_string())),
+    }
+    a
+}
+
+fn type_element(v: &Var) -> &'static str {
+    match v.ty {
+        VarType::Real => "Real",
+        VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration(_) => "Enumeration",
+    }
+}
+
+fn generate_with_guid(table: &Table, guid: &str) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    let _ = w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    start(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0".into()),
+            ("modelName", table.model_identifier.into()),
+            ("guid", guid.into()),
+            ("description", table.description.into()),
+            ("author", "drape developers".into()),
+            ("version", env!("CARGO_PKG_VERSION").into()),
+            ("license", "MIT OR Apache-2.0".into()),
+            (
+                "generationTool",
+                concat!("drape-export ", env!("CARGO_PKG_VERSION")).into(),
+            ),
+            ("variableNamingConvention", "structured".into()),
+            ("numberOfEventIndicators", "0".into()),
+        ],
+    );
+    empty(
+        &mut w,
+        "CoSimulation",
+        &[
+            ("modelIdentifier", table.model_identifier.into()),
+            ("needsExecutionTool", "false".into()),
+            ("canHandleVariableCommunicationStepSize", "true".into()),
+            ("canInterpolateInputs", "false".into()),
+            ("maxOutputDerivativeOrder", "0".into()),
+            ("canRunAsynchronuously", "false".into()),
+            ("canBeInstantiatedOnlyOncePerProcess", "false".into()),
+            ("canNotUseMemoryManagementFunctions", "true".into()),
+            ("canGetAndSetFMUstate", "true".into()),
+            ("canSerializeFMUstate", "true".into()),
+            ("providesDirectionalDerivative", "false".into()),
+        ],
+    );
+    let units = units_used(table);
+    if !units.is_empty() {
+        start(&mut w, "UnitDefinitions", &[]);
+        for u in units {
+            start(&mut w, "Unit", &[("name", u.name.into())]);
+            let mut base = Vec::new();
+            for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+                if e != 0 {
+                    base.push((k, e.to_string()));
+                }
+            }
+            empty(&mut w, "BaseUnit", &base);
+            for d in u.display {
+                let mut a = vec![("name", d.name.to_string()), ("factor", fmt_real(d.factor))];
+                if d.offset != 0.0 {
+                    a.push(("offset", fmt_real(d.offset)));
+                }
+                empty(&mut w, "DisplayUnit", &a);
+            }
+            end(&mut w, "Unit");
+        }
+        end(&mut w, "UnitDefinitions");
+    }
+    if !table.enum_types.is_empty() {
+        start(&mut w, "TypeDefinitions", &[]);
+        for e in table.enum_types {
+            let mut a = vec![("name", e.name.to_string())];
+            if !e.description.is_empty() {
+                a.push(("description", e.description.to_string()));
+            }
+            start(&mut w, "SimpleType", &a);
+            start(&mut w, "Enumeration", &[]);
+            for (i, (n, d)) in e.items.iter().enumerate() {
+                let mut a = vec![("name", n.to_string()), ("value", (i + 1).to_string())];
+                if !d.is_empty() {
+                    a.push(("description", d.to_string()));
+                }
+                empty(&mut w, "Item", &a);
+            }
+            end(&mut w, "Enumeration");
+            end(&mut w, "SimpleType");
+        }
+        end(&mut w, "TypeDefinitions");
+    }
+    start(&mut w, "LogCategories", &[]);
+    for (n, d) in LOG_CATEGORIES {
+        empty(
+            &mut w,
+            "Category",
+            &[("name", n.to_string()), ("description", d.to_string())],
+        );
+    }
+    end(&mut w, "LogCategories");
+    let de = table.default_experiment;
+    empty(
+        &mut w,
+        "DefaultExperiment",
+        &[
+            ("startTime", fmt_real(de.start)),
+            ("stopTime", fmt_real(de.stop)),
+            ("stepSize", fmt_real(de.step)),
+        ],
+    );
+    start(&mut w, "ModelVariables", &[]);
+    for v in table.all_variables() {
+        start(&mut w, "ScalarVariable", &var_attrs(v));
+        empty(&mut w, type_element(v), &type_attrs(v));
+        end(&mut w, "ScalarVariable");
+    }
+    end(&mut w, "ModelVariables");
+    start(&mut w, "ModelStructure", &[]);
+    let indexed: Vec<(usize, &Var)> = table
+        .all_variables()
+        .enumerate()
+        .map(|(i, v)| (i + 1, v))
+        .collect();
+    let outputs: Vec<_> = indexed
+        .iter()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .collect();
+    if !outputs.is_empty() {
+        start(&mut w, "Outputs", &[]);
+        for (i, _) in &outputs {
+            // Outputs change only in fmi2DoStep: no direct feedthrough from any input.
+            empty(
+                &mut w,
+                "Unknown",
+                &[("index", i.to_string()), ("dependencies", String::new())],
+            );
+        }
+        end(&mut w, "Outputs");
+    }
+    let initial: Vec<_> = indexed
+        .iter()
+        .filter(|(_, v)| {
+            (v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .collect();
+    if !initial.is_empty() {
+        start(&mut w, "InitialUnknowns", &[]);
+        for (i, _) in &initial {
+            empty(&mut w, "Unknown", &[("index", i.to_string())]);
+        }
+        end(&mut w, "InitialUnknowns");
+    }
+    end(&mut w, "ModelStructure");
+    end(&mut w, "fmiModelDescription");
+    let mut s = String::from_utf8(w.into_inner()).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// The GUID of a table: SHA-256 of its XML (generated with an empty guid), as `{8-4-4-4-12}`.
+pub fn guid(table: &Table) -> String {
+    let xml = generate_with_guid(table, "");
+    let h = Sha256::digest(xml.as_bytes());
+    let x: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &x[0..8],
+        &x[8..12],
+        &x[12..16],
+        &x[16..20],
+        &x[20..32]
+    )
+}
+
+/// The complete modelDescription.xml of a table.
+pub fn model_description(table: &Table) -> String {
+    generate_with_guid(table, &guid(table))
+}
