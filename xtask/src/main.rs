@@ -1,1 +1,206 @@
-fn main() {}
+//! `cargo xtask <task>`: the one entry point for project tasks.
+//!
+//! * `fmus`  — build the FMU crates (release), regenerate modelDescriptions/, package target/fmus/<Id>.fmu
+//! * `xml`   — regenerate modelDescriptions/ only; `xml --check` fails on drift
+//! * `test`  — `fmus`, then every Rust test, then the Python tests (pytest in .venv)
+
+mod registry;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+type Result<T> = std::result::Result<T, String>;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"))
+}
+
+fn run(cmd: &mut Command) -> Result<()> {
+    eprintln!("xtask: running {cmd:?}");
+    let st = cmd
+        .status()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if st.success() {
+        Ok(())
+    } else {
+        Err(format!("{cmd:?} failed with {st}"))
+    }
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(root());
+    c
+}
+
+/// Write modelDescriptions/<Id>.xml for every FMU; with `check`, only compare.
+fn xml(check: bool) -> Result<()> {
+    let dir = root().join("modelDescriptions");
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let mut drift = Vec::new();
+    for f in registry::fmus() {
+        f.table
+            .validate()
+            .map_err(|e| format!("{}: {e}", f.table.model_identifier))?;
+        let path = dir.join(format!("{}.xml", f.table.model_identifier));
+        let xml = drape_export::xml::model_description(f.table);
+        let old = std::fs::read_to_string(&path).unwrap_or_default();
+        if old != xml {
+            if check {
+                drift.push(path.display().to_string());
+            } else {
+                std::fs::write(&path, &xml).map_err(|e| format!("{}: {e}", path.display()))?;
+                eprintln!("xtask: wrote {}", path.display());
+            }
+        }
+    }
+    if drift.is_empty() {
+        Ok(())
+    } else {
+        Err(format!(
+            "model descriptions differ from their variable tables (run `cargo xtask xml`): {}",
+            drift.join(", ")
+        ))
+    }
+}
+
+fn add_file(
+    zip: &mut zip::ZipWriter<std::fs::File>,
+    name: &str,
+    data: &[u8],
+) -> Result<()> {
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    zip.start_file(name, opts).map_err(|e| e.to_string())?;
+    zip.write_all(data).map_err(|e| e.to_string())
+}
+
+fn collect_files(dir: &Path, base: &Path, out: &mut Vec<(String, PathBuf)>) -> Result<()> {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .collect();
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let p = e.path();
+        if p.is_dir() {
+            collect_files(&p, base, out)?;
+        } else {
+            let rel = p
+                .strip_prefix(base)
+                .map_err(|e| e.to_string())?
+                .to_string_lossy()
+                .replace('\\', "/");
+            out.push((rel, p));
+        }
+    }
+    Ok(())
+}
+
+/// Build every FMU crate in release mode and package it.
+fn fmus() -> Result<()> {
+    xml(false)?;
+    let list = registry::fmus();
+    let mut c = cargo();
+    c.args(["build", "--release"]);
+    for f in &list {
+        c.args(["-p", f.package]);
+    }
+    run(&mut c)?;
+    let out_dir = target_dir().join("fmus");
+    std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
+    for f in &list {
+        let id = f.table.model_identifier;
+        let so = target_dir().join("release").join(f.lib_file);
+        let bin = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
+        let xml = drape_export::xml::model_description(f.table);
+        let doc = drape_export::docs::index_html(f.table);
+        // Unpacked tree (what hosts see after unzipping), used by the FFI tests.
+        let tree = out_dir.join(id);
+        let _ = std::fs::remove_dir_all(&tree);
+        let bin_dir = tree.join("binaries").join("linux64");
+        std::fs::create_dir_all(&bin_dir).map_err(|e| e.to_string())?;
+        std::fs::create_dir_all(tree.join("documentation")).map_err(|e| e.to_string())?;
+        std::fs::write(bin_dir.join(format!("{id}.so")), &bin).map_err(|e| e.to_string())?;
+        std::fs::write(tree.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
+        std::fs::write(tree.join("documentation").join("index.html"), &doc)
+            .map_err(|e| e.to_string())?;
+        let fmu_path = out_dir.join(format!("{id}.fmu"));
+        let file = std::fs::File::create(&fmu_path).map_err(|e| e.to_string())?;
+        let mut zip = zip::ZipWriter::new(file);
+        add_file(&mut zip, "modelDescription.xml", xml.as_bytes())?;
+        add_file(&mut zip, &format!("binaries/linux64/{id}.so"), &bin)?;
+        add_file(&mut zip, "documentation/index.html", doc.as_bytes())?;
+        let res = root().join(f.dir).join("resources");
+        if res.is_dir() {
+            let mut files = Vec::new();
+            collect_files(&res, &res, &mut files)?;
+            let tree_res = tree.join("resources");
+            for (rel, p) in files {
+                let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+                add_file(&mut zip, &format!("resources/{rel}"), &data)?;
+                let dst = tree_res.join(&rel);
+                if let Some(parent) = dst.parent() {
+                    std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
+                }
+                std::fs::write(dst, &data).map_err(|e| e.to_string())?;
+            }
+        }
+        zip.finish().map_err(|e| e.to_string())?;
+        eprintln!("xtask: packaged {}", fmu_path.display());
+    }
+    Ok(())
+}
+
+fn venv_python() -> Result<PathBuf> {
+    let venv = root().join(".venv");
+    let py = venv.join("bin").join("python");
+    if !py.exists() {
+        run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+        run(Command::new(&py).args(["-m", "pip", "install", "-q", "-r"]).arg(root().join("tests/requirements.txt")))?;
+    }
+    Ok(py)
+}
+
+fn test() -> Result<()> {
+    fmus()?;
+    let fmu_dir = target_dir().join("fmus");
+    run(cargo()
+        .args(["test", "--workspace", "--all-targets"])
+        .env("DRAPE_FMU_DIR", &fmu_dir))?;
+    let py = venv_python()?;
+    run(Command::new(py)
+        .current_dir(root())
+        .args(["-m", "pytest", "-q", "tests"])
+        .env("DRAPE_FMU_DIR", &fmu_dir))?;
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let r = match args.first().map(String::as_str) {
+        Some("fmus") => fmus(),
+        Some("xml") => xml(args.iter().any(|a| a == "--check")),
+        Some("test") => test(),
+        _ => Err("usage: cargo xtask <fmus | xml [--check] | test>".to_string()),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! The FMUs this repository builds: crate, library file and variable table.
+
+use drape_export::Table;
+
+pub struct FmuCrate {
+    /// Cargo package name.
+    pub package: &'static str,
+    /// File name of the cdylib cargo builds (lib<name>.so).
+    pub lib_file: &'static str,
+    /// Folder of the crate (its optional `resources/` is packaged).
+    pub dir: &'static str,
+    pub table: &'static Table,
+}
+
+pub fn fmus() -> Vec<FmuCrate> {
+    vec![FmuCrate {
+        package: "vehicle",
+        lib_file: "libvehicle.so",
+        dir: "fmus/vehicle",
+        table: &vehicle::TABLE,
+    }]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// The committed modelDescriptions/<Id>.xml must equal what its table generates.
+    #[test]
+    fn committed_model_descriptions_match_their_tables() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut problems = Vec::new();
+        for f in fmus() {
+            f.table.validate().expect("table is valid");
+            let path = root
+                .join("modelDescriptions")
+                .join(format!("{}.xml", f.table.model_identifier));
+            let want = drape_export::xml::model_description(f.table);
+            match std::fs::read_to_string(&path) {
+                Ok(have) if have == want => {}
+                Ok(_) => problems.push(format!(
+                    "{} differs from its variable table: run `cargo xtask xml`",
+                    path.display()
+                )),
+                Err(e) => problems.push(format!("{}: {e}: run `cargo xtask xml`", path.display())),
+            }
+        }
+        assert!(problems.is_empty(), "{}", problems.join("\n"));
+    }
+}
