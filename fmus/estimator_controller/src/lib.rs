@@ -1,1 +1,5 @@
-//! Placeholder: being written.
+//! EstimatorController: the paper's state estimator (eqs 12-15) and PD depth controller
+//! (eq 9). [`model`] is the pure model, [`design`] the gain design behind its defaults.
+
+pub mod design;
+pub mod model;
