@@ -1,0 +1,2 @@
+//! Pure physics of the SensorSuite (no FFI).
+pub mod gravity;
