@@ -1,0 +1,308 @@
+//! A minimal FMI 2.0 Co-Simulation host for tests: loads an FMU's shared library the way
+//! a foreign host does (dlopen + dlsym), collects log messages, and exposes raw calls so
+//! tests can also call things out of order or with bad arguments.
+#![allow(clippy::missing_safety_doc)]
+
+use drape_export::ffi_types::*;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// One log message as the host received it.
+#[derive(Debug, Clone)]
+pub struct LogEntry {
+    pub status: i32,
+    pub category: String,
+    pub message: String,
+}
+
+type Logs = Mutex<Vec<LogEntry>>;
+
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    let logs = &*(env as *const Logs);
+    let s = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            CStr::from_ptr(p).to_string_lossy().into_owned()
+        }
+    };
+    // The message is a printf format; drape FMUs escape '%' as "%%".
+    let entry = LogEntry {
+        status,
+        category: s(cat),
+        message: s(msg).replace("%%", "%"),
+    };
+    if let Ok(mut l) = logs.lock() {
+        l.push(entry);
+    }
+}
+
+macro_rules! syms {
+    ($($name:ident : $ty:ty),* $(,)?) => {
+        /// The FMI functions of one loaded library.
+        #[allow(non_snake_case)]
+        pub struct Api { $(pub $name: $ty,)* }
+        impl Api {
+            unsafe fn load(lib: &libloading::Library) -> Result<Api, String> {
+                Ok(Api { $($name: *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()).map_err(|e| format!("{}: {e}", stringify!($name)))?,)* })
+            }
+        }
+    };
+}
+
+type GetR = unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> c_int;
+type SetR = unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> c_int;
+type GetI = unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> c_int;
+type SetI = unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> c_int;
+type GetS = unsafe extern "C" fn(Component, *const u32, usize, *mut FmiString) -> c_int;
+type SetS = unsafe extern "C" fn(Component, *const u32, usize, *const FmiString) -> c_int;
+type C0 = unsafe extern "C" fn(Component) -> c_int;
+
+syms! {
+    fmi2GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
+    fmi2GetVersion: unsafe extern "C" fn() -> *const c_char,
+    fmi2SetDebugLogging: unsafe extern "C" fn(Component, Boolean, usize, *const FmiString) -> c_int,
+    fmi2Instantiate: unsafe extern "C" fn(FmiString, c_int, FmiString, FmiString, *const CallbackFunctions, Boolean, Boolean) -> Component,
+    fmi2FreeInstance: unsafe extern "C" fn(Component),
+    fmi2SetupExperiment: unsafe extern "C" fn(Component, Boolean, f64, f64, Boolean, f64) -> c_int,
+    fmi2EnterInitializationMode: C0,
+    fmi2ExitInitializationMode: C0,
+    fmi2Terminate: C0,
+    fmi2Reset: C0,
+    fmi2GetReal: GetR,
+    fmi2GetInteger: GetI,
+    fmi2GetBoolean: GetI,
+    fmi2GetString: GetS,
+    fmi2SetReal: SetR,
+    fmi2SetInteger: SetI,
+    fmi2SetBoolean: SetI,
+    fmi2SetString: SetS,
+    fmi2GetFMUstate: unsafe extern "C" fn(Component, *mut FMUstate) -> c_int,
+    fmi2SetFMUstate: unsafe extern "C" fn(Component, FMUstate) -> c_int,
+    fmi2FreeFMUstate: unsafe extern "C" fn(Component, *mut FMUstate) -> c_int,
+    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Component, FMUstate, *mut usize) -> c_int,
+    fmi2SerializeFMUstate: unsafe extern "C" fn(Component, FMUstate, *mut Byte, usize) -> c_int,
+    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Component, *const Byte, usize, *mut FMUstate) -> c_int,
+    fmi2GetDirectionalDerivative: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
+    fmi2SetRealInputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const c_int, *const f64) -> c_int,
+    fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const c_int, *mut f64) -> c_int,
+    fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, Boolean) -> c_int,
+    fmi2CancelStep: C0,
+    fmi2GetStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    fmi2GetRealStatus: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
+    fmi2GetIntegerStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    fmi2GetBooleanStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    fmi2GetStringStatus: unsafe extern "C" fn(Component, c_int, *mut FmiString) -> c_int,
+}
+
+/// A loaded FMU (unpacked tree as produced by `cargo xtask fmus` in target/fmus/<Id>/).
+pub struct Fmu {
+    _lib: libloading::Library,
+    pub api: Api,
+    pub dir: PathBuf,
+    pub guid: String,
+    pub model_description: String,
+}
+
+/// Where `cargo xtask fmus` puts the packaged FMUs: $DRAPE_FMU_DIR or <repo>/target/fmus.
+pub fn fmu_dir() -> PathBuf {
+    std::env::var_os("DRAPE_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmus"))
+}
+
+impl Fmu {
+    /// Load the unpacked FMU `id`. Panics with a hint when it has not been built.
+    pub fn load(id: &str) -> Fmu {
+        let dir = fmu_dir().join(id);
+        let md_path = dir.join("modelDescription.xml");
+        let md = std::fs::read_to_string(&md_path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}; run `cargo xtask fmus` first (cargo xtask test does)",
+                md_path.display()
+            )
+        });
+        let guid = md
+            .split("guid=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .expect("guid attribute")
+            .to_string();
+        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
+        // SAFETY: loading our own FMU library; its initializers are Rust's std only.
+        let lib = unsafe { libloading::Library::new(&so) }
+            .unwrap_or_else(|e| panic!("{}: {e}", so.display()));
+        let api = unsafe { Api::load(&lib) }.expect("all FMI 2.0 CS symbols present");
+        Fmu {
+            _lib: lib,
+            api,
+            dir,
+            guid,
+            model_description: md,
+        }
+    }
+
+    /// Value reference of variable `name` from the modelDescription.
+    pub fn vr(&self, name: &str) -> u32 {
+        let key = format!("name=\"{name}\" valueReference=\"");
+        self.model_description
+            .split(&key)
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no variable `{name}`"))
+    }
+
+    /// Instantiate as Co-Simulation with the given GUID (None = the right one).
+    pub fn instantiate(&self, name: &str, guid: Option<&str>) -> Result<Instance<'_>, Vec<LogEntry>> {
+        let logs: Box<Logs> = Box::new(Mutex::new(Vec::new()));
+        let cb = CallbackFunctions {
+            // SAFETY: on x86_64 SysV (and aarch64) a non-variadic callee is ABI-compatible
+            // with a variadic call whose extra arguments it never reads.
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+                    CallbackLogger,
+                >(logger)
+            }),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: &*logs as *const Logs as *mut c_void,
+        };
+        let n = CString::new(name).expect("name");
+        let g = CString::new(guid.unwrap_or(&self.guid)).expect("guid");
+        let res = CString::new(format!("file://{}/resources", self.dir.display())).expect("uri");
+        let c = unsafe {
+            (self.api.fmi2Instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), res.as_ptr(), &cb, 0, 0)
+        };
+        if c.is_null() {
+            return Err(logs.lock().map(|l| l.clone()).unwrap_or_default());
+        }
+        Ok(Instance { fmu: self, c, logs })
+    }
+}
+
+/// One instance; freed on drop.
+pub struct Instance<'a> {
+    pub fmu: &'a Fmu,
+    pub c: Component,
+    logs: Box<Logs>,
+}
+
+// SAFETY: an instance is only used from one thread at a time (FMI 2.0 rule), and the kit
+// keeps no thread-affine state.
+unsafe impl Send for Instance<'_> {}
+
+impl Instance<'_> {
+    pub fn logs(&self) -> Vec<LogEntry> {
+        self.logs.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+    pub fn log_text(&self) -> String {
+        self.logs()
+            .iter()
+            .map(|e| format!("[{}:{}] {}", e.status, e.category, e.message))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+    pub fn setup(&self, start: f64) -> i32 {
+        unsafe { (self.fmu.api.fmi2SetupExperiment)(self.c, 0, 0.0, start, 0, 0.0) }
+    }
+    pub fn enter_init(&self) -> i32 {
+        unsafe { (self.fmu.api.fmi2EnterInitializationMode)(self.c) }
+    }
+    pub fn exit_init(&self) -> i32 {
+        unsafe { (self.fmu.api.fmi2ExitInitializationMode)(self.c) }
+    }
+    /// setup + enter + exit.
+    pub fn init(&self) -> i32 {
+        self.setup(0.0).max(self.enter_init()).max(self.exit_init())
+    }
+    pub fn set_real(&self, vr: u32, v: f64) -> i32 {
+        unsafe { (self.fmu.api.fmi2SetReal)(self.c, &vr, 1, &v) }
+    }
+    pub fn set_integer(&self, vr: u32, v: i32) -> i32 {
+        unsafe { (self.fmu.api.fmi2SetInteger)(self.c, &vr, 1, &v) }
+    }
+    pub fn set_boolean(&self, vr: u32, v: bool) -> i32 {
+        let b = v as c_int;
+        unsafe { (self.fmu.api.fmi2SetBoolean)(self.c, &vr, 1, &b) }
+    }
+    pub fn set_string(&self, vr: u32, v: &str) -> i32 {
+        let s = CString::new(v).expect("string");
+        let p = s.as_ptr();
+        unsafe { (self.fmu.api.fmi2SetString)(self.c, &vr, 1, &p) }
+    }
+    pub fn get_real(&self, vr: u32) -> (i32, f64) {
+        let mut v = f64::NAN;
+        let s = unsafe { (self.fmu.api.fmi2GetReal)(self.c, &vr, 1, &mut v) };
+        (s, v)
+    }
+    pub fn get_reals(&self, vrs: &[u32]) -> (i32, Vec<f64>) {
+        let mut v = vec![f64::NAN; vrs.len()];
+        let s = unsafe { (self.fmu.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    pub fn get_integer(&self, vr: u32) -> (i32, i32) {
+        let mut v = 0;
+        let s = unsafe { (self.fmu.api.fmi2GetInteger)(self.c, &vr, 1, &mut v) };
+        (s, v)
+    }
+    pub fn get_string(&self, vr: u32) -> (i32, String) {
+        let mut p: FmiString = std::ptr::null();
+        let s = unsafe { (self.fmu.api.fmi2GetString)(self.c, &vr, 1, &mut p) };
+        let v = if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+        (s, v)
+    }
+    pub fn do_step(&self, t: f64, h: f64) -> i32 {
+        unsafe { (self.fmu.api.fmi2DoStep)(self.c, t, h, 1) }
+    }
+    pub fn terminate(&self) -> i32 {
+        unsafe { (self.fmu.api.fmi2Terminate)(self.c) }
+    }
+    pub fn reset(&self) -> i32 {
+        unsafe { (self.fmu.api.fmi2Reset)(self.c) }
+    }
+    pub fn get_state(&self) -> (i32, FMUstate) {
+        let mut s: FMUstate = std::ptr::null_mut();
+        let st = unsafe { (self.fmu.api.fmi2GetFMUstate)(self.c, &mut s) };
+        (st, s)
+    }
+    pub fn set_state(&self, s: FMUstate) -> i32 {
+        unsafe { (self.fmu.api.fmi2SetFMUstate)(self.c, s) }
+    }
+    pub fn free_state(&self, s: &mut FMUstate) -> i32 {
+        unsafe { (self.fmu.api.fmi2FreeFMUstate)(self.c, s) }
+    }
+    pub fn serialize(&self, s: FMUstate) -> (i32, Vec<u8>) {
+        let mut n = 0usize;
+        let st = unsafe { (self.fmu.api.fmi2SerializedFMUstateSize)(self.c, s, &mut n) };
+        if st != 0 {
+            return (st, Vec::new());
+        }
+        let mut buf = vec![0u8; n];
+        let st = unsafe { (self.fmu.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut Byte, n) };
+        (st, buf)
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (i32, FMUstate) {
+        let mut s: FMUstate = std::ptr::null_mut();
+        let st = unsafe { (self.fmu.api.fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const Byte, bytes.len(), &mut s) };
+        (st, s)
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        unsafe { (self.fmu.api.fmi2FreeInstance)(self.c) }
+    }
+}
