@@ -1,0 +1,512 @@
+//! Seafloor profile along the track: a seeded synthetic von Kármán profile (Goff & Jordan
+//! 1988) or a CSV (x, depth) profile, both linearly interpolated. Outside the profile's
+//! x-range is an error, never an extrapolation.
+
+use super::rng::NoiseStream;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Errors of the seafloor model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SeafloorError {
+    /// A query outside the profile.
+    #[error("x = {x} m is outside the seafloor profile [{min}, {max}] m")]
+    OutOfRange { x: f64, min: f64, max: f64 },
+    /// A parameter or profile value is invalid; `field` names it.
+    #[error("{field}: {reason}")]
+    Invalid { field: String, reason: String },
+    /// The CSV file could not be read.
+    #[error("seafloor CSV {path}: {message}")]
+    Csv { path: PathBuf, message: String },
+}
+
+fn invalid(field: &str, reason: impl Into<String>) -> SeafloorError {
+    SeafloorError::Invalid {
+        field: field.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// A piecewise-linear profile depth(x), x strictly increasing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    xs: Vec<f64>,
+    depths: Vec<f64>,
+}
+
+impl Profile {
+    /// Build and validate (≥ 2 points, finite, x strictly increasing).
+    pub fn new(xs: Vec<f64>, depths: Vec<f64>) -> Result<Self, SeafloorError> {
+        if xs.len() != depths.len() {
+            return Err(invalid("seafloor", "x and depth columns differ in length"));
+        }
+        if xs.len() < 2 {
+            return Err(invalid("seafloor", "a profile needs at least 2 points"));
+        }
+        for (i, (&x, &d)) in xs.iter().zip(&depths).enumerate() {
+            if !x.is_finite() {
+                return Err(invalid(&format!("seafloor point {i} x"), "not finite"));
+            }
+            if !d.is_finite() {
+                return Err(invalid(&format!("seafloor point {i} depth"), "not finite"));
+            }
+            if i > 0 && x <= xs[i - 1] {
+                return Err(invalid(
+                    &format!("seafloor point {i} x"),
+                    format!("x must increase strictly ({x} after {})", xs[i - 1]),
+                ));
+            }
+        }
+        Ok(Profile { xs, depths })
+    }
+
+    /// The x-range `(min, max)`, m.
+    pub fn range(&self) -> (f64, f64) {
+        (self.xs[0], self.xs[self.xs.len() - 1])
+    }
+
+    /// Profile nodes.
+    pub fn xs(&self) -> &[f64] {
+        &self.xs
+    }
+
+    /// Depths at the nodes.
+    pub fn depths(&self) -> &[f64] {
+        &self.depths
+    }
+
+    /// Seafloor depth at `x` (linear interpolation), error outside the range.
+    pub fn depth_at(&self, x: f64) -> Result<f64, SeafloorError> {
+        let (min, max) = self.range();
+        if !(x >= min && x <= max) {
+            return Err(SeafloorError::OutOfRange { x, min, max });
+        }
+        // First node strictly greater than x, clamped so [i-1, i] is a valid segment.
+        let i = self
+            .xs
+            .partition_point(|&v| v <= x)
+            .clamp(1, self.xs.len() - 1);
+        let (x0, x1) = (self.xs[i - 1], self.xs[i]);
+        let (d0, d1) = (self.depths[i - 1], self.depths[i]);
+        Ok(d0 + (d1 - d0) * (x - x0) / (x1 - x0))
+    }
+
+    /// Read a CSV of `x, depth` rows (m). An optional header line, blank lines and lines
+    /// starting with `#` are skipped; extra columns are an error.
+    pub fn from_csv_path(path: &Path) -> Result<Self, SeafloorError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SeafloorError::Csv {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_csv_str(&text, path)
+    }
+
+    /// Parse CSV text (see [`Profile::from_csv_path`]); `path` is only used in messages.
+    pub fn from_csv_str(text: &str, path: &Path) -> Result<Self, SeafloorError> {
+        let err = |line: u64, message: String| SeafloorError::Csv {
+            path: path.to_path_buf(),
+            message: format!("line {line}: {message}"),
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let mut xs = Vec::new();
+        let mut depths = Vec::new();
+        for (idx, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| err(idx as u64 + 1, e.to_string()))?;
+            let line = rec.position().map(|p| p.line()).unwrap_or(idx as u64 + 1);
+            if rec.iter().all(|f| f.is_empty()) {
+                continue;
+            }
+            if rec.len() != 2 {
+                return Err(err(
+                    line,
+                    format!("expected 2 columns (x, depth), got {}", rec.len()),
+                ));
+            }
+            let px = rec[0].parse::<f64>();
+            let pd = rec[1].parse::<f64>();
+            match (px, pd) {
+                (Ok(x), Ok(d)) => {
+                    if !x.is_finite() || !d.is_finite() {
+                        return Err(err(line, "non-finite value".to_string()));
+                    }
+                    xs.push(x);
+                    depths.push(d);
+                }
+                _ if xs.is_empty() && idx == 0 => continue, // header
+                _ => {
+                    return Err(err(
+                        line,
+                        format!("cannot parse `{}`, `{}` as numbers", &rec[0], &rec[1]),
+                    ))
+                }
+            }
+        }
+        Profile::new(xs, depths).map_err(|e| SeafloorError::Csv {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// One-sided shape of the 1-D von Kármán spectrum along a profile through an isotropic
+/// Goff & Jordan (1988) surface: `(1 + (kλ)²)^−(ν + 1/2)`, with λ the characteristic length
+/// (1/k₀) and ν the Hurst number. Its high-wavenumber slope is −(2ν + 1) in log-log.
+pub fn von_karman_shape(k: f64, length: f64, hurst: f64) -> f64 {
+    (1.0 + (k * length).powi(2)).powf(-(hurst + 0.5))
+}
+
+/// Parameters of a synthetic von Kármán profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VonKarman {
+    /// Mean depth at the centre of the x-range, m.
+    pub mean_depth: f64,
+    /// rms height H of the stochastic relief, m (≥ 0).
+    pub rms_height: f64,
+    /// Characteristic length λ = 1/k₀, m (> 0).
+    pub length: f64,
+    /// Hurst number ν, in (0, 1].
+    pub hurst: f64,
+    /// Regional slope (depth increase per metre of x, dimensionless; > 0 deepens along x).
+    pub slope: f64,
+    /// Start of the profile, m.
+    pub x_min: f64,
+    /// End of the profile, m.
+    pub x_max: f64,
+    /// Grid spacing, m (> 0).
+    pub dx: f64,
+}
+
+/// Largest synthetic grid, points (guards against a mistyped `dx`).
+pub const MAX_GRID_POINTS: usize = 5_000_000;
+
+impl VonKarman {
+    /// Check every field; the error names it (prefixed by `prefix`, e.g. `seafloor.`).
+    pub fn validate(&self, prefix: &str) -> Result<(), SeafloorError> {
+        let f = |name: &str| format!("{prefix}{name}");
+        let fields = [
+            ("mean_depth", self.mean_depth),
+            ("rms_height", self.rms_height),
+            ("length", self.length),
+            ("hurst", self.hurst),
+            ("slope", self.slope),
+            ("x_min", self.x_min),
+            ("x_max", self.x_max),
+            ("dx", self.dx),
+        ];
+        for (name, v) in fields {
+            if !v.is_finite() {
+                return Err(invalid(&f(name), "must be finite"));
+            }
+        }
+        if self.rms_height < 0.0 {
+            return Err(invalid(&f("rms_height"), "must be ≥ 0"));
+        }
+        if self.length <= 0.0 {
+            return Err(invalid(&f("length"), "must be > 0"));
+        }
+        if !(self.hurst > 0.0 && self.hurst <= 1.0) {
+            return Err(invalid(&f("hurst"), "must be in (0, 1]"));
+        }
+        if self.dx <= 0.0 {
+            return Err(invalid(&f("dx"), "must be > 0"));
+        }
+        if self.x_max <= self.x_min {
+            return Err(invalid(&f("x_max"), "must be greater than x_min"));
+        }
+        if (self.x_max - self.x_min) / self.dx > MAX_GRID_POINTS as f64 {
+            return Err(invalid(
+                &f("dx"),
+                format!("more than {MAX_GRID_POINTS} grid points"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of grid points of the profile.
+    pub fn grid_points(&self) -> usize {
+        ((self.x_max - self.x_min) / self.dx).ceil() as usize + 1
+    }
+
+    /// FFT length used for the synthesis: a power of two ≥ twice the profile and ≥ the
+    /// profile plus 10 λ, so the periodic realisation's wrap-around is far away.
+    pub fn fft_len(&self) -> usize {
+        let n = self.grid_points();
+        let extra = (10.0 * self.length / self.dx).ceil() as usize;
+        (2 * n).max(n + extra).next_power_of_two()
+    }
+
+    /// The stochastic relief on the FFT grid (length [`Self::fft_len`], zero mean over the
+    /// period, expected variance `rms_height²`), drawn from `stream`.
+    ///
+    /// Spectral synthesis: Fourier coefficients c_m, m = 1..N/2−1, complex Gaussian with
+    /// E|c_m|² ∝ S(k_m) (the von Kármán shape), Hermitian-completed and inverse-transformed.
+    /// The m = 0 (mean) and Nyquist terms are zero. The variance is normalised with the
+    /// theoretical sum Σ 2 E|c_m|² = H², not with the sample, so the sample rms scatters
+    /// around H as a real stationary process does.
+    pub fn relief_on_fft_grid(&self, stream: &mut NoiseStream) -> Vec<f64> {
+        let n = self.fft_len();
+        let period = n as f64 * self.dx;
+        let shape: Vec<f64> = (0..n / 2)
+            .map(|m| {
+                if m == 0 {
+                    0.0
+                } else {
+                    von_karman_shape(2.0 * PI * m as f64 / period, self.length, self.hurst)
+                }
+            })
+            .collect();
+        let total: f64 = shape.iter().sum::<f64>() * 2.0;
+        let mut re = vec![0.0; n];
+        let mut im = vec![0.0; n];
+        if total > 0.0 {
+            let scale = self.rms_height / total.sqrt();
+            for m in 1..n / 2 {
+                // E|c|² = S·scale²: each of re, im has variance S·scale²/2.
+                let amp = (shape[m] / 2.0).sqrt() * scale;
+                let a = amp * stream.standard_normal();
+                let b = amp * stream.standard_normal();
+                re[m] = a;
+                im[m] = b;
+                re[n - m] = a;
+                im[n - m] = -b;
+            }
+        }
+        fft_in_place(&mut re, &mut im, true);
+        re
+    }
+
+    /// Draw a profile: mean depth + slope·(x − x_centre) + relief, on the grid x_min + i·dx
+    /// (the last node clamped to x_max).
+    pub fn synthesize(&self, stream: &mut NoiseStream) -> Result<Profile, SeafloorError> {
+        self.validate("seafloor_")?;
+        let relief = self.relief_on_fft_grid(stream);
+        let n = self.grid_points();
+        let xc = 0.5 * (self.x_min + self.x_max);
+        let mut xs = Vec::with_capacity(n);
+        let mut depths = Vec::with_capacity(n);
+        for (i, h) in relief.iter().take(n).enumerate() {
+            let x = (self.x_min + i as f64 * self.dx).min(self.x_max);
+            if i > 0 && x <= xs[i - 1] {
+                break;
+            }
+            xs.push(x);
+            depths.push(self.mean_depth + self.slope * (x - xc) + h);
+        }
+        Profile::new(xs, depths)
+    }
+}
+
+/// In-place iterative radix-2 FFT of (re, im); length must be a power of two.
+/// Forward: X_m = Σ x_j e^{−2πi mj/N}; `inverse` uses e^{+2πi mj/N} and no 1/N factor.
+/// Lengths that are not powers of two are left untouched (callers only pass powers of two).
+pub fn fft_in_place(re: &mut [f64], im: &mut [f64], inverse: bool) {
+    let n = re.len();
+    if n != im.len() || n < 2 || !n.is_power_of_two() {
+        return;
+    }
+    // Bit reversal permutation.
+    let mut j = 0usize;
+    for i in 1..n {
+        let mut bit = n >> 1;
+        while j & bit != 0 {
+            j ^= bit;
+            bit >>= 1;
+        }
+        j |= bit;
+        if i < j {
+            re.swap(i, j);
+            im.swap(i, j);
+        }
+    }
+    let sign = if inverse { 1.0 } else { -1.0 };
+    let mut len = 2;
+    while len <= n {
+        let ang = sign * 2.0 * PI / len as f64;
+        for start in (0..n).step_by(len) {
+            for k in 0..len / 2 {
+                // Twiddle computed directly (no recurrence) for accuracy.
+                let (s, c) = (ang * k as f64).sin_cos();
+                let (ar, ai) = (re[start + k], im[start + k]);
+                let (br, bi) = (re[start + k + len / 2], im[start + k + len / 2]);
+                let (tr, ti) = (br * c - bi * s, br * s + bi * c);
+                re[start + k] = ar + tr;
+                im[start + k] = ai + ti;
+                re[start + k + len / 2] = ar - tr;
+                im[start + k + len / 2] = ai - ti;
+            }
+        }
+        len <<= 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fft_matches_naive_dft() {
+        let n = 64;
+        let xr: Vec<f64> = (0..n).map(|i| ((i * 7 % 13) as f64).sin()).collect();
+        let xi: Vec<f64> = (0..n).map(|i| ((i * 3 % 5) as f64) * 0.1).collect();
+        let (mut re, mut im) = (xr.clone(), xi.clone());
+        fft_in_place(&mut re, &mut im, false);
+        for m in 0..n {
+            let (mut sr, mut si) = (0.0, 0.0);
+            for j in 0..n {
+                let a = -2.0 * PI * (m * j) as f64 / n as f64;
+                sr += xr[j] * a.cos() - xi[j] * a.sin();
+                si += xr[j] * a.sin() + xi[j] * a.cos();
+            }
+            assert!((re[m] - sr).abs() < 1e-10 && (im[m] - si).abs() < 1e-10);
+        }
+        // Inverse round trip (no 1/N in the inverse).
+        fft_in_place(&mut re, &mut im, true);
+        for j in 0..n {
+            assert!((re[j] / n as f64 - xr[j]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn profile_interpolates_and_refuses_to_extrapolate() {
+        let p = Profile::new(vec![0.0, 10.0, 30.0], vec![2000.0, 2010.0, 1990.0]).unwrap();
+        assert_eq!(p.depth_at(0.0).unwrap(), 2000.0);
+        assert_eq!(p.depth_at(5.0).unwrap(), 2005.0);
+        assert_eq!(p.depth_at(20.0).unwrap(), 2000.0);
+        assert_eq!(p.depth_at(30.0).unwrap(), 1990.0);
+        assert!(matches!(
+            p.depth_at(30.001),
+            Err(SeafloorError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            p.depth_at(-1.0),
+            Err(SeafloorError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            p.depth_at(f64::NAN),
+            Err(SeafloorError::OutOfRange { .. })
+        ));
+    }
+
+    #[test]
+    fn csv_profile_parses_header_comments_and_reports_bad_rows() {
+        let ok = "# Sentry log\nx,depth\n0, 2000\n\n5,2001.5\n10,2003\n";
+        let p = Profile::from_csv_str(ok, Path::new("t.csv")).unwrap();
+        assert_eq!(p.xs(), &[0.0, 5.0, 10.0]);
+        assert_eq!(p.depth_at(7.5).unwrap(), 2002.25);
+        let bad = "x,depth\n0,2000\n5,abc\n";
+        let e = Profile::from_csv_str(bad, Path::new("t.csv")).unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
+        let unsorted = "0,2000\n5,2001\n4,2002\n";
+        let e = Profile::from_csv_str(unsorted, Path::new("t.csv")).unwrap_err();
+        assert!(e.to_string().contains("increase"), "{e}");
+        let nan = "0,2000\n5,NaN\n";
+        assert!(Profile::from_csv_str(nan, Path::new("t.csv")).is_err());
+    }
+
+    fn params(rms: f64, length: f64, hurst: f64) -> VonKarman {
+        VonKarman {
+            mean_depth: 2000.0,
+            rms_height: rms,
+            length,
+            hurst,
+            slope: 0.0,
+            x_min: 0.0,
+            x_max: 16383.0,
+            dx: 1.0,
+        }
+    }
+
+    #[test]
+    fn synthetic_rms_height_matches_over_seeds() {
+        // λ much shorter than the profile, so the window mean barely biases the rms.
+        let vk = params(40.0, 100.0, 0.8);
+        let seeds = 40;
+        let mut var_sum = 0.0;
+        for seed in 0..seeds {
+            let mut s = NoiseStream::new(seed, "seafloor");
+            let p = vk.synthesize(&mut s).unwrap();
+            let d = p.depths();
+            let mean = d.iter().sum::<f64>() / d.len() as f64;
+            var_sum += d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / d.len() as f64;
+        }
+        let rms = (var_sum / seeds as f64).sqrt();
+        assert!((rms / 40.0 - 1.0).abs() < 0.03, "rms {rms}");
+    }
+
+    #[test]
+    fn synthetic_high_wavenumber_slope_is_minus_two_nu_plus_one() {
+        for hurst in [0.5, 0.9] {
+            let vk = params(50.0, 200.0, hurst);
+            let n = vk.fft_len();
+            let mut psd = vec![0.0; n / 2];
+            let seeds = 20;
+            for seed in 0..seeds {
+                let mut s = NoiseStream::new(seed, "seafloor");
+                let mut re = vk.relief_on_fft_grid(&mut s);
+                let mut im = vec![0.0; n];
+                fft_in_place(&mut re, &mut im, false);
+                for m in 0..n / 2 {
+                    psd[m] += re[m] * re[m] + im[m] * im[m];
+                }
+            }
+            // Least-squares slope of log PSD vs log k over kλ ∈ [20, 200].
+            let period = n as f64 * vk.dx;
+            let (mut sx, mut sy, mut sxx, mut sxy, mut cnt) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for (m, &p) in psd.iter().enumerate().skip(1) {
+                let k = 2.0 * PI * m as f64 / period;
+                let kl = k * vk.length;
+                if (20.0..=200.0).contains(&kl) {
+                    let (x, y) = (k.ln(), p.ln());
+                    sx += x;
+                    sy += y;
+                    sxx += x * x;
+                    sxy += x * y;
+                    cnt += 1.0;
+                }
+            }
+            let slope = (cnt * sxy - sx * sy) / (cnt * sxx - sx * sx);
+            let expect = -(2.0 * hurst + 1.0);
+            assert!(
+                (slope - expect).abs() < 0.05,
+                "ν {hurst}: slope {slope} vs {expect}"
+            );
+        }
+    }
+
+    #[test]
+    fn synthesis_is_seeded_and_includes_mean_and_slope() {
+        let mut vk = params(30.0, 500.0, 0.8);
+        vk.x_max = 4000.0;
+        vk.slope = 0.01;
+        let a = vk.synthesize(&mut NoiseStream::new(3, "seafloor")).unwrap();
+        let b = vk.synthesize(&mut NoiseStream::new(3, "seafloor")).unwrap();
+        let c = vk.synthesize(&mut NoiseStream::new(4, "seafloor")).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        assert_eq!(a.range(), (0.0, 4000.0));
+        // Flat case recovers mean depth + slope exactly.
+        vk.rms_height = 0.0;
+        let f = vk.synthesize(&mut NoiseStream::new(3, "seafloor")).unwrap();
+        assert!((f.depth_at(2000.0).unwrap() - 2000.0).abs() < 1e-9);
+        assert!((f.depth_at(3000.0).unwrap() - 2010.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn synthesis_rejects_bad_parameters_by_name() {
+        let mut vk = params(30.0, 500.0, 0.8);
+        vk.hurst = 1.5;
+        let e = vk.synthesize(&mut NoiseStream::new(1, "s")).unwrap_err();
+        assert!(e.to_string().contains("seafloor_hurst"), "{e}");
+        vk.hurst = 0.8;
+        vk.length = f64::NAN;
+        let e = vk.synthesize(&mut NoiseStream::new(1, "s")).unwrap_err();
+        assert!(e.to_string().contains("seafloor_length"), "{e}");
+    }
+}
