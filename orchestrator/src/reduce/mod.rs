@@ -1,1 +1,456 @@
-//! Post-processing: VIGA correction (eqs 2-3), stencils (eqs 6-7), Butterworth, statistics.
+//! Post-processing (the paper's §III and Fig. 4 "post-processing"): from logged sensor
+//! channels to the recovered gravity anomaly and its statistics.
+//!
+//! Pipeline, per sample (z positive down, SI units; see docs/post-processing.md):
+//!
+//! 1. `z̈` from the depth sensor by the 3-point (eq 6) or 5-point (eq 7) stencil
+//!    ([`stencil`]); the stencil's half width is dropped at each end.
+//! 2. Lever-arm terms of eq 3 from PHINS pitch/roll and their rates, θ̈ and φ̈ by
+//!    differentiating the rates with the same-order stencil ([`viga`]);
+//!    `VIGA = −z̈_gravimeter`.
+//! 3. Free-water correction `Γ·(z_g − z_ref)` from the measured depth of the gravimeter.
+//! 4. `g = g_measured − VIGA − Γ·(z_g − z_ref)` (eq 2).
+//! 5. 5th-order Butterworth low-pass, forward-backward, `fc = u/λ` ([`butter`]).
+//! 6. Discard `ceil(k·fs/fc)` filtered samples at each end (k = 3 by default); the rest
+//!    is the evaluation window ([`stats::Window`]) over which [`stats::Stats`] are taken.
+//!
+//! Entry points: [`reduce`] on in-memory columns, [`reduce_csv`] on a result CSV, and
+//! [`noise_floor`] for the analytic floor of a stationary vehicle.
+
+pub mod butter;
+mod io;
+pub mod noise;
+pub mod stats;
+pub mod stencil;
+pub mod viga;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+pub use butter::Butterworth;
+pub use io::{read_csv, Columns};
+pub use noise::{noise_floor, NoiseFloor, NoiseFloorSpec, MGAL};
+pub use stats::{Stats, Window};
+pub use stencil::Stencil;
+pub use viga::{AttitudeSeries, FreeWater, LeverArm};
+
+/// Everything that can go wrong in post-processing.
+#[derive(Debug, thiserror::Error)]
+pub enum ReduceError {
+    #[error("{what}: the signal has {len} samples but at least {min} are needed")]
+    TooShort {
+        what: &'static str,
+        len: usize,
+        min: usize,
+    },
+    #[error("column `{name}` has {len} samples, expected {expected}")]
+    LengthMismatch {
+        name: String,
+        len: usize,
+        expected: usize,
+    },
+    #[error("column `{column}`, sample {index}: non-finite value {value}")]
+    NonFinite {
+        column: String,
+        index: usize,
+        value: f64,
+    },
+    #[error(
+        "time is not uniformly sampled: interval {index} is {interval} s, expected {expected} s"
+    )]
+    NonUniformTime {
+        index: usize,
+        interval: f64,
+        expected: f64,
+    },
+    #[error("invalid `{name}` = {value}: {reason}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    #[error("filter cutoff {cutoff_hz} Hz is outside (0, {nyquist_hz}) Hz")]
+    CutoffOutOfRange { cutoff_hz: f64, nyquist_hz: f64 },
+    #[error("Butterworth design returned no usable second-order sections")]
+    FilterDesign,
+    #[error("the lever arm is non-zero but the attitude channels (pitch, pitch_rate, roll, roll_rate) are missing")]
+    MissingAttitude,
+    #[error("the cutoff is set from the along-track speed of the track, but there is no along-track position (x) channel")]
+    NoSpeed,
+    #[error(
+        "the evaluation window is empty: {len} filtered samples, {discard} discarded at each end"
+    )]
+    EmptyWindow { len: usize, discard: usize },
+    #[error("{}: column `{column}` not found (columns: {available})", path.display())]
+    MissingColumn {
+        path: PathBuf,
+        column: String,
+        available: String,
+    },
+    #[error("{}: line {line}, column `{column}`: cannot parse `{text}` as a number", path.display())]
+    Parse {
+        path: PathBuf,
+        line: u64,
+        column: String,
+        text: String,
+    },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: {source}", path.display())]
+    Csv {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+}
+
+/// Column names in a result CSV (`<component>.<variable>`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ColumnNames {
+    pub time: String,
+    pub gravimeter: String,
+    pub depth: String,
+    pub pitch: String,
+    pub pitch_rate: String,
+    pub roll: String,
+    pub roll_rate: String,
+    /// Optional: statistics against the truth are computed when present.
+    pub true_anomaly: String,
+    /// Optional: needed only for [`Speed::FromTrack`] and for plotting against distance.
+    pub x: String,
+}
+
+impl Default for ColumnNames {
+    fn default() -> Self {
+        Self {
+            time: "time".into(),
+            gravimeter: "sensors.gravimeter".into(),
+            depth: "sensors.depth".into(),
+            pitch: "sensors.pitch".into(),
+            pitch_rate: "sensors.pitch_rate".into(),
+            roll: "sensors.roll".into(),
+            roll_rate: "sensors.roll_rate".into(),
+            true_anomaly: "sensors.true_anomaly".into(),
+            x: "vehicle.x".into(),
+        }
+    }
+}
+
+/// Along-track speed used to turn the spatial resolution into a cutoff frequency.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Speed {
+    /// Mean speed of the record: `(x_last − x_first)/(t_last − t_first)`.
+    FromTrack,
+    /// A given speed (m/s).
+    Fixed(f64),
+}
+
+/// How the low-pass cutoff is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cutoff {
+    /// `fc = u/λ`: spatial resolution λ (m, a full wavelength) at along-track speed u.
+    Resolution { resolution: f64, speed: Speed },
+    /// A given cutoff (Hz).
+    Frequency(f64),
+}
+
+/// Options of the reduction; `Default` is the paper's post-processing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ReduceOptions {
+    /// Second-derivative stencil (default 3-point, eq 6).
+    pub stencil: Stencil,
+    /// Gravimeter lever arm (body frame, m). Must match the SensorSuite's `lever_x/y/z`.
+    pub lever: LeverArm,
+    /// Free-water correction (default 0.2225 mGal/m referenced to the sea surface).
+    pub free_water: FreeWater,
+    /// Butterworth order (default 5).
+    pub order: usize,
+    /// Cutoff (default 10 m resolution at the track's mean speed).
+    pub cutoff: Cutoff,
+    /// Cutoff periods discarded at each end after filtering (default 3).
+    pub edge_periods: f64,
+    /// Largest allowed relative deviation of a time step from the mean step (default 1e-3).
+    pub time_tolerance: f64,
+    /// CSV column names (for [`reduce_csv`]).
+    pub columns: ColumnNames,
+}
+
+impl Default for ReduceOptions {
+    fn default() -> Self {
+        Self {
+            stencil: Stencil::default(),
+            lever: LeverArm::default(),
+            free_water: FreeWater::default(),
+            order: butter::DEFAULT_ORDER,
+            cutoff: Cutoff::Resolution {
+                resolution: 10.0,
+                speed: Speed::FromTrack,
+            },
+            edge_periods: butter::DEFAULT_EDGE_PERIODS,
+            time_tolerance: 1e-3,
+            columns: ColumnNames::default(),
+        }
+    }
+}
+
+/// In-memory input channels, one value per sample, all of equal length (SI units).
+#[derive(Clone, Copy, Debug)]
+pub struct Channels<'a> {
+    pub time: &'a [f64],
+    /// Gravimeter reading (m/s², relative to its reference value).
+    pub gravimeter: &'a [f64],
+    /// Measured depth of the centre of motion (m, positive down).
+    pub depth: &'a [f64],
+    /// PHINS attitude; required when the lever arm is non-zero.
+    pub attitude: Option<AttitudeSeries<'a>>,
+    /// True anomaly at the gravimeter (m/s²), for the statistics.
+    pub true_anomaly: Option<&'a [f64]>,
+    /// Along-track position (m).
+    pub x: Option<&'a [f64]>,
+}
+
+/// The result of a reduction. Series are on the stencil interior: element `j` belongs to
+/// input sample `j + offset`; the window is in input-sample indices.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reduction {
+    pub stencil: Stencil,
+    /// Sample interval Δt (s).
+    pub sample_interval: f64,
+    /// Low-pass cutoff used (Hz).
+    pub cutoff_hz: f64,
+    /// Along-track speed used for the cutoff, if it came from a speed.
+    pub speed: Option<f64>,
+    /// Input index of the first interior sample (= the stencil half width).
+    pub offset: usize,
+    pub time: Vec<f64>,
+    pub x: Option<Vec<f64>>,
+    /// VIGA (m/s²), `= −z̈_gravimeter`.
+    pub viga: Vec<f64>,
+    /// Free-water correction subtracted (m/s²).
+    pub free_water: Vec<f64>,
+    /// `g_measured − VIGA − free water`, before filtering (m/s²).
+    pub unfiltered: Vec<f64>,
+    /// The low-passed anomaly (m/s²).
+    pub recovered: Vec<f64>,
+    /// True anomaly on the interior, if given.
+    pub true_anomaly: Option<Vec<f64>>,
+    /// The evaluation window (input indices).
+    pub window: Window,
+    /// Statistics over the window.
+    pub stats: Stats,
+}
+
+impl Reduction {
+    /// Range of interior indices covered by the window.
+    pub fn window_range(&self) -> std::ops::Range<usize> {
+        (self.window.start - self.offset)..(self.window.end - self.offset)
+    }
+    /// The recovered anomaly over the evaluation window.
+    pub fn recovered_in_window(&self) -> &[f64] {
+        &self.recovered[self.window_range()]
+    }
+    /// Times of the evaluation window.
+    pub fn time_in_window(&self) -> &[f64] {
+        &self.time[self.window_range()]
+    }
+}
+
+fn check_series(name: &str, s: &[f64], n: usize) -> Result<(), ReduceError> {
+    if s.len() != n {
+        return Err(ReduceError::LengthMismatch {
+            name: name.to_string(),
+            len: s.len(),
+            expected: n,
+        });
+    }
+    if let Some((index, &value)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(ReduceError::NonFinite {
+            column: name.to_string(),
+            index,
+            value,
+        });
+    }
+    Ok(())
+}
+
+/// Uniform sample interval of `time`: `(t_last − t_first)/(n − 1)`, every step within
+/// `tolerance` (relative) of it.
+pub fn sample_interval(time: &[f64], tolerance: f64) -> Result<f64, ReduceError> {
+    let n = time.len();
+    if n < 2 {
+        return Err(ReduceError::TooShort {
+            what: "time axis",
+            len: n,
+            min: 2,
+        });
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ReduceError::NonUniformTime {
+            index: 0,
+            interval: dt,
+            expected: dt,
+        });
+    }
+    for (index, w) in time.windows(2).enumerate() {
+        let interval = w[1] - w[0];
+        if (interval - dt).abs() > tolerance * dt {
+            return Err(ReduceError::NonUniformTime {
+                index,
+                interval,
+                expected: dt,
+            });
+        }
+    }
+    Ok(dt)
+}
+
+/// Reduce in-memory channels (see the module docs for the pipeline).
+pub fn reduce(ch: &Channels<'_>, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
+    if !(opt.time_tolerance.is_finite() && opt.time_tolerance >= 0.0 && opt.time_tolerance < 0.5) {
+        return Err(ReduceError::InvalidParameter {
+            name: "time_tolerance",
+            value: opt.time_tolerance,
+            reason: "must be in [0, 0.5)",
+        });
+    }
+    for (name, v) in [
+        ("lever.x", opt.lever.x),
+        ("lever.y", opt.lever.y),
+        ("lever.z", opt.lever.z),
+        ("free_water.gradient", opt.free_water.gradient),
+        ("free_water.reference_depth", opt.free_water.reference_depth),
+    ] {
+        if !v.is_finite() {
+            return Err(ReduceError::InvalidParameter {
+                name,
+                value: v,
+                reason: "must be finite",
+            });
+        }
+    }
+    let n = ch.time.len();
+    check_series("time", ch.time, n)?;
+    check_series("gravimeter", ch.gravimeter, n)?;
+    check_series("depth", ch.depth, n)?;
+    if let Some(t) = ch.true_anomaly {
+        check_series("true_anomaly", t, n)?;
+    }
+    if let Some(x) = ch.x {
+        check_series("x", x, n)?;
+    }
+    let attitude = if opt.lever.is_zero() {
+        None
+    } else {
+        let a = ch.attitude.as_ref().ok_or(ReduceError::MissingAttitude)?;
+        check_series("pitch", a.pitch, n)?;
+        check_series("pitch_rate", a.pitch_rate, n)?;
+        check_series("roll", a.roll, n)?;
+        check_series("roll_rate", a.roll_rate, n)?;
+        Some(a)
+    };
+    let dt = sample_interval(ch.time, opt.time_tolerance)?;
+    let fs = 1.0 / dt;
+
+    let (cutoff_hz, speed) = match opt.cutoff {
+        Cutoff::Frequency(f) => (f, None),
+        Cutoff::Resolution { resolution, speed } => {
+            let u = match speed {
+                Speed::Fixed(u) => u,
+                Speed::FromTrack => {
+                    let x = ch.x.ok_or(ReduceError::NoSpeed)?;
+                    (x[n - 1] - x[0]) / (ch.time[n - 1] - ch.time[0])
+                }
+            };
+            (butter::cutoff_from_resolution(u, resolution)?, Some(u))
+        }
+    };
+    let filter = Butterworth::lowpass(opt.order, cutoff_hz, fs)?;
+    let discard = filter.edge_samples(opt.edge_periods)?;
+
+    // 1–2: VIGA on the stencil interior
+    let stencil = opt.stencil;
+    let viga = viga::viga(stencil, ch.depth, attitude, &opt.lever, dt)?;
+    let h = stencil.half_width();
+    let interior = h..n - h;
+
+    // 3–4: free water and eq 2
+    let free_water: Vec<f64> = interior
+        .clone()
+        .map(|i| {
+            let offset = match attitude {
+                Some(a) => opt.lever.vertical_offset(a.pitch[i], a.roll[i]),
+                None => opt.lever.vertical_offset(0.0, 0.0),
+            };
+            opt.free_water.correction(ch.depth[i] + offset)
+        })
+        .collect();
+    let unfiltered: Vec<f64> = interior
+        .clone()
+        .zip(viga.iter().zip(&free_water))
+        .map(|(i, (v, fw))| ch.gravimeter[i] - v - fw)
+        .collect();
+
+    // 5: zero-phase low-pass
+    let recovered = filter.filtfilt(&unfiltered)?;
+
+    // 6: evaluation window
+    let m = recovered.len();
+    if m < 2 * discard + 2 {
+        return Err(ReduceError::EmptyWindow { len: m, discard });
+    }
+    let (ws, we) = (discard, m - discard);
+    let window = Window {
+        start: ws + h,
+        end: we + h,
+        t_start: ch.time[ws + h],
+        t_end: ch.time[we - 1 + h],
+    };
+    let true_anomaly: Option<Vec<f64>> = ch.true_anomaly.map(|t| t[interior.clone()].to_vec());
+    let filtered_truth = match &true_anomaly {
+        Some(t) => Some(filter.filtfilt(t)?),
+        None => None,
+    };
+    let stats = stats::window_stats(
+        &recovered[ws..we],
+        true_anomaly.as_ref().map(|t| &t[ws..we]),
+        filtered_truth.as_ref().map(|t| &t[ws..we]),
+    )?;
+    Ok(Reduction {
+        stencil,
+        sample_interval: dt,
+        cutoff_hz,
+        speed,
+        offset: h,
+        time: ch.time[interior.clone()].to_vec(),
+        x: ch.x.map(|x| x[interior.clone()].to_vec()),
+        viga,
+        free_water,
+        unfiltered,
+        recovered,
+        true_anomaly,
+        window,
+        stats,
+    })
+}
+
+/// Read a result CSV (columns named by `options.columns`; `#` lines are comments) and reduce it.
+pub fn reduce_csv(
+    path: impl AsRef<Path>,
+    options: &ReduceOptions,
+) -> Result<Reduction, ReduceError> {
+    let cols = read_csv(path.as_ref(), &options.columns, !options.lever.is_zero())?;
+    reduce(&cols.channels(), options)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,139 @@
+//! A small reader for result CSVs: a header row of `<component>.<variable>` names, `#`
+//! comment lines anywhere, numbers in the columns we need (other columns are ignored).
+
+use std::path::Path;
+
+use super::{AttitudeSeries, Channels, ColumnNames, ReduceError};
+
+/// Owned columns read from a result CSV; [`Columns::channels`] borrows them for [`super::reduce`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Columns {
+    pub time: Vec<f64>,
+    pub gravimeter: Vec<f64>,
+    pub depth: Vec<f64>,
+    /// `(pitch, pitch_rate, roll, roll_rate)`, present when requested or found.
+    pub attitude: Option<[Vec<f64>; 4]>,
+    pub true_anomaly: Option<Vec<f64>>,
+    pub x: Option<Vec<f64>>,
+}
+
+impl Columns {
+    pub fn channels(&self) -> Channels<'_> {
+        Channels {
+            time: &self.time,
+            gravimeter: &self.gravimeter,
+            depth: &self.depth,
+            attitude: self.attitude.as_ref().map(|[p, pr, r, rr]| AttitudeSeries {
+                pitch: p,
+                pitch_rate: pr,
+                roll: r,
+                roll_rate: rr,
+            }),
+            true_anomaly: self.true_anomaly.as_deref(),
+            x: self.x.as_deref(),
+        }
+    }
+}
+
+/// Read the columns named in `names`. `time`, `gravimeter` and `depth` are required; the
+/// four attitude columns are required when `need_attitude` (and read if all present
+/// otherwise); `true_anomaly` and `x` are read when present.
+pub fn read_csv(
+    path: &Path,
+    names: &ColumnNames,
+    need_attitude: bool,
+) -> Result<Columns, ReduceError> {
+    let csv_err = |source| ReduceError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(|source| ReduceError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .has_headers(true)
+        .from_reader(std::io::BufReader::new(file));
+    let headers = rdr.headers().map_err(csv_err)?.clone();
+    let find = |name: &str| headers.iter().position(|h| h == name);
+    let missing = |name: &str| ReduceError::MissingColumn {
+        path: path.to_path_buf(),
+        column: name.to_string(),
+        available: headers.iter().collect::<Vec<_>>().join(", "),
+    };
+    let required = |name: &str| find(name).ok_or_else(|| missing(name));
+
+    let time = required(&names.time)?;
+    let grav = required(&names.gravimeter)?;
+    let depth = required(&names.depth)?;
+    let att_names = [
+        &names.pitch,
+        &names.pitch_rate,
+        &names.roll,
+        &names.roll_rate,
+    ];
+    let att: Option<[usize; 4]> = if need_attitude {
+        let mut idx = [0; 4];
+        for (k, n) in att_names.iter().enumerate() {
+            idx[k] = required(n)?;
+        }
+        Some(idx)
+    } else {
+        match att_names.map(|n| find(n)) {
+            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
+            _ => None,
+        }
+    };
+    let truth = find(&names.true_anomaly);
+    let x = find(&names.x);
+
+    let mut wanted: Vec<(usize, &str)> = vec![
+        (time, &names.time),
+        (grav, &names.gravimeter),
+        (depth, &names.depth),
+    ];
+    if let Some(a) = att {
+        for (k, n) in att_names.iter().enumerate() {
+            wanted.push((a[k], n));
+        }
+    }
+    if let Some(t) = truth {
+        wanted.push((t, &names.true_anomaly));
+    }
+    if let Some(xi) = x {
+        wanted.push((xi, &names.x));
+    }
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
+    let mut record = csv::StringRecord::new();
+    while rdr.read_record(&mut record).map_err(csv_err)? {
+        let line = record.position().map_or(0, |p| p.line());
+        for (k, &(col, name)) in wanted.iter().enumerate() {
+            let text = record.get(col).unwrap_or("");
+            let v: f64 = text.parse().map_err(|_| ReduceError::Parse {
+                path: path.to_path_buf(),
+                line,
+                column: name.to_string(),
+                text: text.to_string(),
+            })?;
+            data[k].push(v);
+        }
+    }
+    let mut it = data.into_iter();
+    let mut next = || it.next().unwrap_or_default();
+    let time = next();
+    let gravimeter = next();
+    let depth = next();
+    let attitude = att.map(|_| [next(), next(), next(), next()]);
+    let true_anomaly = truth.map(|_| next());
+    let x = x.map(|_| next());
+    Ok(Columns {
+        time,
+        gravimeter,
+        depth,
+        attitude,
+        true_anomaly,
+        x,
+    })
+}

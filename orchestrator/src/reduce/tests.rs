@@ -1,0 +1,482 @@
+//! End-to-end tests of the reduction pipeline: exact recovery on noiseless motion, the CSV
+//! path, typed errors, and the analytic noise floor against a Monte Carlo of the pipeline.
+
+use std::io::Write;
+
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::*;
+
+const FS: f64 = 10.0;
+const LEVER: LeverArm = LeverArm {
+    x: 1.0,
+    y: 0.2,
+    z: 0.5,
+};
+
+fn fnv1a(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// One seeded normal stream per sensor, derived from `seed` by name.
+fn stream(seed: u64, name: &str) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed ^ fnv1a(name))
+}
+
+/// Owned synthetic record.
+struct Record {
+    time: Vec<f64>,
+    gravimeter: Vec<f64>,
+    depth: Vec<f64>,
+    pitch: Vec<f64>,
+    pitch_rate: Vec<f64>,
+    roll: Vec<f64>,
+    roll_rate: Vec<f64>,
+    truth: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl Record {
+    fn channels(&self) -> Channels<'_> {
+        Channels {
+            time: &self.time,
+            gravimeter: &self.gravimeter,
+            depth: &self.depth,
+            attitude: Some(AttitudeSeries {
+                pitch: &self.pitch,
+                pitch_rate: &self.pitch_rate,
+                roll: &self.roll,
+                roll_rate: &self.roll_rate,
+            }),
+            true_anomaly: Some(&self.truth),
+            x: Some(&self.x),
+        }
+    }
+}
+
+fn anomaly(x: f64) -> f64 {
+    -3.4e-5 * (-((x - 1000.0) / 400.0).powi(2)).exp()
+}
+
+/// A noiseless survey at 1 m/s: depth and pitch oscillate, the gravimeter reads
+/// `anomaly − z̈_g + Γ·z_g` (docs/conventions.md) with the lever arm `LEVER`.
+fn moving_record(n: usize) -> Record {
+    let tau = 2.0 * std::f64::consts::PI;
+    let (wz, wp, wr) = (tau / 300.0, tau / 60.0, tau / 45.0);
+    let gamma = viga::DEFAULT_FREE_WATER_GRADIENT;
+    let mut r = Record {
+        time: vec![],
+        gravimeter: vec![],
+        depth: vec![],
+        pitch: vec![],
+        pitch_rate: vec![],
+        roll: vec![],
+        roll_rate: vec![],
+        truth: vec![],
+        x: vec![],
+    };
+    for i in 0..n {
+        let t = i as f64 / FS;
+        let z = 1900.0 + 20.0 * (wz * t).sin();
+        let zdd = -20.0 * wz * wz * (wz * t).sin();
+        let (th, thd, thdd) = (
+            -0.1 + 0.05 * (wp * t).sin(),
+            0.05 * wp * (wp * t).cos(),
+            -0.05 * wp * wp * (wp * t).sin(),
+        );
+        let (ph, phd, phdd) = (
+            0.02 * (wr * t).sin(),
+            0.02 * wr * (wr * t).cos(),
+            -0.02 * wr * wr * (wr * t).sin(),
+        );
+        let att = viga::AttitudeState {
+            pitch: th,
+            roll: ph,
+            pitch_rate: thd,
+            roll_rate: phd,
+            pitch_accel: thdd,
+            roll_accel: phdd,
+        };
+        let zg = z + LEVER.vertical_offset(th, ph);
+        let zg_ddot = zdd + LEVER.vertical_acceleration(&att);
+        let x = t;
+        r.time.push(t);
+        r.x.push(x);
+        r.depth.push(z);
+        r.pitch.push(th);
+        r.pitch_rate.push(thd);
+        r.roll.push(ph);
+        r.roll_rate.push(phd);
+        r.truth.push(anomaly(x));
+        r.gravimeter.push(anomaly(x) - zg_ddot + gamma * zg);
+    }
+    r
+}
+
+#[test]
+fn noiseless_moving_vehicle_recovers_the_anomaly() {
+    let rec = moving_record(20_000);
+    for (stencil, tol_mgal) in [(Stencil::ThreePoint, 0.02), (Stencil::FivePoint, 1e-3)] {
+        let opt = ReduceOptions {
+            stencil,
+            lever: LEVER,
+            ..ReduceOptions::default()
+        };
+        let r = reduce(&rec.channels(), &opt).unwrap();
+        assert!((r.cutoff_hz - 0.1).abs() < 1e-12, "fc from the track speed");
+        assert_eq!(r.offset, stencil.half_width());
+        assert_eq!(r.window.start, 500 + stencil.half_width());
+        assert_eq!(r.window.end, 20_000 - 500 - stencil.half_width());
+        let s = r.stats;
+        let noise = s.std_residual_filtered_truth.unwrap() / MGAL;
+        assert!(noise < tol_mgal, "{stencil:?}: residual {noise} mGal");
+        // the 10 m filter barely smooths an 800 m wide anomaly
+        assert!(s.std_residual.unwrap() / MGAL < tol_mgal + 0.01);
+        assert!((s.mean_recovered - s.mean_true.unwrap()).abs() / MGAL < tol_mgal + 0.01);
+        // and the motion was violent enough to matter: VIGA is hundreds of mGal
+        let viga_max = r.viga.iter().fold(0.0f64, |a, v| a.max(v.abs())) / MGAL;
+        assert!(viga_max > 500.0, "{viga_max}");
+    }
+    // Without the lever-arm terms the pitch motion leaks through (control).
+    let r = reduce(&rec.channels(), &ReduceOptions::default()).unwrap();
+    assert!(r.stats.std_residual.unwrap() / MGAL > 1.0);
+    // Without the free-water correction the mean is off by ≈ Γ·1900 m ≈ 423 mGal.
+    let opt = ReduceOptions {
+        lever: LEVER,
+        free_water: FreeWater::OFF,
+        ..ReduceOptions::default()
+    };
+    let r = reduce(&rec.channels(), &opt).unwrap();
+    let bias = r.stats.mean_residual.unwrap() / MGAL;
+    assert!((bias - 0.2225 * 1900.0).abs() < 2.0, "{bias}");
+}
+
+fn write_csv(rec: &Record, path: &std::path::Path, skip_row: Option<usize>) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    writeln!(f, "# drape result, test fixture").unwrap();
+    writeln!(f, "time,vehicle.x,sensors.depth,sensors.gravimeter,sensors.pitch,sensors.pitch_rate,sensors.roll,sensors.roll_rate,sensors.true_anomaly,planner.mode").unwrap();
+    writeln!(f, "# a comment after the header").unwrap();
+    for i in 0..rec.time.len() {
+        if Some(i) == skip_row {
+            continue;
+        }
+        writeln!(
+            f,
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},smoothed",
+            rec.time[i],
+            rec.x[i],
+            rec.depth[i],
+            rec.gravimeter[i],
+            rec.pitch[i],
+            rec.pitch_rate[i],
+            rec.roll[i],
+            rec.roll_rate[i],
+            rec.truth[i]
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn csv_path_equals_in_memory_path() {
+    let rec = moving_record(3000);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.csv");
+    write_csv(&rec, &path, None);
+    let opt = ReduceOptions {
+        stencil: Stencil::FivePoint,
+        lever: LEVER,
+        ..ReduceOptions::default()
+    };
+    let a = reduce_csv(&path, &opt).unwrap();
+    let b = reduce(&rec.channels(), &opt).unwrap();
+    assert_eq!(a, b);
+    // renamed columns are found through ColumnNames
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("sensors.depth", "nav.z");
+    let renamed = dir.path().join("renamed.csv");
+    std::fs::write(&renamed, text).unwrap();
+    assert!(matches!(
+        reduce_csv(&renamed, &opt),
+        Err(ReduceError::MissingColumn { ref column, .. }) if column == "sensors.depth"
+    ));
+    let mut opt2 = opt.clone();
+    opt2.columns.depth = "nav.z".into();
+    assert_eq!(reduce_csv(&renamed, &opt2).unwrap(), b);
+}
+
+#[test]
+fn csv_errors_are_typed() {
+    let rec = moving_record(3000);
+    let dir = tempfile::tempdir().unwrap();
+    let opt = ReduceOptions {
+        lever: LEVER,
+        ..ReduceOptions::default()
+    };
+    // a dropped row is a non-uniform time axis
+    let gap = dir.path().join("gap.csv");
+    write_csv(&rec, &gap, Some(1500));
+    assert!(matches!(
+        reduce_csv(&gap, &opt),
+        Err(ReduceError::NonUniformTime { index: 1499, .. })
+    ));
+    // a bad number names line and column
+    let good = dir.path().join("good.csv");
+    write_csv(&rec, &good, None);
+    let text = std::fs::read_to_string(&good).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let mut fields: Vec<&str> = lines[10].split(',').collect();
+    fields[1] = "oops"; // the x field; the column count is kept
+    let bad_line = fields.join(",");
+    lines[10] = &bad_line;
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    assert!(matches!(
+        reduce_csv(&bad, &opt),
+        Err(ReduceError::Parse { line: 11, ref column, ref text, .. }) if column == "vehicle.x" && text == "oops"
+    ));
+    // a missing file
+    assert!(matches!(
+        reduce_csv(dir.path().join("nope.csv"), &opt),
+        Err(ReduceError::Io { .. })
+    ));
+    // a lever arm needs the attitude columns
+    let text = std::fs::read_to_string(&good)
+        .unwrap()
+        .replace("sensors.roll_rate", "other");
+    let noroll = dir.path().join("noroll.csv");
+    std::fs::write(&noroll, text).unwrap();
+    assert!(matches!(
+        reduce_csv(&noroll, &opt),
+        Err(ReduceError::MissingColumn { ref column, .. }) if column == "sensors.roll_rate"
+    ));
+    // ...but not without one
+    assert!(reduce_csv(&noroll, &ReduceOptions::default()).is_ok());
+}
+
+#[test]
+fn short_or_bad_inputs_are_errors_not_panics() {
+    let rec = moving_record(1000);
+    let opt = ReduceOptions {
+        lever: LEVER,
+        ..ReduceOptions::default()
+    };
+    // 1000 samples: filter fine, but 998 − 2·500 discarded leaves nothing → empty window
+    let r = reduce(&rec.channels(), &opt);
+    assert!(
+        matches!(
+            r,
+            Err(ReduceError::EmptyWindow {
+                len: 998,
+                discard: 500
+            })
+        ),
+        "{:?}",
+        r.err()
+    );
+    for n in [0, 1, 2, 3, 10, 20] {
+        let rec = moving_record(n);
+        let r = reduce(&rec.channels(), &opt);
+        assert!(
+            matches!(r, Err(ReduceError::TooShort { .. })),
+            "n = {n}: {:?}",
+            r.err()
+        );
+    }
+    // mismatched lengths, NaN, no speed
+    let rec = moving_record(1100);
+    let mut ch = rec.channels();
+    ch.depth = &rec.depth[..1099];
+    assert!(matches!(
+        reduce(&ch, &opt),
+        Err(ReduceError::LengthMismatch { .. })
+    ));
+    let mut g = rec.gravimeter.clone();
+    g[17] = f64::NAN;
+    let mut ch = rec.channels();
+    ch.gravimeter = &g;
+    assert!(matches!(
+        reduce(&ch, &opt),
+        Err(ReduceError::NonFinite { index: 17, .. })
+    ));
+    let mut ch = rec.channels();
+    ch.x = None;
+    assert!(matches!(reduce(&ch, &opt), Err(ReduceError::NoSpeed)));
+    let fixed = ReduceOptions {
+        cutoff: Cutoff::Resolution {
+            resolution: 10.0,
+            speed: Speed::Fixed(2.0),
+        },
+        edge_periods: 1.0,
+        ..opt.clone()
+    };
+    let r = reduce(&ch, &fixed).unwrap();
+    assert!((r.cutoff_hz - 0.2).abs() < 1e-12);
+    let mut ch = rec.channels();
+    ch.attitude = None;
+    assert!(matches!(
+        reduce(&ch, &opt),
+        Err(ReduceError::MissingAttitude)
+    ));
+    let nyq = ReduceOptions {
+        cutoff: Cutoff::Frequency(5.0),
+        ..opt
+    };
+    assert!(matches!(
+        reduce(&rec.channels(), &nyq),
+        Err(ReduceError::CutoffOutOfRange { .. })
+    ));
+}
+
+/// Stationary vehicle at depth 1900 m and pitch θ_eq with white sensor noise.
+fn stationary_record(n: usize, seed: u64, spec: &NoiseFloorSpec) -> Record {
+    let mut rz = stream(seed, "depth");
+    let mut rg = stream(seed, "gravimeter");
+    let mut rp = stream(seed, "pitch_rate");
+    let mut rr = stream(seed, "roll_rate");
+    let draw = |r: &mut Xoshiro256PlusPlus, s: f64| s * r.sample::<f64, _>(StandardNormal);
+    let gamma = spec.free_water_gradient;
+    let true_zg = 1900.0 + spec.lever.vertical_offset(spec.pitch, spec.roll);
+    let mut r = Record {
+        time: vec![],
+        gravimeter: vec![],
+        depth: vec![],
+        pitch: vec![],
+        pitch_rate: vec![],
+        roll: vec![],
+        roll_rate: vec![],
+        truth: vec![],
+        x: vec![],
+    };
+    for i in 0..n {
+        let t = i as f64 / spec.sample_rate_hz;
+        let a = -3.0e-5;
+        r.time.push(t);
+        r.x.push(t);
+        r.truth.push(a);
+        r.depth.push(1900.0 + draw(&mut rz, spec.depth_sigma));
+        r.gravimeter
+            .push(a + gamma * true_zg + draw(&mut rg, spec.gravimeter_sigma));
+        r.pitch.push(spec.pitch);
+        r.roll.push(spec.roll);
+        r.pitch_rate.push(draw(&mut rp, spec.rate_sigma));
+        r.roll_rate.push(draw(&mut rr, spec.rate_sigma));
+    }
+    r
+}
+
+/// Pooled std of (recovered − truth) over `runs` seeded records.
+fn monte_carlo(spec: &NoiseFloorSpec, runs: u64) -> f64 {
+    monte_carlo_with_edge(spec, runs, butter::DEFAULT_EDGE_PERIODS)
+}
+
+fn monte_carlo_with_edge(spec: &NoiseFloorSpec, runs: u64, edge_periods: f64) -> f64 {
+    let opt = ReduceOptions {
+        edge_periods,
+        stencil: spec.stencil,
+        lever: spec.lever,
+        free_water: FreeWater {
+            gradient: spec.free_water_gradient,
+            reference_depth: 0.0,
+        },
+        cutoff: Cutoff::Frequency(spec.cutoff_hz),
+        order: spec.order,
+        ..ReduceOptions::default()
+    };
+    let var: f64 = (0..runs)
+        .map(|seed| {
+            let rec = stationary_record(20_000, 1000 + seed, spec);
+            let r = reduce(&rec.channels(), &opt).unwrap();
+            r.stats.std_residual.unwrap().powi(2)
+        })
+        .sum();
+    (var / runs as f64).sqrt()
+}
+
+fn assert_close(what: &str, mc: f64, analytic: f64, tol: f64) {
+    let rel = mc / analytic - 1.0;
+    eprintln!(
+        "{what}: Monte Carlo {:.5} mGal, analytic {:.5} mGal ({:+.2} %)",
+        mc / MGAL,
+        analytic / MGAL,
+        100.0 * rel
+    );
+    assert!(
+        rel.abs() < tol,
+        "{what}: Monte Carlo {:.5} mGal vs analytic {:.5} mGal ({:+.2} %)",
+        mc / MGAL,
+        analytic / MGAL,
+        100.0 * rel
+    );
+}
+
+#[test]
+fn noise_floor_matches_monte_carlo_depth_noise() {
+    for stencil in Stencil::ALL {
+        let spec = NoiseFloorSpec {
+            stencil,
+            gravimeter_sigma: 0.0,
+            ..NoiseFloorSpec::default()
+        };
+        let f = noise_floor(&spec).unwrap();
+        assert_close(
+            &format!("depth, {stencil:?}"),
+            monte_carlo(&spec, 24),
+            f.depth,
+            0.035,
+        );
+    }
+}
+
+#[test]
+fn three_period_edge_discard_leaves_the_differentiated_noise_transient() {
+    // Control for the edge rule: with 3/fc discarded the window still holds part of the
+    // transient from the ~2400 mGal unfiltered end samples, and the std is visibly high.
+    let spec = NoiseFloorSpec {
+        gravimeter_sigma: 0.0,
+        ..NoiseFloorSpec::default()
+    };
+    let f = noise_floor(&spec).unwrap();
+    let mc = monte_carlo_with_edge(&spec, 24, 3.0);
+    assert!(mc / f.depth > 1.04, "{} vs {}", mc / MGAL, f.depth / MGAL);
+}
+
+#[test]
+fn noise_floor_matches_monte_carlo_gravimeter_and_rates() {
+    let grav = NoiseFloorSpec {
+        depth_sigma: 0.0,
+        ..NoiseFloorSpec::default()
+    };
+    let f = noise_floor(&grav).unwrap();
+    assert_close("gravimeter", monte_carlo(&grav, 24), f.gravimeter, 0.035);
+    let rates = NoiseFloorSpec {
+        depth_sigma: 0.0,
+        gravimeter_sigma: 0.0,
+        lever: LEVER,
+        stencil: Stencil::FivePoint,
+        ..NoiseFloorSpec::default()
+    };
+    let f = noise_floor(&rates).unwrap();
+    assert!(f.attitude_rate > 0.0);
+    assert_close(
+        "attitude rates",
+        monte_carlo(&rates, 24),
+        f.attitude_rate,
+        0.035,
+    );
+}
+
+#[test]
+fn noise_floor_matches_monte_carlo_all_sources() {
+    let spec = NoiseFloorSpec {
+        lever: LEVER,
+        ..NoiseFloorSpec::default()
+    };
+    let f = noise_floor(&spec).unwrap();
+    assert_close("all sources", monte_carlo(&spec, 24), f.total, 0.035);
+}
