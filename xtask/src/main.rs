@@ -74,11 +74,7 @@ fn xml(check: bool) -> Result<()> {
     }
 }
 
-fn add_file(
-    zip: &mut zip::ZipWriter<std::fs::File>,
-    name: &str,
-    data: &[u8],
-) -> Result<()> {
+fn add_file(zip: &mut zip::ZipWriter<std::fs::File>, name: &str, data: &[u8]) -> Result<()> {
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
@@ -169,7 +165,9 @@ fn venv_python() -> Result<PathBuf> {
     let py = venv.join("bin").join("python");
     if !py.exists() {
         run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
-        run(Command::new(&py).args(["-m", "pip", "install", "-q", "-r"]).arg(root().join("tests/requirements.txt")))?;
+        run(Command::new(&py)
+            .args(["-m", "pip", "install", "-q", "-r"])
+            .arg(root().join("tests/requirements.txt")))?;
     }
     Ok(py)
 }

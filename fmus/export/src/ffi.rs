@@ -11,8 +11,8 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::ffi_types::*;
-use crate::instance::{Instance, Snapshot, MAGIC, STATUS};
 use crate::instance::{FmuState, ANY_BUT_FATAL, NONE};
+use crate::instance::{Instance, Snapshot, MAGIC, STATUS};
 use crate::logger::Logger;
 use crate::model::Model;
 use crate::table::Space;
@@ -347,7 +347,14 @@ macro_rules! getter {
     };
 }
 
-getter!(get_real, "fmi2GetReal", Space::Real, Real, reals, |x: &f64| *x);
+getter!(
+    get_real,
+    "fmi2GetReal",
+    Space::Real,
+    Real,
+    reals,
+    |x: &f64| *x
+);
 getter!(
     get_integer,
     "fmi2GetInteger",
@@ -528,8 +535,9 @@ pub unsafe fn set_fmu_state<M: Model>(c: Component, s: FMUstate) -> c_int {
                 Status::Ok
             }
             None => {
-                inst.log
-                    .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+                inst.log.error(&format!(
+                    "{F}: FMUstate is NULL or was not made by this FMU"
+                ));
                 Status::Error
             }
         }
@@ -553,8 +561,9 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int 
                 Status::Ok
             }
             None => {
-                inst.log
-                    .error(&format!("{F}: FMUstate was not made by this FMU (or freed twice)"));
+                inst.log.error(&format!(
+                    "{F}: FMUstate was not made by this FMU (or freed twice)"
+                ));
                 Status::Error
             }
         }
@@ -581,8 +590,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
             return null_arg(inst, F, "size");
         }
         let Some(b) = state_ref::<M>(s) else {
-            inst.log
-                .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+            inst.log.error(&format!(
+                "{F}: FMUstate is NULL or was not made by this FMU"
+            ));
             return Status::Error;
         };
         match serialize(&inst.guid, &b.snap) {
@@ -610,8 +620,9 @@ pub unsafe fn serialize_fmu_state<M: Model>(
             return Status::Error;
         }
         let Some(b) = state_ref::<M>(s) else {
-            inst.log
-                .error(&format!("{F}: FMUstate is NULL or was not made by this FMU"));
+            inst.log.error(&format!(
+                "{F}: FMUstate is NULL or was not made by this FMU"
+            ));
             return Status::Error;
         };
         let v = match serialize(&inst.guid, &b.snap) {
@@ -678,8 +689,9 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             || snap.values.booleans.len() != inst.s.values.booleans.len()
             || snap.values.strings.len() != inst.s.values.strings.len()
         {
-            inst.log
-                .error(&format!("{F}: serialized state has the wrong number of variables"));
+            inst.log.error(&format!(
+                "{F}: serialized state has the wrong number of variables"
+            ));
             return Status::Error;
         }
         snap.values.set_index(inst.s.values.index_arc());
@@ -715,7 +727,11 @@ pub unsafe fn get_directional_derivative<M: Model>(
     _out: *mut Real,
 ) -> c_int {
     with::<M>(c, "fmi2GetDirectionalDerivative", |i| {
-        unsupported(i, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative")
+        unsupported(
+            i,
+            "fmi2GetDirectionalDerivative",
+            "providesDirectionalDerivative",
+        )
     })
 }
 
@@ -807,7 +823,11 @@ pub unsafe fn get_integer_status<M: Model>(c: Component, kind: c_int, out: *mut 
 
 pub unsafe fn get_boolean_status<M: Model>(c: Component, kind: c_int, out: *mut Boolean) -> c_int {
     status_query::<M, Boolean>(c, "fmi2GetBooleanStatus", kind, out, |i, k| {
-        (k == FMI2_TERMINATED).then_some(if i.s.terminated { FMI2_TRUE } else { FMI2_FALSE })
+        (k == FMI2_TERMINATED).then_some(if i.s.terminated {
+            FMI2_TRUE
+        } else {
+            FMI2_FALSE
+        })
     })
 }
 
@@ -824,9 +844,9 @@ macro_rules! export_fmu {
         #[allow(non_snake_case, clippy::missing_safety_doc)]
         pub mod fmi2 {
             use super::*;
+            use std::ffi::{c_char, c_int};
             use $crate::ffi as f;
             use $crate::ffi_types::*;
-            use std::ffi::{c_char, c_int};
             type M = $m;
 
             #[no_mangle]
@@ -838,11 +858,24 @@ macro_rules! export_fmu {
                 f::get_version()
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, on: Boolean, n: usize, cats: *const FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: Component,
+                on: Boolean,
+                n: usize,
+                cats: *const FmiString,
+            ) -> c_int {
                 f::set_debug_logging::<M>(c, on, n, cats)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2Instantiate(name: FmiString, ty: c_int, guid: FmiString, res: FmiString, funcs: *const CallbackFunctions, visible: Boolean, logging: Boolean) -> Component {
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: FmiString,
+                ty: c_int,
+                guid: FmiString,
+                res: FmiString,
+                funcs: *const CallbackFunctions,
+                visible: Boolean,
+                logging: Boolean,
+            ) -> Component {
                 f::instantiate::<M>(name, ty, guid, res, funcs, visible, logging)
             }
             #[no_mangle]
@@ -850,7 +883,14 @@ macro_rules! export_fmu {
                 f::free_instance::<M>(c)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: Component, tol_defined: Boolean, tol: Real, start: Real, stop_defined: Boolean, stop: Real) -> c_int {
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: Component,
+                tol_defined: Boolean,
+                tol: Real,
+                start: Real,
+                stop_defined: Boolean,
+                stop: Real,
+            ) -> c_int {
                 f::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
             }
             #[no_mangle]
@@ -870,35 +910,75 @@ macro_rules! export_fmu {
                 f::reset::<M>(c)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const ValueReference, n: usize, v: *mut Real) -> c_int {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *mut Real,
+            ) -> c_int {
                 f::get_real::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, n: usize, v: *mut Integer) -> c_int {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *mut Integer,
+            ) -> c_int {
                 f::get_integer::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: Component, vr: *const ValueReference, n: usize, v: *mut Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *mut Boolean,
+            ) -> c_int {
                 f::get_boolean::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, v: *mut FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *mut FmiString,
+            ) -> c_int {
                 f::get_string::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const ValueReference, n: usize, v: *const Real) -> c_int {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *const Real,
+            ) -> c_int {
                 f::set_real::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, n: usize, v: *const Integer) -> c_int {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *const Integer,
+            ) -> c_int {
                 f::set_integer::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const ValueReference, n: usize, v: *const Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *const Boolean,
+            ) -> c_int {
                 f::set_boolean::<M>(c, vr, n, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, v: *const FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                v: *const FmiString,
+            ) -> c_int {
                 f::set_string::<M>(c, vr, n, v)
             }
             #[no_mangle]
@@ -914,31 +994,70 @@ macro_rules! export_fmu {
                 f::free_fmu_state::<M>(c, s)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, s: FMUstate, size: *mut usize) -> c_int {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: Component,
+                s: FMUstate,
+                size: *mut usize,
+            ) -> c_int {
                 f::serialized_fmu_state_size::<M>(c, s, size)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, s: FMUstate, buf: *mut Byte, size: usize) -> c_int {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: Component,
+                s: FMUstate,
+                buf: *mut Byte,
+                size: usize,
+            ) -> c_int {
                 f::serialize_fmu_state::<M>(c, s, buf, size)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, buf: *const Byte, size: usize, s: *mut FMUstate) -> c_int {
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: Component,
+                buf: *const Byte,
+                size: usize,
+                s: *mut FMUstate,
+            ) -> c_int {
                 f::deserialize_fmu_state::<M>(c, buf, size, s)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Component, a: *const ValueReference, na: usize, b: *const ValueReference, nb: usize, dv: *const Real, out: *mut Real) -> c_int {
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: Component,
+                a: *const ValueReference,
+                na: usize,
+                b: *const ValueReference,
+                nb: usize,
+                dv: *const Real,
+                out: *mut Real,
+            ) -> c_int {
                 f::get_directional_derivative::<M>(c, a, na, b, nb, dv, out)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Component, vr: *const ValueReference, n: usize, order: *const Integer, v: *const Real) -> c_int {
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                order: *const Integer,
+                v: *const Real,
+            ) -> c_int {
                 f::set_real_input_derivatives::<M>(c, vr, n, order, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Component, vr: *const ValueReference, n: usize, order: *const Integer, v: *mut Real) -> c_int {
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: Component,
+                vr: *const ValueReference,
+                n: usize,
+                order: *const Integer,
+                v: *mut Real,
+            ) -> c_int {
                 f::get_real_output_derivatives::<M>(c, vr, n, order, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(c: Component, t: Real, h: Real, no_prior: Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: Component,
+                t: Real,
+                h: Real,
+                no_prior: Boolean,
+            ) -> c_int {
                 f::do_step::<M>(c, t, h, no_prior)
             }
             #[no_mangle]
@@ -950,19 +1069,35 @@ macro_rules! export_fmu {
                 f::get_status::<M>(c, k, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: Component, k: c_int, v: *mut Real) -> c_int {
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: Component,
+                k: c_int,
+                v: *mut Real,
+            ) -> c_int {
                 f::get_real_status::<M>(c, k, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Component, k: c_int, v: *mut Integer) -> c_int {
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: Component,
+                k: c_int,
+                v: *mut Integer,
+            ) -> c_int {
                 f::get_integer_status::<M>(c, k, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Component, k: c_int, v: *mut Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: Component,
+                k: c_int,
+                v: *mut Boolean,
+            ) -> c_int {
                 f::get_boolean_status::<M>(c, k, v)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: Component, k: c_int, v: *mut FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: Component,
+                k: c_int,
+                v: *mut FmiString,
+            ) -> c_int {
                 f::get_string_status::<M>(c, k, v)
             }
         }

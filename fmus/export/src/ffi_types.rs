@@ -27,14 +27,8 @@ pub const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const FMI2_TERMINATED: c_int = 3;
 
 /// fmi2CallbackLogger: the message is a printf format followed by its arguments.
-pub type CallbackLogger = unsafe extern "C" fn(
-    ComponentEnvironment,
-    FmiString,
-    c_int,
-    FmiString,
-    FmiString,
-    ...
-);
+pub type CallbackLogger =
+    unsafe extern "C" fn(ComponentEnvironment, FmiString, c_int, FmiString, FmiString, ...);
 
 #[repr(C)]
 #[derive(Clone, Copy)]

@@ -86,7 +86,11 @@ pub fn parse_fault(s: &str) -> Result<Option<Fault>, String> {
         "discard" => FaultKind::Discard,
         "fatal" => FaultKind::Fatal,
         "panic" => FaultKind::Panic,
-        _ => return Err(format!("unknown fault kind '{k}' (error, discard, fatal, panic)")),
+        _ => {
+            return Err(format!(
+                "unknown fault kind '{k}' (error, discard, fatal, panic)"
+            ))
+        }
     };
     let at_step = n
         .parse::<u64>()
@@ -183,7 +187,6 @@ impl<M: Model> Instance<M> {
         }
         st
     }
-
 
     /// Build the model from the current values if it is missing or stale, and compute outputs.
     fn ensure_model(&mut self, func: &str) -> Status {
@@ -326,7 +329,8 @@ impl<M: Model> Instance<M> {
                 None
             };
             if let Some(w) = why {
-                self.log.error(&format!("{func}: {}", bad_value(v.name, &w)));
+                self.log
+                    .error(&format!("{func}: {}", bad_value(v.name, &w)));
                 return false;
             }
         }
@@ -347,10 +351,10 @@ impl<M: Model> Instance<M> {
                     };
                     let r = {
                         let mut ctx = Ctx {
-                logger: &self.log,
-                resource_dir: self.resource_dir.as_deref(),
-                worst: Status::Ok,
-            };
+                            logger: &self.log,
+                            resource_dir: self.resource_dir.as_deref(),
+                            worst: Status::Ok,
+                        };
                         m.parameters_changed(&self.s.values, &mut ctx)
                     };
                     self.s.model = Some(m);
@@ -374,8 +378,10 @@ impl<M: Model> Instance<M> {
                 return Status::Error;
             };
             if !x.is_finite() {
-                self.log
-                    .error(&format!("{func}: {}", bad_value(v.name, &format!("value {x} is not finite"))));
+                self.log.error(&format!(
+                    "{func}: {}",
+                    bad_value(v.name, &format!("value {x} is not finite"))
+                ));
                 return Status::Error;
             }
             if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
@@ -412,7 +418,11 @@ impl<M: Model> Instance<M> {
                         "{func}: {}",
                         bad_value(
                             v.name,
-                            &format!("{x} is not an item of enumeration {} (1..={})", e.name, e.items.len())
+                            &format!(
+                                "{x} is not an item of enumeration {} (1..={})",
+                                e.name,
+                                e.items.len()
+                            )
                         )
                     ));
                     return Status::Error;
@@ -536,8 +546,11 @@ impl<M: Model> Instance<M> {
             Ok(StepOutcome::Discard(why)) => {
                 self.s.model = Some(m);
                 self.s.state = StepFailed;
-                self.log
-                    .log(Status::Discard, "logStatusDiscard", &format!("{func}: {why}"));
+                self.log.log(
+                    Status::Discard,
+                    "logStatusDiscard",
+                    &format!("{func}: {why}"),
+                );
                 Status::Discard
             }
             Err(e) => {

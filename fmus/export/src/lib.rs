@@ -28,8 +28,8 @@ pub mod xml;
 pub use instance::{parse_fault, Fault, FaultKind, FmuState};
 pub use model::{Ctx, Model, ModelError, StepOutcome};
 pub use table::{
-    Causality, DefaultExperiment, EnumType, Initial, Space, Start, Table, TableError, Var,
-    VarType, Variability, FAULT_INJECTION,
+    Causality, DefaultExperiment, EnumType, Initial, Space, Start, Table, TableError, Var, VarType,
+    Variability, FAULT_INJECTION,
 };
 pub use values::Values;
 

@@ -63,7 +63,11 @@ impl Logger {
         if status >= Status::Error {
             return true;
         }
-        let listed = |c: &str| self.categories.as_ref().is_none_or(|v| v.iter().any(|x| x == c));
+        let listed = |c: &str| {
+            self.categories
+                .as_ref()
+                .is_none_or(|v| v.iter().any(|x| x == c))
+        };
         match category {
             // Warnings and discards are shown unless debug logging narrows the categories.
             "logStatusWarning" | "logStatusDiscard" => !self.debug || listed(category),

@@ -355,13 +355,18 @@ pub enum TableError {
         unit: &'static str,
     },
     #[error("variable `{name}`: enumeration type `{ty}` is not listed in the table's enum_types")]
-    UnlistedEnum { name: &'static str, ty: &'static str },
+    UnlistedEnum {
+        name: &'static str,
+        ty: &'static str,
+    },
 }
 
 impl Table {
     /// The table's variables followed by the kit's own.
     pub fn all_variables(&self) -> impl Iterator<Item = &Var> {
-        self.variables.iter().chain(std::iter::once(&FAULT_INJECTION))
+        self.variables
+            .iter()
+            .chain(std::iter::once(&FAULT_INJECTION))
     }
 
     /// Check the table against the FMI 2.0 rules the kit relies on.
@@ -429,7 +434,11 @@ impl Table {
                 }
             }
             if let VarType::Enumeration(e) = v.ty {
-                if !self.enum_types.iter().any(|t| std::ptr::eq(*t, e) || *t == e) {
+                if !self
+                    .enum_types
+                    .iter()
+                    .any(|t| std::ptr::eq(*t, e) || *t == e)
+                {
                     return Err(TableError::UnlistedEnum {
                         name: v.name,
                         ty: e.name,

@@ -11,7 +11,10 @@ use sha2::{Digest, Sha256};
 
 /// The log categories every drape FMU declares (FMI 2.0 §2.2.4 standard names).
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logEvents", "Initialization, termination and model events (e.g. saturation, warnings)"),
+    (
+        "logEvents",
+        "Initialization, termination and model events (e.g. saturation, warnings)",
+    ),
     ("logStatusWarning", "Calls that return fmi2Warning"),
     ("logStatusDiscard", "Calls that return fmi2Discard"),
     ("logStatusError", "Calls that return fmi2Error"),

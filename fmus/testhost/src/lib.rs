@@ -1,7 +1,8 @@
 //! A minimal FMI 2.0 Co-Simulation host for tests: loads an FMU's shared library the way
 //! a foreign host does (dlopen + dlsym), collects log messages, and exposes raw calls so
 //! tests can also call things out of order or with bad arguments.
-#![allow(clippy::missing_safety_doc)]
+// The host deliberately passes whatever pointers a test gives it: the FMU must cope.
+#![allow(clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
 use drape_export::ffi_types::*;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -164,14 +165,24 @@ impl Fmu {
     }
 
     /// Instantiate as Co-Simulation with the given GUID (None = the right one).
-    pub fn instantiate(&self, name: &str, guid: Option<&str>) -> Result<Instance<'_>, Vec<LogEntry>> {
+    pub fn instantiate(
+        &self,
+        name: &str,
+        guid: Option<&str>,
+    ) -> Result<Instance<'_>, Vec<LogEntry>> {
         let logs: Box<Logs> = Box::new(Mutex::new(Vec::new()));
         let cb = CallbackFunctions {
             // SAFETY: on x86_64 SysV (and aarch64) a non-variadic callee is ABI-compatible
             // with a variadic call whose extra arguments it never reads.
             logger: Some(unsafe {
                 std::mem::transmute::<
-                    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+                    unsafe extern "C" fn(
+                        *mut c_void,
+                        *const c_char,
+                        c_int,
+                        *const c_char,
+                        *const c_char,
+                    ),
                     CallbackLogger,
                 >(logger)
             }),
@@ -184,7 +195,15 @@ impl Fmu {
         let g = CString::new(guid.unwrap_or(&self.guid)).expect("guid");
         let res = CString::new(format!("file://{}/resources", self.dir.display())).expect("uri");
         let c = unsafe {
-            (self.api.fmi2Instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), res.as_ptr(), &cb, 0, 0)
+            (self.api.fmi2Instantiate)(
+                n.as_ptr(),
+                FMI2_CO_SIMULATION,
+                g.as_ptr(),
+                res.as_ptr(),
+                &cb,
+                0,
+                0,
+            )
         };
         if c.is_null() {
             return Err(logs.lock().map(|l| l.clone()).unwrap_or_default());
@@ -250,7 +269,8 @@ impl Instance<'_> {
     }
     pub fn get_reals(&self, vrs: &[u32]) -> (i32, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
-        let s = unsafe { (self.fmu.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        let s =
+            unsafe { (self.fmu.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
         (s, v)
     }
     pub fn get_integer(&self, vr: u32) -> (i32, i32) {
@@ -261,7 +281,11 @@ impl Instance<'_> {
     pub fn get_string(&self, vr: u32) -> (i32, String) {
         let mut p: FmiString = std::ptr::null();
         let s = unsafe { (self.fmu.api.fmi2GetString)(self.c, &vr, 1, &mut p) };
-        let v = if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+        let v = if p.is_null() {
+            String::new()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        };
         (s, v)
     }
     pub fn do_step(&self, t: f64, h: f64) -> i32 {
@@ -291,12 +315,21 @@ impl Instance<'_> {
             return (st, Vec::new());
         }
         let mut buf = vec![0u8; n];
-        let st = unsafe { (self.fmu.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut Byte, n) };
+        let st = unsafe {
+            (self.fmu.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut Byte, n)
+        };
         (st, buf)
     }
     pub fn deserialize(&self, bytes: &[u8]) -> (i32, FMUstate) {
         let mut s: FMUstate = std::ptr::null_mut();
-        let st = unsafe { (self.fmu.api.fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr() as *const Byte, bytes.len(), &mut s) };
+        let st = unsafe {
+            (self.fmu.api.fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr() as *const Byte,
+                bytes.len(),
+                &mut s,
+            )
+        };
         (st, s)
     }
 }

@@ -3,9 +3,7 @@
 
 use crate::model::{Derivatives, Params, State, Vehicle, DEG};
 use drape_export::units::*;
-use drape_export::{
-    Ctx, DefaultExperiment, Model, ModelError, StepOutcome, Table, Values, Var,
-};
+use drape_export::{Ctx, DefaultExperiment, Model, ModelError, StepOutcome, Table, Values, Var};
 use serde::{Deserialize, Serialize};
 
 // Input

@@ -14,7 +14,16 @@ fn fmu() -> Fmu {
 }
 
 fn outputs(i: &Instance, f: &Fmu) -> Vec<f64> {
-    let names = ["x", "z", "z_dot", "z_ddot", "theta", "theta_dot", "theta_ddot", "z_ddot_start"];
+    let names = [
+        "x",
+        "z",
+        "z_dot",
+        "z_ddot",
+        "theta",
+        "theta_dot",
+        "theta_ddot",
+        "z_ddot_start",
+    ];
     let vrs: Vec<u32> = names.iter().map(|n| f.vr(n)).collect();
     let (s, v) = i.get_reals(&vrs);
     assert_eq!(s, OK);
@@ -37,7 +46,10 @@ fn run(i: &Instance, f: &Fmu, k0: usize, n: usize) -> Vec<Vec<f64>> {
 fn platform_and_version() {
     let f = fmu();
     unsafe {
-        assert_eq!(CStr::from_ptr((f.api.fmi2GetTypesPlatform)()).to_str(), Ok("default"));
+        assert_eq!(
+            CStr::from_ptr((f.api.fmi2GetTypesPlatform)()).to_str(),
+            Ok("default")
+        );
         assert_eq!(CStr::from_ptr((f.api.fmi2GetVersion)()).to_str(), Ok("2.0"));
     }
 }
@@ -71,7 +83,15 @@ fn model_exchange_is_refused() {
     assert!(c.is_null());
     // NULL callbacks must not crash either.
     let c = unsafe {
-        (f.api.fmi2Instantiate)(c"v".as_ptr(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0)
+        (f.api.fmi2Instantiate)(
+            c"v".as_ptr(),
+            1,
+            g.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        )
     };
     assert!(c.is_null());
 }
@@ -81,7 +101,12 @@ fn calls_out_of_order_are_errors_not_crashes() {
     let f = fmu();
     let i = f.instantiate("v", None).expect("instantiate");
     assert_eq!(i.do_step(0.0, 0.1), ERROR);
-    assert!(i.log_text().contains("fmi2DoStep is not allowed in state Instantiated"), "{}", i.log_text());
+    assert!(
+        i.log_text()
+            .contains("fmi2DoStep is not allowed in state Instantiated"),
+        "{}",
+        i.log_text()
+    );
     assert_eq!(i.exit_init(), ERROR);
     assert_eq!(i.terminate(), ERROR);
     assert_eq!(i.get_real(f.vr("z")).0, ERROR);
@@ -93,7 +118,11 @@ fn calls_out_of_order_are_errors_not_crashes() {
     assert_eq!(i.do_step(5.0, 0.1), ERROR);
     assert_eq!(i.do_step(0.1, -0.1), ERROR);
     assert_eq!(i.do_step(0.1, f64::NAN), ERROR);
-    assert_eq!(i.do_step(0.1, 0.1), OK, "rejected calls leave the instance usable");
+    assert_eq!(
+        i.do_step(0.1, 0.1),
+        OK,
+        "rejected calls leave the instance usable"
+    );
     assert_eq!(i.terminate(), OK);
     assert_eq!(i.do_step(0.2, 0.1), ERROR);
     assert_eq!(i.reset(), OK);
@@ -106,12 +135,24 @@ fn bad_arguments_name_the_variable() {
     let i = f.instantiate("v", None).expect("instantiate");
     assert_eq!(i.init(), OK);
     assert_eq!(i.set_real(f.vr("tau"), f64::NAN), ERROR);
-    assert!(i.log_text().contains("`tau`") && i.log_text().contains("not finite"), "{}", i.log_text());
+    assert!(
+        i.log_text().contains("`tau`") && i.log_text().contains("not finite"),
+        "{}",
+        i.log_text()
+    );
     assert_eq!(i.set_real(f.vr("tau"), f64::INFINITY), ERROR);
     assert_eq!(i.set_real(f.vr("alpha"), -0.5), ERROR);
-    assert!(i.log_text().contains("`alpha`: is a fixed parameter"), "{}", i.log_text());
+    assert!(
+        i.log_text().contains("`alpha`: is a fixed parameter"),
+        "{}",
+        i.log_text()
+    );
     assert_eq!(i.set_real(f.vr("z"), 1.0), ERROR);
-    assert!(i.log_text().contains("`z`: is an output"), "{}", i.log_text());
+    assert!(
+        i.log_text().contains("`z`: is an output"),
+        "{}",
+        i.log_text()
+    );
     assert_eq!(i.set_real(4242, 1.0), ERROR);
     assert!(i.log_text().contains("unknown Real value reference 4242"));
     assert_eq!(i.get_real(4242).0, ERROR);
@@ -127,11 +168,19 @@ fn invalid_parameter_fails_initialization_with_its_name() {
     let f = fmu();
     let i = f.instantiate("v", None).expect("instantiate");
     assert_eq!(i.set_real(f.vr("alpha"), 0.3), OK);
-    assert_eq!(i.set_real(f.vr("substep"), 0.0), ERROR, "below declared min");
+    assert_eq!(
+        i.set_real(f.vr("substep"), 0.0),
+        ERROR,
+        "below declared min"
+    );
     assert_eq!(i.setup(0.0), OK);
     assert_eq!(i.enter_init(), OK);
     assert_eq!(i.exit_init(), ERROR);
-    assert!(i.log_text().contains("parameter `alpha`"), "{}", i.log_text());
+    assert!(
+        i.log_text().contains("parameter `alpha`"),
+        "{}",
+        i.log_text()
+    );
 }
 
 #[test]
@@ -252,10 +301,19 @@ fn debug_logging_categories() {
     let f = fmu();
     let i = f.instantiate("v", None).expect("instantiate");
     let cats = [c"logEvents".as_ptr()];
-    assert_eq!(unsafe { (f.api.fmi2SetDebugLogging)(i.c, 1, 1, cats.as_ptr()) }, OK);
+    assert_eq!(
+        unsafe { (f.api.fmi2SetDebugLogging)(i.c, 1, 1, cats.as_ptr()) },
+        OK
+    );
     assert_eq!(i.init(), OK);
     assert!(i.logs().iter().any(|l| l.category == "logEvents"));
-    assert!(!i.logs().iter().any(|l| l.category == "logCalls"), "logCalls not enabled");
+    assert!(
+        !i.logs().iter().any(|l| l.category == "logCalls"),
+        "logCalls not enabled"
+    );
     let bad = [c"noSuchCategory".as_ptr()];
-    assert_eq!(unsafe { (f.api.fmi2SetDebugLogging)(i.c, 1, 1, bad.as_ptr()) }, ERROR);
+    assert_eq!(
+        unsafe { (f.api.fmi2SetDebugLogging)(i.c, 1, 1, bad.as_ptr()) },
+        ERROR
+    );
 }
