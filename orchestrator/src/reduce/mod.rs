@@ -262,6 +262,50 @@ impl Reduction {
     pub fn time_in_window(&self) -> &[f64] {
         &self.time[self.window_range()]
     }
+
+    /// Write the interior series as CSV (SI units): `time`, `x` (if known), `viga`,
+    /// `free_water`, `unfiltered`, `recovered`, `true_anomaly` (if known) and `in_window` (0/1).
+    pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), ReduceError> {
+        let path = path.as_ref();
+        let csv_err = |source| ReduceError::Csv {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+        let mut header = vec!["time"];
+        if self.x.is_some() {
+            header.push("x");
+        }
+        header.extend(["viga", "free_water", "unfiltered", "recovered"]);
+        if self.true_anomaly.is_some() {
+            header.push("true_anomaly");
+        }
+        header.push("in_window");
+        w.write_record(&header).map_err(csv_err)?;
+        let range = self.window_range();
+        for j in 0..self.time.len() {
+            let mut row = vec![self.time[j]];
+            if let Some(x) = &self.x {
+                row.push(x[j]);
+            }
+            row.extend([
+                self.viga[j],
+                self.free_water[j],
+                self.unfiltered[j],
+                self.recovered[j],
+            ]);
+            if let Some(t) = &self.true_anomaly {
+                row.push(t[j]);
+            }
+            let mut rec: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
+            rec.push(if range.contains(&j) { "1" } else { "0" }.to_string());
+            w.write_record(&rec).map_err(csv_err)?;
+        }
+        w.flush().map_err(|source| ReduceError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
 }
 
 fn check_series(name: &str, s: &[f64], n: usize) -> Result<(), ReduceError> {

@@ -208,6 +208,32 @@ fn csv_path_equals_in_memory_path() {
     let mut opt2 = opt.clone();
     opt2.columns.depth = "nav.z".into();
     assert_eq!(reduce_csv(&renamed, &opt2).unwrap(), b);
+    // the written series read back exactly, with the window flagged
+    let out = dir.path().join("reduced.csv");
+    b.write_csv(&out).unwrap();
+    let mut rdr = csv::Reader::from_path(&out).unwrap();
+    let head: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        head,
+        [
+            "time",
+            "x",
+            "viga",
+            "free_water",
+            "unfiltered",
+            "recovered",
+            "true_anomaly",
+            "in_window"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), b.time.len());
+    let in_window = rows.iter().filter(|r| &r[7] == "1").count();
+    assert_eq!(in_window, b.window.len());
+    for (j, r) in rows.iter().enumerate() {
+        assert_eq!(r[5].parse::<f64>().unwrap(), b.recovered[j]);
+        assert_eq!(&r[7] == "1", b.window_range().contains(&j));
+    }
 }
 
 #[test]
@@ -443,6 +469,11 @@ fn three_period_edge_discard_leaves_the_differentiated_noise_transient() {
     };
     let f = noise_floor(&spec).unwrap();
     let mc = monte_carlo_with_edge(&spec, 24, 3.0);
+    eprintln!(
+        "3-period discard: {:.5} mGal vs floor {:.5} mGal",
+        mc / MGAL,
+        f.depth / MGAL
+    );
     assert!(mc / f.depth > 1.04, "{} vs {}", mc / MGAL, f.depth / MGAL);
 }
 
