@@ -70,12 +70,30 @@ fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     })
 }
 
-unsafe fn instance<'a, M: Model>(c: Component) -> Option<&'a mut Instance<M>> {
-    let p = c as *mut Instance<M>;
+/// What an fmi2Component points to. fmi2FreeInstance drops the instance but keeps this
+/// 16-byte header (a deliberate, bounded leak), so a second free or a call after free finds
+/// `instance == NULL` and returns fmi2Error instead of touching freed memory.
+struct Handle<M: Model> {
+    magic: u64,
+    instance: *mut Instance<M>,
+}
+
+const HANDLE_MAGIC: u64 = 0x4452_4150_455f_484e; // "DRAPE_HN"
+
+unsafe fn handle<'a, M: Model>(c: Component) -> Option<&'a mut Handle<M>> {
+    let h = c as *mut Handle<M>;
+    if h.is_null() || (*h).magic != HANDLE_MAGIC {
+        return None;
+    }
+    Some(&mut *h)
+}
+
+unsafe fn instance_ptr<M: Model>(c: Component) -> Option<*mut Instance<M>> {
+    let p = handle::<M>(c)?.instance;
     if p.is_null() || (*p).magic != MAGIC {
         return None;
     }
-    Some(&mut *p)
+    Some(p)
 }
 
 /// Run `f` on the instance behind `c` inside the panic boundary.
@@ -84,8 +102,7 @@ unsafe fn with<M: Model>(
     func: &'static str,
     f: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> c_int {
-    let p = c as *mut Instance<M>;
-    let Some(_) = instance::<M>(c) else {
+    let Some(p) = instance_ptr::<M>(c) else {
         return Status::Error as c_int;
     };
     match boundary(|| f(&mut *p)) {
@@ -234,15 +251,20 @@ pub unsafe fn instantiate<M: Model>(
             p
         });
         let inst: Box<Instance<M>> = Box::new(Instance::new(log, expected, res));
-        Box::into_raw(inst) as Component
+        Box::into_raw(Box::new(Handle {
+            magic: HANDLE_MAGIC,
+            instance: Box::into_raw(inst),
+        })) as Component
     });
     r.unwrap_or(std::ptr::null_mut())
 }
 
 pub unsafe fn free_instance<M: Model>(c: Component) {
-    let p = c as *mut Instance<M>;
-    if instance::<M>(c).is_none() {
+    let Some(p) = instance_ptr::<M>(c) else {
         return;
+    };
+    if let Some(h) = handle::<M>(c) {
+        h.instance = std::ptr::null_mut();
     }
     let _ = boundary(|| {
         (*p).log.call("fmi2FreeInstance");

@@ -317,3 +317,21 @@ fn debug_logging_categories() {
         ERROR
     );
 }
+
+#[test]
+fn double_free_and_use_after_free_are_detected() {
+    let f = fmu();
+    let i = f.instantiate("v", None).expect("instantiate");
+    assert_eq!(i.init(), OK);
+    unsafe { (f.api.fmi2FreeInstance)(i.c) };
+    // the handle is now a tombstone: calls are errors, a second free is a no-op
+    assert_eq!(i.do_step(0.0, 0.1), ERROR);
+    assert_eq!(i.get_real(f.vr("z")).0, ERROR);
+    unsafe { (f.api.fmi2FreeInstance)(i.c) };
+    // NULL component
+    assert_eq!(
+        unsafe { (f.api.fmi2DoStep)(std::ptr::null_mut(), 0.0, 0.1, 0) },
+        ERROR
+    );
+    drop(i); // frees a third time
+}
