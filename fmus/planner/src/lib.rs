@@ -1,1 +1,5 @@
-//! Placeholder: being written.
+//! Planner: constant depth, constant altitude and the smoothed planner of §V (eqs 16-21).
+//! [`smooth`] holds the smooth step and its integral, [`model`] the planners.
+
+pub mod model;
+pub mod smooth;

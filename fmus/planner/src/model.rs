@@ -1,0 +1,624 @@
+//! Trajectory planners of §IV-E and §V: constant depth, constant altitude and the smoothed
+//! planner (eqs 16-21). Pure Rust, no FFI. z is depth, positive down; altitude is height
+//! above the seafloor, positive up, so the seafloor depth is `D = depth + altitude`.
+//! Design choices and defaults: `docs/planner.md`.
+
+use crate::smooth::Segment;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use thiserror::Error;
+
+/// Errors of the planner model.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlannerError {
+    /// A parameter is out of its valid range.
+    #[error("parameter `{name}` = {value} is invalid: {reason}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    /// An input is not a finite number.
+    #[error("input `{name}` = {value} is not finite")]
+    NonFiniteInput { name: &'static str, value: f64 },
+    /// Time went backwards or is not finite.
+    #[error("time {time} is not after the previous communication point {previous}")]
+    InvalidTime { time: f64, previous: f64 },
+}
+
+/// Which planner runs. An enum (FMI Enumeration, values 1..) so further planners can be added.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    /// §IV-E1: hold a depth.
+    ConstantDepth,
+    /// §IV-E2: follow the measured altitude to `altitude_target` at the sensor rate.
+    ConstantAltitude,
+    /// §V: smoothed, predictive planner.
+    Smoothed,
+}
+
+/// How eq 20 extrapolates the seafloor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EnvelopeSource {
+    /// Extrapolate the measured seafloor depth D = depth + altitude (default). Equals eq 20
+    /// as printed when the vehicle depth did not change over [t − t_past, t].
+    SeafloorDepth,
+    /// Eq 20 exactly as printed: the slope is taken from the altitude history alone.
+    AltitudeLiteral,
+}
+
+/// Planner parameters (units SI; see `docs/planner.md` for defaults and reasons).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    pub mode: Mode,
+    /// Constant depth: use `depth_target` (true) or the prior-seafloor rule (false).
+    pub use_depth_target: bool,
+    /// Constant depth held when `use_depth_target`, m.
+    pub depth_target: f64,
+    /// Shallowest depth of the prior seafloor map, m (constant depth without a target holds
+    /// `prior_shallowest_seafloor_depth − altitude_target`).
+    pub prior_shallowest_seafloor_depth: f64,
+    /// Altitude held by constant altitude, and the clearance of the prior rule, m.
+    pub altitude_target: f64,
+    /// Lower edge a₋ of the altitude envelope (eq 20), m.
+    pub altitude_min: f64,
+    /// Upper edge a₊ of the altitude envelope (eq 20), m.
+    pub altitude_max: f64,
+    /// Hard safety floor: no planned path goes below this altitude, m.
+    pub altitude_min_safe: f64,
+    /// Smoothed: time between trajectory updates, s (§V: 0.1 Hz).
+    pub update_period: f64,
+    /// Smoothed: transition length t_f (eqs 17-18), s.
+    pub t_f: f64,
+    /// Smoothed: prediction horizon t_predict (eqs 19-20), s.
+    pub t_predict: f64,
+    /// Smoothed: look-back of the altitude history in eq 20, s.
+    pub t_past: f64,
+    /// Path-independent noise n_indep of eq 21, (m/s²)².
+    pub n_indep: f64,
+    /// Coefficient k of the path-dependent noise n_path = k (v_f − v_i)² (eq 21), 1/s².
+    pub n_path_coeff: f64,
+    /// Expected depth of the anomaly below the seafloor (eq 5), m.
+    pub mbsf: f64,
+    /// GM of the point-mass anomaly (eq 4), m³/s² (only scales the SNR).
+    pub anomaly_gm: f64,
+    /// Largest |v_f| considered, m/s.
+    pub v_max: f64,
+    /// Number of grid candidates for v_f, evenly spaced on [−v_max, v_max].
+    pub n_candidates: u32,
+    /// Seafloor extrapolation used by eq 20.
+    pub envelope_source: EnvelopeSource,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            mode: Mode::Smoothed,
+            use_depth_target: false,
+            depth_target: 1900.0,
+            prior_shallowest_seafloor_depth: 1950.0,
+            altitude_target: 20.0,
+            altitude_min: 15.0,
+            altitude_max: 40.0,
+            altitude_min_safe: 5.0,
+            update_period: 10.0,
+            t_f: 10.0,
+            t_predict: 60.0,
+            t_past: 30.0,
+            n_indep: 6.5e-6,
+            n_path_coeff: 1.67e-9,
+            mbsf: 700.0,
+            anomaly_gm: 20.96,
+            v_max: 0.3,
+            n_candidates: 61,
+            envelope_source: EnvelopeSource::SeafloorDepth,
+        }
+    }
+}
+
+fn check(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), PlannerError> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(PlannerError::InvalidParameter {
+            name,
+            value,
+            reason,
+        })
+    }
+}
+
+impl Params {
+    /// Validate; the error names the first bad parameter.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        check("depth_target", self.depth_target, true, "must be finite")?;
+        check(
+            "prior_shallowest_seafloor_depth",
+            self.prior_shallowest_seafloor_depth,
+            true,
+            "must be finite",
+        )?;
+        let s = self.altitude_min_safe;
+        check("altitude_min_safe", s, s > 0.0, "must be > 0")?;
+        check(
+            "altitude_min",
+            self.altitude_min,
+            self.altitude_min > s,
+            "must be > altitude_min_safe",
+        )?;
+        check(
+            "altitude_max",
+            self.altitude_max,
+            self.altitude_max > self.altitude_min,
+            "must be > altitude_min",
+        )?;
+        check(
+            "altitude_target",
+            self.altitude_target,
+            self.altitude_target >= s,
+            "must be >= altitude_min_safe",
+        )?;
+        check("t_f", self.t_f, self.t_f > 0.0, "must be > 0")?;
+        check(
+            "update_period",
+            self.update_period,
+            self.update_period >= self.t_f,
+            "must be >= t_f (overlapping transitions would make the acceleration jump)",
+        )?;
+        check(
+            "t_predict",
+            self.t_predict,
+            self.t_predict >= self.t_f,
+            "must be >= t_f (eq 19)",
+        )?;
+        check("t_past", self.t_past, self.t_past > 0.0, "must be > 0")?;
+        check("n_indep", self.n_indep, self.n_indep > 0.0, "must be > 0")?;
+        check(
+            "n_path_coeff",
+            self.n_path_coeff,
+            self.n_path_coeff >= 0.0,
+            "must be >= 0",
+        )?;
+        check("mbsf", self.mbsf, self.mbsf >= 0.0, "must be >= 0")?;
+        check(
+            "anomaly_gm",
+            self.anomaly_gm,
+            self.anomaly_gm != 0.0,
+            "must be nonzero",
+        )?;
+        check("v_max", self.v_max, self.v_max > 0.0, "must be > 0")?;
+        check(
+            "n_candidates",
+            self.n_candidates as f64,
+            self.n_candidates >= 2,
+            "must be >= 2",
+        )?;
+        Ok(())
+    }
+
+    /// The depth held by constant depth.
+    pub fn constant_depth(&self) -> f64 {
+        if self.use_depth_target {
+            self.depth_target
+        } else {
+            self.prior_shallowest_seafloor_depth - self.altitude_target
+        }
+    }
+
+    /// Eq 21 with the signal of eqs 4-5: `(GM/d²)² / (n_indep + k (v_f − v_i)²)`, `d = a + mbsf`.
+    pub fn snr(&self, altitude: f64, v_f: f64, v_i: f64) -> f64 {
+        let d = (altitude + self.mbsf).max(1e-3);
+        let g = self.anomaly_gm / (d * d);
+        g * g / (self.n_indep + self.n_path_coeff * (v_f - v_i).powi(2))
+    }
+}
+
+/// Something the FMU wrapper should log.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum PlannerEvent {
+    /// No candidate ends inside the envelope; the nearest (safe) one was taken.
+    OutsideEnvelope { time: f64, v_f: f64, distance: f64 },
+    /// No candidate keeps the safety floor; the planner climbs as hard as allowed.
+    NoSafeCandidate { time: f64, v_f: f64 },
+    /// The measured altitude fell below the safety floor: replanned before the schedule.
+    EmergencyReplan { time: f64, altitude: f64 },
+    /// Constant depth / altitude: the setpoint was raised to keep the safety floor.
+    SafetyClamp { time: f64, z_goal: f64 },
+}
+
+/// How the last update chose v_f.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Choice {
+    /// Best SNR among the safe candidates inside the envelope.
+    BestSnr,
+    /// Nearest to the envelope among the safe candidates.
+    NearestEnvelope,
+    /// Shallowest prediction (no safe candidate).
+    Escape,
+}
+
+/// Diagnostics of one smoothed-planner update.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Selection {
+    pub time: f64,
+    pub z0: f64,
+    pub v_i: f64,
+    pub v_f: f64,
+    /// Eq 19 for the chosen v_f.
+    pub z_pred: f64,
+    /// Envelope depths at t + t_predict (eq 20): shallow edge z₋ and deep edge z₊.
+    pub z_shallow: f64,
+    pub z_deep: f64,
+    /// Seafloor depth now and its extrapolation slope, m and m/s.
+    pub seafloor: f64,
+    pub seafloor_rate: f64,
+    pub snr: f64,
+    pub n_inside: u32,
+    pub n_safe: u32,
+    pub choice: Choice,
+}
+
+/// One candidate's evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub v_f: f64,
+    pub z_pred: f64,
+    pub inside: bool,
+    pub safe: bool,
+    /// Distance of z_pred to the envelope interval (0 inside), m.
+    pub distance: f64,
+    pub snr: f64,
+}
+
+/// Outputs at one communication point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    pub z_goal: f64,
+    pub v_goal: f64,
+    pub events: Vec<PlannerEvent>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Sample {
+    t: f64,
+    depth: f64,
+    altitude: f64,
+}
+
+/// The planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Planner {
+    pub params: Params,
+    /// Current transition (smoothed mode).
+    pub segment: Segment,
+    /// Scheduled time of the next update, s.
+    pub next_update: f64,
+    /// Time of the last update, s.
+    pub last_update: f64,
+    /// Last setpoint, m (for v_goal in constant altitude).
+    pub z_goal: f64,
+    pub last_time: f64,
+    /// Diagnostics of the last smoothed update.
+    pub last_selection: Option<Selection>,
+    clamped: bool,
+    history: VecDeque<Sample>,
+}
+
+fn finite(name: &'static str, value: f64) -> Result<(), PlannerError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlannerError::NonFiniteInput { name, value })
+    }
+}
+
+/// Slack for comparing times and envelope edges (absorbs rounding of k·h sums).
+const TIME_EPS: f64 = 1e-6;
+const DEPTH_EPS: f64 = 1e-9;
+
+impl Planner {
+    /// Start at `t_start` from the first measurements. The smoothed planner starts level
+    /// (v_i = 0) at the measured depth and plans its first transition immediately.
+    pub fn new(
+        params: Params,
+        t_start: f64,
+        depth: f64,
+        altitude: f64,
+    ) -> Result<(Self, Output), PlannerError> {
+        params.validate()?;
+        finite("time", t_start)?;
+        finite("depth", depth)?;
+        finite("altitude", altitude)?;
+        let mut p = Planner {
+            params,
+            segment: Segment::cruise(t_start, depth, 0.0, params.t_f),
+            next_update: t_start,
+            last_update: f64::NEG_INFINITY,
+            z_goal: depth,
+            last_time: t_start,
+            last_selection: None,
+            clamped: false,
+            history: VecDeque::new(),
+        };
+        let out = p.advance(t_start, depth, altitude);
+        Ok((p, out))
+    }
+
+    /// The communication point `t` (end of a step) with the measurements sampled there.
+    pub fn step(&mut self, t: f64, depth: f64, altitude: f64) -> Result<Output, PlannerError> {
+        if !(t.is_finite() && t > self.last_time) {
+            return Err(PlannerError::InvalidTime {
+                time: t,
+                previous: self.last_time,
+            });
+        }
+        finite("depth", depth)?;
+        finite("altitude", altitude)?;
+        Ok(self.advance(t, depth, altitude))
+    }
+
+    fn advance(&mut self, t: f64, depth: f64, altitude: f64) -> Output {
+        let dt = t - self.last_time;
+        self.last_time = t;
+        self.push_history(t, depth, altitude);
+        let mut events = Vec::new();
+        let p = self.params;
+        let floor_goal = depth + altitude - p.altitude_min_safe;
+        let (z_goal, v_goal) = match p.mode {
+            Mode::ConstantDepth | Mode::ConstantAltitude => {
+                let z = if p.mode == Mode::ConstantDepth {
+                    p.constant_depth()
+                } else {
+                    depth + altitude - p.altitude_target
+                };
+                let z = if z > floor_goal {
+                    if !self.clamped {
+                        events.push(PlannerEvent::SafetyClamp {
+                            time: t,
+                            z_goal: floor_goal,
+                        });
+                    }
+                    self.clamped = true;
+                    floor_goal
+                } else {
+                    self.clamped = false;
+                    z
+                };
+                let v = if p.mode == Mode::ConstantDepth || dt <= 0.0 {
+                    0.0
+                } else {
+                    (z - self.z_goal) / dt
+                };
+                (z, v)
+            }
+            Mode::Smoothed => {
+                let emergency =
+                    altitude < p.altitude_min_safe && t - self.last_update >= p.t_f - TIME_EPS;
+                if emergency {
+                    events.push(PlannerEvent::EmergencyReplan { time: t, altitude });
+                    self.next_update = t;
+                }
+                if t >= self.next_update - TIME_EPS {
+                    if let Some(e) = self.update(t, depth, altitude) {
+                        events.push(e);
+                    }
+                    self.last_update = t;
+                    // Keep the schedule on the grid t_start + n·update_period.
+                    while self.next_update <= t + TIME_EPS {
+                        self.next_update += p.update_period;
+                    }
+                }
+                let k = self.segment.eval(t);
+                (k.z, k.v)
+            }
+        };
+        self.z_goal = z_goal;
+        Output {
+            z_goal,
+            v_goal,
+            events,
+        }
+    }
+
+    fn push_history(&mut self, t: f64, depth: f64, altitude: f64) {
+        self.history.push_back(Sample { t, depth, altitude });
+        // Keep one sample older than t − t_past for the interpolation.
+        while self.history.len() > 2 && self.history[1].t <= t - self.params.t_past {
+            self.history.pop_front();
+        }
+    }
+
+    /// (seafloor-or-altitude value at t, value at t − t_past, their time difference), by
+    /// linear interpolation of the history; the oldest sample if the history is shorter.
+    fn lookback(&self, t: f64, value: impl Fn(&Sample) -> f64) -> (f64, f64, f64) {
+        let now = self.history.back().map(&value).unwrap_or(0.0);
+        let target = t - self.params.t_past;
+        let Some(first) = self.history.front() else {
+            return (now, now, 0.0);
+        };
+        if first.t >= target {
+            return (now, value(first), t - first.t);
+        }
+        for w in self.history.iter().zip(self.history.iter().skip(1)) {
+            let (a, b) = w;
+            if a.t <= target && target <= b.t {
+                let s = if b.t > a.t {
+                    (target - a.t) / (b.t - a.t)
+                } else {
+                    0.0
+                };
+                return (now, value(a) + s * (value(b) - value(a)), t - target);
+            }
+        }
+        (now, value(first), t - first.t)
+    }
+
+    /// Predicted seafloor (depth now, rate) per eq 20 and the chosen [`EnvelopeSource`].
+    pub fn seafloor_prediction(&self, t: f64) -> (f64, f64) {
+        let (d_now, _, _) = self.lookback(t, |s| s.depth + s.altitude);
+        let (now, past, span) = match self.params.envelope_source {
+            EnvelopeSource::SeafloorDepth => self.lookback(t, |s| s.depth + s.altitude),
+            EnvelopeSource::AltitudeLiteral => self.lookback(t, |s| s.altitude),
+        };
+        let rate = if span > 0.0 { (now - past) / span } else { 0.0 };
+        (d_now, rate)
+    }
+
+    /// The candidate final velocities: the grid on [−v_max, v_max], v_i itself, and the
+    /// three velocities whose eq-19 prediction lands exactly on the shallow edge, the deep
+    /// edge and the middle of the envelope (when within ±v_max).
+    pub fn candidate_velocities(&self, z0: f64, v_i: f64, z_shallow: f64, z_deep: f64) -> Vec<f64> {
+        let p = &self.params;
+        let n = p.n_candidates as usize;
+        let mut v: Vec<f64> = (0..n)
+            .map(|i| p.v_max * (2.0 * i as f64 / (n - 1) as f64 - 1.0))
+            .collect();
+        let extra = [v_i].into_iter().chain(
+            [z_shallow, z_deep, 0.5 * (z_shallow + z_deep)]
+                .map(|z| Segment::v_f_for(z0, v_i, p.t_f, p.t_predict, z)),
+        );
+        v.extend(extra.filter(|x| x.abs() <= p.v_max + 1e-12));
+        v
+    }
+
+    /// Evaluate every candidate of an update at time `t` from the setpoint state (z0, v_i).
+    pub fn evaluate(
+        &self,
+        t: f64,
+        z0: f64,
+        v_i: f64,
+        seafloor: f64,
+        rate: f64,
+    ) -> (Vec<Candidate>, f64, f64) {
+        let p = &self.params;
+        let d_pred = seafloor + rate * p.t_predict;
+        let z_shallow = d_pred - p.altitude_max;
+        let z_deep = d_pred - p.altitude_min;
+        let cands = self
+            .candidate_velocities(z0, v_i, z_shallow, z_deep)
+            .into_iter()
+            .map(|v_f| {
+                let seg = Segment {
+                    t0: t,
+                    z0,
+                    v_i,
+                    v_f,
+                    t_f: p.t_f,
+                };
+                let z_pred = seg.predict(p.t_predict);
+                let distance = if z_pred < z_shallow - DEPTH_EPS {
+                    z_shallow - z_pred
+                } else if z_pred > z_deep + DEPTH_EPS {
+                    z_pred - z_deep
+                } else {
+                    0.0
+                };
+                Candidate {
+                    v_f,
+                    z_pred,
+                    inside: distance == 0.0,
+                    safe: self.min_clearance(&seg, seafloor, rate)
+                        >= p.altitude_min_safe - DEPTH_EPS,
+                    distance,
+                    snr: p.snr(d_pred - z_pred, v_f, v_i),
+                }
+            })
+            .collect();
+        (cands, z_shallow, z_deep)
+    }
+
+    /// Smallest predicted altitude `D(τ) − z(τ)` over τ ∈ [0, t_predict], with the seafloor
+    /// extrapolated linearly. On [0, t_f] the clearance has derivative `rate − v(τ)`, monotone
+    /// because v is; it can have an interior minimum only where v(τ) = rate. After t_f both
+    /// are straight lines, so the ends suffice.
+    pub fn min_clearance(&self, seg: &Segment, seafloor: f64, rate: f64) -> f64 {
+        let p = &self.params;
+        let clear = |tau: f64| seafloor + rate * tau - seg.eval(seg.t0 + tau).z;
+        let mut m = clear(0.0).min(clear(p.t_f)).min(clear(p.t_predict));
+        if let Some(tau) = seg.time_of_velocity(rate) {
+            m = m.min(clear(tau));
+        }
+        m
+    }
+
+    /// One smoothed-planner update (§V-B) at time `t`.
+    fn update(&mut self, t: f64, _depth: f64, _altitude: f64) -> Option<PlannerEvent> {
+        let p = self.params;
+        let now = self.segment.eval(t);
+        let (seafloor, rate) = self.seafloor_prediction(t);
+        let (cands, z_shallow, z_deep) = self.evaluate(t, now.z, now.v, seafloor, rate);
+        let n_inside = cands.iter().filter(|c| c.inside && c.safe).count() as u32;
+        let n_safe = cands.iter().filter(|c| c.safe).count() as u32;
+        let better_snr = |a: &&Candidate, b: &&Candidate| {
+            a.snr
+                .total_cmp(&b.snr)
+                .then_with(|| (b.v_f - now.v).abs().total_cmp(&(a.v_f - now.v).abs()))
+        };
+        let (best, choice) = if let Some(c) = cands
+            .iter()
+            .filter(|c| c.inside && c.safe)
+            .max_by(better_snr)
+        {
+            (*c, Choice::BestSnr)
+        } else if let Some(c) = cands.iter().filter(|c| c.safe).min_by(|a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then_with(|| b.snr.total_cmp(&a.snr))
+        }) {
+            (*c, Choice::NearestEnvelope)
+        } else {
+            let c = cands
+                .iter()
+                .min_by(|a, b| a.z_pred.total_cmp(&b.z_pred))
+                .copied()
+                .unwrap_or(Candidate {
+                    v_f: -p.v_max,
+                    z_pred: f64::NAN,
+                    inside: false,
+                    safe: false,
+                    distance: f64::NAN,
+                    snr: 0.0,
+                });
+            (c, Choice::Escape)
+        };
+        self.segment = Segment {
+            t0: t,
+            z0: now.z,
+            v_i: now.v,
+            v_f: best.v_f,
+            t_f: p.t_f,
+        };
+        self.last_selection = Some(Selection {
+            time: t,
+            z0: now.z,
+            v_i: now.v,
+            v_f: best.v_f,
+            z_pred: best.z_pred,
+            z_shallow,
+            z_deep,
+            seafloor,
+            seafloor_rate: rate,
+            snr: best.snr,
+            n_inside,
+            n_safe,
+            choice,
+        });
+        match choice {
+            Choice::BestSnr => None,
+            Choice::NearestEnvelope => Some(PlannerEvent::OutsideEnvelope {
+                time: t,
+                v_f: best.v_f,
+                distance: best.distance,
+            }),
+            Choice::Escape => Some(PlannerEvent::NoSafeCandidate {
+                time: t,
+                v_f: best.v_f,
+            }),
+        }
+    }
+}
