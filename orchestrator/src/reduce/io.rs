@@ -10,6 +10,7 @@ use super::{AttitudeSeries, Channels, ColumnNames, ReduceError};
 pub struct Columns {
     pub time: Vec<f64>,
     pub gravimeter: Vec<f64>,
+    pub gravimeter_time: Option<Vec<f64>>,
     pub depth: Vec<f64>,
     /// `(pitch, pitch_rate, roll, roll_rate)`, present when requested or found.
     pub attitude: Option<[Vec<f64>; 4]>,
@@ -22,6 +23,7 @@ impl Columns {
         Channels {
             time: &self.time,
             gravimeter: &self.gravimeter,
+            gravimeter_time: self.gravimeter_time.as_deref(),
             depth: &self.depth,
             attitude: self.attitude.as_ref().map(|[p, pr, r, rr]| AttitudeSeries {
                 pitch: p,
@@ -37,7 +39,7 @@ impl Columns {
 
 /// Read the columns named in `names`. `time`, `gravimeter` and `depth` are required; the
 /// four attitude columns are required when `need_attitude` (and read if all present
-/// otherwise); `true_anomaly` and `x` are read when present.
+/// otherwise); `gravimeter_time`, `true_anomaly` and `x` are read when present.
 pub fn read_csv(
     path: &Path,
     names: &ColumnNames,
@@ -86,6 +88,7 @@ pub fn read_csv(
             _ => None,
         }
     };
+    let gtime = find(&names.gravimeter_time);
     let truth = find(&names.true_anomaly);
     let x = find(&names.x);
 
@@ -98,6 +101,9 @@ pub fn read_csv(
         for (k, n) in att_names.iter().enumerate() {
             wanted.push((a[k], n));
         }
+    }
+    if let Some(g) = gtime {
+        wanted.push((g, &names.gravimeter_time));
     }
     if let Some(t) = truth {
         wanted.push((t, &names.true_anomaly));
@@ -126,11 +132,13 @@ pub fn read_csv(
     let gravimeter = next();
     let depth = next();
     let attitude = att.map(|_| [next(), next(), next(), next()]);
+    let gravimeter_time = gtime.map(|_| next());
     let true_anomaly = truth.map(|_| next());
     let x = x.map(|_| next());
     Ok(Columns {
         time,
         gravimeter,
+        gravimeter_time,
         depth,
         attitude,
         true_anomaly,

@@ -78,6 +78,8 @@ pub enum ReduceError {
     MissingAttitude,
     #[error("the cutoff is set from the along-track speed of the track, but there is no along-track position (x) channel")]
     NoSpeed,
+    #[error("gravimeter time tags are not a constant whole number of samples behind `time`: row {index} is {lag_samples} samples behind")]
+    GravimeterMisaligned { index: usize, lag_samples: f64 },
     #[error(
         "the evaluation window is empty: {len} filtered samples, {discard} discarded at each end"
     )]
@@ -115,6 +117,9 @@ pub enum ReduceError {
 pub struct ColumnNames {
     pub time: String,
     pub gravimeter: String,
+    /// Optional: the nominal time tag of the sample in the gravimeter column (the
+    /// SensorSuite's `gravimeter_time`); when present the gravimeter is realigned to it.
+    pub gravimeter_time: String,
     pub depth: String,
     pub pitch: String,
     pub pitch_rate: String,
@@ -131,6 +136,7 @@ impl Default for ColumnNames {
         Self {
             time: "time".into(),
             gravimeter: "sensors.gravimeter".into(),
+            gravimeter_time: "sensors.gravimeter_time".into(),
             depth: "sensors.depth".into(),
             pitch: "sensors.pitch".into(),
             pitch_rate: "sensors.pitch_rate".into(),
@@ -208,6 +214,11 @@ pub struct Channels<'a> {
     pub time: &'a [f64],
     /// Gravimeter reading (m/s², relative to its reference value).
     pub gravimeter: &'a [f64],
+    /// Nominal time tag of each gravimeter value (s), if the gravimeter reports its samples
+    /// late (SensorSuite `gravimeter_sampling` = after command / stencil matched output the
+    /// sample tagged τ one sample after τ). `None`: the gravimeter value in row i is the
+    /// sample at `time[i]`.
+    pub gravimeter_time: Option<&'a [f64]>,
     /// Measured depth of the centre of motion (m, positive down).
     pub depth: &'a [f64],
     /// PHINS attitude; required when the lever arm is non-zero.
@@ -231,6 +242,10 @@ pub struct Reduction {
     pub speed: Option<f64>,
     /// Input index of the first interior sample (= the stencil half width).
     pub offset: usize,
+    /// Rows by which the gravimeter column lagged its time tags (0 without `gravimeter_time`);
+    /// the gravimeter value of row `i + gravimeter_lag` was used for row `i`, and the last
+    /// `gravimeter_lag` rows were dropped.
+    pub gravimeter_lag: usize,
     pub time: Vec<f64>,
     pub x: Option<Vec<f64>>,
     /// VIGA (m/s²), `= −z̈_gravimeter`.
@@ -358,8 +373,102 @@ pub fn sample_interval(time: &[f64], tolerance: f64) -> Result<f64, ReduceError>
     Ok(dt)
 }
 
+/// Rows by which the gravimeter lags its time tags: `L = round((time − gravimeter_time)/dt)`,
+/// a constant whole number ≥ 0 on every row from row L on (earlier rows hold the value
+/// from initialisation), within `tolerance` samples.
+pub fn gravimeter_lag(
+    time: &[f64],
+    gravimeter_time: &[f64],
+    dt: f64,
+    tolerance: f64,
+) -> Result<usize, ReduceError> {
+    let n = time.len().min(gravimeter_time.len());
+    if n == 0 {
+        return Ok(0);
+    }
+    let lag_at = |i: usize| (time[i] - gravimeter_time[i]) / dt;
+    let last = lag_at(n - 1);
+    let lag = last.round();
+    if !(lag >= 0.0 && (last - lag).abs() <= tolerance && lag < n as f64) {
+        return Err(ReduceError::GravimeterMisaligned {
+            index: n - 1,
+            lag_samples: last,
+        });
+    }
+    let lag_rows = lag as usize;
+    for i in lag_rows..n {
+        let l = lag_at(i);
+        if (l - lag).abs() > tolerance {
+            return Err(ReduceError::GravimeterMisaligned {
+                index: i,
+                lag_samples: l,
+            });
+        }
+    }
+    Ok(lag_rows)
+}
+
 /// Reduce in-memory channels (see the module docs for the pipeline).
 pub fn reduce(ch: &Channels<'_>, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
+    let Some(gt) = ch.gravimeter_time else {
+        return reduce_aligned(ch, opt, 0);
+    };
+    let n = ch.time.len();
+    let mut lens = vec![
+        ("gravimeter_time", gt.len()),
+        ("gravimeter", ch.gravimeter.len()),
+        ("depth", ch.depth.len()),
+    ];
+    if let Some(a) = &ch.attitude {
+        lens.extend([
+            ("pitch", a.pitch.len()),
+            ("pitch_rate", a.pitch_rate.len()),
+            ("roll", a.roll.len()),
+            ("roll_rate", a.roll_rate.len()),
+        ]);
+    }
+    if let Some(t) = ch.true_anomaly {
+        lens.push(("true_anomaly", t.len()));
+    }
+    if let Some(x) = ch.x {
+        lens.push(("x", x.len()));
+    }
+    for (name, len) in lens {
+        if len != n {
+            return Err(ReduceError::LengthMismatch {
+                name: name.to_string(),
+                len,
+                expected: n,
+            });
+        }
+    }
+    check_series("time", ch.time, n)?;
+    check_series("gravimeter_time", gt, n)?;
+    let dt = sample_interval(ch.time, opt.time_tolerance)?;
+    let lag = gravimeter_lag(ch.time, gt, dt, opt.time_tolerance.max(1e-6))?;
+    let m = n - lag;
+    let trimmed = Channels {
+        time: &ch.time[..m],
+        gravimeter: &ch.gravimeter[lag..],
+        gravimeter_time: None,
+        depth: &ch.depth[..m],
+        attitude: ch.attitude.map(|a| AttitudeSeries {
+            pitch: &a.pitch[..m],
+            pitch_rate: &a.pitch_rate[..m],
+            roll: &a.roll[..m],
+            roll_rate: &a.roll_rate[..m],
+        }),
+        true_anomaly: ch.true_anomaly.map(|t| &t[..m]),
+        x: ch.x.map(|x| &x[..m]),
+    };
+    reduce_aligned(&trimmed, opt, lag)
+}
+
+fn reduce_aligned(
+    ch: &Channels<'_>,
+    opt: &ReduceOptions,
+    gravimeter_lag: usize,
+) -> Result<Reduction, ReduceError> {
     if !(opt.time_tolerance.is_finite() && opt.time_tolerance >= 0.0 && opt.time_tolerance < 0.5) {
         return Err(ReduceError::InvalidParameter {
             name: "time_tolerance",
@@ -475,6 +584,7 @@ pub fn reduce(ch: &Channels<'_>, opt: &ReduceOptions) -> Result<Reduction, Reduc
         cutoff_hz,
         speed,
         offset: h,
+        gravimeter_lag,
         time: ch.time[interior.clone()].to_vec(),
         x: ch.x.map(|x| x[interior.clone()].to_vec()),
         viga,

@@ -45,6 +45,7 @@ impl Record {
         Channels {
             time: &self.time,
             gravimeter: &self.gravimeter,
+            gravimeter_time: None,
             depth: &self.depth,
             attitude: Some(AttitudeSeries {
                 pitch: &self.pitch,
@@ -510,4 +511,77 @@ fn noise_floor_matches_monte_carlo_all_sources() {
     };
     let f = noise_floor(&spec).unwrap();
     assert_close("all sources", monte_carlo(&spec, 24), f.total, 0.035);
+}
+
+#[test]
+fn late_gravimeter_is_realigned_by_its_time_tags() {
+    // The SensorSuite's after-command and stencil-matched modes output the sample tagged τ
+    // one sample after τ, with `gravimeter_time` = τ.
+    let n = 6000;
+    let rec = moving_record(n);
+    let mut late = rec.gravimeter.clone();
+    let mut tags = rec.time.clone();
+    for i in (1..n).rev() {
+        late[i] = rec.gravimeter[i - 1];
+        tags[i] = rec.time[i - 1];
+    }
+    let opt = ReduceOptions {
+        stencil: Stencil::FivePoint,
+        lever: LEVER,
+        ..ReduceOptions::default()
+    };
+    let mut ch = rec.channels();
+    ch.gravimeter = &late;
+    ch.gravimeter_time = Some(&tags);
+    let aligned = reduce(&ch, &opt).unwrap();
+    assert_eq!(aligned.gravimeter_lag, 1);
+    // identical to the on-time record without its last row
+    let on_time = Record {
+        time: rec.time[..n - 1].to_vec(),
+        gravimeter: rec.gravimeter[..n - 1].to_vec(),
+        depth: rec.depth[..n - 1].to_vec(),
+        pitch: rec.pitch[..n - 1].to_vec(),
+        pitch_rate: rec.pitch_rate[..n - 1].to_vec(),
+        roll: rec.roll[..n - 1].to_vec(),
+        roll_rate: rec.roll_rate[..n - 1].to_vec(),
+        truth: rec.truth[..n - 1].to_vec(),
+        x: rec.x[..n - 1].to_vec(),
+    };
+    let mut expect = reduce(&on_time.channels(), &opt).unwrap();
+    expect.gravimeter_lag = 1;
+    assert_eq!(aligned, expect);
+    assert!(aligned.stats.std_residual_filtered_truth.unwrap() / MGAL < 1e-3);
+    // ignoring the tags, the one-sample offset turns jerk into error (eq 8): ≈ mGal
+    ch.gravimeter_time = None;
+    let naive = reduce(&ch, &opt).unwrap();
+    assert!(naive.stats.std_residual_filtered_truth.unwrap() / MGAL > 0.5);
+    // tags that are not a whole number of samples behind are an error
+    let half: Vec<f64> = rec.time.iter().map(|t| t - 0.05).collect();
+    ch.gravimeter_time = Some(&half);
+    assert!(matches!(
+        reduce(&ch, &opt),
+        Err(ReduceError::GravimeterMisaligned { .. })
+    ));
+    // and the CSV reader picks the tag column up
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("late.csv");
+    let mut text = String::from("time,sensors.gravimeter_time,sensors.gravimeter,sensors.depth,sensors.pitch,sensors.pitch_rate,sensors.roll,sensors.roll_rate,vehicle.x\n");
+    for i in 0..n {
+        text += &format!(
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            rec.time[i],
+            tags[i],
+            late[i],
+            rec.depth[i],
+            rec.pitch[i],
+            rec.pitch_rate[i],
+            rec.roll[i],
+            rec.roll_rate[i],
+            rec.x[i]
+        );
+    }
+    std::fs::write(&path, text).unwrap();
+    let from_csv = reduce_csv(&path, &opt).unwrap();
+    assert_eq!(from_csv.gravimeter_lag, 1);
+    assert_eq!(from_csv.recovered, aligned.recovered);
 }
