@@ -278,6 +278,28 @@ impl Reduction {
         &self.time[self.window_range()]
     }
 
+    /// A short human-readable summary (mGal), e.g. for `drape reduce`.
+    pub fn summary(&self) -> String {
+        let mg = |v: f64| format!("{:.4} mGal", v / MGAL);
+        let opt = |v: Option<f64>| v.map_or_else(|| "n/a (no true_anomaly)".to_string(), mg);
+        format!(
+            "stencil {}, fs {:.3} Hz, cutoff {:.4} Hz{}, window t = {:.1} … {:.1} s ({} samples)\n\
+             std(recovered − true) {}\nmean recovered {}\nmean true {}\nbias {}",
+            self.stencil.label(),
+            1.0 / self.sample_interval,
+            self.cutoff_hz,
+            self.speed
+                .map_or_else(String::new, |u| format!(" (u = {u:.3} m/s)")),
+            self.window.t_start,
+            self.window.t_end,
+            self.stats.samples,
+            opt(self.stats.std_residual),
+            mg(self.stats.mean_recovered),
+            opt(self.stats.mean_true),
+            opt(self.stats.mean_residual),
+        )
+    }
+
     /// Write the interior series as CSV (SI units): `time`, `x` (if known), `viga`,
     /// `free_water`, `unfiltered`, `recovered`, `true_anomaly` (if known) and `in_window` (0/1).
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), ReduceError> {

@@ -196,6 +196,16 @@ fn csv_path_equals_in_memory_path() {
     let a = reduce_csv(&path, &opt).unwrap();
     let b = reduce(&rec.channels(), &opt).unwrap();
     assert_eq!(a, b);
+    let text = a.summary();
+    assert!(
+        text.contains("5-point") && text.contains("cutoff 0.1000 Hz"),
+        "{text}"
+    );
+    let std_line = format!(
+        "std(recovered − true) {:.4} mGal",
+        a.stats.std_residual.unwrap() / MGAL
+    );
+    assert!(text.contains(&std_line), "{text}");
     // renamed columns are found through ColumnNames
     let text = std::fs::read_to_string(&path)
         .unwrap()
