@@ -1,1 +1,277 @@
-fn main() {}
+//! The `drape` command line.
+//!
+//! Exit codes: 0 success; 1 bad input (file, system, settings) before the run started;
+//! 2 usage error (clap); 3 the run started and failed (partial results written, and the CSV's
+//! last line says how it ended).
+
+use clap::{Args, Parser, Subcommand};
+use drape::fmu::{Fmu, UnzipLimits};
+use drape::observer::{Column, CsvObserver, Observer, ObserverError, Outcome, Sample};
+use drape::{Algorithm, LoadOptions, RunConfig, System};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "drape",
+    version,
+    about = "AUV gravity survey co-simulation (FMI 2.0 / SSP 1.0)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Subcommands. New ones (survey, reduce) are added as variants here and a match arm in `main`.
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a system (.ssp/.ssd) or a single FMU and write a CSV.
+    Run(RunArgs),
+    /// List an FMU's variables with causality, unit and description.
+    Inspect(InspectArgs),
+    /// Check an FMU or a system file and list every problem found.
+    Check(CheckArgs),
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// System file (.ssp or .ssd) or FMU (.fmu).
+    path: PathBuf,
+    /// Set a parameter or start value: component.variable=value (repeatable).
+    #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE")]
+    set: Vec<String>,
+    /// Stop time, s (default: the system's DefaultExperiment).
+    #[arg(long)]
+    stop_time: Option<f64>,
+    /// Base communication step, s (default: the system's, else 0.1).
+    #[arg(long)]
+    step: Option<f64>,
+    /// Jacobi instead of Gauss-Seidel.
+    #[arg(long)]
+    jacobi: bool,
+    /// Output CSV (default: <system name>_out.csv).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Record only these columns (component.variable, comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    columns: Vec<String>,
+    /// Extra directories to look for FMUs in (besides DRAPE_FMU_DIR and target/fmus).
+    #[arg(long = "fmu-dir")]
+    fmu_dirs: Vec<PathBuf>,
+    /// No progress bar, no FMU warnings on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct InspectArgs {
+    fmu: PathBuf,
+}
+
+#[derive(Args, Debug)]
+struct CheckArgs {
+    /// FMU, .ssp or .ssd.
+    path: PathBuf,
+    #[arg(long = "fmu-dir")]
+    fmu_dirs: Vec<PathBuf>,
+}
+
+/// A progress bar as an observer (only on a terminal, not with --quiet).
+struct Progress {
+    bar: indicatif::ProgressBar,
+    every: u64,
+}
+
+impl Observer for Progress {
+    fn start(&mut self, _: &[Column]) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    fn record(&mut self, tick: u64, _: f64, _: &Sample<'_>) -> Result<(), ObserverError> {
+        if tick.is_multiple_of(self.every) {
+            self.bar.set_position(tick);
+        }
+        Ok(())
+    }
+    fn finish(&mut self, outcome: &Outcome) -> Result<(), ObserverError> {
+        self.bar.set_position(outcome.ticks());
+        self.bar.finish_and_clear();
+        Ok(())
+    }
+}
+
+fn load_options(extra: &[PathBuf]) -> LoadOptions {
+    let mut o = LoadOptions::from_env();
+    let mut dirs = extra.to_vec();
+    dirs.append(&mut o.fmu_dirs);
+    o.fmu_dirs = dirs;
+    o
+}
+
+fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
+    let system = System::load(&args.path, &load_options(&args.fmu_dirs))?;
+    let mut config = RunConfig {
+        stop_time: args.stop_time,
+        base_step: args.step,
+        algorithm: if args.jacobi {
+            Algorithm::Jacobi
+        } else {
+            Algorithm::GaussSeidel
+        },
+        echo_fmu_log: !args.quiet,
+        columns: args.columns.clone(),
+        ..RunConfig::default()
+    };
+    for s in &args.set {
+        config.overrides.push(RunConfig::parse_set(s)?);
+    }
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", system.name)));
+    let header = system.header(&config)?;
+    let (mut master, ticks) = system.build(&config)?;
+    let mut csv = CsvObserver::create(&output, header)?.select(config.columns.clone());
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let mut progress = Progress {
+        bar: if show {
+            let bar = indicatif::ProgressBar::new(ticks);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} steps  {elapsed} (eta {eta})",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            // Shown only for runs longer than a second.
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            bar
+        } else {
+            indicatif::ProgressBar::hidden()
+        },
+        every: (ticks / 1000).max(1),
+    };
+    let started = std::time::Instant::now();
+    let bar = progress.bar.clone();
+    let reveal = show.then(|| {
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs(1));
+            if !bar.is_finished() {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
+        })
+    });
+    let result = master.run(ticks, &mut [&mut csv, &mut progress]);
+    drop(reveal);
+    match result {
+        Ok(outcome) => {
+            if !args.quiet {
+                eprintln!(
+                    "drape: {} steps of {} in {:.2} s -> {}",
+                    outcome.ticks(),
+                    system.name,
+                    started.elapsed().as_secs_f64(),
+                    output.display()
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            eprintln!("drape: run failed: {e}");
+            eprintln!(
+                "drape: {} contains the {} completed steps and says how the run ended",
+                output.display(),
+                master.tick()
+            );
+            Ok(ExitCode::from(3))
+        }
+    }
+}
+
+fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
+    let fmu = Fmu::open(&args.fmu)?;
+    let info = fmu.info();
+    println!(
+        "model:      {} ({})",
+        info.model_name, info.model_identifier
+    );
+    println!("guid:       {}", info.guid);
+    if let Some(t) = &info.generation_tool {
+        println!("tool:       {t}");
+    }
+    if let Some(d) = &info.description {
+        println!("about:      {d}");
+    }
+    let de = info.default_experiment;
+    println!(
+        "experiment: start {:?} stop {:?} step {:?}",
+        de.start_time, de.stop_time, de.step_size
+    );
+    println!();
+    println!(
+        "{:<24} {:<6} {:<20} {:<12} {:<10} {:<14} description",
+        "name", "vr", "causality", "variability", "type", "start [unit]"
+    );
+    for v in &info.variables {
+        let start = v.start.as_ref().map_or(String::new(), |s| s.to_string());
+        let unit = v.unit.as_ref().map_or(String::new(), |u| format!(" [{u}]"));
+        println!(
+            "{:<24} {:<6} {:<20} {:<12} {:<10} {:<14} {}",
+            v.name,
+            v.vr,
+            v.causality.name(),
+            v.variability.name(),
+            v.declared_type.as_deref().unwrap_or(v.ty.name()),
+            format!("{start}{unit}"),
+            v.description.as_deref().unwrap_or("")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
+    let is_fmu = args
+        .path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
+    if is_fmu {
+        let (fmu, problems) = Fmu::open_unchecked(&args.path, &UnzipLimits::default())?;
+        if problems.is_empty() {
+            println!(
+                "{}: OK ({} variables, guid {})",
+                args.path.display(),
+                fmu.info().variables.len(),
+                fmu.info().guid
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        println!("{}: {} problem(s)", args.path.display(), problems.len());
+        for p in &problems {
+            println!("  - {p}");
+        }
+        return Ok(ExitCode::from(1));
+    }
+    let system = System::load(&args.path, &load_options(&args.fmu_dirs))?;
+    println!(
+        "{}: OK ({} components, {} connections)",
+        args.path.display(),
+        system.components.len(),
+        system.connections.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(a) => run(a),
+        Command::Inspect(a) => inspect(a),
+        Command::Check(a) => check(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("drape: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,702 @@
+//! [`FmuSlave`]: one FMI 2.0 Co-Simulation instance called through `libloading`.
+//!
+//! Safety rules kept here, so no caller can break them:
+//! * slice lengths are checked before every batched call (never trusted to `debug_assert`);
+//! * the status an FMU returns is read as a C `int` and mapped; unknown values count as Fatal;
+//! * the callback struct and the logger environment are boxed and owned by the instance, so
+//!   the pointers given to fmi2Instantiate stay valid until fmi2FreeInstance;
+//! * after fmi2Error only fmi2FreeInstance is called; after fmi2Fatal nothing is called any
+//!   more (FMI 2.0 §2.1.3) and the instance and library are deliberately leaked;
+//! * the logger is the C-variadic `drape_fmi2_logger` (csrc/logger.c), which formats the
+//!   message as printf does and passes the text to [`log_sink`].
+
+use super::{Fmu, FmuError};
+use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, ValueRef};
+use libloading::Library;
+use std::collections::VecDeque;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+type Component = *mut c_void;
+type Fmi2Status = c_int;
+type Fmi2Boolean = c_int;
+
+type LoggerFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+struct CallbackFunctions {
+    logger: LoggerFn,
+    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
+    component_environment: *mut c_void,
+}
+
+#[repr(C)]
+struct LogEnv {
+    sink: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+    data: *const LogState,
+}
+
+unsafe extern "C" {
+    fn drape_fmi2_logger(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: c_int,
+        category: *const c_char,
+        format: *const c_char,
+        ...
+    );
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+/// How an instance is created and how its log messages are shown.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct InstanceOptions {
+    /// `loggingOn` passed to fmi2Instantiate (debug logging of the FMU).
+    pub logging_on: bool,
+    /// Print messages with status Warning or worse to stderr as they arrive.
+    pub echo_warnings: bool,
+}
+
+/// The most recent log messages of one instance (bounded), attached to errors.
+#[derive(Debug)]
+pub(crate) struct LogState {
+    instance: String,
+    echo: bool,
+    recent: Mutex<VecDeque<String>>,
+}
+
+const RECENT_MESSAGES: usize = 16;
+
+impl LogState {
+    fn push(&self, status: c_int, category: &str, message: &str) {
+        let status = map_status(status);
+        let line = format!("[{status} {category}] {message}");
+        if self.echo && status >= FmiStatus::Warning {
+            eprintln!("{}: {line}", self.instance);
+        }
+        let mut q = self.recent.lock().unwrap_or_else(|e| e.into_inner());
+        if q.len() == RECENT_MESSAGES {
+            q.pop_front();
+        }
+        q.push_back(line);
+    }
+
+    /// Takes the messages logged since the last call.
+    fn take(&self) -> Vec<String> {
+        let mut q = self.recent.lock().unwrap_or_else(|e| e.into_inner());
+        q.drain(..).collect()
+    }
+
+    fn clear(&self) {
+        self.recent
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+    }
+}
+
+/// Receives the formatted text from csrc/logger.c.
+unsafe extern "C" fn log_sink(
+    data: *mut c_void,
+    _instance: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: the C side passes NUL-terminated strings (or NULL, handled above).
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    if data.is_null() {
+        return;
+    }
+    // SAFETY: `data` is the `LogState` boxed in the FmuSlave that owns this callback; it lives
+    // until after fmi2FreeInstance.
+    let state = unsafe { &*(data as *const LogState) };
+    state.push(status, &text(category), &text(message));
+}
+
+fn map_status(s: c_int) -> FmiStatus {
+    match s {
+        0 => FmiStatus::Ok,
+        1 => FmiStatus::Warning,
+        2 => FmiStatus::Discard,
+        3 => FmiStatus::Error,
+        4 => FmiStatus::Fatal,
+        5 => FmiStatus::Pending,
+        _ => FmiStatus::Fatal,
+    }
+}
+
+macro_rules! api {
+    ($($field:ident : $sym:literal => $ty:ty,)*) => {
+        struct Api { $($field: $ty,)* }
+        impl Api {
+            fn load(lib: &Library, fmu: &Path, binary: &Path) -> Result<Api, FmuError> {
+                Ok(Api { $($field: {
+                    // SAFETY: the symbol is declared with the FMI 2.0 signature of this name.
+                    let s: libloading::Symbol<$ty> = unsafe { lib.get(concat!($sym, "\0").as_bytes()) }
+                        .map_err(|_| FmuError::MissingSymbol { path: fmu.to_owned(), binary: binary.to_owned(), symbol: $sym })?;
+                    *s
+                },)* })
+            }
+        }
+    };
+}
+
+api! {
+    instantiate: "fmi2Instantiate" => unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, Fmi2Boolean, Fmi2Boolean) -> Component,
+    free_instance: "fmi2FreeInstance" => unsafe extern "C" fn(Component),
+    setup_experiment: "fmi2SetupExperiment" => unsafe extern "C" fn(Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status,
+    enter_init: "fmi2EnterInitializationMode" => unsafe extern "C" fn(Component) -> Fmi2Status,
+    exit_init: "fmi2ExitInitializationMode" => unsafe extern "C" fn(Component) -> Fmi2Status,
+    terminate: "fmi2Terminate" => unsafe extern "C" fn(Component) -> Fmi2Status,
+    get_real: "fmi2GetReal" => unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> Fmi2Status,
+    get_integer: "fmi2GetInteger" => unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> Fmi2Status,
+    get_boolean: "fmi2GetBoolean" => unsafe extern "C" fn(Component, *const u32, usize, *mut Fmi2Boolean) -> Fmi2Status,
+    get_string: "fmi2GetString" => unsafe extern "C" fn(Component, *const u32, usize, *mut *const c_char) -> Fmi2Status,
+    set_real: "fmi2SetReal" => unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> Fmi2Status,
+    set_integer: "fmi2SetInteger" => unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> Fmi2Status,
+    set_boolean: "fmi2SetBoolean" => unsafe extern "C" fn(Component, *const u32, usize, *const Fmi2Boolean) -> Fmi2Status,
+    set_string: "fmi2SetString" => unsafe extern "C" fn(Component, *const u32, usize, *const *const c_char) -> Fmi2Status,
+    do_step: "fmi2DoStep" => unsafe extern "C" fn(Component, f64, f64, Fmi2Boolean) -> Fmi2Status,
+}
+
+/// State-saving functions, optional (loaded only when canGetAndSetFMUstate is true).
+struct StateApi {
+    get_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status,
+    set_state: unsafe extern "C" fn(Component, *mut c_void) -> Fmi2Status,
+    free_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Health {
+    Alive,
+    /// fmi2Error seen: only fmi2FreeInstance may follow.
+    Failed,
+    /// fmi2Fatal seen: nothing may follow.
+    Dead,
+}
+
+/// One FMU instance. Not `Send`: create it on the thread that runs it.
+pub struct FmuSlave {
+    api: Api,
+    state_api: Option<StateApi>,
+    component: Component,
+    saved_state: *mut c_void,
+    health: Health,
+    /// Reused buffers, so batched Boolean/String calls do not allocate per step.
+    bool_buf: Vec<Fmi2Boolean>,
+    cstr_buf: Vec<CString>,
+    ptr_buf: Vec<*const c_char>,
+    // Owned by the instance for its whole life (pointers to them were given to the FMU).
+    _callbacks: Box<CallbackFunctions>,
+    _log_env: Box<LogEnv>,
+    log: Box<LogState>,
+    library: Option<Library>,
+    _libpython: Option<libloading::os::unix::Library>,
+    fmu: Arc<Fmu>,
+}
+
+impl std::fmt::Debug for FmuSlave {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuSlave")
+            .field("fmu", &self.fmu.path())
+            .field("instance", &self.log.instance)
+            .field("health", &self.health)
+            .finish()
+    }
+}
+
+/// Candidates for the libpython a PythonFMU binary needs.
+fn libpython_candidates() -> Vec<String> {
+    let mut c = Vec::new();
+    if let Ok(p) = std::env::var("DRAPE_LIBPYTHON") {
+        c.push(p);
+    }
+    for minor in (8..=14).rev() {
+        c.push(format!("libpython3.{minor}.so.1.0"));
+    }
+    c.push("libpython3.so".into());
+    c
+}
+
+fn load_libpython(fmu: &Path) -> Result<libloading::os::unix::Library, FmuError> {
+    use libloading::os::unix::{Library as UnixLibrary, RTLD_GLOBAL, RTLD_NOW};
+    let tried = libpython_candidates();
+    for name in &tried {
+        // SAFETY: loading libpython runs no initialisation beyond its constructors.
+        if let Ok(lib) = unsafe { UnixLibrary::open(Some(name), RTLD_NOW | RTLD_GLOBAL) } {
+            return Ok(lib);
+        }
+    }
+    Err(FmuError::LibPython {
+        path: fmu.to_owned(),
+        tried,
+    })
+}
+
+/// `file://` URL of a directory, percent-encoding everything but unreserved characters and `/`.
+fn file_url(dir: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in dir.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            s.push(b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+impl FmuSlave {
+    pub(super) fn new(
+        fmu: Arc<Fmu>,
+        instance_name: &str,
+        options: &InstanceOptions,
+    ) -> Result<FmuSlave, FmuError> {
+        let path = fmu.path().to_owned();
+        let libpython = if fmu.is_pythonfmu() {
+            Some(load_libpython(&path)?)
+        } else {
+            None
+        };
+        // SAFETY: loading an FMU binary runs its constructors; that is what importing means.
+        let library = unsafe { Library::new(&fmu.binary) }.map_err(|e| FmuError::Load {
+            path: path.clone(),
+            binary: fmu.binary.clone(),
+            detail: e.to_string(),
+        })?;
+        let api = Api::load(&library, &path, &fmu.binary)?;
+        let state_api = if fmu.info().can_get_and_set_state {
+            // SAFETY: FMI 2.0 signatures of these names.
+            unsafe {
+                match (
+                    library.get::<unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status>(
+                        b"fmi2GetFMUstate\0",
+                    ),
+                    library.get::<unsafe extern "C" fn(Component, *mut c_void) -> Fmi2Status>(
+                        b"fmi2SetFMUstate\0",
+                    ),
+                    library.get::<unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status>(
+                        b"fmi2FreeFMUstate\0",
+                    ),
+                ) {
+                    (Ok(g), Ok(s), Ok(f)) => Some(StateApi {
+                        get_state: *g,
+                        set_state: *s,
+                        free_state: *f,
+                    }),
+                    _ => None,
+                }
+            }
+        } else {
+            None
+        };
+        let c_name = CString::new(instance_name).map_err(|_| FmuError::BadInstanceName {
+            path: path.clone(),
+            instance: instance_name.into(),
+        })?;
+        let c_guid =
+            CString::new(fmu.info().guid.as_str()).map_err(|_| FmuError::ModelDescription {
+                path: path.clone(),
+                detail: "guid contains a NUL byte".into(),
+            })?;
+        let url = if fmu.resources.is_dir() {
+            CString::new(file_url(&fmu.resources)).ok()
+        } else {
+            None
+        };
+        let log = Box::new(LogState {
+            instance: instance_name.into(),
+            echo: options.echo_warnings,
+            recent: Mutex::new(VecDeque::with_capacity(RECENT_MESSAGES)),
+        });
+        let log_env = Box::new(LogEnv {
+            sink: log_sink,
+            data: &*log as *const LogState,
+        });
+        let callbacks = Box::new(CallbackFunctions {
+            logger: drape_fmi2_logger,
+            allocate_memory: Some(calloc),
+            free_memory: Some(free),
+            step_finished: None,
+            component_environment: &*log_env as *const LogEnv as *mut c_void,
+        });
+        // SAFETY: all pointers are valid NUL-terminated strings or boxed structs owned by the
+        // returned FmuSlave; fmi2CoSimulation = 1.
+        let component = unsafe {
+            (api.instantiate)(
+                c_name.as_ptr(),
+                1,
+                c_guid.as_ptr(),
+                url.as_ref().map_or(std::ptr::null(), |u| u.as_ptr()),
+                &*callbacks,
+                0,
+                options.logging_on as Fmi2Boolean,
+            )
+        };
+        if component.is_null() {
+            return Err(FmuError::Instantiate {
+                path,
+                instance: instance_name.into(),
+                messages: log.take(),
+            });
+        }
+        Ok(FmuSlave {
+            api,
+            state_api,
+            component,
+            saved_state: std::ptr::null_mut(),
+            health: Health::Alive,
+            bool_buf: Vec::new(),
+            cstr_buf: Vec::new(),
+            ptr_buf: Vec::new(),
+            _callbacks: callbacks,
+            _log_env: log_env,
+            log,
+            library: Some(library),
+            _libpython: libpython,
+            fmu,
+        })
+    }
+
+    pub fn fmu(&self) -> &Arc<Fmu> {
+        &self.fmu
+    }
+
+    fn alive(&self, function: &'static str) -> Result<(), SlaveError> {
+        match self.health {
+            Health::Alive => Ok(()),
+            Health::Failed => Err(SlaveError::WrongState {
+                function,
+                state: "failed (after fmi2Error)",
+            }),
+            Health::Dead => Err(SlaveError::WrongState {
+                function,
+                state: "dead (after fmi2Fatal)",
+            }),
+        }
+    }
+
+    /// Maps a returned status; Warning is success (its message was logged).
+    #[inline]
+    fn check(&mut self, function: &'static str, status: Fmi2Status) -> Result<(), SlaveError> {
+        let status = map_status(status);
+        match status {
+            FmiStatus::Ok | FmiStatus::Warning => Ok(()),
+            _ => {
+                match status {
+                    FmiStatus::Error => self.health = Health::Failed,
+                    FmiStatus::Fatal => self.health = Health::Dead,
+                    _ => {}
+                }
+                Err(SlaveError::Status {
+                    function,
+                    status,
+                    messages: self.log.take(),
+                })
+            }
+        }
+    }
+}
+
+impl Slave for FmuSlave {
+    fn info(&self) -> &ModelInfo {
+        self.fmu.info()
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), SlaveError> {
+        self.alive("fmi2SetupExperiment")?;
+        // SAFETY: component is a live instance.
+        let s = unsafe {
+            (self.api.setup_experiment)(
+                self.component,
+                0,
+                0.0,
+                start_time,
+                stop_time.is_some() as Fmi2Boolean,
+                stop_time.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi2EnterInitializationMode")?;
+        // SAFETY: component is a live instance.
+        let s = unsafe { (self.api.enter_init)(self.component) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi2ExitInitializationMode")?;
+        // SAFETY: component is a live instance.
+        let s = unsafe { (self.api.exit_init)(self.component) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError> {
+        check_len("fmi2SetReal", vrs.len(), values.len())?;
+        self.alive("fmi2SetReal")?;
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        };
+        self.check("fmi2SetReal", s)
+    }
+
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
+        check_len("fmi2SetInteger", vrs.len(), values.len())?;
+        self.alive("fmi2SetInteger")?;
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.set_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        };
+        self.check("fmi2SetInteger", s)
+    }
+
+    fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError> {
+        check_len("fmi2SetBoolean", vrs.len(), values.len())?;
+        self.alive("fmi2SetBoolean")?;
+        self.bool_buf.clear();
+        self.bool_buf
+            .extend(values.iter().map(|&b| b as Fmi2Boolean));
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.set_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.bool_buf.as_ptr(),
+            )
+        };
+        self.check("fmi2SetBoolean", s)
+    }
+
+    fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {
+        check_len("fmi2SetString", vrs.len(), values.len())?;
+        self.alive("fmi2SetString")?;
+        self.cstr_buf.clear();
+        for v in values {
+            self.cstr_buf.push(
+                CString::new(v.as_str()).map_err(|_| SlaveError::NulInString {
+                    function: "fmi2SetString",
+                })?,
+            );
+        }
+        self.ptr_buf.clear();
+        self.ptr_buf
+            .extend(self.cstr_buf.iter().map(|c| c.as_ptr()));
+        // SAFETY: equal lengths checked above; the CStrings live until after the call.
+        let s = unsafe {
+            (self.api.set_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.ptr_buf.as_ptr(),
+            )
+        };
+        self.check("fmi2SetString", s)
+    }
+
+    fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), SlaveError> {
+        check_len("fmi2GetReal", vrs.len(), out.len())?;
+        self.alive("fmi2GetReal")?;
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
+        self.check("fmi2GetReal", s)
+    }
+
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
+        check_len("fmi2GetInteger", vrs.len(), out.len())?;
+        self.alive("fmi2GetInteger")?;
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.get_integer)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
+        self.check("fmi2GetInteger", s)
+    }
+
+    fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError> {
+        check_len("fmi2GetBoolean", vrs.len(), out.len())?;
+        self.alive("fmi2GetBoolean")?;
+        self.bool_buf.clear();
+        self.bool_buf.resize(vrs.len(), 0);
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.get_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.bool_buf.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", s)?;
+        for (o, b) in out.iter_mut().zip(&self.bool_buf) {
+            *o = *b != 0;
+        }
+        Ok(())
+    }
+
+    fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError> {
+        check_len("fmi2GetString", vrs.len(), out.len())?;
+        self.alive("fmi2GetString")?;
+        self.ptr_buf.clear();
+        self.ptr_buf.resize(vrs.len(), std::ptr::null());
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            (self.api.get_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.ptr_buf.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetString", s)?;
+        for (o, p) in out.iter_mut().zip(&self.ptr_buf) {
+            o.clear();
+            if !p.is_null() {
+                // SAFETY: the FMU returns NUL-terminated strings valid until its next call.
+                o.push_str(&unsafe { CStr::from_ptr(*p) }.to_string_lossy());
+            }
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError> {
+        self.alive("fmi2DoStep")?;
+        // SAFETY: component is a live instance. noSetFMUStatePriorToCurrentPoint = false,
+        // since the master may roll back.
+        let s = unsafe { (self.api.do_step)(self.component, time, step, 0) };
+        self.check("fmi2DoStep", s)
+    }
+
+    fn save_state(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi2GetFMUstate")?;
+        let get = match &self.state_api {
+            Some(a) => a.get_state,
+            None => {
+                return Err(SlaveError::Unsupported {
+                    function: "fmi2GetFMUstate",
+                })
+            }
+        };
+        // SAFETY: passing our previous state pointer (or NULL) lets the FMU reuse it.
+        let s = unsafe { get(self.component, &mut self.saved_state) };
+        self.check("fmi2GetFMUstate", s)
+    }
+
+    fn restore_state(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi2SetFMUstate")?;
+        let set = match &self.state_api {
+            Some(a) => a.set_state,
+            None => {
+                return Err(SlaveError::Unsupported {
+                    function: "fmi2SetFMUstate",
+                })
+            }
+        };
+        if self.saved_state.is_null() {
+            return Err(SlaveError::WrongState {
+                function: "fmi2SetFMUstate",
+                state: "no saved state",
+            });
+        }
+        // SAFETY: saved_state came from fmi2GetFMUstate of this instance.
+        let s = unsafe { set(self.component, self.saved_state) };
+        self.check("fmi2SetFMUstate", s)
+    }
+
+    fn terminate(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi2Terminate")?;
+        // SAFETY: component is a live instance.
+        let s = unsafe { (self.api.terminate)(self.component) };
+        self.check("fmi2Terminate", s)
+    }
+}
+
+impl Drop for FmuSlave {
+    fn drop(&mut self) {
+        if self.health == Health::Dead {
+            // FMI 2.0: after fmi2Fatal no function may be called, not even fmi2FreeInstance;
+            // unloading the code of a live instance would be worse than leaking it.
+            std::mem::forget(self.library.take());
+            return;
+        }
+        if !self.saved_state.is_null() {
+            if let Some(a) = &self.state_api {
+                // SAFETY: state from this instance, freed once.
+                unsafe { (a.free_state)(self.component, &mut self.saved_state) };
+            }
+        }
+        // SAFETY: the instance is freed exactly once, before its library is unloaded.
+        unsafe { (self.api.free_instance)(self.component) };
+        self.log.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    unsafe extern "C" {
+        fn drape_test_call_logger(env: *mut c_void, fmt: *const c_char, d: c_int, s: *const c_char);
+    }
+
+    #[test]
+    fn logger_formats_printf_messages() {
+        let state = LogState {
+            instance: "t".into(),
+            echo: false,
+            recent: Mutex::new(VecDeque::new()),
+        };
+        let env = LogEnv {
+            sink: log_sink,
+            data: &state,
+        };
+        let fmt = CString::new("value %d of %s, 100%% sure").unwrap();
+        let s = CString::new("tau").unwrap();
+        // SAFETY: env and strings outlive the call.
+        unsafe {
+            drape_test_call_logger(
+                &env as *const LogEnv as *mut c_void,
+                fmt.as_ptr(),
+                42,
+                s.as_ptr(),
+            )
+        };
+        let msgs = state.take();
+        assert_eq!(
+            msgs,
+            vec!["[fmi2Error logStatusError] value 42 of tau, 100% sure".to_string()]
+        );
+    }
+
+    #[test]
+    fn unknown_status_codes_are_fatal() {
+        assert_eq!(map_status(7), FmiStatus::Fatal);
+        assert_eq!(map_status(-1), FmiStatus::Fatal);
+        assert_eq!(map_status(2), FmiStatus::Discard);
+    }
+
+    #[test]
+    fn file_urls_are_percent_encoded() {
+        assert_eq!(file_url(Path::new("/tmp/a b/res")), "file:///tmp/a%20b/res");
+    }
+}

@@ -1,0 +1,571 @@
+//! FMU import: safe unzipping, model-description parsing (fmi-rs) and the checks drape makes
+//! in one place, and [`FmuSlave`], the [`Slave`](crate::slave::Slave) implementation that
+//! calls an FMI 2.0 Co-Simulation binary through `libloading`.
+//!
+//! An [`Fmu`] is unzipped once into a temporary directory and shared (`Arc`) by all its
+//! instances, so it can be used from many threads; the directory is removed when the last
+//! instance and the last `Arc<Fmu>` are dropped.
+
+mod instance;
+pub mod unzip;
+
+pub use instance::{FmuSlave, InstanceOptions};
+pub use unzip::{UnzipError, UnzipLimits};
+
+use crate::slave::{
+    Causality, DefaultExperiment, EnumItem, Initial, ModelInfo, Space, Value, VarType, Variability,
+    Variable,
+};
+use fmi_rs::model_description::fmi2 as md2;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The platform directory of the binaries drape loads.
+pub const PLATFORM: &str = "linux64";
+
+/// One structural problem of an FMU (all are listed by `drape check`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FmuProblem {
+    #[error("fmiVersion is {0:?}; drape imports FMI 2.0 only")]
+    FmiVersion(String),
+    #[error("no <CoSimulation> element: drape imports Co-Simulation FMUs only")]
+    NotCoSimulation,
+    #[error("the guid attribute is empty")]
+    EmptyGuid,
+    #[error("binary {expected} is missing (found: {})", if found.is_empty() { "no binaries at all".to_string() } else { found.join(", ") })]
+    MissingBinary {
+        expected: String,
+        found: Vec<String>,
+    },
+    #[error("{space:?} value reference {vr} is used by both {first:?} and {second:?} (aliases are not supported)")]
+    DuplicateValueRef {
+        space: Space,
+        vr: u32,
+        first: String,
+        second: String,
+    },
+    #[error("variable {name:?}: start value {start:?} is not a valid {ty}")]
+    BadStart {
+        name: String,
+        start: String,
+        ty: VarType,
+    },
+    #[error(
+        "ModelStructure/Outputs lists {listed} variables but the model has {declared} outputs"
+    )]
+    OutputsCount { listed: usize, declared: usize },
+    #[error("ModelStructure/Outputs index {0} is not an output variable")]
+    OutputsIndex(u32),
+    #[error("{0}")]
+    Validation(String),
+}
+
+/// Why an FMU could not be opened or instantiated.
+#[derive(Debug, thiserror::Error)]
+pub enum FmuError {
+    #[error(transparent)]
+    Unzip(#[from] UnzipError),
+    #[error("{path}: cannot create a temporary directory: {source}")]
+    TempDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: modelDescription.xml is missing")]
+    MissingModelDescription { path: PathBuf },
+    #[error("{path}: modelDescription.xml: {detail}")]
+    ModelDescription { path: PathBuf, detail: String },
+    #[error("{path}: {} problem(s):\n  - {}", problems.len(), problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n  - "))]
+    Invalid {
+        path: PathBuf,
+        problems: Vec<FmuProblem>,
+    },
+    #[error("{path}: this FMU was exported by PythonFMU and needs libpython loaded first, but none could be loaded (tried {}); set DRAPE_LIBPYTHON to the path of libpython3.x.so", tried.join(", "))]
+    LibPython { path: PathBuf, tried: Vec<String> },
+    #[error("{path}: cannot load {binary}: {detail}")]
+    Load {
+        path: PathBuf,
+        binary: PathBuf,
+        detail: String,
+    },
+    #[error("{path}: binary {binary} lacks the FMI function {symbol}")]
+    MissingSymbol {
+        path: PathBuf,
+        binary: PathBuf,
+        symbol: &'static str,
+    },
+    #[error("{path}: fmi2Instantiate returned NULL for instance {instance:?} (does the guid in modelDescription.xml match the binary?){}", if messages.is_empty() { String::new() } else { format!("; FMU log: {}", messages.join(" | ")) })]
+    Instantiate {
+        path: PathBuf,
+        instance: String,
+        messages: Vec<String>,
+    },
+    #[error("{path}: instance name {instance:?} contains a NUL byte")]
+    BadInstanceName { path: PathBuf, instance: String },
+}
+
+/// An unzipped, checked FMU.
+#[derive(Debug)]
+pub struct Fmu {
+    path: PathBuf,
+    info: ModelInfo,
+    binary: PathBuf,
+    resources: PathBuf,
+    sha256: String,
+    // Last: the directory outlives everything above that points into it.
+    dir: tempfile::TempDir,
+}
+
+impl Fmu {
+    /// Unzips, parses and checks `path`. Fails with [`FmuError::Invalid`] listing every
+    /// structural problem found.
+    pub fn open(path: &Path) -> Result<Arc<Fmu>, FmuError> {
+        Self::open_with(path, &UnzipLimits::default())
+    }
+
+    pub fn open_with(path: &Path, limits: &UnzipLimits) -> Result<Arc<Fmu>, FmuError> {
+        let (fmu, problems) = Self::open_unchecked(path, limits)?;
+        if problems.is_empty() {
+            Ok(Arc::new(fmu))
+        } else {
+            Err(FmuError::Invalid {
+                path: path.to_owned(),
+                problems,
+            })
+        }
+    }
+
+    /// Unzips and parses `path` and returns it with the list of its structural problems.
+    /// Only unreadable archives and unparsable XML are errors here (`drape check`).
+    pub fn open_unchecked(
+        path: &Path,
+        limits: &UnzipLimits,
+    ) -> Result<(Fmu, Vec<FmuProblem>), FmuError> {
+        let dir = tempfile::Builder::new()
+            .prefix("drape-fmu-")
+            .tempdir()
+            .map_err(|source| FmuError::TempDir {
+                path: path.to_owned(),
+                source,
+            })?;
+        unzip::extract(path, dir.path(), limits)?;
+        let sha256 = file_sha256(path).map_err(|source| {
+            FmuError::Unzip(UnzipError::Io {
+                archive: path.to_owned(),
+                source,
+            })
+        })?;
+        let md_path = dir.path().join("modelDescription.xml");
+        let text = match std::fs::read(&md_path) {
+            Ok(bytes) => String::from_utf8(bytes).map_err(|e| FmuError::ModelDescription {
+                path: path.to_owned(),
+                detail: format!("not UTF-8: {e}"),
+            })?,
+            Err(_) => {
+                return Err(FmuError::MissingModelDescription {
+                    path: path.to_owned(),
+                })
+            }
+        };
+        let (info, mut problems) =
+            parse_model_description(&text).map_err(|detail| FmuError::ModelDescription {
+                path: path.to_owned(),
+                detail,
+            })?;
+        let binary = dir
+            .path()
+            .join("binaries")
+            .join(PLATFORM)
+            .join(format!("{}.so", info.model_identifier));
+        if !binary.is_file() && !info.model_identifier.is_empty() {
+            problems.push(FmuProblem::MissingBinary {
+                expected: format!("binaries/{PLATFORM}/{}.so", info.model_identifier),
+                found: list_binaries(dir.path()),
+            });
+        }
+        let resources = dir.path().join("resources");
+        Ok((
+            Fmu {
+                path: path.to_owned(),
+                info,
+                binary,
+                resources,
+                sha256,
+                dir,
+            },
+            problems,
+        ))
+    }
+
+    pub fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+    /// SHA-256 of the .fmu file, hex.
+    pub fn sha256(&self) -> &str {
+        &self.sha256
+    }
+    /// The directory the FMU was unzipped into (lives as long as this `Fmu`).
+    pub fn unzip_dir(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Was this FMU exported by PythonFMU (whose binary needs libpython loaded globally)?
+    pub fn is_pythonfmu(&self) -> bool {
+        self.info
+            .generation_tool
+            .as_deref()
+            .is_some_and(|t| t.to_ascii_lowercase().contains("pythonfmu"))
+    }
+
+    /// Loads the binary and calls fmi2Instantiate.
+    pub fn instantiate(
+        self: &Arc<Self>,
+        instance_name: &str,
+        options: &InstanceOptions,
+    ) -> Result<FmuSlave, FmuError> {
+        FmuSlave::new(Arc::clone(self), instance_name, options)
+    }
+}
+
+fn list_binaries(dir: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    if let Ok(platforms) = std::fs::read_dir(dir.join("binaries")) {
+        for p in platforms.flatten() {
+            if let Ok(files) = std::fs::read_dir(p.path()) {
+                for f in files.flatten() {
+                    found.push(format!(
+                        "binaries/{}/{}",
+                        p.file_name().to_string_lossy(),
+                        f.file_name().to_string_lossy()
+                    ));
+                }
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// SHA-256 of a file, lower-case hex.
+pub fn file_sha256(path: &Path) -> std::io::Result<String> {
+    use sha2::Digest;
+    let mut hasher = sha2::Sha256::new();
+    let mut f = std::fs::File::open(path)?;
+    std::io::copy(&mut f, &mut hasher)?;
+    Ok(hex(&hasher.finalize()))
+}
+
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write;
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+fn parse_f64(s: &Option<String>) -> Option<f64> {
+    s.as_deref().and_then(|s| s.trim().parse().ok())
+}
+
+/// Parses a start value given as text in a model description.
+pub fn parse_start(ty: VarType, text: &str) -> Option<Value> {
+    let t = text.trim();
+    match ty {
+        VarType::Real => t.parse().ok().map(Value::Real),
+        VarType::Integer | VarType::Enumeration => t.parse().ok().map(Value::Integer),
+        VarType::Boolean => match t {
+            "true" | "1" => Some(Value::Boolean(true)),
+            "false" | "0" => Some(Value::Boolean(false)),
+            _ => None,
+        },
+        VarType::String => Some(Value::String(text.to_owned())),
+    }
+}
+
+/// Parses modelDescription.xml text (FMI 2.0) into [`ModelInfo`] plus the structural
+/// problems found. `Err` only when the text cannot be parsed at all.
+pub fn parse_model_description(text: &str) -> Result<(ModelInfo, Vec<FmuProblem>), String> {
+    let mut problems = Vec::new();
+    let version = peek_fmi_version(text).ok_or("no fmiVersion attribute on the root element")?;
+    if version != "2.0" {
+        problems.push(FmuProblem::FmiVersion(version));
+        return Ok((ModelInfo::default(), problems));
+    }
+    let md = md2::ModelDescription::from_string(text).map_err(|e| e.to_string())?;
+    for p in md.validate() {
+        problems.push(FmuProblem::Validation(p.message));
+    }
+    let cs = match &md.coSimulation {
+        Some(cs) => cs,
+        None => {
+            problems.push(FmuProblem::NotCoSimulation);
+            return Ok((ModelInfo::default(), problems));
+        }
+    };
+    if md.guid.trim().is_empty() {
+        problems.push(FmuProblem::EmptyGuid);
+    }
+    let mut variables = Vec::with_capacity(md.modelVariables.len());
+    let mut seen: HashMap<(Space, u32), String> = HashMap::new();
+    for v in &md.modelVariables {
+        let (ty, start, unit, display_unit, declared) = match &v.variableType {
+            md2::VariableType::Real {
+                start,
+                unit,
+                displayUnit,
+                declaredType,
+                ..
+            } => (
+                VarType::Real,
+                start,
+                unit.clone(),
+                displayUnit.clone(),
+                declaredType.clone(),
+            ),
+            md2::VariableType::Integer {
+                start,
+                declaredType,
+                ..
+            } => (VarType::Integer, start, None, None, declaredType.clone()),
+            md2::VariableType::Boolean {
+                start,
+                declaredType,
+                ..
+            } => (VarType::Boolean, start, None, None, declaredType.clone()),
+            md2::VariableType::String {
+                start,
+                declaredType,
+                ..
+            } => (VarType::String, start, None, None, declaredType.clone()),
+            md2::VariableType::Enumeration {
+                start,
+                declaredType,
+                ..
+            } => (
+                VarType::Enumeration,
+                start,
+                None,
+                None,
+                Some(declaredType.clone()),
+            ),
+        };
+        let unit = if ty == VarType::Real && unit.is_none() {
+            md.get_unit(v).map(str::to_owned)
+        } else {
+            unit
+        };
+        let start = match start {
+            Some(s) => match parse_start(ty, s) {
+                Some(value) => Some(value),
+                None => {
+                    problems.push(FmuProblem::BadStart {
+                        name: v.name.clone(),
+                        start: s.clone(),
+                        ty,
+                    });
+                    None
+                }
+            },
+            None => None,
+        };
+        if let Some(first) = seen.insert((ty.space(), v.valueReference), v.name.clone()) {
+            problems.push(FmuProblem::DuplicateValueRef {
+                space: ty.space(),
+                vr: v.valueReference,
+                first,
+                second: v.name.clone(),
+            });
+        }
+        variables.push(Variable {
+            name: v.name.clone(),
+            vr: v.valueReference,
+            ty,
+            causality: match v.causality {
+                md2::Causality::Parameter => Causality::Parameter,
+                md2::Causality::CalculatedParameter => Causality::CalculatedParameter,
+                md2::Causality::Input => Causality::Input,
+                md2::Causality::Output => Causality::Output,
+                md2::Causality::Local => Causality::Local,
+                md2::Causality::Independent => Causality::Independent,
+            },
+            variability: match v.variability {
+                md2::Variability::Constant => Variability::Constant,
+                md2::Variability::Fixed => Variability::Fixed,
+                md2::Variability::Tunable => Variability::Tunable,
+                md2::Variability::Discrete => Variability::Discrete,
+                md2::Variability::Continuous => Variability::Continuous,
+            },
+            initial: v.initial.map(|i| match i {
+                md2::Initial::Exact => Initial::Exact,
+                md2::Initial::Approx => Initial::Approx,
+                md2::Initial::Calculated => Initial::Calculated,
+            }),
+            start,
+            unit,
+            display_unit,
+            description: v.description.clone(),
+            declared_type: declared,
+        });
+    }
+    // ModelStructure/Outputs must list exactly the outputs.
+    let declared = variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .count();
+    for u in &md.outputs {
+        let ok = u
+            .index
+            .checked_sub(1)
+            .and_then(|i| variables.get(i as usize))
+            .is_some_and(|v| v.causality == Causality::Output);
+        if !ok {
+            problems.push(FmuProblem::OutputsIndex(u.index));
+        }
+    }
+    if md.outputs.len() != declared {
+        problems.push(FmuProblem::OutputsCount {
+            listed: md.outputs.len(),
+            declared,
+        });
+    }
+    let enumerations = md
+        .typeDefinitions
+        .iter()
+        .filter_map(|t| match t {
+            md2::SimpleType::Enumeration { name, items, .. } => Some((
+                name.clone(),
+                items
+                    .iter()
+                    .map(|i| EnumItem {
+                        name: i.name.clone(),
+                        value: i.value,
+                        description: i.description.clone(),
+                    })
+                    .collect(),
+            )),
+            _ => None,
+        })
+        .collect();
+    let de = md.defaultExperiment.as_ref();
+    let info = ModelInfo {
+        model_name: md.modelName.clone(),
+        model_identifier: cs.modelIdentifier.clone(),
+        guid: md.guid.clone(),
+        description: md.description.clone(),
+        generation_tool: md.generationTool.clone(),
+        variables,
+        enumerations,
+        default_experiment: DefaultExperiment {
+            start_time: de.and_then(|d| parse_f64(&d.startTime)),
+            stop_time: de.and_then(|d| parse_f64(&d.stopTime)),
+            step_size: de.and_then(|d| parse_f64(&d.stepSize)),
+            tolerance: de.and_then(|d| parse_f64(&d.tolerance)),
+        },
+        can_get_and_set_state: cs.canGetAndSetFMUstate,
+        can_handle_variable_step: cs.canHandleVariableCommunicationStepSize,
+    };
+    Ok((info, problems))
+}
+
+/// The fmiVersion attribute of the root element, found without a full parse.
+fn peek_fmi_version(text: &str) -> Option<String> {
+    let mut reader = quick_xml::Reader::from_str(text);
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Start(e)) | Ok(quick_xml::events::Event::Empty(e)) => {
+                for a in e.attributes().flatten() {
+                    if a.key.as_ref() == b"fmiVersion" {
+                        return a.unescape_value().ok().map(|v| v.into_owned());
+                    }
+                }
+                return None;
+            }
+            Ok(quick_xml::events::Event::Eof) | Err(_) => return None,
+            Ok(_) => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="T" guid="{abc}" generationTool="test">
+  <CoSimulation modelIdentifier="T" canGetAndSetFMUstate="true"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="2" causality="output" variability="continuous" initial="exact"><Real start="1.5" unit="m"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="3" causality="parameter" variability="fixed" initial="exact"><Real start="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn parses_a_valid_description() {
+        let (info, problems) = parse_model_description(MD).unwrap();
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(info.model_identifier, "T");
+        assert_eq!(info.guid, "{abc}");
+        let y = info.variable("y").unwrap();
+        assert_eq!(y.start, Some(Value::Real(1.5)));
+        assert_eq!(y.unit.as_deref(), Some("m"));
+        assert!(info.can_get_and_set_state);
+    }
+
+    #[test]
+    fn reports_duplicate_value_references() {
+        let md = MD.replace(
+            r#"name="k" valueReference="3""#,
+            r#"name="k" valueReference="1""#,
+        );
+        let (_, problems) = parse_model_description(&md).unwrap();
+        assert!(
+            problems.iter().any(|p| matches!(p, FmuProblem::DuplicateValueRef { vr: 1, first, second, .. } if first == "u" && second == "k")),
+            "{problems:?}"
+        );
+    }
+
+    #[test]
+    fn reports_wrong_version_and_missing_cosimulation() {
+        let md = MD.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#);
+        let (_, problems) = parse_model_description(&md).unwrap();
+        assert_eq!(problems, vec![FmuProblem::FmiVersion("3.0".into())]);
+        let md = MD.replace(
+            r#"<CoSimulation modelIdentifier="T" canGetAndSetFMUstate="true"/>"#,
+            r#"<ModelExchange modelIdentifier="T"/>"#,
+        );
+        let (_, problems) = parse_model_description(&md).unwrap();
+        assert!(
+            problems.contains(&FmuProblem::NotCoSimulation),
+            "{problems:?}"
+        );
+    }
+
+    #[test]
+    fn reports_outputs_not_listed() {
+        let md = MD.replace(r#"<Outputs><Unknown index="2"/></Outputs>"#, "");
+        let (_, problems) = parse_model_description(&md).unwrap();
+        assert!(
+            problems.iter().any(|p| matches!(
+                p,
+                FmuProblem::OutputsCount {
+                    listed: 0,
+                    declared: 1
+                }
+            )),
+            "{problems:?}"
+        );
+    }
+
+    #[test]
+    fn malformed_xml_is_an_error() {
+        assert!(parse_model_description("<fmiModelDescription fmiVersion=\"2.0\"").is_err());
+        assert!(parse_model_description("not xml").is_err());
+    }
+}

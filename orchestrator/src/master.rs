@@ -1,0 +1,760 @@
+//! The fixed-step master algorithm.
+//!
+//! Time is an integer tick count `k`; `t_k = start + k·h` is computed from `k` (never
+//! accumulated), as the double nearest to the exact decimal value when `h` has a short
+//! decimal form (0.1 → t_3 = 0.3, not 0.30000000000000004). A component with step
+//! multiplier `m` steps at ticks `k ≡ 0 (mod m)` from `t_k` to `t_{k+m}`.
+//!
+//! **Gauss-Seidel** (default), tick `k`:
+//! 1. the values of all delayed connections' sources are snapshot (their values at the end
+//!    of tick `k-1`);
+//! 2. for each component in topological order that steps at `k`: its inputs are set
+//!    (non-delayed: the source's latest output, i.e. from this tick if the source stepped at
+//!    `k`, which it did before us since it precedes us in the order; delayed: the snapshot),
+//!    it steps, and its outputs are read.
+//!
+//! **Jacobi**: every component that steps at `k` gets all its inputs from the outputs as
+//! they were at the end of tick `k-1`, then all step, then all outputs are read.
+//!
+//! A decimated component's outputs are held between its steps (the value produced at its
+//! last step, which for a step `t_k → t_{k+m}` is the value at `t_{k+m}`).
+//!
+//! **Initialization** (before tick 0), see [`Master::initialize`].
+//!
+//! The hot path allocates nothing: value references, buffers and input sources are resolved
+//! when the master is built; each component gets one batched set and one batched get per
+//! value space it uses per step.
+
+use crate::graph::{self, ComponentDecl, ConnectionError, Plan};
+use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
+use crate::slave::{Causality, Slave, SlaveError, Space, Value, ValueRef, Variable};
+use crate::ssp::{ConnectionSpec, ConnectorSpec};
+
+/// Jacobi or Gauss-Seidel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    #[default]
+    GaussSeidel,
+    Jacobi,
+}
+
+impl Algorithm {
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::GaussSeidel => "gauss-seidel",
+            Algorithm::Jacobi => "jacobi",
+        }
+    }
+}
+
+/// The default communication step, s.
+pub const DEFAULT_STEP: f64 = 0.1;
+
+/// Maps tick counts to times without drift.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    pub start: f64,
+    pub step: f64,
+    /// `step = mantissa / 10^exponent` exactly in decimal, when that is short.
+    decimal: Option<(u64, i32)>,
+}
+
+impl Clock {
+    pub fn new(start: f64, step: f64) -> Clock {
+        // Shortest round-trip decimal of `step`, e.g. "0.1" or "1e-5".
+        let text = format!("{step:e}");
+        let decimal = (|| {
+            let (m, e) = text.split_once('e')?;
+            let e: i32 = e.parse().ok()?;
+            let (int, frac) = m.split_once('.').unwrap_or((m, ""));
+            let digits = format!("{int}{frac}");
+            let mant: u64 = digits.parse().ok()?;
+            let exp = frac.len() as i32 - e;
+            if (0..=22).contains(&exp) && mant < (1 << 20) {
+                Some((mant, exp))
+            } else {
+                None
+            }
+        })();
+        Clock {
+            start,
+            step,
+            decimal,
+        }
+    }
+
+    /// `t_k`.
+    pub fn time(&self, k: u64) -> f64 {
+        self.start + self.span(k)
+    }
+
+    /// The length of `k` base steps.
+    pub fn span(&self, k: u64) -> f64 {
+        match self.decimal {
+            Some((m, e)) if k.checked_mul(m).is_some_and(|x| x < (1 << 53)) => {
+                (k * m) as f64 / 10f64.powi(e)
+            }
+            _ => k as f64 * self.step,
+        }
+    }
+
+    /// The number of ticks from `start` to `stop`, if `stop` is (within 1e-6 of a tick) on the grid.
+    pub fn ticks_until(&self, stop: f64) -> Option<u64> {
+        let n = (stop - self.start) / self.step;
+        let r = n.round();
+        if r >= 0.0 && (n - r).abs() < 1e-6 && r < 9.0e15 {
+            Some(r as u64)
+        } else {
+            None
+        }
+    }
+}
+
+/// One component handed to the master.
+pub struct ComponentSetup {
+    pub name: String,
+    pub slave: Box<dyn Slave>,
+    /// Steps every `multiplier` base ticks (≥ 1).
+    pub multiplier: u32,
+    /// Values set before initialization (parameters, start values), by value reference.
+    pub parameters: Vec<(Space, ValueRef, Value)>,
+    /// Connectors declared in the system file (checked against the model).
+    pub connectors: Vec<ConnectorSpec>,
+}
+
+impl ComponentSetup {
+    pub fn new(name: &str, slave: Box<dyn Slave>) -> ComponentSetup {
+        ComponentSetup {
+            name: name.into(),
+            slave,
+            multiplier: 1,
+            parameters: Vec::new(),
+            connectors: Vec::new(),
+        }
+    }
+    pub fn multiplier(mut self, m: u32) -> Self {
+        self.multiplier = m;
+        self
+    }
+}
+
+/// Options of the master.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MasterOptions {
+    pub algorithm: Algorithm,
+    pub base_step: f64,
+    pub start_time: f64,
+    /// Passed to fmi2SetupExperiment.
+    pub stop_time: Option<f64>,
+}
+
+impl Default for MasterOptions {
+    fn default() -> Self {
+        MasterOptions {
+            algorithm: Algorithm::GaussSeidel,
+            base_step: DEFAULT_STEP,
+            start_time: 0.0,
+            stop_time: None,
+        }
+    }
+}
+
+/// Why a master could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("{} connection problem(s):\n  - {}", .0.len(), .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n  - "))]
+    Connections(Vec<ConnectionError>),
+    #[error("component {component:?}: step multiplier must be at least 1")]
+    Multiplier { component: String },
+    #[error("base step {0} must be positive and finite")]
+    Step(f64),
+    #[error("component name {0:?} is used twice")]
+    DuplicateName(String),
+}
+
+/// A failure during initialization or stepping. Names the component, the call and the time.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(
+        "component {component:?} failed at t = {time} s (tick {tick}) during {phase}: {source}"
+    )]
+    Slave {
+        component: String,
+        tick: u64,
+        time: f64,
+        phase: &'static str,
+        #[source]
+        source: SlaveError,
+    },
+    #[error("observer failed at t = {time} s: {source}")]
+    Observer {
+        time: f64,
+        #[source]
+        source: ObserverError,
+    },
+}
+
+impl SimError {
+    /// The FMI status behind a component failure.
+    pub fn slave_error(&self) -> Option<&SlaveError> {
+        match self {
+            SimError::Slave { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+/// Values read from (or written to) one component, per space, with their value references.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Buffers {
+    pub real_vrs: Vec<ValueRef>,
+    pub real: Vec<f64>,
+    pub int_vrs: Vec<ValueRef>,
+    pub int: Vec<i32>,
+    pub bool_vrs: Vec<ValueRef>,
+    pub bool: Vec<bool>,
+    pub str_vrs: Vec<ValueRef>,
+    pub str: Vec<String>,
+}
+
+impl Buffers {
+    fn slot(&self, space: Space, vr: ValueRef) -> Option<usize> {
+        let vrs = match space {
+            Space::Real => &self.real_vrs,
+            Space::Integer => &self.int_vrs,
+            Space::Boolean => &self.bool_vrs,
+            Space::String => &self.str_vrs,
+        };
+        vrs.iter().position(|&v| v == vr)
+    }
+
+    fn push(&mut self, space: Space, vr: ValueRef, start: Option<&Value>) -> usize {
+        match space {
+            Space::Real => {
+                self.real_vrs.push(vr);
+                self.real.push(match start {
+                    Some(Value::Real(x)) => *x,
+                    _ => 0.0,
+                });
+                self.real.len() - 1
+            }
+            Space::Integer => {
+                self.int_vrs.push(vr);
+                self.int.push(match start {
+                    Some(Value::Integer(x)) => *x,
+                    _ => 0,
+                });
+                self.int.len() - 1
+            }
+            Space::Boolean => {
+                self.bool_vrs.push(vr);
+                self.bool.push(matches!(start, Some(Value::Boolean(true))));
+                self.bool.len() - 1
+            }
+            Space::String => {
+                self.str_vrs.push(vr);
+                self.str.push(match start {
+                    Some(Value::String(s)) => s.clone(),
+                    _ => String::new(),
+                });
+                self.str.len() - 1
+            }
+        }
+    }
+
+    fn read(&mut self, slave: &mut dyn Slave) -> Result<(), SlaveError> {
+        if !self.real_vrs.is_empty() {
+            slave.get_real(&self.real_vrs, &mut self.real)?;
+        }
+        if !self.int_vrs.is_empty() {
+            slave.get_integer(&self.int_vrs, &mut self.int)?;
+        }
+        if !self.bool_vrs.is_empty() {
+            slave.get_boolean(&self.bool_vrs, &mut self.bool)?;
+        }
+        if !self.str_vrs.is_empty() {
+            slave.get_string(&self.str_vrs, &mut self.str)?;
+        }
+        Ok(())
+    }
+
+    fn write(&self, slave: &mut dyn Slave) -> Result<(), SlaveError> {
+        if !self.real_vrs.is_empty() {
+            slave.set_real(&self.real_vrs, &self.real)?;
+        }
+        if !self.int_vrs.is_empty() {
+            slave.set_integer(&self.int_vrs, &self.int)?;
+        }
+        if !self.bool_vrs.is_empty() {
+            slave.set_boolean(&self.bool_vrs, &self.bool)?;
+        }
+        if !self.str_vrs.is_empty() {
+            slave.set_string(&self.str_vrs, &self.str)?;
+        }
+        Ok(())
+    }
+}
+
+/// Where one input slot takes its value from.
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    space: Space,
+    /// Index of the input slot in the target's input buffers.
+    slot: usize,
+    component: usize,
+    /// Index in the source's output buffers.
+    from_slot: usize,
+    /// Index into the delayed snapshot, for delayed links.
+    delayed: Option<usize>,
+}
+
+struct Component {
+    name: String,
+    slave: Box<dyn Slave>,
+    multiplier: u64,
+    parameters: Vec<(Space, ValueRef, Value)>,
+    inputs: Buffers,
+    sources: Vec<Source>,
+    initialized: bool,
+}
+
+/// The master: components, their buffers and the stepping plan.
+pub struct Master {
+    components: Vec<Component>,
+    /// Output buffers, one per component (separate from `components` for borrowing).
+    outputs: Vec<Buffers>,
+    order: Vec<usize>,
+    /// Delayed links: (source component, space, source slot); and their snapshot.
+    delayed_sources: Vec<(usize, Space, usize)>,
+    snapshot: Buffers,
+    columns: Vec<Column>,
+    clock: Clock,
+    options: MasterOptions,
+    tick: u64,
+    initialized: bool,
+}
+
+impl std::fmt::Debug for Master {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Master")
+            .field("components", &self.component_names())
+            .field("order", &self.order)
+            .field("tick", &self.tick)
+            .finish()
+    }
+}
+
+impl Master {
+    /// Checks the connections against the components' model descriptions and resolves every
+    /// buffer. `observe` adds non-output variables (`component.variable`) to the columns
+    /// (all outputs are always columns).
+    pub fn new(
+        setups: Vec<ComponentSetup>,
+        connections: &[ConnectionSpec],
+        options: MasterOptions,
+    ) -> Result<Master, BuildError> {
+        if !(options.base_step > 0.0 && options.base_step.is_finite()) {
+            return Err(BuildError::Step(options.base_step));
+        }
+        for (i, s) in setups.iter().enumerate() {
+            if s.multiplier == 0 {
+                return Err(BuildError::Multiplier {
+                    component: s.name.clone(),
+                });
+            }
+            if setups[..i].iter().any(|o| o.name == s.name) {
+                return Err(BuildError::DuplicateName(s.name.clone()));
+            }
+        }
+        let plan: Plan = {
+            let decls: Vec<ComponentDecl<'_>> = setups
+                .iter()
+                .map(|s| ComponentDecl {
+                    name: &s.name,
+                    info: s.slave.info(),
+                    connectors: &s.connectors,
+                })
+                .collect();
+            graph::check(&decls, connections).map_err(BuildError::Connections)?
+        };
+
+        // Output buffers: every output of every component, in model order.
+        let mut outputs: Vec<Buffers> = Vec::with_capacity(setups.len());
+        let mut columns = Vec::new();
+        for (ci, s) in setups.iter().enumerate() {
+            let mut b = Buffers::default();
+            for v in s
+                .slave
+                .info()
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+            {
+                let slot = b.push(v.ty.space(), v.vr, v.start.as_ref());
+                columns.push(column(ci, &s.name, v, slot));
+            }
+            outputs.push(b);
+        }
+
+        let mut components: Vec<Component> = setups
+            .into_iter()
+            .map(|s| Component {
+                name: s.name,
+                slave: s.slave,
+                multiplier: u64::from(s.multiplier),
+                parameters: s.parameters,
+                inputs: Buffers::default(),
+                sources: Vec::new(),
+                initialized: false,
+            })
+            .collect();
+        let mut delayed_sources = Vec::new();
+        let mut snapshot = Buffers::default();
+        for l in &plan.links {
+            let from_slot = outputs[l.from_component]
+                .slot(l.space, l.from_vr)
+                .unwrap_or_default();
+            let delayed = if l.delayed {
+                delayed_sources.push((l.from_component, l.space, from_slot));
+                Some(snapshot.push(l.space, 0, None))
+            } else {
+                None
+            };
+            let target = &mut components[l.to_component];
+            let start = target
+                .slave
+                .info()
+                .variables
+                .iter()
+                .find(|v| v.vr == l.to_vr && v.ty.space() == l.space)
+                .and_then(|v| v.start.clone());
+            let slot = target.inputs.push(l.space, l.to_vr, start.as_ref());
+            target.sources.push(Source {
+                space: l.space,
+                slot,
+                component: l.from_component,
+                from_slot,
+                delayed,
+            });
+        }
+        Ok(Master {
+            components,
+            outputs,
+            order: plan.order,
+            delayed_sources,
+            snapshot,
+            columns,
+            clock: Clock::new(options.start_time, options.base_step),
+            options,
+            tick: 0,
+            initialized: false,
+        })
+    }
+
+    pub fn component_names(&self) -> Vec<&str> {
+        self.components.iter().map(|c| c.name.as_str()).collect()
+    }
+
+    /// Component names in stepping order.
+    pub fn order(&self) -> Vec<&str> {
+        self.order
+            .iter()
+            .map(|&i| self.components[i].name.as_str())
+            .collect()
+    }
+
+    pub fn columns(&self) -> &[Column] {
+        &self.columns
+    }
+
+    pub fn clock(&self) -> &Clock {
+        &self.clock
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn time(&self) -> f64 {
+        self.clock.time(self.tick)
+    }
+
+    pub fn options(&self) -> &MasterOptions {
+        &self.options
+    }
+
+    /// The current values of all columns.
+    pub fn sample(&self) -> Sample<'_> {
+        Sample {
+            outputs: &self.outputs,
+        }
+    }
+
+    /// Access to one component's slave (e.g. to read parameters for a header).
+    pub fn slave_mut(&mut self, name: &str) -> Option<&mut dyn Slave> {
+        self.components
+            .iter_mut()
+            .find(|c| c.name == name)
+            .map(|c| &mut *c.slave as &mut dyn Slave)
+    }
+
+    fn fail(&self, ci: usize, phase: &'static str, source: SlaveError) -> SimError {
+        SimError::Slave {
+            component: self.components[ci].name.clone(),
+            tick: self.tick,
+            time: self.time(),
+            phase,
+            source,
+        }
+    }
+
+    fn gather_inputs(&mut self, ci: usize) {
+        let c = &mut self.components[ci];
+        for s in &c.sources {
+            let (buf, idx) = match s.delayed {
+                Some(d) => (&self.snapshot, d),
+                None => (&self.outputs[s.component], s.from_slot),
+            };
+            match s.space {
+                Space::Real => c.inputs.real[s.slot] = buf.real[idx],
+                Space::Integer => c.inputs.int[s.slot] = buf.int[idx],
+                Space::Boolean => c.inputs.bool[s.slot] = buf.bool[idx],
+                Space::String => c.inputs.str[s.slot].clone_from(&buf.str[idx]),
+            }
+        }
+    }
+
+    /// Initializes every component, one at a time in stepping order:
+    /// 1. `fmi2SetupExperiment(start, stop)` (all components, declaration order);
+    /// 2. then for each component in stepping order: set its parameters and start-value
+    ///    overrides; `fmi2EnterInitializationMode`; set its connected inputs from sources that
+    ///    are already initialized (every non-delayed source is, since it precedes it in the
+    ///    order; a delayed input whose source comes later keeps its own start value);
+    ///    `fmi2ExitInitializationMode`; read its outputs.
+    ///
+    /// After this, the outputs are the values at `t_0` and the first row can be recorded.
+    pub fn initialize(&mut self) -> Result<(), SimError> {
+        let start = self.options.start_time;
+        let stop = self.options.stop_time;
+        for ci in 0..self.components.len() {
+            let r = self.components[ci].slave.setup_experiment(start, stop);
+            r.map_err(|e| self.fail(ci, "fmi2SetupExperiment", e))?;
+        }
+        for oi in 0..self.order.len() {
+            let ci = self.order[oi];
+            let params = std::mem::take(&mut self.components[ci].parameters);
+            for (_, vr, value) in &params {
+                let r = crate::slave::set_value(&mut *self.components[ci].slave, *vr, value);
+                r.map_err(|e| self.fail(ci, "setting parameters", e))?;
+            }
+            self.components[ci].parameters = params;
+            let r = self.components[ci].slave.enter_initialization_mode();
+            r.map_err(|e| self.fail(ci, "fmi2EnterInitializationMode", e))?;
+            // Inputs from already-initialized sources only.
+            let mut partial = Buffers::default();
+            {
+                let c = &self.components[ci];
+                for s in &c.sources {
+                    if !self.components[s.component].initialized {
+                        continue;
+                    }
+                    let buf = &self.outputs[s.component];
+                    let (vr, v) = match s.space {
+                        Space::Real => (
+                            c.inputs.real_vrs[s.slot],
+                            Value::Real(buf.real[s.from_slot]),
+                        ),
+                        Space::Integer => (
+                            c.inputs.int_vrs[s.slot],
+                            Value::Integer(buf.int[s.from_slot]),
+                        ),
+                        Space::Boolean => (
+                            c.inputs.bool_vrs[s.slot],
+                            Value::Boolean(buf.bool[s.from_slot]),
+                        ),
+                        Space::String => (
+                            c.inputs.str_vrs[s.slot],
+                            Value::String(buf.str[s.from_slot].clone()),
+                        ),
+                    };
+                    partial.push(s.space, vr, Some(&v));
+                }
+            }
+            let r = partial.write(&mut *self.components[ci].slave);
+            r.map_err(|e| self.fail(ci, "setting inputs during initialization", e))?;
+            let r = self.components[ci].slave.exit_initialization_mode();
+            r.map_err(|e| self.fail(ci, "fmi2ExitInitializationMode", e))?;
+            let r = self.outputs[ci].read(&mut *self.components[ci].slave);
+            r.map_err(|e| self.fail(ci, "reading outputs after initialization", e))?;
+            self.components[ci].initialized = true;
+        }
+        self.initialized = true;
+        Ok(())
+    }
+
+    /// Advances one base tick. See the module documentation for the exact semantics.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let k = self.tick;
+        let t = self.clock.time(k);
+        match self.options.algorithm {
+            Algorithm::GaussSeidel => {
+                for (d, &(ci, space, slot)) in self.delayed_sources.iter().enumerate() {
+                    let src = &self.outputs[ci];
+                    match space {
+                        Space::Real => self.snapshot.real[d] = src.real[slot],
+                        Space::Integer => self.snapshot.int[d] = src.int[slot],
+                        Space::Boolean => self.snapshot.bool[d] = src.bool[slot],
+                        Space::String => self.snapshot.str[d].clone_from(&src.str[slot]),
+                    }
+                }
+                for oi in 0..self.order.len() {
+                    let ci = self.order[oi];
+                    let m = self.components[ci].multiplier;
+                    if !k.is_multiple_of(m) {
+                        continue;
+                    }
+                    self.gather_inputs(ci);
+                    let h = self.clock.span(m);
+                    let c = &mut self.components[ci];
+                    let r = c.inputs.write(&mut *c.slave);
+                    r.map_err(|e| self.fail(ci, "setting inputs", e))?;
+                    let c = &mut self.components[ci];
+                    let r = c.slave.do_step(t, h);
+                    r.map_err(|e| self.fail(ci, "fmi2DoStep", e))?;
+                    let r = self.outputs[ci].read(&mut *self.components[ci].slave);
+                    r.map_err(|e| self.fail(ci, "reading outputs", e))?;
+                }
+            }
+            Algorithm::Jacobi => {
+                // Delayed and non-delayed links alike read the end of tick k-1.
+                for oi in 0..self.order.len() {
+                    let ci = self.order[oi];
+                    if !k.is_multiple_of(self.components[ci].multiplier) {
+                        continue;
+                    }
+                    let c = &mut self.components[ci];
+                    for s in &c.sources {
+                        let buf = &self.outputs[s.component];
+                        match s.space {
+                            Space::Real => c.inputs.real[s.slot] = buf.real[s.from_slot],
+                            Space::Integer => c.inputs.int[s.slot] = buf.int[s.from_slot],
+                            Space::Boolean => c.inputs.bool[s.slot] = buf.bool[s.from_slot],
+                            Space::String => c.inputs.str[s.slot].clone_from(&buf.str[s.from_slot]),
+                        }
+                    }
+                }
+                for oi in 0..self.order.len() {
+                    let ci = self.order[oi];
+                    let m = self.components[ci].multiplier;
+                    if !k.is_multiple_of(m) {
+                        continue;
+                    }
+                    let h = self.clock.span(m);
+                    let c = &mut self.components[ci];
+                    let r = c.inputs.write(&mut *c.slave);
+                    r.map_err(|e| self.fail(ci, "setting inputs", e))?;
+                    let c = &mut self.components[ci];
+                    let r = c.slave.do_step(t, h);
+                    r.map_err(|e| self.fail(ci, "fmi2DoStep", e))?;
+                }
+                for oi in 0..self.order.len() {
+                    let ci = self.order[oi];
+                    if !k.is_multiple_of(self.components[ci].multiplier) {
+                        continue;
+                    }
+                    let r = self.outputs[ci].read(&mut *self.components[ci].slave);
+                    r.map_err(|e| self.fail(ci, "reading outputs", e))?;
+                }
+            }
+        }
+        self.tick += 1;
+        Ok(())
+    }
+
+    /// Calls fmi2Terminate on every component (after a successful run).
+    pub fn terminate(&mut self) -> Result<(), SimError> {
+        for ci in 0..self.components.len() {
+            let r = self.components[ci].slave.terminate();
+            r.map_err(|e| self.fail(ci, "fmi2Terminate", e))?;
+        }
+        Ok(())
+    }
+
+    /// Initializes (if not yet done), records `t_0`, runs `ticks` ticks recording after each,
+    /// and terminates. Observers are always finished with the outcome, also on failure, so
+    /// everything recorded up to the last completed tick is kept.
+    pub fn run(
+        &mut self,
+        ticks: u64,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<Outcome, SimError> {
+        for o in observers.iter_mut() {
+            o.start(&self.columns)
+                .map_err(|source| SimError::Observer {
+                    time: self.time(),
+                    source,
+                })?;
+        }
+        let result = self.run_inner(ticks, observers);
+        let outcome = match &result {
+            Ok(()) => Outcome::Completed { ticks: self.tick },
+            Err(e) => Outcome::Failed {
+                ticks: self.tick,
+                message: e.to_string(),
+            },
+        };
+        let mut finish_err = None;
+        for o in observers.iter_mut() {
+            if let Err(source) = o.finish(&outcome) {
+                finish_err.get_or_insert(SimError::Observer {
+                    time: self.time(),
+                    source,
+                });
+            }
+        }
+        result?;
+        if let Some(e) = finish_err {
+            return Err(e);
+        }
+        Ok(outcome)
+    }
+
+    fn run_inner(
+        &mut self,
+        ticks: u64,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<(), SimError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        self.record(observers)?;
+        let end = self.tick + ticks;
+        while self.tick < end {
+            self.step()?;
+            self.record(observers)?;
+        }
+        self.terminate()
+    }
+
+    fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<(), SimError> {
+        let time = self.time();
+        let sample = Sample {
+            outputs: &self.outputs,
+        };
+        for o in observers.iter_mut() {
+            o.record(self.tick, time, &sample)
+                .map_err(|source| SimError::Observer { time, source })?;
+        }
+        Ok(())
+    }
+}
+
+fn column(component: usize, component_name: &str, v: &Variable, slot: usize) -> Column {
+    Column {
+        name: format!("{component_name}.{}", v.name),
+        component,
+        space: v.ty.space(),
+        slot,
+        unit: v.unit.clone(),
+    }
+}

@@ -1,0 +1,437 @@
+//! The master's view of one component: its variables and the FMI 2.0 Co-Simulation calls
+//! the master makes, batched by value-reference slices.
+//!
+//! [`crate::fmu::FmuSlave`] implements [`Slave`] for a real FMU; [`crate::mock::MockSlave`]
+//! implements it in Rust for tests. Every check an import crate may lack (lengths of the
+//! value-reference and value slices, supported capabilities) happens here or in the FMU
+//! implementation, never in the master.
+
+use std::fmt;
+
+/// An FMI 2.0 value reference.
+pub type ValueRef = u32;
+
+/// The FMI 2.0 base type of a variable. Enumerations are transported as Integers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VarType {
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+
+    /// The value-reference space (FMI 2.0 has one per base type; Enumeration uses Integer's).
+    pub fn space(self) -> Space {
+        match self {
+            VarType::Real => Space::Real,
+            VarType::Integer | VarType::Enumeration => Space::Integer,
+            VarType::Boolean => Space::Boolean,
+            VarType::String => Space::String,
+        }
+    }
+}
+
+impl fmt::Display for VarType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The four get/set spaces of FMI 2.0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Space {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl Causality {
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+}
+
+impl fmt::Display for Causality {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// A typed value (start values, parameter bindings, `--set` overrides).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl Value {
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Value::Real(_) => "Real",
+            Value::Integer(_) => "Integer",
+            Value::Boolean(_) => "Boolean",
+            Value::String(_) => "String",
+        }
+    }
+
+    /// The space this value is set in.
+    pub fn space(&self) -> Space {
+        match self {
+            Value::Real(_) => Space::Real,
+            Value::Integer(_) => Space::Integer,
+            Value::Boolean(_) => Space::Boolean,
+            Value::String(_) => Space::String,
+        }
+    }
+}
+
+impl fmt::Display for Value {
+    /// Reals use Rust's shortest round-trip representation, so the text parses back bit for bit.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Integer(i) => write!(f, "{i}"),
+            Value::Boolean(b) => write!(f, "{b}"),
+            Value::String(s) => write!(f, "{s:?}"),
+        }
+    }
+}
+
+/// One item of an enumeration type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnumItem {
+    pub name: String,
+    pub value: i32,
+    pub description: Option<String>,
+}
+
+/// One scalar variable of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub vr: ValueRef,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Option<Value>,
+    pub unit: Option<String>,
+    pub display_unit: Option<String>,
+    pub description: Option<String>,
+    /// The declared type (for enumerations: the enumeration type's name).
+    pub declared_type: Option<String>,
+}
+
+impl Variable {
+    /// Can the master set this variable before or during initialization (parameters,
+    /// inputs and start values of non-constant, non-calculated variables)?
+    pub fn is_settable(&self) -> bool {
+        match self.causality {
+            Causality::Input => true,
+            Causality::Parameter => self.variability != Variability::Constant,
+            Causality::Local | Causality::Output => {
+                self.variability != Variability::Constant
+                    && matches!(self.initial, Some(Initial::Exact) | Some(Initial::Approx))
+            }
+            Causality::CalculatedParameter | Causality::Independent => false,
+        }
+    }
+}
+
+/// The DefaultExperiment of a model description or system file.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DefaultExperiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub step_size: Option<f64>,
+    pub tolerance: Option<f64>,
+}
+
+/// Everything the master needs to know about a model, independent of how it is implemented.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelInfo {
+    pub model_name: String,
+    pub model_identifier: String,
+    pub guid: String,
+    pub description: Option<String>,
+    pub generation_tool: Option<String>,
+    pub variables: Vec<Variable>,
+    /// Enumeration types by name, with their items.
+    pub enumerations: Vec<(String, Vec<EnumItem>)>,
+    pub default_experiment: DefaultExperiment,
+    pub can_get_and_set_state: bool,
+    pub can_handle_variable_step: bool,
+}
+
+impl ModelInfo {
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    pub fn enumeration(&self, type_name: &str) -> Option<&[EnumItem]> {
+        self.enumerations
+            .iter()
+            .find(|(n, _)| n == type_name)
+            .map(|(_, items)| items.as_slice())
+    }
+
+    pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+    }
+}
+
+/// The FMI 2.0 status codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FmiStatus {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+}
+
+impl FmiStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            FmiStatus::Ok => "fmi2OK",
+            FmiStatus::Warning => "fmi2Warning",
+            FmiStatus::Discard => "fmi2Discard",
+            FmiStatus::Error => "fmi2Error",
+            FmiStatus::Fatal => "fmi2Fatal",
+            FmiStatus::Pending => "fmi2Pending",
+        }
+    }
+}
+
+impl fmt::Display for FmiStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Joins the FMU's last log messages for an error message.
+fn fmt_messages(messages: &[String]) -> String {
+    if messages.is_empty() {
+        String::new()
+    } else {
+        format!(" (FMU log: {})", messages.join(" | "))
+    }
+}
+
+/// A failed call into one component. The master wraps it with the component's name and the time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SlaveError {
+    /// The FMU returned a status other than fmi2OK / fmi2Warning.
+    #[error("{function} returned {status}{}", fmt_messages(messages))]
+    Status {
+        function: &'static str,
+        status: FmiStatus,
+        /// The FMU's most recent log messages (bounded), oldest first.
+        messages: Vec<String>,
+    },
+    /// Value-reference and value slices of different lengths.
+    #[error("{function}: {refs} value references but {values} values")]
+    LengthMismatch {
+        function: &'static str,
+        refs: usize,
+        values: usize,
+    },
+    /// A value reference the model does not have (mock slaves check this; FMUs report it
+    /// through their status).
+    #[error("{function}: unknown {space:?} value reference {vr}")]
+    UnknownValueRef {
+        function: &'static str,
+        space: Space,
+        vr: ValueRef,
+    },
+    /// The component does not support the call (e.g. state save/restore).
+    #[error("{function} is not supported by this component")]
+    Unsupported { function: &'static str },
+    /// A String value contained a NUL byte and cannot cross the C interface.
+    #[error("{function}: string value contains a NUL byte")]
+    NulInString { function: &'static str },
+    /// A call made in the wrong state (a bug in the caller, reported instead of panicking).
+    #[error("{function} called in state {state}")]
+    WrongState {
+        function: &'static str,
+        state: &'static str,
+    },
+}
+
+impl SlaveError {
+    /// The FMI status this error corresponds to (Error for errors found on our side).
+    pub fn status(&self) -> FmiStatus {
+        match self {
+            SlaveError::Status { status, .. } => *status,
+            _ => FmiStatus::Error,
+        }
+    }
+}
+
+/// Checks that a call's slices have equal lengths.
+pub(crate) fn check_len(
+    function: &'static str,
+    refs: usize,
+    values: usize,
+) -> Result<(), SlaveError> {
+    if refs == values {
+        Ok(())
+    } else {
+        Err(SlaveError::LengthMismatch {
+            function,
+            refs,
+            values,
+        })
+    }
+}
+
+/// One component as the master sees it. All get/set calls are batched: one call per space
+/// per component per step, with value-reference slices resolved once before the first step.
+///
+/// Life cycle (FMI 2.0 Co-Simulation): instantiated (by the constructor of the implementation)
+/// → [`setup_experiment`](Slave::setup_experiment) → setting parameters and start values →
+/// [`enter_initialization_mode`](Slave::enter_initialization_mode) → setting inputs →
+/// [`exit_initialization_mode`](Slave::exit_initialization_mode) → repeated
+/// set inputs / [`do_step`](Slave::do_step) / get outputs → [`terminate`](Slave::terminate).
+pub trait Slave {
+    fn info(&self) -> &ModelInfo;
+
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), SlaveError>;
+    fn enter_initialization_mode(&mut self) -> Result<(), SlaveError>;
+    fn exit_initialization_mode(&mut self) -> Result<(), SlaveError>;
+
+    fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError>;
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError>;
+    fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError>;
+    fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError>;
+
+    fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), SlaveError>;
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError>;
+    fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError>;
+    fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError>;
+
+    /// Advance from `time` to `time + step`. A Discard is reported as
+    /// `SlaveError::Status { status: Discard, .. }` so the master can decide to retry.
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError>;
+
+    /// Save the component's state into its single internal slot (overwriting the previous one).
+    fn save_state(&mut self) -> Result<(), SlaveError> {
+        Err(SlaveError::Unsupported {
+            function: "fmi2GetFMUstate",
+        })
+    }
+
+    /// Restore the state saved by the last [`save_state`](Slave::save_state).
+    fn restore_state(&mut self) -> Result<(), SlaveError> {
+        Err(SlaveError::Unsupported {
+            function: "fmi2SetFMUstate",
+        })
+    }
+
+    fn terminate(&mut self) -> Result<(), SlaveError>;
+}
+
+/// Sets one typed value (used for parameters and overrides, outside the hot path).
+pub fn set_value(slave: &mut dyn Slave, vr: ValueRef, value: &Value) -> Result<(), SlaveError> {
+    match value {
+        Value::Real(x) => slave.set_real(&[vr], &[*x]),
+        Value::Integer(i) => slave.set_integer(&[vr], &[*i]),
+        Value::Boolean(b) => slave.set_boolean(&[vr], &[*b]),
+        Value::String(s) => slave.set_string(&[vr], std::slice::from_ref(s)),
+    }
+}
+
+/// Reads one variable's current value (outside the hot path).
+pub fn get_value(slave: &mut dyn Slave, var: &Variable) -> Result<Value, SlaveError> {
+    let vr = [var.vr];
+    Ok(match var.ty.space() {
+        Space::Real => {
+            let mut v = [0.0];
+            slave.get_real(&vr, &mut v)?;
+            Value::Real(v[0])
+        }
+        Space::Integer => {
+            let mut v = [0];
+            slave.get_integer(&vr, &mut v)?;
+            Value::Integer(v[0])
+        }
+        Space::Boolean => {
+            let mut v = [false];
+            slave.get_boolean(&vr, &mut v)?;
+            Value::Boolean(v[0])
+        }
+        Space::String => {
+            let mut v = [String::new()];
+            slave.get_string(&vr, &mut v)?;
+            let [s] = v;
+            Value::String(s)
+        }
+    })
+}

@@ -1,0 +1,621 @@
+//! A loaded system (from `.ssp`, `.ssd` or a single `.fmu`) and how to run it: in memory,
+//! to CSV, or many runs in parallel.
+//!
+//! FMUs are unzipped once when the system is loaded and shared by all runs; each run creates
+//! its own instances on the thread that runs it, so runs are independent and their results
+//! depend only on their [`RunConfig`] (same seed ⇒ same bytes, whatever the thread count).
+
+use crate::fmu::{Fmu, FmuError, InstanceOptions};
+use crate::master::{
+    Algorithm, BuildError, ComponentSetup, Master, MasterOptions, SimError, DEFAULT_STEP,
+};
+use crate::observer::{CsvObserver, MemoryObserver, Observer, ObserverError, Outcome, Recording};
+use crate::slave::{Causality, ModelInfo, Value, VarType, Variable};
+use crate::ssp::{self, ConnectionSpec, ConnectorSpec, ParameterSpec, SspError};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Everything that can go wrong in drape's public API.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Fmu(#[from] FmuError),
+    #[error(transparent)]
+    Ssp(#[from] SspError),
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    #[error(transparent)]
+    Sim(Box<SimError>),
+    #[error(transparent)]
+    Observer(#[from] ObserverError),
+    #[error(transparent)]
+    Config(Box<ConfigError>),
+}
+
+impl From<ConfigError> for Error {
+    fn from(e: ConfigError) -> Error {
+        Error::Config(Box::new(e))
+    }
+}
+
+impl From<SimError> for Error {
+    fn from(e: SimError) -> Error {
+        Error::Sim(Box::new(e))
+    }
+}
+
+impl Error {
+    /// Did the run start and then fail (so partial results exist)?
+    pub fn is_mid_run(&self) -> bool {
+        matches!(self, Error::Sim(_))
+    }
+}
+
+/// A bad setting: overrides, step, stop time, FMU paths.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("--set {0:?}: expected component.variable=value")]
+    SetSyntax(String),
+    #[error("{origin}: unknown component {component:?} (components: {})", known.join(", "))]
+    UnknownComponent {
+        origin: String,
+        component: String,
+        known: Vec<String>,
+    },
+    #[error("{origin}: component {component:?} has no variable {variable:?}")]
+    UnknownVariable {
+        origin: String,
+        component: String,
+        variable: String,
+    },
+    #[error("{origin}: {component}.{variable} ({causality}, {variability}) cannot be set; only parameters, inputs and exact/approx start values can")]
+    NotSettable {
+        origin: String,
+        component: String,
+        variable: String,
+        causality: &'static str,
+        variability: &'static str,
+    },
+    #[error("{origin}: {component}.{variable}: {text:?} is not a valid {ty}{}", if items.is_empty() { String::new() } else { format!(" (items: {})", items.join(", ")) })]
+    BadValue {
+        origin: String,
+        component: String,
+        variable: String,
+        text: String,
+        ty: VarType,
+        items: Vec<String>,
+    },
+    #[error("component {component:?}: FMU {source_attr:?} not found (tried {})", tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
+    FmuNotFound {
+        component: String,
+        source_attr: String,
+        tried: Vec<PathBuf>,
+    },
+    #[error("base step {0} must be positive and finite")]
+    Step(f64),
+    #[error("stop time {stop} is not start {start} plus a whole number of steps of {step} s")]
+    StopTime { start: f64, stop: f64, step: f64 },
+    #[error(
+        "component {component:?}: step {step} s is not a whole multiple of the base step {base} s"
+    )]
+    Decimation {
+        component: String,
+        step: f64,
+        base: f64,
+    },
+    #[error("the run needs {ticks} steps of component {component:?} with multiplier {multiplier}: the stop time must fall on one of its steps")]
+    StopNotOnComponentStep {
+        component: String,
+        multiplier: u32,
+        ticks: u64,
+    },
+    #[error("{path}: unknown file type; expected .ssp, .ssd or .fmu")]
+    FileType { path: PathBuf },
+}
+
+/// Where FMUs named by a system file are looked for, besides the path relative to the file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadOptions {
+    /// Directories searched (in order) for the FMU's file name when the relative path does
+    /// not exist. `DRAPE_FMU_DIR` (colon-separated) is appended by [`LoadOptions::from_env`].
+    pub fmu_dirs: Vec<PathBuf>,
+}
+
+impl LoadOptions {
+    /// `DRAPE_FMU_DIR` entries, then `target/fmus` under the current directory.
+    pub fn from_env() -> LoadOptions {
+        let mut fmu_dirs: Vec<PathBuf> = std::env::var_os("DRAPE_FMU_DIR")
+            .map(|v| std::env::split_paths(&v).collect())
+            .unwrap_or_default();
+        fmu_dirs.push(PathBuf::from("target/fmus"));
+        LoadOptions { fmu_dirs }
+    }
+}
+
+/// One component of a loaded system.
+#[derive(Debug, Clone)]
+pub struct SystemComponent {
+    pub name: String,
+    pub fmu: Arc<Fmu>,
+    /// Step size from the system file (`osp:StepSizeHint`), s.
+    pub step_size_hint: Option<f64>,
+    pub parameters: Vec<ParameterSpec>,
+    pub connectors: Vec<ConnectorSpec>,
+}
+
+/// A loaded, checked system.
+#[derive(Debug)]
+pub struct System {
+    pub name: String,
+    pub path: PathBuf,
+    /// SHA-256 of the system file (or of the single FMU).
+    pub sha256: String,
+    pub components: Vec<SystemComponent>,
+    pub connections: Vec<ConnectionSpec>,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub base_step: Option<f64>,
+    _file: Option<ssp::SystemFile>,
+}
+
+/// One run's settings.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunConfig {
+    /// `component.variable` = value text, applied after the system file's parameter bindings.
+    pub overrides: Vec<(String, String)>,
+    pub stop_time: Option<f64>,
+    pub base_step: Option<f64>,
+    pub algorithm: Algorithm,
+    /// Print FMU warnings and errors to stderr as they are logged.
+    pub echo_fmu_log: bool,
+    /// Record only these columns (default: all outputs).
+    pub columns: Vec<String>,
+}
+
+impl RunConfig {
+    pub fn set(mut self, name: &str, value: &str) -> Self {
+        self.overrides.push((name.into(), value.into()));
+        self
+    }
+    pub fn stop_time(mut self, t: f64) -> Self {
+        self.stop_time = Some(t);
+        self
+    }
+    pub fn base_step(mut self, h: f64) -> Self {
+        self.base_step = Some(h);
+        self
+    }
+    pub fn algorithm(mut self, a: Algorithm) -> Self {
+        self.algorithm = a;
+        self
+    }
+    pub fn columns(mut self, c: Vec<String>) -> Self {
+        self.columns = c;
+        self
+    }
+
+    /// Parses `--set component.variable=value`.
+    pub fn parse_set(arg: &str) -> Result<(String, String), ConfigError> {
+        match arg.split_once('=') {
+            Some((k, v)) if k.contains('.') && !k.trim().is_empty() => {
+                Ok((k.trim().into(), v.into()))
+            }
+            _ => Err(ConfigError::SetSyntax(arg.into())),
+        }
+    }
+}
+
+/// Parses a value's text for `var` (Enumeration: an item name or its integer value).
+pub fn parse_value(info: &ModelInfo, var: &Variable, text: &str) -> Option<Value> {
+    let t = text.trim();
+    match var.ty {
+        VarType::Real => t.parse::<f64>().ok().map(Value::Real),
+        VarType::Integer => t.parse::<i32>().ok().map(Value::Integer),
+        VarType::Boolean => match t {
+            "true" | "1" => Some(Value::Boolean(true)),
+            "false" | "0" => Some(Value::Boolean(false)),
+            _ => None,
+        },
+        VarType::String => Some(Value::String(text.into())),
+        VarType::Enumeration => {
+            let items = var
+                .declared_type
+                .as_deref()
+                .and_then(|d| info.enumeration(d))
+                .unwrap_or(&[]);
+            if let Ok(i) = t.parse::<i32>() {
+                (items.is_empty() || items.iter().any(|it| it.value == i))
+                    .then_some(Value::Integer(i))
+            } else {
+                items
+                    .iter()
+                    .find(|it| it.name == t)
+                    .map(|it| Value::Integer(it.value))
+            }
+        }
+    }
+}
+
+fn resolve_source(
+    base_dir: &Path,
+    source: &str,
+    opts: &LoadOptions,
+) -> Result<PathBuf, Vec<PathBuf>> {
+    let mut tried = Vec::new();
+    let rel = source.strip_prefix("file://").unwrap_or(source);
+    let direct = base_dir.join(rel);
+    if direct.is_file() {
+        return Ok(direct);
+    }
+    tried.push(direct);
+    if let Some(file) = Path::new(rel).file_name() {
+        for d in &opts.fmu_dirs {
+            let p = d.join(file);
+            if p.is_file() {
+                return Ok(p);
+            }
+            tried.push(p);
+        }
+    }
+    Err(tried)
+}
+
+impl System {
+    /// Loads a `.ssp`, `.ssd` or `.fmu` and checks it completely (FMUs, connections,
+    /// parameter bindings) so that errors surface before any run.
+    pub fn load(path: &Path, opts: &LoadOptions) -> Result<System, Error> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let system = match ext.as_str() {
+            "fmu" => Self::from_fmu(path)?,
+            "ssp" | "ssd" => Self::from_system_file(path, opts)?,
+            _ => {
+                return Err(ConfigError::FileType {
+                    path: path.to_owned(),
+                }
+                .into())
+            }
+        };
+        system.check()?;
+        Ok(system)
+    }
+
+    fn from_fmu(path: &Path) -> Result<System, Error> {
+        let fmu = Fmu::open(path)?;
+        let info = fmu.info().clone();
+        Ok(System {
+            name: info.model_identifier.clone(),
+            path: path.to_owned(),
+            sha256: fmu.sha256().to_owned(),
+            components: vec![SystemComponent {
+                name: info.model_identifier.clone(),
+                fmu,
+                step_size_hint: None,
+                parameters: Vec::new(),
+                connectors: Vec::new(),
+            }],
+            connections: Vec::new(),
+            start_time: info.default_experiment.start_time.unwrap_or(0.0),
+            stop_time: info.default_experiment.stop_time,
+            base_step: info.default_experiment.step_size,
+            _file: None,
+        })
+    }
+
+    fn from_system_file(path: &Path, opts: &LoadOptions) -> Result<System, Error> {
+        let file = ssp::open(path)?;
+        let spec = &file.spec;
+        let mut components = Vec::new();
+        for c in &spec.components {
+            let fmu_path = resolve_source(&spec.base_dir, &c.source, opts).map_err(|tried| {
+                ConfigError::FmuNotFound {
+                    component: c.name.clone(),
+                    source_attr: c.source.clone(),
+                    tried,
+                }
+            })?;
+            components.push(SystemComponent {
+                name: c.name.clone(),
+                fmu: Fmu::open(&fmu_path)?,
+                step_size_hint: c.step_size_hint,
+                parameters: c.parameters.clone(),
+                connectors: c.connectors.clone(),
+            });
+        }
+        Ok(System {
+            name: spec.name.clone(),
+            path: path.to_owned(),
+            sha256: file.sha256.clone(),
+            components,
+            connections: spec.connections.clone(),
+            start_time: spec.start_time.unwrap_or(0.0),
+            stop_time: spec.stop_time,
+            base_step: spec.base_step,
+            _file: Some(file),
+        })
+    }
+
+    fn component(&self, name: &str, origin: &str) -> Result<&SystemComponent, ConfigError> {
+        self.components
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| ConfigError::UnknownComponent {
+                origin: origin.into(),
+                component: name.into(),
+                known: self.components.iter().map(|c| c.name.clone()).collect(),
+            })
+    }
+
+    /// Resolves a value for `component.variable` given as text.
+    fn resolve_value(
+        &self,
+        component: &str,
+        variable: &str,
+        text: &str,
+        origin: &str,
+    ) -> Result<(usize, Variable, Value), ConfigError> {
+        let c = self.component(component, origin)?;
+        let ci = self
+            .components
+            .iter()
+            .position(|x| x.name == component)
+            .unwrap_or(0);
+        let info = c.fmu.info();
+        let var = info
+            .variable(variable)
+            .ok_or_else(|| ConfigError::UnknownVariable {
+                origin: origin.into(),
+                component: component.into(),
+                variable: variable.into(),
+            })?;
+        if !var.is_settable() {
+            return Err(ConfigError::NotSettable {
+                origin: origin.into(),
+                component: component.into(),
+                variable: variable.into(),
+                causality: var.causality.name(),
+                variability: var.variability.name(),
+            });
+        }
+        let value = parse_value(info, var, text).ok_or_else(|| ConfigError::BadValue {
+            origin: origin.into(),
+            component: component.into(),
+            variable: variable.into(),
+            text: text.into(),
+            ty: var.ty,
+            items: var
+                .declared_type
+                .as_deref()
+                .and_then(|d| info.enumeration(d))
+                .map(|items| {
+                    items
+                        .iter()
+                        .map(|i| format!("{}={}", i.name, i.value))
+                        .collect()
+                })
+                .unwrap_or_default(),
+        })?;
+        Ok((ci, var.clone(), value))
+    }
+
+    /// All parameter values per component for a config: system-file bindings, then overrides.
+    /// Returns (component index, variable, value, origin).
+    pub fn bindings(
+        &self,
+        config: &RunConfig,
+    ) -> Result<Vec<(usize, Variable, Value, String)>, ConfigError> {
+        let mut out: Vec<(usize, Variable, Value, String)> = Vec::new();
+        let mut put = |entry: (usize, Variable, Value, String)| match out.iter_mut().find(|e| {
+            e.0 == entry.0 && e.1.vr == entry.1.vr && e.1.ty.space() == entry.1.ty.space()
+        }) {
+            Some(e) => *e = entry,
+            None => out.push(entry),
+        };
+        for c in &self.components {
+            for p in &c.parameters {
+                let origin = format!("{} parameter binding ({})", self.path.display(), p.origin);
+                let (ci, var, value) = self.resolve_value(&c.name, &p.name, &p.text, &origin)?;
+                put((ci, var, value, origin));
+            }
+        }
+        for (name, text) in &config.overrides {
+            let origin = format!("--set {name}={text}");
+            let (comp, var) = name
+                .split_once('.')
+                .ok_or_else(|| ConfigError::SetSyntax(name.clone()))?;
+            let (ci, var, value) = self.resolve_value(comp, var, text, &origin)?;
+            put((ci, var, value, "--set".into()));
+        }
+        Ok(out)
+    }
+
+    /// The base step, stop time, tick count and per-component multipliers of a config.
+    pub fn timing(&self, config: &RunConfig) -> Result<(f64, f64, u64, Vec<u32>), ConfigError> {
+        let h = config.base_step.or(self.base_step).unwrap_or(DEFAULT_STEP);
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(ConfigError::Step(h));
+        }
+        let stop = config
+            .stop_time
+            .or(self.stop_time)
+            .unwrap_or(self.start_time + 1.0);
+        let clock = crate::master::Clock::new(self.start_time, h);
+        let ticks = clock.ticks_until(stop).ok_or(ConfigError::StopTime {
+            start: self.start_time,
+            stop,
+            step: h,
+        })?;
+        let mut mult = Vec::new();
+        for c in &self.components {
+            let m = match c.step_size_hint {
+                None => 1,
+                Some(s) => {
+                    let r = s / h;
+                    if !(r >= 0.5 && (r - r.round()).abs() < 1e-6 * r.max(1.0))
+                        || r.round() > f64::from(u32::MAX)
+                    {
+                        return Err(ConfigError::Decimation {
+                            component: c.name.clone(),
+                            step: s,
+                            base: h,
+                        });
+                    }
+                    r.round() as u32
+                }
+            };
+            if !ticks.is_multiple_of(u64::from(m)) {
+                return Err(ConfigError::StopNotOnComponentStep {
+                    component: c.name.clone(),
+                    multiplier: m,
+                    ticks,
+                });
+            }
+            mult.push(m);
+        }
+        Ok((h, stop, ticks, mult))
+    }
+
+    /// Checks bindings and connections without instantiating anything.
+    pub fn check(&self) -> Result<(), Error> {
+        self.bindings(&RunConfig::default())?;
+        let decls: Vec<crate::graph::ComponentDecl<'_>> = self
+            .components
+            .iter()
+            .map(|c| crate::graph::ComponentDecl {
+                name: &c.name,
+                info: c.fmu.info(),
+                connectors: &c.connectors,
+            })
+            .collect();
+        crate::graph::check(&decls, &self.connections)
+            .map_err(|e| Error::Build(BuildError::Connections(e)))?;
+        Ok(())
+    }
+
+    /// Instantiates the FMUs and builds a master for `config` (initialization not yet done).
+    pub fn build(&self, config: &RunConfig) -> Result<(Master, u64), Error> {
+        let (h, stop, ticks, mult) = self.timing(config)?;
+        let bindings = self.bindings(config)?;
+        let options = InstanceOptions {
+            logging_on: false,
+            echo_warnings: config.echo_fmu_log,
+        };
+        let mut setups = Vec::with_capacity(self.components.len());
+        for (ci, c) in self.components.iter().enumerate() {
+            let slave = c.fmu.instantiate(&c.name, &options)?;
+            let mut s = ComponentSetup::new(&c.name, Box::new(slave)).multiplier(mult[ci]);
+            s.connectors = c.connectors.clone();
+            s.parameters = bindings
+                .iter()
+                .filter(|b| b.0 == ci)
+                .map(|b| (b.1.ty.space(), b.1.vr, b.2.clone()))
+                .collect();
+            setups.push(s);
+        }
+        let master = Master::new(
+            setups,
+            &self.connections,
+            MasterOptions {
+                algorithm: config.algorithm,
+                base_step: h,
+                start_time: self.start_time,
+                stop_time: Some(stop),
+            },
+        )?;
+        Ok((master, ticks))
+    }
+
+    /// The `# key: value` lines of a CSV for `config`: drape version, system file and hash,
+    /// algorithm, timing, every component's FMU, GUID and hash, every parameter value (the
+    /// FMU's start value unless bound or overridden), and the seeds (parameters named
+    /// `seed` or ending in `_seed`) once more on their own.
+    pub fn header(&self, config: &RunConfig) -> Result<Vec<(String, String)>, Error> {
+        let (h, stop, ticks, mult) = self.timing(config)?;
+        let bindings = self.bindings(config)?;
+        let mut hd = vec![
+            (
+                "drape_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            ("system".into(), self.path.display().to_string()),
+            ("system_sha256".into(), self.sha256.clone()),
+            ("algorithm".into(), config.algorithm.name().into()),
+            ("start_time".into(), self.start_time.to_string()),
+            ("stop_time".into(), stop.to_string()),
+            ("base_step".into(), h.to_string()),
+            ("steps".into(), ticks.to_string()),
+        ];
+        let mut seeds = Vec::new();
+        for (ci, c) in self.components.iter().enumerate() {
+            let info = c.fmu.info();
+            hd.push((
+                format!("component {}", c.name),
+                format!(
+                    "fmu={} model={} guid={} sha256={} step={}",
+                    c.fmu.path().display(),
+                    info.model_name,
+                    info.guid,
+                    c.fmu.sha256(),
+                    crate::master::Clock::new(0.0, h).span(u64::from(mult[ci]))
+                ),
+            ));
+            for v in info
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Parameter)
+            {
+                let bound = bindings
+                    .iter()
+                    .find(|b| b.0 == ci && b.1.vr == v.vr && b.1.ty.space() == v.ty.space());
+                let (value, origin) = match bound {
+                    Some(b) => (Some(b.2.clone()), b.3.as_str()),
+                    None => (v.start.clone(), "start value"),
+                };
+                let text = value.map_or("(none)".to_string(), |x| x.to_string());
+                if v.name == "seed" || v.name.ends_with("_seed") {
+                    seeds.push((format!("seed {}.{}", c.name, v.name), text.clone()));
+                }
+                hd.push((
+                    format!("parameter {}.{}", c.name, v.name),
+                    format!("{text} [{origin}]"),
+                ));
+            }
+        }
+        hd.extend(seeds);
+        Ok(hd)
+    }
+
+    /// Runs with the given observers; returns how the run ended. On a failure mid-run the
+    /// observers have recorded every completed step and been told how it ended.
+    pub fn run(
+        &self,
+        config: &RunConfig,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<Outcome, Error> {
+        let (mut master, ticks) = self.build(config)?;
+        Ok(master.run(ticks, observers)?)
+    }
+
+    /// Runs and keeps all (or the configured) columns in memory.
+    pub fn run_in_memory(&self, config: &RunConfig) -> Result<Recording, Error> {
+        let mut obs = MemoryObserver::new().select(config.columns.clone());
+        self.run(config, &mut [&mut obs])?;
+        Ok(obs.into_recording())
+    }
+
+    /// Runs and streams a CSV to `path`.
+    pub fn run_to_csv(&self, config: &RunConfig, path: &Path) -> Result<Outcome, Error> {
+        let header = self.header(config)?;
+        let mut csv = CsvObserver::create(path, header)?.select(config.columns.clone());
+        self.run(config, &mut [&mut csv])
+    }
+
+    /// Runs many configs in parallel on the current rayon pool (each run with its own FMU
+    /// instances). Results are in the order of `configs`.
+    pub fn run_many(&self, configs: &[RunConfig]) -> Vec<Result<Recording, Error>> {
+        use rayon::prelude::*;
+        configs.par_iter().map(|c| self.run_in_memory(c)).collect()
+    }
+}
