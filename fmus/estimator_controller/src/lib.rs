@@ -2,4 +2,7 @@
 //! (eq 9). [`model`] is the pure model, [`design`] the gain design behind its defaults.
 
 pub mod design;
+pub mod fmu;
 pub mod model;
+
+pub use fmu::{EstimatorControllerFmu, TABLE};

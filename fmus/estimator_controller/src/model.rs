@@ -80,20 +80,25 @@ pub const DEFAULT_L2: f64 = 1.406;
 /// Default thrust limit, m/s² (terminal heave speed ≈ 0.53 m/s).
 pub const DEFAULT_TAU_MAX: f64 = 0.25;
 
+impl Params {
+    /// The documented defaults (also the FMU's start values).
+    pub const DEFAULT: Params = Params {
+        alpha_p: (1.0 - MODEL_ERROR) * TABLE_I_ALPHA,
+        beta_p: (1.0 - MODEL_ERROR) * TABLE_I_BETA,
+        gamma_p: (1.0 - MODEL_ERROR) * TABLE_I_GAMMA,
+        c1: DEFAULT_C1,
+        c2: DEFAULT_C2,
+        l1: DEFAULT_L1,
+        l2: DEFAULT_L2,
+        tau_max: DEFAULT_TAU_MAX,
+        estimator_enabled: true,
+        substep: 0.01,
+    };
+}
+
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            alpha_p: (1.0 - MODEL_ERROR) * TABLE_I_ALPHA,
-            beta_p: (1.0 - MODEL_ERROR) * TABLE_I_BETA,
-            gamma_p: (1.0 - MODEL_ERROR) * TABLE_I_GAMMA,
-            c1: DEFAULT_C1,
-            c2: DEFAULT_C2,
-            l1: DEFAULT_L1,
-            l2: DEFAULT_L2,
-            tau_max: DEFAULT_TAU_MAX,
-            estimator_enabled: true,
-            substep: 0.01,
-        }
+        Params::DEFAULT
     }
 }
 

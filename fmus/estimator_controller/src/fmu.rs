@@ -1,0 +1,224 @@
+//! The EstimatorController FMU: variable table (single source of truth) and the [`Model`]
+//! glue. Estimator and controller: [`crate::model`]; gain design: [`crate::design`].
+
+use crate::model::{EcError, EcEvent, EstimatorController, Measurement, Params};
+use drape_export::units::*;
+use drape_export::{Ctx, DefaultExperiment, Model, ModelError, StepOutcome, Table, Values, Var};
+use serde::{Deserialize, Serialize};
+
+// Inputs (sampled at the end of the step, t_{k+1})
+pub const DEPTH: Var = Var::real(1, "depth")
+    .input()
+    .start(1900.0)
+    .unit(&M)
+    .describe("Measured depth (depth sensor), positive down");
+pub const DVL_VELOCITY: Var = Var::real(2, "dvl_velocity")
+    .input()
+    .start(0.0)
+    .unit(&M_PER_S)
+    .describe("Measured vertical velocity (DVL), positive down");
+pub const Z_GOAL: Var = Var::real(3, "z_goal")
+    .input()
+    .start(1900.0)
+    .unit(&M)
+    .describe("Depth setpoint from the planner, positive down");
+// Outputs
+pub const TAU: Var = Var::real(10, "tau")
+    .output()
+    .unit(&M_PER_S2)
+    .display("mGal")
+    .describe(
+        "Commanded heave acceleration for the next step (eq 9, clipped to ±tau_max), positive down",
+    );
+pub const Z_EST: Var = Var::real(11, "z_est")
+    .output()
+    .unit(&M)
+    .describe("Estimated depth (eq 14); the raw depth when estimator_enabled is false");
+pub const V_EST: Var = Var::real(12, "v_est").output().unit(&M_PER_S).describe(
+    "Estimated vertical velocity (eq 15); the raw DVL velocity when estimator_enabled is false",
+);
+pub const SATURATED_COMMANDS: Var = Var::integer(1, "saturated_commands").output().describe(
+    "Number of commands clipped to tau_max so far (the first one is logged as a warning)",
+);
+// Parameters
+pub const ALPHA_P: Var = Var::real(100, "alpha_p")
+    .parameter()
+    .start(Params::DEFAULT.alpha_p)
+    .unit(&PER_M)
+    .describe("Estimator model quadratic drag α′ (eq 15); default 0.9·α of Table I");
+pub const BETA_P: Var = Var::real(101, "beta_p")
+    .parameter()
+    .start(Params::DEFAULT.beta_p)
+    .unit(&PER_S)
+    .describe("Estimator model linear drag β′ (eq 15); default 0.9·β of Table I");
+pub const GAMMA_P: Var = Var::real(102, "gamma_p")
+    .parameter()
+    .start(Params::DEFAULT.gamma_p)
+    .unit(&M_PER_S2)
+    .describe("Estimator model net buoyancy γ′ (eq 15); default 0.9·γ of Table I");
+pub const C1: Var = Var::real(103, "c1")
+    .parameter()
+    .start(Params::DEFAULT.c1)
+    .unit(&PER_S2)
+    .describe("PD proportional gain C1 (eq 9) = ω_n², ω_n = 0.2 rad/s");
+pub const C2: Var = Var::real(104, "c2")
+    .parameter()
+    .start(Params::DEFAULT.c2)
+    .unit(&PER_S)
+    .describe("PD derivative gain C2 (eq 9) = −(2ζω_n + β), ζ = 0.7; negative with z down");
+pub const L1: Var = Var::real(105, "l1")
+    .parameter()
+    .start(Params::DEFAULT.l1)
+    .min(0.0)
+    .unit(&PER_S)
+    .describe("Observer depth gain L1 (eq 14), steady-state Kalman design");
+pub const L2: Var = Var::real(106, "l2")
+    .parameter()
+    .start(Params::DEFAULT.l2)
+    .min(0.0)
+    .unit(&PER_S)
+    .describe("Observer velocity gain L2 (eq 15), steady-state Kalman design");
+pub const TAU_MAX: Var = Var::real(107, "tau_max")
+    .parameter()
+    .start(Params::DEFAULT.tau_max)
+    .unit(&M_PER_S2)
+    .describe("Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.53 m/s at the default)");
+pub const SUBSTEP: Var = Var::real(108, "substep")
+    .parameter()
+    .start(Params::DEFAULT.substep)
+    .min(1e-6)
+    .max(10.0)
+    .unit(&S)
+    .describe("Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)");
+pub const ESTIMATOR_ENABLED: Var = Var::boolean(1, "estimator_enabled")
+    .parameter()
+    .start_bool(true)
+    .describe("false: the controller uses the raw depth and DVL, and z_est/v_est echo them");
+
+pub const TABLE: Table = Table {
+    model_identifier: "EstimatorController",
+    description: "State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate",
+    variables: &[
+        DEPTH,
+        DVL_VELOCITY,
+        Z_GOAL,
+        TAU,
+        Z_EST,
+        V_EST,
+        SATURATED_COMMANDS,
+        ALPHA_P,
+        BETA_P,
+        GAMMA_P,
+        C1,
+        C2,
+        L1,
+        L2,
+        TAU_MAX,
+        SUBSTEP,
+        ESTIMATOR_ENABLED,
+    ],
+    enum_types: &[],
+    default_experiment: DefaultExperiment {
+        start: 0.0,
+        stop: 100.0,
+        step: 0.1,
+    },
+    documentation: r#"<p>Observer, eqs 14-15 (the drag uses the estimated velocity v_est), integrated over each step with RK4,
+the command τ of the step and the newest measurements held:</p>
+<pre>ż_est = v_est + L1 (z_meas − z_est)
+v̇_est = α′|v_est|v_est + β′v_est + γ′ + τ + L2 (v_meas − v_est)</pre>
+<p>Controller, eq 9, clipped to ±tau_max (first clip logged once per run):</p>
+<pre>τ = C1 (z_goal − z_est) + C2 v_est</pre>
+<p>z is depth (positive down): C1 &gt; 0, C2 &lt; 0. At step k→k+1 the inputs are the measurements and setpoint at
+t_{k+1}; the output τ is applied by the vehicle during the next step. With estimator_enabled = false the raw
+measurements replace z_est, v_est. Design of C1, C2, L1, L2: docs/estimator-controller.md.
+Source: fmus/estimator_controller/src/model.rs.</p>"#,
+};
+
+/// The FMU's state: the model (estimates, held command, saturation bookkeeping).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EstimatorControllerFmu {
+    ec: EstimatorController,
+}
+
+fn params(v: &Values) -> Params {
+    Params {
+        alpha_p: v.real(&ALPHA_P),
+        beta_p: v.real(&BETA_P),
+        gamma_p: v.real(&GAMMA_P),
+        c1: v.real(&C1),
+        c2: v.real(&C2),
+        l1: v.real(&L1),
+        l2: v.real(&L2),
+        tau_max: v.real(&TAU_MAX),
+        estimator_enabled: v.boolean(&ESTIMATOR_ENABLED),
+        substep: v.real(&SUBSTEP),
+    }
+}
+
+fn measurement(v: &Values) -> Measurement {
+    Measurement {
+        depth: v.real(&DEPTH),
+        dvl_velocity: v.real(&DVL_VELOCITY),
+    }
+}
+
+fn to_model_error(e: EcError) -> ModelError {
+    match e {
+        EcError::InvalidParameter { name, .. } => ModelError::parameter(name, e.to_string()),
+        EcError::NonFiniteInput { name, .. } => ModelError::input(name, e.to_string()),
+        EcError::InvalidStep(_) => ModelError::other(e),
+    }
+}
+
+fn log_event(ctx: &mut Ctx, time: f64, event: Option<EcEvent>) {
+    if let Some(EcEvent::FirstSaturation {
+        tau_unsaturated,
+        tau,
+    }) = event
+    {
+        ctx.warn(&format!(
+            "t = {time} s: thrust saturated (τ = {tau_unsaturated:.6} m/s² clipped to {tau:.6}); \
+             reported once per run, see the saturated_commands output"
+        ));
+    }
+}
+
+impl Model for EstimatorControllerFmu {
+    const TABLE: &'static Table = &TABLE;
+
+    fn initialize(values: &Values, ctx: &mut Ctx) -> Result<Self, ModelError> {
+        let (ec, out) =
+            EstimatorController::new(params(values), measurement(values), values.real(&Z_GOAL))
+                .map_err(to_model_error)?;
+        log_event(ctx, 0.0, out.event);
+        Ok(EstimatorControllerFmu { ec })
+    }
+
+    fn calculate_outputs(&mut self, values: &mut Values) {
+        values.set_real(&TAU, self.ec.tau);
+        values.set_real(&Z_EST, self.ec.z_est);
+        values.set_real(&V_EST, self.ec.v_est);
+        values.set_integer(
+            &SATURATED_COMMANDS,
+            self.ec.saturated_commands.min(i32::MAX as u64) as i32,
+        );
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        step: f64,
+        ctx: &mut Ctx,
+    ) -> Result<StepOutcome, ModelError> {
+        let out = self
+            .ec
+            .step(measurement(values), values.real(&Z_GOAL), step)
+            .map_err(to_model_error)?;
+        log_event(ctx, time + step, out.event);
+        Ok(StepOutcome::Continue)
+    }
+}
+
+drape_export::export_fmu!(EstimatorControllerFmu);

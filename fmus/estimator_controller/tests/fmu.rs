@@ -1,0 +1,186 @@
+//! The EstimatorController FMU through the FMI 2.0 C API, linked in-process (the same code
+//! `cargo xtask fmus` packages): table, defaults, equivalence with the pure model, logging.
+
+use drape_testhost::{in_process_api, Fmu};
+use estimator_controller::model::{EstimatorController, Measurement, Params};
+use estimator_controller::TABLE;
+
+const OK: i32 = 0;
+const WARNING: i32 = 1;
+const ERROR: i32 = 3;
+
+fn fmu() -> Fmu {
+    Fmu::in_process(
+        in_process_api!(estimator_controller::fmu::fmi2),
+        drape_export::xml::model_description(&TABLE),
+    )
+}
+
+fn inputs(k: usize) -> (f64, f64, f64) {
+    let t = k as f64 * 0.1;
+    (
+        1900.0 + 0.3 * (t / 7.0).sin(),
+        0.01 * (t / 3.0).cos(),
+        1900.5,
+    )
+}
+
+#[test]
+fn table_is_valid_and_names_are_the_public_interface() {
+    TABLE.validate().unwrap();
+    let md = drape_export::xml::model_description(&TABLE);
+    for (name, causality) in [
+        ("depth", "input"),
+        ("dvl_velocity", "input"),
+        ("z_goal", "input"),
+        ("tau", "output"),
+        ("z_est", "output"),
+        ("v_est", "output"),
+        ("estimator_enabled", "parameter"),
+    ] {
+        let key = format!("name=\"{name}\"");
+        let line = md
+            .lines()
+            .find(|l| l.contains(&key))
+            .unwrap_or_else(|| panic!("{name} missing"));
+        assert!(
+            line.contains(&format!("causality=\"{causality}\"")),
+            "{line}"
+        );
+    }
+    assert!(md.contains("modelIdentifier=\"EstimatorController\""));
+}
+
+fn run_fmu(f: &Fmu, enabled: bool, n: usize) -> (Vec<[f64; 3]>, String) {
+    let i = f.instantiate("ec", None).unwrap();
+    assert_eq!(i.set_boolean(f.vr("estimator_enabled"), enabled), OK);
+    let (d, v, g) = inputs(0);
+    assert_eq!(i.set_real(f.vr("depth"), d), OK);
+    assert_eq!(i.set_real(f.vr("dvl_velocity"), v), OK);
+    assert_eq!(i.set_real(f.vr("z_goal"), g), OK);
+    assert_eq!(i.init(), OK, "{}", i.log_text());
+    let outs = [f.vr("tau"), f.vr("z_est"), f.vr("v_est")];
+    let mut rec = Vec::new();
+    for k in 0..n {
+        let (d, v, g) = inputs(k + 1);
+        i.set_real(f.vr("depth"), d);
+        i.set_real(f.vr("dvl_velocity"), v);
+        i.set_real(f.vr("z_goal"), g);
+        assert!(
+            i.do_step(k as f64 * 0.1, 0.1) <= WARNING,
+            "{}",
+            i.log_text()
+        );
+        let (s, o) = i.get_reals(&outs);
+        assert_eq!(s, OK);
+        rec.push([o[0], o[1], o[2]]);
+    }
+    (rec, i.log_text())
+}
+
+#[test]
+fn fmu_equals_the_pure_model() {
+    let f = fmu();
+    for enabled in [true, false] {
+        let (rec, _) = run_fmu(&f, enabled, 500);
+        let params = Params {
+            estimator_enabled: enabled,
+            ..Params::default()
+        };
+        let (d, v, g) = inputs(0);
+        let (mut ec, _) = EstimatorController::new(
+            params,
+            Measurement {
+                depth: d,
+                dvl_velocity: v,
+            },
+            g,
+        )
+        .unwrap();
+        for (k, r) in rec.iter().enumerate() {
+            let (d, v, g) = inputs(k + 1);
+            let o = ec
+                .step(
+                    Measurement {
+                        depth: d,
+                        dvl_velocity: v,
+                    },
+                    g,
+                    0.1,
+                )
+                .unwrap();
+            assert_eq!(*r, [o.tau, o.z_est, o.v_est], "step {k}");
+            if !enabled {
+                assert_eq!((r[1], r[2]), (d, v));
+            }
+        }
+    }
+}
+
+#[test]
+fn saturation_is_logged_once_and_counted() {
+    let f = fmu();
+    let i = f.instantiate("ec", None).unwrap();
+    i.set_real(f.vr("depth"), 0.0);
+    i.set_real(f.vr("z_goal"), 0.0);
+    assert_eq!(i.init(), OK);
+    for k in 0..50 {
+        // a 100 m step: saturates for many steps
+        i.set_real(f.vr("z_goal"), 100.0);
+        let s = i.do_step(k as f64 * 0.1, 0.1);
+        assert_eq!(s, if k == 0 { WARNING } else { OK }, "step {k}");
+    }
+    let warnings = i
+        .logs()
+        .iter()
+        .filter(|e| e.status == WARNING && e.message.contains("saturated"))
+        .count();
+    assert_eq!(warnings, 1, "{}", i.log_text());
+    assert_eq!(i.get_integer(f.vr("saturated_commands")), (OK, 50));
+    assert_eq!(i.get_real(f.vr("tau")), (OK, Params::default().tau_max));
+}
+
+#[test]
+fn bad_parameter_is_named_in_the_log() {
+    let f = fmu();
+    let i = f.instantiate("ec", None).unwrap();
+    assert_eq!(i.set_real(f.vr("c1"), -0.04), OK);
+    assert!(i.init() >= ERROR);
+    assert!(i.log_text().contains("c1"), "{}", i.log_text());
+}
+
+#[test]
+fn fmu_state_round_trip_reproduces_the_run() {
+    let f = fmu();
+    let i = f.instantiate("ec", None).unwrap();
+    assert_eq!(i.init(), OK);
+    let outs = [f.vr("tau"), f.vr("z_est"), f.vr("v_est")];
+    let drive = |k0: usize| {
+        (k0..k0 + 100)
+            .map(|k| {
+                let (d, v, g) = inputs(k + 1);
+                i.set_real(f.vr("depth"), d);
+                i.set_real(f.vr("dvl_velocity"), v);
+                i.set_real(f.vr("z_goal"), g);
+                assert_eq!(i.do_step(k as f64 * 0.1, 0.1), OK);
+                i.get_reals(&outs).1
+            })
+            .collect::<Vec<_>>()
+    };
+    drive(0);
+    let (s, mut st) = i.get_state();
+    assert_eq!(s, OK);
+    let (s, bytes) = i.serialize(st);
+    assert_eq!(s, OK);
+    let a = drive(100);
+    assert_eq!(i.set_state(st), OK);
+    let b = drive(100);
+    let (s, mut st2) = i.deserialize(&bytes);
+    assert_eq!(s, OK);
+    assert_eq!(i.set_state(st2), OK);
+    let c = drive(100);
+    assert_eq!(a, b);
+    assert_eq!(a, c);
+    i.free_state(&mut st);
+    i.free_state(&mut st2);
+}
