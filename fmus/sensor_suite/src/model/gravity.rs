@@ -16,15 +16,15 @@ pub const G: f64 = 6.674_30e-11;
 pub const MGAL: f64 = 1e-5;
 
 /// 8-point Gauss-Legendre nodes on [-1, 1] (positive half; the rule is symmetric).
-const GL8_X: [f64; 4] = [
+pub(crate) const GL8_X: [f64; 4] = [
     0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
+    0.525_532_409_916_329,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 /// Weights matching [`GL8_X`].
-const GL8_W: [f64; 4] = [
-    0.362_683_783_378_362_0,
+pub(crate) const GL8_W: [f64; 4] = [
+    0.362_683_783_378_362,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
     0.101_228_536_290_376_3,
@@ -351,9 +351,8 @@ mod tests {
         assert!(rel(top, gm / 776.0f64.powi(2)) < 1e-9, "{top}");
         // Off the vertical: the vertical component GM dz/d³.
         let p = [400.0, 30.0, 1950.0];
-        let (dx, dy, dz) = (100.0 - 400.0, -20.0 - 30.0, 2776.0 - 1950.0);
-        let d: f64 = (dx * dx + dy * dy + dz * dz) as f64;
-        let d = d.sqrt();
+        let (dx, dy, dz): (f64, f64, f64) = (100.0 - 400.0, -20.0 - 30.0, 2776.0 - 1950.0);
+        let d = (dx * dx + dy * dy + dz * dz).sqrt();
         assert!(rel(s.gz(p), gm / (d * d) * dz / d) < 1e-9);
         // Negative density contrast gives a negative anomaly.
         assert!(top < 0.0);

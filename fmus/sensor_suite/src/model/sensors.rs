@@ -1,0 +1,749 @@
+//! The sensors and how they sample the vehicle's motion.
+//!
+//! The suite keeps a short history of communication intervals. Each interval holds the
+//! Vehicle's values at both ends (with the acceleration's right limit at the start, just
+//! after the command, and its left limit at the end, before the next command), from which
+//! the motion inside is reconstructed ([`Channel`]). Sensors sample at `t_start + n / rate`;
+//! the outputs hold the latest sample.
+//!
+//! Gravimeter reading (relative to normal gravity at the reference depth, SI, positive =
+//! stronger downward specific force):
+//! `f = normal(z_g) + anomaly(r_g) − z̈_g`, through the sampling kernel of
+//! [`Sampling`], taken `gravimeter_delay` seconds late, plus white noise. `z_g` is the depth of
+//! the gravimeter: centre of motion plus the lever arm ([`LeverArm`], eq 3). VIGA = −z̈_g
+//! (`docs/conventions.md`), so `f = g − VIGA` as in eq 2.
+
+use super::kinematics::{Attitude, Channel, LeverArm, LeverTerms};
+use super::rng::NoiseStream;
+use super::seafloor::SeafloorError;
+use super::world::{Field, World};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use thiserror::Error;
+
+/// How the gravimeter turns the (jumping) acceleration into one sample at nominal time τ.
+/// T = 1/sample_rate, d = gravimeter_delay. Timing offsets are documented in
+/// `docs/sensor-suite.md`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sampling {
+    /// Instantaneous at τ − d, left limit: at a communication point, the acceleration under
+    /// the old command, before the new one is applied. Causal, no latency.
+    BeforeCommand = 1,
+    /// Instantaneous at τ − d, right limit: just after the new command. At a communication
+    /// point this is only known one step later, so the sample tagged τ is output one sample
+    /// late (`gravimeter_time` = τ lags the output time by 1/rate).
+    AfterCommand = 2,
+    /// Mean over the preceding sample interval [τ − d − T, τ − d] (an integrating
+    /// instrument): exact from the change in ż_g. Causal, no latency.
+    IntervalMean = 3,
+    /// First-order instrument lag of time constant `gravimeter_lag` applied to the
+    /// instantaneous specific force, read at τ − d. Causal, no latency.
+    FirstOrderLag = 4,
+    /// Triangular (hat) weighting over [τ − d − T, τ − d + T], the Peano kernel of the
+    /// centred 3-point stencil: with d = 0 its acceleration equals the stencil of the true
+    /// gravimeter depth exactly (zero timing offset). Needs the next interval: output one
+    /// sample late, like `AfterCommand`.
+    StencilMatched = 5,
+}
+
+impl Sampling {
+    /// From the FMI enumeration value (1-based).
+    pub fn from_index(i: i32) -> Option<Sampling> {
+        match i {
+            1 => Some(Sampling::BeforeCommand),
+            2 => Some(Sampling::AfterCommand),
+            3 => Some(Sampling::IntervalMean),
+            4 => Some(Sampling::FirstOrderLag),
+            5 => Some(Sampling::StencilMatched),
+            _ => None,
+        }
+    }
+}
+
+/// Sensor parameters (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorParams {
+    /// Sample rate of every sensor, Hz.
+    pub sample_rate: f64,
+    /// Gravimeter white noise, 1σ, m/s².
+    pub gravimeter_sigma: f64,
+    /// Gravimeter lag behind the depth sensor, s (eq 8).
+    pub gravimeter_delay: f64,
+    pub gravimeter_sampling: Sampling,
+    /// Time constant of [`Sampling::FirstOrderLag`], s.
+    pub gravimeter_lag: f64,
+    pub lever: LeverArm,
+    /// Depth noise 1σ, m.
+    pub depth_sigma: f64,
+    /// DVL velocity noise, fixed part 1σ, m/s.
+    pub dvl_sigma: f64,
+    /// DVL velocity noise, proportional part (fraction of the velocity).
+    pub dvl_fraction: f64,
+    /// The proportional part scales with the speed over ground √(u² + ż²) (true) or with |ż|.
+    pub dvl_fraction_of_speed: bool,
+    /// DVL altitude noise 1σ, m.
+    pub altitude_sigma: f64,
+    /// PHINS pitch and roll noise 1σ, rad.
+    pub attitude_sigma: f64,
+    /// PHINS pitch-rate and roll-rate noise 1σ, rad/s.
+    pub rate_sigma: f64,
+}
+
+/// Errors of the sensor model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SensorError {
+    #[error("{name}: {reason}")]
+    Parameter { name: &'static str, reason: String },
+    #[error("input {name} = {value} is not finite")]
+    Input { name: &'static str, value: f64 },
+    #[error("step from t = {got} s does not continue from t = {expected} s")]
+    NonContiguous { expected: f64, got: f64 },
+    #[error("step end t = {end} s is not after t = {start} s")]
+    EmptyStep { start: f64, end: f64 },
+    #[error(transparent)]
+    Seafloor(#[from] SeafloorError),
+}
+
+impl SensorParams {
+    /// Check every parameter; the error names it.
+    pub fn validate(&self) -> Result<(), SensorError> {
+        let bad = |name: &'static str, reason: &str| SensorError::Parameter {
+            name,
+            reason: reason.to_string(),
+        };
+        let nonneg = [
+            ("gravimeter_sigma", self.gravimeter_sigma),
+            ("gravimeter_delay", self.gravimeter_delay),
+            ("depth_sigma", self.depth_sigma),
+            ("dvl_sigma", self.dvl_sigma),
+            ("dvl_fraction", self.dvl_fraction),
+            ("altitude_sigma", self.altitude_sigma),
+            ("attitude_sigma", self.attitude_sigma),
+            ("rate_sigma", self.rate_sigma),
+        ];
+        for (name, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(name, "must be finite and ≥ 0"));
+            }
+        }
+        if !(self.sample_rate.is_finite() && self.sample_rate > 0.0) {
+            return Err(bad("sample_rate", "must be finite and > 0"));
+        }
+        if !(self.gravimeter_lag.is_finite() && self.gravimeter_lag > 0.0) {
+            return Err(bad("gravimeter_lag", "must be finite and > 0"));
+        }
+        for (name, v) in [
+            ("lever_x", self.lever.x),
+            ("lever_y", self.lever.y),
+            ("lever_z", self.lever.z),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(name, "must be finite"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sample period, s.
+    pub fn period(&self) -> f64 {
+        1.0 / self.sample_rate
+    }
+}
+
+/// The Vehicle's values at one communication point. Accelerations are the left limits
+/// (under the command held in the step that ended here).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VehicleSample {
+    pub t: f64,
+    pub x: f64,
+    pub z: f64,
+    pub z_dot: f64,
+    pub z_ddot: f64,
+    pub theta: f64,
+    pub theta_dot: f64,
+    pub theta_ddot: f64,
+}
+
+/// Right limits at the start of a step, just after the new command was applied.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepStart {
+    /// z̈(t_k+), the Vehicle's `z_ddot_start`.
+    pub z_ddot: f64,
+    /// θ̈(t_k+) if known; `None` fits it from θ, θ̇ at both ends ([`Channel::fit_start`]).
+    pub theta_ddot: Option<f64>,
+}
+
+/// Every output of the suite (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Outputs {
+    pub gravimeter: f64,
+    /// Nominal time tag of the sample now in `gravimeter`, s.
+    pub gravimeter_time: f64,
+    /// The VIGA (−z̈_g through the sampling kernel) contained in `gravimeter`, m/s².
+    pub gravimeter_viga: f64,
+    pub depth: f64,
+    pub dvl_velocity: f64,
+    pub altitude: f64,
+    pub pitch: f64,
+    pub pitch_rate: f64,
+    pub roll: f64,
+    pub roll_rate: f64,
+    /// Anomaly (sources + relief, no normal gradient) at the gravimeter, now.
+    pub true_anomaly: f64,
+    pub true_seafloor_depth: f64,
+    pub true_altitude: f64,
+    /// −z̈_g now (left limit, under the command held in the last step).
+    pub true_viga: f64,
+}
+
+/// Number of sub-intervals of the exact first-order-lag update inside one interval.
+const LAG_NODES: usize = 8;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Interval {
+    t0: f64,
+    t1: f64,
+    x0: f64,
+    x1: f64,
+    z: Channel,
+    th: Channel,
+    field0: Field,
+    field1: Field,
+    /// Lag mode: (input u, lagged u, input VIGA, lagged VIGA) at LAG_NODES + 1 nodes.
+    lag: Vec<[f64; 4]>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Side {
+    Left,
+    Right,
+}
+
+/// The gravimeter's kinematics and field at one instant.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    x: f64,
+    z: f64,
+    z_dot: f64,
+    zg: f64,
+    zg_dot: f64,
+    zg_ddot: f64,
+    theta: f64,
+    theta_dot: f64,
+    field: Field,
+    speed: f64,
+}
+
+fn lerp(a: f64, b: f64, s: f64) -> f64 {
+    a + (b - a) * s
+}
+
+fn lerp_field(a: &Field, b: &Field, s: f64) -> Field {
+    Field {
+        anomaly: lerp(a.anomaly, b.anomaly, s),
+        normal: lerp(a.normal, b.normal, s),
+    }
+}
+
+/// Exact first-order lag T y' = u − y over δ with u linear from u0 to u1.
+fn lag_update(y0: f64, u0: f64, u1: f64, delta: f64, tau: f64) -> f64 {
+    if delta <= 0.0 {
+        return y0;
+    }
+    let beta = (u1 - u0) / delta;
+    let e = (-delta / tau).exp();
+    u1 - tau * beta + (y0 - u0 + tau * beta) * e
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Streams {
+    gravimeter: NoiseStream,
+    depth: NoiseStream,
+    dvl_velocity: NoiseStream,
+    altitude: NoiseStream,
+    pitch: NoiseStream,
+    pitch_rate: NoiseStream,
+    roll: NoiseStream,
+    roll_rate: NoiseStream,
+}
+
+impl Streams {
+    fn new(seed: u64) -> Streams {
+        Streams {
+            gravimeter: NoiseStream::new(seed, "gravimeter"),
+            depth: NoiseStream::new(seed, "depth"),
+            dvl_velocity: NoiseStream::new(seed, "dvl_velocity"),
+            altitude: NoiseStream::new(seed, "altitude"),
+            pitch: NoiseStream::new(seed, "pitch"),
+            pitch_rate: NoiseStream::new(seed, "pitch_rate"),
+            roll: NoiseStream::new(seed, "roll"),
+            roll_rate: NoiseStream::new(seed, "roll_rate"),
+        }
+    }
+}
+
+/// The sensor suite: world + sensors + history + noise state. `Clone + Serialize` so the
+/// whole state (RNG included) can be saved and restored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorSuite {
+    params: SensorParams,
+    world: World,
+    t_start: f64,
+    t_now: f64,
+    last: VehicleSample,
+    history: VecDeque<Interval>,
+    n_grav: u64,
+    n_other: u64,
+    lag_now: [f64; 2],
+    streams: Streams,
+    out: Outputs,
+}
+
+impl SensorSuite {
+    /// Start at `initial.t` with the Vehicle's initial values; computes the initial outputs.
+    /// Before `initial.t` the vehicle is taken to have moved with constant acceleration
+    /// (and the field to be constant), so every kernel has a defined history.
+    pub fn new(
+        params: SensorParams,
+        world: World,
+        seed: u64,
+        initial: VehicleSample,
+    ) -> Result<SensorSuite, SensorError> {
+        params.validate()?;
+        check_sample(&initial)?;
+        let big_h = params.gravimeter_delay + 3.0 * params.period() + 1.0;
+        let s = initial;
+        let z = Channel {
+            q0: s.z - s.z_dot * big_h + 0.5 * s.z_ddot * big_h * big_h,
+            q1: s.z,
+            v0: s.z_dot - s.z_ddot * big_h,
+            v1: s.z_dot,
+            a0: s.z_ddot,
+            a1: s.z_ddot,
+        };
+        let th = Channel {
+            q0: s.theta - s.theta_dot * big_h + 0.5 * s.theta_ddot * big_h * big_h,
+            q1: s.theta,
+            v0: s.theta_dot - s.theta_ddot * big_h,
+            v1: s.theta_dot,
+            a0: s.theta_ddot,
+            a1: s.theta_ddot,
+        };
+        let lever = params
+            .lever
+            .terms(&attitude(s.theta, s.theta_dot, s.theta_ddot));
+        let field = world.field(gravimeter_position(&world, s.x, s.z, &lever));
+        let zg_ddot = s.z_ddot + lever.acc;
+        let u = field.total() - zg_ddot;
+        let mut iv = Interval {
+            t0: s.t - big_h,
+            t1: s.t,
+            x0: s.x,
+            x1: s.x,
+            z,
+            th,
+            field0: field,
+            field1: field,
+            lag: Vec::new(),
+        };
+        if params.gravimeter_sampling == Sampling::FirstOrderLag {
+            iv.lag = vec![[u, u, -zg_ddot, -zg_ddot]; LAG_NODES + 1];
+        }
+        let mut suite = SensorSuite {
+            params,
+            world,
+            t_start: s.t,
+            t_now: s.t,
+            last: s,
+            history: VecDeque::from([iv]),
+            n_grav: 0,
+            n_other: 0,
+            lag_now: [u, -zg_ddot],
+            streams: Streams::new(seed),
+            out: Outputs::default(),
+        };
+        suite.emit()?;
+        if suite.n_grav == 0 {
+            // Latency modes: until their first sample exists, show the instantaneous
+            // (before-command) reading at t_start.
+            let p = suite.point(s.t, Side::Left);
+            let noise = suite
+                .streams
+                .gravimeter
+                .normal(suite.params.gravimeter_sigma);
+            suite.out.gravimeter = p.field.total() - p.zg_ddot + noise;
+            suite.out.gravimeter_viga = -p.zg_ddot;
+            suite.out.gravimeter_time = s.t;
+        }
+        suite.truth()?;
+        Ok(suite)
+    }
+
+    /// The current outputs.
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SensorParams {
+        &self.params
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.t_now
+    }
+
+    /// Advance to `end.t` with the Vehicle's values there and the right limits `start` at
+    /// the beginning of the step.
+    pub fn step(&mut self, end: VehicleSample, start: StepStart) -> Result<(), SensorError> {
+        check_sample(&end)?;
+        if !start.z_ddot.is_finite() {
+            return Err(SensorError::Input {
+                name: "z_ddot_start",
+                value: start.z_ddot,
+            });
+        }
+        let (t0, t1) = (self.t_now, end.t);
+        if t1 <= t0 {
+            return Err(SensorError::EmptyStep { start: t0, end: t1 });
+        }
+        let h = t1 - t0;
+        let prev = self.last;
+        let z = Channel {
+            q0: prev.z,
+            q1: end.z,
+            v0: prev.z_dot,
+            v1: end.z_dot,
+            a0: start.z_ddot,
+            a1: end.z_ddot,
+        };
+        let th = match start.theta_ddot {
+            Some(a0) if a0.is_finite() => Channel {
+                q0: prev.theta,
+                q1: end.theta,
+                v0: prev.theta_dot,
+                v1: end.theta_dot,
+                a0,
+                a1: end.theta_ddot,
+            },
+            _ => Channel::fit_start(
+                prev.theta,
+                end.theta,
+                prev.theta_dot,
+                end.theta_dot,
+                end.theta_ddot,
+                h,
+            ),
+        };
+        let lever = self
+            .params
+            .lever
+            .terms(&attitude(end.theta, end.theta_dot, end.theta_ddot));
+        let field1 = self
+            .world
+            .field(gravimeter_position(&self.world, end.x, end.z, &lever));
+        let field0 = self.history.back().map(|iv| iv.field1).unwrap_or(field1);
+        let mut iv = Interval {
+            t0,
+            t1,
+            x0: prev.x,
+            x1: end.x,
+            z,
+            th,
+            field0,
+            field1,
+            lag: Vec::new(),
+        };
+        if self.params.gravimeter_sampling == Sampling::FirstOrderLag {
+            let tau = self.params.gravimeter_lag;
+            let mut nodes = Vec::with_capacity(LAG_NODES + 1);
+            let (mut y, mut yv) = (self.lag_now[0], self.lag_now[1]);
+            let mut prev_u: Option<(f64, f64)> = None;
+            for j in 0..=LAG_NODES {
+                let s = j as f64 / LAG_NODES as f64;
+                let p = eval_point(&self.params.lever, &iv, s);
+                let u = p.field.total() - p.zg_ddot;
+                let v = -p.zg_ddot;
+                if let Some((u0, v0)) = prev_u {
+                    let delta = h / LAG_NODES as f64;
+                    y = lag_update(y, u0, u, delta, tau);
+                    yv = lag_update(yv, v0, v, delta, tau);
+                }
+                nodes.push([u, y, v, yv]);
+                prev_u = Some((u, v));
+            }
+            self.lag_now = [y, yv];
+            iv.lag = nodes;
+        }
+        self.history.push_back(iv);
+        self.t_now = t1;
+        self.last = end;
+        self.emit()?;
+        self.prune();
+        self.truth()
+    }
+
+    fn eps(&self) -> f64 {
+        1e-6 * self.params.period()
+    }
+
+    /// Find the interval containing `t` (on the given side at an interval boundary) and the
+    /// fraction inside it; clamps to the stored history.
+    fn locate(&self, t: f64, side: Side) -> (&Interval, f64) {
+        let eps = self.eps();
+        let n = self.history.len();
+        let mut idx = n - 1;
+        for (i, iv) in self.history.iter().enumerate() {
+            let inside = match side {
+                Side::Left => t > iv.t0 + eps && t <= iv.t1 + eps,
+                Side::Right => t >= iv.t0 - eps && t < iv.t1 - eps,
+            };
+            if inside {
+                idx = i;
+                break;
+            }
+            if t <= iv.t0 {
+                idx = i;
+                break;
+            }
+        }
+        let iv = &self.history[idx];
+        let s = ((t - iv.t0) / (iv.t1 - iv.t0)).clamp(0.0, 1.0);
+        // Snap to the ends so boundary values are exact.
+        let s = if (t - iv.t0).abs() <= eps {
+            0.0
+        } else if (t - iv.t1).abs() <= eps {
+            1.0
+        } else {
+            s
+        };
+        (iv, s)
+    }
+
+    fn point(&self, t: f64, side: Side) -> Point {
+        let (iv, s) = self.locate(t, side);
+        eval_point(&self.params.lever, iv, s)
+    }
+
+    /// ∫ w(t)·field(t) dt over [a, b], field linear inside each interval (8-point
+    /// Gauss-Legendre per piece: exact for the linear weights used here).
+    fn field_integral(&self, a: f64, b: f64, w: &dyn Fn(f64) -> f64) -> Field {
+        let mut acc = Field::default();
+        use super::gravity::{GL8_W as W, GL8_X as X};
+        for iv in &self.history {
+            let lo = a.max(iv.t0);
+            let hi = b.min(iv.t1);
+            if hi <= lo {
+                continue;
+            }
+            let mid = 0.5 * (lo + hi);
+            let half = 0.5 * (hi - lo);
+            for i in 0..4 {
+                for t in [mid - half * X[i], mid + half * X[i]] {
+                    let s = (t - iv.t0) / (iv.t1 - iv.t0);
+                    let f = lerp_field(&iv.field0, &iv.field1, s);
+                    let k = W[i] * half * w(t);
+                    acc.anomaly += k * f.anomaly;
+                    acc.normal += k * f.normal;
+                }
+            }
+        }
+        acc
+    }
+
+    /// Lagged (total, VIGA) at time t (lag mode only).
+    fn lag_at(&self, t: f64) -> (f64, f64) {
+        let (iv, s) = self.locate(t, Side::Left);
+        if iv.lag.is_empty() {
+            return (self.lag_now[0], self.lag_now[1]);
+        }
+        let pos = s * LAG_NODES as f64;
+        let j = (pos.floor() as usize).min(LAG_NODES - 1);
+        let delta = (iv.t1 - iv.t0) / LAG_NODES as f64;
+        let part = (pos - j as f64) * delta;
+        let [u0, y0, v0, yv0] = iv.lag[j];
+        let [u1, _, v1, _] = iv.lag[j + 1];
+        let frac = part / delta;
+        let tau = self.params.gravimeter_lag;
+        (
+            lag_update(y0, u0, lerp(u0, u1, frac), part, tau),
+            lag_update(yv0, v0, lerp(v0, v1, frac), part, tau),
+        )
+    }
+
+    fn grav_available(&self, tau: f64) -> bool {
+        let tp = tau - self.params.gravimeter_delay;
+        let eps = self.eps();
+        match self.params.gravimeter_sampling {
+            Sampling::BeforeCommand | Sampling::IntervalMean | Sampling::FirstOrderLag => {
+                tp <= self.t_now + eps
+            }
+            Sampling::AfterCommand => tp < self.t_now - eps,
+            Sampling::StencilMatched => tp + self.params.period() <= self.t_now + eps,
+        }
+    }
+
+    /// Noise-free gravimeter sample tagged `tau`: (reading, VIGA).
+    fn grav_sample(&self, tau: f64) -> (f64, f64) {
+        let tp = tau - self.params.gravimeter_delay;
+        let big_t = self.params.period();
+        match self.params.gravimeter_sampling {
+            Sampling::BeforeCommand | Sampling::AfterCommand => {
+                let side = if self.params.gravimeter_sampling == Sampling::BeforeCommand {
+                    Side::Left
+                } else {
+                    Side::Right
+                };
+                let p = self.point(tp, side);
+                (p.field.total() - p.zg_ddot, -p.zg_ddot)
+            }
+            Sampling::IntervalMean => {
+                let a = self.point(tp - big_t, Side::Left);
+                let b = self.point(tp, Side::Left);
+                let acc = (b.zg_dot - a.zg_dot) / big_t;
+                let f = self.field_integral(tp - big_t, tp, &|_| 1.0 / big_t);
+                (f.total() - acc, -acc)
+            }
+            Sampling::StencilMatched => {
+                let a = self.point(tp - big_t, Side::Left);
+                let b = self.point(tp, Side::Left);
+                let c = self.point(tp + big_t, Side::Left);
+                let acc = (c.zg - 2.0 * b.zg + a.zg) / (big_t * big_t);
+                let hat = |t: f64| (1.0 - ((t - tp) / big_t).abs()).max(0.0) / big_t;
+                let f1 = self.field_integral(tp - big_t, tp, &hat);
+                let f2 = self.field_integral(tp, tp + big_t, &hat);
+                ((f1.total() + f2.total()) - acc, -acc)
+            }
+            Sampling::FirstOrderLag => self.lag_at(tp),
+        }
+    }
+
+    /// Emit every sample that has become available.
+    fn emit(&mut self) -> Result<(), SensorError> {
+        let period = self.params.period();
+        let eps = self.eps();
+        loop {
+            let tau = self.t_start + self.n_other as f64 * period;
+            if tau > self.t_now + eps {
+                break;
+            }
+            let p = self.point(tau, Side::Left);
+            let sea = self.world.seafloor_depth(p.x)?;
+            let sp = &self.params;
+            let st = &mut self.streams;
+            self.out.depth = p.z + st.depth.normal(sp.depth_sigma);
+            let basis = if sp.dvl_fraction_of_speed {
+                p.speed.hypot(p.z_dot)
+            } else {
+                p.z_dot.abs()
+            };
+            self.out.dvl_velocity = p.z_dot
+                + st.dvl_velocity
+                    .normal(sp.dvl_sigma + sp.dvl_fraction * basis);
+            self.out.altitude = sea - p.z + st.altitude.normal(sp.altitude_sigma);
+            self.out.pitch = p.theta + st.pitch.normal(sp.attitude_sigma);
+            self.out.pitch_rate = p.theta_dot + st.pitch_rate.normal(sp.rate_sigma);
+            self.out.roll = st.roll.normal(sp.attitude_sigma);
+            self.out.roll_rate = st.roll_rate.normal(sp.rate_sigma);
+            self.n_other += 1;
+        }
+        loop {
+            let tau = self.t_start + self.n_grav as f64 * period;
+            if !self.grav_available(tau) {
+                break;
+            }
+            let (f, viga) = self.grav_sample(tau);
+            let noise = self.streams.gravimeter.normal(self.params.gravimeter_sigma);
+            self.out.gravimeter = f + noise;
+            self.out.gravimeter_viga = viga;
+            self.out.gravimeter_time = tau;
+            self.n_grav += 1;
+        }
+        Ok(())
+    }
+
+    fn prune(&mut self) {
+        let keep_from = self.t_now - self.params.gravimeter_delay - 3.0 * self.params.period();
+        while self.history.len() > 1 && self.history[0].t1 < keep_from {
+            self.history.pop_front();
+        }
+    }
+
+    fn truth(&mut self) -> Result<(), SensorError> {
+        let s = self.last;
+        let lever = self
+            .params
+            .lever
+            .terms(&attitude(s.theta, s.theta_dot, s.theta_ddot));
+        let f = self
+            .world
+            .field(gravimeter_position(&self.world, s.x, s.z, &lever));
+        let sea = self.world.seafloor_depth(s.x)?;
+        self.out.true_anomaly = f.anomaly;
+        self.out.true_seafloor_depth = sea;
+        self.out.true_altitude = sea - s.z;
+        self.out.true_viga = -(s.z_ddot + lever.acc);
+        Ok(())
+    }
+}
+
+fn check_sample(s: &VehicleSample) -> Result<(), SensorError> {
+    for (name, value) in [
+        ("time", s.t),
+        ("x", s.x),
+        ("z", s.z),
+        ("z_dot", s.z_dot),
+        ("z_ddot", s.z_ddot),
+        ("theta", s.theta),
+        ("theta_dot", s.theta_dot),
+        ("theta_ddot", s.theta_ddot),
+    ] {
+        if !value.is_finite() {
+            return Err(SensorError::Input { name, value });
+        }
+    }
+    Ok(())
+}
+
+fn attitude(theta: f64, theta_dot: f64, theta_ddot: f64) -> Attitude {
+    Attitude {
+        theta,
+        theta_dot,
+        theta_ddot,
+        ..Attitude::default()
+    }
+}
+
+fn gravimeter_position(world: &World, x: f64, z: f64, lever: &LeverTerms) -> [f64; 3] {
+    [
+        x + lever.offset[0],
+        world.track_y + lever.offset[1],
+        z + lever.offset[2],
+    ]
+}
+
+fn eval_point(lever: &LeverArm, iv: &Interval, s: f64) -> Point {
+    let h = iv.t1 - iv.t0;
+    let (z, z_dot, z_ddot) = iv.z.eval(h, s);
+    let (th, th_dot, th_ddot) = iv.th.eval(h, s);
+    let lt = lever.terms(&attitude(th, th_dot, th_ddot));
+    let x = lerp(iv.x0, iv.x1, s);
+    Point {
+        x,
+        z,
+        z_dot,
+        zg: z + lt.offset[2],
+        zg_dot: z_dot + lt.vel,
+        zg_ddot: z_ddot + lt.acc,
+        theta: th,
+        theta_dot: th_dot,
+        field: lerp_field(&iv.field0, &iv.field1, s),
+        speed: (iv.x1 - iv.x0) / h,
+    }
+}
