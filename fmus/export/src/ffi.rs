@@ -592,9 +592,14 @@ pub unsafe fn free_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int 
     })
 }
 
+/// Serialized layout: magic (8 bytes) | SHA-256 of the payload (32) | postcard(guid, snapshot).
+/// The digest rejects corrupted buffers before anything is decoded into a model state.
 fn serialize<M: Model>(guid: &str, snap: &Snapshot<M>) -> Result<Vec<u8>, postcard::Error> {
+    use sha2::{Digest, Sha256};
+    let payload = postcard::to_allocvec(&(guid, snap))?;
     let mut out = SER_MAGIC.to_vec();
-    out.extend(postcard::to_allocvec(&(guid, snap))?);
+    out.extend_from_slice(&Sha256::digest(&payload));
+    out.extend(payload);
     Ok(out)
 }
 
@@ -686,12 +691,21 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         let Some(bytes) = slice(buf as *const u8, size) else {
             return null_arg(inst, F, "serializedState");
         };
-        if bytes.len() < 8 || &bytes[..8] != SER_MAGIC {
+        if bytes.len() < 40 || &bytes[..8] != SER_MAGIC {
             inst.log
                 .error(&format!("{F}: not a drape FMU state (bad header)"));
             return Status::Error;
         }
-        let (guid, mut snap): (String, Snapshot<M>) = match postcard::from_bytes(&bytes[8..]) {
+        {
+            use sha2::{Digest, Sha256};
+            if Sha256::digest(&bytes[40..]).as_slice() != &bytes[8..40] {
+                inst.log.error(&format!(
+                    "{F}: corrupt serialized state (checksum mismatch)"
+                ));
+                return Status::Error;
+            }
+        }
+        let (guid, mut snap): (String, Snapshot<M>) = match postcard::from_bytes(&bytes[40..]) {
             Ok(x) => x,
             Err(e) => {
                 inst.log

@@ -108,7 +108,7 @@ syms! {
 
 /// A loaded FMU (unpacked tree as produced by `cargo xtask fmus` in target/fmus/<Id>/).
 pub struct Fmu {
-    _lib: libloading::Library,
+    _lib: Option<libloading::Library>,
     pub api: Api,
     pub dir: PathBuf,
     pub guid: String,
@@ -145,11 +145,29 @@ impl Fmu {
             .unwrap_or_else(|e| panic!("{}: {e}", so.display()));
         let api = unsafe { Api::load(&lib) }.expect("all FMI 2.0 CS symbols present");
         Fmu {
-            _lib: lib,
+            _lib: Some(lib),
             api,
             dir,
             guid,
             model_description: md,
+        }
+    }
+
+    /// An FMU linked into this process (see [`in_process_api!`]); used by fuzz targets,
+    /// which need the FMU's code instrumented in the same binary.
+    pub fn in_process(api: Api, model_description: String) -> Fmu {
+        let guid = model_description
+            .split("guid=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .unwrap_or_default()
+            .to_string();
+        Fmu {
+            _lib: None,
+            api,
+            dir: PathBuf::from("."),
+            guid,
+            model_description,
         }
     }
 
@@ -339,3 +357,49 @@ impl Drop for Instance<'_> {
         unsafe { (self.fmu.api.fmi2FreeInstance)(self.c) }
     }
 }
+
+/// Build an [`Api`] from the functions an FMU crate exports in-process, e.g.
+/// `in_process_api!(vehicle::fmu::fmi2)`.
+#[macro_export]
+macro_rules! in_process_api {
+    ($($m:ident)::+) => {
+        $crate::Api {
+            fmi2GetTypesPlatform: $($m)::+::fmi2GetTypesPlatform,
+            fmi2GetVersion: $($m)::+::fmi2GetVersion,
+            fmi2SetDebugLogging: $($m)::+::fmi2SetDebugLogging,
+            fmi2Instantiate: $($m)::+::fmi2Instantiate,
+            fmi2FreeInstance: $($m)::+::fmi2FreeInstance,
+            fmi2SetupExperiment: $($m)::+::fmi2SetupExperiment,
+            fmi2EnterInitializationMode: $($m)::+::fmi2EnterInitializationMode,
+            fmi2ExitInitializationMode: $($m)::+::fmi2ExitInitializationMode,
+            fmi2Terminate: $($m)::+::fmi2Terminate,
+            fmi2Reset: $($m)::+::fmi2Reset,
+            fmi2GetReal: $($m)::+::fmi2GetReal,
+            fmi2GetInteger: $($m)::+::fmi2GetInteger,
+            fmi2GetBoolean: $($m)::+::fmi2GetBoolean,
+            fmi2GetString: $($m)::+::fmi2GetString,
+            fmi2SetReal: $($m)::+::fmi2SetReal,
+            fmi2SetInteger: $($m)::+::fmi2SetInteger,
+            fmi2SetBoolean: $($m)::+::fmi2SetBoolean,
+            fmi2SetString: $($m)::+::fmi2SetString,
+            fmi2GetFMUstate: $($m)::+::fmi2GetFMUstate,
+            fmi2SetFMUstate: $($m)::+::fmi2SetFMUstate,
+            fmi2FreeFMUstate: $($m)::+::fmi2FreeFMUstate,
+            fmi2SerializedFMUstateSize: $($m)::+::fmi2SerializedFMUstateSize,
+            fmi2SerializeFMUstate: $($m)::+::fmi2SerializeFMUstate,
+            fmi2DeSerializeFMUstate: $($m)::+::fmi2DeSerializeFMUstate,
+            fmi2GetDirectionalDerivative: $($m)::+::fmi2GetDirectionalDerivative,
+            fmi2SetRealInputDerivatives: $($m)::+::fmi2SetRealInputDerivatives,
+            fmi2GetRealOutputDerivatives: $($m)::+::fmi2GetRealOutputDerivatives,
+            fmi2DoStep: $($m)::+::fmi2DoStep,
+            fmi2CancelStep: $($m)::+::fmi2CancelStep,
+            fmi2GetStatus: $($m)::+::fmi2GetStatus,
+            fmi2GetRealStatus: $($m)::+::fmi2GetRealStatus,
+            fmi2GetIntegerStatus: $($m)::+::fmi2GetIntegerStatus,
+            fmi2GetBooleanStatus: $($m)::+::fmi2GetBooleanStatus,
+            fmi2GetStringStatus: $($m)::+::fmi2GetStringStatus,
+        }
+    };
+}
+
+pub mod sequence;
