@@ -90,29 +90,34 @@ pub struct Params {
     pub envelope_source: EnvelopeSource,
 }
 
+impl Params {
+    /// The documented defaults (also the FMU's start values).
+    pub const DEFAULT: Params = Params {
+        mode: Mode::Smoothed,
+        use_depth_target: false,
+        depth_target: 1900.0,
+        prior_shallowest_seafloor_depth: 1950.0,
+        altitude_target: 20.0,
+        altitude_min: 15.0,
+        altitude_max: 40.0,
+        altitude_min_safe: 5.0,
+        update_period: 10.0,
+        t_f: 10.0,
+        t_predict: 60.0,
+        t_past: 30.0,
+        n_indep: 6.5e-6,
+        n_path_coeff: 1.67e-9,
+        mbsf: 700.0,
+        anomaly_gm: 20.96,
+        v_max: 0.3,
+        n_candidates: 61,
+        envelope_source: EnvelopeSource::SeafloorDepth,
+    };
+}
+
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            mode: Mode::Smoothed,
-            use_depth_target: false,
-            depth_target: 1900.0,
-            prior_shallowest_seafloor_depth: 1950.0,
-            altitude_target: 20.0,
-            altitude_min: 15.0,
-            altitude_max: 40.0,
-            altitude_min_safe: 5.0,
-            update_period: 10.0,
-            t_f: 10.0,
-            t_predict: 60.0,
-            t_past: 30.0,
-            n_indep: 6.5e-6,
-            n_path_coeff: 1.67e-9,
-            mbsf: 700.0,
-            anomaly_gm: 20.96,
-            v_max: 0.3,
-            n_candidates: 61,
-            envelope_source: EnvelopeSource::SeafloorDepth,
-        }
+        Params::DEFAULT
     }
 }
 

@@ -1,0 +1,340 @@
+//! The Planner FMU: variable table (single source of truth) and the [`Model`] glue.
+//! Planners: [`crate::model`]; smooth step: [`crate::smooth`].
+
+use crate::model::{EnvelopeSource, Mode, Params, Planner, PlannerError, PlannerEvent};
+use drape_export::units::*;
+use drape_export::{
+    Ctx, DefaultExperiment, EnumType, Model, ModelError, StepOutcome, Table, Values, Var,
+};
+use serde::{Deserialize, Serialize};
+
+/// GM of the anomaly, m³/s².
+pub const M3_PER_S2: Unit = Unit::new("m3/s2").m(3).s(-2);
+
+pub const MODE_T: EnumType = EnumType {
+    name: "PlannerMode",
+    description: "Trajectory planner",
+    items: &[
+        ("constant_depth", "Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"),
+        ("constant_altitude", "Follow the measured altitude to altitude_target at the sensor rate"),
+        ("smoothed", "Smoothed predictive planner of §V (eqs 16-21)"),
+    ],
+};
+
+pub const ENVELOPE_T: EnumType = EnumType {
+    name: "EnvelopeSource",
+    description: "Seafloor extrapolation in eq 20",
+    items: &[
+        (
+            "seafloor_depth",
+            "Extrapolate the measured seafloor depth (depth + altitude)",
+        ),
+        (
+            "altitude_literal",
+            "Eq 20 as printed: slope from the altitude history alone",
+        ),
+    ],
+};
+
+// Inputs
+pub const DEPTH: Var = Var::real(1, "depth")
+    .input()
+    .start(1900.0)
+    .unit(&M)
+    .describe("Measured depth, positive down");
+pub const ALTITUDE: Var = Var::real(2, "altitude")
+    .input()
+    .start(100.0)
+    .unit(&M)
+    .describe("Measured altitude above the seafloor (DVL), positive up");
+// Outputs
+pub const Z_GOAL: Var = Var::real(10, "z_goal")
+    .output()
+    .unit(&M)
+    .describe("Depth setpoint at the end of the step (smoothed: eq 18), positive down");
+pub const V_GOAL: Var = Var::real(11, "v_goal")
+    .output()
+    .unit(&M_PER_S)
+    .describe("Setpoint velocity (smoothed: derivative of eq 18; constant altitude: rate over the step; constant depth: 0)");
+// Parameters
+pub const MODE: Var = Var::enumeration(1, "mode", &MODE_T)
+    .parameter()
+    .start_int(3)
+    .describe("Planner: constant_depth, constant_altitude or smoothed");
+pub const N_CANDIDATES: Var = Var::integer(2, "n_candidates")
+    .parameter()
+    .start_int(Params::DEFAULT.n_candidates as i32)
+    .describe("Grid candidates for v_f on [−v_max, v_max] (plus v_i and the three envelope-targeting velocities)");
+pub const ENVELOPE_SOURCE: Var = Var::enumeration(3, "envelope_source", &ENVELOPE_T)
+    .parameter()
+    .start_int(1)
+    .describe("Seafloor extrapolation of eq 20");
+pub const USE_DEPTH_TARGET: Var = Var::boolean(1, "use_depth_target")
+    .parameter()
+    .start_bool(Params::DEFAULT.use_depth_target)
+    .describe("constant_depth: true holds depth_target; false holds prior_shallowest_seafloor_depth − altitude_target");
+pub const DEPTH_TARGET: Var = Var::real(100, "depth_target")
+    .parameter()
+    .start(Params::DEFAULT.depth_target)
+    .unit(&M)
+    .describe("constant_depth: depth held when use_depth_target is true");
+pub const PRIOR_SHALLOWEST: Var = Var::real(101, "prior_shallowest_seafloor_depth")
+    .parameter()
+    .start(Params::DEFAULT.prior_shallowest_seafloor_depth)
+    .unit(&M)
+    .describe("constant_depth: shallowest seafloor depth of the prior map (used when use_depth_target is false)");
+pub const ALTITUDE_TARGET: Var = Var::real(102, "altitude_target")
+    .parameter()
+    .start(Params::DEFAULT.altitude_target)
+    .unit(&M)
+    .describe("constant_altitude: altitude held; constant_depth: clearance over the prior shallowest point");
+pub const ALTITUDE_MIN: Var = Var::real(103, "altitude_min")
+    .parameter()
+    .start(Params::DEFAULT.altitude_min)
+    .unit(&M)
+    .describe("smoothed: lower edge a₋ of the altitude envelope (eq 20)");
+pub const ALTITUDE_MAX: Var = Var::real(104, "altitude_max")
+    .parameter()
+    .start(Params::DEFAULT.altitude_max)
+    .unit(&M)
+    .describe("smoothed: upper edge a₊ of the altitude envelope (eq 20)");
+pub const ALTITUDE_MIN_SAFE: Var = Var::real(105, "altitude_min_safe")
+    .parameter()
+    .start(Params::DEFAULT.altitude_min_safe)
+    .unit(&M)
+    .describe("Hard safety floor: no planned path goes below this altitude (all modes)");
+pub const UPDATE_PERIOD: Var = Var::real(106, "update_period")
+    .parameter()
+    .start(Params::DEFAULT.update_period)
+    .unit(&S)
+    .describe("smoothed: time between trajectory updates (§V: 0.1 Hz); must be >= t_f");
+pub const T_F: Var = Var::real(107, "t_f")
+    .parameter()
+    .start(Params::DEFAULT.t_f)
+    .unit(&S)
+    .describe("smoothed: transition length t_f (eqs 17-18)");
+pub const T_PREDICT: Var = Var::real(108, "t_predict")
+    .parameter()
+    .start(Params::DEFAULT.t_predict)
+    .unit(&S)
+    .describe("smoothed: prediction horizon t_predict (eqs 19-20)");
+pub const T_PAST: Var = Var::real(109, "t_past")
+    .parameter()
+    .start(Params::DEFAULT.t_past)
+    .unit(&S)
+    .describe(
+        "smoothed: look-back of the seafloor/altitude history in eq 20 (t − t_past of the paper)",
+    );
+pub const N_INDEP: Var = Var::real(110, "n_indep")
+    .parameter()
+    .start(Params::DEFAULT.n_indep)
+    .unit(&M2_PER_S4)
+    .display("mGal2")
+    .describe(
+        "smoothed: path-independent noise n_indep of eq 21 (same unit as the signal (GM/d²)²)",
+    );
+pub const N_PATH_COEFF: Var = Var::real(111, "n_path_coeff")
+    .parameter()
+    .start(Params::DEFAULT.n_path_coeff)
+    .unit(&PER_S2)
+    .describe("smoothed: n_path = n_path_coeff·(v_f − v_i)² (eq 21)");
+pub const MBSF: Var = Var::real(112, "mbsf")
+    .parameter()
+    .start(Params::DEFAULT.mbsf)
+    .unit(&M)
+    .describe("smoothed: expected anomaly depth below the seafloor (eq 5)");
+pub const ANOMALY_GM: Var = Var::real(113, "anomaly_gm")
+    .parameter()
+    .start(Params::DEFAULT.anomaly_gm)
+    .unit(&M3_PER_S2)
+    .describe("smoothed: GM of the point anomaly (eq 4); scales the SNR only, never the choice");
+pub const V_MAX: Var = Var::real(114, "v_max")
+    .parameter()
+    .start(Params::DEFAULT.v_max)
+    .unit(&M_PER_S)
+    .describe("smoothed: largest |v_f| considered");
+
+pub const TABLE: Table = Table {
+    model_identifier: "Planner",
+    description: "Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)",
+    variables: &[
+        DEPTH,
+        ALTITUDE,
+        Z_GOAL,
+        V_GOAL,
+        MODE,
+        N_CANDIDATES,
+        ENVELOPE_SOURCE,
+        USE_DEPTH_TARGET,
+        DEPTH_TARGET,
+        PRIOR_SHALLOWEST,
+        ALTITUDE_TARGET,
+        ALTITUDE_MIN,
+        ALTITUDE_MAX,
+        ALTITUDE_MIN_SAFE,
+        UPDATE_PERIOD,
+        T_F,
+        T_PREDICT,
+        T_PAST,
+        N_INDEP,
+        N_PATH_COEFF,
+        MBSF,
+        ANOMALY_GM,
+        V_MAX,
+    ],
+    enum_types: &[&MODE_T, &ENVELOPE_T],
+    default_experiment: DefaultExperiment {
+        start: 0.0,
+        stop: 600.0,
+        step: 0.1,
+    },
+    documentation: r#"<p>Smoothed planner (§V). Smooth step, eq 16, and its integral F (Gauss-Legendre quadrature, F(1) = 1/2):</p>
+<pre>f(x) = e^{−1/x} / (e^{−1/x} + e^{−1/(1−x)}),  0 &lt; x &lt; 1</pre>
+<p>Every update_period it starts a transition from the current setpoint (z0, v_i) to a chosen v_f (eqs 17-18):</p>
+<pre>x = (t − t0)/t_f,  z(t) = F(x)(v_f − v_i) t_f + v_i t_f x + z0</pre>
+<p>evaluated at every communication point (a straight line at v_f after x = 1). v_f maximises eq 21,
+SNR = (GM/d²)² / (n_indep + n_path_coeff (v_f − v_i)²) with d = altitude + mbsf at t0 + t_predict (eqs 4-5, 19),
+among candidates whose eq-19 prediction lies in the envelope of eq 20 (seafloor extrapolated from t_past ago)
+and whose whole path keeps altitude_min_safe above the extrapolated seafloor. No candidate inside: the nearest
+safe one, with a warning; none safe: the shallowest, with a warning.
+constant_depth / constant_altitude are clamped to altitude_min_safe above the measured seafloor.
+Details and defaults: docs/planner.md. Source: fmus/planner/src/model.rs, smooth.rs.</p>"#,
+};
+
+/// The FMU's state: the planner and the time origin (the first doStep's start time).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlannerFmu {
+    planner: Planner,
+    /// FMU time of the planner's t = 0, fixed at the first doStep (initialize sees no time).
+    t0: Option<f64>,
+    z_goal: f64,
+    v_goal: f64,
+}
+
+fn mode_of(v: i32) -> Result<Mode, ModelError> {
+    match MODE_T.name_of(v) {
+        Some("constant_depth") => Ok(Mode::ConstantDepth),
+        Some("constant_altitude") => Ok(Mode::ConstantAltitude),
+        Some("smoothed") => Ok(Mode::Smoothed),
+        _ => Err(ModelError::parameter(
+            MODE.name,
+            format!("{v} is not a PlannerMode item"),
+        )),
+    }
+}
+
+fn envelope_of(v: i32) -> Result<EnvelopeSource, ModelError> {
+    match ENVELOPE_T.name_of(v) {
+        Some("seafloor_depth") => Ok(EnvelopeSource::SeafloorDepth),
+        Some("altitude_literal") => Ok(EnvelopeSource::AltitudeLiteral),
+        _ => Err(ModelError::parameter(
+            ENVELOPE_SOURCE.name,
+            format!("{v} is not an EnvelopeSource item"),
+        )),
+    }
+}
+
+fn params(v: &Values) -> Result<Params, ModelError> {
+    let n = v.integer(&N_CANDIDATES);
+    let n_candidates = u32::try_from(n)
+        .map_err(|_| ModelError::parameter(N_CANDIDATES.name, format!("{n} must be >= 2")))?;
+    Ok(Params {
+        mode: mode_of(v.integer(&MODE))?,
+        use_depth_target: v.boolean(&USE_DEPTH_TARGET),
+        depth_target: v.real(&DEPTH_TARGET),
+        prior_shallowest_seafloor_depth: v.real(&PRIOR_SHALLOWEST),
+        altitude_target: v.real(&ALTITUDE_TARGET),
+        altitude_min: v.real(&ALTITUDE_MIN),
+        altitude_max: v.real(&ALTITUDE_MAX),
+        altitude_min_safe: v.real(&ALTITUDE_MIN_SAFE),
+        update_period: v.real(&UPDATE_PERIOD),
+        t_f: v.real(&T_F),
+        t_predict: v.real(&T_PREDICT),
+        t_past: v.real(&T_PAST),
+        n_indep: v.real(&N_INDEP),
+        n_path_coeff: v.real(&N_PATH_COEFF),
+        mbsf: v.real(&MBSF),
+        anomaly_gm: v.real(&ANOMALY_GM),
+        v_max: v.real(&V_MAX),
+        n_candidates,
+        envelope_source: envelope_of(v.integer(&ENVELOPE_SOURCE))?,
+    })
+}
+
+fn to_model_error(e: PlannerError) -> ModelError {
+    match e {
+        PlannerError::InvalidParameter { name, .. } => ModelError::parameter(name, e.to_string()),
+        PlannerError::NonFiniteInput { name, .. } => ModelError::input(name, e.to_string()),
+        PlannerError::InvalidTime { .. } => ModelError::other(e),
+    }
+}
+
+fn log_events(ctx: &mut Ctx, t0: f64, events: &[PlannerEvent]) {
+    for e in events {
+        let msg = match *e {
+            PlannerEvent::OutsideEnvelope { time, v_f, distance } => format!(
+                "t = {} s: no candidate ends inside the altitude envelope; took the nearest (v_f = {v_f:.4} m/s, {distance:.3} m outside)",
+                t0 + time
+            ),
+            PlannerEvent::NoSafeCandidate { time, v_f } => format!(
+                "t = {} s: no candidate keeps altitude_min_safe; climbing (v_f = {v_f:.4} m/s)",
+                t0 + time
+            ),
+            PlannerEvent::EmergencyReplan { time, altitude } => format!(
+                "t = {} s: measured altitude {altitude:.3} m below altitude_min_safe; replanned now",
+                t0 + time
+            ),
+            PlannerEvent::SafetyClamp { time, z_goal } => format!(
+                "t = {} s: setpoint raised to {z_goal:.3} m to keep altitude_min_safe",
+                t0 + time
+            ),
+        };
+        ctx.warn(&msg);
+    }
+}
+
+impl Model for PlannerFmu {
+    const TABLE: &'static Table = &TABLE;
+
+    fn initialize(values: &Values, ctx: &mut Ctx) -> Result<Self, ModelError> {
+        let p = params(values)?;
+        let (planner, out) = Planner::new(p, 0.0, values.real(&DEPTH), values.real(&ALTITUDE))
+            .map_err(to_model_error)?;
+        log_events(ctx, 0.0, &out.events);
+        Ok(PlannerFmu {
+            planner,
+            t0: None,
+            z_goal: out.z_goal,
+            v_goal: out.v_goal,
+        })
+    }
+
+    fn calculate_outputs(&mut self, values: &mut Values) {
+        values.set_real(&Z_GOAL, self.z_goal);
+        values.set_real(&V_GOAL, self.v_goal);
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        time: f64,
+        step: f64,
+        ctx: &mut Ctx,
+    ) -> Result<StepOutcome, ModelError> {
+        let t0 = *self.t0.get_or_insert(time);
+        let out = self
+            .planner
+            .step(
+                time + step - t0,
+                values.real(&DEPTH),
+                values.real(&ALTITUDE),
+            )
+            .map_err(to_model_error)?;
+        log_events(ctx, t0, &out.events);
+        self.z_goal = out.z_goal;
+        self.v_goal = out.v_goal;
+        Ok(StepOutcome::Continue)
+    }
+}
+
+drape_export::export_fmu!(PlannerFmu);

@@ -1,0 +1,162 @@
+//! The Planner FMU through the FMI 2.0 C API, linked in-process (the same code
+//! `cargo xtask fmus` packages): table, enumeration, equivalence with the pure model, logging.
+
+use drape_testhost::{in_process_api, Fmu};
+use planner::model::{Mode, Params, Planner};
+use planner::TABLE;
+
+const OK: i32 = 0;
+const WARNING: i32 = 1;
+const ERROR: i32 = 3;
+
+fn fmu() -> Fmu {
+    Fmu::in_process(
+        in_process_api!(planner::fmu::fmi2),
+        drape_export::xml::model_description(&TABLE),
+    )
+}
+
+fn seafloor(t: f64) -> f64 {
+    2000.0 + 6.0 * (t / 90.0).sin()
+}
+
+#[test]
+fn table_is_valid_and_names_are_the_public_interface() {
+    TABLE.validate().unwrap();
+    let md = drape_export::xml::model_description(&TABLE);
+    for (name, causality) in [
+        ("depth", "input"),
+        ("altitude", "input"),
+        ("z_goal", "output"),
+        ("v_goal", "output"),
+        ("mode", "parameter"),
+    ] {
+        let key = format!("name=\"{name}\"");
+        let line = md
+            .lines()
+            .find(|l| l.contains(&key))
+            .unwrap_or_else(|| panic!("{name} missing"));
+        assert!(
+            line.contains(&format!("causality=\"{causality}\"")),
+            "{line}"
+        );
+    }
+    assert!(md.contains("modelIdentifier=\"Planner\""));
+    for item in ["constant_depth", "constant_altitude", "smoothed"] {
+        assert!(md.contains(&format!("name=\"{item}\"")), "{item}");
+    }
+}
+
+/// Drive the FMU from `start` with the depth it commands (ideal follower); compare with the model.
+fn compare(mode: i32, model_mode: Mode, start: f64) {
+    let f = fmu();
+    let i = f.instantiate("planner", None).unwrap();
+    assert_eq!(i.set_integer(f.vr("mode"), mode), OK);
+    let z0 = 1975.0;
+    i.set_real(f.vr("depth"), z0);
+    i.set_real(f.vr("altitude"), seafloor(0.0) - z0);
+    assert_eq!(
+        i.setup(start).max(i.enter_init()).max(i.exit_init()),
+        OK,
+        "{}",
+        i.log_text()
+    );
+    let params = Params {
+        mode: model_mode,
+        ..Params::default()
+    };
+    let (mut m, out0) = Planner::new(params, 0.0, z0, seafloor(0.0) - z0).unwrap();
+    let (zg, vg) = (f.vr("z_goal"), f.vr("v_goal"));
+    assert_eq!(i.get_real(zg), (OK, out0.z_goal));
+    let mut depth = out0.z_goal;
+    for k in 0..1500 {
+        let t1 = (k + 1) as f64 * 0.1;
+        let alt = seafloor(t1) - depth;
+        i.set_real(f.vr("depth"), depth);
+        i.set_real(f.vr("altitude"), alt);
+        assert!(
+            i.do_step(start + k as f64 * 0.1, 0.1) <= WARNING,
+            "{}",
+            i.log_text()
+        );
+        let o = m.step(t1, depth, alt).unwrap();
+        let (_, z) = i.get_real(zg);
+        let (_, v) = i.get_real(vg);
+        // Same model, same local time (the FMU subtracts its start time).
+        assert!(
+            (z - o.z_goal).abs() < 1e-9 && (v - o.v_goal).abs() < 1e-9,
+            "t {t1}: {z} vs {}",
+            o.z_goal
+        );
+        depth = z;
+    }
+}
+
+#[test]
+fn fmu_equals_the_pure_model_in_every_mode() {
+    compare(3, Mode::Smoothed, 0.0);
+    compare(3, Mode::Smoothed, 1234.5); // start time is irrelevant
+    compare(2, Mode::ConstantAltitude, 0.0);
+    compare(1, Mode::ConstantDepth, 0.0);
+}
+
+#[test]
+fn warnings_reach_the_log() {
+    let f = fmu();
+    let i = f.instantiate("planner", None).unwrap();
+    // 200 m above the seafloor: nothing reaches the envelope within t_predict.
+    i.set_real(f.vr("depth"), 1800.0);
+    i.set_real(f.vr("altitude"), 200.0);
+    assert_eq!(i.init(), WARNING);
+    assert!(i.log_text().contains("envelope"), "{}", i.log_text());
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let f = fmu();
+    let i = f.instantiate("planner", None).unwrap();
+    assert_eq!(i.set_real(f.vr("update_period"), 5.0), OK);
+    assert!(i.init() >= ERROR);
+    assert!(i.log_text().contains("update_period"), "{}", i.log_text());
+    let i = f.instantiate("planner2", None).unwrap();
+    assert_eq!(i.set_integer(f.vr("n_candidates"), -3), OK);
+    assert!(i.init() >= ERROR);
+    assert!(i.log_text().contains("n_candidates"), "{}", i.log_text());
+}
+
+#[test]
+fn fmu_state_round_trip_reproduces_the_run() {
+    let f = fmu();
+    let i = f.instantiate("planner", None).unwrap();
+    i.set_real(f.vr("depth"), 1975.0);
+    i.set_real(f.vr("altitude"), 25.0);
+    assert_eq!(i.init(), OK);
+    let zg = f.vr("z_goal");
+    let drive = |k0: usize| {
+        (k0..k0 + 300)
+            .map(|k| {
+                let t1 = (k + 1) as f64 * 0.1;
+                i.set_real(f.vr("depth"), 1975.0);
+                i.set_real(f.vr("altitude"), seafloor(t1) - 1975.0);
+                assert!(i.do_step(k as f64 * 0.1, 0.1) <= WARNING);
+                i.get_real(zg).1
+            })
+            .collect::<Vec<_>>()
+    };
+    drive(0);
+    let (s, mut st) = i.get_state();
+    assert_eq!(s, OK);
+    let (s, bytes) = i.serialize(st);
+    assert_eq!(s, OK);
+    let a = drive(300);
+    assert_eq!(i.set_state(st), OK);
+    let b = drive(300);
+    let (s, mut st2) = i.deserialize(&bytes);
+    assert_eq!(s, OK);
+    assert_eq!(i.set_state(st2), OK);
+    let c = drive(300);
+    assert_eq!(a, b);
+    assert_eq!(a, c);
+    i.free_state(&mut st);
+    i.free_state(&mut st2);
+}
