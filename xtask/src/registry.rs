@@ -13,12 +13,32 @@ pub struct FmuCrate {
 }
 
 pub fn fmus() -> Vec<FmuCrate> {
-    vec![FmuCrate {
-        package: "vehicle",
-        lib_file: "libvehicle.so",
-        dir: "fmus/vehicle",
-        table: &vehicle::TABLE,
-    }]
+    vec![
+        FmuCrate {
+            package: "vehicle",
+            lib_file: "libvehicle.so",
+            dir: "fmus/vehicle",
+            table: &vehicle::TABLE,
+        },
+        FmuCrate {
+            package: "sensor-suite",
+            lib_file: "libsensor_suite.so",
+            dir: "fmus/sensor_suite",
+            table: &sensor_suite::TABLE,
+        },
+        FmuCrate {
+            package: "estimator-controller",
+            lib_file: "libestimator_controller.so",
+            dir: "fmus/estimator_controller",
+            table: &estimator_controller::TABLE,
+        },
+        FmuCrate {
+            package: "planner",
+            lib_file: "libplanner.so",
+            dir: "fmus/planner",
+            table: &planner::TABLE,
+        },
+    ]
 }
 
 #[cfg(test)]

@@ -1,0 +1,133 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{d16c866c-54a2-9bbf-0db0-5192df180c0c}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1/s2">
+      <BaseUnit s="-2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m2/s4">
+      <BaseUnit m="2" s="-4"/>
+      <DisplayUnit name="mGal2" factor="10000000000"/>
+    </Unit>
+    <Unit name="m3/s2">
+      <BaseUnit m="3" s="-2"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="PlannerMode" description="Trajectory planner">
+      <Enumeration>
+        <Item name="constant_depth" value="1" description="Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"/>
+        <Item name="constant_altitude" value="2" description="Follow the measured altitude to altitude_target at the sensor rate"/>
+        <Item name="smoothed" value="3" description="Smoothed predictive planner of §V (eqs 16-21)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="EnvelopeSource" description="Seafloor extrapolation in eq 20">
+      <Enumeration>
+        <Item name="seafloor_depth" value="1" description="Extrapolate the measured seafloor depth (depth + altitude)"/>
+        <Item name="altitude_literal" value="2" description="Eq 20 as printed: slope from the altitude history alone"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Initialization, termination and model events (e.g. saturation, warnings)"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error"/>
+    <Category name="logStatusFatal" description="Calls that return fmi2Fatal"/>
+    <Category name="logCalls" description="Every FMI function call (verbose)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="600" stepSize="0.1"/>
+  <ModelVariables>
+    <ScalarVariable name="depth" valueReference="1" description="Measured depth, positive down" causality="input" variability="continuous">
+      <Real unit="m" start="1900"/>
+    </ScalarVariable>
+    <ScalarVariable name="altitude" valueReference="2" description="Measured altitude above the seafloor (DVL), positive up" causality="input" variability="continuous">
+      <Real unit="m" start="100"/>
+    </ScalarVariable>
+    <ScalarVariable name="z_goal" valueReference="10" description="Depth setpoint at the end of the step (smoothed: eq 18), positive down" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_goal" valueReference="11" description="Setpoint velocity (smoothed: derivative of eq 18; constant altitude: rate over the step; constant depth: 0)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="mode" valueReference="1" description="Planner: constant_depth, constant_altitude or smoothed" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="PlannerMode" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_candidates" valueReference="2" description="Grid candidates for v_f on [−v_max, v_max] (plus v_i and the three envelope-targeting velocities)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="61"/>
+    </ScalarVariable>
+    <ScalarVariable name="envelope_source" valueReference="3" description="Seafloor extrapolation of eq 20" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="EnvelopeSource" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="use_depth_target" valueReference="1" description="constant_depth: true holds depth_target; false holds prior_shallowest_seafloor_depth − altitude_target" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="depth_target" valueReference="100" description="constant_depth: depth held when use_depth_target is true" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1900"/>
+    </ScalarVariable>
+    <ScalarVariable name="prior_shallowest_seafloor_depth" valueReference="101" description="constant_depth: shallowest seafloor depth of the prior map (used when use_depth_target is false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1950"/>
+    </ScalarVariable>
+    <ScalarVariable name="altitude_target" valueReference="102" description="constant_altitude: altitude held; constant_depth: clearance over the prior shallowest point" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="20"/>
+    </ScalarVariable>
+    <ScalarVariable name="altitude_min" valueReference="103" description="smoothed: lower edge a₋ of the altitude envelope (eq 20)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="15"/>
+    </ScalarVariable>
+    <ScalarVariable name="altitude_max" valueReference="104" description="smoothed: upper edge a₊ of the altitude envelope (eq 20)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="40"/>
+    </ScalarVariable>
+    <ScalarVariable name="altitude_min_safe" valueReference="105" description="Hard safety floor: no planned path goes below this altitude (all modes)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="5"/>
+    </ScalarVariable>
+    <ScalarVariable name="update_period" valueReference="106" description="smoothed: time between trajectory updates (§V: 0.1 Hz); must be &gt;= t_f" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="t_f" valueReference="107" description="smoothed: transition length t_f (eqs 17-18)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="t_predict" valueReference="108" description="smoothed: prediction horizon t_predict (eqs 19-20)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="60"/>
+    </ScalarVariable>
+    <ScalarVariable name="t_past" valueReference="109" description="smoothed: look-back of the seafloor/altitude history in eq 20 (t − t_past of the paper)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="30"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_indep" valueReference="110" description="smoothed: path-independent noise n_indep of eq 21 (same unit as the signal (GM/d²)²)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2/s4" displayUnit="mGal2" start="0.0000065"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_path_coeff" valueReference="111" description="smoothed: n_path = n_path_coeff·(v_f − v_i)² (eq 21)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s2" start="0.00000000167"/>
+    </ScalarVariable>
+    <ScalarVariable name="mbsf" valueReference="112" description="smoothed: expected anomaly depth below the seafloor (eq 5)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="700"/>
+    </ScalarVariable>
+    <ScalarVariable name="anomaly_gm" valueReference="113" description="smoothed: GM of the point anomaly (eq 4); scales the SNR only, never the choice" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m3/s2" start="20.96"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_max" valueReference="114" description="smoothed: largest |v_f| considered" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="fault_injection" valueReference="9000" description="Testing hook: &apos;&lt;error|discard|fatal|panic&gt;@&lt;n&gt;&apos; fails the n-th (0-based) doStep; empty = off" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
