@@ -82,7 +82,8 @@ pub struct SphereParams {
 pub struct WorldParams {
     pub seafloor: SeafloorChoice,
     pub sphere: Option<SphereParams>,
-    /// A scenario file; when set it replaces `seafloor` and `sphere`.
+    /// A scenario file (relative: against the resources folder); when set it replaces
+    /// `seafloor` and `sphere`. Paths inside it are relative to its own folder.
     pub scenario: Option<String>,
     pub track_y: f64,
     pub normal: Option<NormalGradient>,
@@ -112,8 +113,9 @@ pub fn build_world(p: &WorldParams, resource_dir: Option<&Path>) -> Result<World
         Some(file) => {
             let path: PathBuf = resolve_path(file, resource_dir);
             let sc = Scenario::load(&path)?;
-            // Relative paths inside the scenario resolve against the resources folder too.
-            let r = sc.resolve(&path, resource_dir, &mut sf_stream, p.track_y)?;
+            // Relative paths inside the scenario resolve against the scenario's own folder
+            // (for a scenario shipped in resources/, that is the resources folder).
+            let r = sc.resolve(&path, path.parent(), &mut sf_stream, p.track_y)?;
             (r.seafloor, r.sources)
         }
         None => {

@@ -399,6 +399,24 @@ impl SensorSuite {
         self.t_now
     }
 
+    /// Shift every stored time by `dt` (used when a host starts at t ≠ 0 after the suite was
+    /// built at t = 0); the physics is time-invariant, so nothing else changes.
+    pub fn shift_time(&mut self, dt: f64) {
+        self.t_start += dt;
+        self.t_now += dt;
+        self.last.t += dt;
+        self.out.gravimeter_time += dt;
+        for iv in self.history.iter_mut() {
+            iv.t0 += dt;
+            iv.t1 += dt;
+        }
+    }
+
+    /// Whether any step has been taken.
+    pub fn has_stepped(&self) -> bool {
+        self.t_now > self.t_start
+    }
+
     /// Advance to `end.t` with the Vehicle's values there and the right limits `start` at
     /// the beginning of the step.
     pub fn step(&mut self, end: VehicleSample, start: StepStart) -> Result<(), SensorError> {
