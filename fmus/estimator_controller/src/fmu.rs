@@ -82,7 +82,7 @@ pub const TAU_MAX: Var = Var::real(107, "tau_max")
     .parameter()
     .start(Params::DEFAULT.tau_max)
     .unit(&M_PER_S2)
-    .describe("Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.53 m/s at the default)");
+    .describe("Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.52 m/s at the default)");
 pub const SUBSTEP: Var = Var::real(108, "substep")
     .parameter()
     .start(Params::DEFAULT.substep)

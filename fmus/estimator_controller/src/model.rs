@@ -77,7 +77,7 @@ pub const DEFAULT_C2: f64 = -(2.0 * DESIGN_ZETA * DESIGN_OMEGA_N + TABLE_I_BETA)
 pub const DEFAULT_L1: f64 = 28.12;
 /// Default L2 (steady-state Kalman design, rounded to 4 significant digits), 1/s.
 pub const DEFAULT_L2: f64 = 1.406;
-/// Default thrust limit, m/s² (terminal heave speed ≈ 0.53 m/s).
+/// Default thrust limit, m/s² (terminal heave speed ≈ 0.52 m/s).
 pub const DEFAULT_TAU_MAX: f64 = 0.25;
 
 impl Params {

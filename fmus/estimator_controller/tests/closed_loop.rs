@@ -259,3 +259,17 @@ fn disabled_estimator_outputs_equal_raw_measurements_in_the_loop() {
         assert!(r.dvl != r.v && r.depth != r.z);
     }
 }
+
+#[test]
+fn tau_max_leaves_room_for_the_planner_speeds() {
+    // docs: terminal heave speed at tau_max ≈ 0.52 m/s; |v| = 0.3 m/s (planner v_max) needs ≈ 0.10 m/s².
+    let vp = VParams::default();
+    let tau_max = Params::default().tau_max;
+    let v_term = vp.terminal_velocity(tau_max);
+    assert!((v_term - 0.52).abs() < 0.01, "{v_term}");
+    let tau_03 = -(vp.alpha * 0.3 * 0.3 + vp.beta * 0.3 + vp.gamma);
+    assert!(
+        tau_03 < 0.5 * tau_max && (tau_03 - 0.10).abs() < 0.01,
+        "{tau_03}"
+    );
+}

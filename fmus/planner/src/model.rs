@@ -108,7 +108,7 @@ impl Params {
         n_indep: 6.5e-6,
         n_path_coeff: 1.67e-9,
         mbsf: 700.0,
-        anomaly_gm: 20.96,
+        anomaly_gm: 20.97,
         v_max: 0.3,
         n_candidates: 61,
         envelope_source: EnvelopeSource::SeafloorDepth,

@@ -466,3 +466,32 @@ mod closed_loop {
         assert!(max_lag < 1.1 * lag);
     }
 }
+
+#[test]
+fn choices_depend_only_on_the_noise_ratio_not_on_units_or_gm() {
+    // docs/planner.md: GM and the common unit of n_indep, n_path_coeff only scale every SNR.
+    // A non-negligible path term so that the ratio matters at all.
+    let base = Params {
+        n_path_coeff: 1e-4,
+        ..Params::default()
+    };
+    let reference = follow(base, 1975.0, hilly, 3000).z_goal;
+    let in_mgal2 = Params {
+        n_indep: base.n_indep * 1e10,
+        n_path_coeff: base.n_path_coeff * 1e10,
+        anomaly_gm: base.anomaly_gm * 1e5,
+        ..base
+    };
+    let other_gm = Params {
+        anomaly_gm: 1.0,
+        ..base
+    };
+    assert_eq!(follow(in_mgal2, 1975.0, hilly, 3000).z_goal, reference);
+    assert_eq!(follow(other_gm, 1975.0, hilly, 3000).z_goal, reference);
+    // ...but the ratio does matter.
+    let other_ratio = Params {
+        n_path_coeff: 1e-2,
+        ..base
+    };
+    assert_ne!(follow(other_ratio, 1975.0, hilly, 3000).z_goal, reference);
+}
