@@ -582,6 +582,16 @@ impl System {
                     format!("{text} [{origin}]"),
                 ));
             }
+            // Start values set on inputs and other non-parameters.
+            for b in bindings
+                .iter()
+                .filter(|b| b.0 == ci && b.1.causality != Causality::Parameter)
+            {
+                hd.push((
+                    format!("start {}.{}", c.name, b.1.name),
+                    format!("{} [{}]", b.2, b.3),
+                ));
+            }
         }
         hd.extend(seeds);
         Ok(hd)

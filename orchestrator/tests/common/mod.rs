@@ -1,0 +1,41 @@
+//! Shared helpers for the FMU tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// The directory of packaged FMUs: `DRAPE_FMU_DIR` (set by `cargo xtask test`), else the
+/// workspace's `target/fmus`.
+pub fn fmu_dir() -> PathBuf {
+    std::env::var_os("DRAPE_FMU_DIR")
+        .map(|v| std::env::split_paths(&v).next().unwrap_or_default())
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmus"))
+}
+
+/// The path of a packaged FMU; panics with instructions if it has not been built.
+pub fn fmu(name: &str) -> PathBuf {
+    let p = fmu_dir().join(format!("{name}.fmu"));
+    assert!(
+        p.is_file(),
+        "{} is missing: run `cargo xtask fmus` (or `cargo xtask test`) first",
+        p.display()
+    );
+    p
+}
+
+/// Are all four AUV FMUs built?
+pub fn all_four_exist() -> bool {
+    ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
+        .iter()
+        .all(|n| fmu_dir().join(format!("{n}.fmu")).is_file())
+}
+
+/// The shipped system file.
+pub fn auv_system() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../systems/auv_survey.ssd")
+}
+
+pub fn load_options() -> drape::LoadOptions {
+    drape::LoadOptions {
+        fmu_dirs: vec![fmu_dir()],
+    }
+}

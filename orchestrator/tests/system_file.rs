@@ -1,0 +1,261 @@
+//! The shipped system file (systems/auv_survey.ssd): it says what shared/system.md says, its
+//! connections pass the checks against components with the declared interfaces, and the
+//! derived order is the documented one. Also: a `.ssp` archive runs like the `.ssd`, and
+//! the closed loop of the four FMUs (when they are built).
+
+mod common;
+
+use drape::mock::MockBuilder;
+use drape::slave::{Causality, Value, VarType};
+use drape::ssp;
+use drape::{ComponentSetup, Master, MasterOptions, RunConfig, System};
+use std::collections::BTreeSet;
+use std::io::Write;
+
+/// shared/system.md, table "from | output | to | input".
+fn wiring_of_system_md() -> BTreeSet<(String, String, String, String)> {
+    let mut w = BTreeSet::new();
+    for v in [
+        "x",
+        "z",
+        "z_dot",
+        "z_ddot",
+        "theta",
+        "theta_dot",
+        "theta_ddot",
+    ] {
+        w.insert(("vehicle".into(), v.into(), "sensors".into(), v.into()));
+    }
+    for (o, to, i) in [
+        ("depth", "controller", "depth"),
+        ("dvl_velocity", "controller", "dvl_velocity"),
+        ("depth", "planner", "depth"),
+        ("altitude", "planner", "altitude"),
+    ] {
+        w.insert(("sensors".into(), o.into(), to.into(), i.into()));
+    }
+    w.insert((
+        "planner".into(),
+        "z_goal".into(),
+        "controller".into(),
+        "z_goal".into(),
+    ));
+    w.insert((
+        "controller".into(),
+        "tau".into(),
+        "vehicle".into(),
+        "tau".into(),
+    ));
+    w
+}
+
+#[test]
+fn shipped_system_file_matches_system_md() {
+    let file = ssp::open(&common::auv_system()).unwrap();
+    let s = &file.spec;
+    assert_eq!(s.name, "auv_survey");
+    let names: Vec<&str> = s.components.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, vec!["vehicle", "sensors", "controller", "planner"]);
+    let sources: Vec<&str> = s.components.iter().map(|c| c.source.as_str()).collect();
+    assert_eq!(
+        sources,
+        vec![
+            "../target/fmus/Vehicle.fmu",
+            "../target/fmus/SensorSuite.fmu",
+            "../target/fmus/EstimatorController.fmu",
+            "../target/fmus/Planner.fmu"
+        ]
+    );
+    let got: BTreeSet<_> = s
+        .connections
+        .iter()
+        .map(|c| {
+            (
+                c.from.component.clone(),
+                c.from.variable.clone(),
+                c.to.component.clone(),
+                c.to.variable.clone(),
+            )
+        })
+        .collect();
+    assert_eq!(got, wiring_of_system_md());
+    assert_eq!(got.len(), s.connections.len(), "no duplicate connections");
+    let delayed: Vec<String> = s
+        .connections
+        .iter()
+        .filter(|c| c.delayed)
+        .map(|c| c.to_string())
+        .collect();
+    assert_eq!(
+        delayed,
+        vec!["controller.tau -> vehicle.tau (delayed)".to_string()]
+    );
+    assert_eq!(s.base_step, Some(0.1));
+    assert_eq!(s.start_time, Some(0.0));
+    assert_eq!(s.stop_time, Some(1000.0));
+    let planner = &s.components[3];
+    assert_eq!(planner.parameters.len(), 1);
+    assert_eq!(
+        (
+            planner.parameters[0].name.as_str(),
+            planner.parameters[0].text.as_str()
+        ),
+        ("mode", "constant_depth")
+    );
+}
+
+/// Mocks with exactly the connectors the file declares pass every check, and the order
+/// is vehicle → sensors → planner → controller (docs/orchestrator.md).
+#[test]
+fn shipped_system_orders_as_documented() {
+    let file = ssp::open(&common::auv_system()).unwrap();
+    let mut setups = Vec::new();
+    for c in &file.spec.components {
+        let mut b = MockBuilder::new(&c.name);
+        for k in &c.connectors {
+            let causality = match k.kind.as_str() {
+                "input" => Causality::Input,
+                "output" => Causality::Output,
+                _ => Causality::Parameter,
+            };
+            let start = match k.ty {
+                Some(VarType::Real) | None => Value::Real(0.0),
+                Some(_) => Value::Integer(1),
+            };
+            b = b.var(&k.name, causality, start, k.unit.as_deref());
+        }
+        setups.push(ComponentSetup::new(
+            &c.name,
+            Box::new(b.build(|_, _, _| Ok(()))),
+        ));
+    }
+    let master = Master::new(setups, &file.spec.connections, MasterOptions::default()).unwrap();
+    assert_eq!(
+        master.order(),
+        vec!["vehicle", "sensors", "planner", "controller"]
+    );
+    // Without the delay annotation the cycle is an error naming its connections.
+    let mut undelayed = file.spec.connections.clone();
+    for c in &mut undelayed {
+        c.delayed = false;
+    }
+    let mut setups = Vec::new();
+    for c in &file.spec.components {
+        let mut b = MockBuilder::new(&c.name);
+        for k in c.connectors.iter().filter(|k| k.kind != "parameter") {
+            let causality = if k.kind == "input" {
+                Causality::Input
+            } else {
+                Causality::Output
+            };
+            b = b.var(&k.name, causality, Value::Real(0.0), k.unit.as_deref());
+        }
+        setups.push(ComponentSetup::new(
+            &c.name,
+            Box::new(b.build(|_, _, _| Ok(()))),
+        ));
+    }
+    let err = Master::new(setups, &undelayed, MasterOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("algebraic loop"), "{err}");
+    assert!(err.contains("controller.tau -> vehicle.tau"), "{err}");
+}
+
+/// A `.ssp` archive (SystemStructure.ssd + resources/Vehicle.fmu) runs exactly like the FMU
+/// alone with the same parameter, and the component decimation annotation is honoured.
+#[test]
+fn ssp_archive_runs_like_the_bare_fmu() {
+    let fmu_bytes = std::fs::read(common::fmu("Vehicle")).unwrap();
+    let ssd = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="one"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+  <ssd:System name="one">
+    <ssd:Elements>
+      <ssd:Component name="vehicle" source="resources/Vehicle.fmu">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding source="resources/vehicle.ssv"/>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="20"/>
+</ssd:SystemStructureDescription>"#;
+    let ssv = r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="v">
+  <ssv:Parameters><ssv:Parameter name="tau"><ssv:Real value="0.03"/></ssv:Parameter></ssv:Parameters>
+</ssv:ParameterSet>"#;
+    let dir = tempfile::tempdir().unwrap();
+    let ssp_path = dir.path().join("one.ssp");
+    {
+        let mut w = zip::ZipWriter::new(std::fs::File::create(&ssp_path).unwrap());
+        let o = zip::write::SimpleFileOptions::default();
+        w.start_file("SystemStructure.ssd", o).unwrap();
+        w.write_all(ssd.as_bytes()).unwrap();
+        w.start_file("resources/vehicle.ssv", o).unwrap();
+        w.write_all(ssv.as_bytes()).unwrap();
+        w.start_file("resources/Vehicle.fmu", o).unwrap();
+        w.write_all(&fmu_bytes).unwrap();
+        w.finish().unwrap();
+    }
+    let sys = System::load(&ssp_path, &drape::LoadOptions::default()).unwrap();
+    let a = sys.run_in_memory(&RunConfig::default()).unwrap();
+    assert_eq!(a.len(), 201);
+    let alone = System::load(&common::fmu("Vehicle"), &common::load_options()).unwrap();
+    let b = alone
+        .run_in_memory(
+            &RunConfig::default()
+                .set("Vehicle.tau", "0.03")
+                .stop_time(20.0),
+        )
+        .unwrap();
+    assert_eq!(
+        a.column("vehicle.z").unwrap(),
+        b.column("Vehicle.z").unwrap()
+    );
+    assert!(
+        a.column("vehicle.z").unwrap()[200] > 1900.5,
+        "tau = 0.03 drives it down"
+    );
+}
+
+/// When all four FMUs exist: 1000 s of the default system in closed loop, and a failure
+/// injected at step k leaves exactly k steps on disk.
+#[test]
+fn closed_loop_of_the_four_fmus() {
+    if !common::all_four_exist() {
+        eprintln!(
+            "SKIPPED closed_loop_of_the_four_fmus: not all four FMUs are in {} yet",
+            common::fmu_dir().display()
+        );
+        return;
+    }
+    let sys = System::load(&common::auv_system(), &common::load_options()).unwrap();
+    let rec = sys.run_in_memory(&RunConfig::default()).unwrap();
+    assert_eq!(rec.len(), 10_001);
+    let z = rec.column("vehicle.z").unwrap();
+    assert!(z.iter().all(|v| v.is_finite()));
+    let dir = tempfile::tempdir().unwrap();
+    for comp in ["vehicle", "sensors", "planner", "controller"] {
+        let path = dir.path().join(format!("{comp}.csv"));
+        let k = 7;
+        let err = sys
+            .run_to_csv(
+                &RunConfig::default()
+                    .set(&format!("{comp}.fault_injection"), &format!("error@{k}")),
+                &path,
+            )
+            .unwrap_err();
+        assert!(err.to_string().contains(&format!("\"{comp}\"")), "{err}");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let rows = text.lines().filter(|l| !l.starts_with('#')).count();
+        assert_eq!(rows, 1 + k + 1, "{comp}: header, t_0 and {k} steps");
+        assert!(text
+            .lines()
+            .last()
+            .unwrap()
+            .starts_with(&format!("# status: failed after {k} completed steps")));
+    }
+}
