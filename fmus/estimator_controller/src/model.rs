@@ -127,8 +127,19 @@ impl Params {
             "must be > 0 (z is positive down)",
         )?;
         check("c2", self.c2, true, "must be finite")?;
-        check("l1", self.l1, self.l1 >= 0.0, "must be >= 0")?;
-        check("l2", self.l2, self.l2 >= 0.0, "must be >= 0")?;
+        // The RK4 substep count grows with the gains (gain·dt ≤ 0.5); 1e4 1/s keeps it ≤ 2000 per 0.1 s.
+        check(
+            "l1",
+            self.l1,
+            (0.0..=1e4).contains(&self.l1),
+            "must be in [0, 1e4]",
+        )?;
+        check(
+            "l2",
+            self.l2,
+            (0.0..=1e4).contains(&self.l2),
+            "must be in [0, 1e4]",
+        )?;
         check("tau_max", self.tau_max, self.tau_max > 0.0, "must be > 0")?;
         check("substep", self.substep, self.substep > 0.0, "must be > 0")?;
         Ok(())

@@ -409,7 +409,7 @@ impl Planner {
                     self.next_update = t;
                 }
                 if t >= self.next_update - TIME_EPS {
-                    if let Some(e) = self.update(t, depth, altitude) {
+                    if let Some(e) = self.update(t) {
                         events.push(e);
                     }
                     self.last_update = t;
@@ -552,7 +552,7 @@ impl Planner {
     }
 
     /// One smoothed-planner update (§V-B) at time `t`.
-    fn update(&mut self, t: f64, _depth: f64, _altitude: f64) -> Option<PlannerEvent> {
+    fn update(&mut self, t: f64) -> Option<PlannerEvent> {
         let p = self.params;
         let now = self.segment.eval(t);
         let (seafloor, rate) = self.seafloor_prediction(t);
