@@ -218,10 +218,12 @@ impl std::fmt::Debug for FmuSlave {
 }
 
 /// Candidates for the libpython a PythonFMU binary needs.
+/// `DRAPE_LIBPYTHON`, when set, is the only candidate (an explicit choice never falls back).
 fn libpython_candidates() -> Vec<String> {
     let mut c = Vec::new();
     if let Ok(p) = std::env::var("DRAPE_LIBPYTHON") {
         c.push(p);
+        return c;
     }
     for minor in (8..=14).rev() {
         c.push(format!("libpython3.{minor}.so.1.0"));
