@@ -437,6 +437,7 @@ mod tests {
             var_sum += d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / d.len() as f64;
         }
         let rms = (var_sum / seeds as f64).sqrt();
+        eprintln!("synthetic rms over {seeds} seeds: {rms:.3} m (requested 40 m)");
         assert!((rms / 40.0 - 1.0).abs() < 0.03, "rms {rms}");
     }
 
@@ -473,6 +474,7 @@ mod tests {
             }
             let slope = (cnt * sxy - sx * sy) / (cnt * sxx - sx * sx);
             let expect = -(2.0 * hurst + 1.0);
+            eprintln!("ν {hurst}: high-k slope {slope:.4} (expected {expect})");
             assert!(
                 (slope - expect).abs() < 0.05,
                 "ν {hurst}: slope {slope} vs {expect}"

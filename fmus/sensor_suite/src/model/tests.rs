@@ -177,6 +177,7 @@ fn noise_std_matches_specification() {
     for ((c, s), name) in cols.iter().zip(spec).zip(names) {
         let mean = c.iter().sum::<f64>() / c.len() as f64;
         let sd = (c.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (c.len() - 1) as f64).sqrt();
+        eprintln!("noise {name}: std/spec − 1 = {:+.4}", sd / s - 1.0);
         assert!((sd / s - 1.0).abs() < 0.02, "{name}: std {sd} vs {s}");
         assert!(
             mean.abs() < 4.0 * s / (c.len() as f64).sqrt(),
