@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{f1c5f7ca-27cf-d04a-6e73-254e186b175f}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{23ddc9f8-2c60-3059-0726-793724802939}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="EstimatorController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/m">
@@ -77,7 +77,7 @@
     <ScalarVariable name="l2" valueReference="106" description="Observer velocity gain L2 (eq 15), steady-state Kalman design" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" min="0" start="1.406"/>
     </ScalarVariable>
-    <ScalarVariable name="tau_max" valueReference="107" description="Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.53 m/s at the default)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="tau_max" valueReference="107" description="Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.52 m/s at the default)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" displayUnit="mGal" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="substep" valueReference="108" description="Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)" causality="parameter" variability="fixed" initial="exact">

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{d16c866c-54a2-9bbf-0db0-5192df180c0c}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{687e4f1e-9556-c669-c13b-c528b90554c2}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -111,7 +111,7 @@
       <Real unit="m" start="700"/>
     </ScalarVariable>
     <ScalarVariable name="anomaly_gm" valueReference="113" description="smoothed: GM of the point anomaly (eq 4); scales the SNR only, never the choice" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m3/s2" start="20.96"/>
+      <Real unit="m3/s2" start="20.97"/>
     </ScalarVariable>
     <ScalarVariable name="v_max" valueReference="114" description="smoothed: largest |v_f| considered" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.3"/>

@@ -1,6 +1,4 @@
-"""EstimatorController FMU in fmpy: validation, standalone run with inputs from a CSV file.
-
-Meant for tests/ (uses its conftest.py); kept beside the crate until the lead registers the FMU."""
+"""EstimatorController FMU in fmpy: validation, standalone run with inputs from a CSV file."""
 import numpy as np
 import fmpy
 from fmpy.util import read_csv

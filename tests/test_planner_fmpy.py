@@ -1,6 +1,4 @@
-"""Planner FMU in fmpy: validation, standalone runs with inputs from a CSV file.
-
-Meant for tests/ (uses its conftest.py); kept beside the crate until the lead registers the FMU."""
+"""Planner FMU in fmpy: validation, standalone runs with inputs from a CSV file."""
 import numpy as np
 import fmpy
 from fmpy.util import read_csv
