@@ -5,7 +5,7 @@
 //! last line says how it ended).
 
 use clap::{Args, Parser, Subcommand};
-use drape::fmu::{Fmu, UnzipLimits};
+use drape::fmu::Fmu;
 use drape::observer::{Column, CsvObserver, Observer, ObserverError, Outcome, Sample};
 use drape::{Algorithm, LoadOptions, RunConfig, System};
 use std::io::IsTerminal;
@@ -229,35 +229,16 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
 }
 
 fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
-    let is_fmu = args
-        .path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
-    if is_fmu {
-        let (fmu, problems) = Fmu::open_unchecked(&args.path, &UnzipLimits::default())?;
-        if problems.is_empty() {
-            println!(
-                "{}: OK ({} variables, guid {})",
-                args.path.display(),
-                fmu.info().variables.len(),
-                fmu.info().guid
-            );
-            return Ok(ExitCode::SUCCESS);
-        }
-        println!("{}: {} problem(s)", args.path.display(), problems.len());
-        for p in &problems {
-            println!("  - {p}");
-        }
-        return Ok(ExitCode::from(1));
+    let problems = drape::system::check_file(&args.path, &load_options(&args.fmu_dirs))?;
+    if problems.is_empty() {
+        println!("{}: OK", args.path.display());
+        return Ok(ExitCode::SUCCESS);
     }
-    let system = System::load(&args.path, &load_options(&args.fmu_dirs))?;
-    println!(
-        "{}: OK ({} components, {} connections)",
-        args.path.display(),
-        system.components.len(),
-        system.connections.len()
-    );
-    Ok(ExitCode::SUCCESS)
+    println!("{}: {} problem(s)", args.path.display(), problems.len());
+    for p in &problems {
+        println!("  - {p}");
+    }
+    Ok(ExitCode::from(1))
 }
 
 fn main() -> ExitCode {

@@ -477,6 +477,35 @@ impl System {
         Ok((h, stop, ticks, mult))
     }
 
+    /// Every problem of the bindings, timing and connections (for `drape check`).
+    pub fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for c in &self.components {
+            for p in &c.parameters {
+                let origin = format!("{} parameter binding ({})", self.path.display(), p.origin);
+                if let Err(e) = self.resolve_value(&c.name, &p.name, &p.text, &origin) {
+                    out.push(e.to_string());
+                }
+            }
+        }
+        if let Err(e) = self.timing(&RunConfig::default()) {
+            out.push(e.to_string());
+        }
+        let decls: Vec<crate::graph::ComponentDecl<'_>> = self
+            .components
+            .iter()
+            .map(|c| crate::graph::ComponentDecl {
+                name: &c.name,
+                info: c.fmu.info(),
+                connectors: &c.connectors,
+            })
+            .collect();
+        if let Err(errors) = crate::graph::check(&decls, &self.connections) {
+            out.extend(errors.iter().map(|e| e.to_string()));
+        }
+        out
+    }
+
     /// Checks bindings and connections without instantiating anything.
     pub fn check(&self) -> Result<(), Error> {
         self.bindings(&RunConfig::default())?;
@@ -573,7 +602,15 @@ impl System {
                     Some(b) => (Some(b.2.clone()), b.3.as_str()),
                     None => (v.start.clone(), "start value"),
                 };
-                let text = value.map_or("(none)".to_string(), |x| x.to_string());
+                let item = match (&value, v.declared_type.as_deref()) {
+                    (Some(Value::Integer(i)), Some(d)) if v.ty == VarType::Enumeration => info
+                        .enumeration(d)
+                        .and_then(|items| items.iter().find(|it| it.value == *i))
+                        .map(|it| format!(" ({})", it.name)),
+                    _ => None,
+                };
+                let text = value.map_or("(none)".to_string(), |x| x.to_string())
+                    + item.as_deref().unwrap_or("");
                 if v.name == "seed" || v.name.ends_with("_seed") {
                     seeds.push((format!("seed {}.{}", c.name, v.name), text.clone()));
                 }
@@ -627,5 +664,55 @@ impl System {
     pub fn run_many(&self, configs: &[RunConfig]) -> Vec<Result<Recording, Error>> {
         use rayon::prelude::*;
         configs.par_iter().map(|c| self.run_in_memory(c)).collect()
+    }
+}
+
+/// Lists every problem of an FMU or system file without running it: each FMU's structural
+/// problems (all FMUs, not only the first bad one), then, if every FMU could be read, the
+/// parameter bindings, timing and connections. `Err` only when the file itself is unreadable.
+pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error> {
+    let limits = crate::fmu::UnzipLimits::default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "fmu" => {
+            let (_, problems) = Fmu::open_unchecked(path, &limits)?;
+            Ok(problems.iter().map(|p| p.to_string()).collect())
+        }
+        "ssp" | "ssd" => {
+            let file = ssp::open(path)?;
+            let mut out = Vec::new();
+            for c in &file.spec.components {
+                match resolve_source(&file.spec.base_dir, &c.source, opts) {
+                    Err(tried) => out.push(
+                        ConfigError::FmuNotFound {
+                            component: c.name.clone(),
+                            source_attr: c.source.clone(),
+                            tried,
+                        }
+                        .to_string(),
+                    ),
+                    Ok(p) => {
+                        match Fmu::open_unchecked(&p, &limits) {
+                            Err(e) => out.push(format!("component {:?}: {e}", c.name)),
+                            Ok((_, problems)) => out.extend(problems.iter().map(|pr| {
+                                format!("component {:?} ({}): {pr}", c.name, p.display())
+                            })),
+                        }
+                    }
+                }
+            }
+            if out.is_empty() {
+                let system = System::from_system_file(path, opts)?;
+                out.extend(system.problems());
+            }
+            Ok(out)
+        }
+        _ => Err(ConfigError::FileType {
+            path: path.to_owned(),
+        }
+        .into()),
     }
 }

@@ -264,13 +264,54 @@ fn check_lists_every_problem() {
 
 #[test]
 fn check_and_run_of_the_shipped_system() {
+    for name in ["Vehicle", "SensorSuite", "EstimatorController", "Planner"] {
+        common::fmu(name);
+    }
     let ssd: PathBuf = common::auv_system();
     let o = drape(&["check", s(&ssd)]);
-    if common::all_four_exist() {
-        assert!(o.status.success(), "{}", stderr(&o));
-    } else {
-        // Until every FMU is built, the message names the missing one and where it looked.
-        assert_eq!(o.status.code(), Some(1));
-        assert!(stderr(&o).contains("not found (tried"), "{}", stderr(&o));
-    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auv.csv");
+    let o = drape(&[
+        "run",
+        s(&ssd),
+        "--stop-time",
+        "10",
+        "--set",
+        "planner.mode=smoothed",
+        "-o",
+        s(&out),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("# parameter planner.mode: 3 (smoothed) [--set]"),
+        "{}",
+        &text[..2000.min(text.len())]
+    );
+    assert_eq!(
+        text.lines().filter(|l| !l.starts_with('#')).count(),
+        1 + 101
+    );
+    // A system whose FMUs cannot be found lists each missing one.
+    let o = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["check", s(&ssd)])
+        .current_dir(dir.path())
+        .env("DRAPE_FMU_DIR", dir.path())
+        .output()
+        .unwrap();
+    // Relative sources still resolve from the .ssd's own directory.
+    assert!(o.status.success(), "{}", stderr(&o));
+    let moved = dir.path().join("moved.ssd");
+    std::fs::copy(&ssd, &moved).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["check", s(&moved)])
+        .current_dir(dir.path())
+        .env("DRAPE_FMU_DIR", dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.matches("not found (tried").count(), 4, "{out}");
 }

@@ -221,22 +221,33 @@ fn ssp_archive_runs_like_the_bare_fmu() {
     );
 }
 
-/// When all four FMUs exist: 1000 s of the default system in closed loop, and a failure
-/// injected at step k leaves exactly k steps on disk.
+/// The four FMUs in closed loop: 1000 s of the default system; a failure injected at step k
+/// in any component leaves exactly k steps on disk; seeds are reproducible whatever the
+/// thread count.
 #[test]
 fn closed_loop_of_the_four_fmus() {
-    if !common::all_four_exist() {
-        eprintln!(
-            "SKIPPED closed_loop_of_the_four_fmus: not all four FMUs are in {} yet",
-            common::fmu_dir().display()
-        );
-        return;
+    for name in ["Vehicle", "SensorSuite", "EstimatorController", "Planner"] {
+        common::fmu(name);
     }
     let sys = System::load(&common::auv_system(), &common::load_options()).unwrap();
     let rec = sys.run_in_memory(&RunConfig::default()).unwrap();
     assert_eq!(rec.len(), 10_001);
+    assert_eq!(rec.time[10_000], 1000.0);
     let z = rec.column("vehicle.z").unwrap();
+    let goal = rec.column("planner.z_goal").unwrap();
     assert!(z.iter().all(|v| v.is_finite()));
+    // Constant-depth planner: the loop settles on the goal (measured: 1929.946 vs 1930 m).
+    assert!(
+        (z[10_000] - goal[10_000]).abs() < 1.0,
+        "z {} goal {}",
+        z[10_000],
+        goal[10_000]
+    );
+    assert!(
+        (z[0] - goal[0]).abs() > 10.0,
+        "the test starts away from the goal"
+    );
+
     let dir = tempfile::tempdir().unwrap();
     for comp in ["vehicle", "sensors", "planner", "controller"] {
         let path = dir.path().join(format!("{comp}.csv"));
@@ -258,4 +269,47 @@ fn closed_loop_of_the_four_fmus() {
             .unwrap()
             .starts_with(&format!("# status: failed after {k} completed steps")));
     }
+
+    // Seeds: same seed => same bytes with 1 or 2 threads; another seed changes the results.
+    let configs: Vec<RunConfig> = [1, 2, 1, 3]
+        .iter()
+        .map(|s| {
+            RunConfig::default()
+                .set("sensors.seed", &s.to_string())
+                .stop_time(100.0)
+        })
+        .collect();
+    let run_all = |threads: usize| -> Vec<Vec<u8>> {
+        let out = tempfile::tempdir().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            use rayon::prelude::*;
+            configs
+                .par_iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let p = out.path().join(format!("{i}.csv"));
+                    sys.run_to_csv(c, &p).unwrap();
+                    std::fs::read(&p).unwrap()
+                })
+                .collect()
+        })
+    };
+    let one = run_all(1);
+    let two = run_all(2);
+    assert_eq!(one, two, "1 vs 2 threads");
+    assert_eq!(one[0], one[2], "same seed, same bytes");
+    assert_ne!(one[0], one[1], "another seed changes the noise");
+    let text = String::from_utf8(one[1].clone()).unwrap();
+    assert!(
+        text.contains("# seed sensors.seed: 2\n"),
+        "seed recorded in the header"
+    );
+    assert!(
+        text.contains("# parameter planner.mode: 1 (constant_depth) ["),
+        "enum by name"
+    );
 }

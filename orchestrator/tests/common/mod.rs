@@ -22,13 +22,6 @@ pub fn fmu(name: &str) -> PathBuf {
     p
 }
 
-/// Are all four AUV FMUs built?
-pub fn all_four_exist() -> bool {
-    ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
-        .iter()
-        .all(|n| fmu_dir().join(format!("{n}.fmu")).is_file())
-}
-
 /// The shipped system file.
 pub fn auv_system() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../systems/auv_survey.ssd")
