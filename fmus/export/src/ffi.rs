@@ -357,10 +357,10 @@ macro_rules! getter {
                 let Some(out) = slice_mut(out, n) else {
                     return null_arg(inst, $cname, "value");
                 };
-                let Some(slots) = inst.slots($cname, $space, vrs) else {
-                    return Status::Error;
-                };
-                for (o, s) in out.iter_mut().zip(slots) {
+                for (o, &r) in out.iter_mut().zip(vrs) {
+                    let Some(s) = inst.slot($cname, $space, r) else {
+                        return Status::Error;
+                    };
                     *o = $conv(&inst.s.values.$field[s]);
                 }
                 st
@@ -412,9 +412,13 @@ pub unsafe fn get_string<M: Model>(
         let Some(out) = slice_mut(out, n) else {
             return null_arg(inst, F, "value");
         };
-        let Some(slots) = inst.slots(F, Space::String, vrs) else {
-            return Status::Error;
-        };
+        let mut slots = Vec::with_capacity(n);
+        for &r in vrs {
+            let Some(s) = inst.slot(F, Space::String, r) else {
+                return Status::Error;
+            };
+            slots.push(s);
+        }
         inst.string_out.clear();
         for s in slots {
             let cs = CString::new(inst.s.values.strings[s].replace('\0', "")).unwrap_or_default();
@@ -465,8 +469,7 @@ pub unsafe fn set_boolean<M: Model>(
         let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
             return null_arg(inst, "fmi2SetBoolean", "vr/value");
         };
-        let b: Vec<bool> = vals.iter().map(|&x| x != FMI2_FALSE).collect();
-        inst.set_booleans(vrs, &b)
+        inst.set_booleans(vrs, vals)
     })
 }
 

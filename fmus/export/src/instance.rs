@@ -300,22 +300,21 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    pub(crate) fn slots(&self, func: &str, space: Space, vrs: &[u32]) -> Option<Vec<usize>> {
-        let idx = self.s.values.index();
-        let mut out = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            self.lookup(func, space, vr)?;
-            out.push(idx.slot(space, vr)?);
+    /// Slot of `vr`, logging an unknown value reference. Allocation-free (hot path).
+    pub(crate) fn slot(&self, func: &str, space: Space, vr: u32) -> Option<usize> {
+        let s = self.s.values.index().slot(space, vr);
+        if s.is_none() {
+            self.lookup(func, space, vr);
         }
-        Some(out)
+        s
     }
 
-    /// Check that every variable of `vrs` may be set now. Names the first that may not.
-    pub(crate) fn check_settable(&self, func: &str, space: Space, vrs: &[u32]) -> bool {
+    /// Check that every variable of `vrs` may be set now; names the first that may not.
+    /// Returns whether any of them is a parameter.
+    pub(crate) fn check_settable(&self, func: &str, space: Space, vrs: &[u32]) -> Option<bool> {
+        let mut any_param = false;
         for &vr in vrs {
-            let Some(v) = self.lookup(func, space, vr) else {
-                return false;
-            };
+            let v = self.lookup(func, space, vr)?;
             let why = if !matches!(v.causality, Causality::Parameter | Causality::Input) {
                 Some(format!("is an {} and cannot be set", v.causality.as_str()))
             } else if v.variability == Variability::Constant {
@@ -331,85 +330,88 @@ impl<M: Model> Instance<M> {
             if let Some(w) = why {
                 self.log
                     .error(&format!("{func}: {}", bad_value(v.name, &w)));
-                return false;
+                return None;
             }
+            any_param |= v.causality == Causality::Parameter;
         }
-        true
+        Some(any_param)
     }
 
     /// After a successful set: mark outputs stale during initialization; notify tunables.
-    pub(crate) fn after_set(&mut self, func: &str, vars: &[&'static Var]) -> Status {
+    pub(crate) fn after_set(&mut self, func: &str, any_param: bool) -> Status {
         match self.s.state {
             Instantiated | InitializationMode => {
                 self.s.outputs_stale = true;
                 Status::Ok
             }
-            _ => {
-                if vars.iter().any(|v| v.causality == Causality::Parameter) {
-                    let Some(mut m) = self.s.model.take() else {
-                        return Status::Ok;
+            _ if any_param => {
+                let Some(mut m) = self.s.model.take() else {
+                    return Status::Ok;
+                };
+                let r = {
+                    let mut ctx = Ctx {
+                        logger: &self.log,
+                        resource_dir: self.resource_dir.as_deref(),
+                        worst: Status::Ok,
                     };
-                    let r = {
-                        let mut ctx = Ctx {
-                            logger: &self.log,
-                            resource_dir: self.resource_dir.as_deref(),
-                            worst: Status::Ok,
-                        };
-                        m.parameters_changed(&self.s.values, &mut ctx)
-                    };
-                    self.s.model = Some(m);
-                    if let Err(e) = r {
-                        return self.fail(func, &e);
-                    }
+                    m.parameters_changed(&self.s.values, &mut ctx)
+                };
+                self.s.model = Some(m);
+                match r {
+                    Ok(()) => Status::Ok,
+                    Err(e) => self.fail(func, &e),
                 }
-                Status::Ok
             }
+            _ => Status::Ok,
         }
+    }
+
+    fn begin_set(&self, func: &str, space: Space, vrs: &[u32]) -> Option<bool> {
+        if !self.allowed(func, SETTERS) {
+            return None;
+        }
+        self.check_settable(func, space, vrs)
     }
 
     pub(crate) fn set_reals(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
         let func = "fmi2SetReal";
-        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Real, vrs) {
+        let Some(any_param) = self.begin_set(func, Space::Real, vrs) else {
             return Status::Error;
-        }
-        let mut vars = Vec::with_capacity(vrs.len());
+        };
+        let idx = self.s.values.index();
         for (&vr, &x) in vrs.iter().zip(vals) {
-            let Some(v) = self.lookup(func, Space::Real, vr) else {
+            let Some(v) = idx.var(Space::Real, vr) else {
                 return Status::Error;
             };
-            if !x.is_finite() {
-                self.log.error(&format!(
-                    "{func}: {}",
-                    bad_value(v.name, &format!("value {x} is not finite"))
-                ));
+            let why = if !x.is_finite() {
+                Some(format!("value {x} is not finite"))
+            } else if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                Some(format!("value {x} outside [{:?}, {:?}]", v.min, v.max))
+            } else {
+                None
+            };
+            if let Some(w) = why {
+                self.log
+                    .error(&format!("{func}: {}", bad_value(v.name, &w)));
                 return Status::Error;
             }
-            if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
-                self.log.error(&format!(
-                    "{func}: {}",
-                    bad_value(
-                        v.name,
-                        &format!("value {x} outside [{:?}, {:?}]", v.min, v.max)
-                    )
-                ));
-                return Status::Error;
+        }
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            if let Some(s) = self.s.values.index().slot(Space::Real, vr) {
+                self.s.values.reals[s] = x;
             }
-            vars.push(v);
         }
-        for (v, &x) in vars.iter().zip(vals) {
-            self.s.values.set_real(v, x);
-        }
-        self.after_set(func, &vars)
+        self.after_set(func, any_param)
     }
 
     pub(crate) fn set_integers(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
         let func = "fmi2SetInteger";
-        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Integer, vrs) {
+        let Some(any_param) = self.begin_set(func, Space::Integer, vrs) else {
             return Status::Error;
-        }
-        let mut vars = Vec::with_capacity(vrs.len());
+        };
+        let idx = self.s.values.index();
         for (&vr, &x) in vrs.iter().zip(vals) {
-            let Some(v) = self.lookup(func, Space::Integer, vr) else {
+            let Some(v) = idx.var(Space::Integer, vr) else {
                 return Status::Error;
             };
             if let VarType::Enumeration(e) = v.ty {
@@ -428,48 +430,39 @@ impl<M: Model> Instance<M> {
                     return Status::Error;
                 }
             }
-            vars.push(v);
         }
-        for (v, &x) in vars.iter().zip(vals) {
-            self.s.values.set_integer(v, x);
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            if let Some(s) = self.s.values.index().slot(Space::Integer, vr) {
+                self.s.values.integers[s] = x;
+            }
         }
-        self.after_set(func, &vars)
+        self.after_set(func, any_param)
     }
 
-    pub(crate) fn set_booleans(&mut self, vrs: &[u32], vals: &[bool]) -> Status {
+    pub(crate) fn set_booleans(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
         let func = "fmi2SetBoolean";
-        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::Boolean, vrs) {
+        let Some(any_param) = self.begin_set(func, Space::Boolean, vrs) else {
             return Status::Error;
+        };
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            if let Some(s) = self.s.values.index().slot(Space::Boolean, vr) {
+                self.s.values.booleans[s] = x != 0;
+            }
         }
-        let mut vars = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            let Some(v) = self.lookup(func, Space::Boolean, vr) else {
-                return Status::Error;
-            };
-            vars.push(v);
-        }
-        for (v, &x) in vars.iter().zip(vals) {
-            self.s.values.set_boolean(v, x);
-        }
-        self.after_set(func, &vars)
+        self.after_set(func, any_param)
     }
 
     pub(crate) fn set_strings(&mut self, vrs: &[u32], vals: &[String]) -> Status {
         let func = "fmi2SetString";
-        if !self.allowed(func, SETTERS) || !self.check_settable(func, Space::String, vrs) {
+        let Some(any_param) = self.begin_set(func, Space::String, vrs) else {
             return Status::Error;
+        };
+        for (&vr, x) in vrs.iter().zip(vals) {
+            if let Some(s) = self.s.values.index().slot(Space::String, vr) {
+                self.s.values.strings[s].clone_from(x);
+            }
         }
-        let mut vars = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            let Some(v) = self.lookup(func, Space::String, vr) else {
-                return Status::Error;
-            };
-            vars.push(v);
-        }
-        for (v, x) in vars.iter().zip(vals) {
-            self.s.values.set_string(v, x);
-        }
-        self.after_set(func, &vars)
+        self.after_set(func, any_param)
     }
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Status {
