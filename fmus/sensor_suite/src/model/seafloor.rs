@@ -29,11 +29,26 @@ fn invalid(field: &str, reason: impl Into<String>) -> SeafloorError {
     }
 }
 
-/// A piecewise-linear profile depth(x), x strictly increasing.
+/// A piecewise-linear profile depth(x), x strictly increasing. Deserialization re-validates,
+/// so a restored state cannot hold an invalid profile.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawProfile")]
 pub struct Profile {
     xs: Vec<f64>,
     depths: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct RawProfile {
+    xs: Vec<f64>,
+    depths: Vec<f64>,
+}
+
+impl TryFrom<RawProfile> for Profile {
+    type Error = SeafloorError;
+    fn try_from(r: RawProfile) -> Result<Self, Self::Error> {
+        Profile::new(r.xs, r.depths)
+    }
 }
 
 impl Profile {
@@ -226,6 +241,15 @@ impl VonKarman {
                 format!("more than {MAX_GRID_POINTS} grid points"),
             ));
         }
+        if 10.0 * self.length / self.dx > 4.0 * MAX_GRID_POINTS as f64 {
+            return Err(invalid(
+                &f("length"),
+                format!(
+                    "the synthesis grid (profile + 10 λ) exceeds {} points",
+                    4 * MAX_GRID_POINTS
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -392,6 +416,17 @@ mod tests {
             p.depth_at(f64::NAN),
             Err(SeafloorError::OutOfRange { .. })
         ));
+    }
+
+    #[test]
+    fn deserialization_revalidates_the_profile() {
+        let good = Profile::new(vec![0.0, 1.0], vec![5.0, 6.0]).unwrap();
+        let json = serde_json::to_string(&good).unwrap();
+        assert_eq!(serde_json::from_str::<Profile>(&json).unwrap(), good);
+        let bad = r#"{"xs":[1.0,0.0],"depths":[5.0,6.0]}"#;
+        assert!(serde_json::from_str::<Profile>(bad).is_err());
+        let empty = r#"{"xs":[],"depths":[]}"#;
+        assert!(serde_json::from_str::<Profile>(empty).is_err());
     }
 
     #[test]
