@@ -22,7 +22,7 @@ pub mod slave;
 pub mod ssp;
 pub mod system;
 
-pub use master::{Algorithm, ComponentSetup, Master, MasterOptions, SimError};
+pub use master::{Algorithm, ComponentSetup, DiscardPolicy, Master, MasterOptions, SimError};
 pub use observer::{CsvObserver, MemoryObserver, Observer, Outcome, Recording};
 pub use slave::{Slave, SlaveError, Value};
 pub use system::{ConfigError, Error, LoadOptions, RunConfig, System};

@@ -59,6 +59,10 @@ struct RunArgs {
     /// Extra directories to look for FMUs in (besides DRAPE_FMU_DIR and target/fmus).
     #[arg(long = "fmu-dir")]
     fmu_dirs: Vec<PathBuf>,
+    /// On fmi2Discard, redo the step as halves up to N levels deep (needs FMU state support;
+    /// default: stop the run).
+    #[arg(long, value_name = "N")]
+    retry_discard: Option<u32>,
     /// No progress bar, no FMU warnings on stderr.
     #[arg(short, long)]
     quiet: bool,
@@ -120,6 +124,10 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
         },
         echo_fmu_log: !args.quiet,
         columns: args.columns.clone(),
+        discard: match args.retry_discard {
+            Some(n) => drape::DiscardPolicy::Retry { max_halvings: n },
+            None => drape::DiscardPolicy::Stop,
+        },
         ..RunConfig::default()
     };
     for s in &args.set {

@@ -27,7 +27,7 @@
 
 use crate::graph::{self, ComponentDecl, ConnectionError, Plan};
 use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
-use crate::slave::{Causality, Slave, SlaveError, Space, Value, ValueRef, Variable};
+use crate::slave::{Causality, FmiStatus, Slave, SlaveError, Space, Value, ValueRef, Variable};
 use crate::ssp::{ConnectionSpec, ConnectorSpec};
 
 /// Jacobi or Gauss-Seidel.
@@ -146,6 +146,8 @@ pub struct MasterOptions {
     pub start_time: f64,
     /// Passed to fmi2SetupExperiment.
     pub stop_time: Option<f64>,
+    /// What to do when a component returns fmi2Discard from fmi2DoStep.
+    pub discard: DiscardPolicy,
 }
 
 impl Default for MasterOptions {
@@ -155,7 +157,54 @@ impl Default for MasterOptions {
             base_step: DEFAULT_STEP,
             start_time: 0.0,
             stop_time: None,
+            discard: DiscardPolicy::Stop,
         }
+    }
+}
+
+/// Handling of fmi2Discard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DiscardPolicy {
+    /// Stop the run (default).
+    #[default]
+    Stop,
+    /// For components that can get and set their state (canGetAndSetFMUstate): save the
+    /// state before every step; on Discard restore it and redo the step as two halves, each
+    /// retried the same way, at most `max_halvings` levels deep (the inputs stay those set
+    /// for the whole step). Components without state support stop the run as with `Stop`.
+    Retry { max_halvings: u32 },
+}
+
+/// Steps one component under a discard policy; returns the number of retries made.
+fn step_component(
+    slave: &mut dyn Slave,
+    t: f64,
+    h: f64,
+    policy: DiscardPolicy,
+) -> Result<u64, SlaveError> {
+    match policy {
+        DiscardPolicy::Retry { max_halvings } if slave.info().can_get_and_set_state => {
+            attempt(slave, t, h, max_halvings)
+        }
+        _ => slave.do_step(t, h).map(|()| 0),
+    }
+}
+
+fn attempt(slave: &mut dyn Slave, t: f64, h: f64, depth: u32) -> Result<u64, SlaveError> {
+    slave.save_state()?;
+    match slave.do_step(t, h) {
+        Ok(()) => Ok(0),
+        Err(SlaveError::Status {
+            status: FmiStatus::Discard,
+            ..
+        }) if depth > 0 => {
+            slave.restore_state()?;
+            let half = h / 2.0;
+            let a = attempt(slave, t, half, depth - 1)?;
+            let b = attempt(slave, t + half, half, depth - 1)?;
+            Ok(1 + a + b)
+        }
+        Err(e) => Err(e),
     }
 }
 
@@ -332,6 +381,7 @@ pub struct Master {
     options: MasterOptions,
     tick: u64,
     initialized: bool,
+    retries: u64,
 }
 
 impl std::fmt::Debug for Master {
@@ -448,6 +498,7 @@ impl Master {
             options,
             tick: 0,
             initialized: false,
+            retries: 0,
         })
     }
 
@@ -473,6 +524,11 @@ impl Master {
 
     pub fn tick(&self) -> u64 {
         self.tick
+    }
+
+    /// How many discarded steps were redone as halves (with [`DiscardPolicy::Retry`]).
+    pub fn discard_retries(&self) -> u64 {
+        self.retries
     }
 
     pub fn time(&self) -> f64 {
@@ -505,6 +561,17 @@ impl Master {
             time: self.time(),
             phase,
             source,
+        }
+    }
+
+    fn step_phase(&self, ci: usize, e: &SlaveError) -> &'static str {
+        let retried = matches!(self.options.discard, DiscardPolicy::Retry { max_halvings } if max_halvings > 0)
+            && self.components[ci].slave.info().can_get_and_set_state
+            && e.status() == FmiStatus::Discard;
+        if retried {
+            "fmi2DoStep (still discarded after halving the step)"
+        } else {
+            "fmi2DoStep"
         }
     }
 
@@ -619,8 +686,8 @@ impl Master {
                     let r = c.inputs.write(&mut *c.slave);
                     r.map_err(|e| self.fail(ci, "setting inputs", e))?;
                     let c = &mut self.components[ci];
-                    let r = c.slave.do_step(t, h);
-                    r.map_err(|e| self.fail(ci, "fmi2DoStep", e))?;
+                    let r = step_component(&mut *c.slave, t, h, self.options.discard);
+                    self.retries += r.map_err(|e| self.fail(ci, self.step_phase(ci, &e), e))?;
                     let r = self.outputs[ci].read(&mut *self.components[ci].slave);
                     r.map_err(|e| self.fail(ci, "reading outputs", e))?;
                 }
@@ -654,8 +721,8 @@ impl Master {
                     let r = c.inputs.write(&mut *c.slave);
                     r.map_err(|e| self.fail(ci, "setting inputs", e))?;
                     let c = &mut self.components[ci];
-                    let r = c.slave.do_step(t, h);
-                    r.map_err(|e| self.fail(ci, "fmi2DoStep", e))?;
+                    let r = step_component(&mut *c.slave, t, h, self.options.discard);
+                    self.retries += r.map_err(|e| self.fail(ci, self.step_phase(ci, &e), e))?;
                 }
                 for oi in 0..self.order.len() {
                     let ci = self.order[oi];

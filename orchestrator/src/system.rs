@@ -170,6 +170,8 @@ pub struct RunConfig {
     pub echo_fmu_log: bool,
     /// Record only these columns (default: all outputs).
     pub columns: Vec<String>,
+    /// fmi2Discard handling (default: stop).
+    pub discard: crate::master::DiscardPolicy,
 }
 
 impl RunConfig {
@@ -551,6 +553,7 @@ impl System {
                 base_step: h,
                 start_time: self.start_time,
                 stop_time: Some(stop),
+                discard: config.discard,
             },
         )?;
         Ok((master, ticks))

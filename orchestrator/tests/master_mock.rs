@@ -7,7 +7,7 @@ use drape::mock::{Call, MockBuilder, MockSlave};
 use drape::observer::{CsvObserver, MemoryObserver, Outcome};
 use drape::slave::{Causality, FmiStatus, SlaveError, Value};
 use drape::ssp::{ConnectionSpec, Endpoint};
-use drape::{Algorithm, ComponentSetup, Master, MasterOptions, SimError};
+use drape::{Algorithm, ComponentSetup, DiscardPolicy, Master, MasterOptions, SimError};
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -557,4 +557,80 @@ fn bad_options_are_errors() {
         Master::new(two, &[], MasterOptions::default()),
         Err(BuildError::DuplicateName(_))
     ));
+}
+
+/// A mock that discards any step longer than 0.03 s that starts in [0.5, 0.8) and otherwise
+/// integrates y' = 1.
+fn picky() -> MockSlave {
+    MockBuilder::new("Picky")
+        .output("y", 0.0)
+        .build(|io, t, h| {
+            if (0.5 - 1e-9..0.8 - 1e-9).contains(&t) && h > 0.03 {
+                return Err(FmiStatus::Discard);
+            }
+            let y = io.real("y");
+            io.set_real("y", y + h);
+            Ok(())
+        })
+}
+
+#[test]
+fn discard_stops_by_default_and_can_be_retried_with_halved_steps() {
+    // Default: stop at tick 5.
+    let mut m = build(vec![setup("p", picky())], &[], Algorithm::GaussSeidel);
+    let err = m.run(10, &mut []).unwrap_err();
+    assert!(matches!(err, SimError::Slave { tick: 5, .. }), "{err}");
+
+    // Retry: each 0.1 s step in [0.5, 0.8) becomes four 0.025 s steps.
+    let p = picky();
+    let log = p.call_log();
+    let mut m = Master::new(
+        vec![setup("p", p)],
+        &[],
+        MasterOptions {
+            discard: DiscardPolicy::Retry { max_halvings: 2 },
+            ..MasterOptions::default()
+        },
+    )
+    .unwrap();
+    let mut obs = MemoryObserver::new();
+    m.run(10, &mut [&mut obs]).unwrap();
+    let y = obs.into_recording().column("p.y").unwrap().to_vec();
+    assert!(
+        (y[10] - 1.0).abs() < 1e-12,
+        "y integrates to 1.0: {}",
+        y[10]
+    );
+    // 3 discarded 0.1 steps, each: 0.1 fails, 0.05 fails twice → 3 retries per step.
+    assert_eq!(m.discard_retries(), 9);
+    let short_steps: Vec<(f64, f64)> = log
+        .borrow()
+        .iter()
+        .filter_map(|c| match c {
+            Call::DoStep { time, step } if *step < 0.03 => Some((*time, *step)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(short_steps.len(), 12);
+    assert!((short_steps[1].0 - 0.525).abs() < 1e-12, "{short_steps:?}");
+    assert!(
+        log.borrow()
+            .iter()
+            .filter(|c| **c == Call::RestoreState)
+            .count()
+            == 9
+    );
+
+    // Not enough halvings: the error says the step was retried.
+    let mut m = Master::new(
+        vec![setup("p", picky())],
+        &[],
+        MasterOptions {
+            discard: DiscardPolicy::Retry { max_halvings: 1 },
+            ..MasterOptions::default()
+        },
+    )
+    .unwrap();
+    let err = m.run(10, &mut []).unwrap_err().to_string();
+    assert!(err.contains("still discarded after halving"), "{err}");
 }

@@ -258,3 +258,26 @@ fn jacobi_runs_the_vehicle_too() {
     // One component, no connections: both algorithms agree exactly.
     assert_eq!(gs.values, j.values);
 }
+
+#[test]
+fn discard_retry_saves_and_restores_fmu_state() {
+    let system = vehicle_system();
+    let base = RunConfig::default()
+        .set("Vehicle.tau", "0.02")
+        .stop_time(5.0);
+    let retry = RunConfig {
+        discard: drape::DiscardPolicy::Retry { max_halvings: 2 },
+        ..base.clone()
+    };
+    // Saving the state before every step changes nothing.
+    assert_eq!(
+        system.run_in_memory(&base).unwrap(),
+        system.run_in_memory(&retry).unwrap()
+    );
+    // The injected Discard repeats after rollback (the FMU's step counter is part of its
+    // state), so the retried step is still discarded and the run stops at step 5.
+    let faulty = retry.set("Vehicle.fault_injection", "discard@5");
+    let err = system.run_in_memory(&faulty).unwrap_err().to_string();
+    assert!(err.contains("still discarded after halving"), "{err}");
+    assert!(err.contains("tick 5"), "{err}");
+}
