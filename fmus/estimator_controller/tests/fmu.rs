@@ -11,7 +11,7 @@ const ERROR: i32 = 3;
 
 fn fmu() -> Fmu {
     Fmu::in_process(
-        in_process_api!(estimator_controller::fmu::fmi2),
+        in_process_api!(estimator_controller::EstimatorControllerFmu),
         drape_export::xml::model_description(&TABLE),
     )
 }

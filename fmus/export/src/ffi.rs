@@ -876,25 +876,293 @@ pub unsafe fn get_string_status<M: Model>(c: Component, kind: c_int, out: *mut F
 
 /// Generate every `extern "C"` FMI 2.0 Co-Simulation function for one model type.
 /// Use once per FMU crate: `drape_export::export_fmu!(MyModel);`
+/// The FMI functions as generic `extern "C"` functions, one instance per model type.
+/// `export_fmu!` exports them under their FMI names; in-process hosts (fuzz targets, tests
+/// that link several FMU crates into one binary) take their addresses directly, because
+/// the unmangled FMI symbols of several FMUs in one binary would collide.
+#[allow(non_snake_case)]
+pub mod c {
+    use super::*;
+
+    pub unsafe extern "C" fn fmi2GetTypesPlatform<M: Model>() -> *const c_char {
+        super::get_types_platform()
+    }
+
+    pub unsafe extern "C" fn fmi2GetVersion<M: Model>() -> *const c_char {
+        super::get_version()
+    }
+
+    pub unsafe extern "C" fn fmi2SetDebugLogging<M: Model>(
+        c: Component,
+        on: Boolean,
+        n: usize,
+        cats: *const FmiString,
+    ) -> c_int {
+        super::set_debug_logging::<M>(c, on, n, cats)
+    }
+
+    pub unsafe extern "C" fn fmi2Instantiate<M: Model>(
+        name: FmiString,
+        ty: c_int,
+        guid: FmiString,
+        res: FmiString,
+        funcs: *const CallbackFunctions,
+        visible: Boolean,
+        logging: Boolean,
+    ) -> Component {
+        super::instantiate::<M>(name, ty, guid, res, funcs, visible, logging)
+    }
+
+    pub unsafe extern "C" fn fmi2FreeInstance<M: Model>(c: Component) {
+        super::free_instance::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2SetupExperiment<M: Model>(
+        c: Component,
+        tol_defined: Boolean,
+        tol: Real,
+        start: Real,
+        stop_defined: Boolean,
+        stop: Real,
+    ) -> c_int {
+        super::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+    }
+
+    pub unsafe extern "C" fn fmi2EnterInitializationMode<M: Model>(c: Component) -> c_int {
+        super::enter_initialization_mode::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2ExitInitializationMode<M: Model>(c: Component) -> c_int {
+        super::exit_initialization_mode::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2Terminate<M: Model>(c: Component) -> c_int {
+        super::terminate::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2Reset<M: Model>(c: Component) -> c_int {
+        super::reset::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2GetReal<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *mut Real,
+    ) -> c_int {
+        super::get_real::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetInteger<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *mut Integer,
+    ) -> c_int {
+        super::get_integer::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetBoolean<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *mut Boolean,
+    ) -> c_int {
+        super::get_boolean::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetString<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *mut FmiString,
+    ) -> c_int {
+        super::get_string::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2SetReal<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *const Real,
+    ) -> c_int {
+        super::set_real::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2SetInteger<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *const Integer,
+    ) -> c_int {
+        super::set_integer::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2SetBoolean<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *const Boolean,
+    ) -> c_int {
+        super::set_boolean::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2SetString<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        v: *const FmiString,
+    ) -> c_int {
+        super::set_string::<M>(c, vr, n, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetFMUstate<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
+        super::get_fmu_state::<M>(c, s)
+    }
+
+    pub unsafe extern "C" fn fmi2SetFMUstate<M: Model>(c: Component, s: FMUstate) -> c_int {
+        super::set_fmu_state::<M>(c, s)
+    }
+
+    pub unsafe extern "C" fn fmi2FreeFMUstate<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
+        super::free_fmu_state::<M>(c, s)
+    }
+
+    pub unsafe extern "C" fn fmi2SerializedFMUstateSize<M: Model>(
+        c: Component,
+        s: FMUstate,
+        size: *mut usize,
+    ) -> c_int {
+        super::serialized_fmu_state_size::<M>(c, s, size)
+    }
+
+    pub unsafe extern "C" fn fmi2SerializeFMUstate<M: Model>(
+        c: Component,
+        s: FMUstate,
+        buf: *mut Byte,
+        size: usize,
+    ) -> c_int {
+        super::serialize_fmu_state::<M>(c, s, buf, size)
+    }
+
+    pub unsafe extern "C" fn fmi2DeSerializeFMUstate<M: Model>(
+        c: Component,
+        buf: *const Byte,
+        size: usize,
+        s: *mut FMUstate,
+    ) -> c_int {
+        super::deserialize_fmu_state::<M>(c, buf, size, s)
+    }
+
+    pub unsafe extern "C" fn fmi2GetDirectionalDerivative<M: Model>(
+        c: Component,
+        a: *const ValueReference,
+        na: usize,
+        b: *const ValueReference,
+        nb: usize,
+        dv: *const Real,
+        out: *mut Real,
+    ) -> c_int {
+        super::get_directional_derivative::<M>(c, a, na, b, nb, dv, out)
+    }
+
+    pub unsafe extern "C" fn fmi2SetRealInputDerivatives<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        order: *const Integer,
+        v: *const Real,
+    ) -> c_int {
+        super::set_real_input_derivatives::<M>(c, vr, n, order, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetRealOutputDerivatives<M: Model>(
+        c: Component,
+        vr: *const ValueReference,
+        n: usize,
+        order: *const Integer,
+        v: *mut Real,
+    ) -> c_int {
+        super::get_real_output_derivatives::<M>(c, vr, n, order, v)
+    }
+
+    pub unsafe extern "C" fn fmi2DoStep<M: Model>(
+        c: Component,
+        t: Real,
+        h: Real,
+        no_prior: Boolean,
+    ) -> c_int {
+        super::do_step::<M>(c, t, h, no_prior)
+    }
+
+    pub unsafe extern "C" fn fmi2CancelStep<M: Model>(c: Component) -> c_int {
+        super::cancel_step::<M>(c)
+    }
+
+    pub unsafe extern "C" fn fmi2GetStatus<M: Model>(
+        c: Component,
+        k: c_int,
+        v: *mut c_int,
+    ) -> c_int {
+        super::get_status::<M>(c, k, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetRealStatus<M: Model>(
+        c: Component,
+        k: c_int,
+        v: *mut Real,
+    ) -> c_int {
+        super::get_real_status::<M>(c, k, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetIntegerStatus<M: Model>(
+        c: Component,
+        k: c_int,
+        v: *mut Integer,
+    ) -> c_int {
+        super::get_integer_status::<M>(c, k, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetBooleanStatus<M: Model>(
+        c: Component,
+        k: c_int,
+        v: *mut Boolean,
+    ) -> c_int {
+        super::get_boolean_status::<M>(c, k, v)
+    }
+
+    pub unsafe extern "C" fn fmi2GetStringStatus<M: Model>(
+        c: Component,
+        k: c_int,
+        v: *mut FmiString,
+    ) -> c_int {
+        super::get_string_status::<M>(c, k, v)
+    }
+}
+
+/// Generate every `extern "C"` FMI 2.0 Co-Simulation function for one model type.
+/// Use once per FMU crate: `drape_export::export_fmu!(MyModel);`
+///
+/// The symbols are for the cdylib. Do not call them from Rust in a binary that links
+/// more than one FMU crate (the unmangled names collide); use [`c`] instead.
 #[macro_export]
 macro_rules! export_fmu {
     ($m:ty) => {
         /// The exported FMI 2.0 functions (generated by `drape_export::export_fmu!`).
         #[allow(non_snake_case, clippy::missing_safety_doc)]
+        #[doc(hidden)]
         pub mod fmi2 {
             use super::*;
             use std::ffi::{c_char, c_int};
-            use $crate::ffi as f;
             use $crate::ffi_types::*;
-            type M = $m;
 
             #[no_mangle]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                f::get_types_platform()
+            pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                $crate::ffi::c::fmi2GetTypesPlatform::<$m>()
             }
             #[no_mangle]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                f::get_version()
+            pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
+                $crate::ffi::c::fmi2GetVersion::<$m>()
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetDebugLogging(
@@ -903,7 +1171,7 @@ macro_rules! export_fmu {
                 n: usize,
                 cats: *const FmiString,
             ) -> c_int {
-                f::set_debug_logging::<M>(c, on, n, cats)
+                $crate::ffi::c::fmi2SetDebugLogging::<$m>(c, on, n, cats)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Instantiate(
@@ -915,11 +1183,11 @@ macro_rules! export_fmu {
                 visible: Boolean,
                 logging: Boolean,
             ) -> Component {
-                f::instantiate::<M>(name, ty, guid, res, funcs, visible, logging)
+                $crate::ffi::c::fmi2Instantiate::<$m>(name, ty, guid, res, funcs, visible, logging)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {
-                f::free_instance::<M>(c)
+                $crate::ffi::c::fmi2FreeInstance::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetupExperiment(
@@ -930,23 +1198,30 @@ macro_rules! export_fmu {
                 stop_defined: Boolean,
                 stop: Real,
             ) -> c_int {
-                f::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+                $crate::ffi::c::fmi2SetupExperiment::<$m>(
+                    c,
+                    tol_defined,
+                    tol,
+                    start,
+                    stop_defined,
+                    stop,
+                )
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Component) -> c_int {
-                f::enter_initialization_mode::<M>(c)
+                $crate::ffi::c::fmi2EnterInitializationMode::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Component) -> c_int {
-                f::exit_initialization_mode::<M>(c)
+                $crate::ffi::c::fmi2ExitInitializationMode::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: Component) -> c_int {
-                f::terminate::<M>(c)
+                $crate::ffi::c::fmi2Terminate::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: Component) -> c_int {
-                f::reset::<M>(c)
+                $crate::ffi::c::fmi2Reset::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -955,7 +1230,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *mut Real,
             ) -> c_int {
-                f::get_real::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2GetReal::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -964,7 +1239,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *mut Integer,
             ) -> c_int {
-                f::get_integer::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2GetInteger::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -973,7 +1248,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *mut Boolean,
             ) -> c_int {
-                f::get_boolean::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2GetBoolean::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetString(
@@ -982,7 +1257,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *mut FmiString,
             ) -> c_int {
-                f::get_string::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2GetString::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -991,7 +1266,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *const Real,
             ) -> c_int {
-                f::set_real::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2SetReal::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -1000,7 +1275,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *const Integer,
             ) -> c_int {
-                f::set_integer::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2SetInteger::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetBoolean(
@@ -1009,7 +1284,7 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *const Boolean,
             ) -> c_int {
-                f::set_boolean::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2SetBoolean::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetString(
@@ -1018,19 +1293,19 @@ macro_rules! export_fmu {
                 n: usize,
                 v: *const FmiString,
             ) -> c_int {
-                f::set_string::<M>(c, vr, n, v)
+                $crate::ffi::c::fmi2SetString::<$m>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, s: *mut FMUstate) -> c_int {
-                f::get_fmu_state::<M>(c, s)
+                $crate::ffi::c::fmi2GetFMUstate::<$m>(c, s)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetFMUstate(c: Component, s: FMUstate) -> c_int {
-                f::set_fmu_state::<M>(c, s)
+                $crate::ffi::c::fmi2SetFMUstate::<$m>(c, s)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, s: *mut FMUstate) -> c_int {
-                f::free_fmu_state::<M>(c, s)
+                $crate::ffi::c::fmi2FreeFMUstate::<$m>(c, s)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -1038,7 +1313,7 @@ macro_rules! export_fmu {
                 s: FMUstate,
                 size: *mut usize,
             ) -> c_int {
-                f::serialized_fmu_state_size::<M>(c, s, size)
+                $crate::ffi::c::fmi2SerializedFMUstateSize::<$m>(c, s, size)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -1047,7 +1322,7 @@ macro_rules! export_fmu {
                 buf: *mut Byte,
                 size: usize,
             ) -> c_int {
-                f::serialize_fmu_state::<M>(c, s, buf, size)
+                $crate::ffi::c::fmi2SerializeFMUstate::<$m>(c, s, buf, size)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -1056,7 +1331,7 @@ macro_rules! export_fmu {
                 size: usize,
                 s: *mut FMUstate,
             ) -> c_int {
-                f::deserialize_fmu_state::<M>(c, buf, size, s)
+                $crate::ffi::c::fmi2DeSerializeFMUstate::<$m>(c, buf, size, s)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -1068,7 +1343,7 @@ macro_rules! export_fmu {
                 dv: *const Real,
                 out: *mut Real,
             ) -> c_int {
-                f::get_directional_derivative::<M>(c, a, na, b, nb, dv, out)
+                $crate::ffi::c::fmi2GetDirectionalDerivative::<$m>(c, a, na, b, nb, dv, out)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -1078,7 +1353,7 @@ macro_rules! export_fmu {
                 order: *const Integer,
                 v: *const Real,
             ) -> c_int {
-                f::set_real_input_derivatives::<M>(c, vr, n, order, v)
+                $crate::ffi::c::fmi2SetRealInputDerivatives::<$m>(c, vr, n, order, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -1088,7 +1363,7 @@ macro_rules! export_fmu {
                 order: *const Integer,
                 v: *mut Real,
             ) -> c_int {
-                f::get_real_output_derivatives::<M>(c, vr, n, order, v)
+                $crate::ffi::c::fmi2GetRealOutputDerivatives::<$m>(c, vr, n, order, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
@@ -1097,15 +1372,15 @@ macro_rules! export_fmu {
                 h: Real,
                 no_prior: Boolean,
             ) -> c_int {
-                f::do_step::<M>(c, t, h, no_prior)
+                $crate::ffi::c::fmi2DoStep::<$m>(c, t, h, no_prior)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: Component) -> c_int {
-                f::cancel_step::<M>(c)
+                $crate::ffi::c::fmi2CancelStep::<$m>(c)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStatus(c: Component, k: c_int, v: *mut c_int) -> c_int {
-                f::get_status::<M>(c, k, v)
+                $crate::ffi::c::fmi2GetStatus::<$m>(c, k, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealStatus(
@@ -1113,7 +1388,7 @@ macro_rules! export_fmu {
                 k: c_int,
                 v: *mut Real,
             ) -> c_int {
-                f::get_real_status::<M>(c, k, v)
+                $crate::ffi::c::fmi2GetRealStatus::<$m>(c, k, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
@@ -1121,7 +1396,7 @@ macro_rules! export_fmu {
                 k: c_int,
                 v: *mut Integer,
             ) -> c_int {
-                f::get_integer_status::<M>(c, k, v)
+                $crate::ffi::c::fmi2GetIntegerStatus::<$m>(c, k, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -1129,7 +1404,7 @@ macro_rules! export_fmu {
                 k: c_int,
                 v: *mut Boolean,
             ) -> c_int {
-                f::get_boolean_status::<M>(c, k, v)
+                $crate::ffi::c::fmi2GetBooleanStatus::<$m>(c, k, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(
@@ -1137,7 +1412,7 @@ macro_rules! export_fmu {
                 k: c_int,
                 v: *mut FmiString,
             ) -> c_int {
-                f::get_string_status::<M>(c, k, v)
+                $crate::ffi::c::fmi2GetStringStatus::<$m>(c, k, v)
             }
         }
     };

@@ -11,7 +11,7 @@ const ERROR: i32 = 3;
 
 fn fmu() -> Fmu {
     Fmu::in_process(
-        in_process_api!(planner::fmu::fmi2),
+        in_process_api!(planner::PlannerFmu),
         drape_export::xml::model_description(&TABLE),
     )
 }

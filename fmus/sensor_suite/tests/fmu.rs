@@ -13,7 +13,7 @@ const ERROR: i32 = 3;
 
 fn fmu() -> Fmu {
     Fmu::in_process(
-        in_process_api!(sensor_suite::fmu::fmi2),
+        in_process_api!(sensor_suite::SensorSuiteFmu),
         drape_export::xml::model_description(&TABLE),
     )
 }

@@ -358,46 +358,47 @@ impl Drop for Instance<'_> {
     }
 }
 
-/// Build an [`Api`] from the functions an FMU crate exports in-process, e.g.
-/// `in_process_api!(vehicle::fmu::fmi2)`.
+/// Build an [`Api`] for a model type linked into this process, e.g.
+/// `in_process_api!(vehicle::VehicleFmu)` (uses `drape_export::ffi::c`, whose generic
+/// functions do not collide when several FMU crates are linked into one binary).
 #[macro_export]
 macro_rules! in_process_api {
-    ($($m:ident)::+) => {
+    ($m:ty) => {
         $crate::Api {
-            fmi2GetTypesPlatform: $($m)::+::fmi2GetTypesPlatform,
-            fmi2GetVersion: $($m)::+::fmi2GetVersion,
-            fmi2SetDebugLogging: $($m)::+::fmi2SetDebugLogging,
-            fmi2Instantiate: $($m)::+::fmi2Instantiate,
-            fmi2FreeInstance: $($m)::+::fmi2FreeInstance,
-            fmi2SetupExperiment: $($m)::+::fmi2SetupExperiment,
-            fmi2EnterInitializationMode: $($m)::+::fmi2EnterInitializationMode,
-            fmi2ExitInitializationMode: $($m)::+::fmi2ExitInitializationMode,
-            fmi2Terminate: $($m)::+::fmi2Terminate,
-            fmi2Reset: $($m)::+::fmi2Reset,
-            fmi2GetReal: $($m)::+::fmi2GetReal,
-            fmi2GetInteger: $($m)::+::fmi2GetInteger,
-            fmi2GetBoolean: $($m)::+::fmi2GetBoolean,
-            fmi2GetString: $($m)::+::fmi2GetString,
-            fmi2SetReal: $($m)::+::fmi2SetReal,
-            fmi2SetInteger: $($m)::+::fmi2SetInteger,
-            fmi2SetBoolean: $($m)::+::fmi2SetBoolean,
-            fmi2SetString: $($m)::+::fmi2SetString,
-            fmi2GetFMUstate: $($m)::+::fmi2GetFMUstate,
-            fmi2SetFMUstate: $($m)::+::fmi2SetFMUstate,
-            fmi2FreeFMUstate: $($m)::+::fmi2FreeFMUstate,
-            fmi2SerializedFMUstateSize: $($m)::+::fmi2SerializedFMUstateSize,
-            fmi2SerializeFMUstate: $($m)::+::fmi2SerializeFMUstate,
-            fmi2DeSerializeFMUstate: $($m)::+::fmi2DeSerializeFMUstate,
-            fmi2GetDirectionalDerivative: $($m)::+::fmi2GetDirectionalDerivative,
-            fmi2SetRealInputDerivatives: $($m)::+::fmi2SetRealInputDerivatives,
-            fmi2GetRealOutputDerivatives: $($m)::+::fmi2GetRealOutputDerivatives,
-            fmi2DoStep: $($m)::+::fmi2DoStep,
-            fmi2CancelStep: $($m)::+::fmi2CancelStep,
-            fmi2GetStatus: $($m)::+::fmi2GetStatus,
-            fmi2GetRealStatus: $($m)::+::fmi2GetRealStatus,
-            fmi2GetIntegerStatus: $($m)::+::fmi2GetIntegerStatus,
-            fmi2GetBooleanStatus: $($m)::+::fmi2GetBooleanStatus,
-            fmi2GetStringStatus: $($m)::+::fmi2GetStringStatus,
+            fmi2GetTypesPlatform: drape_export::ffi::c::fmi2GetTypesPlatform::<$m>,
+            fmi2GetVersion: drape_export::ffi::c::fmi2GetVersion::<$m>,
+            fmi2SetDebugLogging: drape_export::ffi::c::fmi2SetDebugLogging::<$m>,
+            fmi2Instantiate: drape_export::ffi::c::fmi2Instantiate::<$m>,
+            fmi2FreeInstance: drape_export::ffi::c::fmi2FreeInstance::<$m>,
+            fmi2SetupExperiment: drape_export::ffi::c::fmi2SetupExperiment::<$m>,
+            fmi2EnterInitializationMode: drape_export::ffi::c::fmi2EnterInitializationMode::<$m>,
+            fmi2ExitInitializationMode: drape_export::ffi::c::fmi2ExitInitializationMode::<$m>,
+            fmi2Terminate: drape_export::ffi::c::fmi2Terminate::<$m>,
+            fmi2Reset: drape_export::ffi::c::fmi2Reset::<$m>,
+            fmi2GetReal: drape_export::ffi::c::fmi2GetReal::<$m>,
+            fmi2GetInteger: drape_export::ffi::c::fmi2GetInteger::<$m>,
+            fmi2GetBoolean: drape_export::ffi::c::fmi2GetBoolean::<$m>,
+            fmi2GetString: drape_export::ffi::c::fmi2GetString::<$m>,
+            fmi2SetReal: drape_export::ffi::c::fmi2SetReal::<$m>,
+            fmi2SetInteger: drape_export::ffi::c::fmi2SetInteger::<$m>,
+            fmi2SetBoolean: drape_export::ffi::c::fmi2SetBoolean::<$m>,
+            fmi2SetString: drape_export::ffi::c::fmi2SetString::<$m>,
+            fmi2GetFMUstate: drape_export::ffi::c::fmi2GetFMUstate::<$m>,
+            fmi2SetFMUstate: drape_export::ffi::c::fmi2SetFMUstate::<$m>,
+            fmi2FreeFMUstate: drape_export::ffi::c::fmi2FreeFMUstate::<$m>,
+            fmi2SerializedFMUstateSize: drape_export::ffi::c::fmi2SerializedFMUstateSize::<$m>,
+            fmi2SerializeFMUstate: drape_export::ffi::c::fmi2SerializeFMUstate::<$m>,
+            fmi2DeSerializeFMUstate: drape_export::ffi::c::fmi2DeSerializeFMUstate::<$m>,
+            fmi2GetDirectionalDerivative: drape_export::ffi::c::fmi2GetDirectionalDerivative::<$m>,
+            fmi2SetRealInputDerivatives: drape_export::ffi::c::fmi2SetRealInputDerivatives::<$m>,
+            fmi2GetRealOutputDerivatives: drape_export::ffi::c::fmi2GetRealOutputDerivatives::<$m>,
+            fmi2DoStep: drape_export::ffi::c::fmi2DoStep::<$m>,
+            fmi2CancelStep: drape_export::ffi::c::fmi2CancelStep::<$m>,
+            fmi2GetStatus: drape_export::ffi::c::fmi2GetStatus::<$m>,
+            fmi2GetRealStatus: drape_export::ffi::c::fmi2GetRealStatus::<$m>,
+            fmi2GetIntegerStatus: drape_export::ffi::c::fmi2GetIntegerStatus::<$m>,
+            fmi2GetBooleanStatus: drape_export::ffi::c::fmi2GetBooleanStatus::<$m>,
+            fmi2GetStringStatus: drape_export::ffi::c::fmi2GetStringStatus::<$m>,
         }
     };
 }

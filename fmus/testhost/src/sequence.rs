@@ -44,10 +44,19 @@ fn check(op: &str, st: i32, inst: &Instance) -> Result<(), Violation> {
 /// Run the sequence encoded in `data` against `fmu`.
 pub fn run(fmu: &Fmu, data: &[u8]) -> Result<(), Violation> {
     let mut b = Bytes(data);
-    let Ok(mut inst) = fmu.instantiate("fuzz", None) else {
-        return Err(Violation("instantiate failed".into()));
+    let mut inst = match fmu.instantiate("fuzz", None) {
+        Ok(i) => i,
+        Err(logs) => return Err(Violation(format!("instantiate failed: {logs:?}"))),
     };
-    let max_vr = 140u32;
+    // Value references the FMU declares (any type), plus one that does not exist.
+    let mut vrs: Vec<u32> = fmu
+        .model_description
+        .split("valueReference=\"")
+        .skip(1)
+        .filter_map(|r| r.split('"').next()?.parse().ok())
+        .collect();
+    vrs.push(7777);
+    let pick = |x: u8| vrs[x as usize % vrs.len()];
     let mut t = 0.0f64;
     let mut states = Vec::new();
     while let Some(op) = b.u8() {
@@ -76,22 +85,22 @@ pub fn run(fmu: &Fmu, data: &[u8]) -> Result<(), Violation> {
                 inst.do_step(tt, h)
             }
             5 => {
-                let vr = b.u8().unwrap_or(0) as u32 % max_vr;
+                let vr = pick(b.u8().unwrap_or(0));
                 let v = b.f64().unwrap_or(0.0);
                 inst.set_real(vr, v)
             }
             6 => {
-                let vr = b.u8().unwrap_or(0) as u32 % max_vr;
+                let vr = pick(b.u8().unwrap_or(0));
                 inst.get_real(vr).0
             }
             7 => {
-                let vr = b.u8().unwrap_or(0) as u32 % 16;
+                let vr = pick(b.u8().unwrap_or(0));
                 let v = b.u8().unwrap_or(0) as i32 - 128;
                 inst.set_integer(vr, v).max(inst.set_boolean(vr, v != 0))
             }
             8 => {
-                let vr = b.u8().unwrap_or(0) as u32 % 16;
-                // never the kit's fault_injection parameter: faults are not bugs
+                let vr = pick(b.u8().unwrap_or(0));
+                // not a valid fault_injection spec, so no fault is ever armed
                 inst.set_string(vr, "x\u{e9}%s%n")
                     .max(inst.get_string(vr).0)
             }

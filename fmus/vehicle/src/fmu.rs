@@ -148,6 +148,9 @@ Integration: classical RK4 with ⌈h/substep⌉ equal substeps per communication
 Source: fmus/vehicle/src/model.rs; tests: fmus/vehicle/src/model.rs (closed forms), fmus/vehicle/tests/ (FFI).</p>"#,
 };
 
+/// Upper bound on RK4 substeps in one fmi2DoStep (1e7 ≈ a day at the default substep).
+pub const MAX_SUBSTEPS_PER_STEP: f64 = 1e7;
+
 /// The Vehicle FMU's state: the integrator plus the command held in the last step.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VehicleFmu {
@@ -218,6 +221,18 @@ impl Model for VehicleFmu {
         step: f64,
         _ctx: &mut Ctx,
     ) -> Result<StepOutcome, ModelError> {
+        // Refuse steps that would take absurdly many substeps (found by fuzzing: a host
+        // passing h = 1e300 would otherwise spin forever).
+        let substeps = step / self.vehicle.substep;
+        if substeps > MAX_SUBSTEPS_PER_STEP {
+            return Err(ModelError::input(
+                "communicationStepSize",
+                format!(
+                    "{step} s needs {substeps:.3e} RK4 substeps of {} s (limit {MAX_SUBSTEPS_PER_STEP:e}); use smaller steps",
+                    self.vehicle.substep
+                ),
+            ));
+        }
         let tau = values.real(&TAU);
         self.start_accel = self.vehicle.accelerations(tau).z_ddot;
         self.vehicle.advance(tau, step);

@@ -1,0 +1,48 @@
+//! Replays the committed corpus of the `fmi_calls` fuzz target (fmus/export/fuzz) against
+//! the four FMUs linked in-process, with the target's own dispatch (first byte = FMU), so
+//! CI keeps every call sequence the fuzzer found interesting (including past hangs).
+
+use drape_testhost::{in_process_api, sequence, Fmu};
+
+fn fmus() -> [Fmu; 4] {
+    [
+        Fmu::in_process(
+            in_process_api!(vehicle::VehicleFmu),
+            drape_export::xml::model_description(&vehicle::TABLE),
+        ),
+        Fmu::in_process(
+            in_process_api!(sensor_suite::SensorSuiteFmu),
+            drape_export::xml::model_description(&sensor_suite::TABLE),
+        ),
+        Fmu::in_process(
+            in_process_api!(estimator_controller::EstimatorControllerFmu),
+            drape_export::xml::model_description(&estimator_controller::TABLE),
+        ),
+        Fmu::in_process(
+            in_process_api!(planner::PlannerFmu),
+            drape_export::xml::model_description(&planner::TABLE),
+        ),
+    ]
+}
+
+#[test]
+fn fmi_call_corpus_replays_without_violations() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fmus/export/fuzz/corpus/fmi_calls");
+    let fmus = fmus();
+    let mut entries: Vec<_> = std::fs::read_dir(&dir)
+        .expect("corpus dir")
+        .flatten()
+        .collect();
+    entries.sort_by_key(|e| e.file_name());
+    assert!(entries.len() >= 20, "corpus too small: {}", entries.len());
+    for e in entries {
+        let data = std::fs::read(e.path()).expect("corpus file");
+        let Some((&which, rest)) = data.split_first() else {
+            continue;
+        };
+        if let Err(v) = sequence::run(&fmus[which as usize % 4], rest) {
+            panic!("{}: {}", e.path().display(), v.0);
+        }
+    }
+}
