@@ -284,32 +284,42 @@ pub fn polygon_2d_gz(vertices: &[(f64, f64)], observer: (f64, f64), density_cont
     }
     let mut sum = 0.0;
     let mut area2 = 0.0;
+    // Per-vertex angle and log-radius, each computed once and shared by the two edges that
+    // meet at the vertex.
+    let polar = |(x, z): (f64, f64)| {
+        let (px, pz) = (x - observer.0, z - observer.1);
+        let r = px.hypot(pz);
+        (
+            px,
+            pz,
+            px.atan2(pz),
+            if r > 0.0 { r.ln() } else { f64::NEG_INFINITY },
+        )
+    };
+    let mut a = polar(vertices[0]);
     for i in 0..n {
         let (xa, za) = vertices[i];
         let (xb, zb) = vertices[(i + 1) % n];
         area2 += xa * zb - xb * za;
-        let (x1, z1) = (xa - observer.0, za - observer.1);
-        let (x2, z2) = (xb - observer.0, zb - observer.1);
+        let b = polar((xb, zb));
+        let (x1, z1, phi1, lr1) = a;
+        let (x2, z2, phi2, lr2) = b;
+        a = b;
         let (dx, dz) = (x2 - x1, z2 - z1);
         let len2 = dx * dx + dz * dz;
-        if len2 == 0.0 {
-            continue;
-        }
-        let r1 = x1.hypot(z1);
-        let r2 = x2.hypot(z2);
-        if r1 == 0.0 || r2 == 0.0 {
+        if len2 == 0.0 || !lr1.is_finite() || !lr2.is_finite() {
             continue;
         }
         // Foot of the perpendicular from the origin onto the edge's line.
         let t = -(x1 * dx + z1 * dz) / len2;
         let (nx, nz) = (x1 + t * dx, z1 + t * dz);
-        let mut dphi = x2.atan2(z2) - x1.atan2(z1);
+        let mut dphi = phi2 - phi1;
         if dphi > PI {
             dphi -= 2.0 * PI;
         } else if dphi <= -PI {
             dphi += 2.0 * PI;
         }
-        sum += nz * dphi - nx * (r2 / r1).ln();
+        sum += nz * dphi - nx * (lr2 - lr1);
     }
     // Orientation: the line integral above is for the loop traversed with positive area in
     // the (x, z) frame; flip for the other orientation so the caller need not care.
