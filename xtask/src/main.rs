@@ -3,6 +3,7 @@
 //! * `fmus`  — build the FMU crates (release), regenerate modelDescriptions/, package target/fmus/<Id>.fmu
 //! * `xml`   — regenerate modelDescriptions/ only; `xml --check` fails on drift
 //! * `test`  — `fmus`, then every Rust test, then the Python tests (pytest in .venv)
+//! * `run`   — `fmus`, then the main job (`drape` with the given arguments or the default)
 
 mod registry;
 
@@ -186,13 +187,34 @@ fn test() -> Result<()> {
     Ok(())
 }
 
+/// The main job: package the FMUs, then run `drape` (release) with `args`, by default the
+/// embedded default survey.
+fn run_main_job(args: &[String]) -> Result<()> {
+    fmus()?;
+    let default: Vec<String> = [
+        "run",
+        "systems/auv_survey.ssd",
+        "-o",
+        "results/auv_survey.csv",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let args = if args.is_empty() { &default[..] } else { args };
+    std::fs::create_dir_all(root().join("results")).map_err(|e| e.to_string())?;
+    run(cargo()
+        .args(["run", "--release", "--quiet", "-p", "drape", "--"])
+        .args(args))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let r = match args.first().map(String::as_str) {
         Some("fmus") => fmus(),
         Some("xml") => xml(args.iter().any(|a| a == "--check")),
         Some("test") => test(),
-        _ => Err("usage: cargo xtask <fmus | xml [--check] | test>".to_string()),
+        Some("run") => run_main_job(&args[1..]),
+        _ => Err("usage: cargo xtask <fmus | xml [--check] | test | run [drape args]>".to_string()),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
