@@ -396,8 +396,8 @@ impl std::fmt::Debug for Master {
 
 impl Master {
     /// Checks the connections against the components' model descriptions and resolves every
-    /// buffer. `observe` adds non-output variables (`component.variable`) to the columns
-    /// (all outputs are always columns).
+    /// buffer. Every output of every component is a column (`component.variable`); observers
+    /// may select a subset.
     pub fn new(
         setups: Vec<ComponentSetup>,
         connections: &[ConnectionSpec],
