@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SensorSuite" guid="{33c5bc98-1128-7535-3728-60d9c808ad0e}" description="World (seafloor, gravity sources, normal gradient) and the 10 Hz sensors: gravimeter, depth, DVL, PHINS, with truth channels" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SensorSuite" guid="{55d9877c-f2d7-8d6d-2f6f-9674c002c73f}" description="World (seafloor, gravity sources, normal gradient) and the 10 Hz sensors: gravimeter, depth, DVL, PHINS, with truth channels" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SensorSuite" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="(m/s2)/m">
@@ -41,11 +41,11 @@
   <TypeDefinitions>
     <SimpleType name="GravimeterSampling" description="How the gravimeter turns the acceleration, which jumps at each communication point, into a sample">
       <Enumeration>
-        <Item name="before_command" value="1" description="Instantaneous at the sample time, before the new command (left limit); offset −T/2 vs the 3-point stencil"/>
-        <Item name="after_command" value="2" description="Instantaneous just after the new command (right limit); output one sample late; offset +T/2 at its tag"/>
-        <Item name="interval_mean" value="3" description="Mean over the preceding sample interval (integrating instrument); offset −T/2"/>
-        <Item name="first_order_lag" value="4" description="First-order lag of time constant gravimeter_lag; offset −(T/2 + T/(exp(T/τ) − 1))"/>
-        <Item name="stencil_matched" value="5" description="Triangular weight over ±T (the stencil&apos;s kernel); output one sample late; offset 0"/>
+        <Item name="before_command" value="1" description="Instantaneous, just before the new command (left limit); vs the centred 3-point stencil: −1/2 of the z̈ jump at each command (δ = −T/2 for held accelerations)"/>
+        <Item name="after_command" value="2" description="Instantaneous, just after the new command (right limit); output one sample late, tag in gravimeter_time; +1/2 of the jump at its tag"/>
+        <Item name="interval_mean" value="3" description="Mean over the preceding sample interval (integrating instrument, exact from Δż); δ = −T/2"/>
+        <Item name="first_order_lag" value="4" description="First-order lag (time constant gravimeter_lag) on the instantaneous force; δ = −gravimeter_lag for smooth motion"/>
+        <Item name="stencil_matched" value="5" description="Triangular weight over ±T, the 3-point stencil&apos;s own kernel; output one sample late; δ = 0 (reference instrument)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>

@@ -128,11 +128,11 @@ pub const SAMPLING_T: EnumType = EnumType {
     name: "GravimeterSampling",
     description: "How the gravimeter turns the acceleration, which jumps at each communication point, into a sample",
     items: &[
-        ("before_command", "Instantaneous at the sample time, before the new command (left limit); offset −T/2 vs the 3-point stencil"),
-        ("after_command", "Instantaneous just after the new command (right limit); output one sample late; offset +T/2 at its tag"),
-        ("interval_mean", "Mean over the preceding sample interval (integrating instrument); offset −T/2"),
-        ("first_order_lag", "First-order lag of time constant gravimeter_lag; offset −(T/2 + T/(exp(T/τ) − 1))"),
-        ("stencil_matched", "Triangular weight over ±T (the stencil's kernel); output one sample late; offset 0"),
+        ("before_command", "Instantaneous, just before the new command (left limit); vs the centred 3-point stencil: −1/2 of the z̈ jump at each command (δ = −T/2 for held accelerations)"),
+        ("after_command", "Instantaneous, just after the new command (right limit); output one sample late, tag in gravimeter_time; +1/2 of the jump at its tag"),
+        ("interval_mean", "Mean over the preceding sample interval (integrating instrument, exact from Δż); δ = −T/2"),
+        ("first_order_lag", "First-order lag (time constant gravimeter_lag) on the instantaneous force; δ = −gravimeter_lag for smooth motion"),
+        ("stencil_matched", "Triangular weight over ±T, the 3-point stencil's own kernel; output one sample late; δ = 0 (reference instrument)"),
     ],
 };
 
@@ -367,9 +367,10 @@ pub const TABLE: Table = Table {
 <pre>gravimeter = Γ·(z_g − z_ref) + Δg(r_g) − z̈_g   (through the sampling kernel, delayed by gravimeter_delay) + N(0, σ²)
 z̈_g = z̈ + J1 θ̈ + J̇1 θ̇ (+ J2 φ̈ + J̇2 φ̇, roll = 0)          eq 3, J1 = −l_x cos θ − l_z sin θ (roll 0)</pre>
 <p>Δg: sphere (eqs 4-5), vertical cylinder (§II, off axis by quadrature), prism (Nagy et al. 2000), optional 2-D seafloor relief.
-Sampling modes and their timing offsets against the centred 3-point stencil (eq 6), T = 1/sample_rate, d = delay:
-before_command −T/2 − d; after_command +T/2 − d at its tag (one sample late; −T/2 − d if the tag is ignored);
-interval_mean −T/2 − d; first_order_lag −(T/2 + T/(e^{T/τ} − 1)) − d; stencil_matched −d (one sample late).</p>
+Sampling modes against the centred 3-point stencil (eq 6), T = 1/sample_rate, d = delay, δ = effective timing offset:
+before_command reads z̈ just before each command (−1/2 jump; δ = −T/2 − d for held accelerations, −d for smooth motion);
+after_command just after it (one sample late, tag in gravimeter_time; +1/2 jump at its tag);
+interval_mean δ = −T/2 − d; first_order_lag δ = −(T/2 + T/(e^{T/τ} − 1)) − d held, −τ − d smooth; stencil_matched δ = −d (one sample late).</p>
 <p>Depth z + N(0, (ppb·range)²); DVL ż + N(0, (0.002 + 0.004·speed)²), altitude + N(0, 0.02²); PHINS pitch/roll 0.01°, rates 0.001°/s.
 Each sensor has its own noise stream derived from <code>seed</code>. Source: fmus/sensor_suite/src/model/; docs/sensor-suite.md.</p>"#,
 };
