@@ -20,6 +20,7 @@ pub mod observer;
 pub mod reduce;
 pub mod slave;
 pub mod ssp;
+pub mod survey;
 pub mod system;
 
 pub use master::{Algorithm, ComponentSetup, DiscardPolicy, Master, MasterOptions, SimError};

@@ -32,6 +32,12 @@ enum Command {
     Inspect(InspectArgs),
     /// Check an FMU or a system file and list every problem found.
     Check(CheckArgs),
+    /// The case study (Table II, Figs. 5 and 7) through the FMUs -> results/<scenario>/.
+    Survey(drape::survey::cli::SurveyArgs),
+    /// Sweeps around the case study (timing offset, roughness, bandwidth, estimator gains).
+    Study(drape::survey::cli::StudyArgs),
+    /// Reduce a result CSV: recovered anomaly and its statistics (docs/post-processing.md).
+    Reduce(drape::survey::cli::ReduceArgs),
 }
 
 #[derive(Args, Debug)]
@@ -255,6 +261,9 @@ fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Inspect(a) => inspect(a),
         Command::Check(a) => check(a),
+        Command::Survey(a) => return drape::survey::cli::survey(a),
+        Command::Study(a) => return drape::survey::cli::study(a),
+        Command::Reduce(a) => return drape::survey::cli::reduce(a),
     };
     match result {
         Ok(code) => code,

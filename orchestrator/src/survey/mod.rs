@@ -1,0 +1,74 @@
+//! The case study (issue 6, `docs/case-study.md`): the magma chamber of §VI (Table II,
+//! Figs. 5 and 7) and the MEF cylinder of §II, run through the real FMUs.
+//!
+//! * [`scenario`]: embedded scenario definitions (`systems/scenarios/*.toml`).
+//! * [`runner`]: one configuration (case, planner, estimator, gravimeter sampling, seed)
+//!   through `systems/auv_survey.ssd` in memory, reduced by [`crate::reduce`].
+//! * [`student`]: Student-t confidence intervals over seeds.
+//! * [`report`]: `drape survey`: the configurations, `summary.md`, `summary.csv`.
+//! * [`plot`]: Fig. 5 and Fig. 7 (and the study's line plots) with plotters.
+//! * [`study`]: `drape study`: sweeps of timing offset, roughness, controller bandwidth and
+//!   estimator gains.
+
+pub mod cli;
+pub mod plot;
+pub mod report;
+pub mod runner;
+pub mod scenario;
+pub mod student;
+pub mod study;
+
+#[cfg(test)]
+mod tests;
+
+use std::path::PathBuf;
+
+pub use report::{survey, SurveyOptions, SurveyOutput};
+pub use runner::{RunResult, RunSpec, Survey};
+pub use scenario::Scenario;
+pub use study::{study, StudyOptions};
+
+/// Everything that can go wrong in the case study.
+#[derive(Debug, thiserror::Error)]
+pub enum SurveyError {
+    #[error("scenario: {0}")]
+    Scenario(String),
+    #[error("unknown scenario `{name}` (known: {known})")]
+    UnknownScenario { name: String, known: String },
+    #[error(transparent)]
+    System(#[from] crate::Error),
+    #[error("the system has no enumeration variable `{component}.{variable}`")]
+    NoEnumeration { component: String, variable: String },
+    #[error("{label}: {source}")]
+    Run {
+        label: String,
+        #[source]
+        source: Box<crate::Error>,
+    },
+    #[error("{label}: the recording has no column `{column}`")]
+    MissingColumn { label: String, column: String },
+    #[error("{label}: reduction: {source}")]
+    Reduce {
+        label: String,
+        #[source]
+        source: crate::reduce::ReduceError,
+    },
+    #[error("world {}: {message}", file.display())]
+    World { file: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("figure {}: {message}", path.display())]
+    Plot { path: PathBuf, message: String },
+    #[error("{0}")]
+    Options(String),
+    #[error("{failed} of {total} runs failed; first: {first}")]
+    Runs {
+        failed: usize,
+        total: usize,
+        first: Box<SurveyError>,
+    },
+}

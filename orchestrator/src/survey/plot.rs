@@ -1,0 +1,327 @@
+//! Figures with plotters (bitmap backend, system TrueType fonts through the `ttf` feature).
+//!
+//! * [`fig5`]: trajectories over the seafloor (paper Fig. 5).
+//! * [`fig7`]: the seafloor anomaly, the noiseless anomaly on each trajectory (bold) and the
+//!   filtered recovered signals (thin) (paper Fig. 7).
+//! * [`lines`]: a line plot with optional error bars (the study's sweeps).
+//!
+//! Any drawing error (including a missing font) is a [`SurveyError::Plot`], never a panic.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::runner::Series;
+use super::scenario::{Scenario, MGAL};
+use super::SurveyError;
+
+const SIZE: (u32, u32) = (1200, 800);
+
+fn colour(i: usize) -> RGBColor {
+    const C: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+    ];
+    C[i % C.len()]
+}
+
+fn err(path: &Path) -> impl Fn(String) -> SurveyError + '_ {
+    move |message| SurveyError::Plot {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in it {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Decimate to at most ~2000 points per curve (figures only).
+fn thin(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let step = (x.len() / 2000).max(1);
+    x.iter()
+        .zip(y)
+        .step_by(step)
+        .map(|(&a, &b)| (a, b))
+        .collect()
+}
+
+/// Fig. 5: depth of each trajectory and the seafloor against along-track distance.
+pub fn fig5(
+    path: &Path,
+    title: &str,
+    runs: &[(&str, &Series)],
+    scenario: &Scenario,
+) -> Result<(), SurveyError> {
+    let e = err(path);
+    let first = runs
+        .first()
+        .ok_or_else(|| e("no runs with series".to_string()))?
+        .1;
+    let (x0, x1) = bounds(first.x.iter());
+    let (dlo, dhi) = bounds(
+        runs.iter()
+            .flat_map(|(_, s)| s.z.iter().chain(s.seafloor.iter())),
+    );
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Fig. 5 — trajectories over the seafloor ({title})"),
+            ("sans-serif", 24),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        // Depth increases downward: the y range runs from deep to shallow.
+        .build_cartesian_2d(x0..x1, dhi..dlo)
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("along-track distance from the anomaly x (m)")
+        .y_desc("depth (m)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .draw_series(LineSeries::new(
+            thin(&first.x, &first.seafloor),
+            BLACK.stroke_width(2),
+        ))
+        .map_err(|x| e(x.to_string()))?
+        .label("seafloor")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    let env_lo: Vec<f64> = first
+        .seafloor
+        .iter()
+        .map(|d| d - scenario.survey.altitude_max)
+        .collect();
+    let safe: Vec<f64> = first
+        .seafloor
+        .iter()
+        .map(|d| d - scenario.survey.altitude_min_safe)
+        .collect();
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(LineSeries::new(
+            thin(&first.x, &env_lo),
+            grey.stroke_width(1),
+        ))
+        .map_err(|x| e(x.to_string()))?
+        .label(format!(
+            "envelope top (altitude {} m)",
+            scenario.survey.altitude_max
+        ))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+    let orange = RGBColor(255, 127, 14);
+    chart
+        .draw_series(LineSeries::new(
+            thin(&first.x, &safe),
+            orange.stroke_width(1),
+        ))
+        .map_err(|x| e(x.to_string()))?
+        .label(format!(
+            "safety floor (altitude {} m)",
+            scenario.survey.altitude_min_safe
+        ))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange));
+    for (i, (name, s)) in runs.iter().enumerate() {
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(thin(&s.x, &s.z), c.stroke_width(2)))
+            .map_err(|x| e(x.to_string()))?
+            .label(name.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    root.present().map_err(|x| e(x.to_string()))
+}
+
+/// Fig. 7: seafloor anomaly (black), noiseless anomaly on each trajectory (bold) and the
+/// filtered recovered anomaly over the evaluation window (thin), in mGal.
+pub fn fig7(path: &Path, title: &str, runs: &[(&str, &Series)]) -> Result<(), SurveyError> {
+    let e = err(path);
+    let first = runs
+        .first()
+        .ok_or_else(|| e("no runs with series".to_string()))?
+        .1;
+    let mg = |v: &[f64]| v.iter().map(|a| a / MGAL).collect::<Vec<f64>>();
+    let (x0, x1) = bounds(first.x.iter());
+    let all: Vec<f64> = runs
+        .iter()
+        .flat_map(|(_, s)| {
+            s.true_anomaly
+                .iter()
+                .chain(s.recovered.iter())
+                .chain(s.seafloor_anomaly.iter())
+                .map(|a| a / MGAL)
+                .collect::<Vec<f64>>()
+        })
+        .collect();
+    let (ylo, yhi) = bounds(all.iter());
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Fig. 7 — signal characteristics ({title})"),
+            ("sans-serif", 24),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, ylo..yhi)
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("along-track distance from the anomaly x (m)")
+        .y_desc("gravity anomaly (mGal)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .draw_series(LineSeries::new(
+            thin(&first.x, &mg(&first.seafloor_anomaly)),
+            BLACK.stroke_width(3),
+        ))
+        .map_err(|x| e(x.to_string()))?
+        .label("anomaly at the seafloor")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+    for (i, (name, s)) in runs.iter().enumerate() {
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(
+                thin(&s.x, &mg(&s.true_anomaly)),
+                c.stroke_width(4),
+            ))
+            .map_err(|x| e(x.to_string()))?
+            .label(format!("{name}: noiseless on trajectory"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(4)));
+        chart
+            .draw_series(LineSeries::new(
+                thin(&s.x_window, &mg(&s.recovered)),
+                c.mix(0.8).stroke_width(1),
+            ))
+            .map_err(|x| e(x.to_string()))?
+            .label(format!("{name}: recovered, filtered"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(1)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    root.present().map_err(|x| e(x.to_string()))
+}
+
+/// One curve of [`lines`]: label and points (x, y, half width of the error bar or NaN).
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64, f64)>,
+    /// Dashed-looking thin line without markers (e.g. a prediction).
+    pub reference: bool,
+}
+
+/// A line plot with markers and error bars.
+pub fn lines(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    curves: &[Curve],
+) -> Result<(), SurveyError> {
+    let e = err(path);
+    let xs: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.0))
+        .collect();
+    let ys: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| {
+            c.points.iter().flat_map(|p| {
+                let h = if p.2.is_finite() { p.2 } else { 0.0 };
+                [p.1 - h, p.1 + h]
+            })
+        })
+        .collect();
+    let (x0, x1) = bounds(xs.iter());
+    let (y0, y1) = bounds(ys.iter());
+    let y0 = y0.min(0.0);
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    for (i, c) in curves.iter().enumerate() {
+        let col = if c.reference { BLACK } else { colour(i) };
+        let pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.0, p.1)).collect();
+        let width = if c.reference { 1 } else { 2 };
+        chart
+            .draw_series(LineSeries::new(pts.clone(), col.stroke_width(width)))
+            .map_err(|x| e(x.to_string()))?
+            .label(c.label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width))
+            });
+        if !c.reference {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                .map_err(|x| e(x.to_string()))?;
+            chart
+                .draw_series(
+                    c.points
+                        .iter()
+                        .filter(|p| p.2.is_finite())
+                        .map(|p| PathElement::new(vec![(p.0, p.1 - p.2), (p.0, p.1 + p.2)], col)),
+                )
+                .map_err(|x| e(x.to_string()))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    root.present().map_err(|x| e(x.to_string()))
+}

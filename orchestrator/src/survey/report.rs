@@ -1,0 +1,848 @@
+//! `drape survey`: run every configuration of a scenario and write `summary.md`,
+//! `summary.csv`, `fig5.png` and `fig7.png` into `<out>/<scenario>/`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::plot;
+use super::runner::{default_system_path, RunResult, Survey, LEVER};
+use super::scenario::{Scenario, MGAL};
+use super::student::Interval;
+use super::SurveyError;
+use crate::reduce::{noise_floor, NoiseFloorSpec, Stencil};
+use crate::LoadOptions;
+
+/// Confidence level of every interval.
+pub const LEVEL: f64 = 0.95;
+/// Default number of seeds of `drape survey` (about a minute on 2 cores, docs/case-study.md).
+pub const DEFAULT_SEEDS: u32 = 4;
+/// The gravimeter sampling mode used for the figures and the headline table.
+pub const HEADLINE_SAMPLING: &str = "interval_mean";
+
+/// Options of [`survey`].
+#[derive(Clone, Debug)]
+pub struct SurveyOptions {
+    pub scenario: String,
+    pub seeds: u32,
+    /// First seed (seeds are `first_seed .. first_seed + seeds`).
+    pub first_seed: u32,
+    /// Results go to `<out_dir>/<scenario>/`.
+    pub out_dir: PathBuf,
+    pub system: PathBuf,
+    pub load: LoadOptions,
+    /// Gravimeter sampling modes (default: every item of the SensorSuite's enumeration).
+    pub samplings: Option<Vec<String>>,
+    /// Planner modes (default: every item of the Planner's enumeration).
+    pub planners: Option<Vec<String>>,
+    /// Override the scenario's track length (m), e.g. for a quick test.
+    pub track_length: Option<f64>,
+    /// Show a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+    /// Draw the figures.
+    pub figures: bool,
+}
+
+impl Default for SurveyOptions {
+    fn default() -> Self {
+        SurveyOptions {
+            scenario: "magma_chamber".into(),
+            seeds: DEFAULT_SEEDS,
+            first_seed: 1,
+            out_dir: PathBuf::from("results"),
+            system: default_system_path(),
+            load: LoadOptions::from_env(),
+            samplings: None,
+            planners: None,
+            track_length: None,
+            progress: true,
+            figures: true,
+        }
+    }
+}
+
+/// What [`survey`] produced.
+#[derive(Debug)]
+pub struct SurveyOutput {
+    pub dir: PathBuf,
+    pub summary_md: PathBuf,
+    pub summary_csv: PathBuf,
+    pub figures: Vec<PathBuf>,
+    pub results: Vec<RunResult>,
+    pub rows: Vec<CsvRow>,
+    pub warnings: Vec<String>,
+    pub elapsed_s: f64,
+}
+
+/// One row of `summary.csv` (long format; values in mGal, m, m/s³ or % as the metric says).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CsvRow {
+    pub table: String,
+    pub case: String,
+    pub sampling: String,
+    pub planner: String,
+    pub estimator: String,
+    pub stencil: String,
+    pub metric: String,
+    pub n: usize,
+    pub value: f64,
+    pub ci_low: f64,
+    pub ci_high: f64,
+    /// The paper's value where it gives one (NaN otherwise).
+    pub paper: f64,
+}
+
+/// A progress bar on stderr when it is a terminal (hidden otherwise).
+pub fn progress_bar(len: u64, show: bool, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !(show && std::io::stderr().is_terminal()) {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} {{bar:40}} {{pos}}/{{len}} runs  {{elapsed}} (eta {{eta}})"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// Load the scenario (applying a track-length override) and the system.
+pub fn prepare(
+    scenario: &str,
+    track_length: Option<f64>,
+    system: &Path,
+    load: &LoadOptions,
+) -> Result<Survey, SurveyError> {
+    let mut sc = Scenario::builtin(scenario)?;
+    if let Some(l) = track_length {
+        sc.track.length = l;
+        sc.validate()?;
+    }
+    Survey::new(system, load, sc)
+}
+
+fn select(
+    all: &[String],
+    wanted: &Option<Vec<String>>,
+    what: &str,
+) -> Result<Vec<String>, SurveyError> {
+    match wanted {
+        None => Ok(all.to_vec()),
+        Some(w) => {
+            for x in w {
+                if !all.contains(x) {
+                    return Err(SurveyError::Options(format!(
+                        "unknown {what} `{x}` (the FMU offers: {})",
+                        all.join(", ")
+                    )));
+                }
+            }
+            Ok(w.clone())
+        }
+    }
+}
+
+/// Collect results, failing with the first error if any run failed.
+pub fn collect(
+    results: Vec<Result<RunResult, SurveyError>>,
+) -> Result<Vec<RunResult>, SurveyError> {
+    let total = results.len();
+    let mut ok = Vec::with_capacity(total);
+    let mut first = None;
+    let mut failed = 0;
+    for r in results {
+        match r {
+            Ok(r) => ok.push(r),
+            Err(e) => {
+                failed += 1;
+                first.get_or_insert(e);
+            }
+        }
+    }
+    match first {
+        None => Ok(ok),
+        Some(first) => Err(SurveyError::Runs {
+            failed,
+            total,
+            first: Box::new(first),
+        }),
+    }
+}
+
+/// Create a directory (and parents).
+pub fn create_dir(dir: &Path) -> Result<(), SurveyError> {
+    std::fs::create_dir_all(dir).map_err(|source| SurveyError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// Write a text file.
+pub fn write_text(path: &Path, text: &str) -> Result<(), SurveyError> {
+    std::fs::write(path, text).map_err(|source| SurveyError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Write rows as CSV.
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), SurveyError> {
+    let io = |e: csv::Error| SurveyError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    };
+    let mut w = csv::Writer::from_path(path).map_err(io)?;
+    for r in rows {
+        w.serialize(r).map_err(io)?;
+    }
+    w.flush().map_err(|source| SurveyError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Run the case study and write its outputs.
+pub fn survey(opt: &SurveyOptions) -> Result<SurveyOutput, SurveyError> {
+    let started = Instant::now();
+    if opt.seeds == 0 {
+        return Err(SurveyError::Options("--seeds must be at least 1".into()));
+    }
+    let sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    let samplings = select(
+        &sv.sampling_modes,
+        &opt.samplings,
+        "gravimeter_sampling mode",
+    )?;
+    let planners = select(&sv.planner_modes, &opt.planners, "planner mode")?;
+    let headline = if samplings.iter().any(|s| s == HEADLINE_SAMPLING) {
+        HEADLINE_SAMPLING.to_string()
+    } else {
+        samplings[0].clone()
+    };
+    let seeds: Vec<u32> = (0..opt.seeds)
+        .map(|i| opt.first_seed.saturating_add(i))
+        .collect();
+    let mut specs = Vec::new();
+    for case in 0..sv.scenario.cases.len() {
+        for sampling in &samplings {
+            for planner in &planners {
+                for estimator in [true, false] {
+                    for &seed in &seeds {
+                        let mut s = sv.spec(case, planner, estimator, sampling, seed);
+                        s.keep_series = estimator && *sampling == headline && seed == seeds[0];
+                        specs.push(s);
+                    }
+                }
+            }
+        }
+    }
+    let bar = progress_bar(specs.len() as u64, opt.progress, "drape survey");
+    let results = collect(sv.run_all(&specs, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+
+    let dir = opt.out_dir.join(&sv.scenario.name);
+    create_dir(&dir)?;
+    let mut warnings = sv.warnings.clone();
+    let mut figures = Vec::new();
+    if opt.figures {
+        for case in 0..sv.scenario.cases.len() {
+            let label = &sv.scenario.cases[case].label;
+            let suffix = if case == 0 {
+                String::new()
+            } else {
+                format!("_{label}")
+            };
+            let runs: Vec<(&str, &super::runner::Series)> = results
+                .iter()
+                .filter(|r| r.spec.case == case)
+                .filter_map(|r| r.series.as_ref().map(|s| (r.spec.planner.as_str(), s)))
+                .collect();
+            let title = format!("{} — {label}, seed {}", sv.scenario.name, seeds[0]);
+            let p5 = dir.join(format!("fig5{suffix}.png"));
+            match plot::fig5(&p5, &title, &runs, &sv.scenario) {
+                Ok(()) => figures.push(p5),
+                Err(e) => warnings.push(format!("figure not drawn: {e}")),
+            }
+            let p7 = dir.join(format!("fig7{suffix}.png"));
+            match plot::fig7(&p7, &title, &runs) {
+                Ok(()) => figures.push(p7),
+                Err(e) => warnings.push(format!("figure not drawn: {e}")),
+            }
+        }
+    }
+    let elapsed_s = started.elapsed().as_secs_f64();
+    let ctx = Context {
+        sv: &sv,
+        samplings: &samplings,
+        planners: &planners,
+        seeds: &seeds,
+        headline: &headline,
+        elapsed_s,
+        threads: rayon::current_num_threads(),
+    };
+    let rows = csv_rows(&ctx, &results)?;
+    let summary_csv = dir.join("summary.csv");
+    write_csv(&summary_csv, &rows)?;
+    let summary_md = dir.join("summary.md");
+    write_text(
+        &summary_md,
+        &markdown(&ctx, &results, &rows, &warnings, &figures)?,
+    )?;
+    Ok(SurveyOutput {
+        dir,
+        summary_md,
+        summary_csv,
+        figures,
+        results,
+        rows,
+        warnings,
+        elapsed_s,
+    })
+}
+
+struct Context<'a> {
+    sv: &'a Survey,
+    samplings: &'a [String],
+    planners: &'a [String],
+    seeds: &'a [u32],
+    headline: &'a str,
+    elapsed_s: f64,
+    threads: usize,
+}
+
+type Key = (usize, String, String, bool);
+
+fn group(results: &[RunResult]) -> BTreeMap<Key, Vec<&RunResult>> {
+    let mut g: BTreeMap<Key, Vec<&RunResult>> = BTreeMap::new();
+    for r in results {
+        let s = &r.spec;
+        g.entry((s.case, s.sampling.clone(), s.planner.clone(), s.estimator))
+            .or_default()
+            .push(r);
+    }
+    for v in g.values_mut() {
+        v.sort_by_key(|r| r.spec.seed);
+    }
+    g
+}
+
+/// The analytic depth+gravimeter+rate noise floor of a stationary vehicle with the survey's
+/// lever arm at θ_eq (m/s²).
+pub fn floor(stencil: Stencil, speed: f64) -> Result<f64, SurveyError> {
+    let spec = NoiseFloorSpec {
+        stencil,
+        cutoff_hz: speed / super::runner::RESOLUTION,
+        lever: LEVER,
+        free_water_gradient: super::runner::FREE_WATER_GRADIENT,
+        ..NoiseFloorSpec::default()
+    };
+    noise_floor(&spec)
+        .map(|f| f.total)
+        .map_err(|source| SurveyError::Reduce {
+            label: "noise floor".into(),
+            source,
+        })
+}
+
+/// Per-seed noise reduction by the estimator, % (paired by seed).
+fn reductions(on: &[&RunResult], off: &[&RunResult], stencil: Stencil) -> Vec<f64> {
+    let pick = |r: &RunResult| match stencil {
+        Stencil::ThreePoint => r.three_point.std,
+        Stencil::FivePoint => r.five_point.std,
+    };
+    on.iter()
+        .filter_map(|a| {
+            off.iter()
+                .find(|b| b.spec.seed == a.spec.seed)
+                .map(|b| 100.0 * (1.0 - pick(a) / pick(b)))
+        })
+        .collect()
+}
+
+fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, SurveyError> {
+    let g = group(results);
+    let sc = &ctx.sv.scenario;
+    let paper = &sc.paper;
+    let mut rows = Vec::new();
+    let nan = f64::NAN;
+    let mut push = |table: &str,
+                    k: &Key,
+                    stencil: &str,
+                    metric: &str,
+                    iv: Interval,
+                    scale: f64,
+                    paper: f64| {
+        rows.push(CsvRow {
+            table: table.into(),
+            case: sc.cases[k.0].label.clone(),
+            sampling: k.1.clone(),
+            planner: k.2.clone(),
+            estimator: if k.3 { "on" } else { "off" }.into(),
+            stencil: stencil.into(),
+            metric: metric.into(),
+            n: iv.n,
+            value: iv.mean * scale,
+            ci_low: iv.low() * scale,
+            ci_high: iv.high() * scale,
+            paper,
+        });
+    };
+    for (k, runs) in &g {
+        for stencil in Stencil::ALL {
+            let pick = |r: &RunResult| match stencil {
+                Stencil::ThreePoint => r.three_point,
+                Stencil::FivePoint => r.five_point,
+            };
+            let std: Vec<f64> = runs.iter().map(|r| pick(r).std).collect();
+            let mean: Vec<f64> = runs.iter().map(|r| pick(r).mean).collect();
+            let truth: Vec<f64> = runs.iter().map(|r| pick(r).mean_true).collect();
+            let table = if stencil == Stencil::ThreePoint {
+                "table2"
+            } else {
+                "stencil"
+            };
+            let with_paper = k.3 && stencil == Stencil::ThreePoint;
+            let p_std = if with_paper {
+                paper.std_mgal.get(&k.2).copied().unwrap_or(nan)
+            } else {
+                nan
+            };
+            let p_mean = if with_paper {
+                paper.mean_mgal.get(&k.2).copied().unwrap_or(nan)
+            } else {
+                nan
+            };
+            push(
+                table,
+                k,
+                stencil.label(),
+                "std_mgal",
+                Interval::of(&std, LEVEL),
+                1.0 / MGAL,
+                p_std,
+            );
+            push(
+                table,
+                k,
+                stencil.label(),
+                "mean_mgal",
+                Interval::of(&mean, LEVEL),
+                1.0 / MGAL,
+                p_mean,
+            );
+            push(
+                table,
+                k,
+                stencil.label(),
+                "mean_true_mgal",
+                Interval::of(&truth, LEVEL),
+                1.0 / MGAL,
+                nan,
+            );
+        }
+        let alt: Vec<f64> = runs.iter().map(|r| r.min_altitude).collect();
+        let min_alt = alt.iter().cloned().fold(f64::INFINITY, f64::min);
+        let mut iv = Interval::of(&alt, LEVEL);
+        push("altitude", k, "", "min_altitude_mean_m", iv, 1.0, nan);
+        iv = Interval {
+            mean: min_alt,
+            half_width: 0.0,
+            ..iv
+        };
+        push("altitude", k, "", "min_altitude_over_seeds_m", iv, 1.0, nan);
+        let mean_alt: Vec<f64> = runs.iter().map(|r| r.mean_altitude_window).collect();
+        push(
+            "altitude",
+            k,
+            "",
+            "mean_altitude_m",
+            Interval::of(&mean_alt, LEVEL),
+            1.0,
+            nan,
+        );
+        let jerk: Vec<f64> = runs.iter().map(|r| r.inband_jerk_rms).collect();
+        push(
+            "mechanism",
+            k,
+            "",
+            "inband_jerk_rms_m_per_s3",
+            Interval::of(&jerk, LEVEL),
+            1.0,
+            nan,
+        );
+        let sat: Vec<f64> = runs.iter().map(|r| r.saturated_commands).collect();
+        push(
+            "mechanism",
+            k,
+            "",
+            "saturated_commands",
+            Interval::of(&sat, LEVEL),
+            1.0,
+            nan,
+        );
+    }
+    for (k, on) in g.iter().filter(|(k, _)| k.3) {
+        let off_key = (k.0, k.1.clone(), k.2.clone(), false);
+        if let Some(off) = g.get(&off_key) {
+            for stencil in Stencil::ALL {
+                let red = reductions(on, off, stencil);
+                let p = if stencil == Stencil::ThreePoint {
+                    paper.estimator_noise_reduction_pct.unwrap_or(nan)
+                } else {
+                    nan
+                };
+                push(
+                    "ablation",
+                    k,
+                    stencil.label(),
+                    "noise_reduction_pct",
+                    Interval::of(&red, LEVEL),
+                    1.0,
+                    p,
+                );
+            }
+        }
+    }
+    for stencil in Stencil::ALL {
+        let f = floor(stencil, sc.track.speed)?;
+        rows.push(CsvRow {
+            table: "floor".into(),
+            case: String::new(),
+            sampling: String::new(),
+            planner: String::new(),
+            estimator: String::new(),
+            stencil: stencil.label().into(),
+            metric: "noise_floor_mgal".into(),
+            n: 0,
+            value: f / MGAL,
+            ci_low: f / MGAL,
+            ci_high: f / MGAL,
+            paper: paper.std_mgal.get("constant_depth").copied().unwrap_or(nan),
+        });
+    }
+    Ok(rows)
+}
+
+fn find<'a>(
+    rows: &'a [CsvRow],
+    table: &str,
+    case: &str,
+    sampling: &str,
+    planner: &str,
+    estimator: &str,
+    stencil: &str,
+    metric: &str,
+) -> Option<&'a CsvRow> {
+    rows.iter().find(|r| {
+        r.table == table
+            && r.case == case
+            && r.sampling == sampling
+            && r.planner == planner
+            && r.estimator == estimator
+            && r.stencil == stencil
+            && r.metric == metric
+    })
+}
+
+fn cell(r: Option<&CsvRow>, digits: usize) -> String {
+    match r {
+        None => "—".into(),
+        Some(r) if r.ci_low.is_finite() && r.ci_high.is_finite() && r.n > 1 => format!(
+            "{:.d$} [{:.d$}, {:.d$}]",
+            r.value,
+            r.ci_low,
+            r.ci_high,
+            d = digits
+        ),
+        Some(r) => format!("{:.d$}", r.value, d = digits),
+    }
+}
+
+fn paper_cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        "—".into()
+    }
+}
+
+fn markdown(
+    ctx: &Context<'_>,
+    results: &[RunResult],
+    rows: &[CsvRow],
+    warnings: &[String],
+    figures: &[PathBuf],
+) -> Result<String, SurveyError> {
+    let sc = &ctx.sv.scenario;
+    let mut m = String::new();
+    let (x0, x1) = sc.x_range();
+    let _ = writeln!(m, "# drape survey: {}\n", sc.title);
+    let _ = writeln!(
+        m,
+        "Generated by `drape survey --scenario {} --seeds {}` ({} runs through the real FMUs of \
+         `{}` in {:.1} s on {} threads). Seeds {}..={}; every seed is a new seafloor realisation \
+         and new sensor noise. Intervals are {:.0} % Student-t confidence intervals of the mean \
+         over seeds. All gravity values in mGal. Choices and their reasons: `docs/case-study.md`.\n",
+        sc.name,
+        ctx.seeds.len(),
+        results.len(),
+        ctx.sv.system.path.display(),
+        ctx.elapsed_s,
+        ctx.threads,
+        ctx.seeds[0],
+        ctx.seeds[ctx.seeds.len() - 1],
+        LEVEL * 100.0
+    );
+    for w in warnings {
+        let _ = writeln!(m, "> **Warning:** {w}\n");
+    }
+    let _ = writeln!(m, "## Setup\n");
+    let _ = writeln!(m, "| item | value |\n|---|---|");
+    let _ = writeln!(
+        m,
+        "| track | x = {x0} … {x1} m at {} m/s ({} s), anomaly centred at x = 0 |",
+        sc.track.speed,
+        sc.duration()
+    );
+    let sv = &sc.survey;
+    let _ = writeln!(
+        m,
+        "| survey altitude | {} m (constant altitude; constant depth's clearance over the shallowest point); smoothed envelope [{}, {}] m; safety floor {} m |",
+        sv.altitude, sv.altitude_min, sv.altitude_max, sv.altitude_min_safe
+    );
+    let sf = &sc.seafloor;
+    let _ = writeln!(
+        m,
+        "| seafloor | von Kármán: mean depth {} m, rms height {} m, length {} m, Hurst {}, regional slope {} |",
+        sf.mean_depth, sf.rms_height, sf.length, sf.hurst, sf.slope
+    );
+    for i in 0..sc.cases.len() {
+        let c = sc.resolve_case(i)?;
+        let _ = writeln!(
+            m,
+            "| case `{}` | {:?}, radius {} m, Δρ = {:.1} kg/m³, depth below seafloor {:.1} m, peak {:.3} mGal |",
+            c.label,
+            c.shape,
+            c.radius,
+            c.density_contrast,
+            c.depth_below_seafloor,
+            c.peak / MGAL
+        );
+    }
+    let _ = writeln!(
+        m,
+        "| reduction | 5th-order Butterworth forward-backward at fc = u/{} m = {} Hz; lever arm ({}, {}, {}) m and free-water gradient {:.5} mGal/m on both sides |",
+        super::runner::RESOLUTION,
+        sc.track.speed / super::runner::RESOLUTION,
+        LEVER.x,
+        LEVER.y,
+        LEVER.z,
+        super::runner::FREE_WATER_GRADIENT / MGAL
+    );
+    let _ = writeln!(
+        m,
+        "| gravimeter sampling modes | {} (headline and figures: `{}`) |\n",
+        ctx.samplings.join(", "),
+        ctx.headline
+    );
+
+    let floor3 = floor(Stencil::ThreePoint, sc.track.speed)? / MGAL;
+    for (ci, case) in sc.cases.iter().enumerate() {
+        let cl = &case.label;
+        let _ = writeln!(m, "## Table II — case `{cl}`\n");
+        let _ = writeln!(
+            m,
+            "3-point stencil (eq 6), estimator on. Std. deviation = std(recovered − true anomaly at the gravimeter) over the evaluation window; signal mean = mean recovered anomaly (signed; the paper quotes magnitudes).\n"
+        );
+        for s in ctx.samplings {
+            let _ = writeln!(m, "### gravimeter_sampling = `{s}`\n");
+            let mut head = "| | ".to_string();
+            let mut sep = "|---|".to_string();
+            for p in ctx.planners {
+                let _ = write!(head, "{p} | paper | ");
+                sep.push_str("---|---|");
+            }
+            let _ = writeln!(m, "{}\n{sep}", head.trim_end());
+            for (metric, name) in [
+                ("std_mgal", "Std. deviation"),
+                ("mean_mgal", "Signal mean"),
+                ("mean_true_mgal", "True mean"),
+            ] {
+                let mut line = format!("| {name} | ");
+                for p in ctx.planners {
+                    let r = find(rows, "table2", cl, s, p, "on", "3-point", metric);
+                    let _ = write!(
+                        line,
+                        "{} | {} | ",
+                        cell(r, 3),
+                        paper_cell(r.map_or(f64::NAN, |r| r.paper))
+                    );
+                }
+                let _ = writeln!(m, "{}", line.trim_end());
+            }
+            let mut line = "| Std., estimator off | ".to_string();
+            for p in ctx.planners {
+                let r = find(rows, "table2", cl, s, p, "off", "3-point", "std_mgal");
+                let _ = write!(line, "{} | | ", cell(r, 3));
+            }
+            let _ = writeln!(m, "{}\n", line.trim_end());
+        }
+
+        let _ = writeln!(m, "## Estimator ablation — case `{cl}`\n");
+        let _ = writeln!(
+            m,
+            "Noise reduction = 1 − std(on)/std(off), paired by seed, 3-point stencil (paper: {}).\n",
+            sc.paper
+                .estimator_noise_reduction_pct
+                .map_or("—".to_string(), |p| format!("{p} %"))
+        );
+        let mut head = "| sampling | ".to_string();
+        let mut sep = "|---|".to_string();
+        for p in ctx.planners {
+            let _ = write!(head, "{p} | ");
+            sep.push_str("---|");
+        }
+        let _ = writeln!(m, "{}\n{sep}", head.trim_end());
+        for s in ctx.samplings {
+            let mut line = format!("| {s} | ");
+            for p in ctx.planners {
+                let r = find(
+                    rows,
+                    "ablation",
+                    cl,
+                    s,
+                    p,
+                    "on",
+                    "3-point",
+                    "noise_reduction_pct",
+                );
+                let _ = write!(line, "{} % | ", cell(r, 1));
+            }
+            let _ = writeln!(m, "{}", line.trim_end());
+        }
+        let _ = writeln!(m);
+
+        let _ = writeln!(
+            m,
+            "## 3-point vs 5-point stencil — case `{cl}` (std, estimator on)\n"
+        );
+        let mut head = "| sampling | ".to_string();
+        let mut sep = "|---|".to_string();
+        for p in ctx.planners {
+            let _ = write!(head, "{p} 3-pt | {p} 5-pt | ");
+            sep.push_str("---|---|");
+        }
+        let _ = writeln!(m, "{}\n{sep}", head.trim_end());
+        for s in ctx.samplings {
+            let mut line = format!("| {s} | ");
+            for p in ctx.planners {
+                let a = find(rows, "table2", cl, s, p, "on", "3-point", "std_mgal");
+                let b = find(rows, "stencil", cl, s, p, "on", "5-point", "std_mgal");
+                let _ = write!(line, "{} | {} | ", cell(a, 3), cell(b, 3));
+            }
+            let _ = writeln!(m, "{}", line.trim_end());
+        }
+        let _ = writeln!(m);
+
+        let _ = writeln!(m, "## Noise floor and mechanism — case `{cl}`\n");
+        let _ = writeln!(
+            m,
+            "Analytic floor of a stationary vehicle (`reduce::noise_floor`: depth 0.096 mm, gravimeter 0.1 mGal, PHINS rates 0.001 °/s with the lever arm, 10 Hz, 3-point stencil, zero-phase 5th-order Butterworth): **{floor3:.4} mGal** (paper's constant depth: {}).\n",
+            paper_cell(sc.paper.std_mgal.get("constant_depth").copied().unwrap_or(f64::NAN))
+        );
+        let _ = writeln!(
+            m,
+            "Excess = √(std² − floor²): the path-dependent part. In-band jerk = rms of the vehicle's z⃛ after the same low-pass; eq 8 makes a timing offset δ cost |δ|·jerk, so excess/jerk is the effective offset.\n"
+        );
+        let _ = writeln!(m, "| sampling | planner | std / floor | excess (mGal) | in-band jerk (m/s³) | excess/jerk (s) | commands saturated |\n|---|---|---|---|---|---|---|");
+        for s in ctx.samplings {
+            for p in ctx.planners {
+                let st = find(rows, "table2", cl, s, p, "on", "3-point", "std_mgal");
+                let j = find(
+                    rows,
+                    "mechanism",
+                    cl,
+                    s,
+                    p,
+                    "on",
+                    "",
+                    "inband_jerk_rms_m_per_s3",
+                );
+                let sat = find(rows, "mechanism", cl, s, p, "on", "", "saturated_commands");
+                if let (Some(st), Some(j)) = (st, j) {
+                    let excess = (st.value.powi(2) - floor3.powi(2)).max(0.0).sqrt();
+                    let _ = writeln!(
+                        m,
+                        "| {s} | {p} | {:.3} | {excess:.3} | {:.3e} | {:.3} | {:.0} |",
+                        st.value / floor3,
+                        j.value,
+                        excess * MGAL / j.value.max(1e-300),
+                        sat.map_or(0.0, |r| r.value)
+                    );
+                }
+            }
+        }
+        let _ = writeln!(m);
+
+        let _ = writeln!(m, "## Altitudes — case `{cl}` (estimator on)\n");
+        let _ = writeln!(
+            m,
+            "Envelope [{}, {}] m, safety floor {} m. Minimum = lowest true altitude over the whole run (all seeds).\n",
+            sv.altitude_min, sv.altitude_max, sv.altitude_min_safe
+        );
+        let _ = writeln!(m, "| sampling | planner | minimum altitude (m) | mean altitude in window (m) | above safety floor |\n|---|---|---|---|---|");
+        for s in ctx.samplings {
+            for p in ctx.planners {
+                let lo = find(
+                    rows,
+                    "altitude",
+                    cl,
+                    s,
+                    p,
+                    "on",
+                    "",
+                    "min_altitude_over_seeds_m",
+                );
+                let mean = find(rows, "altitude", cl, s, p, "on", "", "mean_altitude_m");
+                if let Some(lo) = lo {
+                    let _ = writeln!(
+                        m,
+                        "| {s} | {p} | {:.2} | {} | {} |",
+                        lo.value,
+                        cell(mean, 1),
+                        if lo.value >= sv.altitude_min_safe {
+                            "yes"
+                        } else {
+                            "**no**"
+                        }
+                    );
+                }
+            }
+        }
+        let _ = writeln!(m);
+        let _ = ci;
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(m, "## Figures\n");
+        for f in figures {
+            if let Some(name) = f.file_name() {
+                let name = name.to_string_lossy();
+                let _ = writeln!(m, "![{name}]({name})\n");
+            }
+        }
+    }
+    let total: f64 = results.iter().map(|r| r.elapsed_s).sum();
+    let _ = writeln!(
+        m,
+        "---\nRuns: {} (mean {:.2} s each, CPU time summed over threads {:.1} s). `summary.csv` has every number above (long format: table, case, sampling, planner, estimator, stencil, metric, n, value, ci_low, ci_high, paper).",
+        results.len(),
+        total / results.len().max(1) as f64,
+        total
+    );
+    Ok(m)
+}

@@ -1,0 +1,562 @@
+//! One survey run through the real FMUs, and its reduction.
+//!
+//! For a [`RunSpec`] (scenario case, planner mode, estimator on/off, gravimeter sampling
+//! mode, seed) the runner writes the SensorSuite world file, derives every parameter
+//! override (the same lever arm, free-water gradient and reference depth are given to the
+//! SensorSuite and to [`crate::reduce`]), runs `systems/auv_survey.ssd` in memory, reduces
+//! the record with both stencils and returns the statistics. Runs are independent (own FMU
+//! instances, own world file) and deterministic per seed; [`Survey::run_all`] runs them in
+//! parallel on the rayon pool.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use sensor_suite::model::seafloor::Profile;
+use sensor_suite::model::world::World;
+use sensor_suite::model::{build_world, SeafloorChoice, WorldParams, NORMAL_GRADIENT};
+use serde::Serialize;
+
+use super::scenario::{ResolvedCase, Scenario, Seafloor};
+use super::SurveyError;
+use crate::reduce::{
+    self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, LeverArm, ReduceOptions, Speed,
+    Stencil,
+};
+use crate::{LoadOptions, RunConfig, System};
+
+/// Component names in `systems/auv_survey.ssd`.
+pub const VEHICLE: &str = "vehicle";
+pub const SENSORS: &str = "sensors";
+pub const PLANNER: &str = "planner";
+pub const CONTROLLER: &str = "controller";
+
+/// The gravimeter lever arm of every survey run (body frame, m): the SensorSuite's default
+/// (0.5 m forward, 0.2 m down), given explicitly to both the FMU and the reduction.
+pub const LEVER: LeverArm = LeverArm {
+    x: 0.5,
+    y: 0.0,
+    z: 0.2,
+};
+/// Free-water gradient (s⁻²) given to both the SensorSuite and the reduction.
+pub const FREE_WATER_GRADIENT: f64 = NORMAL_GRADIENT;
+/// Reference depth of the gravimeter's reading (m), both sides.
+pub const REFERENCE_DEPTH: f64 = 0.0;
+/// Spatial resolution of the low-pass (m, a full wavelength: fc = u/λ, docs/post-processing.md).
+pub const RESOLUTION: f64 = 10.0;
+
+/// Columns recorded from each run.
+pub const COLUMNS: &[&str] = &[
+    "vehicle.x",
+    "vehicle.z",
+    "sensors.gravimeter",
+    "sensors.gravimeter_time",
+    "sensors.depth",
+    "sensors.pitch",
+    "sensors.pitch_rate",
+    "sensors.roll",
+    "sensors.roll_rate",
+    "sensors.true_anomaly",
+    "sensors.true_seafloor_depth",
+    "sensors.true_altitude",
+    "planner.z_goal",
+    "controller.saturated_commands",
+];
+
+/// One configuration of the case study.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSpec {
+    /// Index into the scenario's cases.
+    pub case: usize,
+    /// Planner `mode` item name (e.g. `smoothed`).
+    pub planner: String,
+    /// EstimatorController `estimator_enabled`.
+    pub estimator: bool,
+    /// SensorSuite `gravimeter_sampling` item name.
+    pub sampling: String,
+    /// Master seed of the SensorSuite (noise streams and seafloor realisation).
+    pub seed: u32,
+    /// The seafloor statistics (the scenario's unless a study varies them).
+    pub seafloor: Seafloor,
+    /// Further `component.variable` overrides (studies), applied last.
+    pub extra: Vec<(String, String)>,
+    /// Keep the series for figures.
+    pub keep_series: bool,
+}
+
+impl RunSpec {
+    /// A short label for messages.
+    pub fn label(&self) -> String {
+        format!(
+            "case {} planner {} estimator {} sampling {} seed {}",
+            self.case,
+            self.planner,
+            if self.estimator { "on" } else { "off" },
+            self.sampling,
+            self.seed
+        )
+    }
+}
+
+/// Series of one run kept for figures (SI units).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Series {
+    pub x: Vec<f64>,
+    /// True depth of the centre of motion.
+    pub z: Vec<f64>,
+    pub seafloor: Vec<f64>,
+    pub true_anomaly: Vec<f64>,
+    /// Along-track position and recovered anomaly (3-point stencil) over the window.
+    pub x_window: Vec<f64>,
+    pub recovered: Vec<f64>,
+    /// The seafloor anomaly: the field at the seafloor under each `x` (Fig. 7's black curve).
+    pub seafloor_anomaly: Vec<f64>,
+}
+
+/// Statistics of one reduction (m/s²).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct StencilStats {
+    /// std(recovered − true anomaly at the gravimeter) over the window (Table II "Std. Deviation").
+    pub std: f64,
+    /// Mean recovered anomaly over the window (Table II "Signal Mean").
+    pub mean: f64,
+    /// Mean true anomaly over the window.
+    pub mean_true: f64,
+}
+
+/// The outcome of one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunResult {
+    pub spec: RunSpec,
+    pub three_point: StencilStats,
+    pub five_point: StencilStats,
+    /// Lowest true altitude over the whole run and over the evaluation window (m).
+    pub min_altitude: f64,
+    pub min_altitude_window: f64,
+    /// Mean true altitude over the window (m).
+    pub mean_altitude_window: f64,
+    /// rms over the window of the vehicle's jerk in the filter's pass band (m/s³): the true
+    /// depth low-passed by the same zero-phase Butterworth, then differentiated three times.
+    /// Eq 8 turns it into noise as |δ|·jerk for a timing offset δ.
+    pub inband_jerk_rms: f64,
+    /// Commands clipped to tau_max during the run.
+    pub saturated_commands: f64,
+    /// Depth held by constant depth (the prior map's shallowest point minus the clearance).
+    pub constant_depth: f64,
+    /// Wall-clock time of the simulation and reduction, s.
+    pub elapsed_s: f64,
+    pub series: Option<Series>,
+}
+
+/// A loaded system plus a scenario: everything needed to run configurations.
+pub struct Survey {
+    pub system: System,
+    pub scenario: Scenario,
+    /// Planner `mode` items of the loaded Planner FMU, in order.
+    pub planner_modes: Vec<String>,
+    /// SensorSuite `gravimeter_sampling` items, in order.
+    pub sampling_modes: Vec<String>,
+    /// Problems with the system file that affect the results (reported in the summary).
+    pub warnings: Vec<String>,
+    work: tempfile::TempDir,
+    counter: AtomicUsize,
+}
+
+/// Where the shipped system file is: `systems/auv_survey.ssd` under the current directory,
+/// else beside this crate's sources.
+pub fn default_system_path() -> PathBuf {
+    let local = PathBuf::from("systems/auv_survey.ssd");
+    if local.is_file() {
+        local
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../systems/auv_survey.ssd")
+    }
+}
+
+fn enum_items(
+    system: &System,
+    component: &str,
+    variable: &str,
+) -> Result<Vec<String>, SurveyError> {
+    let none = || SurveyError::NoEnumeration {
+        component: component.to_string(),
+        variable: variable.to_string(),
+    };
+    let c = system
+        .components
+        .iter()
+        .find(|c| c.name == component)
+        .ok_or_else(none)?;
+    let info = c.fmu.info();
+    let var = info.variable(variable).ok_or_else(none)?;
+    let ty = var.declared_type.as_deref().ok_or_else(none)?;
+    let items = info.enumeration(ty).ok_or_else(none)?;
+    let mut items: Vec<_> = items.to_vec();
+    items.sort_by_key(|i| i.value);
+    Ok(items.into_iter().map(|i| i.name).collect())
+}
+
+impl Survey {
+    /// Load the system and check that it has what the case study needs.
+    pub fn new(
+        system_path: &Path,
+        load: &LoadOptions,
+        scenario: Scenario,
+    ) -> Result<Survey, SurveyError> {
+        let system = System::load(system_path, load)?;
+        let planner_modes = enum_items(&system, PLANNER, "mode")?;
+        let sampling_modes = enum_items(&system, SENSORS, "gravimeter_sampling")?;
+        let mut warnings = Vec::new();
+        let connected = |sc: &str, sv: &str, ec: &str, ev: &str| {
+            system.connections.iter().any(|c| {
+                c.from.component == sc
+                    && c.from.variable == sv
+                    && c.to.component == ec
+                    && c.to.variable == ev
+            })
+        };
+        if !connected(VEHICLE, "z_ddot_start", SENSORS, "z_ddot_start") {
+            warnings.push(format!(
+                "{} does not connect vehicle.z_ddot_start to sensors.z_ddot_start: the SensorSuite \
+                 then sees z̈(t_k+) = 0 at every step start, which corrupts the interval-based \
+                 gravimeter sampling modes (interval_mean, after_command, stencil_matched; \
+                 docs/sensor-suite.md). Results for those modes are not physical until it is connected.",
+                system_path.display()
+            ));
+        }
+        let work = tempfile::Builder::new()
+            .prefix("drape-survey-")
+            .tempdir()
+            .map_err(|source| SurveyError::Io {
+                path: std::env::temp_dir(),
+                source,
+            })?;
+        Ok(Survey {
+            system,
+            scenario,
+            planner_modes,
+            sampling_modes,
+            warnings,
+            work,
+            counter: AtomicUsize::new(0),
+        })
+    }
+
+    /// A spec with the scenario's seafloor and no extra overrides.
+    pub fn spec(
+        &self,
+        case: usize,
+        planner: &str,
+        estimator: bool,
+        sampling: &str,
+        seed: u32,
+    ) -> RunSpec {
+        RunSpec {
+            case,
+            planner: planner.to_string(),
+            estimator,
+            sampling: sampling.to_string(),
+            seed,
+            seafloor: self.scenario.seafloor.clone(),
+            extra: Vec::new(),
+            keep_series: false,
+        }
+    }
+
+    /// Write the world file of a spec into the work directory (one file per call).
+    fn write_world(&self, spec: &RunSpec) -> Result<PathBuf, SurveyError> {
+        let text = self.scenario.world_toml(spec.case, &spec.seafloor)?;
+        let n = self.counter.fetch_add(1, Ordering::Relaxed);
+        let path = self.work.path().join(format!("world_{n}.toml"));
+        std::fs::write(&path, text).map_err(|source| SurveyError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(path)
+    }
+
+    /// The world the SensorSuite builds from `world_file` and `seed`, built in-process by the
+    /// same code (the prior bathymetry map, and the seafloor anomaly of Fig. 7).
+    pub fn world(&self, world_file: &Path, seed: u32) -> Result<World, SurveyError> {
+        let wp = WorldParams {
+            seafloor: SeafloorChoice::Csv(String::new()),
+            sphere: None,
+            scenario: Some(world_file.display().to_string()),
+            track_y: 0.0,
+            normal: None,
+            relief_density: None,
+            seed: u64::from(seed),
+            seafloor_seed: None,
+        };
+        build_world(&wp, None).map_err(|e| SurveyError::World {
+            file: world_file.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The run configuration (every override) of a spec; also returns the constant depth.
+    pub fn config(
+        &self,
+        spec: &RunSpec,
+        world_file: &Path,
+        world: &World,
+    ) -> Result<(RunConfig, f64), SurveyError> {
+        let sc = &self.scenario;
+        let case: ResolvedCase = sc.resolve_case(spec.case)?;
+        let (x0, x1) = sc.x_range();
+        let shallowest = shallowest(&world.seafloor, x0, x1, spec)?;
+        let sv = &sc.survey;
+        let constant_depth = shallowest - sv.altitude;
+        let z0 = if spec.planner == "constant_depth" {
+            constant_depth
+        } else {
+            world.seafloor_depth(x0).map_err(|e| SurveyError::World {
+                file: world_file.to_path_buf(),
+                message: e.to_string(),
+            })? - sv.altitude
+        };
+        let f = |v: f64| format!("{v:?}");
+        let mut c = RunConfig::default()
+            .stop_time(sc.duration())
+            .columns(COLUMNS.iter().map(|s| s.to_string()).collect());
+        let mut set = |name: String, value: String| c.overrides.push((name, value));
+        // Vehicle: start on the track's first point, on the planner's depth.
+        set(format!("{VEHICLE}.x0"), f(x0));
+        set(format!("{VEHICLE}.u"), f(sc.track.speed));
+        set(format!("{VEHICLE}.z0"), f(z0));
+        // SensorSuite: world, seed, sampling, and the quantities the reduction must share.
+        set(
+            format!("{SENSORS}.scenario"),
+            world_file.display().to_string(),
+        );
+        set(format!("{SENSORS}.seed"), spec.seed.to_string());
+        set(
+            format!("{SENSORS}.gravimeter_sampling"),
+            spec.sampling.clone(),
+        );
+        set(format!("{SENSORS}.lever_x"), f(LEVER.x));
+        set(format!("{SENSORS}.lever_y"), f(LEVER.y));
+        set(format!("{SENSORS}.lever_z"), f(LEVER.z));
+        set(format!("{SENSORS}.normal_gradient_enabled"), "true".into());
+        set(format!("{SENSORS}.normal_gradient"), f(FREE_WATER_GRADIENT));
+        set(format!("{SENSORS}.reference_depth"), f(REFERENCE_DEPTH));
+        // Planner: mode, envelope, and constant depth by the planner's own prior-map rule.
+        set(format!("{PLANNER}.mode"), spec.planner.clone());
+        set(format!("{PLANNER}.altitude_target"), f(sv.altitude));
+        set(format!("{PLANNER}.altitude_min"), f(sv.altitude_min));
+        set(format!("{PLANNER}.altitude_max"), f(sv.altitude_max));
+        set(
+            format!("{PLANNER}.altitude_min_safe"),
+            f(sv.altitude_min_safe),
+        );
+        set(format!("{PLANNER}.use_depth_target"), "false".into());
+        set(
+            format!("{PLANNER}.prior_shallowest_seafloor_depth"),
+            f(shallowest),
+        );
+        set(format!("{PLANNER}.mbsf"), f(case.planner_mbsf));
+        set(format!("{PLANNER}.anomaly_gm"), f(case.planner_gm));
+        // EstimatorController.
+        set(
+            format!("{CONTROLLER}.estimator_enabled"),
+            spec.estimator.to_string(),
+        );
+        for (k, v) in &spec.extra {
+            set(k.clone(), v.clone());
+        }
+        Ok((c, constant_depth))
+    }
+
+    /// Reduction options matching the SensorSuite parameters of every run.
+    pub fn reduce_options(&self, stencil: Stencil) -> ReduceOptions {
+        ReduceOptions {
+            stencil,
+            lever: LEVER,
+            free_water: FreeWater {
+                gradient: FREE_WATER_GRADIENT,
+                reference_depth: REFERENCE_DEPTH,
+            },
+            cutoff: Cutoff::Resolution {
+                resolution: RESOLUTION,
+                speed: Speed::Fixed(self.scenario.track.speed),
+            },
+            ..ReduceOptions::default()
+        }
+    }
+
+    /// Run one configuration through the FMUs and reduce it.
+    pub fn run(&self, spec: &RunSpec) -> Result<RunResult, SurveyError> {
+        let started = Instant::now();
+        let label = spec.label();
+        let world_file = self.write_world(spec)?;
+        let world = self.world(&world_file, spec.seed)?;
+        let (config, constant_depth) = self.config(spec, &world_file, &world)?;
+        let rec = self
+            .system
+            .run_in_memory(&config)
+            .map_err(|source| SurveyError::Run {
+                label: label.clone(),
+                source: Box::new(source),
+            })?;
+        let _ = std::fs::remove_file(&world_file);
+        let col = |name: &str| -> Result<&[f64], SurveyError> {
+            rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
+                label: label.clone(),
+                column: name.to_string(),
+            })
+        };
+        let x = col("vehicle.x")?;
+        let z = col("vehicle.z")?;
+        let true_anomaly = col("sensors.true_anomaly")?;
+        let altitude = col("sensors.true_altitude")?;
+        let channels = Channels {
+            time: &rec.time,
+            gravimeter: col("sensors.gravimeter")?,
+            gravimeter_time: Some(col("sensors.gravimeter_time")?),
+            depth: col("sensors.depth")?,
+            attitude: Some(AttitudeSeries {
+                pitch: col("sensors.pitch")?,
+                pitch_rate: col("sensors.pitch_rate")?,
+                roll: col("sensors.roll")?,
+                roll_rate: col("sensors.roll_rate")?,
+            }),
+            true_anomaly: Some(true_anomaly),
+            x: Some(x),
+        };
+        let reduce_with = |stencil| {
+            reduce::reduce(&channels, &self.reduce_options(stencil)).map_err(|source| {
+                SurveyError::Reduce {
+                    label: label.clone(),
+                    source,
+                }
+            })
+        };
+        let r3 = reduce_with(Stencil::ThreePoint)?;
+        let r5 = reduce_with(Stencil::FivePoint)?;
+        let stats = |r: &reduce::Reduction| -> Result<StencilStats, SurveyError> {
+            let missing = || SurveyError::MissingColumn {
+                label: label.clone(),
+                column: "sensors.true_anomaly".into(),
+            };
+            Ok(StencilStats {
+                std: r.stats.std_residual.ok_or_else(missing)?,
+                mean: r.stats.mean_recovered,
+                mean_true: r.stats.mean_true.ok_or_else(missing)?,
+            })
+        };
+        let w = r3.window;
+        let win_alt = &altitude[w.start..w.end];
+        let min_of = |s: &[f64]| s.iter().cloned().fold(f64::INFINITY, f64::min);
+        let dt = r3.sample_interval;
+        let inband_jerk_rms =
+            inband_jerk(z, dt, r3.cutoff_hz, w.start, w.end).map_err(|source| {
+                SurveyError::Reduce {
+                    label: label.clone(),
+                    source,
+                }
+            })?;
+        let saturated = col("controller.saturated_commands")?
+            .last()
+            .copied()
+            .unwrap_or(0.0);
+        let series = if spec.keep_series {
+            let seafloor = col("sensors.true_seafloor_depth")?;
+            let seafloor_anomaly = x
+                .iter()
+                .zip(seafloor)
+                .map(|(&xi, &d)| world.field([xi, world.track_y, d]).anomaly)
+                .collect();
+            let range = r3.window_range();
+            Some(Series {
+                x: x.to_vec(),
+                z: z.to_vec(),
+                seafloor: seafloor.to_vec(),
+                true_anomaly: true_anomaly.to_vec(),
+                x_window: r3
+                    .x
+                    .as_ref()
+                    .map(|v| v[range.clone()].to_vec())
+                    .unwrap_or_default(),
+                recovered: r3.recovered[range].to_vec(),
+                seafloor_anomaly,
+            })
+        } else {
+            None
+        };
+        Ok(RunResult {
+            spec: spec.clone(),
+            three_point: stats(&r3)?,
+            five_point: stats(&r5)?,
+            min_altitude: min_of(altitude),
+            min_altitude_window: min_of(win_alt),
+            mean_altitude_window: win_alt.iter().sum::<f64>() / win_alt.len().max(1) as f64,
+            inband_jerk_rms,
+            saturated_commands: saturated,
+            constant_depth,
+            elapsed_s: started.elapsed().as_secs_f64(),
+            series,
+        })
+    }
+
+    /// Run every spec in parallel (results in the order of `specs`); `progress` is called
+    /// after each finished run.
+    pub fn run_all(
+        &self,
+        specs: &[RunSpec],
+        progress: &(dyn Fn() + Sync),
+    ) -> Vec<Result<RunResult, SurveyError>> {
+        specs
+            .par_iter()
+            .map(|s| {
+                let r = self.run(s);
+                progress();
+                r
+            })
+            .collect()
+    }
+}
+
+/// Shallowest seafloor depth over [x0, x1] (1 m steps and both ends) of the prior map.
+fn shallowest(p: &Profile, x0: f64, x1: f64, spec: &RunSpec) -> Result<f64, SurveyError> {
+    let n = ((x1 - x0).ceil() as usize).max(1);
+    let mut best = f64::INFINITY;
+    for i in 0..=n {
+        let x = (x0 + i as f64).min(x1);
+        let d = p.depth_at(x).map_err(|e| SurveyError::World {
+            file: PathBuf::from(spec.label()),
+            message: e.to_string(),
+        })?;
+        best = best.min(d);
+    }
+    Ok(best)
+}
+
+/// rms over input rows [start, end) of the third derivative of `z` low-passed by the
+/// zero-phase 5th-order Butterworth at `cutoff_hz` (central third-difference stencil).
+pub fn inband_jerk(
+    z: &[f64],
+    dt: f64,
+    cutoff_hz: f64,
+    start: usize,
+    end: usize,
+) -> Result<f64, reduce::ReduceError> {
+    let f = Butterworth::lowpass(reduce::butter::DEFAULT_ORDER, cutoff_hz, 1.0 / dt)?;
+    let zf = f.filtfilt(z)?;
+    let n = zf.len();
+    let lo = start.max(2);
+    let hi = end.min(n.saturating_sub(2));
+    if hi <= lo {
+        return Err(reduce::ReduceError::TooShort {
+            what: "in-band jerk window",
+            len: hi.saturating_sub(lo),
+            min: 1,
+        });
+    }
+    let mut ss = 0.0;
+    for i in lo..hi {
+        let j = (zf[i + 2] - 2.0 * zf[i + 1] + 2.0 * zf[i - 1] - zf[i - 2]) / (2.0 * dt.powi(3));
+        ss += j * j;
+    }
+    Ok((ss / (hi - lo) as f64).sqrt())
+}

@@ -1,0 +1,341 @@
+//! `drape study`: small sweeps around the case study, each a CSV and a plot in
+//! `<out>/<scenario>/study/`, plus `study/summary.md`.
+//!
+//! * `timing_offset`: gravimeter delay d with the `stencil_matched` sampling (whose own
+//!   offset is zero, so the effective offset is exactly −d): the excess noise
+//!   √(std² − std(d = 0)²) against d, beside eq 8's prediction d·rms(in-band jerk).
+//! * `roughness`: the seafloor's rms height.
+//! * `bandwidth`: the PD controller's natural frequency ω_n (ζ = 0.7, gains by
+//!   `estimator_controller::design::controller_gains`).
+//! * `estimator_gains`: both observer gains L1, L2 scaled by a common factor.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use estimator_controller::design::controller_gains;
+use estimator_controller::model::{DEFAULT_L1, DEFAULT_L2, DESIGN_ZETA, TABLE_I_BETA};
+use serde::Serialize;
+
+use super::plot::{self, Curve};
+use super::report::{
+    collect, create_dir, prepare, progress_bar, write_csv, write_text, HEADLINE_SAMPLING, LEVEL,
+};
+use super::runner::{default_system_path, RunResult, RunSpec, CONTROLLER, SENSORS};
+use super::scenario::MGAL;
+use super::student::Interval;
+use super::SurveyError;
+use crate::LoadOptions;
+
+/// The sweeps, in order.
+pub const SWEEPS: &[&str] = &["timing_offset", "roughness", "bandwidth", "estimator_gains"];
+
+/// Options of [`study`].
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    pub scenario: String,
+    pub seeds: u32,
+    pub out_dir: PathBuf,
+    pub system: PathBuf,
+    pub load: LoadOptions,
+    pub track_length: Option<f64>,
+    /// Subset of [`SWEEPS`] (default all).
+    pub sweeps: Option<Vec<String>>,
+    /// Use only the first `values` values of each sweep (tiny CI version); None = all.
+    pub max_values: Option<usize>,
+    pub progress: bool,
+}
+
+impl Default for StudyOptions {
+    fn default() -> Self {
+        StudyOptions {
+            scenario: "magma_chamber".into(),
+            seeds: 3,
+            out_dir: PathBuf::from("results"),
+            system: default_system_path(),
+            load: LoadOptions::from_env(),
+            track_length: None,
+            sweeps: None,
+            max_values: None,
+            progress: true,
+        }
+    }
+}
+
+/// One row of a sweep's CSV.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyRow {
+    pub sweep: String,
+    pub parameter: String,
+    pub value: f64,
+    pub planner: String,
+    pub n: usize,
+    pub std_mgal: f64,
+    pub std_ci_low: f64,
+    pub std_ci_high: f64,
+    /// √(std² − reference²), reference = the sweep's first value (timing offset) or the floor.
+    pub excess_mgal: f64,
+    pub inband_jerk_rms: f64,
+    /// Eq 8's prediction of the excess (timing offset only; NaN otherwise).
+    pub predicted_mgal: f64,
+    pub min_altitude_m: f64,
+}
+
+struct Sweep {
+    name: &'static str,
+    parameter: &'static str,
+    x_desc: &'static str,
+    values: Vec<f64>,
+    sampling: String,
+}
+
+fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
+    let all = vec![
+        Sweep {
+            name: "timing_offset",
+            parameter: "sensors.gravimeter_delay (s), sampling stencil_matched",
+            x_desc: "gravimeter timing offset d (s)",
+            values: vec![0.0, 0.025, 0.05, 0.1, 0.2],
+            sampling: "stencil_matched".into(),
+        },
+        Sweep {
+            name: "roughness",
+            parameter: "seafloor rms height (m)",
+            x_desc: "seafloor rms height (m)",
+            values: vec![0.0, 10.0, 30.0, 60.0, 100.0],
+            sampling: HEADLINE_SAMPLING.into(),
+        },
+        Sweep {
+            name: "bandwidth",
+            parameter: "controller natural frequency ω_n (rad/s), ζ = 0.7",
+            x_desc: "controller ω_n (rad/s)",
+            values: vec![0.1, 0.15, 0.2, 0.3, 0.4],
+            sampling: HEADLINE_SAMPLING.into(),
+        },
+        Sweep {
+            name: "estimator_gains",
+            parameter: "log10 of the factor on both observer gains L1, L2",
+            x_desc: "log10(gain factor on L1, L2)",
+            values: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
+            sampling: HEADLINE_SAMPLING.into(),
+        },
+    ];
+    let wanted: Vec<String> = match &opt.sweeps {
+        None => SWEEPS.iter().map(|s| s.to_string()).collect(),
+        Some(w) => w.clone(),
+    };
+    for w in &wanted {
+        if !SWEEPS.contains(&w.as_str()) {
+            return Err(SurveyError::Options(format!(
+                "unknown sweep `{w}` (known: {})",
+                SWEEPS.join(", ")
+            )));
+        }
+    }
+    Ok(all
+        .into_iter()
+        .filter(|s| wanted.iter().any(|w| w == s.name))
+        .map(|mut s| {
+            if let Some(n) = opt.max_values {
+                s.values.truncate(n.max(1));
+            }
+            s
+        })
+        .collect())
+}
+
+fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
+    let f = |v: f64| format!("{v:?}");
+    match sweep.name {
+        "timing_offset" => spec
+            .extra
+            .push((format!("{SENSORS}.gravimeter_delay"), f(value))),
+        "roughness" => spec.seafloor.rms_height = value,
+        "bandwidth" => {
+            let (c1, c2) = controller_gains(value, DESIGN_ZETA, TABLE_I_BETA);
+            spec.extra.push((format!("{CONTROLLER}.c1"), f(c1)));
+            spec.extra.push((format!("{CONTROLLER}.c2"), f(c2)));
+        }
+        _ => {
+            let k = 10f64.powf(value);
+            spec.extra
+                .push((format!("{CONTROLLER}.l1"), f(k * DEFAULT_L1)));
+            spec.extra
+                .push((format!("{CONTROLLER}.l2"), f(k * DEFAULT_L2)));
+        }
+    }
+}
+
+/// Run the sweeps and write their CSVs, plots and `study/summary.md`. Returns the rows.
+pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
+    let started = Instant::now();
+    if opt.seeds == 0 {
+        return Err(SurveyError::Options("--seeds must be at least 1".into()));
+    }
+    let sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    let list = sweeps(opt)?;
+    let planners = sv.planner_modes.clone();
+    let mut specs: Vec<(usize, usize, RunSpec)> = Vec::new();
+    for (si, sw) in list.iter().enumerate() {
+        if !sv.sampling_modes.contains(&sw.sampling) {
+            return Err(SurveyError::Options(format!(
+                "sweep {} needs gravimeter_sampling `{}`, which the SensorSuite does not offer",
+                sw.name, sw.sampling
+            )));
+        }
+        for (vi, &v) in sw.values.iter().enumerate() {
+            for p in &planners {
+                for seed in 1..=opt.seeds {
+                    let mut s = sv.spec(0, p, true, &sw.sampling, seed);
+                    apply(sw, v, &mut s);
+                    specs.push((si, vi, s));
+                }
+            }
+        }
+    }
+    let only: Vec<RunSpec> = specs.iter().map(|s| s.2.clone()).collect();
+    let bar = progress_bar(only.len() as u64, opt.progress, "drape study");
+    let results = collect(sv.run_all(&only, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+
+    let dir = opt.out_dir.join(&sv.scenario.name).join("study");
+    create_dir(&dir)?;
+    let floor = super::report::floor(crate::reduce::Stencil::ThreePoint, sv.scenario.track.speed)?;
+    let mut all_rows = Vec::new();
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# drape study: {}\n\nSweeps around the case study, {} seeds per point, estimator on, 3-point stencil, {} runs in {:.1} s. Intervals: {:.0} % Student t over seeds. Noise floor {:.4} mGal.\n",
+        sv.scenario.title,
+        opt.seeds,
+        results.len(),
+        started.elapsed().as_secs_f64(),
+        LEVEL * 100.0,
+        floor / MGAL
+    );
+    for w in &sv.warnings {
+        let _ = writeln!(md, "> **Warning:** {w}\n");
+    }
+    for (si, sw) in list.iter().enumerate() {
+        let mut rows = Vec::new();
+        for p in &planners {
+            let mut reference = None;
+            for (vi, &v) in sw.values.iter().enumerate() {
+                let runs: Vec<&RunResult> = specs
+                    .iter()
+                    .zip(&results)
+                    .filter(|((a, b, s), _)| *a == si && *b == vi && &s.planner == p)
+                    .map(|(_, r)| r)
+                    .collect();
+                let std: Vec<f64> = runs.iter().map(|r| r.three_point.std).collect();
+                let iv = Interval::of(&std, LEVEL);
+                let jerk =
+                    runs.iter().map(|r| r.inband_jerk_rms).sum::<f64>() / runs.len().max(1) as f64;
+                let base = match sw.name {
+                    "timing_offset" => *reference.get_or_insert(iv.mean),
+                    _ => floor,
+                };
+                let excess = (iv.mean.powi(2) - base.powi(2)).max(0.0).sqrt();
+                let predicted = if sw.name == "timing_offset" {
+                    v * jerk
+                } else {
+                    f64::NAN
+                };
+                rows.push(StudyRow {
+                    sweep: sw.name.into(),
+                    parameter: sw.parameter.into(),
+                    value: v,
+                    planner: p.clone(),
+                    n: iv.n,
+                    std_mgal: iv.mean / MGAL,
+                    std_ci_low: iv.low() / MGAL,
+                    std_ci_high: iv.high() / MGAL,
+                    excess_mgal: excess / MGAL,
+                    inband_jerk_rms: jerk,
+                    predicted_mgal: predicted / MGAL,
+                    min_altitude_m: runs
+                        .iter()
+                        .map(|r| r.min_altitude)
+                        .fold(f64::INFINITY, f64::min),
+                });
+            }
+        }
+        write_csv(&dir.join(format!("{}.csv", sw.name)), &rows)?;
+        let mut curves = Vec::new();
+        for p in &planners {
+            let mine: Vec<&StudyRow> = rows.iter().filter(|r| &r.planner == p).collect();
+            if sw.name == "timing_offset" {
+                curves.push(Curve {
+                    label: format!("{p}: measured excess"),
+                    points: mine
+                        .iter()
+                        .map(|r| (r.value, r.excess_mgal, f64::NAN))
+                        .collect(),
+                    reference: false,
+                });
+                curves.push(Curve {
+                    label: format!("{p}: eq 8, d·rms(in-band jerk)"),
+                    points: mine
+                        .iter()
+                        .map(|r| (r.value, r.predicted_mgal, f64::NAN))
+                        .collect(),
+                    reference: true,
+                });
+            } else {
+                curves.push(Curve {
+                    label: p.clone(),
+                    points: mine
+                        .iter()
+                        .map(|r| (r.value, r.std_mgal, 0.5 * (r.std_ci_high - r.std_ci_low)))
+                        .collect(),
+                    reference: false,
+                });
+            }
+        }
+        let (title, ylab) = if sw.name == "timing_offset" {
+            (
+                "Excess noise vs gravimeter timing offset (eq 8)".to_string(),
+                "excess noise √(std² − std(0)²) (mGal)",
+            )
+        } else {
+            (
+                format!("Std of the recovered anomaly vs {}", sw.parameter),
+                "std(recovered − true) (mGal)",
+            )
+        };
+        let png = dir.join(format!("{}.png", sw.name));
+        let figure_note = match plot::lines(&png, &title, sw.x_desc, ylab, &curves) {
+            Ok(()) => format!("![{0}]({0}.png)", sw.name),
+            Err(e) => format!("(figure not drawn: {e})"),
+        };
+        let _ = writeln!(
+            md,
+            "## {} — {}\n\nSampling `{}`.\n",
+            sw.name, sw.parameter, sw.sampling
+        );
+        let _ = writeln!(md, "| value | planner | std (mGal) | excess (mGal) | in-band jerk (m/s³) | eq 8 prediction (mGal) | min altitude (m) |\n|---|---|---|---|---|---|---|");
+        for r in &rows {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3e} | {} | {:.1} |",
+                r.value,
+                r.planner,
+                r.std_mgal,
+                r.std_ci_low,
+                r.std_ci_high,
+                r.excess_mgal,
+                r.inband_jerk_rms,
+                if r.predicted_mgal.is_finite() {
+                    format!("{:.3}", r.predicted_mgal)
+                } else {
+                    "—".into()
+                },
+                r.min_altitude_m
+            );
+        }
+        let _ = writeln!(md, "\n{figure_note}\n");
+        all_rows.extend(rows);
+    }
+    write_text(&dir.join("summary.md"), &md)?;
+    Ok(all_rows)
+}

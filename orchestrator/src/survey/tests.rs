@@ -1,0 +1,170 @@
+//! Unit tests of the case study's pure parts (the end-to-end run through the FMUs is
+//! `orchestrator/tests/survey.rs`).
+
+use super::runner::inband_jerk;
+use super::scenario::*;
+use super::student::{t_cdf, t_quantile, Interval};
+
+#[test]
+fn t_quantiles_match_tables() {
+    // Two-sided 95 % critical values from standard t tables.
+    for (df, want) in [
+        (1.0, 12.7062),
+        (2.0, 4.3027),
+        (4.0, 2.7764),
+        (9.0, 2.2622),
+        (29.0, 2.0452),
+        (99.0, 1.9842),
+    ] {
+        let t = t_quantile(0.975, df);
+        assert!((t - want).abs() < 1e-4, "df {df}: {t} vs {want}");
+        assert!((t_cdf(t, df) - 0.975).abs() < 1e-10);
+    }
+    assert!(t_quantile(0.5, 3.0).abs() < 1e-9);
+    assert!((t_quantile(0.025, 4.0) + 2.7764).abs() < 1e-4);
+    assert!(t_quantile(1.0, 3.0).is_nan());
+}
+
+#[test]
+fn interval_covers_the_mean_with_the_t_factor() {
+    let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+    let iv = Interval::of(&x, 0.95);
+    assert_eq!(iv.mean, 3.0);
+    let sd = (2.5f64).sqrt();
+    assert!((iv.sd - sd).abs() < 1e-12);
+    assert!((iv.half_width - 2.7764 * sd / 5f64.sqrt()).abs() < 1e-4);
+    assert!(Interval::of(&[1.0], 0.95).half_width.is_nan());
+}
+
+#[test]
+fn sphere_depth_from_the_paper_numbers() {
+    // §VI: R = 500 m, Δρ = 600 kg/m³; 3.48 mGal needs ≈ 776 m, 700 m gives ≈ 4.28 mGal.
+    let d = sphere_depth_for_peak(500.0, -600.0, 3.48 * MGAL);
+    assert!((d - 776.2).abs() < 0.5, "{d}");
+    let p = sphere_peak(500.0, -600.0, 700.0) / MGAL;
+    assert!((p - 4.28).abs() < 0.01, "{p}");
+    let s = Scenario::builtin("magma_chamber").unwrap();
+    let c = s.resolve_case(0).unwrap();
+    assert!(
+        (c.peak / MGAL + 3.48).abs() < 1e-9,
+        "negative anomaly: {}",
+        c.peak
+    );
+    let s7 = Scenario::builtin("magma_chamber_700m").unwrap();
+    let c7 = s7.resolve_case(0).unwrap();
+    assert_eq!(c7.depth_below_seafloor, 700.0);
+    assert!((c7.peak / MGAL + 4.28).abs() < 0.01);
+}
+
+#[test]
+fn cylinder_contrast_gives_the_stated_peak_with_both_signs() {
+    let s = Scenario::builtin("mef_cylinder").unwrap();
+    let a = s.resolve_case(0).unwrap();
+    let b = s.resolve_case(1).unwrap();
+    assert!(a.density_contrast < 0.0 && b.density_contrast > 0.0);
+    // On axis at 20 m above the top: 2πGΔρ(√(20² + 50²) − 20).
+    let g = 2.0
+        * std::f64::consts::PI
+        * sensor_suite::model::gravity::G
+        * b.density_contrast
+        * ((20f64).hypot(50.0) - 20.0);
+    assert!((g / MGAL - 1.0).abs() < 1e-9, "{}", g / MGAL);
+    assert!((a.peak / MGAL + 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn generated_world_files_are_valid_sensor_suite_scenarios() {
+    for name in NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        for i in 0..s.cases.len() {
+            let text = s.world_toml(i, &s.seafloor).unwrap();
+            let parsed = sensor_suite::model::scenario::Scenario::parse(&text, "w.toml".as_ref());
+            assert!(parsed.is_ok(), "{name} case {i}: {parsed:?}\n{text}");
+        }
+    }
+}
+
+#[test]
+fn scenario_validation_names_the_problem() {
+    let s = Scenario::builtin("magma_chamber").unwrap();
+    let mut bad = s.clone();
+    bad.survey.altitude_min_safe = 30.0;
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("altitude_min_safe"));
+    let mut bad = s.clone();
+    bad.cases[0].mbsf = Some(700.0); // both peak and mbsf
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("exactly one"));
+    let mut bad = s;
+    bad.track.length = -1.0;
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("track.length"));
+    assert!(Scenario::builtin("nope").is_err());
+    assert!(Scenario::from_toml("name = 1", "x").is_err());
+}
+
+#[test]
+fn sensor_and_controller_parameter_names_exist_in_the_fmu_tables() {
+    for n in [
+        "seed",
+        "scenario",
+        "gravimeter_sampling",
+        "gravimeter_delay",
+        "lever_x",
+        "lever_y",
+        "lever_z",
+        "normal_gradient_enabled",
+        "normal_gradient",
+        "reference_depth",
+    ] {
+        assert!(
+            sensor_suite::TABLE.by_name(n).is_some(),
+            "SensorSuite has no {n}"
+        );
+    }
+    for n in ["estimator_enabled", "c1", "c2", "l1", "l2"] {
+        assert!(
+            estimator_controller::TABLE.by_name(n).is_some(),
+            "EstimatorController has no {n}"
+        );
+    }
+    for n in ["x0", "z0", "u"] {
+        assert!(vehicle::TABLE.by_name(n).is_some(), "Vehicle has no {n}");
+    }
+    // Both sides of the reduction use the SensorSuite's default lever arm.
+    let lx = format!("{:?}", sensor_suite::fmu::LEVER_X.start);
+    let lz = format!("{:?}", sensor_suite::fmu::LEVER_Z.start);
+    assert!(
+        lx.contains(&format!("{:?}", super::runner::LEVER.x)),
+        "{lx}"
+    );
+    assert!(
+        lz.contains(&format!("{:?}", super::runner::LEVER.z)),
+        "{lz}"
+    );
+}
+
+#[test]
+fn inband_jerk_of_a_cubic_and_of_a_sine() {
+    // z = A sin(ωt) well inside the pass band: rms jerk = A ω³/√2 (filter gain ≈ 1).
+    let dt = 0.1;
+    let (a, w) = (2.0, 2.0 * std::f64::consts::PI * 0.01);
+    let z: Vec<f64> = (0..20000).map(|i| a * (w * i as f64 * dt).sin()).collect();
+    let j = inband_jerk(&z, dt, 0.1, 2000, 18000).unwrap();
+    let want = a * w.powi(3) / 2f64.sqrt();
+    assert!((j / want - 1.0).abs() < 1e-3, "{j} vs {want}");
+    // Far above the cutoff it is removed.
+    let w2 = 2.0 * std::f64::consts::PI * 0.5;
+    let z2: Vec<f64> = (0..20000).map(|i| a * (w2 * i as f64 * dt).sin()).collect();
+    let j2 = inband_jerk(&z2, dt, 0.1, 2000, 18000).unwrap();
+    assert!(j2 < 1e-6 * a * w2.powi(3), "{j2}");
+}
