@@ -192,8 +192,12 @@ class Component:
         return text
 
 
-def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=()):
-    """Runs the system; returns (column names, rows) with rows[k] = [t_k, outputs...]."""
+def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes="exact"):
+    """Runs the system; returns (column names, rows) with rows[k] = [t_k, outputs...].
+
+    step_sizes="exact" passes h to every fmi2DoStep (drape); "difference" passes
+    t_k+1 - t_k in double precision (what libcosim does, e.g. 0.10000000000000003 at t_2).
+    """
     system = SystemFile(ssd, fmu_dirs)
     stop = stop_time if stop_time is not None else system.stop
     clock = Clock(system.start, system.step)
@@ -237,6 +241,8 @@ def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=()):
         h = clock.span(1)
         for k in range(ticks):
             t = clock.time(k)
+            if step_sizes == "difference":
+                h = clock.time(k + 1) - t
             if jacobi:
                 frozen = {c.name: [(iv, comps[src].values[sv]) for iv, src, sv, _ in c.inputs]
                           for c in order}
@@ -279,8 +285,9 @@ def main(argv=None):
     ap.add_argument("--jacobi", action="store_true")
     ap.add_argument("--set", action="append", default=[], metavar="COMP.VAR=VALUE")
     ap.add_argument("--fmu-dir", action="append", default=["target/fmus"])
+    ap.add_argument("--step-sizes", choices=["exact", "difference"], default="exact")
     a = ap.parse_args(argv)
-    names, rows = run(a.ssd, a.stop_time, a.set, a.jacobi, a.fmu_dir)
+    names, rows = run(a.ssd, a.stop_time, a.set, a.jacobi, a.fmu_dir, a.step_sizes)
     write_csv(a.out, names, rows)
     print(f"wrote {a.out}: {len(rows)} rows, {len(names) - 1} outputs")
 

@@ -19,6 +19,7 @@ import sys
 
 from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
 from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 
 NS_PER_S = 1_000_000_000
@@ -62,7 +63,9 @@ def main(argv=None):
     ap.add_argument("--stop-time", type=float, required=True)
     ap.add_argument("--step", type=float, default=0.1, help="the SSD's base step (for time)")
     ap.add_argument("--order", help="comma-separated component names")
+    ap.add_argument("--log-level", default="WARNING", choices=[x.name for x in CosimLogLevel])
     a = ap.parse_args(argv)
+    log_output_level(CosimLogLevel[a.log_level])
     names, rows = run(a.system, a.stop_time, a.step, a.order.split(",") if a.order else None)
     with open(a.out, "w", newline="") as f:
         w = csv.writer(f)

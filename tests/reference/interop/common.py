@@ -46,7 +46,10 @@ def run_drape(system, out, stop_time, sets=(), jacobi=False, cwd=ROOT):
         cmd += ["--set", s]
     if jacobi:
         cmd.append("--jacobi")
-    return subprocess.run(cmd, cwd=cwd, check=True, capture_output=True, text=True)
+    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} exited with {r.returncode}:\n{r.stderr}")
+    return r
 
 
 class DrapeCsv:
