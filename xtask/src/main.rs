@@ -112,9 +112,12 @@ fn fmus() -> Result<()> {
     let list = registry::fmus();
     let mut c = cargo();
     c.args(["build", "--release"]);
+    let mut features = Vec::new();
     for f in &list {
         c.args(["-p", f.package]);
+        features.push(format!("{}/export", f.package));
     }
+    c.args(["--features", &features.join(",")]);
     run(&mut c)?;
     let out_dir = target_dir().join("fmus");
     std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
@@ -173,12 +176,73 @@ fn venv_python() -> Result<PathBuf> {
     Ok(py)
 }
 
+/// Test binaries that exercise the FMUs' C boundary; `test` reruns them under memcheck.
+const FFI_TESTS: &[(&str, &str)] = &[
+    ("vehicle", "ffi"),
+    ("sensor-suite", "fmu"),
+    ("estimator-controller", "fmu"),
+    ("planner", "fmu"),
+];
+
+/// Paths of the test executables cargo built for (package, test target).
+fn test_executables(fmu_dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut c = cargo();
+    c.args(["test", "--no-run", "--message-format=json"]);
+    for (p, t) in FFI_TESTS {
+        c.args(["-p", p, "--test", t]);
+    }
+    let out = c
+        .env("DRAPE_FMU_DIR", fmu_dir)
+        .output()
+        .map_err(|e| format!("cargo test --no-run: {e}"))?;
+    if !out.status.success() {
+        return Err(String::from_utf8_lossy(&out.stderr).into_owned());
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut exes = Vec::new();
+    for line in text.lines() {
+        // {"reason":"compiler-artifact",...,"target":{"kind":["test"],"name":"ffi",...},"executable":"/path"}
+        if !line.contains("\"compiler-artifact\"") || !line.contains("\"kind\":[\"test\"]") {
+            continue;
+        }
+        if let Some(exe) = line
+            .split("\"executable\":\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+        {
+            exes.push(PathBuf::from(exe));
+        }
+    }
+    Ok(exes)
+}
+
+/// Rerun the FFI tests under valgrind memcheck; any invalid read/write fails the run.
+fn valgrind(fmu_dir: &Path) -> Result<()> {
+    let have = Command::new("valgrind").arg("--version").output().is_ok();
+    if !have {
+        if std::env::var_os("DRAPE_REQUIRE_VALGRIND").is_some() {
+            return Err("valgrind not found (DRAPE_REQUIRE_VALGRIND is set)".into());
+        }
+        eprintln!("xtask: WARNING: valgrind not installed: FFI tests were NOT run under memcheck");
+        return Ok(());
+    }
+    for exe in test_executables(fmu_dir)? {
+        run(Command::new("valgrind")
+            .args(["-q", "--error-exitcode=97", "--leak-check=no"])
+            .arg(&exe)
+            .args(["--test-threads=1"])
+            .env("DRAPE_FMU_DIR", fmu_dir))?;
+    }
+    Ok(())
+}
+
 fn test() -> Result<()> {
     fmus()?;
     let fmu_dir = target_dir().join("fmus");
     run(cargo()
         .args(["test", "--workspace", "--all-targets"])
         .env("DRAPE_FMU_DIR", &fmu_dir))?;
+    valgrind(&fmu_dir)?;
     let py = venv_python()?;
     run(Command::new(py)
         .current_dir(root())
@@ -214,6 +278,7 @@ fn main() -> ExitCode {
         Some("xml") => xml(args.iter().any(|a| a == "--check")),
         Some("test") => test(),
         Some("run") => run_main_job(&args[1..]),
+        Some("valgrind") => valgrind(&target_dir().join("fmus")),
         _ => Err("usage: cargo xtask <fmus | xml [--check] | test | run [drape args]>".to_string()),
     };
     match r {
