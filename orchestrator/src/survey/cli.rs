@@ -42,6 +42,9 @@ pub struct SurveyArgs {
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also write every run's recording as CSV into this directory.
+    #[arg(long)]
+    pub dump_runs: Option<PathBuf>,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -122,6 +125,7 @@ pub fn survey(a: &SurveyArgs) -> ExitCode {
         track_length: a.track_length,
         progress: !a.quiet,
         figures: !a.no_figures,
+        dump_runs: a.dump_runs.clone(),
         ..SurveyOptions::default()
     };
     if let Some(s) = &a.system {

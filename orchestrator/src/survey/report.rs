@@ -44,6 +44,8 @@ pub struct SurveyOptions {
     pub progress: bool,
     /// Draw the figures.
     pub figures: bool,
+    /// Also write every run's recording as CSV into this directory.
+    pub dump_runs: Option<PathBuf>,
 }
 
 impl Default for SurveyOptions {
@@ -60,6 +62,7 @@ impl Default for SurveyOptions {
             track_length: None,
             progress: true,
             figures: true,
+            dump_runs: None,
         }
     }
 }
@@ -212,7 +215,11 @@ pub fn survey(opt: &SurveyOptions) -> Result<SurveyOutput, SurveyError> {
     if opt.seeds == 0 {
         return Err(SurveyError::Options("--seeds must be at least 1".into()));
     }
-    let sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    let mut sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    if let Some(d) = &opt.dump_runs {
+        create_dir(d)?;
+        sv.dump_dir = Some(d.clone());
+    }
     let samplings = select(
         &sv.sampling_modes,
         &opt.samplings,

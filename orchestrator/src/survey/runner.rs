@@ -24,6 +24,7 @@ use crate::reduce::{
     self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, LeverArm, ReduceOptions, Speed,
     Stencil,
 };
+use crate::ssp::{ConnectionSpec, ConnectorSpec, Endpoint};
 use crate::{LoadOptions, RunConfig, System};
 
 /// Component names in `systems/auv_survey.ssd`.
@@ -159,6 +160,8 @@ pub struct Survey {
     pub sampling_modes: Vec<String>,
     /// Problems with the system file that affect the results (reported in the summary).
     pub warnings: Vec<String>,
+    /// When set, every run's recording is also written to `<dir>/<label>.csv`.
+    pub dump_dir: Option<PathBuf>,
     work: tempfile::TempDir,
     counter: AtomicUsize,
 }
@@ -217,14 +220,52 @@ impl Survey {
             })
         };
         if !connected(VEHICLE, "z_ddot_start", SENSORS, "z_ddot_start") {
+            // The SensorSuite reconstructs the acceleration inside each step from its right
+            // limit at the start (docs/sensor-suite.md); unconnected, it would read 0 there.
+            // Add the connection in memory and say so.
+            let mut system = system;
+            for (comp, kind) in [(VEHICLE, "output"), (SENSORS, "input")] {
+                if let Some(c) = system.components.iter_mut().find(|c| c.name == comp) {
+                    if !c.connectors.iter().any(|k| k.name == "z_ddot_start") {
+                        c.connectors.push(ConnectorSpec {
+                            name: "z_ddot_start".into(),
+                            kind: kind.into(),
+                            ty: None,
+                            unit: Some("m/s2".into()),
+                        });
+                    }
+                }
+            }
+            system.connections.push(ConnectionSpec {
+                from: Endpoint {
+                    component: VEHICLE.into(),
+                    variable: "z_ddot_start".into(),
+                },
+                to: Endpoint {
+                    component: SENSORS.into(),
+                    variable: "z_ddot_start".into(),
+                },
+                delayed: false,
+            });
+            system.check()?;
             warnings.push(format!(
-                "{} does not connect vehicle.z_ddot_start to sensors.z_ddot_start: the SensorSuite \
-                 then sees z̈(t_k+) = 0 at every step start, which corrupts the interval-based \
-                 gravimeter sampling modes (interval_mean, after_command, stencil_matched; \
-                 docs/sensor-suite.md). Results for those modes are not physical until it is connected.",
+                "{} does not connect vehicle.z_ddot_start -> sensors.z_ddot_start, which the \
+                 SensorSuite needs to reconstruct the acceleration inside each step \
+                 (docs/sensor-suite.md); the survey added that connection in memory.",
                 system_path.display()
             ));
+            return Survey::finish(system, scenario, planner_modes, sampling_modes, warnings);
         }
+        Survey::finish(system, scenario, planner_modes, sampling_modes, warnings)
+    }
+
+    fn finish(
+        system: System,
+        scenario: Scenario,
+        planner_modes: Vec<String>,
+        sampling_modes: Vec<String>,
+        warnings: Vec<String>,
+    ) -> Result<Survey, SurveyError> {
         let work = tempfile::Builder::new()
             .prefix("drape-survey-")
             .tempdir()
@@ -238,6 +279,7 @@ impl Survey {
             planner_modes,
             sampling_modes,
             warnings,
+            dump_dir: None,
             work,
             counter: AtomicUsize::new(0),
         })
@@ -400,6 +442,13 @@ impl Survey {
                 source: Box::new(source),
             })?;
         let _ = std::fs::remove_file(&world_file);
+        if let Some(dir) = &self.dump_dir {
+            let name: String = label
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            write_recording(&dir.join(format!("{name}.csv")), &rec)?;
+        }
         let col = |name: &str| -> Result<&[f64], SurveyError> {
             rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
                 label: label.clone(),
@@ -559,4 +608,24 @@ pub fn inband_jerk(
         ss += j * j;
     }
     Ok((ss / (hi - lo) as f64).sqrt())
+}
+
+/// Write a recording as CSV (`time` and its columns).
+pub fn write_recording(path: &Path, rec: &crate::Recording) -> Result<(), SurveyError> {
+    use std::io::Write;
+    let io = |source| SurveyError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let f = std::fs::File::create(path).map_err(io)?;
+    let mut w = std::io::BufWriter::new(f);
+    writeln!(w, "time,{}", rec.names.join(",")).map_err(io)?;
+    for (i, t) in rec.time.iter().enumerate() {
+        write!(w, "{t:?}").map_err(io)?;
+        for c in &rec.values {
+            write!(w, ",{:?}", c.get(i).copied().unwrap_or(f64::NAN)).map_err(io)?;
+        }
+        writeln!(w).map_err(io)?;
+    }
+    w.flush().map_err(io)
 }
