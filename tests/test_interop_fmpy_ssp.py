@@ -1,0 +1,127 @@
+"""fmpy's SSP support (fmpy.ssp, fmpy 0.3.32) on the shipped system: what works, and each gap
+listed in the README ("fmpy's SSP support: gaps"), each asserted here so the list stays true.
+
+Works: read_ssd validates systems/auv_survey.ssd (packed as an .ssp with the FMUs) against
+the SSP 1.0 schema and reads its components, sources, connectors, 13 connections, units and
+the planner's parameter binding; simulate_ssp runs the four FMUs in closed loop (a Jacobi
+master: all components step, then all connections are transferred) and, given the planner
+mode through its own parameter_set argument, converges to drape --jacobi: the first steps
+differ (see below) and from t = 200 s on every shared column agrees to 1e-8 of its scale
+(measured worst: 8.5e-11 of scale on vehicle.z_dot; 4.2e-10 m on depth).
+
+Gaps:
+* only .ssp archives: a bare .ssd raises BadZipFile;
+* DefaultExperiment and the OSP step are not read (ssd.defaultExperiment is None):
+  simulate_ssp defaults to stop_time = 1 s and step_size = stop_time / 100;
+* the SSD's parameter bindings are read but not applied (the planner runs its start value,
+  smoothed, instead of the bound constant_depth); parameters only via parameter_set, and an
+  Enumeration value must be a number ('constant_depth' raises ValueError in int());
+* ssd:Enumerations is not read; connection annotations (com.drape.delay) are dropped;
+* no initialization propagation: every connector starts at 0.0 and the first step sees 0 on
+  every input (the SensorSuite gets z = 0: its first depth is ~0 m instead of 1900 m, and
+  the controller saturates);
+* no t_0 row: row k is labelled t_k but holds the outputs after the step t_k -> t_k+1;
+* time is accumulated (t += h): 29.900000000000155 after 299 steps, and a run to 300 s
+  does 3001 steps (the sum stays below 300);
+* only connectors declared in the SSD are recorded (vehicle.z_ddot_start, sensors.gravimeter,
+  controller.z_est, ... are not).
+"""
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "tests" / "examples"))
+sys.path.insert(0, str(ROOT / "tests" / "reference" / "interop"))
+import fmpy_master  # noqa: E402
+from common import FMU_DIR, SSD, DrapeCsv, run_drape, ssp_archive  # noqa: E402
+
+NS = fmpy_master.NS
+
+
+@pytest.fixture(scope="module")
+def ssp(fmu_dir, tmp_path_factory):
+    return str(ssp_archive(SSD.read_text(), tmp_path_factory.mktemp("ssp") / "auv_survey.ssp"))
+
+
+def mode_parameter(value):
+    ps = ParameterSet(name="planner_mode")
+    p = Parameter(name="planner.mode")
+    p.type, p.value = "Integer", value
+    ps.parameters.append(p)
+    return ps
+
+
+def test_read_ssd_needs_an_ssp_archive():
+    with pytest.raises(zipfile.BadZipFile):
+        read_ssd(str(SSD))
+
+
+def test_read_ssd_validates_and_reads_the_structure(ssp):
+    ssd = read_ssd(ssp, validate=True)  # SSP 1.0 XSD
+    root = ET.parse(SSD).getroot()
+    comps = root.findall("ssd:System/ssd:Elements/ssd:Component", NS)
+    assert [(c.name, c.source) for c in ssd.system.elements] == [
+        (c.get("name"), c.get("source").replace("../target/fmus/", "resources/")) for c in comps]
+    for mine, xml in zip(ssd.system.elements, comps):
+        assert [(k.name, k.kind) for k in mine.connectors] == [
+            (k.get("name"), k.get("kind")) for k in xml.findall("ssd:Connectors/ssd:Connector", NS)]
+    system = fmpy_master.SystemFile(SSD, [FMU_DIR])
+    assert [(c.startElement, c.startConnector, c.endElement, c.endConnector)
+            for c in ssd.system.connections] == [c[:4] for c in system.connections]
+    assert [u.name for u in ssd.units] == ["m", "m/s", "m/s2", "rad", "rad/s", "rad/s2"]
+    planner = ssd.system.elements[3]
+    (binding,) = planner.parameterBindings
+    assert [(p.name, p.type, p.value) for p in binding.parameterValues[0].parameters] == [
+        ("mode", "Enumeration", "constant_depth")]
+    # gaps: not read
+    assert ssd.defaultExperiment is None and ssd.enumerations == []
+    assert not hasattr(ssd.system.connections[-1], "annotations")  # the delay is dropped
+
+
+def test_simulate_ssp_defaults_ignore_the_ssd(ssp):
+    r = simulate_ssp(ssp)  # DefaultExperiment says 0..1000 s at 0.1 s
+    assert len(r) == 100 and r["time"][1] == 0.01
+
+
+def test_simulate_ssp_gaps(ssp):
+    r = simulate_ssp(ssp, stop_time=30.0, step_size=0.1)
+    assert len(r) == 300 and r["time"][0] == 0.0  # no t_0 row; row 0 holds t_1's outputs
+    assert r["time"][-1] != 29.9 and abs(r["time"][-1] - 29.9) < 1e-12  # accumulated
+    # first step on zero inputs
+    assert abs(r["vehicle.z"][0] - 1900.0) < 0.01 and abs(r["sensors.depth"][0]) < 1e-3
+    assert r["controller.tau"][0] == -0.25  # saturated (tau_max)
+    # the SSD's binding mode = constant_depth is not applied: the planner varies its goal
+    assert np.ptp(r["planner.z_goal"][1:]) > 1.0
+    assert "vehicle.z_ddot_start" not in r.dtype.names and "sensors.gravimeter" not in r.dtype.names
+    with pytest.raises(ValueError, match="constant_depth"):
+        simulate_ssp(ssp, stop_time=0.2, step_size=0.1, parameter_set=mode_parameter("constant_depth"))
+
+
+def test_simulate_ssp_converges_to_drape_jacobi(ssp, tmp_path):
+    stop = 300
+    r = simulate_ssp(ssp, stop_time=float(stop), step_size=0.1, parameter_set=mode_parameter("1"))
+    assert len(r) == stop * 10 + 1  # one step too many (time accumulated below 300)
+    assert np.all(r["planner.z_goal"][1:] == 1930.0)  # constant_depth via parameter_set
+    run_drape(SSD, tmp_path / "jacobi.csv", stop, jacobi=True)
+    ref = DrapeCsv(tmp_path / "jacobi.csv")
+    a = np.array(ref.rows[1:])  # drape's row k+1 = fmpy.ssp's row k
+    shared = [n for n in ref.names[1:] if n in r.dtype.names]
+    assert len(shared) == 12
+    late = r["time"][: stop * 10] >= 200.0
+    worst = {}
+    for n in shared:
+        exp = a[:, ref.names.index(n)]
+        got = r[n][: stop * 10]
+        worst[n] = np.abs(got - exp)[late].max() / np.abs(exp).max()
+    assert max(worst.values()) <= 1e-8, worst
+    # and the start is really different (zero inputs in the first step)
+    j = ref.names.index("sensors.depth")
+    assert abs(r["sensors.depth"][0] - a[0, j]) > 1000.0
+    print("worst scaled difference for t >= 200 s:", max(worst.items(), key=lambda kv: kv[1]))
