@@ -6,7 +6,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_DIR = pathlib.Path(os.environ.get("DRAPE_FMU_DIR", ROOT / "target" / "fmus"))
-EXPECTED_FMUS = ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
+EXPECTED_FMUS = ["Vehicle", "SensorSuite", "EstimatorController", "Planner", "PassThrough"]
 
 
 @pytest.fixture(scope="session")

@@ -38,6 +38,13 @@ pub fn fmus() -> Vec<FmuCrate> {
             dir: "fmus/planner",
             table: &planner::TABLE,
         },
+        // Benchmark FMU (master and FMI overhead); not part of the survey system.
+        FmuCrate {
+            package: "passthrough",
+            lib_file: "libpassthrough.so",
+            dir: "fmus/passthrough",
+            table: &passthrough::TABLE,
+        },
     ]
 }
 

@@ -26,6 +26,7 @@ pub mod values;
 pub mod xml;
 
 pub use instance::{parse_fault, Fault, FaultKind, FmuState};
+pub use logger::Logger;
 pub use model::{Ctx, Model, ModelError, StepOutcome};
 pub use table::{
     Causality, DefaultExperiment, EnumType, Initial, Space, Start, Table, TableError, Var, VarType,

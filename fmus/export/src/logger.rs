@@ -42,6 +42,11 @@ impl Logger {
         }
     }
 
+    /// A logger with no host callback (in-process use of a model, e.g. benchmarks).
+    pub fn silent(name: &str) -> Logger {
+        Logger::new(None, std::ptr::null_mut(), name, false)
+    }
+
     pub fn instance_name(&self) -> &str {
         &self.name_str
     }

@@ -67,6 +67,16 @@ pub struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
+    /// A context for driving a [`Model`] directly, without the FMI shell (benchmarks,
+    /// in-process reference loops).
+    pub fn new(logger: &'a Logger, resource_dir: Option<&'a Path>) -> Ctx<'a> {
+        Ctx {
+            logger,
+            resource_dir,
+            worst: Status::Ok,
+        }
+    }
+
     /// The FMU's unpacked `resources/` folder, if the host gave one.
     pub fn resource_dir(&self) -> Option<&Path> {
         self.resource_dir
