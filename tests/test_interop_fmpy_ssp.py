@@ -47,7 +47,7 @@ NS = fmpy_master.NS
 
 @pytest.fixture(scope="module")
 def ssp(fmu_dir, tmp_path_factory):
-    return str(ssp_archive(SSD.read_text(), tmp_path_factory.mktemp("ssp") / "auv_survey.ssp"))
+    return str(ssp_archive(tmp_path_factory.mktemp("ssp") / "auv_survey.ssp"))
 
 
 def mode_parameter(value):

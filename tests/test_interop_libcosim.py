@@ -17,7 +17,7 @@ What libcosimpy 0.0.6 (libcosim 0.11.2) does with the shipped systems/auv_survey
    (not even as `<ssv:Integer value="1"/>`: "No such variable: planner:mode"), so in libcosim
    the Planner always runs at its start value, mode = smoothed, not the default survey's
    constant_depth. The comparison below therefore uses the SSD minus the binding and the
-   enumeration connector, and drape with `--set planner.mode=smoothed`.
+   enumeration connector (tests/examples/make_ssp.py --libcosim), and drape with `--set planner.mode=smoothed`.
 3. Initialization: libcosim iterates the components N = 4 times in initialization mode,
    transferring every connection, the cycle included, so the Vehicle initializes with
    tau = the controller's initial output; drape initializes in stepping order and the delayed
@@ -33,10 +33,9 @@ What libcosimpy 0.0.6 (libcosim 0.11.2) does with the shipped systems/auv_survey
    of scale below; tests/examples/fmpy_master.py with step_sizes="difference"
    and libcosim's initialization reproduces libcosim bit for bit.
 """
-import pathlib
-import re
 import subprocess
 import sys
+import zipfile
 
 import numpy as np
 import pytest
@@ -73,21 +72,13 @@ def read(path):
     return DrapeCsv(path)
 
 
-def libcosim_compatible(ssd_text):
-    """The shipped SSD minus what libcosim 0.11.2 cannot take: the Enumeration connector and
-    the Enumeration parameter binding of the planner (it ignores Enumeration variables)."""
-    text = re.sub(r'\s*<ssd:Connector name="mode" kind="parameter">.*?</ssd:Connector>', "",
-                  ssd_text)
-    text, n = re.subn(r"\s*<ssd:ParameterBindings>.*?</ssd:ParameterBindings>", "", text,
-                      flags=re.S)
-    assert n == 1 and 'name="mode"' not in text
-    return text
-
-
 @pytest.fixture(scope="module")
 def runs(fmu_dir, tmp_path_factory):
     d = tmp_path_factory.mktemp("libcosim")
-    ssp = ssp_archive(libcosim_compatible(SSD.read_text()), d / "auv_survey_libcosim.ssp")
+    ssp = ssp_archive(d / "auv_survey_libcosim.ssp", libcosim=True)
+    with zipfile.ZipFile(ssp) as z:
+        ssd = z.read("SystemStructure.ssd").decode()
+    assert "Enumeration value=" not in ssd and '<ssd:Connector name="mode"' not in ssd
     lc = run_libcosim(ssp, d / "libcosim.csv")
     assert lc.returncode == 0, (lc.stdout + lc.stderr)[-3000:]
     run_drape(SSD, d / "jacobi.csv", STOP, ["planner.mode=smoothed"], jacobi=True)

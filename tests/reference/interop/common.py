@@ -10,7 +10,6 @@ import csv
 import os
 import pathlib
 import subprocess
-import zipfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 HERE = pathlib.Path(__file__).resolve().parent
@@ -83,13 +82,9 @@ class DrapeCsv:
         return out
 
 
-def ssp_archive(ssd_text, dest, fmu_dir=FMU_DIR, names=None):
-    """An .ssp zip with SystemStructure.ssd and resources/<Id>.fmu; sources rewritten."""
-    names = names or ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
-    for n in names:
-        ssd_text = ssd_text.replace(f'source="../target/fmus/{n}.fmu"', f'source="resources/{n}.fmu"')
-    with zipfile.ZipFile(dest, "w") as z:
-        z.writestr("SystemStructure.ssd", ssd_text)
-        for n in names:
-            z.write(pathlib.Path(fmu_dir) / f"{n}.fmu", f"resources/{n}.fmu")
-    return dest
+def ssp_archive(dest, libcosim=False):
+    """The shipped system packed as an .ssp (tests/examples/make_ssp.py)."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tests" / "examples"))
+    import make_ssp
+    return make_ssp.pack(SSD, dest, [FMU_DIR], libcosim)
