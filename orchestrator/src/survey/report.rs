@@ -535,16 +535,9 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
     Ok(rows)
 }
 
-fn find<'a>(
-    rows: &'a [CsvRow],
-    table: &str,
-    case: &str,
-    sampling: &str,
-    planner: &str,
-    estimator: &str,
-    stencil: &str,
-    metric: &str,
-) -> Option<&'a CsvRow> {
+/// The row with `key` = [table, case, sampling, planner, estimator, stencil, metric].
+fn find<'a>(rows: &'a [CsvRow], key: [&str; 7]) -> Option<&'a CsvRow> {
+    let [table, case, sampling, planner, estimator, stencil, metric] = key;
     rows.iter().find(|r| {
         r.table == table
             && r.case == case
@@ -682,7 +675,7 @@ fn markdown(
             ] {
                 let mut line = format!("| {name} | ");
                 for p in ctx.planners {
-                    let r = find(rows, "table2", cl, s, p, "on", "3-point", metric);
+                    let r = find(rows, ["table2", cl, s, p, "on", "3-point", metric]);
                     let _ = write!(
                         line,
                         "{} | {} | ",
@@ -694,7 +687,7 @@ fn markdown(
             }
             let mut line = "| Std., estimator off | ".to_string();
             for p in ctx.planners {
-                let r = find(rows, "table2", cl, s, p, "off", "3-point", "std_mgal");
+                let r = find(rows, ["table2", cl, s, p, "off", "3-point", "std_mgal"]);
                 let _ = write!(line, "{} | | ", cell(r, 3));
             }
             let _ = writeln!(m, "{}\n", line.trim_end());
@@ -720,13 +713,7 @@ fn markdown(
             for p in ctx.planners {
                 let r = find(
                     rows,
-                    "ablation",
-                    cl,
-                    s,
-                    p,
-                    "on",
-                    "3-point",
-                    "noise_reduction_pct",
+                    ["ablation", cl, s, p, "on", "3-point", "noise_reduction_pct"],
                 );
                 let _ = write!(line, "{} % | ", cell(r, 1));
             }
@@ -748,8 +735,8 @@ fn markdown(
         for s in ctx.samplings {
             let mut line = format!("| {s} | ");
             for p in ctx.planners {
-                let a = find(rows, "table2", cl, s, p, "on", "3-point", "std_mgal");
-                let b = find(rows, "stencil", cl, s, p, "on", "5-point", "std_mgal");
+                let a = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
+                let b = find(rows, ["stencil", cl, s, p, "on", "5-point", "std_mgal"]);
                 let _ = write!(line, "{} | {} | ", cell(a, 3), cell(b, 3));
             }
             let _ = writeln!(m, "{}", line.trim_end());
@@ -769,18 +756,15 @@ fn markdown(
         let _ = writeln!(m, "| sampling | planner | std / floor | excess (mGal) | in-band jerk (m/s³) | excess/jerk (s) | commands saturated |\n|---|---|---|---|---|---|---|");
         for s in ctx.samplings {
             for p in ctx.planners {
-                let st = find(rows, "table2", cl, s, p, "on", "3-point", "std_mgal");
+                let st = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
                 let j = find(
                     rows,
-                    "mechanism",
-                    cl,
-                    s,
-                    p,
-                    "on",
-                    "",
-                    "inband_jerk_rms_m_per_s3",
+                    ["mechanism", cl, s, p, "on", "", "inband_jerk_rms_m_per_s3"],
                 );
-                let sat = find(rows, "mechanism", cl, s, p, "on", "", "saturated_commands");
+                let sat = find(
+                    rows,
+                    ["mechanism", cl, s, p, "on", "", "saturated_commands"],
+                );
                 if let (Some(st), Some(j)) = (st, j) {
                     let excess = (st.value.powi(2) - floor3.powi(2)).max(0.0).sqrt();
                     let _ = writeln!(
@@ -807,15 +791,9 @@ fn markdown(
             for p in ctx.planners {
                 let lo = find(
                     rows,
-                    "altitude",
-                    cl,
-                    s,
-                    p,
-                    "on",
-                    "",
-                    "min_altitude_over_seeds_m",
+                    ["altitude", cl, s, p, "on", "", "min_altitude_over_seeds_m"],
                 );
-                let mean = find(rows, "altitude", cl, s, p, "on", "", "mean_altitude_m");
+                let mean = find(rows, ["altitude", cl, s, p, "on", "", "mean_altitude_m"]);
                 if let Some(lo) = lo {
                     let _ = writeln!(
                         m,

@@ -1,0 +1,209 @@
+//! End-to-end tests of the case study through the real FMUs (`cargo xtask test` builds them
+//! and sets DRAPE_FMU_DIR). Short tracks and few seeds keep this to seconds.
+
+mod common;
+
+use drape::survey::report::{survey, SurveyOptions};
+use drape::survey::runner::Survey;
+use drape::survey::scenario::{Scenario, MGAL};
+
+fn options(dir: &std::path::Path) -> SurveyOptions {
+    SurveyOptions {
+        seeds: 2,
+        out_dir: dir.to_path_buf(),
+        system: common::auv_system(),
+        load: common::load_options(),
+        track_length: Some(400.0),
+        progress: false,
+        ..SurveyOptions::default()
+    }
+}
+
+#[test]
+fn short_survey_writes_every_row_and_both_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = survey(&options(tmp.path())).expect("survey runs");
+    let sv = Survey::new(
+        &common::auv_system(),
+        &common::load_options(),
+        Scenario::builtin("magma_chamber").unwrap(),
+    )
+    .unwrap();
+    let (samplings, planners) = (&sv.sampling_modes, &sv.planner_modes);
+    assert!(samplings.len() >= 5 && planners.len() >= 3);
+    assert_eq!(out.results.len(), samplings.len() * planners.len() * 2 * 2);
+    // summary.csv: every (sampling, planner, estimator) has std and mean for both stencils,
+    // every (sampling, planner) an ablation row, and the floor is there.
+    let text = std::fs::read_to_string(&out.summary_csv).unwrap();
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let has = |table: &str, s: &str, p: &str, e: &str, st: &str, m: &str| {
+        rows.iter().any(|r| {
+            &r[0] == table && &r[2] == s && &r[3] == p && &r[4] == e && &r[5] == st && &r[6] == m
+        })
+    };
+    for s in samplings {
+        for p in planners {
+            for e in ["on", "off"] {
+                for m in ["std_mgal", "mean_mgal", "mean_true_mgal"] {
+                    assert!(has("table2", s, p, e, "3-point", m), "{s} {p} {e} {m}");
+                    assert!(has("stencil", s, p, e, "5-point", m), "{s} {p} {e} {m}");
+                }
+                assert!(has("altitude", s, p, e, "", "min_altitude_over_seeds_m"));
+                assert!(has("mechanism", s, p, e, "", "inband_jerk_rms_m_per_s3"));
+            }
+            assert!(
+                has("ablation", s, p, "on", "3-point", "noise_reduction_pct"),
+                "{s} {p}"
+            );
+        }
+    }
+    assert!(rows.iter().any(|r| &r[0] == "floor" && &r[5] == "3-point"));
+    // Paper values sit beside ours in Table II.
+    assert!(rows.iter().any(|r| &r[0] == "table2"
+        && &r[3] == "constant_altitude"
+        && &r[4] == "on"
+        && &r[6] == "std_mgal"
+        && r[11].parse::<f64>().unwrap() == 0.54));
+    let md = std::fs::read_to_string(&out.summary_md).unwrap();
+    for s in samplings {
+        assert!(
+            md.contains(&format!("### gravimeter_sampling = `{s}`")),
+            "{s}"
+        );
+    }
+    for section in [
+        "## Estimator ablation",
+        "## 3-point vs 5-point",
+        "## Noise floor",
+        "## Altitudes",
+    ] {
+        assert!(md.contains(section), "{section}");
+    }
+    for f in ["fig5.png", "fig7.png"] {
+        let p = out.dir.join(f);
+        let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+        assert!(
+            len > 10_000,
+            "{} missing or empty; warnings: {:?}",
+            p.display(),
+            out.warnings
+        );
+    }
+}
+
+#[test]
+fn runs_are_deterministic_per_seed_and_the_world_matches_the_fmu() {
+    let mut sc = Scenario::builtin("magma_chamber").unwrap();
+    sc.track.length = 300.0;
+    let sv = Survey::new(&common::auv_system(), &common::load_options(), sc).unwrap();
+    let mut a = sv.spec(0, "constant_altitude", true, "interval_mean", 7);
+    a.keep_series = true;
+    let r1 = sv.run(&a).unwrap();
+    let r2 = sv.run(&a).unwrap();
+    assert_eq!(r1.three_point, r2.three_point);
+    assert_eq!(r1.series, r2.series);
+    let mut b = a.clone();
+    b.seed = 8;
+    let r3 = sv.run(&b).unwrap();
+    assert_ne!(r1.three_point.std, r3.three_point.std);
+    // The in-process world (prior map, Fig. 7's seafloor anomaly) is the FMU's world: the
+    // seafloor under the vehicle equals the SensorSuite's true_seafloor_depth.
+    let s1 = r1.series.as_ref().unwrap();
+    let s3 = r3.series.as_ref().unwrap();
+    assert_ne!(
+        s1.seafloor, s3.seafloor,
+        "the seafloor changes with the seed"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let wf = dir.path().join("w.toml");
+    std::fs::write(
+        &wf,
+        sv.scenario.world_toml(0, &sv.scenario.seafloor).unwrap(),
+    )
+    .unwrap();
+    let world = sv.world(&wf, 7).unwrap();
+    for (x, d) in s1.x.iter().zip(&s1.seafloor) {
+        let want = world.seafloor_depth(*x).unwrap();
+        assert!((want - d).abs() < 1e-9, "x {x}: {want} vs {d}");
+    }
+    // Constant altitude stays near its target; the recovered anomaly is the right size.
+    assert!(r1.mean_altitude_window > 15.0 && r1.mean_altitude_window < 25.0);
+    let peak = sv.scenario.resolve_case(0).unwrap().peak;
+    assert!(
+        r1.three_point.mean_true < 0.8 * peak,
+        "{}",
+        r1.three_point.mean_true / MGAL
+    );
+}
+
+/// With zero effective timing offset (stencil_matched, no delay) the real accelerations
+/// cancel in g_measured − VIGA, so every planner's std is the same within 10 %, and equal
+/// to the analytic stationary floor within 10 %.
+#[test]
+fn zero_offset_makes_every_planner_equal_to_the_floor() {
+    let tmp = tempfile::tempdir().unwrap();
+    let opt = SurveyOptions {
+        samplings: Some(vec!["stencil_matched".into()]),
+        track_length: Some(2000.0),
+        figures: false,
+        ..options(tmp.path())
+    };
+    let out = survey(&opt).unwrap();
+    let floor = drape::survey::report::floor(drape::reduce::Stencil::ThreePoint, 1.0).unwrap();
+    let mut stds = Vec::new();
+    for p in ["constant_depth", "constant_altitude", "smoothed"] {
+        let v: Vec<f64> = out
+            .results
+            .iter()
+            .filter(|r| r.spec.planner == p && r.spec.estimator)
+            .map(|r| r.three_point.std)
+            .collect();
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        assert!(
+            (m / floor - 1.0).abs() < 0.10,
+            "{p}: {} vs floor {}",
+            m / MGAL,
+            floor / MGAL
+        );
+        stds.push(m);
+    }
+    let (lo, hi) = stds
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(hi / lo < 1.10, "{stds:?}");
+}
+
+/// A tiny `drape study`: every sweep, two values, one seed, a short track.
+#[test]
+fn tiny_study_writes_each_sweep() {
+    use drape::survey::study::{study, StudyOptions, SWEEPS};
+    let tmp = tempfile::tempdir().unwrap();
+    let opt = StudyOptions {
+        seeds: 1,
+        out_dir: tmp.path().to_path_buf(),
+        system: common::auv_system(),
+        load: common::load_options(),
+        track_length: Some(400.0),
+        max_values: Some(2),
+        progress: false,
+        ..StudyOptions::default()
+    };
+    let rows = study(&opt).unwrap();
+    let dir = tmp.path().join("magma_chamber").join("study");
+    for s in SWEEPS {
+        assert!(dir.join(format!("{s}.csv")).is_file(), "{s}.csv");
+        assert!(dir.join(format!("{s}.png")).is_file(), "{s}.png");
+        assert_eq!(rows.iter().filter(|r| r.sweep == *s).count(), 2 * 3, "{s}");
+    }
+    // Timing offset: eq 8's prediction is finite and the zero-offset point has no excess.
+    let t: Vec<_> = rows.iter().filter(|r| r.sweep == "timing_offset").collect();
+    assert!(t.iter().all(|r| r.predicted_mgal.is_finite()));
+    assert!(t
+        .iter()
+        .filter(|r| r.value == 0.0)
+        .all(|r| r.excess_mgal == 0.0));
+    assert!(std::fs::read_to_string(dir.join("summary.md"))
+        .unwrap()
+        .contains("## roughness"));
+}
