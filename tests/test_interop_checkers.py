@@ -19,9 +19,13 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
-from conftest import EXPECTED_FMUS, fmu_path
+from conftest import EXPECTED_FMUS, FMU_DIR, fmu_path
 
 FMUTOOL = pathlib.Path(sys.executable).parent / "fmutool"
+# every FMU that `cargo xtask fmus` packaged, plus the expected ones (a missing one fails)
+ALL_FMUS = sorted(set(EXPECTED_FMUS) | {p.stem for p in FMU_DIR.glob("*.fmu")})
+# the FMUs of the AUV system implement the paper (PassThrough is a benchmark FMU)
+PAPER_FMUS = ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
 
 
 def fmutool_check(path):
@@ -32,12 +36,12 @@ def fmutool_check(path):
     return r.returncode, errors, text
 
 
-@pytest.mark.parametrize("name", EXPECTED_FMUS)
+@pytest.mark.parametrize("name", ALL_FMUS)
 def test_fmpy_validate_fmu_reports_no_problem(fmu_dir, name):
     assert validate_fmu(fmu_path(name)) == []
 
 
-@pytest.mark.parametrize("name", EXPECTED_FMUS)
+@pytest.mark.parametrize("name", ALL_FMUS)
 def test_fmutool_check_reports_no_error(fmu_dir, name):
     rc, errors, text = fmutool_check(fmu_path(name))
     assert rc == 0 and errors == [], text
@@ -85,7 +89,7 @@ class _Tables(html.parser.HTMLParser):
             self._cell.append(data)
 
 
-@pytest.mark.parametrize("name", EXPECTED_FMUS)
+@pytest.mark.parametrize("name", ALL_FMUS)
 def test_documentation_inside_the_fmu_lists_every_variable(fmu_dir, name):
     with zipfile.ZipFile(fmu_path(name)) as z:
         assert "documentation/index.html" in z.namelist()
@@ -104,4 +108,5 @@ def test_documentation_inside_the_fmu_lists_every_variable(fmu_dir, name):
             assert float(row["start"]) == float(v.start), (name, v.name, row["start"], v.start)
     assert len(rows) == len(md.modelVariables)
     assert "<h2>Equations</h2>" in page
-    assert re.search(r"\beqs? \d+", page), f"{name}: no equation of the paper cited"
+    if name in PAPER_FMUS:
+        assert re.search(r"\beqs? \d+", page), f"{name}: no equation of the paper cited"
