@@ -194,7 +194,12 @@ fn tiny_study_writes_each_sweep() {
     for s in SWEEPS {
         assert!(dir.join(format!("{s}.csv")).is_file(), "{s}.csv");
         assert!(dir.join(format!("{s}.png")).is_file(), "{s}.png");
-        assert_eq!(rows.iter().filter(|r| r.sweep == *s).count(), 2 * 3, "{s}");
+        let planners = if *s == "smoothing_time" { 1 } else { 3 };
+        assert_eq!(
+            rows.iter().filter(|r| r.sweep == *s).count(),
+            2 * planners,
+            "{s}"
+        );
     }
     // Timing offset: eq 8's prediction is finite and the zero-offset point has no excess.
     let t: Vec<_> = rows.iter().filter(|r| r.sweep == "timing_offset").collect();

@@ -19,9 +19,12 @@ use crate::LoadOptions;
 /// Confidence level of every interval.
 pub const LEVEL: f64 = 0.95;
 /// Default number of seeds of `drape survey` (about a minute on 2 cores, docs/case-study.md).
-pub const DEFAULT_SEEDS: u32 = 4;
+pub const DEFAULT_SEEDS: u32 = 8;
 /// The gravimeter sampling mode used for the figures and the headline table.
 pub const HEADLINE_SAMPLING: &str = "interval_mean";
+/// The sampling mode with zero effective timing offset against the 3-point stencil; its
+/// Fig. 7 is drawn as well.
+pub const ZERO_OFFSET_SAMPLING: &str = "stencil_matched";
 
 /// Options of [`survey`].
 #[derive(Clone, Debug)]
@@ -241,7 +244,9 @@ pub fn survey(opt: &SurveyOptions) -> Result<SurveyOutput, SurveyError> {
                 for estimator in [true, false] {
                     for &seed in &seeds {
                         let mut s = sv.spec(case, planner, estimator, sampling, seed);
-                        s.keep_series = estimator && *sampling == headline && seed == seeds[0];
+                        s.keep_series = estimator
+                            && (*sampling == headline || sampling == ZERO_OFFSET_SAMPLING)
+                            && seed == seeds[0];
                         specs.push(s);
                     }
                 }
@@ -264,21 +269,39 @@ pub fn survey(opt: &SurveyOptions) -> Result<SurveyOutput, SurveyError> {
             } else {
                 format!("_{label}")
             };
-            let runs: Vec<(&str, &super::runner::Series)> = results
-                .iter()
-                .filter(|r| r.spec.case == case)
-                .filter_map(|r| r.series.as_ref().map(|s| (r.spec.planner.as_str(), s)))
-                .collect();
-            let title = format!("{} — {label}, seed {}", sv.scenario.name, seeds[0]);
+            let runs = |sampling: &str| -> Vec<(&str, &super::runner::Series)> {
+                results
+                    .iter()
+                    .filter(|r| r.spec.case == case && r.spec.sampling == sampling)
+                    .filter_map(|r| r.series.as_ref().map(|s| (r.spec.planner.as_str(), s)))
+                    .collect()
+            };
+            let title = format!(
+                "{} — {label}, `{headline}`, seed {}",
+                sv.scenario.name, seeds[0]
+            );
+            let head = runs(&headline);
             let p5 = dir.join(format!("fig5{suffix}.png"));
-            match plot::fig5(&p5, &title, &runs, &sv.scenario) {
+            match plot::fig5(&p5, &title, &head, &sv.scenario) {
                 Ok(()) => figures.push(p5),
                 Err(e) => warnings.push(format!("figure not drawn: {e}")),
             }
             let p7 = dir.join(format!("fig7{suffix}.png"));
-            match plot::fig7(&p7, &title, &runs) {
+            match plot::fig7(&p7, &title, &head) {
                 Ok(()) => figures.push(p7),
                 Err(e) => warnings.push(format!("figure not drawn: {e}")),
+            }
+            let zero = runs(ZERO_OFFSET_SAMPLING);
+            if headline != ZERO_OFFSET_SAMPLING && !zero.is_empty() {
+                let title = format!(
+                    "{} — {label}, `{ZERO_OFFSET_SAMPLING}` (zero timing offset), seed {}",
+                    sv.scenario.name, seeds[0]
+                );
+                let p = dir.join(format!("fig7{suffix}_{ZERO_OFFSET_SAMPLING}.png"));
+                match plot::fig7(&p, &title, &zero) {
+                    Ok(()) => figures.push(p),
+                    Err(e) => warnings.push(format!("figure not drawn: {e}")),
+                }
             }
         }
     }

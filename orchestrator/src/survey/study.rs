@@ -8,6 +8,8 @@
 //! * `bandwidth`: the PD controller's natural frequency ω_n (ζ = 0.7, gains by
 //!   `estimator_controller::design::controller_gains`).
 //! * `estimator_gains`: both observer gains L1, L2 scaled by a common factor.
+//! * `smoothing_time`: the smoothed planner's transition length t_f (= update period, and
+//!   t_predict ≥ t_f): longer transitions move the setpoint's jerk below the filter's cutoff.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -21,14 +23,20 @@ use super::plot::{self, Curve};
 use super::report::{
     collect, create_dir, prepare, progress_bar, write_csv, write_text, HEADLINE_SAMPLING, LEVEL,
 };
-use super::runner::{default_system_path, RunResult, RunSpec, CONTROLLER, SENSORS};
+use super::runner::{default_system_path, RunResult, RunSpec, CONTROLLER, PLANNER, SENSORS};
 use super::scenario::MGAL;
 use super::student::Interval;
 use super::SurveyError;
 use crate::LoadOptions;
 
 /// The sweeps, in order.
-pub const SWEEPS: &[&str] = &["timing_offset", "roughness", "bandwidth", "estimator_gains"];
+pub const SWEEPS: &[&str] = &[
+    "timing_offset",
+    "roughness",
+    "bandwidth",
+    "estimator_gains",
+    "smoothing_time",
+];
 
 /// Options of [`study`].
 #[derive(Clone, Debug)]
@@ -87,6 +95,8 @@ struct Sweep {
     x_desc: &'static str,
     values: Vec<f64>,
     sampling: String,
+    /// Only these planners (None: all).
+    planners: Option<Vec<String>>,
 }
 
 fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
@@ -97,6 +107,7 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             x_desc: "gravimeter timing offset d (s)",
             values: vec![0.0, 0.025, 0.05, 0.1, 0.2],
             sampling: "stencil_matched".into(),
+            planners: None,
         },
         Sweep {
             name: "roughness",
@@ -104,6 +115,7 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             x_desc: "seafloor rms height (m)",
             values: vec![0.0, 10.0, 30.0, 60.0, 100.0],
             sampling: HEADLINE_SAMPLING.into(),
+            planners: None,
         },
         Sweep {
             name: "bandwidth",
@@ -111,6 +123,7 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             x_desc: "controller ω_n (rad/s)",
             values: vec![0.1, 0.15, 0.2, 0.3, 0.4],
             sampling: HEADLINE_SAMPLING.into(),
+            planners: None,
         },
         Sweep {
             name: "estimator_gains",
@@ -118,6 +131,15 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             x_desc: "log10(gain factor on L1, L2)",
             values: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
             sampling: HEADLINE_SAMPLING.into(),
+            planners: None,
+        },
+        Sweep {
+            name: "smoothing_time",
+            parameter: "smoothed planner t_f = update_period (s)",
+            x_desc: "transition length t_f = update period (s)",
+            values: vec![10.0, 20.0, 40.0, 80.0],
+            sampling: HEADLINE_SAMPLING.into(),
+            planners: Some(vec!["smoothed".into()]),
         },
     ];
     let wanted: Vec<String> = match &opt.sweeps {
@@ -144,6 +166,13 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
         .collect())
 }
 
+fn planners_of<'a>(sw: &'a Sweep, all: &'a [String]) -> &'a [String] {
+    match &sw.planners {
+        Some(p) => p,
+        None => all,
+    }
+}
+
 fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
     let f = |v: f64| format!("{v:?}");
     match sweep.name {
@@ -155,6 +184,13 @@ fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
             let (c1, c2) = controller_gains(value, DESIGN_ZETA, TABLE_I_BETA);
             spec.extra.push((format!("{CONTROLLER}.c1"), f(c1)));
             spec.extra.push((format!("{CONTROLLER}.c2"), f(c2)));
+        }
+        "smoothing_time" => {
+            spec.extra.push((format!("{PLANNER}.t_f"), f(value)));
+            spec.extra
+                .push((format!("{PLANNER}.update_period"), f(value)));
+            spec.extra
+                .push((format!("{PLANNER}.t_predict"), f(value.max(60.0))));
         }
         _ => {
             let k = 10f64.powf(value);
@@ -184,7 +220,7 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
             )));
         }
         for (vi, &v) in sw.values.iter().enumerate() {
-            for p in &planners {
+            for p in planners_of(sw, &planners) {
                 for seed in 1..=opt.seeds {
                     let mut s = sv.spec(0, p, true, &sw.sampling, seed);
                     apply(sw, v, &mut s);
@@ -218,7 +254,8 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
     }
     for (si, sw) in list.iter().enumerate() {
         let mut rows = Vec::new();
-        for p in &planners {
+        let these = planners_of(sw, &planners);
+        for p in these {
             let mut reference = None;
             for (vi, &v) in sw.values.iter().enumerate() {
                 let runs: Vec<&RunResult> = specs
@@ -262,7 +299,7 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
         }
         write_csv(&dir.join(format!("{}.csv", sw.name)), &rows)?;
         let mut curves = Vec::new();
-        for p in &planners {
+        for p in these {
             let mine: Vec<&StudyRow> = rows.iter().filter(|r| &r.planner == p).collect();
             if sw.name == "timing_offset" {
                 curves.push(Curve {
