@@ -29,6 +29,9 @@ PAPER_FMUS = ["Vehicle", "SensorSuite", "EstimatorController", "Planner"]
 
 
 def fmutool_check(path):
+    if not FMUTOOL.exists():
+        pytest.fail(f"{FMUTOOL} not found: pip install -r tests/requirements.txt "
+                    "(fmu-manipulation-toolbox)")
     r = subprocess.run([str(FMUTOOL), "-input", str(path), "-check"],
                        capture_output=True, text=True, timeout=120)
     text = r.stdout + r.stderr

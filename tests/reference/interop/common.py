@@ -26,14 +26,15 @@ REGENERATE = ".venv/bin/python tests/reference/interop/regenerate.py"
 
 
 def drape_binary():
-    """$DRAPE_BIN, else the newest of target/{release,debug}/drape, else build it (debug)."""
+    """$DRAPE_BIN, else the newest of <target>/{release,debug}/drape (<target> is
+    $CARGO_TARGET_DIR or ./target), else build it (debug)."""
     if os.environ.get("DRAPE_BIN"):
         return pathlib.Path(os.environ["DRAPE_BIN"])
-    found = [p for p in (ROOT / "target" / "release" / "drape", ROOT / "target" / "debug" / "drape")
-             if p.exists()]
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    found = [p for p in (target / "release" / "drape", target / "debug" / "drape") if p.exists()]
     if not found:
         subprocess.run(["cargo", "build", "-q", "-p", "drape"], cwd=ROOT, check=True)
-        found = [ROOT / "target" / "debug" / "drape"]
+        found = [target / "debug" / "drape"]
     return max(found, key=lambda p: p.stat().st_mtime)
 
 
