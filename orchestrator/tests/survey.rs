@@ -212,3 +212,35 @@ fn tiny_study_writes_each_sweep() {
         .unwrap()
         .contains("## roughness"));
 }
+
+/// `drape reduce` on a CSV written by a run of the shipped system, and its bad-input exit.
+#[test]
+fn drape_reduce_cli_on_a_run_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("run.csv");
+    let system = drape::System::load(&common::auv_system(), &common::load_options()).unwrap();
+    let cfg = drape::RunConfig::default().stop_time(200.0);
+    system.run_to_csv(&cfg, &csv).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["reduce", "--stencil", "5"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("5-point") && text.contains("std(recovered − true)"),
+        "{text}"
+    );
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["reduce", "--stencil", "4"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--stencil must be 3 or 5"));
+}
