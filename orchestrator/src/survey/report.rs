@@ -639,9 +639,12 @@ fn markdown(
         sv.altitude, sv.altitude_min, sv.altitude_max, sv.altitude_min_safe
     );
     let sf = &sc.seafloor;
+    let n = results.len().max(1) as f64;
+    let slope = results.iter().map(|r| r.seafloor_rms_slope).sum::<f64>() / n;
+    let relief = results.iter().map(|r| r.seafloor_std).sum::<f64>() / n;
     let _ = writeln!(
         m,
-        "| seafloor | von Kármán: mean depth {} m, rms height {} m, length {} m, Hurst {}, regional slope {} |",
+        "| seafloor | von Kármán: mean depth {} m, rms height {} m, length {} m, Hurst {}, regional slope {}; measured along the line (mean over runs): rms slope {slope:.3}, depth std {relief:.1} m |",
         sf.mean_depth, sf.rms_height, sf.length, sf.hurst, sf.slope
     );
     for i in 0..sc.cases.len() {

@@ -145,6 +145,9 @@ pub struct RunResult {
     pub saturated_commands: f64,
     /// Depth held by constant depth (the prior map's shallowest point minus the clearance).
     pub constant_depth: f64,
+    /// The seafloor along the line (1 m steps): rms of its slope and std of its depth (m).
+    pub seafloor_rms_slope: f64,
+    pub seafloor_std: f64,
     /// Wall-clock time of the simulation and reduction, s.
     pub elapsed_s: f64,
     pub series: Option<Series>,
@@ -434,6 +437,7 @@ impl Survey {
         let world_file = self.write_world(spec)?;
         let world = self.world(&world_file, spec.seed)?;
         let (config, constant_depth) = self.config(spec, &world_file, &world)?;
+        let (seafloor_rms_slope, seafloor_std) = relief_stats(&world, &self.scenario, spec)?;
         let rec = self
             .system
             .run_in_memory(&config)
@@ -543,6 +547,8 @@ impl Survey {
             inband_jerk_rms,
             saturated_commands: saturated,
             constant_depth,
+            seafloor_rms_slope,
+            seafloor_std,
             elapsed_s: started.elapsed().as_secs_f64(),
             series,
         })
@@ -564,6 +570,28 @@ impl Survey {
             })
             .collect()
     }
+}
+
+/// rms slope and std of depth of the seafloor along the line, at 1 m steps.
+fn relief_stats(world: &World, sc: &Scenario, spec: &RunSpec) -> Result<(f64, f64), SurveyError> {
+    let (x0, x1) = sc.x_range();
+    let n = (x1 - x0).floor() as usize;
+    let mut d = Vec::with_capacity(n + 1);
+    for i in 0..=n {
+        d.push(
+            world
+                .seafloor_depth(x0 + i as f64)
+                .map_err(|e| SurveyError::World {
+                    file: PathBuf::from(spec.label()),
+                    message: e.to_string(),
+                })?,
+        );
+    }
+    let slope =
+        d.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (d.len() - 1).max(1) as f64;
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / d.len() as f64;
+    Ok((slope.sqrt(), var.sqrt()))
 }
 
 /// Shallowest seafloor depth over [x0, x1] (1 m steps and both ends) of the prior map.

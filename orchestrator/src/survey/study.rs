@@ -87,6 +87,8 @@ pub struct StudyRow {
     /// Eq 8's prediction of the excess (timing offset only; NaN otherwise).
     pub predicted_mgal: f64,
     pub min_altitude_m: f64,
+    /// Mean rms slope of the seafloor along the line over the seeds.
+    pub seafloor_rms_slope: f64,
 }
 
 struct Sweep {
@@ -290,6 +292,8 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
                     excess_mgal: excess / MGAL,
                     inband_jerk_rms: jerk,
                     predicted_mgal: predicted / MGAL,
+                    seafloor_rms_slope: runs.iter().map(|r| r.seafloor_rms_slope).sum::<f64>()
+                        / runs.len().max(1) as f64,
                     min_altitude_m: runs
                         .iter()
                         .map(|r| r.min_altitude)
@@ -350,11 +354,11 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
             "## {} — {}\n\nSampling `{}`.\n",
             sw.name, sw.parameter, sw.sampling
         );
-        let _ = writeln!(md, "| value | planner | std (mGal) | excess (mGal) | in-band jerk (m/s³) | eq 8 prediction (mGal) | min altitude (m) |\n|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| value | planner | std (mGal) | excess (mGal) | in-band jerk (m/s³) | eq 8 prediction (mGal) | min altitude (m) | seafloor rms slope |\n|---|---|---|---|---|---|---|---|");
         for r in &rows {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3e} | {} | {:.1} |",
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3e} | {} | {:.1} | {:.3} |",
                 r.value,
                 r.planner,
                 r.std_mgal,
@@ -367,7 +371,8 @@ pub fn study(opt: &StudyOptions) -> Result<Vec<StudyRow>, SurveyError> {
                 } else {
                     "—".into()
                 },
-                r.min_altitude_m
+                r.min_altitude_m,
+                r.seafloor_rms_slope
             );
         }
         let _ = writeln!(md, "\n{figure_note}\n");
