@@ -274,10 +274,32 @@ fn discard_retry_saves_and_restores_fmu_state() {
         system.run_in_memory(&base).unwrap(),
         system.run_in_memory(&retry).unwrap()
     );
-    // The injected Discard repeats after rollback (the FMU's step counter is part of its
-    // state), so the retried step is still discarded and the run stops at step 5.
-    let faulty = retry.set("Vehicle.fault_injection", "discard@5");
-    let err = system.run_in_memory(&faulty).unwrap_err().to_string();
-    assert!(err.contains("still discarded after halving"), "{err}");
+    // The injected Discard is transient (the kit counts doStep calls across rollbacks):
+    // the master rolls back, redoes step 5 as two halves, and the run completes. Halving
+    // keeps the RK4 substep sequence, so the state equals the undisturbed run (all but
+    // `z_ddot_start`, which after halving is taken at the start of the second half-step).
+    let faulty = retry.clone().set("Vehicle.fault_injection", "discard@5");
+    let rec = system.run_in_memory(&faulty).unwrap();
+    let clean = system.run_in_memory(&retry).unwrap();
+    assert_eq!(rec.time, clean.time);
+    let keep = |n: &String| !n.ends_with("z_ddot_start");
+    let cols = |r: &drape::Recording| -> Vec<Vec<f64>> {
+        r.names
+            .iter()
+            .zip(&r.values)
+            .filter(|(n, _)| keep(n))
+            .map(|(_, v)| v.clone())
+            .collect()
+    };
+    for (a, b) in cols(&rec).iter().zip(&cols(&clean)) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0), "{x} vs {y}");
+        }
+    }
+    // Without the retry policy the same Discard stops the run at step 5.
+    let err = system
+        .run_in_memory(&base.set("Vehicle.fault_injection", "discard@5"))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("tick 5"), "{err}");
 }

@@ -121,6 +121,9 @@ pub struct Instance<M: Model> {
     pub(crate) s: Snapshot<M>,
     /// Keeps the strings returned by fmi2GetString alive until the next call.
     pub(crate) string_out: Vec<CString>,
+    /// fmi2DoStep calls since initialization, rolled-back ones included (not part of the
+    /// FMU state), so an injected fault is transient: a retry after rollback passes.
+    pub(crate) do_step_calls: u64,
 }
 
 pub(crate) const MAGIC: u64 = 0x4452_4150_455f_464d; // "DRAPE_FM"
@@ -138,6 +141,7 @@ impl<M: Model> Instance<M> {
             resource_dir,
             s: Self::fresh(),
             string_out: Vec::new(),
+            do_step_calls: 0,
         }
     }
 
@@ -274,6 +278,7 @@ impl<M: Model> Instance<M> {
             return Status::Error;
         }
         self.s = Self::fresh();
+        self.do_step_calls = 0;
         Status::Ok
     }
 
@@ -484,8 +489,10 @@ impl<M: Model> Instance<M> {
             ));
             return Status::Error;
         }
+        let call = self.do_step_calls;
+        self.do_step_calls += 1;
         if let Some(f) = self.s.fault {
-            if f.at_step == self.s.steps_done {
+            if f.at_step == call {
                 let msg = format!("fault_injection: {:?} at step {}", f.kind, f.at_step);
                 match f.kind {
                     FaultKind::Error => {
@@ -503,32 +510,30 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        let Some(mut m) = self.s.model.take() else {
+        // Borrow the model and the values disjointly: no move of the model per step.
+        let Snapshot { model, values, .. } = &mut self.s;
+        let Some(m) = model.as_mut() else {
             return self.fail(
                 func,
                 &ModelError::Other("model missing after initialization (internal error)".into()),
             );
         };
-        let (res, worst) = {
-            let mut ctx = Ctx {
-                logger: &self.log,
-                resource_dir: self.resource_dir.as_deref(),
-                worst: Status::Ok,
-            };
-            let r = m.do_step(&mut self.s.values, t, h, &mut ctx);
-            (r, ctx.worst)
+        let mut ctx = Ctx {
+            logger: &self.log,
+            resource_dir: self.resource_dir.as_deref(),
+            worst: Status::Ok,
         };
+        let res = m.do_step(values, t, h, &mut ctx);
+        let worst = ctx.worst;
         match res {
             Ok(StepOutcome::Continue) => {
-                m.calculate_outputs(&mut self.s.values);
-                self.s.model = Some(m);
+                m.calculate_outputs(values);
                 self.s.time = t + h;
                 self.s.steps_done += 1;
                 worst
             }
             Ok(StepOutcome::Terminate(why)) => {
-                m.calculate_outputs(&mut self.s.values);
-                self.s.model = Some(m);
+                m.calculate_outputs(values);
                 self.s.time = t + h;
                 self.s.steps_done += 1;
                 self.s.terminated = true;
@@ -537,7 +542,6 @@ impl<M: Model> Instance<M> {
                 worst
             }
             Ok(StepOutcome::Discard(why)) => {
-                self.s.model = Some(m);
                 self.s.state = StepFailed;
                 self.log.log(
                     Status::Discard,
@@ -546,10 +550,7 @@ impl<M: Model> Instance<M> {
                 );
                 Status::Discard
             }
-            Err(e) => {
-                self.s.model = Some(m);
-                self.fail(func, &e)
-            }
+            Err(e) => self.fail(func, &e),
         }
     }
 

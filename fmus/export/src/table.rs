@@ -321,7 +321,8 @@ pub const FAULT_INJECTION_VR: u32 = 9000;
 pub const RESERVED_VR_START: u32 = 9000;
 
 /// The kit's test hook, present in every FMU: `"<kind>@<n>"` makes the n-th (0-based)
-/// `fmi2DoStep` call fail with kind `error`, `discard`, `fatal` or `panic`. Empty = off.
+/// `fmi2DoStep` call of the instance fail with kind `error`, `discard`, `fatal` or `panic`
+/// (calls are counted across rollbacks, so a retried step passes). Empty = off.
 pub const FAULT_INJECTION: Var = Var::string(FAULT_INJECTION_VR, "fault_injection")
     .parameter()
     .start_str("")

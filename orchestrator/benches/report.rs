@@ -1,0 +1,665 @@
+//! `cargo xtask bench`: the performance report (bench/report.md, bench/report.json).
+//!
+//! Every comparison is measured side by side in this one process run, alternating A B A B,
+//! and reported as min / median / max over the repetitions plus the per-pair ratio. No
+//! figure here is asserted: the targets are printed next to the measurements.
+//!
+//! Usage: cargo bench -p drape --bench report -- [--quick] [--out DIR]
+
+use drape::{LoadOptions, Recording, RunConfig, System};
+use drape_export::{Ctx, Logger, Model, Table, Values, VarType};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// min / median / max of a sample.
+#[derive(Debug, Clone, Copy)]
+struct Spread {
+    min: f64,
+    median: f64,
+    max: f64,
+}
+
+fn spread(xs: &[f64]) -> Spread {
+    let mut v = xs.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    Spread {
+        min: v[0],
+        median,
+        max: v[n - 1],
+    }
+}
+
+fn fmt(s: Spread, unit: &str, scale: f64) -> String {
+    format!(
+        "{:.3} {unit} (min {:.3}, max {:.3})",
+        s.median * scale,
+        s.min * scale,
+        s.max * scale
+    )
+}
+
+/// Time `a` and `b` alternately `reps` times (after one warm-up each).
+fn pair(reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (Vec<f64>, Vec<f64>) {
+    a();
+    b();
+    let (mut ta, mut tb) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let t = Instant::now();
+        a();
+        ta.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        b();
+        tb.push(t.elapsed().as_secs_f64());
+    }
+    (ta, tb)
+}
+
+// ---------------------------------------------------------------------------------------
+// The same four models in a plain loop, no FMI: the in-process reference.
+
+trait DynModel {
+    fn step(&mut self, v: &mut Values, t: f64, h: f64, ctx: &mut Ctx) -> Result<(), String>;
+    fn outputs(&mut self, v: &mut Values);
+}
+
+struct Boxed<M: Model>(M);
+
+impl<M: Model> DynModel for Boxed<M> {
+    fn step(&mut self, v: &mut Values, t: f64, h: f64, ctx: &mut Ctx) -> Result<(), String> {
+        self.0.do_step(v, t, h, ctx).map_err(|e| e.to_string())?;
+        self.0.calculate_outputs(v);
+        Ok(())
+    }
+    fn outputs(&mut self, v: &mut Values) {
+        self.0.calculate_outputs(v);
+    }
+}
+
+struct Comp {
+    name: String,
+    table: &'static Table,
+    values: Values,
+    model: Option<Box<dyn DynModel>>,
+}
+
+/// Apply "comp.var: value [origin]" header lines (the effective parameters of a run).
+fn apply_header(comp: &mut Comp, header: &[(String, String)]) -> Result<(), String> {
+    for (k, v) in header {
+        let Some(name) = k
+            .strip_prefix("parameter ")
+            .or_else(|| k.strip_prefix("start "))
+        else {
+            continue;
+        };
+        let Some((c, var)) = name.split_once('.') else {
+            continue;
+        };
+        if c != comp.name {
+            continue;
+        }
+        let text = v.rsplit_once(" [").map(|(a, _)| a).unwrap_or(v).trim();
+        let Some(var) = comp.table.by_name(var) else {
+            return Err(format!("{name}: not in the table"));
+        };
+        match var.ty {
+            VarType::Real => comp
+                .values
+                .set_real(var, text.parse().map_err(|e| format!("{name}: {e}"))?),
+            VarType::Integer | VarType::Enumeration(_) => {
+                let first = text.split_whitespace().next().unwrap_or("");
+                comp.values
+                    .set_integer(var, first.parse().map_err(|e| format!("{name}: {e}"))?)
+            }
+            VarType::Boolean => comp.values.set_boolean(var, text == "true" || text == "1"),
+            VarType::String => comp.values.set_string(var, text.trim_matches('"')),
+        }
+    }
+    Ok(())
+}
+
+struct Link {
+    from: (usize, usize), // (component, Real slot via var)
+    from_var: &'static drape_export::Var,
+    to: usize,
+    to_var: &'static drape_export::Var,
+    delayed: bool,
+}
+
+/// Builds a model from its values (initialization).
+type InitFn = fn(&Values, &mut Ctx) -> Result<Box<dyn DynModel>, String>;
+
+struct Plain {
+    comps: Vec<Comp>,
+    links: Vec<Link>,
+    h: f64,
+    ticks: u64,
+}
+
+fn comp_for(name: &str, model_id: &str) -> Result<(Comp, InitFn), String> {
+    fn mk<M: Model>(v: &Values, ctx: &mut Ctx) -> Result<Box<dyn DynModel>, String> {
+        let m = M::initialize(v, ctx).map_err(|e| e.to_string())?;
+        Ok(Box::new(Boxed(m)))
+    }
+    let (table, init): (&'static Table, InitFn) = match model_id {
+        "Vehicle" => (&vehicle::TABLE, mk::<vehicle::VehicleFmu>),
+        "SensorSuite" => (&sensor_suite::TABLE, mk::<sensor_suite::SensorSuiteFmu>),
+        "EstimatorController" => (
+            &estimator_controller::TABLE,
+            mk::<estimator_controller::EstimatorControllerFmu>,
+        ),
+        "Planner" => (&planner::TABLE, mk::<planner::PlannerFmu>),
+        other => return Err(format!("no in-process model for {other}")),
+    };
+    Ok((
+        Comp {
+            name: name.to_string(),
+            table,
+            values: Values::from_table(table),
+            model: None,
+        },
+        init,
+    ))
+}
+
+impl Plain {
+    /// Build from the system file, with the effective parameters of `cfg`, stepping order
+    /// and delayed links as the master documents them (docs/orchestrator.md).
+    fn new(
+        ssd: &Path,
+        system: &System,
+        cfg: &RunConfig,
+        order: &[&str],
+        h: f64,
+        ticks: u64,
+    ) -> Result<Plain, String> {
+        let spec = drape::ssp::parse_ssd(ssd).map_err(|e| e.to_string())?;
+        let header = system.header(cfg).map_err(|e| e.to_string())?;
+        let mut comps = Vec::new();
+        let mut inits = Vec::new();
+        for name in order {
+            let cs = spec
+                .components
+                .iter()
+                .find(|c| c.name == *name)
+                .ok_or(format!("no component {name}"))?;
+            let id = Path::new(&cs.source)
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("");
+            let (mut c, init) = comp_for(name, id)?;
+            apply_header(&mut c, &header)?;
+            comps.push(c);
+            inits.push(init);
+        }
+        let idx = |n: &str| comps.iter().position(|c| c.name == n);
+        let mut links = Vec::new();
+        for con in &spec.connections {
+            let (Some(f), Some(t)) = (idx(&con.from.component), idx(&con.to.component)) else {
+                return Err("connection to an unknown component".into());
+            };
+            let fv = comps[f]
+                .table
+                .by_name(&con.from.variable)
+                .ok_or("unknown variable")?;
+            let tv = comps[t]
+                .table
+                .by_name(&con.to.variable)
+                .ok_or("unknown variable")?;
+            links.push(Link {
+                from: (f, 0),
+                from_var: fv,
+                to: t,
+                to_var: tv,
+                delayed: con.delayed,
+            });
+        }
+        let mut p = Plain {
+            comps,
+            links,
+            h,
+            ticks,
+        };
+        // Initialization in stepping order: inputs from already-initialized sources.
+        let log = Logger::silent("bench");
+        for (i, init) in inits.iter().enumerate() {
+            for l in p.links.iter().filter(|l| l.to == i && !l.delayed) {
+                let x = p.comps[l.from.0].values.real(l.from_var);
+                p.comps[i].values.set_real(l.to_var, x);
+            }
+            let mut ctx = Ctx::new(&log, None);
+            let mut m = init(&p.comps[i].values, &mut ctx)?;
+            // initial outputs, as the kit computes them at the end of initialization
+            m.outputs(&mut p.comps[i].values);
+            p.comps[i].model = Some(m);
+        }
+        Ok(p)
+    }
+
+    /// Run all ticks, recording every output of every component.
+    fn run(&mut self) -> Result<Vec<Vec<f64>>, String> {
+        let log = Logger::silent("bench");
+        let outputs: Vec<Vec<&'static drape_export::Var>> = self
+            .comps
+            .iter()
+            .map(|c| {
+                c.table
+                    .variables
+                    .iter()
+                    .filter(|v| v.causality == drape_export::Causality::Output)
+                    .collect()
+            })
+            .collect();
+        let ncols: usize = outputs.iter().map(Vec::len).sum();
+        let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(self.ticks as usize + 1); ncols];
+        let record = |comps: &[Comp], cols: &mut Vec<Vec<f64>>| {
+            let mut k = 0;
+            for (c, outs) in comps.iter().zip(&outputs) {
+                for v in outs {
+                    let x = match v.ty {
+                        VarType::Real => c.values.real(v),
+                        VarType::Integer | VarType::Enumeration(_) => c.values.integer(v) as f64,
+                        VarType::Boolean => c.values.boolean(v) as i32 as f64,
+                        VarType::String => f64::NAN,
+                    };
+                    cols[k].push(x);
+                    k += 1;
+                }
+            }
+        };
+        record(&self.comps, &mut cols);
+        let mut delayed: Vec<f64> = vec![0.0; self.links.len()];
+        for k in 0..self.ticks {
+            let t = k as f64 * self.h;
+            for (j, l) in self.links.iter().enumerate() {
+                if l.delayed {
+                    delayed[j] = self.comps[l.from.0].values.real(l.from_var);
+                }
+            }
+            for i in 0..self.comps.len() {
+                for (j, l) in self.links.iter().enumerate() {
+                    if l.to == i {
+                        let x = if l.delayed {
+                            delayed[j]
+                        } else {
+                            self.comps[l.from.0].values.real(l.from_var)
+                        };
+                        self.comps[i].values.set_real(l.to_var, x);
+                    }
+                }
+                let c = &mut self.comps[i];
+                let mut ctx = Ctx::new(&log, None);
+                let m = c.model.as_mut().ok_or("not initialized")?;
+                m.step(&mut c.values, t, self.h, &mut ctx)?;
+            }
+            record(&self.comps, &mut cols);
+        }
+        Ok(cols)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+
+struct Report {
+    md: String,
+    json: BTreeMap<String, serde_json::Value>,
+}
+
+impl Report {
+    fn section(&mut self, title: &str) {
+        self.md.push_str(&format!("\n## {title}\n\n"));
+    }
+    fn line(&mut self, s: &str) {
+        self.md.push_str(s);
+        self.md.push('\n');
+        println!("{s}");
+    }
+    fn put(&mut self, key: &str, s: Spread) {
+        self.json.insert(
+            key.to_string(),
+            serde_json::json!({"min": s.min, "median": s.median, "max": s.max}),
+        );
+    }
+    fn put_value(&mut self, key: &str, v: serde_json::Value) {
+        self.json.insert(key.to_string(), v);
+    }
+}
+
+fn survey_vs_in_process(rep: &mut Report, reps: usize, stop: f64) -> Result<(), String> {
+    let ssd = root().join("systems/auv_survey.ssd");
+    let system = System::load(&ssd, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+    let cfg = RunConfig::default().stop_time(stop);
+    let h = 0.1;
+    let ticks = (stop / h).round() as u64;
+    let order = ["vehicle", "sensors", "planner", "controller"];
+    // Correctness first: the plain loop must reproduce the master's recording.
+    let rec: Recording = system.run_in_memory(&cfg).map_err(|e| e.to_string())?;
+    let mut plain = Plain::new(&ssd, &system, &cfg, &order, h, ticks)?;
+    let cols = plain.run()?;
+    let mut max_diff = 0.0f64;
+    let mut compared = 0;
+    for (ci, c) in order.iter().enumerate() {
+        let comp = &plain.comps[ci];
+        let _ = c;
+        for v in comp
+            .table
+            .variables
+            .iter()
+            .filter(|v| v.causality == drape_export::Causality::Output)
+        {
+            let name = format!("{}.{}", comp.name, v.name);
+            let k = plain
+                .comps
+                .iter()
+                .take(ci)
+                .map(|c| {
+                    c.table
+                        .variables
+                        .iter()
+                        .filter(|v| v.causality == drape_export::Causality::Output)
+                        .count()
+                })
+                .sum::<usize>()
+                + comp
+                    .table
+                    .variables
+                    .iter()
+                    .filter(|v| v.causality == drape_export::Causality::Output)
+                    .position(|x| x.name == v.name)
+                    .unwrap_or(0);
+            if let Some(col) = rec.column(&name) {
+                for (a, b) in col.iter().zip(&cols[k]) {
+                    if a.is_finite() && b.is_finite() {
+                        max_diff = max_diff.max((a - b).abs());
+                    }
+                }
+                compared += 1;
+            }
+        }
+    }
+    rep.section(
+        "1. Default survey: our master through the FMUs vs the same models in a plain loop",
+    );
+    rep.line(&format!(
+        "System `systems/auv_survey.ssd`, {stop} s = {ticks} steps, all outputs recorded in memory. \
+         The plain loop links the four model crates as rlibs and calls `Model::do_step` directly \
+         with the master's stepping order and delayed connection (no FMI, no dlopen). \
+         It reproduces the master's {compared} output columns with max |difference| = {max_diff:e}."
+    ));
+    let (ta, tb) = pair(
+        reps,
+        || {
+            let _ = system.run_in_memory(&cfg);
+        },
+        || {
+            if let Ok(mut p) = Plain::new(&ssd, &system, &cfg, &order, h, ticks) {
+                let _ = p.run();
+            }
+        },
+    );
+    let ratio: Vec<f64> = ta.iter().zip(&tb).map(|(a, b)| a / b).collect();
+    let (sa, sb, sr) = (spread(&ta), spread(&tb), spread(&ratio));
+    rep.line("");
+    rep.line(&format!("| | wall time ({reps} reps) | per step |"));
+    rep.line("|---|---|---|");
+    rep.line(&format!(
+        "| master + FMUs | {} | {:.2} µs |",
+        fmt(sa, "ms", 1e3),
+        sa.median / ticks as f64 * 1e6
+    ));
+    rep.line(&format!(
+        "| plain loop | {} | {:.2} µs |",
+        fmt(sb, "ms", 1e3),
+        sb.median / ticks as f64 * 1e6
+    ));
+    rep.line(&format!(
+        "\n**Ratio master/plain: {:.3}** (min {:.3}, max {:.3}); target ≤ 1.25.",
+        sr.median, sr.min, sr.max
+    ));
+    rep.put("survey_master_s", sa);
+    rep.put("survey_plain_s", sb);
+    rep.put("survey_ratio_master_over_plain", sr);
+    rep.put_value("survey_plain_max_abs_diff", serde_json::json!(max_diff));
+    Ok(())
+}
+
+fn chain_ssd(dir: &Path, n: usize) -> Result<PathBuf, String> {
+    let fmu = root().join("target/fmus/PassThrough.fmu");
+    let fmu = fmu
+        .canonicalize()
+        .map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut comps = String::new();
+    let mut cons = String::new();
+    for i in 0..n {
+        comps.push_str(&format!(
+            r#"      <ssd:Component name="p{i}" source="{}" type="application/x-fmu-sharedlibrary"/>
+"#,
+            fmu.display()
+        ));
+        if i > 0 {
+            cons.push_str(&format!(
+                r#"      <ssd:Connection startElement="p{}" startConnector="y" endElement="p{i}" endConnector="u"/>
+"#,
+                i - 1
+            ));
+        }
+    }
+    let text = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="chain{n}">
+  <ssd:System name="chain{n}">
+    <ssd:Elements>
+{comps}    </ssd:Elements>
+    <ssd:Connections>
+{cons}    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1"/>
+</ssd:SystemStructureDescription>
+"#
+    );
+    let p = dir.join(format!("chain{n}.ssd"));
+    std::fs::write(&p, text).map_err(|e| e.to_string())?;
+    Ok(p)
+}
+
+fn overhead(rep: &mut Report, reps: usize, steps: u64) -> Result<(), String> {
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let small = System::load(&chain_ssd(dir.path(), 1)?, &LoadOptions::from_env())
+        .map_err(|e| e.to_string())?;
+    let big = System::load(&chain_ssd(dir.path(), 9)?, &LoadOptions::from_env())
+        .map_err(|e| e.to_string())?;
+    let stop = steps as f64 * 0.1;
+    let cfg = RunConfig::default()
+        .stop_time(stop)
+        .base_step(0.1)
+        .columns(vec![]);
+    let (t1, t9) = pair(
+        reps,
+        || {
+            let _ = small.run_in_memory(&cfg);
+        },
+        || {
+            let _ = big.run_in_memory(&cfg);
+        },
+    );
+    let per: Vec<f64> = t1
+        .iter()
+        .zip(&t9)
+        .map(|(a, b)| (b - a) / (8.0 * steps as f64))
+        .collect();
+    let s = spread(&per);
+    let s1 = spread(&t1);
+    rep.section("2. Master overhead per component per step (PassThrough FMUs)");
+    rep.line(&format!(
+        "Chains of 1 and 9 PassThrough FMUs (y = u, built with the export kit), {steps} steps, \
+         nothing recorded. The marginal cost of one component-step, (t9 − t1)/(8·steps), \
+         covers the master (set inputs, doStep, get outputs: three FMI calls) and the kit's \
+         shell (state checks, panic boundary, value lookup)."
+    ));
+    rep.line(&format!(
+        "\n**{:.0} ns per component per step** (min {:.0}, max {:.0}); one-component run: {} per step.",
+        s.median * 1e9,
+        s.min * 1e9,
+        s.max * 1e9,
+        fmt(
+            Spread {
+                min: s1.min / steps as f64,
+                median: s1.median / steps as f64,
+                max: s1.max / steps as f64
+            },
+            "µs",
+            1e6
+        )
+    ));
+    rep.put(
+        "overhead_ns_per_component_step",
+        Spread {
+            min: s.min * 1e9,
+            median: s.median * 1e9,
+            max: s.max * 1e9,
+        },
+    );
+    Ok(())
+}
+
+/// Peak RSS (kB) of a child process, from wait4's rusage.
+fn peak_rss_kb(cmd: &mut Command) -> Result<(i64, f64), String> {
+    let t = Instant::now();
+    let child = cmd.spawn().map_err(|e| format!("{cmd:?}: {e}"))?;
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: plain wait4 on our own child; rusage is a POD out-parameter.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut ru) };
+    if r != pid {
+        return Err("wait4 failed".into());
+    }
+    if !(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0) {
+        return Err(format!("{cmd:?} failed with status {status}"));
+    }
+    std::mem::forget(child);
+    Ok((ru.ru_maxrss, t.elapsed().as_secs_f64()))
+}
+
+fn memory(rep: &mut Report, hours: &[f64]) -> Result<(), String> {
+    let drape = root().join("target/release/drape");
+    if !drape.exists() {
+        return Err(format!(
+            "{} missing: cargo build --release -p drape",
+            drape.display()
+        ));
+    }
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    rep.section("5. Peak memory of long surveys streaming to CSV");
+    rep.line("`drape run systems/auv_survey.ssd` with the seafloor extended to cover the track, every output streamed to CSV; peak RSS from wait4(2).\n");
+    rep.line("| duration | steps | peak RSS | CSV size | wall |");
+    rep.line("|---|---|---|---|---|");
+    let mut rss = Vec::new();
+    for &hr in hours {
+        let stop = hr * 3600.0;
+        let out = dir.path().join(format!("run{hr}.csv"));
+        let (kb, wall) = peak_rss_kb(
+            Command::new(&drape)
+                .arg("run")
+                .arg(root().join("systems/auv_survey.ssd"))
+                .args(["--stop-time", &format!("{stop}"), "--quiet", "-o"])
+                .arg(&out)
+                .args([
+                    "--set",
+                    &format!("sensors.seafloor_x_max={}", stop + 2000.0),
+                ]),
+        )?;
+        let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+        let _ = std::fs::remove_file(&out);
+        rep.line(&format!(
+            "| {hr} h | {} | {:.1} MB | {:.0} MB | {wall:.1} s |",
+            (stop / 0.1) as u64,
+            kb as f64 / 1024.0,
+            size as f64 / 1e6
+        ));
+        rss.push((hr, kb));
+    }
+    if let (Some(a), Some(b)) = (rss.first(), rss.last()) {
+        rep.line(&format!(
+            "\nGrowth from {} h to {} h: {:+.1} MB; target: under 100 MB and not growing with duration.",
+            a.0,
+            b.0,
+            (b.1 - a.1) as f64 / 1024.0
+        ));
+        rep.put_value(
+            "peak_rss_mb",
+            serde_json::json!(rss
+                .iter()
+                .map(|(h, kb)| serde_json::json!({"hours": h, "mb": *kb as f64 / 1024.0}))
+                .collect::<Vec<_>>()),
+        );
+    }
+    Ok(())
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let out = args
+        .iter()
+        .position(|a| a == "--out")
+        .and_then(|i| args.get(i + 1))
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("bench"));
+    let reps = if quick { 3 } else { 9 };
+    let mut rep = Report {
+        md: String::from("# drape performance report\n\nGenerated by `cargo xtask bench` (benches/report.rs). All timings in one process run, alternating A/B; medians with min/max over repetitions. Machine: shared, noisy; trust ratios over absolute times.\n"),
+        json: BTreeMap::new(),
+    };
+    let mut failures = Vec::new();
+    if let Err(e) = survey_vs_in_process(&mut rep, reps, if quick { 200.0 } else { 1000.0 }) {
+        failures.push(format!("survey vs in-process: {e}"));
+    }
+    if let Err(e) = overhead(&mut rep, reps, if quick { 2000 } else { 20000 }) {
+        failures.push(format!("overhead: {e}"));
+    }
+    let hours: &[f64] = if quick { &[0.1, 0.2] } else { &[1.0, 10.0] };
+    if let Err(e) = memory(&mut rep, hours) {
+        failures.push(format!("memory: {e}"));
+    }
+    extra_sections(&mut rep, quick, &mut failures);
+    if !failures.is_empty() {
+        rep.section("Not measured");
+        for f in &failures {
+            rep.line(&format!("- {f}"));
+        }
+    }
+    let _ = std::fs::create_dir_all(&out);
+    let write = |name: &str, data: &[u8]| {
+        let p = out.join(name);
+        match std::fs::File::create(&p).and_then(|mut f| f.write_all(data)) {
+            Ok(()) => eprintln!("bench: wrote {}", p.display()),
+            Err(e) => eprintln!("bench: {}: {e}", p.display()),
+        }
+    };
+    write("report.md", rep.md.as_bytes());
+    write(
+        "report.json",
+        serde_json::to_string_pretty(&rep.json)
+            .unwrap_or_default()
+            .as_bytes(),
+    );
+    if !failures.is_empty() {
+        std::process::exit(1);
+    }
+}
+
+/// Sections that need other tools (the Python master, the case-study sweep).
+fn extra_sections(_rep: &mut Report, _quick: bool, _failures: &mut Vec<String>) {}
