@@ -17,56 +17,53 @@ use crate::logger::Logger;
 use crate::model::Model;
 use crate::table::Space;
 use crate::Status;
-use std::cell::{Cell, RefCell};
+use std::cell::RefCell;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::Once;
 
 thread_local! {
-    static IN_FMI: Cell<bool> = const { Cell::new(false) };
     static LAST_PANIC: RefCell<Option<String>> = const { RefCell::new(None) };
 }
 
 static HOOK: Once = Once::new();
 
-/// Install (once per process image of this library) a panic hook that keeps panics inside
-/// FMI calls off stderr; the boundary reports them through the host's logger instead.
-/// Panics outside FMI calls (e.g. in a test harness linking the crate) go to the old hook.
-fn install_hook() {
+/// Install (once per loaded library) a panic hook that prints nothing and keeps the
+/// message and location for the boundary, which reports them through the host's logger.
+/// Only the exported `fmi2Instantiate` of a packaged FMU calls this: inside a cdylib every
+/// line of Rust runs under an FMI call, so the hook cannot hide anyone else's panic. In-process
+/// users (tests, fuzz targets) keep their own hook; the boundary then uses the payload.
+pub fn install_panic_hook() {
     HOOK.call_once(|| {
-        let prev = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if IN_FMI.with(|c| c.get()) {
-                let loc = info
-                    .location()
-                    .map(|l| format!(" at {}:{}", l.file(), l.line()))
-                    .unwrap_or_default();
-                let msg = if let Some(s) = info.payload().downcast_ref::<&str>() {
-                    s.to_string()
-                } else if let Some(s) = info.payload().downcast_ref::<String>() {
-                    s.clone()
-                } else {
-                    "unknown panic payload".to_string()
-                };
-                LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{msg}{loc}")));
-            } else {
-                prev(info);
-            }
+        std::panic::set_hook(Box::new(|info| {
+            let loc = info
+                .location()
+                .map(|l| format!(" at {}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            let msg = payload_message(info.payload());
+            LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{msg}{loc}")));
         }));
     });
 }
 
-/// Run `f` inside the panic boundary. `Err` carries the panic message.
+fn payload_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+/// Run `f` inside the panic boundary. `Err` carries the panic message. Cheap on the
+/// happy path (a bare `catch_unwind`): it runs around every FMI call.
 fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
-    install_hook();
-    let was = IN_FMI.with(|c| c.replace(true));
-    let r = catch_unwind(AssertUnwindSafe(f));
-    IN_FMI.with(|c| c.set(was));
-    r.map_err(|_| {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
         LAST_PANIC
-            .with(|p| p.borrow_mut().take())
-            .unwrap_or_else(|| "panic".to_string())
+            .with(|l| l.borrow_mut().take())
+            .unwrap_or_else(|| payload_message(&*p))
     })
 }
 
@@ -1186,6 +1183,7 @@ macro_rules! export_fmu {
                 visible: Boolean,
                 logging: Boolean,
             ) -> Component {
+                $crate::ffi::install_panic_hook();
                 $crate::ffi::c::fmi2Instantiate::<$m>(name, ty, guid, res, funcs, visible, logging)
             }
             #[no_mangle]

@@ -31,31 +31,47 @@ pub enum FmuState {
 
 /// Which states a function may be called in.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Allowed(&'static [FmuState]);
+pub(crate) struct Allowed(u8);
+
+const fn mask(states: &[FmuState]) -> u8 {
+    let mut m = 0u8;
+    let mut i = 0;
+    while i < states.len() {
+        m |= 1 << states[i] as u8;
+        i += 1;
+    }
+    m
+}
+
+macro_rules! allowed {
+    ($($s:expr),* $(,)?) => {
+        Allowed(mask(&[$($s),*]))
+    };
+}
 
 use FmuState::*;
-pub(crate) const ANY_BUT_FATAL: Allowed = Allowed(&[
+pub(crate) const ANY_BUT_FATAL: Allowed = allowed!(
     Instantiated,
     InitializationMode,
     StepComplete,
     StepFailed,
     Terminated,
     Error,
-]);
-pub(crate) const GETTERS: Allowed = Allowed(&[
+);
+pub(crate) const GETTERS: Allowed = allowed!(
     InitializationMode,
     StepComplete,
     StepFailed,
     Terminated,
     Error,
-]);
-pub(crate) const SETTERS: Allowed = Allowed(&[Instantiated, InitializationMode, StepComplete]);
-pub(crate) const ONLY_INSTANTIATED: Allowed = Allowed(&[Instantiated]);
-pub(crate) const ONLY_INIT: Allowed = Allowed(&[InitializationMode]);
-pub(crate) const ONLY_STEP_COMPLETE: Allowed = Allowed(&[StepComplete]);
-pub(crate) const TERMINATE: Allowed = Allowed(&[StepComplete, StepFailed]);
-pub(crate) const STATUS: Allowed = Allowed(&[StepComplete, StepFailed, Terminated]);
-pub(crate) const NONE: Allowed = Allowed(&[]);
+);
+pub(crate) const SETTERS: Allowed = allowed!(Instantiated, InitializationMode, StepComplete);
+pub(crate) const ONLY_INSTANTIATED: Allowed = allowed!(Instantiated);
+pub(crate) const ONLY_INIT: Allowed = allowed!(InitializationMode);
+pub(crate) const ONLY_STEP_COMPLETE: Allowed = allowed!(StepComplete);
+pub(crate) const TERMINATE: Allowed = allowed!(StepComplete, StepFailed);
+pub(crate) const STATUS: Allowed = allowed!(StepComplete, StepFailed, Terminated);
+pub(crate) const NONE: Allowed = allowed!();
 
 /// A test-only fault armed by the `fault_injection` parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -166,7 +182,7 @@ impl<M: Model> Instance<M> {
 
     /// Check the state table; log and return false when `func` is not allowed now.
     pub(crate) fn allowed(&self, func: &str, a: Allowed) -> bool {
-        if a.0.contains(&self.s.state) {
+        if a.0 & (1 << self.s.state as u8) != 0 {
             self.log.call(func);
             true
         } else {
@@ -380,13 +396,51 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_reals(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
         let func = "fmi2SetReal";
-        let Some(any_param) = self.begin_set(func, Space::Real, vrs) else {
+        if !self.allowed(func, SETTERS) {
             return Status::Error;
+        }
+        // Fast path (every input, every step): one slot lookup and precomputed flags per value.
+        let need = if self.s.state == StepComplete {
+            crate::values::SET_IN_STEP
+        } else {
+            crate::values::SET_BEFORE_STEP
         };
+        let mut any_param = false;
+        {
+            let idx = self.s.values.index();
+            for (&vr, &x) in vrs.iter().zip(vals) {
+                let ok = idx.slot(Space::Real, vr).is_some_and(|slot| {
+                    let f = idx.flags(Space::Real, slot);
+                    any_param |= f & crate::values::IS_PARAM != 0;
+                    f & need != 0
+                        && x.is_finite()
+                        && (f & crate::values::HAS_BOUNDS == 0 || {
+                            let v = idx.var_at(Space::Real, slot);
+                            !(v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m))
+                        })
+                });
+                if !ok {
+                    return self.reject_real(func, vrs, vals);
+                }
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(vals) {
+            if let Some(s) = self.s.values.index().slot(Space::Real, vr) {
+                self.s.values.reals[s] = x;
+            }
+        }
+        self.after_set(func, any_param)
+    }
+
+    /// Slow path of [`Self::set_reals`]: find and name the first offending value.
+    fn reject_real(&self, func: &str, vrs: &[u32], vals: &[f64]) -> Status {
+        if self.check_settable(func, Space::Real, vrs).is_none() {
+            return Status::Error;
+        }
         let idx = self.s.values.index();
         for (&vr, &x) in vrs.iter().zip(vals) {
             let Some(v) = idx.var(Space::Real, vr) else {
-                return Status::Error;
+                continue;
             };
             let why = if !x.is_finite() {
                 Some(format!("value {x} is not finite"))
@@ -401,12 +455,7 @@ impl<M: Model> Instance<M> {
                 return Status::Error;
             }
         }
-        for (&vr, &x) in vrs.iter().zip(vals) {
-            if let Some(s) = self.s.values.index().slot(Space::Real, vr) {
-                self.s.values.reals[s] = x;
-            }
-        }
-        self.after_set(func, any_param)
+        Status::Error
     }
 
     pub(crate) fn set_integers(&mut self, vrs: &[u32], vals: &[i32]) -> Status {

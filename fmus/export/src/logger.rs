@@ -110,7 +110,11 @@ impl Logger {
         self.log(Status::Fatal, "logStatusFatal", msg);
     }
 
+    /// Log an FMI call (category logCalls). Checked first with one branch: it runs on
+    /// every call.
     pub fn call(&self, msg: &str) {
-        self.log(Status::Ok, "logCalls", msg);
+        if self.debug {
+            self.log(Status::Ok, "logCalls", msg);
+        }
     }
 }

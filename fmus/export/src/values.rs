@@ -5,6 +5,32 @@ use serde::{Deserialize, Serialize};
 
 const NONE: u32 = u32::MAX;
 
+/// Per-variable permission bits, precomputed so the set path needs no table walk.
+pub(crate) const SET_BEFORE_STEP: u8 = 1;
+pub(crate) const SET_IN_STEP: u8 = 2;
+pub(crate) const HAS_BOUNDS: u8 = 4;
+pub(crate) const IS_PARAM: u8 = 8;
+
+fn flags_of(v: &Var) -> u8 {
+    use crate::table::{Causality, Variability};
+    let mut f = 0;
+    let settable = matches!(v.causality, Causality::Parameter | Causality::Input)
+        && v.variability != Variability::Constant;
+    if settable {
+        f |= SET_BEFORE_STEP;
+        if v.causality == Causality::Input || v.variability == Variability::Tunable {
+            f |= SET_IN_STEP;
+        }
+    }
+    if v.min.is_some() || v.max.is_some() {
+        f |= HAS_BOUNDS;
+    }
+    if v.causality == Causality::Parameter {
+        f |= IS_PARAM;
+    }
+    f
+}
+
 /// Dense value-reference → slot maps, built once per instance from the table.
 #[derive(Debug, Clone)]
 pub(crate) struct Index {
@@ -12,8 +38,10 @@ pub(crate) struct Index {
     integer: Vec<u32>,
     boolean: Vec<u32>,
     string: Vec<u32>,
-    /// Position of each slot's variable in `table.all_variables()`, per space.
+    /// Each slot's variable, per space.
     pub(crate) vars: [Vec<&'static Var>; 4],
+    /// Each slot's permission bits (`SET_*`, `HAS_BOUNDS`, `IS_PARAM`), per space.
+    flags: [Vec<u8>; 4],
 }
 
 fn space_idx(s: Space) -> usize {
@@ -41,6 +69,14 @@ impl Index {
             Some(&i) if i != NONE => Some(i as usize),
             _ => None,
         }
+    }
+
+    pub(crate) fn flags(&self, s: Space, slot: usize) -> u8 {
+        self.flags[space_idx(s)][slot]
+    }
+
+    pub(crate) fn var_at(&self, s: Space, slot: usize) -> &'static Var {
+        self.vars[space_idx(s)][slot]
     }
 
     /// The variable behind `vr` in space `s`.
@@ -108,12 +144,14 @@ impl Values {
             }
         }
         let [real, integer, boolean, string] = maps;
+        let flags = [0, 1, 2, 3].map(|i| vars[i].iter().map(|v| flags_of(v)).collect());
         v.index = Some(std::sync::Arc::new(Index {
             real,
             integer,
             boolean,
             string,
             vars,
+            flags,
         }));
         v
     }
