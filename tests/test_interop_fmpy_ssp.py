@@ -23,7 +23,7 @@ Gaps:
 * no t_0 row: row k is labelled t_k but holds the outputs after the step t_k -> t_k+1;
 * time is accumulated (t += h): 29.900000000000155 after 299 steps, and a run to 300 s
   does 3001 steps (the sum stays below 300);
-* only connectors declared in the SSD are recorded (vehicle.z_ddot_start, sensors.gravimeter,
+* only connectors declared in the SSD are recorded (sensors.gravimeter,
   controller.z_est, ... are not).
 """
 import sys
@@ -99,7 +99,7 @@ def test_simulate_ssp_gaps(ssp):
     assert r["controller.tau"][0] == -0.25  # saturated (tau_max)
     # the SSD's binding mode = constant_depth is not applied: the planner varies its goal
     assert np.ptp(r["planner.z_goal"][1:]) > 1.0
-    assert "vehicle.z_ddot_start" not in r.dtype.names and "sensors.gravimeter" not in r.dtype.names
+    assert "sensors.gravimeter" not in r.dtype.names and "controller.z_est" not in r.dtype.names
     with pytest.raises(ValueError, match="constant_depth"):
         simulate_ssp(ssp, stop_time=0.2, step_size=0.1, parameter_set=mode_parameter("constant_depth"))
 
@@ -113,7 +113,7 @@ def test_simulate_ssp_converges_to_drape_jacobi(ssp, tmp_path):
     ref = DrapeCsv(tmp_path / "jacobi.csv")
     a = np.array(ref.rows[1:])  # drape's row k+1 = fmpy.ssp's row k
     shared = [n for n in ref.names[1:] if n in r.dtype.names]
-    assert len(shared) == 12
+    assert len(shared) == 13  # the connected outputs, z_ddot_start included
     late = r["time"][: stop * 10] >= 200.0
     worst = {}
     for n in shared:

@@ -12,7 +12,7 @@ use drape::{ComponentSetup, Master, MasterOptions, RunConfig, System};
 use std::collections::BTreeSet;
 use std::io::Write;
 
-/// shared/system.md, table "from | output | to | input".
+/// shared/system.md, table "from | output | to | input", plus `z_ddot_start`.
 fn wiring_of_system_md() -> BTreeSet<(String, String, String, String)> {
     let mut w = BTreeSet::new();
     for v in [
@@ -26,6 +26,14 @@ fn wiring_of_system_md() -> BTreeSet<(String, String, String, String)> {
     ] {
         w.insert(("vehicle".into(), v.into(), "sensors".into(), v.into()));
     }
+    // The one connection the shipped file adds to system.md's table (FMUs may add more):
+    // the acceleration just after each command (docs/vehicle.md).
+    w.insert((
+        "vehicle".into(),
+        "z_ddot_start".into(),
+        "sensors".into(),
+        "z_ddot_start".into(),
+    ));
     for (o, to, i) in [
         ("depth", "controller", "depth"),
         ("dvl_velocity", "controller", "dvl_velocity"),
