@@ -485,6 +485,19 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             ..iv
         };
         push("altitude", k, "", "min_altitude_over_seeds_m", iv, 1.0, nan);
+        let floor_m = sc.survey.altitude_min_safe;
+        for (metric, limit) in [
+            ("runs_below_safety_floor", floor_m),
+            ("runs_below_seafloor", 0.0),
+        ] {
+            let count = alt.iter().filter(|&&a| a < limit).count() as f64;
+            let c = Interval {
+                mean: count,
+                half_width: 0.0,
+                ..iv
+            };
+            push("altitude", k, "", metric, c, 1.0, nan);
+        }
         let mean_alt: Vec<f64> = runs.iter().map(|r| r.mean_altitude_window).collect();
         push(
             "altitude",
@@ -812,7 +825,7 @@ fn markdown(
             "Envelope [{}, {}] m, safety floor {} m. Minimum = lowest true altitude over the whole run (all seeds).\n",
             sv.altitude_min, sv.altitude_max, sv.altitude_min_safe
         );
-        let _ = writeln!(m, "| sampling | planner | minimum altitude (m) | mean altitude in window (m) | above safety floor |\n|---|---|---|---|---|");
+        let _ = writeln!(m, "| sampling | planner | minimum altitude (m) | mean altitude in window (m) | runs below the safety floor | runs below the seafloor |\n|---|---|---|---|---|---|");
         for s in ctx.samplings {
             for p in ctx.planners {
                 let lo = find(
@@ -820,17 +833,25 @@ fn markdown(
                     ["altitude", cl, s, p, "on", "", "min_altitude_over_seeds_m"],
                 );
                 let mean = find(rows, ["altitude", cl, s, p, "on", "", "mean_altitude_m"]);
+                let below = find(
+                    rows,
+                    ["altitude", cl, s, p, "on", "", "runs_below_safety_floor"],
+                );
+                let under = find(
+                    rows,
+                    ["altitude", cl, s, p, "on", "", "runs_below_seafloor"],
+                );
                 if let Some(lo) = lo {
+                    let count = |r: Option<&CsvRow>| {
+                        r.map_or("—".to_string(), |r| format!("{:.0} of {}", r.value, r.n))
+                    };
                     let _ = writeln!(
                         m,
-                        "| {s} | {p} | {:.2} | {} | {} |",
+                        "| {s} | {p} | {:.2} | {} | {} | {} |",
                         lo.value,
                         cell(mean, 1),
-                        if lo.value >= sv.altitude_min_safe {
-                            "yes"
-                        } else {
-                            "**no**"
-                        }
+                        count(below),
+                        count(under)
                     );
                 }
             }
