@@ -182,6 +182,7 @@ const FFI_TESTS: &[(&str, &str)] = &[
     ("sensor-suite", "fmu"),
     ("estimator-controller", "fmu"),
     ("planner", "fmu"),
+    ("xtask", "ffi_misuse"),
 ];
 
 /// Paths of the test executables cargo built for (package, test target).

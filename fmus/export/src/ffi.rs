@@ -509,14 +509,29 @@ pub unsafe fn set_string<M: Model>(
 const STATE_MAGIC: u64 = 0x4452_4150_455f_5354; // "DRAPE_ST"
 const SER_MAGIC: &[u8; 8] = b"DRAPEST1";
 
+/// What an fmi2FMUstate points to. `magic` and `table` come first and have the same layout
+/// for every model, so a state made by another FMU (another `M`, another library) is
+/// recognised and refused before it is read as this model's state.
+#[repr(C)]
 struct StateBox<M> {
     magic: u64,
+    table: *const crate::table::Table,
     snap: Snapshot<M>,
 }
 
-unsafe fn state_ref<'a, M>(s: FMUstate) -> Option<&'a mut StateBox<M>> {
+impl<M: Model> StateBox<M> {
+    fn new(snap: Snapshot<M>) -> Self {
+        StateBox {
+            magic: STATE_MAGIC,
+            table: M::TABLE,
+            snap,
+        }
+    }
+}
+
+unsafe fn state_ref<'a, M: Model>(s: FMUstate) -> Option<&'a mut StateBox<M>> {
     let p = s as *mut StateBox<M>;
-    if p.is_null() || (*p).magic != STATE_MAGIC {
+    if p.is_null() || (*p).magic != STATE_MAGIC || !std::ptr::eq((*p).table, M::TABLE) {
         None
     } else {
         Some(&mut *p)
@@ -536,10 +551,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
         if let Some(existing) = state_ref::<M>(*s) {
             existing.snap = snap;
         } else {
-            *s = Box::into_raw(Box::new(StateBox {
-                magic: STATE_MAGIC,
-                snap,
-            })) as FMUstate;
+            *s = Box::into_raw(Box::new(StateBox::new(snap))) as FMUstate;
         }
         Status::Ok
     })
@@ -734,10 +746,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         if let Some(existing) = state_ref::<M>(*s) {
             existing.snap = snap;
         } else {
-            *s = Box::into_raw(Box::new(StateBox {
-                magic: STATE_MAGIC,
-                snap,
-            })) as FMUstate;
+            *s = Box::into_raw(Box::new(StateBox::new(snap))) as FMUstate;
         }
         Status::Ok
     })
