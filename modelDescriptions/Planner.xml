@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{687e4f1e-9556-c669-c13b-c528b90554c2}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{6eb1ff21-2083-8a60-af6e-a2f0e748f1c7}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -60,7 +60,7 @@
       <Real unit="m/s"/>
     </ScalarVariable>
     <ScalarVariable name="mode" valueReference="1" description="Planner: constant_depth, constant_altitude or smoothed" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="PlannerMode" start="3"/>
+      <Enumeration declaredType="PlannerMode" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="n_candidates" valueReference="2" description="Grid candidates for v_f on [−v_max, v_max] (plus v_i and the three envelope-targeting velocities)" causality="parameter" variability="fixed" initial="exact">
       <Integer start="61"/>

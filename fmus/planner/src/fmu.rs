@@ -57,9 +57,12 @@ pub const V_GOAL: Var = Var::real(11, "v_goal")
     .unit(&M_PER_S)
     .describe("Setpoint velocity (smoothed: derivative of eq 18; constant altitude: rate over the step; constant depth: 0)");
 // Parameters
+/// Start value 1 = `constant_depth`, the safe planner (docs/planner.md, "Default mode"):
+/// SSP tools that cannot set an Enumeration (libcosim 0.11.2) then run the default survey.
+/// It differs from `Params::DEFAULT.mode` (smoothed, the paper's planner) on purpose.
 pub const MODE: Var = Var::enumeration(1, "mode", &MODE_T)
     .parameter()
-    .start_int(3)
+    .start_int(1)
     .describe("Planner: constant_depth, constant_altitude or smoothed");
 pub const N_CANDIDATES: Var = Var::integer(2, "n_candidates")
     .parameter()

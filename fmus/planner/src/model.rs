@@ -91,7 +91,8 @@ pub struct Params {
 }
 
 impl Params {
-    /// The documented defaults (also the FMU's start values).
+    /// The documented defaults (also the FMU's start values, except `mode`: the FMU starts
+    /// in `constant_depth`, see docs/planner.md "Default mode").
     pub const DEFAULT: Params = Params {
         mode: Mode::Smoothed,
         use_depth_target: false,

@@ -47,6 +47,45 @@ fn table_is_valid_and_names_are_the_public_interface() {
     }
 }
 
+/// Without `mode` set (an SSP tool that cannot set Enumerations) the FMU runs the safe
+/// planner, constant_depth: the prior-map rule, the same as the model in that mode.
+#[test]
+fn default_mode_is_constant_depth() {
+    let md = drape_export::xml::model_description(&TABLE);
+    let line = md.lines().find(|l| l.contains("name=\"mode\"")).unwrap();
+    let start = md[md.find(line).unwrap()..]
+        .split("start=\"")
+        .nth(1)
+        .and_then(|s| s.split('"').next())
+        .unwrap();
+    let start: i32 = start.parse().unwrap();
+    assert_eq!(planner::fmu::MODE_T.name_of(start), Some("constant_depth"));
+
+    let f = fmu();
+    let i = f.instantiate("planner", None).unwrap();
+    let (z0, alt0) = (1975.0, seafloor(0.0) - 1975.0);
+    i.set_real(f.vr("depth"), z0);
+    i.set_real(f.vr("altitude"), alt0);
+    assert_eq!(i.init(), OK, "{}", i.log_text());
+    let cd = Params {
+        mode: Mode::ConstantDepth,
+        ..Params::default()
+    };
+    let (mut m, out0) = Planner::new(cd, 0.0, z0, alt0).unwrap();
+    let expected = cd.prior_shallowest_seafloor_depth - cd.altitude_target;
+    assert_eq!(out0.z_goal, expected);
+    let zg = f.vr("z_goal");
+    assert_eq!(i.get_real(zg), (OK, expected));
+    for k in 0..600 {
+        let t1 = (k + 1) as f64 * 0.1;
+        i.set_real(f.vr("depth"), expected);
+        i.set_real(f.vr("altitude"), seafloor(t1) - expected);
+        assert!(i.do_step(k as f64 * 0.1, 0.1) <= WARNING);
+        let o = m.step(t1, expected, seafloor(t1) - expected).unwrap();
+        assert_eq!(i.get_real(zg), (OK, o.z_goal));
+    }
+}
+
 /// Drive the FMU from `start` with the depth it commands (ideal follower); compare with the model.
 fn compare(mode: i32, model_mode: Mode, start: f64) {
     let f = fmu();
@@ -104,6 +143,7 @@ fn fmu_equals_the_pure_model_in_every_mode() {
 fn warnings_reach_the_log() {
     let f = fmu();
     let i = f.instantiate("planner", None).unwrap();
+    assert_eq!(i.set_integer(f.vr("mode"), 3), OK);
     // 200 m above the seafloor: nothing reaches the envelope within t_predict.
     i.set_real(f.vr("depth"), 1800.0);
     i.set_real(f.vr("altitude"), 200.0);
@@ -128,6 +168,7 @@ fn bad_parameters_are_named() {
 fn fmu_state_round_trip_reproduces_the_run() {
     let f = fmu();
     let i = f.instantiate("planner", None).unwrap();
+    assert_eq!(i.set_integer(f.vr("mode"), 3), OK); // smoothed: a state that changes
     i.set_real(f.vr("depth"), 1975.0);
     i.set_real(f.vr("altitude"), 25.0);
     assert_eq!(i.init(), OK);
