@@ -463,16 +463,44 @@ impl Survey {
         let z = col("vehicle.z")?;
         let true_anomaly = col("sensors.true_anomaly")?;
         let altitude = col("sensors.true_altitude")?;
+        // The gravimeter's own clock: `gravimeter_time` tags the sample in each row. Tags
+        // behind the row time (late samples) are realigned by `reduce`; tags *ahead* of it
+        // (a delayed gravimeter, `gravimeter_delay` ≥ one sample, whose reading tagged τ
+        // reflects the motion at τ − d) are realigned here, by the same rule: the value
+        // tagged t_i is used for row i. The delay itself stays uncompensated (eq 8).
+        let tags = col("sensors.gravimeter_time")?;
+        let lead = tag_lead(&rec.time, tags).map_err(|source| SurveyError::Reduce {
+            label: label.clone(),
+            source,
+        })?;
+        let n = rec.time.len();
+        let (a, b) = (lead, n - lead.min(n)); // rows kept: a..n for the motion, 0..b for the gravimeter
+        let cut = |v: &'_ [f64]| -> Vec<f64> { v[a..].to_vec() };
+        let time_v = cut(&rec.time);
+        let x_v = cut(x);
+        let z_v = cut(z);
+        let truth_v = cut(true_anomaly);
+        let alt_v = cut(altitude);
+        let depth_v = cut(col("sensors.depth")?);
+        let pitch_v = cut(col("sensors.pitch")?);
+        let pitch_rate_v = cut(col("sensors.pitch_rate")?);
+        let roll_v = cut(col("sensors.roll")?);
+        let roll_rate_v = cut(col("sensors.roll_rate")?);
+        let grav_all = col("sensors.gravimeter")?;
+        let grav_v: Vec<f64> = grav_all[..b].to_vec();
+        let tags_v: Vec<f64> = tags[..b].to_vec();
+        let (x, z, true_anomaly, altitude) = (&x_v[..], &z_v[..], &truth_v[..], &alt_v[..]);
         let channels = Channels {
-            time: &rec.time,
-            gravimeter: col("sensors.gravimeter")?,
-            gravimeter_time: Some(col("sensors.gravimeter_time")?),
-            depth: col("sensors.depth")?,
+            time: &time_v,
+            gravimeter: &grav_v,
+            // After a lead correction the rows are aligned: no further tags.
+            gravimeter_time: if lead == 0 { Some(&tags_v) } else { None },
+            depth: &depth_v,
             attitude: Some(AttitudeSeries {
-                pitch: col("sensors.pitch")?,
-                pitch_rate: col("sensors.pitch_rate")?,
-                roll: col("sensors.roll")?,
-                roll_rate: col("sensors.roll_rate")?,
+                pitch: &pitch_v,
+                pitch_rate: &pitch_rate_v,
+                roll: &roll_v,
+                roll_rate: &roll_rate_v,
             }),
             true_anomaly: Some(true_anomaly),
             x: Some(x),
@@ -514,7 +542,8 @@ impl Survey {
             .copied()
             .unwrap_or(0.0);
         let series = if spec.keep_series {
-            let seafloor = col("sensors.true_seafloor_depth")?;
+            let seafloor_v = cut(col("sensors.true_seafloor_depth")?);
+            let seafloor = &seafloor_v[..];
             let seafloor_anomaly = x
                 .iter()
                 .zip(seafloor)
@@ -570,6 +599,31 @@ impl Survey {
             })
             .collect()
     }
+}
+
+/// Rows by which the gravimeter's tags lead the row times (0 when they lag or agree):
+/// `round((tag − time)/Δt)` on the last row, required constant on every row.
+pub fn tag_lead(time: &[f64], tags: &[f64]) -> Result<usize, reduce::ReduceError> {
+    let n = time.len().min(tags.len());
+    if n < 2 {
+        return Ok(0);
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    let lead_at = |i: usize| (tags[i] - time[i]) / dt;
+    let last = lead_at(n - 1);
+    if last < 0.5 {
+        return Ok(0);
+    }
+    let lead = last.round();
+    for i in 0..n {
+        if (lead_at(i) - lead).abs() > 1e-6 {
+            return Err(reduce::ReduceError::GravimeterMisaligned {
+                index: i,
+                lag_samples: -lead_at(i),
+            });
+        }
+    }
+    Ok(lead as usize)
 }
 
 /// rms slope and std of depth of the seafloor along the line, at 1 m steps.

@@ -178,9 +178,10 @@ fn planners_of<'a>(sw: &'a Sweep, all: &'a [String]) -> &'a [String] {
 fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
     let f = |v: f64| format!("{v:?}");
     match sweep.name {
-        "timing_offset" => spec
-            .extra
-            .push((format!("{SENSORS}.gravimeter_delay"), f(value))),
+        "timing_offset" => {
+            spec.extra
+                .push((format!("{SENSORS}.gravimeter_delay"), f(value)));
+        }
         "roughness" => spec.seafloor.rms_height = value,
         "bandwidth" => {
             let (c1, c2) = controller_gains(value, DESIGN_ZETA, TABLE_I_BETA);

@@ -168,3 +168,17 @@ fn inband_jerk_of_a_cubic_and_of_a_sine() {
     let j2 = inband_jerk(&z2, dt, 0.1, 2000, 18000).unwrap();
     assert!(j2 < 1e-6 * a * w2.powi(3), "{j2}");
 }
+
+#[test]
+fn gravimeter_tags_ahead_of_the_rows_are_detected() {
+    use super::runner::tag_lead;
+    let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.1).collect();
+    let ahead: Vec<f64> = t.iter().map(|v| v + 0.1).collect();
+    let behind: Vec<f64> = t.iter().map(|v| v - 0.1).collect();
+    assert_eq!(tag_lead(&t, &ahead).unwrap(), 1);
+    assert_eq!(tag_lead(&t, &behind).unwrap(), 0);
+    assert_eq!(tag_lead(&t, &t).unwrap(), 0);
+    let mut bad = ahead.clone();
+    bad[10] += 0.1;
+    assert!(tag_lead(&t, &bad).is_err());
+}
