@@ -9,7 +9,7 @@ import pytest
 from conftest import EXPECTED_FMUS, ROOT
 
 README = ROOT / "README.md"
-OUTPUTS = ["auv_survey_libcosim.ssp", "lc.csv", "out.csv", "step.png"]
+OUTPUTS = ["auv_survey.ssp", "lc.csv", "out.csv", "step.png"]
 
 
 def section(title):

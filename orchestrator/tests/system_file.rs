@@ -101,15 +101,19 @@ fn shipped_system_file_matches_system_md() {
     assert_eq!(s.base_step, Some(0.1));
     assert_eq!(s.start_time, Some(0.0));
     assert_eq!(s.stop_time, Some(1000.0));
-    let planner = &s.components[3];
-    assert_eq!(planner.parameters.len(), 1);
-    assert_eq!(
-        (
-            planner.parameters[0].name.as_str(),
-            planner.parameters[0].text.as_str()
-        ),
-        ("mode", "constant_depth")
-    );
+    // Nothing libcosim 0.11.2 refuses: no binding (the default survey is the Planner's start
+    // value mode = constant_depth, docs/planner.md) and no Enumeration connector.
+    for c in &s.components {
+        assert!(
+            c.parameters.is_empty(),
+            "{} binds {:?}",
+            c.name,
+            c.parameters
+        );
+        for k in &c.connectors {
+            assert_ne!(k.ty, Some(VarType::Enumeration), "{}.{}", c.name, k.name);
+        }
+    }
 }
 
 /// Mocks with exactly the connectors the file declares pass every check, and the order
@@ -317,7 +321,7 @@ fn closed_loop_of_the_four_fmus() {
         "seed recorded in the header"
     );
     assert!(
-        text.contains("# parameter planner.mode: 1 (constant_depth) ["),
-        "enum by name"
+        text.contains("# parameter planner.mode: 1 (constant_depth) [start value]"),
+        "enum by name; the default survey is the Planner's start value"
     );
 }

@@ -83,9 +83,10 @@ class DrapeCsv:
         return out
 
 
-def ssp_archive(dest, libcosim=False):
-    """The shipped system packed as an .ssp (tests/examples/make_ssp.py)."""
+def ssp_archive(dest, ssd=SSD):
+    """A system (default: the shipped one) packed as an .ssp with the FMUs of FMU_DIR
+    (tests/examples/make_ssp.py: only the `source` paths change)."""
     import sys
     sys.path.insert(0, str(ROOT / "tests" / "examples"))
     import make_ssp
-    return make_ssp.pack(SSD, dest, [FMU_DIR], libcosim)
+    return make_ssp.pack(ssd, dest, [FMU_DIR])
