@@ -3,7 +3,7 @@ listed in the README ("fmpy's SSP support: gaps"), each asserted here so the lis
 
 Works: read_ssd validates systems/auv_survey.ssd (packed as an .ssp with the FMUs) against
 the SSP 1.0 schema and reads its components, sources, connectors, 13 connections and units,
-and, in a variant of the file with a planner binding (BOUND below: mode = smoothed as an
+and, in a variant of the file with a planner binding (fixture `bound`: mode = smoothed as an
 ssv:Enumeration and altitude_target = 30 as an ssv:Real, with an ssd:Enumerations block), the
 binding's names, types and values; simulate_ssp runs the four FMUs in closed loop (a Jacobi
 master: all components step, then all connections are transferred). The shipped file binds no
@@ -16,7 +16,7 @@ Gaps:
 * only .ssp archives: a bare .ssd raises BadZipFile;
 * DefaultExperiment and the OSP step are not read (ssd.defaultExperiment is None):
   simulate_ssp defaults to stop_time = 1 s and step_size = stop_time / 100;
-* the SSD's parameter bindings are read but not applied (BOUND runs the start values,
+* the SSD's parameter bindings are read but not applied (`bound` runs the start values,
   constant_depth at 1950 - 20 = 1930 m, where drape applies the binding); parameters only via
   parameter_set, and an Enumeration value must be a number ('smoothed' raises ValueError in
   int(); '3' works);
