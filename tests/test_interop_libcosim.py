@@ -13,8 +13,8 @@ What libcosimpy 0.0.6 (libcosim 0.11.2) does with systems/auv_survey.ssd:
    file has neither and no `ssd:Enumerations`: its default survey (constant depth) is the
    Planner's start value mode = constant_depth (docs/planner.md, "Default mode"). The runs
    below use the file packed by tests/examples/make_ssp.py, which only rewrites `source` (so
-   that $DRAPE_FMU_DIR is honoured); test_shipped_ssd_runs_unchanged_in_libcosim also runs
-   the bare .ssd when its relative sources are the FMUs under test.
+   that $DRAPE_FMU_DIR is honoured); test_bare_shipped_ssd_runs_in_libcosim_like_the_archive
+   runs the bare .ssd too when its relative sources are the FMUs under test.
 2. It ignores every FMI 2.0 Enumeration variable ("FMI 2.0 Enumeration variable type not
    supported, variable with name mode will be ignored"): planner.mode cannot be set in
    libcosim at all, so only the default survey (the start value) runs there. drape runs it
@@ -104,7 +104,7 @@ def test_shipped_ssd_has_nothing_libcosim_refuses():
     assert root.find(".//{*}ParameterBindings") is None
 
 
-def test_shipped_ssd_runs_unchanged_in_libcosim(runs, tmp_path):
+def test_shipped_ssd_runs_unchanged_in_libcosim(runs):
     with zipfile.ZipFile(runs["ssp"]) as z:
         packed = z.read("SystemStructure.ssd").decode()
     # the archive is the shipped file with only the `source` paths rewritten
@@ -113,9 +113,14 @@ def test_shipped_ssd_runs_unchanged_in_libcosim(runs, tmp_path):
     lc = runs["libcosim"]
     assert len(lc.rows) == STOP * 10
     assert lc.rows[-1][0] == STOP
-    # the bare .ssd too, when its relative sources are the FMUs under test
+
+
+def test_bare_shipped_ssd_runs_in_libcosim_like_the_archive(runs, tmp_path):
+    """The .ssd itself, with its relative sources, when they are the FMUs under test."""
+    lc = runs["libcosim"]
     sources = [SSD.parent / m[1] for m in SOURCE.findall(SSD.read_text())]
-    if not all(p.exists() and os.path.samefile(p, FMU_DIR / p.name) for p in sources):
+    if not all(p.exists() and (FMU_DIR / p.name).exists() and os.path.samefile(p, FMU_DIR / p.name)
+               for p in sources):
         pytest.skip(f"the .ssd's sources are not the FMUs in {FMU_DIR}: archive run only")
     r = run_libcosim(SSD, tmp_path / "bare.csv")
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
