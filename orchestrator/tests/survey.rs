@@ -50,6 +50,9 @@ fn short_survey_writes_every_row_and_both_figures() {
                     assert!(has("stencil", s, p, e, "5-point", m), "{s} {p} {e} {m}");
                 }
                 assert!(has("altitude", s, p, e, "", "min_altitude_over_seeds_m"));
+                assert!(has("altitude", s, p, e, "", "runs_below_safety_floor"));
+                assert!(has("signal", s, p, e, "3-point", "peak_true_mgal"));
+                assert!(has("signal", s, p, e, "3-point", "recovered_at_peak_mgal"));
                 assert!(has("mechanism", s, p, e, "", "inband_jerk_rms_m_per_s3"));
             }
             assert!(

@@ -475,6 +475,26 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                 nan,
             );
         }
+        let peak: Vec<f64> = runs.iter().map(|r| r.peak_true).collect();
+        push(
+            "signal",
+            k,
+            "3-point",
+            "peak_true_mgal",
+            Interval::of(&peak, LEVEL),
+            1.0 / MGAL,
+            nan,
+        );
+        let at: Vec<f64> = runs.iter().map(|r| r.recovered_at_peak).collect();
+        push(
+            "signal",
+            k,
+            "3-point",
+            "recovered_at_peak_mgal",
+            Interval::of(&at, LEVEL),
+            1.0 / MGAL,
+            nan,
+        );
         let alt: Vec<f64> = runs.iter().map(|r| r.min_altitude).collect();
         let min_alt = alt.iter().cloned().fold(f64::INFINITY, f64::min);
         let mut iv = Interval::of(&alt, LEVEL);
@@ -721,6 +741,17 @@ fn markdown(
                         cell(r, 3),
                         paper_cell(r.map_or(f64::NAN, |r| r.paper))
                     );
+                }
+                let _ = writeln!(m, "{}", line.trim_end());
+            }
+            for (metric, name) in [
+                ("peak_true_mgal", "True peak"),
+                ("recovered_at_peak_mgal", "Recovered at the peak"),
+            ] {
+                let mut line = format!("| {name} | ");
+                for p in ctx.planners {
+                    let r = find(rows, ["signal", cl, s, p, "on", "3-point", metric]);
+                    let _ = write!(line, "{} | | ", cell(r, 3));
                 }
                 let _ = writeln!(m, "{}", line.trim_end());
             }

@@ -132,6 +132,10 @@ pub struct RunResult {
     pub spec: RunSpec,
     pub three_point: StencilStats,
     pub five_point: StencilStats,
+    /// The true anomaly's extreme (largest magnitude, signed) in the window, and the recovered
+    /// anomaly (3-point) at the same sample (m/s²): the peak signal and how well it is recovered.
+    pub peak_true: f64,
+    pub recovered_at_peak: f64,
     /// Lowest true altitude over the whole run and over the evaluation window (m).
     pub min_altitude: f64,
     pub min_altitude_window: f64,
@@ -526,6 +530,19 @@ impl Survey {
                 mean_true: r.stats.mean_true.ok_or_else(missing)?,
             })
         };
+        let (peak_true, recovered_at_peak) = {
+            let range = r3.window_range();
+            let truth = r3.true_anomaly.as_deref().unwrap_or(&[]);
+            let mut best = (0.0_f64, 0.0_f64);
+            for j in range {
+                if let (Some(&t), Some(&r)) = (truth.get(j), r3.recovered.get(j)) {
+                    if t.abs() > best.0.abs() {
+                        best = (t, r);
+                    }
+                }
+            }
+            best
+        };
         let w = r3.window;
         let win_alt = &altitude[w.start..w.end];
         let min_of = |s: &[f64]| s.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -568,6 +585,8 @@ impl Survey {
         };
         Ok(RunResult {
             spec: spec.clone(),
+            peak_true,
+            recovered_at_peak,
             three_point: stats(&r3)?,
             five_point: stats(&r5)?,
             min_altitude: min_of(altitude),
