@@ -435,3 +435,23 @@ pub fn get_value(slave: &mut dyn Slave, var: &Variable) -> Result<Value, SlaveEr
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slices_of_different_lengths_never_reach_an_fmu() {
+        assert!(check_len("fmi2SetReal", 3, 3).is_ok());
+        let e = check_len("fmi2SetReal", 3, 2).unwrap_err();
+        assert!(matches!(
+            e,
+            SlaveError::LengthMismatch {
+                refs: 3,
+                values: 2,
+                ..
+            }
+        ));
+        assert!(e.to_string().contains("fmi2SetReal"), "{e}");
+    }
+}
