@@ -662,4 +662,184 @@ fn main() {
 }
 
 /// Sections that need other tools (the Python master, the case-study sweep).
-fn extra_sections(_rep: &mut Report, _quick: bool, _failures: &mut Vec<String>) {}
+fn extra_sections(rep: &mut Report, quick: bool, failures: &mut Vec<String>) {
+    let stops = if quick { (10.0, 60.0) } else { (100.0, 1000.0) };
+    if let Err(e) = python_master(rep, if quick { 1 } else { 3 }, stops) {
+        failures.push(format!("fmpy master: {e}"));
+    }
+    if let Err(e) = sweep(rep, quick) {
+        failures.push(format!("sweep: {e}"));
+    }
+}
+
+fn timed(cmd: &mut Command) -> Result<f64, String> {
+    let t = Instant::now();
+    let out = cmd.output().map_err(|e| format!("{cmd:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{cmd:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+                .chars()
+                .take(2000)
+                .collect::<String>()
+        ));
+    }
+    Ok(t.elapsed().as_secs_f64())
+}
+
+fn drape_bin() -> Result<PathBuf, String> {
+    let p = root().join("target/release/drape");
+    if p.exists() {
+        Ok(p)
+    } else {
+        Err(format!(
+            "{} missing: cargo build --release -p drape",
+            p.display()
+        ))
+    }
+}
+
+/// Per-step cost from two run lengths: (t(long) − t(short)) / (steps(long) − steps(short)),
+/// so process start-up (Python importing fmpy, drape unzipping and hashing) cancels.
+fn python_master(rep: &mut Report, reps: usize, stops: (f64, f64)) -> Result<(), String> {
+    let py = root().join(".venv/bin/python");
+    let script = root().join("tests/examples/fmpy_master.py");
+    if !py.exists() || !script.exists() {
+        return Err(format!("{} or {} missing", py.display(), script.display()));
+    }
+    let drape = drape_bin()?;
+    let ssd = root().join("systems/auv_survey.ssd");
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let py_run = |stop: f64| {
+        timed(
+            Command::new(&py)
+                .arg(&script)
+                .arg(&ssd)
+                .arg(dir.path().join(format!("py{stop}.csv")))
+                .args(["--stop-time", &format!("{stop}")]),
+        )
+    };
+    let rs_run = |stop: f64| {
+        timed(
+            Command::new(&drape)
+                .arg("run")
+                .arg(&ssd)
+                .args(["--stop-time", &format!("{stop}"), "--quiet", "-o"])
+                .arg(dir.path().join(format!("rs{stop}.csv"))),
+        )
+    };
+    let steps = (stops.1 - stops.0) / 0.1;
+    let (mut pa, mut pb, mut whole) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let (p0, p1) = (py_run(stops.0)?, py_run(stops.1)?);
+        let (r0, r1) = (rs_run(stops.0)?, rs_run(stops.1)?);
+        pa.push((p1 - p0) / steps);
+        pb.push((r1 - r0) / steps);
+        whole.push(p1 / r1);
+    }
+    // same numbers in both CSVs (formats may differ: compare parsed values)
+    let values = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.path().join(name))
+            .unwrap_or_default()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|x| x.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect()
+    };
+    let (a, b) = (
+        values(&format!("py{}.csv", stops.1)),
+        values(&format!("rs{}.csv", stops.1)),
+    );
+    let same = !a.is_empty()
+        && a.len() == b.len()
+        && a.iter().zip(&b).all(|(x, y)| {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+        });
+    let ratio: Vec<f64> = pa.iter().zip(&pb).map(|(a, b)| a / b).collect();
+    let (sa, sb, sr, sw) = (spread(&pa), spread(&pb), spread(&ratio), spread(&whole));
+    rep.section("3. The same four FMUs stepped by a Python master (fmpy FMU2Slave) vs ours");
+    rep.line(&format!(
+        "Default survey through `tests/examples/fmpy_master.py` (fmpy's FMU2Slave, same order and semantics) and `drape run`, whole processes writing CSV, at {} s and {} s; per-step cost = difference / {steps} steps, so start-up cancels. Values identical in both CSVs: {}.\n",
+        stops.0,
+        stops.1,
+        if same { "yes, bit for bit" } else { "NO" }
+    ));
+    rep.line(&format!(
+        "| | per step ({reps} reps) |\n|---|---|\n| fmpy master | {} |\n| drape | {} |",
+        fmt(sa, "µs", 1e6),
+        fmt(sb, "µs", 1e6)
+    ));
+    rep.line(&format!(
+        "\n**Per step, drape is {:.0}× faster** (min {:.0}, max {:.0}); target ≥ 100×. Whole {} s runs including start-up: {:.1}×.",
+        sr.median, sr.min, sr.max, stops.1, sw.median
+    ));
+    rep.put("python_over_drape_per_step", sr);
+    rep.put("python_over_drape_whole_run", sw);
+    Ok(())
+}
+
+fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
+    let drape = drape_bin()?;
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let seeds = if quick { 2 } else { 8 };
+    let survey = |threads: &str, seeds: u32, out: &Path| {
+        let mut c = Command::new(&drape);
+        c.args([
+            "survey",
+            "--seeds",
+            &seeds.to_string(),
+            "--sampling",
+            "interval_mean",
+        ])
+        .args([
+            "--planners",
+            "constant_depth,constant_altitude,smoothed",
+            "--no-figures",
+            "-q",
+            "-o",
+        ])
+        .arg(out)
+        .env("RAYON_NUM_THREADS", threads)
+        .current_dir(root());
+        c
+    };
+    let reps = if quick { 1 } else { 3 };
+    let (mut t1, mut t2) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        t1.push(timed(&mut survey("1", seeds, &dir.path().join("a")))?);
+        t2.push(timed(&mut survey("2", seeds, &dir.path().join("b")))?);
+    }
+    let sp: Vec<f64> = t1.iter().zip(&t2).map(|(a, b)| a / b).collect();
+    let (s1, s2, ss) = (spread(&t1), spread(&t2), spread(&sp));
+    let same = std::fs::read_to_string(dir.path().join("a/magma_chamber/summary.csv")).ok()
+        == std::fs::read_to_string(dir.path().join("b/magma_chamber/summary.csv")).ok();
+    rep.section("4. Monte Carlo sweep: 1 vs 2 threads, and the full 600-run study");
+    rep.line(&format!(
+        "`drape survey` over 3 planners × 2 estimator settings × {seeds} seeds = {} runs (magma chamber, interval_mean), RAYON_NUM_THREADS = 1 vs 2, whole processes. summary.csv identical for 1 and 2 threads: {}.\n",
+        6 * seeds,
+        if same { "yes" } else { "NO" }
+    ));
+    rep.line(&format!(
+        "| threads | wall ({reps} reps) |\n|---|---|\n| 1 | {} |\n| 2 | {} |",
+        fmt(s1, "s", 1.0),
+        fmt(s2, "s", 1.0)
+    ));
+    rep.line(&format!(
+        "\n**Speed-up {:.2}×** (min {:.2}, max {:.2}); target ≥ 1.8×.",
+        ss.median, ss.min, ss.max
+    ));
+    rep.put("sweep_speedup_2_threads", ss);
+    if !quick {
+        let t = timed(&mut survey("2", 100, &dir.path().join("full")))?;
+        rep.line(&format!(
+            "\nFull study, 3 × 2 × 100 = 600 runs on 2 threads: **{t:.1} s** (one run); target < 60 s."
+        ));
+        rep.put_value("full_study_600_runs_s", serde_json::json!(t));
+    }
+    Ok(())
+}

@@ -4,6 +4,7 @@
 //! * `xml`   — regenerate modelDescriptions/ only; `xml --check` fails on drift
 //! * `test`  — `fmus`, then every Rust test, then the Python tests (pytest in .venv)
 //! * `run`   — `fmus`, then the main job (`drape` with the given arguments or the default)
+//! * `bench` — `fmus`, then the performance report (bench/report.md, bench/report.json)
 
 mod registry;
 
@@ -272,6 +273,16 @@ fn run_main_job(args: &[String]) -> Result<()> {
         .args(args))
 }
 
+/// The performance report: bench/report.md and bench/report.json (orchestrator/benches/report.rs).
+fn bench(args: &[String]) -> Result<()> {
+    fmus()?;
+    run(cargo().args(["build", "--release", "-p", "drape"]))?;
+    venv_python()?;
+    run(cargo()
+        .args(["bench", "-p", "drape", "--bench", "report", "--"])
+        .args(args))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let r = match args.first().map(String::as_str) {
@@ -279,8 +290,9 @@ fn main() -> ExitCode {
         Some("xml") => xml(args.iter().any(|a| a == "--check")),
         Some("test") => test(),
         Some("run") => run_main_job(&args[1..]),
+        Some("bench") => bench(&args[1..]),
         Some("valgrind") => valgrind(&target_dir().join("fmus")),
-        _ => Err("usage: cargo xtask <fmus | xml [--check] | test | run [drape args]>".to_string()),
+        _ => Err("usage: cargo xtask <fmus | xml [--check] | test | run [drape args] | bench [--quick] | valgrind>".to_string()),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
