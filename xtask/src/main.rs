@@ -253,8 +253,8 @@ fn test() -> Result<()> {
     Ok(())
 }
 
-/// The main job: package the FMUs, then run `drape` (release) with `args`, by default the
-/// embedded default survey.
+/// The main job: package the FMUs, then run `drape` (release) with `args`, by default
+/// `drape survey` (the magma-chamber case study, results in results/magma_chamber/).
 fn run_main_job(args: &[String]) -> Result<()> {
     fmus()?;
     let default: Vec<String> = [
