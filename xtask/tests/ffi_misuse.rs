@@ -22,11 +22,13 @@ const IDS: [&str; 5] = [
     "PassThrough",
 ];
 
-fn first_real_input(f: &Fmu) -> (String, u32) {
+/// The first Real variable of the given causality (name, value reference).
+fn first_real(f: &Fmu, causality: &str) -> (String, u32) {
     // <ScalarVariable name="N" valueReference="V" ... causality="input" ...><Real
+    let want = format!("causality=\"{causality}\"");
     for sv in f.model_description.split("<ScalarVariable ").skip(1) {
         let head = sv.split('>').next().unwrap_or("");
-        if head.contains("causality=\"input\"") && sv.contains("<Real") {
+        if head.contains(&want) && sv.contains("<Real") {
             let name = head
                 .split("name=\"")
                 .nth(1)
@@ -35,22 +37,15 @@ fn first_real_input(f: &Fmu) -> (String, u32) {
             return (name.to_string(), f.vr(name));
         }
     }
-    panic!("no Real input")
+    panic!("no Real {causality}")
+}
+
+fn first_real_input(f: &Fmu) -> (String, u32) {
+    first_real(f, "input")
 }
 
 fn first_output(f: &Fmu) -> (String, u32) {
-    for sv in f.model_description.split("<ScalarVariable ").skip(1) {
-        let head = sv.split('>').next().unwrap_or("");
-        if head.contains("causality=\"output\"") && sv.contains("<Real") {
-            let name = head
-                .split("name=\"")
-                .nth(1)
-                .and_then(|r| r.split('"').next())
-                .unwrap_or("");
-            return (name.to_string(), f.vr(name));
-        }
-    }
-    panic!("no Real output")
+    first_real(f, "output")
 }
 
 fn each(mut test: impl FnMut(&str, &Fmu)) {

@@ -428,47 +428,27 @@ pub unsafe fn get_string<M: Model>(
     })
 }
 
-pub unsafe fn set_real<M: Model>(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    v: *const Real,
-) -> c_int {
-    with::<M>(c, "fmi2SetReal", |inst| {
-        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
-            return null_arg(inst, "fmi2SetReal", "vr/value");
-        };
-        inst.set_reals(vrs, vals)
-    })
+macro_rules! setter {
+    ($fname:ident, $cname:literal, $t:ty, $method:ident) => {
+        pub unsafe fn $fname<M: Model>(
+            c: Component,
+            vr: *const ValueReference,
+            n: usize,
+            v: *const $t,
+        ) -> c_int {
+            with::<M>(c, $cname, |inst| {
+                let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
+                    return null_arg(inst, $cname, "vr/value");
+                };
+                inst.$method(vrs, vals)
+            })
+        }
+    };
 }
 
-pub unsafe fn set_integer<M: Model>(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    v: *const Integer,
-) -> c_int {
-    with::<M>(c, "fmi2SetInteger", |inst| {
-        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
-            return null_arg(inst, "fmi2SetInteger", "vr/value");
-        };
-        inst.set_integers(vrs, vals)
-    })
-}
-
-pub unsafe fn set_boolean<M: Model>(
-    c: Component,
-    vr: *const ValueReference,
-    n: usize,
-    v: *const Boolean,
-) -> c_int {
-    with::<M>(c, "fmi2SetBoolean", |inst| {
-        let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
-            return null_arg(inst, "fmi2SetBoolean", "vr/value");
-        };
-        inst.set_booleans(vrs, vals)
-    })
-}
+setter!(set_real, "fmi2SetReal", Real, set_reals);
+setter!(set_integer, "fmi2SetInteger", Integer, set_integers);
+setter!(set_boolean, "fmi2SetBoolean", Boolean, set_booleans);
 
 pub unsafe fn set_string<M: Model>(
     c: Component,
