@@ -538,6 +538,26 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             1.0,
             nan,
         );
+        let sj: Vec<f64> = runs.iter().map(|r| r.setpoint_inband_jerk_rms).collect();
+        push(
+            "mechanism",
+            k,
+            "",
+            "setpoint_inband_jerk_rms_m_per_s3",
+            Interval::of(&sj, LEVEL),
+            1.0,
+            nan,
+        );
+        let st: Vec<f64> = runs.iter().map(|r| r.setpoint_jerk_rms).collect();
+        push(
+            "mechanism",
+            k,
+            "",
+            "setpoint_jerk_rms_m_per_s3",
+            Interval::of(&st, LEVEL),
+            1.0,
+            nan,
+        );
         let sat: Vec<f64> = runs.iter().map(|r| r.saturated_commands).collect();
         push(
             "mechanism",
@@ -823,7 +843,7 @@ fn markdown(
             m,
             "Excess = √(std² − floor²): the path-dependent part. In-band jerk = rms of the vehicle's z⃛ after the same low-pass; eq 8 makes a timing offset δ cost |δ|·jerk, so excess/jerk is the effective offset.\n"
         );
-        let _ = writeln!(m, "| sampling | planner | std / floor | excess (mGal) | in-band jerk (m/s³) | excess/jerk (s) | commands saturated |\n|---|---|---|---|---|---|---|");
+        let _ = writeln!(m, "| sampling | planner | std / floor | excess (mGal) | in-band jerk (m/s³) | excess/jerk (s) | setpoint jerk in band / all (m/s³) | commands saturated |\n|---|---|---|---|---|---|---|---|");
         for s in ctx.samplings {
             for p in ctx.planners {
                 let st = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
@@ -835,14 +855,40 @@ fn markdown(
                     rows,
                     ["mechanism", cl, s, p, "on", "", "saturated_commands"],
                 );
+                let sp_in = find(
+                    rows,
+                    [
+                        "mechanism",
+                        cl,
+                        s,
+                        p,
+                        "on",
+                        "",
+                        "setpoint_inband_jerk_rms_m_per_s3",
+                    ],
+                );
+                let sp_all = find(
+                    rows,
+                    [
+                        "mechanism",
+                        cl,
+                        s,
+                        p,
+                        "on",
+                        "",
+                        "setpoint_jerk_rms_m_per_s3",
+                    ],
+                );
                 if let (Some(st), Some(j)) = (st, j) {
                     let excess = (st.value.powi(2) - floor3.powi(2)).max(0.0).sqrt();
                     let _ = writeln!(
                         m,
-                        "| {s} | {p} | {:.3} | {excess:.3} | {:.3e} | {:.3} | {:.0} |",
+                        "| {s} | {p} | {:.3} | {excess:.3} | {:.3e} | {:.3} | {:.2e} / {:.2e} | {:.0} |",
                         st.value / floor3,
                         j.value,
                         excess * MGAL / j.value.max(1e-300),
+                        sp_in.map_or(f64::NAN, |r| r.value),
+                        sp_all.map_or(f64::NAN, |r| r.value),
                         sat.map_or(0.0, |r| r.value)
                     );
                 }

@@ -145,6 +145,10 @@ pub struct RunResult {
     /// depth low-passed by the same zero-phase Butterworth, then differentiated three times.
     /// Eq 8 turns it into noise as |δ|·jerk for a timing offset δ.
     pub inband_jerk_rms: f64,
+    /// The planner's setpoint `z_goal` over the window: rms of its jerk after the same
+    /// low-pass (in band) and of its raw third difference (all frequencies), m/s³.
+    pub setpoint_inband_jerk_rms: f64,
+    pub setpoint_jerk_rms: f64,
     /// Commands clipped to tau_max during the run.
     pub saturated_commands: f64,
     /// Depth held by constant depth (the prior map's shallowest point minus the clearance).
@@ -554,6 +558,13 @@ impl Survey {
                     source,
                 }
             })?;
+        let z_goal = cut(col("planner.z_goal")?);
+        let setpoint_inband_jerk_rms = inband_jerk(&z_goal, dt, r3.cutoff_hz, w.start, w.end)
+            .map_err(|source| SurveyError::Reduce {
+                label: label.clone(),
+                source,
+            })?;
+        let setpoint_jerk_rms = raw_jerk(&z_goal, dt, w.start, w.end);
         let saturated = col("controller.saturated_commands")?
             .last()
             .copied()
@@ -593,6 +604,8 @@ impl Survey {
             min_altitude_window: min_of(win_alt),
             mean_altitude_window: win_alt.iter().sum::<f64>() / win_alt.len().max(1) as f64,
             inband_jerk_rms,
+            setpoint_inband_jerk_rms,
+            setpoint_jerk_rms,
             saturated_commands: saturated,
             constant_depth,
             seafloor_rms_slope,
@@ -680,6 +693,21 @@ fn shallowest(p: &Profile, x0: f64, x1: f64, spec: &RunSpec) -> Result<f64, Surv
         best = best.min(d);
     }
     Ok(best)
+}
+
+/// rms over rows [start, end) of the raw central third difference of `z` (all frequencies).
+pub fn raw_jerk(z: &[f64], dt: f64, start: usize, end: usize) -> f64 {
+    let lo = start.max(2);
+    let hi = end.min(z.len().saturating_sub(2));
+    if hi <= lo {
+        return f64::NAN;
+    }
+    let ss: f64 = (lo..hi)
+        .map(|i| {
+            ((z[i + 2] - 2.0 * z[i + 1] + 2.0 * z[i - 1] - z[i - 2]) / (2.0 * dt.powi(3))).powi(2)
+        })
+        .sum();
+    (ss / (hi - lo) as f64).sqrt()
 }
 
 /// rms over input rows [start, end) of the third derivative of `z` low-passed by the
