@@ -242,7 +242,7 @@ fn test() -> Result<()> {
     fmus()?;
     let fmu_dir = target_dir().join("fmus");
     run(cargo()
-        .args(["test", "--workspace", "--all-targets"])
+        .args(["test", "--workspace", "--all-targets", "--no-fail-fast"])
         .env("DRAPE_FMU_DIR", &fmu_dir))?;
     valgrind(&fmu_dir)?;
     let py = venv_python()?;

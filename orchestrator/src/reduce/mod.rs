@@ -182,7 +182,7 @@ pub struct ReduceOptions {
     pub order: usize,
     /// Cutoff (default 10 m resolution at the track's mean speed).
     pub cutoff: Cutoff,
-    /// Cutoff periods discarded at each end after filtering (default 3).
+    /// Cutoff periods discarded at each end after filtering (default `butter::DEFAULT_EDGE_PERIODS` = 5).
     pub edge_periods: f64,
     /// Largest allowed relative deviation of a time step from the mean step (default 1e-3).
     pub time_tolerance: f64,
