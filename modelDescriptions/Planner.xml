@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{6eb1ff21-2083-8a60-af6e-a2f0e748f1c7}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{c124eff7-cc44-9348-9ba4-f1c686a601ee}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -115,6 +115,21 @@
     </ScalarVariable>
     <ScalarVariable name="v_max" valueReference="114" description="smoothed: largest |v_f| considered" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="safety_margin" valueReference="115" description="smoothed safety layer: takes over when the measured or predicted altitude falls below altitude_min − safety_margin; hands back above altitude_min − safety_margin/2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="safety_lookahead" valueReference="116" description="smoothed safety layer: look-ahead of the check on the current plan, and lead of the climb target" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="30"/>
+    </ScalarVariable>
+    <ScalarVariable name="safety_trend_past" valueReference="117" description="smoothed safety layer: baseline of the measured seafloor trend it extrapolates" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_recover" valueReference="118" description="smoothed safety layer: largest climb speed of its setpoint (not limited by v_max)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="safety_t_f" valueReference="119" description="smoothed safety layer: length and replanning period of its climb transitions (eqs 17-18); &lt;= safety_lookahead" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="5"/>
     </ScalarVariable>
     <ScalarVariable name="fault_injection" valueReference="9000" description="Testing hook: &apos;&lt;error|discard|fatal|panic&gt;@&lt;n&gt;&apos; fails the n-th (0-based) doStep; empty = off" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>

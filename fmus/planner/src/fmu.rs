@@ -156,6 +156,31 @@ pub const V_MAX: Var = Var::real(114, "v_max")
     .start(Params::DEFAULT.v_max)
     .unit(&M_PER_S)
     .describe("smoothed: largest |v_f| considered");
+pub const SAFETY_MARGIN: Var = Var::real(115, "safety_margin")
+    .parameter()
+    .start(Params::DEFAULT.safety_margin)
+    .unit(&M)
+    .describe("smoothed safety layer: takes over when the measured or predicted altitude falls below altitude_min − safety_margin; hands back above altitude_min − safety_margin/2");
+pub const SAFETY_LOOKAHEAD: Var = Var::real(116, "safety_lookahead")
+    .parameter()
+    .start(Params::DEFAULT.safety_lookahead)
+    .unit(&S)
+    .describe("smoothed safety layer: look-ahead of the check on the current plan, and lead of the climb target");
+pub const SAFETY_TREND_PAST: Var = Var::real(117, "safety_trend_past")
+    .parameter()
+    .start(Params::DEFAULT.safety_trend_past)
+    .unit(&S)
+    .describe("smoothed safety layer: baseline of the measured seafloor trend it extrapolates");
+pub const V_RECOVER: Var = Var::real(118, "v_recover")
+    .parameter()
+    .start(Params::DEFAULT.v_recover)
+    .unit(&M_PER_S)
+    .describe("smoothed safety layer: largest climb speed of its setpoint (not limited by v_max)");
+pub const SAFETY_T_F: Var = Var::real(119, "safety_t_f")
+    .parameter()
+    .start(Params::DEFAULT.safety_t_f)
+    .unit(&S)
+    .describe("smoothed safety layer: length and replanning period of its climb transitions (eqs 17-18); <= safety_lookahead");
 
 pub const TABLE: Table = Table {
     model_identifier: "Planner",
@@ -184,6 +209,11 @@ pub const TABLE: Table = Table {
         MBSF,
         ANOMALY_GM,
         V_MAX,
+        SAFETY_MARGIN,
+        SAFETY_LOOKAHEAD,
+        SAFETY_TREND_PAST,
+        V_RECOVER,
+        SAFETY_T_F,
     ],
     enum_types: &[&MODE_T, &ENVELOPE_T],
     default_experiment: DefaultExperiment {
@@ -200,6 +230,11 @@ SNR = (GM/d²)² / (n_indep + n_path_coeff (v_f − v_i)²) with d = altitude + 
 among candidates whose eq-19 prediction lies in the envelope of eq 20 (seafloor extrapolated from t_past ago)
 and whose whole path keeps altitude_min_safe above the extrapolated seafloor. No candidate inside: the nearest
 safe one, with a warning; none safe: the shallowest, with a warning.
+Safety layer: when the measured altitude, or the altitude the current plan gives within safety_lookahead over the
+seafloor trend of the last safety_trend_past, falls below altitude_min − safety_margin, the transition is abandoned and
+the setpoint climbs in transitions of safety_t_f (at most v_recover, not limited by v_max) towards the envelope floor until
+the vehicle is back above altitude_min − safety_margin/2 and a new plan from the current setpoint passes the same check
+(warning once per episode).
 constant_depth / constant_altitude are clamped to altitude_min_safe above the measured seafloor.
 Details and defaults: docs/planner.md. Source: fmus/planner/src/model.rs, smooth.rs.</p>"#,
 };
@@ -261,6 +296,11 @@ fn params(v: &Values) -> Result<Params, ModelError> {
         v_max: v.real(&V_MAX),
         n_candidates,
         envelope_source: envelope_of(v.integer(&ENVELOPE_SOURCE))?,
+        safety_margin: v.real(&SAFETY_MARGIN),
+        safety_lookahead: v.real(&SAFETY_LOOKAHEAD),
+        safety_trend_past: v.real(&SAFETY_TREND_PAST),
+        v_recover: v.real(&V_RECOVER),
+        safety_t_f: v.real(&SAFETY_T_F),
     })
 }
 
@@ -283,8 +323,8 @@ fn log_events(ctx: &mut Ctx, t0: f64, events: &[PlannerEvent]) {
                 "t = {} s: no candidate keeps altitude_min_safe; climbing (v_f = {v_f:.4} m/s)",
                 t0 + time
             ),
-            PlannerEvent::EmergencyReplan { time, altitude } => format!(
-                "t = {} s: measured altitude {altitude:.3} m below altitude_min_safe; replanned now",
+            PlannerEvent::SafetyRecovery { time, altitude, predicted } => format!(
+                "t = {} s: safety layer: measured altitude {altitude:.3} m, plan predicted {predicted:.3} m within safety_lookahead (trigger altitude_min − safety_margin); climbing to the envelope floor",
                 t0 + time
             ),
             PlannerEvent::SafetyClamp { time, z_goal } => format!(

@@ -3,7 +3,7 @@
 //! above the seafloor, positive up, so the seafloor depth is `D = depth + altitude`.
 //! Design choices and defaults: `docs/planner.md`.
 
-use crate::smooth::Segment;
+use crate::smooth::{Kinematics, Segment};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use thiserror::Error;
@@ -88,6 +88,18 @@ pub struct Params {
     pub n_candidates: u32,
     /// Seafloor extrapolation used by eq 20.
     pub envelope_source: EnvelopeSource,
+    /// Safety layer (smoothed mode): it takes over when the measured altitude, or the
+    /// altitude the current plan is predicted to give within `safety_lookahead`, falls below
+    /// `altitude_min − safety_margin`, m.
+    pub safety_margin: f64,
+    /// Safety layer: look-ahead of the check, and lead of the climb target, s.
+    pub safety_lookahead: f64,
+    /// Safety layer: baseline of the measured seafloor trend it extrapolates, s.
+    pub safety_trend_past: f64,
+    /// Safety layer: largest climb speed of its setpoint (not limited by `v_max`), m/s.
+    pub v_recover: f64,
+    /// Safety layer: length of its climb transitions (eqs 17-18), and their replanning period, s.
+    pub safety_t_f: f64,
 }
 
 impl Params {
@@ -113,6 +125,11 @@ impl Params {
         v_max: 0.3,
         n_candidates: 61,
         envelope_source: EnvelopeSource::SeafloorDepth,
+        safety_margin: 3.0,
+        safety_lookahead: 30.0,
+        safety_trend_past: 10.0,
+        v_recover: 1.0,
+        safety_t_f: 5.0,
     };
 }
 
@@ -204,6 +221,36 @@ impl Params {
             self.n_candidates >= 2,
             "must be >= 2",
         )?;
+        check(
+            "safety_margin",
+            self.safety_margin,
+            self.safety_margin >= 0.0 && self.altitude_min - self.safety_margin > s,
+            "must be >= 0 and keep altitude_min − safety_margin > altitude_min_safe",
+        )?;
+        check(
+            "safety_lookahead",
+            self.safety_lookahead,
+            self.safety_lookahead >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "safety_trend_past",
+            self.safety_trend_past,
+            self.safety_trend_past > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "v_recover",
+            self.v_recover,
+            self.v_recover > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "safety_t_f",
+            self.safety_t_f,
+            self.safety_t_f > 0.0 && self.safety_t_f <= self.safety_lookahead,
+            "must be > 0 and <= safety_lookahead",
+        )?;
         Ok(())
     }
 
@@ -231,8 +278,14 @@ pub enum PlannerEvent {
     OutsideEnvelope { time: f64, v_f: f64, distance: f64 },
     /// No candidate keeps the safety floor; the planner climbs as hard as allowed.
     NoSafeCandidate { time: f64, v_f: f64 },
-    /// The measured altitude fell below the safety floor: replanned before the schedule.
-    EmergencyReplan { time: f64, altitude: f64 },
+    /// Smoothed: the safety layer took over (once per episode). `altitude` is the measured
+    /// altitude, `predicted` the lowest altitude the abandoned plan was predicted to give
+    /// within `safety_lookahead`.
+    SafetyRecovery {
+        time: f64,
+        altitude: f64,
+        predicted: f64,
+    },
     /// Constant depth / altitude: the setpoint was raised to keep the safety floor.
     SafetyClamp { time: f64, z_goal: f64 },
 }
@@ -311,6 +364,12 @@ pub struct Planner {
     pub last_time: f64,
     /// Diagnostics of the last smoothed update.
     pub last_selection: Option<Selection>,
+    /// Smoothed: the safety layer is flying the climb setpoint (not eq 18).
+    pub recovering: bool,
+    /// Smoothed: number of safety-layer episodes so far.
+    pub recoveries: u32,
+    /// Last setpoint velocity, m/s.
+    pub v_goal: f64,
     clamped: bool,
     history: VecDeque<Sample>,
 }
@@ -348,6 +407,9 @@ impl Planner {
             z_goal: depth,
             last_time: t_start,
             last_selection: None,
+            recovering: false,
+            recoveries: 0,
+            v_goal: 0.0,
             clamped: false,
             history: VecDeque::new(),
         };
@@ -402,28 +464,10 @@ impl Planner {
                 };
                 (z, v)
             }
-            Mode::Smoothed => {
-                let emergency =
-                    altitude < p.altitude_min_safe && t - self.last_update >= p.t_f - TIME_EPS;
-                if emergency {
-                    events.push(PlannerEvent::EmergencyReplan { time: t, altitude });
-                    self.next_update = t;
-                }
-                if t >= self.next_update - TIME_EPS {
-                    if let Some(e) = self.update(t) {
-                        events.push(e);
-                    }
-                    self.last_update = t;
-                    // Keep the schedule on the grid t_start + n·update_period.
-                    while self.next_update <= t + TIME_EPS {
-                        self.next_update += p.update_period;
-                    }
-                }
-                let k = self.segment.eval(t);
-                (k.z, k.v)
-            }
+            Mode::Smoothed => self.smoothed(t, depth, altitude, &mut events),
         };
         self.z_goal = z_goal;
+        self.v_goal = v_goal;
         Output {
             z_goal,
             v_goal,
@@ -431,19 +475,117 @@ impl Planner {
         }
     }
 
+    /// Smoothed mode at communication point `t`: the scheduled eq 16-21 update, then the
+    /// safety layer (docs/planner.md, "Safety layer").
+    fn smoothed(
+        &mut self,
+        t: f64,
+        depth: f64,
+        altitude: f64,
+        events: &mut Vec<PlannerEvent>,
+    ) -> (f64, f64) {
+        let p = self.params;
+        let trigger = p.altitude_min - p.safety_margin;
+        let (d_now, rate) = self.seafloor_trend(t);
+        // The vehicle's lag behind the previous setpoint, counted only where it costs clearance.
+        let lag = (depth - self.z_goal).max(0.0);
+        if !self.recovering {
+            if t >= self.next_update - TIME_EPS {
+                let (seg, sel, e) = self.plan(t, self.segment.eval(t));
+                self.commit(t, seg, sel);
+                events.extend(e);
+            }
+            let predicted = self.plan_clearance(&self.segment, t, d_now, rate) - lag;
+            if altitude >= trigger && predicted >= trigger {
+                let k = self.segment.eval(t);
+                return (k.z, k.v);
+            }
+            self.recovering = true;
+            self.recoveries += 1;
+            events.push(PlannerEvent::SafetyRecovery {
+                time: t,
+                altitude,
+                predicted,
+            });
+            // Abandon the transition: climb from the current setpoint position and velocity.
+            self.segment = self.climb(t, self.segment.eval(t), d_now, rate);
+            let k = self.segment.eval(t);
+            return (k.z, k.v);
+        }
+        let k = self.segment.eval(t);
+        if t - self.segment.t0 < p.safety_t_f - TIME_EPS {
+            return (k.z, k.v); // the climb transition is still running
+        }
+        let release = p.altitude_min - 0.5 * p.safety_margin;
+        if altitude >= release {
+            let (seg, sel, e) = self.plan(t, k);
+            if self.plan_clearance(&seg, t, d_now, rate) - lag >= release {
+                self.recovering = false;
+                self.commit(t, seg, sel);
+                events.extend(e);
+                return (k.z, k.v);
+            }
+        }
+        self.segment = self.climb(t, k, d_now, rate);
+        (k.z, k.v)
+    }
+
+    /// The safety layer's climb transition from the setpoint state `now`: eqs 17-18 over
+    /// `safety_t_f` to the final velocity whose eq-19 prediction reaches the envelope floor
+    /// over the seafloor extrapolated `safety_lookahead` ahead (the seafloor now when it
+    /// falls), limited to `[−v_recover, 0]`: it climbs or holds, never dives.
+    fn climb(&self, t: f64, now: Kinematics, d_now: f64, rate: f64) -> Segment {
+        let p = &self.params;
+        let target = d_now.min(d_now + rate * p.safety_lookahead) - p.altitude_min;
+        let v_f = Segment::v_f_for(now.z, now.v, p.safety_t_f, p.safety_lookahead, target)
+            .clamp(-p.v_recover, 0.0);
+        Segment {
+            t0: t,
+            z0: now.z,
+            v_i: now.v,
+            v_f,
+            t_f: p.safety_t_f,
+        }
+    }
+
+    /// Measured seafloor depth now and its trend over `safety_trend_past` (the safety
+    /// layer's extrapolation, independent of eq 20's `t_past` and `envelope_source`).
+    pub fn seafloor_trend(&self, t: f64) -> (f64, f64) {
+        let (now, past, span) =
+            self.lookback(t, self.params.safety_trend_past, |s| s.depth + s.altitude);
+        (now, if span > 0.0 { (now - past) / span } else { 0.0 })
+    }
+
+    /// Smallest altitude `seafloor + rate·τ − z(t + τ)` the segment gives over
+    /// τ ∈ [0, safety_lookahead]. Exact by the argument of [`Planner::min_clearance`]: the
+    /// clearance is monotone-derivative on the transition and linear after it.
+    pub fn plan_clearance(&self, seg: &Segment, t: f64, seafloor: f64, rate: f64) -> f64 {
+        let end = t + self.params.safety_lookahead;
+        let clear = |s: f64| seafloor + rate * (s - t) - seg.eval(s).z;
+        let inner = [Some(seg.t_f), seg.time_of_velocity(rate)];
+        inner
+            .into_iter()
+            .flatten()
+            .map(|tau| seg.t0 + tau)
+            .filter(|s| *s > t && *s < end)
+            .map(clear)
+            .fold(clear(t).min(clear(end)), f64::min)
+    }
+
     fn push_history(&mut self, t: f64, depth: f64, altitude: f64) {
         self.history.push_back(Sample { t, depth, altitude });
-        // Keep one sample older than t − t_past for the interpolation.
-        while self.history.len() > 2 && self.history[1].t <= t - self.params.t_past {
+        // Keep one sample older than t − max(t_past, safety_trend_past) for the interpolation.
+        let keep = self.params.t_past.max(self.params.safety_trend_past);
+        while self.history.len() > 2 && self.history[1].t <= t - keep {
             self.history.pop_front();
         }
     }
 
     /// (seafloor-or-altitude value at t, value at t − t_past, their time difference), by
     /// linear interpolation of the history; the oldest sample if the history is shorter.
-    fn lookback(&self, t: f64, value: impl Fn(&Sample) -> f64) -> (f64, f64, f64) {
+    fn lookback(&self, t: f64, past: f64, value: impl Fn(&Sample) -> f64) -> (f64, f64, f64) {
         let now = self.history.back().map(&value).unwrap_or(0.0);
-        let target = t - self.params.t_past;
+        let target = t - past;
         let Some(first) = self.history.front() else {
             return (now, now, 0.0);
         };
@@ -466,10 +608,11 @@ impl Planner {
 
     /// Predicted seafloor (depth now, rate) per eq 20 and the chosen [`EnvelopeSource`].
     pub fn seafloor_prediction(&self, t: f64) -> (f64, f64) {
-        let (d_now, _, _) = self.lookback(t, |s| s.depth + s.altitude);
+        let tp = self.params.t_past;
+        let (d_now, _, _) = self.lookback(t, tp, |s| s.depth + s.altitude);
         let (now, past, span) = match self.params.envelope_source {
-            EnvelopeSource::SeafloorDepth => self.lookback(t, |s| s.depth + s.altitude),
-            EnvelopeSource::AltitudeLiteral => self.lookback(t, |s| s.altitude),
+            EnvelopeSource::SeafloorDepth => self.lookback(t, tp, |s| s.depth + s.altitude),
+            EnvelopeSource::AltitudeLiteral => self.lookback(t, tp, |s| s.altitude),
         };
         let rate = if span > 0.0 { (now - past) / span } else { 0.0 };
         (d_now, rate)
@@ -552,10 +695,24 @@ impl Planner {
         m
     }
 
-    /// One smoothed-planner update (§V-B) at time `t`.
-    fn update(&mut self, t: f64) -> Option<PlannerEvent> {
+    /// Make an update the current plan and keep the schedule on the grid
+    /// `t + n·update_period` (restarted at `t` after a safety-layer episode).
+    fn commit(&mut self, t: f64, seg: Segment, sel: Selection) {
+        self.segment = seg;
+        self.last_selection = Some(sel);
+        self.last_update = t;
+        if self.next_update < t - TIME_EPS {
+            self.next_update = t;
+        }
+        while self.next_update <= t + TIME_EPS {
+            self.next_update += self.params.update_period;
+        }
+    }
+
+    /// One smoothed-planner update (§V-B) at time `t` from the setpoint state `now`: the new
+    /// segment, its diagnostics and the warning it calls for.
+    fn plan(&self, t: f64, now: Kinematics) -> (Segment, Selection, Option<PlannerEvent>) {
         let p = self.params;
-        let now = self.segment.eval(t);
         let (seafloor, rate) = self.seafloor_prediction(t);
         let (cands, z_shallow, z_deep) = self.evaluate(t, now.z, now.v, seafloor, rate);
         let n_inside = cands.iter().filter(|c| c.inside && c.safe).count() as u32;
@@ -592,14 +749,14 @@ impl Planner {
                 });
             (c, Choice::Escape)
         };
-        self.segment = Segment {
+        let seg = Segment {
             t0: t,
             z0: now.z,
             v_i: now.v,
             v_f: best.v_f,
             t_f: p.t_f,
         };
-        self.last_selection = Some(Selection {
+        let sel = Selection {
             time: t,
             z0: now.z,
             v_i: now.v,
@@ -613,8 +770,8 @@ impl Planner {
             n_inside,
             n_safe,
             choice,
-        });
-        match choice {
+        };
+        let event = match choice {
             Choice::BestSnr => None,
             Choice::NearestEnvelope => Some(PlannerEvent::OutsideEnvelope {
                 time: t,
@@ -625,6 +782,7 @@ impl Planner {
                 time: t,
                 v_f: best.v_f,
             }),
-        }
+        };
+        (seg, sel, event)
     }
 }

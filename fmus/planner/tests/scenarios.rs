@@ -58,6 +58,7 @@ fn hilly(x: f64) -> f64 {
 #[test]
 fn chained_setpoint_is_c2_across_update_boundaries() {
     let tr = follow(Params::default(), 1975.0, hilly, 6000);
+    assert!(tr.events.is_empty(), "{:?}", tr.events);
     assert!(tr.boundaries.len() >= 59, "{} updates", tr.boundaries.len());
     let mut max_dv: f64 = 0.0;
     for (t, a, b) in &tr.boundaries {
@@ -314,7 +315,7 @@ fn below_the_safety_floor_it_escapes_and_warns() {
     assert!(tr
         .events
         .iter()
-        .any(|e| matches!(e, PlannerEvent::EmergencyReplan { .. })));
+        .any(|e| matches!(e, PlannerEvent::SafetyRecovery { .. })));
     assert!(tr
         .events
         .iter()
@@ -494,4 +495,164 @@ fn choices_depend_only_on_the_noise_ratio_not_on_units_or_gm() {
         ..base
     };
     assert_ne!(follow(other_ratio, 1975.0, hilly, 3000).z_goal, reference);
+}
+
+/// A flat floor at 2000 m with a rise of slope `slope` over `len` m starting at x = 400 m.
+fn rise(slope: f64, len: f64) -> impl Fn(f64) -> f64 {
+    move |x: f64| 2000.0 - slope * (x - 400.0).clamp(0.0, len)
+}
+
+mod safety_layer {
+    use super::*;
+    use estimator_controller::model::{EstimatorController, Measurement, Params as EcParams};
+    use vehicle::model::{Params as VParams, State, Vehicle};
+
+    pub struct Run {
+        pub min_alt: f64,
+        pub events: Vec<PlannerEvent>,
+        pub z_goal: Vec<f64>,
+        pub v_goal: Vec<f64>,
+        pub recovering: Vec<bool>,
+    }
+
+    /// The vehicle + estimator-controller closed loop of `closed_loop`, over `floor`.
+    pub fn fly(params: Params, floor: impl Fn(f64) -> f64, ticks: usize) -> Run {
+        let mut veh = Vehicle::new(
+            VParams::default(),
+            State {
+                z: 1980.0,
+                ..State::default()
+            },
+            0.01,
+        );
+        let s = veh.state;
+        let (mut pl, p0) = Planner::new(params, 0.0, s.z, floor(s.x) - s.z).unwrap();
+        let m = Measurement {
+            depth: s.z,
+            dvl_velocity: s.z_dot,
+        };
+        let (mut ec, e0) = EstimatorController::new(EcParams::default(), m, p0.z_goal).unwrap();
+        let mut tau = e0.tau;
+        let mut run = Run {
+            min_alt: f64::MAX,
+            events: p0.events,
+            z_goal: vec![p0.z_goal],
+            v_goal: vec![p0.v_goal],
+            recovering: vec![pl.recovering],
+        };
+        for k in 0..ticks {
+            let t = (k + 1) as f64 * H;
+            veh.advance(tau, H);
+            let s = veh.state;
+            let alt = floor(s.x) - s.z;
+            let out = pl.step(t, s.z, alt).unwrap();
+            let m = Measurement {
+                depth: s.z,
+                dvl_velocity: s.z_dot,
+            };
+            tau = ec.step(m, out.z_goal, H).unwrap().tau;
+            run.min_alt = run.min_alt.min(alt);
+            run.events.extend(out.events);
+            run.z_goal.push(out.z_goal);
+            run.v_goal.push(out.v_goal);
+            run.recovering.push(pl.recovering);
+        }
+        run
+    }
+}
+
+#[test]
+fn steep_rise_closed_loop_stays_above_the_safety_floor() {
+    // The vehicle + estimator-controller over a rise of slope 0.5 for 100 m (a 50 m step),
+    // steeper than v_max = 0.3: the eq 16-21 planner alone cannot climb it.
+    let params = Params::default();
+    let run = safety_layer::fly(params, rise(0.5, 100.0), 8000);
+    let episodes = run
+        .events
+        .iter()
+        .filter(|e| matches!(e, PlannerEvent::SafetyRecovery { .. }))
+        .count();
+    println!(
+        "rise 0.5 x 100 m: min altitude {:.3} m, {episodes} safety episode(s)",
+        run.min_alt
+    );
+    assert!(run.min_alt > params.altitude_min_safe, "{}", run.min_alt);
+    assert!(episodes >= 1, "the layer never engaged");
+    // Back to the smoothed planner at the end (the layer hands back).
+    assert!(!run.recovering[run.recovering.len() - 1]);
+    // The setpoint is continuous in position: no step moves it faster than v_recover + v_max.
+    let jump = run
+        .z_goal
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(jump <= (params.v_recover + params.v_max) * H, "jump {jump}");
+    // Control: the same layer reduced to the safety floor itself (trigger at 5.0001 m, no
+    // look-ahead to speak of) lets the vehicle through the safety floor: the test can fail.
+    let late = Params {
+        safety_margin: params.altitude_min - params.altitude_min_safe - 1e-4,
+        safety_lookahead: 0.1,
+        safety_t_f: 0.1,
+        ..params
+    };
+    let run = safety_layer::fly(late, rise(0.5, 100.0), 8000);
+    println!("late layer: min altitude {:.3} m", run.min_alt);
+    assert!(run.min_alt < params.altitude_min_safe);
+}
+
+#[test]
+fn steep_rise_setpoint_keeps_the_safety_floor_and_hands_back_smoothly() {
+    // Pure model, ideal follower (no lag) over the same 0.5 x 100 m rise.
+    let params = Params::default();
+    let floor = rise(0.5, 100.0);
+    let tr = follow(params, 1985.0, &floor, 8000);
+    let min_alt = tr
+        .seafloor
+        .iter()
+        .zip(&tr.z_goal)
+        .map(|(d, z)| d - z)
+        .fold(f64::MAX, f64::min);
+    let episodes: Vec<_> = tr
+        .events
+        .iter()
+        .filter(|e| matches!(e, PlannerEvent::SafetyRecovery { .. }))
+        .collect();
+    println!(
+        "ideal follower over the rise: min setpoint altitude {min_alt:.3} m, {} episode(s)",
+        episodes.len()
+    );
+    assert!(!episodes.is_empty());
+    assert!(min_alt > params.altitude_min_safe, "{min_alt}");
+    // Every hand-back (a new eq 16-21 plan after a climb) is C2: the climb transition has
+    // ended, so position, velocity and acceleration all match.
+    for (t, a, b) in &tr.boundaries {
+        let (l, r) = (a.eval(*t), b.eval(*t));
+        assert!((l.z - r.z).abs() < 1e-9, "z jump at {t}");
+        assert!((l.v - r.v).abs() < 1e-9, "v jump at {t}");
+        assert!((l.a - r.a).abs() < 1e-9, "a jump at {t}");
+    }
+    // Velocity is continuous everywhere (taking over abandons a transition: only the
+    // acceleration may jump there): per step it changes by at most max|a|·h.
+    let a_max = 2.0 * (params.v_recover + params.v_max) / params.safety_t_f;
+    for w in tr.v_goal.windows(2) {
+        assert!((w[1] - w[0]).abs() <= a_max * H, "{} -> {}", w[0], w[1]);
+    }
+    // Control: the layer reduced to the floor itself lets the setpoint through it.
+    let late = Params {
+        safety_margin: params.altitude_min - params.altitude_min_safe - 1e-4,
+        safety_lookahead: 0.1,
+        safety_t_f: 0.1,
+        ..params
+    };
+    let tr = follow(late, 1985.0, &floor, 8000);
+    let late_min = tr
+        .seafloor
+        .iter()
+        .zip(&tr.z_goal)
+        .map(|(d, z)| d - z)
+        .fold(f64::MAX, f64::min);
+    println!("late layer: min setpoint altitude {late_min:.3} m");
+    // (the late layer itself stops the ideal follower at the floor; without the early one
+    // the setpoint comes several metres lower)
+    assert!(late_min < min_alt - 3.0, "{late_min} vs {min_alt}");
 }
