@@ -398,6 +398,10 @@ fn survey_vs_in_process(rep: &mut Report, reps: usize, stop: f64) -> Result<(), 
          with the master's stepping order and delayed connection (no FMI, no dlopen). \
          It reproduces the master's {compared} output columns with max |difference| = {max_diff:e}."
     ));
+    rep.put_value("survey_plain_max_abs_diff", serde_json::json!(max_diff));
+    if reps == 0 {
+        return Ok(());
+    }
     let (ta, tb) = pair(
         reps,
         || {
@@ -611,6 +615,37 @@ fn memory(rep: &mut Report, hours: &[f64]) -> Result<(), String> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    // `cargo bench` passes --bench; `cargo test --all-targets` runs this binary without it.
+    // Then only the correctness half of section 1 runs, as a test: the plain in-process loop
+    // must reproduce the master's recording, or the comparison would be meaningless.
+    if !args.iter().any(|a| a == "--bench") {
+        let mut rep = Report {
+            md: String::new(),
+            json: BTreeMap::new(),
+        };
+        match survey_vs_in_process(&mut rep, 0, 50.0) {
+            Ok(()) => {
+                let d = rep
+                    .json
+                    .get("survey_plain_max_abs_diff")
+                    .and_then(|v| v.as_f64());
+                match d {
+                    Some(d) if d <= 1e-9 => {
+                        println!("test plain_loop_reproduces_the_master ... ok (max diff {d:e})")
+                    }
+                    other => {
+                        eprintln!("plain loop differs from the master: {other:?}");
+                        std::process::exit(1);
+                    }
+                }
+            }
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(1);
+            }
+        }
+        return;
+    }
     let quick = args.iter().any(|a| a == "--quick");
     let out = args
         .iter()

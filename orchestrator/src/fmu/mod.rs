@@ -287,6 +287,13 @@ pub fn parse_start(ty: VarType, text: &str) -> Option<Value> {
     }
 }
 
+/// fmi-rs validates structured variable names with a flex/bison parser in C whose state is
+/// global: two threads in `validate()` at once corrupt the heap (seen as SIGSEGV in
+/// `yylex`, "fatal flex scanner internal error", "realloc(): invalid next size" when tests
+/// load FMUs in parallel). This lock is the one piece of process-wide state in drape, and
+/// it serializes only that validation.
+static FMI_RS_VALIDATE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Parses modelDescription.xml text (FMI 2.0) into [`ModelInfo`] plus the structural
 /// problems found. `Err` only when the text cannot be parsed at all.
 pub fn parse_model_description(text: &str) -> Result<(ModelInfo, Vec<FmuProblem>), String> {
@@ -297,7 +304,14 @@ pub fn parse_model_description(text: &str) -> Result<(ModelInfo, Vec<FmuProblem>
         return Ok((ModelInfo::default(), problems));
     }
     let md = md2::ModelDescription::from_string(text).map_err(|e| e.to_string())?;
-    for p in md.validate() {
+    let validation = {
+        // A panic while holding the lock leaves the C parser's state as it was: keep going.
+        let _guard = FMI_RS_VALIDATE
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        md.validate()
+    };
+    for p in validation {
         problems.push(FmuProblem::Validation(p.message));
     }
     let cs = match &md.coSimulation {
