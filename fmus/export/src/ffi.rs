@@ -518,6 +518,16 @@ unsafe fn state_ref<'a, M: Model>(s: FMUstate) -> Option<&'a mut StateBox<M>> {
     }
 }
 
+/// Put `snap` into the host's FMUstate: reuse the state it points to (FMI 2.0 lets hosts
+/// pass a previous state to overwrite), or allocate a new one.
+unsafe fn store_state<M: Model>(s: *mut FMUstate, snap: Snapshot<M>) {
+    if let Some(existing) = state_ref::<M>(*s) {
+        existing.snap = snap;
+    } else {
+        *s = Box::into_raw(Box::new(StateBox::new(snap))) as FMUstate;
+    }
+}
+
 pub unsafe fn get_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
     const F: &str = "fmi2GetFMUstate";
     with::<M>(c, F, |inst| {
@@ -528,11 +538,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Component, s: *mut FMUstate) -> c_int {
             return null_arg(inst, F, "FMUstate");
         }
         let snap = inst.snapshot();
-        if let Some(existing) = state_ref::<M>(*s) {
-            existing.snap = snap;
-        } else {
-            *s = Box::into_raw(Box::new(StateBox::new(snap))) as FMUstate;
-        }
+        store_state(s, snap);
         Status::Ok
     })
 }
@@ -595,6 +601,24 @@ fn serialize<M: Model>(guid: &str, snap: &Snapshot<M>) -> Result<Vec<u8>, postca
     Ok(out)
 }
 
+/// The serialized bytes of the state `s` made by this FMU, or the (logged) error status.
+unsafe fn serialized_state<M: Model>(
+    inst: &Instance<M>,
+    func: &str,
+    s: FMUstate,
+) -> Result<Vec<u8>, Status> {
+    let Some(b) = state_ref::<M>(s) else {
+        inst.log.error(&format!(
+            "{func}: FMUstate is NULL or was not made by this FMU"
+        ));
+        return Err(Status::Error);
+    };
+    serialize(&inst.guid, &b.snap).map_err(|e| {
+        inst.log.error(&format!("{func}: {e}"));
+        Status::Error
+    })
+}
+
 pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: Component,
     s: FMUstate,
@@ -608,21 +632,12 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
         if size.is_null() {
             return null_arg(inst, F, "size");
         }
-        let Some(b) = state_ref::<M>(s) else {
-            inst.log.error(&format!(
-                "{F}: FMUstate is NULL or was not made by this FMU"
-            ));
-            return Status::Error;
-        };
-        match serialize(&inst.guid, &b.snap) {
+        match serialized_state(inst, F, s) {
             Ok(v) => {
                 *size = v.len();
                 Status::Ok
             }
-            Err(e) => {
-                inst.log.error(&format!("{F}: {e}"));
-                Status::Error
-            }
+            Err(st) => st,
         }
     })
 }
@@ -638,18 +653,9 @@ pub unsafe fn serialize_fmu_state<M: Model>(
         if !inst.allowed(F, ANY_BUT_FATAL) {
             return Status::Error;
         }
-        let Some(b) = state_ref::<M>(s) else {
-            inst.log.error(&format!(
-                "{F}: FMUstate is NULL or was not made by this FMU"
-            ));
-            return Status::Error;
-        };
-        let v = match serialize(&inst.guid, &b.snap) {
+        let v = match serialized_state(inst, F, s) {
             Ok(v) => v,
-            Err(e) => {
-                inst.log.error(&format!("{F}: {e}"));
-                return Status::Error;
-            }
+            Err(st) => return st,
         };
         if v.len() != size {
             inst.log.error(&format!(
@@ -723,11 +729,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             return Status::Error;
         }
         snap.values.set_index(inst.s.values.index_arc());
-        if let Some(existing) = state_ref::<M>(*s) {
-            existing.snap = snap;
-        } else {
-            *s = Box::into_raw(Box::new(StateBox::new(snap))) as FMUstate;
-        }
+        store_state(s, snap);
         Status::Ok
     })
 }
