@@ -2,26 +2,14 @@
 //! the four FMUs linked in-process, with the target's own dispatch (first byte = FMU), so
 //! CI keeps every call sequence the fuzzer found interesting (including past hangs).
 
-use drape_testhost::{in_process_api, sequence, Fmu};
+use drape_testhost::{sequence, Fmu};
 
 fn fmus() -> [Fmu; 4] {
     [
-        Fmu::in_process(
-            in_process_api!(vehicle::VehicleFmu),
-            drape_export::xml::model_description(&vehicle::TABLE),
-        ),
-        Fmu::in_process(
-            in_process_api!(sensor_suite::SensorSuiteFmu),
-            drape_export::xml::model_description(&sensor_suite::TABLE),
-        ),
-        Fmu::in_process(
-            in_process_api!(estimator_controller::EstimatorControllerFmu),
-            drape_export::xml::model_description(&estimator_controller::TABLE),
-        ),
-        Fmu::in_process(
-            in_process_api!(planner::PlannerFmu),
-            drape_export::xml::model_description(&planner::TABLE),
-        ),
+        Fmu::of_model::<vehicle::VehicleFmu>(),
+        Fmu::of_model::<sensor_suite::SensorSuiteFmu>(),
+        Fmu::of_model::<estimator_controller::EstimatorControllerFmu>(),
+        Fmu::of_model::<planner::PlannerFmu>(),
     ]
 }
 

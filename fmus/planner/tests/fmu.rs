@@ -1,7 +1,7 @@
 //! The Planner FMU through the FMI 2.0 C API, linked in-process (the same code
 //! `cargo xtask fmus` packages): table, enumeration, equivalence with the pure model, logging.
 
-use drape_testhost::{in_process_api, Fmu};
+use drape_testhost::Fmu;
 use planner::model::{Mode, Params, Planner};
 use planner::TABLE;
 
@@ -10,10 +10,7 @@ const WARNING: i32 = 1;
 const ERROR: i32 = 3;
 
 fn fmu() -> Fmu {
-    Fmu::in_process(
-        in_process_api!(planner::PlannerFmu),
-        drape_export::xml::model_description(&TABLE),
-    )
+    Fmu::of_model::<planner::PlannerFmu>()
 }
 
 fn seafloor(t: f64) -> f64 {
@@ -184,20 +181,5 @@ fn fmu_state_round_trip_reproduces_the_run() {
             })
             .collect::<Vec<_>>()
     };
-    drive(0);
-    let (s, mut st) = i.get_state();
-    assert_eq!(s, OK);
-    let (s, bytes) = i.serialize(st);
-    assert_eq!(s, OK);
-    let a = drive(300);
-    assert_eq!(i.set_state(st), OK);
-    let b = drive(300);
-    let (s, mut st2) = i.deserialize(&bytes);
-    assert_eq!(s, OK);
-    assert_eq!(i.set_state(st2), OK);
-    let c = drive(300);
-    assert_eq!(a, b);
-    assert_eq!(a, c);
-    i.free_state(&mut st);
-    i.free_state(&mut st2);
+    drape_testhost::assert_state_round_trip(&i, 300, drive);
 }

@@ -3,7 +3,7 @@
 //! scenario files from resources/, FMU state, a start time other than 0.
 
 use drape_export::Values;
-use drape_testhost::{in_process_api, Fmu};
+use drape_testhost::Fmu;
 use sensor_suite::fmu::{sensor_params, world_params};
 use sensor_suite::model::{build_world, SensorSuite, StepStart, VehicleSample};
 use sensor_suite::TABLE;
@@ -12,10 +12,7 @@ const OK: i32 = 0;
 const ERROR: i32 = 3;
 
 fn fmu() -> Fmu {
-    Fmu::in_process(
-        in_process_api!(sensor_suite::SensorSuiteFmu),
-        drape_export::xml::model_description(&TABLE),
-    )
+    Fmu::of_model::<sensor_suite::SensorSuiteFmu>()
 }
 
 const INPUTS: [&str; 8] = [
@@ -317,20 +314,5 @@ fn fmu_state_round_trip_reproduces_the_run() {
             })
             .collect::<Vec<_>>()
     };
-    drive(0);
-    let (s, mut st) = i.get_state();
-    assert_eq!(s, OK);
-    let (s, bytes) = i.serialize(st);
-    assert_eq!(s, OK);
-    let a = drive(100);
-    assert_eq!(i.set_state(st), OK);
-    let b = drive(100);
-    let (s, mut st2) = i.deserialize(&bytes);
-    assert_eq!(s, OK);
-    assert_eq!(i.set_state(st2), OK);
-    let c = drive(100);
-    assert_eq!(a, b);
-    assert_eq!(a, c);
-    i.free_state(&mut st);
-    i.free_state(&mut st2);
+    drape_testhost::assert_state_round_trip(&i, 100, drive);
 }

@@ -171,6 +171,14 @@ impl Fmu {
         }
     }
 
+    /// The FMU of model type `M`, linked into this process, with its generated description.
+    pub fn of_model<M: drape_export::Model>() -> Fmu {
+        Fmu::in_process(
+            in_process_api!(M),
+            drape_export::xml::model_description(M::TABLE),
+        )
+    }
+
     /// Value reference of variable `name` from the modelDescription.
     pub fn vr(&self, name: &str) -> u32 {
         let key = format!("name=\"{name}\" valueReference=\"");
@@ -350,6 +358,32 @@ impl Instance<'_> {
         };
         (st, s)
     }
+}
+
+/// Check that FMU state save/restore and serialize/deserialize reproduce a continuation:
+/// `drive(k0)` steps from step index `k0` and returns what it observed. Drives from 0, saves,
+/// then compares three continuations from `save_at` (original, restored, deserialized).
+pub fn assert_state_round_trip<T: PartialEq + std::fmt::Debug>(
+    i: &Instance,
+    save_at: usize,
+    mut drive: impl FnMut(usize) -> T,
+) {
+    drive(0);
+    let (s, mut st) = i.get_state();
+    assert_eq!(s, 0, "fmi2GetFMUstate");
+    let (s, bytes) = i.serialize(st);
+    assert_eq!(s, 0, "serialize");
+    let a = drive(save_at);
+    assert_eq!(i.set_state(st), 0, "fmi2SetFMUstate");
+    let b = drive(save_at);
+    let (s, mut st2) = i.deserialize(&bytes);
+    assert_eq!(s, 0, "deserialize");
+    assert_eq!(i.set_state(st2), 0, "fmi2SetFMUstate (deserialized)");
+    let c = drive(save_at);
+    assert_eq!(a, b, "restored state");
+    assert_eq!(a, c, "deserialized state");
+    i.free_state(&mut st);
+    i.free_state(&mut st2);
 }
 
 impl Drop for Instance<'_> {
