@@ -3,7 +3,7 @@
 //! above the seafloor, positive up, so the seafloor depth is `D = depth + altitude`.
 //! Design choices and defaults: `docs/planner.md`.
 
-use crate::optimal::{self, Plan, PriorMap, QpError, QpProblem};
+use crate::optimal::{self, Plan, PriorMap, QpError, QpProblem, QpSolver};
 use crate::smooth::{Kinematics, Segment};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -479,6 +479,10 @@ pub struct Planner {
     /// Optimal: QPs solved, and those without a solution.
     pub qp_solves: u32,
     pub qp_failures: u32,
+    /// Optimal: the clarabel solver kept between updates (a cache, not state: a restored or
+    /// cloned planner rebuilds it and plans the same to the bit).
+    #[serde(skip)]
+    qp: QpSolver,
 }
 
 fn finite(name: &'static str, value: f64) -> Result<(), PlannerError> {
@@ -538,6 +542,7 @@ impl Planner {
             map_bias: None,
             qp_solves: 0,
             qp_failures: 0,
+            qp: QpSolver::default(),
         };
         let out = p.advance(t_start, depth, altitude);
         Ok((p, out))
@@ -707,7 +712,7 @@ impl Planner {
     fn solve_qp(&mut self, t: f64, start: Kinematics) -> Result<Plan, QpError> {
         self.qp_solves += 1;
         let r = match self.qp_problem(t, start) {
-            Some(q) => optimal::solve(&q, t),
+            Some(q) => self.qp.solve(&q, t),
             None => Err(QpError::Solver("no prior map".to_string())),
         };
         if r.is_err() {

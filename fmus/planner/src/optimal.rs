@@ -269,19 +269,107 @@ pub fn lowpass_fir(fc: f64, h: f64, taps: usize) -> Vec<f64> {
 /// floor itself despite the solver's tolerance (measured violations without it: < 1 mm).
 pub const FLOOR_BACKOFF: f64 = 0.01;
 
-/// Solve the QP of `p` (variables relative to `start.z` for conditioning).
+/// Solve the QP of `p` (variables relative to `start.z` for conditioning) with a fresh solver.
 pub fn solve(p: &QpProblem, t0: f64) -> Result<Plan, QpError> {
-    let n = p.z_floor.len();
-    if n == 0 {
-        return Err(QpError::Solver("empty horizon".to_string()));
+    QpSolver::default().solve(p, t0)
+}
+
+/// What fixes a QP's matrices (P, A, q and the cones): everything but the right-hand side.
+#[derive(Debug, Clone, PartialEq)]
+struct Structure {
+    n: usize,
+    h: f64,
+    lambda: f64,
+    epsilon: f64,
+    fir: Vec<f64>,
+    j_max: f64,
+}
+
+impl Structure {
+    fn of(p: &QpProblem) -> Structure {
+        Structure {
+            n: p.z_floor.len(),
+            h: p.h,
+            lambda: p.lambda,
+            epsilon: p.epsilon,
+            fir: p.fir.clone(),
+            j_max: p.j_max,
+        }
     }
+}
+
+/// A clarabel solver kept between receding-horizon updates. Successive updates of one
+/// planner differ only in the right-hand side `b` (start state, floor, limits), so the
+/// solver's setup (equilibration, AMD ordering, symbolic factorisation, allocation) is done
+/// once and each update only overwrites `b` (clarabel's data updating). clarabel starts every
+/// solve from its default point (no warm start), so a kept solver returns the same plan, to
+/// the bit, as a fresh one (`kept_solver_equals_fresh_solver_to_the_bit`); a clone starts
+/// empty, which changes nothing but the time of its next solve.
+#[derive(Default)]
+pub struct QpSolver {
+    kept: Option<Kept>,
+}
+
+impl Clone for QpSolver {
+    fn clone(&self) -> Self {
+        QpSolver::default()
+    }
+}
+
+impl PartialEq for QpSolver {
+    /// A cache: never part of a planner's state.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for QpSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("QpSolver")
+            .field("kept", &self.kept.as_ref().map(|k| k.structure.n))
+            .finish()
+    }
+}
+
+/// Variable layout: states (z, v, a) at samples 0..=n, then the n scaled jerks.
+fn zi(k: usize) -> usize {
+    3 * k
+}
+fn vi(k: usize) -> usize {
+    3 * k + 1
+}
+fn ai(k: usize) -> usize {
+    3 * k + 2
+}
+fn ji(n: usize, k: usize) -> usize {
+    3 * (n + 1) + k
+}
+
+/// The right-hand side `b` of `p` (equalities, then inequalities, in the rows' order).
+fn rhs(p: &QpProblem) -> Vec<f64> {
+    let n = p.z_floor.len();
     let h = p.h;
-    let ns = 3 * (n + 1);
-    let nv = ns + n;
-    let zi = |k: usize| 3 * k;
-    let vi = |k: usize| 3 * k + 1;
-    let ai = |k: usize| 3 * k + 2;
-    let ji = |k: usize| ns + k;
+    let mut b = Vec::with_capacity(3 + 3 * n + 7 * n);
+    b.extend([0.0, p.start.v, p.start.a]);
+    b.extend(std::iter::repeat_n(0.0, 3 * n));
+    for k in 1..=n {
+        b.push(p.z_floor[k - 1] - FLOOR_BACKOFF - p.start.z);
+        // A start faster than the limits (after an emergency climb) may slow down at a_max.
+        let tk = k as f64 * h;
+        let v_lim = p.v_max.max(p.start.v.abs() - p.a_max * tk);
+        let a_lim = p.a_max.max(p.start.a.abs() - p.j_max * tk);
+        b.extend([v_lim, v_lim, a_lim, a_lim]);
+    }
+    b.extend(std::iter::repeat_n(1.0, 2 * n));
+    b
+}
+
+/// A new clarabel solver for `p` (all of P, q, A, b and the cones), and P's and A's values.
+fn new_solver(p: &QpProblem) -> Result<Kept, QpError> {
+    let n = p.z_floor.len();
+    let h = p.h;
+    let nv = 3 * (n + 1) + n;
+    let ji = |k: usize| ji(n, k);
     // The jerk variables are u = j / j_max (|u| ≤ 1) for conditioning.
     let js = p.j_max;
 
@@ -318,22 +406,16 @@ pub fn solve(p: &QpProblem, t0: f64) -> Result<Plan, QpError> {
         q[zi(k)] = -1.0 / (n as f64 * scale);
     }
 
-    let (mut ai_, mut aj, mut av, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut ai_, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
     let mut row = 0usize;
-    let push = |r: usize,
-                c: usize,
-                v: f64,
-                ai_: &mut Vec<usize>,
-                aj: &mut Vec<usize>,
-                av: &mut Vec<f64>| {
+    let mut push = |r: usize, c: usize, v: f64| {
         ai_.push(r);
         aj.push(c);
         av.push(v);
     };
     // Equalities: initial state (z relative to start.z), then dynamics.
-    for (c, val) in [(zi(0), 0.0), (vi(0), p.start.v), (ai(0), p.start.a)] {
-        push(row, c, 1.0, &mut ai_, &mut aj, &mut av);
-        b.push(val);
+    for c in [zi(0), vi(0), ai(0)] {
+        push(row, c, 1.0);
         row += 1;
     }
     for k in 0..n {
@@ -356,38 +438,32 @@ pub fn solve(p: &QpProblem, t0: f64) -> Result<Plan, QpError> {
         ];
         for entries in rows {
             for &(c, v) in entries {
-                push(row, c, v, &mut ai_, &mut aj, &mut av);
+                push(row, c, v);
             }
-            b.push(0.0);
             row += 1;
         }
     }
     let n_eq = row;
-    // Inequalities A x ≤ b.
+    // Inequalities A x ≤ b: floor, ±v, ±a at samples 1..=n, then ±u.
     for k in 1..=n {
-        push(row, zi(k), 1.0, &mut ai_, &mut aj, &mut av);
-        b.push(p.z_floor[k - 1] - FLOOR_BACKOFF - p.start.z);
+        push(row, zi(k), 1.0);
         row += 1;
-        // A start faster than the limits (after an emergency climb) may slow down at a_max.
-        let tk = k as f64 * h;
-        let v_lim = p.v_max.max(p.start.v.abs() - p.a_max * tk);
-        let a_lim = p.a_max.max(p.start.a.abs() - p.j_max * tk);
-        for (c, lim) in [(vi(k), v_lim), (ai(k), a_lim)] {
+        for c in [vi(k), ai(k)] {
             for s in [1.0, -1.0] {
-                push(row, c, s, &mut ai_, &mut aj, &mut av);
-                b.push(lim);
+                push(row, c, s);
                 row += 1;
             }
         }
     }
     for k in 0..n {
         for s in [1.0, -1.0] {
-            push(row, ji(k), s, &mut ai_, &mut aj, &mut av);
-            b.push(1.0);
+            push(row, ji(k), s);
             row += 1;
         }
     }
     let am = CscMatrix::new_from_triplets(row, nv, ai_, aj, av);
+    let b = rhs(p);
+    debug_assert_eq!(b.len(), row);
     let cones = [
         SupportedConeT::ZeroConeT(n_eq),
         SupportedConeT::NonnegativeConeT(row - n_eq),
@@ -401,23 +477,64 @@ pub fn solve(p: &QpProblem, t0: f64) -> Result<Plan, QpError> {
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
+        // Presolve would only drop rows with infinite bounds (there are none); off, so the
+        // kept solver may take data updates.
+        .presolve_enable(false)
         .build()
         .map_err(|e| QpError::Solver(e.to_string()))?;
-    let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
+    let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
         .map_err(|e| QpError::Solver(e.to_string()))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(QpError::Infeasible(format!("{:?}", solver.solution.status)))
+    Ok(Kept {
+        structure: Structure::of(p),
+        p_values: pm.nzval,
+        a_values: am.nzval,
+        solver: Box::new(solver),
+    })
+}
+
+/// A solver and the unscaled values it was built from.
+struct Kept {
+    structure: Structure,
+    p_values: Vec<f64>,
+    a_values: Vec<f64>,
+    solver: Box<DefaultSolver<f64>>,
+}
+
+impl QpSolver {
+    /// Solve the QP of `p`, reusing the kept solver when only the right-hand side changed.
+    pub fn solve(&mut self, p: &QpProblem, t0: f64) -> Result<Plan, QpError> {
+        let n = p.z_floor.len();
+        if n == 0 {
+            return Err(QpError::Solver("empty horizon".to_string()));
         }
-        s => return Err(QpError::Solver(format!("{s:?}"))),
+        let structure = Structure::of(p);
+        let kept = match self.kept.take() {
+            Some(k) if k.structure == structure => k,
+            _ => new_solver(p)?,
+        };
+        let kept = self.kept.insert(kept);
+        // Every solve starts from the same data: P and A re-applied (the factorisation
+        // modifies the KKT matrix in place), then this update's b.
+        let solver = &mut kept.solver;
+        let e = |e: clarabel::solver::DataUpdateError| QpError::Solver(e.to_string());
+        solver.update_P(&kept.p_values).map_err(e)?;
+        solver.update_A(&kept.a_values).map_err(e)?;
+        solver.update_b(&rhs(p)).map_err(e)?;
+        solver.solve();
+        match solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return Err(QpError::Infeasible(format!("{:?}", solver.solution.status)))
+            }
+            s => return Err(QpError::Solver(format!("{s:?}"))),
+        }
+        let js = p.j_max;
+        let jerks: Vec<f64> = (0..n)
+            .map(|k| js * solver.solution.x[ji(n, k)].clamp(-1.0, 1.0))
+            .collect();
+        if jerks.iter().any(|j| !j.is_finite()) {
+            return Err(QpError::Solver("non-finite solution".to_string()));
+        }
+        Ok(Plan::from_jerks(t0, p.h, p.start, jerks))
     }
-    let jerks: Vec<f64> = (0..n)
-        .map(|k| js * solver.solution.x[ji(k)].clamp(-1.0, 1.0))
-        .collect();
-    if jerks.iter().any(|j| !j.is_finite()) {
-        return Err(QpError::Solver("non-finite solution".to_string()));
-    }
-    Ok(Plan::from_jerks(t0, h, p.start, jerks))
 }

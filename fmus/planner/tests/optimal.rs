@@ -416,3 +416,37 @@ fn fmu_rejects_missing_and_malformed_maps() {
     let log = i.log_text();
     assert!(log.contains("bad.csv") && log.contains("line 4"), "{log}");
 }
+
+#[test]
+fn kept_solver_equals_fresh_solver_to_the_bit() {
+    // The Planner keeps one clarabel solver and overwrites only the right-hand side per update;
+    // that must not change any plan: the same sequence of problems, solved once by a kept
+    // solver and once by fresh ones, gives identical jerks. The sequence moves the start
+    // state, the floor, and a start faster than the limits (a different `b` each time), then
+    // changes λ (a new structure: the kept solver is rebuilt).
+    let map = map_of(|x| 2000.0 + 8.0 * (x / 60.0).sin() + 5.0 * (x / 23.0).sin());
+    let mut kept = optimal::QpSolver::default();
+    let mut checked = 0;
+    for (i, lambda) in [1e7, 1e7, 1e7, 1e7, 1e5, 1e5].into_iter().enumerate() {
+        let p = Params {
+            jerk_weight: lambda,
+            ..params()
+        };
+        let fi = i as f64;
+        let start = Kinematics {
+            z: map.depth_at(0.0) - 25.0 - 3.0 * fi,
+            v: if i == 3 { -0.45 } else { 0.05 * fi - 0.1 },
+            a: if i == 3 { p.a_max } else { -0.001 * fi },
+        };
+        let mut q = problem(p, &map, start);
+        q.z_floor.iter_mut().for_each(|z| *z += 0.7 * fi);
+        let fresh = optimal::solve(&q, 10.0 * fi).unwrap();
+        let reused = kept.solve(&q, 10.0 * fi).unwrap();
+        assert_feasible(&q, &fresh);
+        let bits = |plan: &Plan| plan.jerks.iter().map(|j| j.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fresh), bits(&reused), "problem {i}");
+        assert_eq!(fresh, reused, "problem {i}");
+        checked += 1;
+    }
+    assert_eq!(checked, 6);
+}
