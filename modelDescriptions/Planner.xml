@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{a82c2bdc-6f98-04aa-d4bb-5f8e19b578b9}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{1c92896f-e276-3850-3105-e98ae45abd89}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -183,7 +183,7 @@
       <Real unit="s" start="600"/>
     </ScalarVariable>
     <ScalarVariable name="replan_period" valueReference="131" description="optimal: period of the QP updates; &gt;= plan_dt, horizon_distance &gt;= 2 speed replan_period" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="30"/>
+      <Real unit="s" start="60"/>
     </ScalarVariable>
     <ScalarVariable name="map_clearance" valueReference="132" description="optimal: lowest planned altitude above map − map_error; its safety layer engages at map_clearance − safety_margin" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="10"/>

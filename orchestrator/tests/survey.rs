@@ -110,7 +110,7 @@ fn short_survey_writes_every_row_and_both_figures() {
     for p in &pareto_planners {
         for m in [
             "std_mgal",
-            "std_fir:5_mgal",
+            "std_cal:delay_mgal",
             "mean_altitude_m",
             "mean_true_mgal",
             "min_altitude_over_seeds_m",
@@ -469,6 +469,15 @@ fn drape_reduce_cli_estimates_the_response() {
         "{}",
         String::from_utf8_lossy(&warn.stderr)
     );
+    // `cal:delay` needs a survey's calibration line: refused, naming what to give instead.
+    let cal = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(["reduce", "--response", "cal:delay"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&cal.stderr);
+    assert!(!cal.status.success(), "{err}");
+    assert!(err.contains("delay=SECONDS"), "{err}");
 }
 
 fn dump_name(spec: &drape::survey::RunSpec) -> String {
@@ -570,4 +579,63 @@ fn delay_estimate_does_not_depend_on_the_anomaly() {
             "×{k}: {v} [{lo}, {hi}] vs ×0: {v0} [{lo0}, {hi0}]"
         );
     }
+}
+
+/// `cal:delay`: one delay per gravimeter, estimated once on its calibration line (constant
+/// altitude, estimator on, seed 0) and applied to every run of that gravimeter. It equals the
+/// `delay` estimate of the calibration line's own run, is the same for every planner and
+/// seed, differs between gravimeters (sampling modes), and on the optimal planner's quiet line
+/// compensates no worse than the run's own estimate.
+#[test]
+fn calibrated_delay_is_estimated_once_per_gravimeter() {
+    use drape::survey::runner::{CALIBRATION_PLANNER, CALIBRATION_SEED};
+    let mut sc = Scenario::builtin("magma_chamber").unwrap();
+    sc.track.length = 1200.0;
+    let sv = Survey::new(&common::auv_system(), &common::load_options(), sc).unwrap();
+    let cal = |r: &drape::survey::RunResult| {
+        let c = r.responses.iter().find(|x| x.model == "cal:delay").unwrap();
+        assert!(c.error.is_none(), "{:?}", c.error);
+        c.clone()
+    };
+    let line = sv
+        .run(&sv.spec(
+            0,
+            CALIBRATION_PLANNER,
+            true,
+            "interval_mean",
+            CALIBRATION_SEED,
+        ))
+        .unwrap();
+    let own = line.responses.iter().find(|x| x.model == "delay").unwrap();
+    assert_eq!(
+        cal(&line).delay,
+        own.delay,
+        "the calibration line's own estimate"
+    );
+    assert!((own.delay[0] - 0.05).abs() < 0.003, "{:?}", own.delay);
+    for (planner, seed) in [("optimal", 2), ("smoothed", 3), ("constant_depth", 2)] {
+        let r = sv
+            .run(&sv.spec(0, planner, true, "interval_mean", seed))
+            .unwrap();
+        let c = cal(&r);
+        assert_eq!(c.delay, own.delay, "{planner} seed {seed}");
+        if planner == "optimal" {
+            let d = r.responses.iter().find(|x| x.model == "delay").unwrap();
+            assert!(
+                c.stats.std <= d.stats.std * 1.01,
+                "calibrated {} vs own estimate {}",
+                c.stats.std / MGAL,
+                d.stats.std / MGAL
+            );
+        }
+    }
+    let other = sv
+        .run(&sv.spec(0, "constant_depth", true, "stencil_matched", 2))
+        .unwrap();
+    let c = cal(&other);
+    assert!(
+        c.delay[0].abs() < 0.003,
+        "stencil_matched reads on time: {:?}",
+        c.delay
+    );
 }

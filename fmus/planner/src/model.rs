@@ -169,7 +169,7 @@ impl Params {
         passband_hz: 0.1,
         plan_dt: 4.0,
         horizon_distance: 360.0,
-        replan_period: 30.0,
+        replan_period: 60.0,
         speed: 1.0,
         x_start: 0.0,
         a_max: 0.05,

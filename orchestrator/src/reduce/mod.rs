@@ -99,8 +99,10 @@ pub enum ReduceError {
         column: String,
         available: String,
     },
-    #[error("unknown response model `{text}` (expected none, delay, delay=SECONDS, lag or fir:N with 4 ≤ N ≤ 31)")]
+    #[error("unknown response model `{text}` (expected none, delay, delay=SECONDS, lag, fir:N with 4 ≤ N ≤ 31, or cal:delay in a survey)")]
     InvalidResponseModel { text: String },
+    #[error("`cal:delay` is the delay of a survey's calibration line and only a survey resolves it; to apply a calibrated delay here give it as `delay=SECONDS`")]
+    UncalibratedResponse,
     #[error("the evaluation window ({duration:.1} s) is too short to estimate the gravimeter's response with an interval: at least {needed:.1} s are needed (3 blocks of 8 frequency bins in the band; `--response none` reduces without it)")]
     ResponseTooShort { duration: f64, needed: f64 },
     #[error("no in-band motion: the VIGA has no power in the response band, so the gravimeter's response cannot be estimated (use --response none)")]

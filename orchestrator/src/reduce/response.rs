@@ -57,19 +57,26 @@ pub enum ResponseModel {
     Lag,
     /// An N-tap second-derivative stencil on the depth samples, estimated.
     Fir(usize),
+    /// A delay calibrated once on a well-excited line with the same gravimeter and applied as
+    /// given (`cal:delay`). Only a survey resolves it (docs/post-processing.md, "Calibrated
+    /// delay"); `drape reduce` takes the calibrated value as `delay=SECONDS`.
+    CalibratedDelay,
 }
 
 impl ResponseModel {
     /// The models estimated from data in the survey. `fir:5`: the band sees only the first
     /// few moments of the kernel, and from 7 taps on the fit is ill-conditioned (taps of
     /// ±300 on a 2000 s line, worse than a delay); 5 taps add the 4th moment to the delay.
-    pub const ESTIMATED: [ResponseModel; 3] = [
+    /// `cal:delay`: the same delay for every run of a gravimeter, from its calibration line.
+    pub const ESTIMATED: [ResponseModel; 4] = [
         ResponseModel::Delay,
         ResponseModel::Lag,
         ResponseModel::Fir(5),
+        ResponseModel::CalibratedDelay,
     ];
 
-    /// Short label (`none`, `delay`, `delay=0.05`, `lag`, `fir:7`), the same text [`FromStr`] reads.
+    /// Short label (`none`, `delay`, `delay=0.05`, `lag`, `fir:7`, `cal:delay`), the same text
+    /// [`FromStr`] reads.
     pub fn label(&self) -> String {
         match self {
             ResponseModel::None => "none".into(),
@@ -77,6 +84,7 @@ impl ResponseModel {
             ResponseModel::FixedDelay(d) => format!("delay={d}"),
             ResponseModel::Lag => "lag".into(),
             ResponseModel::Fir(n) => format!("fir:{n}"),
+            ResponseModel::CalibratedDelay => "cal:delay".into(),
         }
     }
 }
@@ -98,6 +106,7 @@ impl FromStr for ResponseModel {
             "none" => Ok(ResponseModel::None),
             "delay" => Ok(ResponseModel::Delay),
             "lag" => Ok(ResponseModel::Lag),
+            "cal:delay" => Ok(ResponseModel::CalibratedDelay),
             _ => {
                 if let Some(n) = t.strip_prefix("fir:") {
                     let n: usize = n.parse().map_err(|_| bad())?;
@@ -575,6 +584,7 @@ pub fn estimate(
     match model {
         ResponseModel::None => return Ok(None),
         ResponseModel::FixedDelay(d) => return Ok(Some(delay_only(d))),
+        ResponseModel::CalibratedDelay => return Err(ReduceError::UncalibratedResponse),
         _ => {}
     }
     let len = window.len();

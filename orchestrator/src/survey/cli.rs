@@ -56,7 +56,8 @@ pub struct SurveyArgs {
     #[arg(long)]
     pub dump_runs: Option<PathBuf>,
     /// Gravimeter responses estimated on every run besides the raw reduction
-    /// (comma-separated: delay, lag, fir:N; default delay,lag,fir:5).
+    /// (comma-separated: delay, lag, fir:N, delay=SECONDS, cal:delay = one delay per gravimeter
+    /// from its calibration line; default delay,lag,fir:5,cal:delay).
     #[arg(long, value_delimiter = ',')]
     pub responses: Vec<String>,
     /// λ values (`planner.jerk_weight`) of the optimal planner's Pareto sweep (comma-separated,

@@ -25,9 +25,10 @@ pub const HEADLINE_SAMPLING: &str = "interval_mean";
 /// The optimal planner's λ (`planner.jerk_weight`) swept for the Pareto figure: two decades
 /// either side of the Planner's default 1e7, from near constant altitude to near constant depth.
 pub const DEFAULT_PARETO_LAMBDAS: [f64; 5] = [1e5, 1e6, 1e7, 1e8, 1e9];
-/// The estimated gravimeter response of the Pareto figure's compensated series (the
-/// recommended default of `drape reduce`).
-pub const PARETO_RESPONSE: &str = "fir:5";
+/// The gravimeter response of the Pareto figure's compensated series: the calibrated delay,
+/// the same compensation for every planner (a per-run estimate is poorly determined on the
+/// optimal planner's quiet lines, docs/case-study.md).
+pub const PARETO_RESPONSE: &str = "cal:delay";
 /// The planner mode the Pareto sweep varies.
 pub const PARETO_PLANNER: &str = "optimal";
 /// The sampling mode with zero effective timing offset against the 3-point stencil; its
@@ -1470,7 +1471,7 @@ fn pareto_table(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str) {
         "The optimal planner's trade-off as its λ (`planner.jerk_weight`, weight on the in-band \
          jerk energy against mean altitude) is swept over the same seeds, beside every planner at \
          its default (`{}`, estimator on, 3-point stencil). Std = std(recovered − true) over the \
-         window, raw and compensated with the `{PARETO_RESPONSE}` response estimated from the data; \
+         window, raw and compensated with the `{PARETO_RESPONSE}` response (one delay per gravimeter from its calibration line); \
          mean altitude over the window; true mean = mean true anomaly at the gravimeter over the \
          window (the signal a planner buys by flying low). Further left is less noise; a lower \
          altitude and a larger |true mean| are more signal; figure `pareto.png`. Safety floor {} m.\n",
@@ -1549,12 +1550,15 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str,
     if models.is_empty() {
         return;
     }
+    let cal_seed = super::runner::CALIBRATION_SEED;
     let _ = writeln!(
         m,
         "## Gravimeter response estimated from the data — case `{cl}`\n\n\
          Std of recovered − true (mGal), 3-point stencil, estimator on: raw (`none`) and with the \
          response estimated from the run's own data (no truth) and applied to the VIGA \
-         (docs/post-processing.md). The noise floor is {floor3:.4} mGal.\n"
+         (docs/post-processing.md); `cal:delay` is one delay per gravimeter, estimated once on a \
+         calibration line (constant altitude, estimator on, seed {cal_seed}) and applied to every run. \
+         The noise floor is {floor3:.4} mGal.\n"
     );
     let mut head = "| sampling | response | ".to_string();
     let mut sep = "|---|---|".to_string();

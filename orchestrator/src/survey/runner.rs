@@ -8,8 +8,10 @@
 //! instances, own world file) and deterministic per seed; [`Survey::run_all`] runs them in
 //! parallel on the rayon pool.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -45,6 +47,18 @@ pub const FREE_WATER_GRADIENT: f64 = NORMAL_GRADIENT;
 pub const REFERENCE_DEPTH: f64 = 0.0;
 /// Spatial resolution of the low-pass (m, a full wavelength: fc = u/λ, docs/post-processing.md).
 pub const RESOLUTION: f64 = 10.0;
+
+/// The calibration line of `cal:delay`: the planner and seed of the run on which a
+/// gravimeter's delay is estimated once, then applied to every run with that gravimeter
+/// (docs/post-processing.md, "Calibrated delay"). Constant altitude over the rough seafloor
+/// moves the vehicle most inside the band, so its delay is the best determined (49.8–50.6 ms
+/// over 100 seeds with `interval_mean`, against 31–66 ms on the optimal planner's lines). Seed
+/// 0 is never a survey seed (they start at 1).
+pub const CALIBRATION_PLANNER: &str = "constant_altitude";
+pub const CALIBRATION_SEED: u32 = 0;
+
+/// One calibration: the delay and its interval [value, low, high] (s), or why it failed.
+type Calibration = Result<[f64; 3], String>;
 
 /// Columns recorded from each run.
 pub const COLUMNS: &[&str] = &[
@@ -201,6 +215,8 @@ pub struct Survey {
     /// When set, a caught signal makes [`Survey::run`] refuse to start and end a running
     /// simulation at its next step boundary ([`SurveyError::RunInterrupted`]).
     pub interrupt: Option<crate::output::Interrupt>,
+    /// `cal:delay` calibrations, by calibration spec (JSON), computed once on first use.
+    calibrations: Mutex<HashMap<String, Arc<OnceLock<Calibration>>>>,
     work: tempfile::TempDir,
     counter: AtomicUsize,
 }
@@ -327,6 +343,7 @@ impl Survey {
             dump_dir: None,
             responses: ResponseModel::ESTIMATED.to_vec(),
             interrupt: None,
+            calibrations: Mutex::new(HashMap::new()),
             work,
             counter: AtomicUsize::new(0),
         })
@@ -503,8 +520,76 @@ impl Survey {
         }
     }
 
+    /// The calibration line of `spec`'s gravimeter: the same case, sampling, seafloor and
+    /// overrides (but the planner's), flown at constant altitude with the estimator on, seed
+    /// [`CALIBRATION_SEED`].
+    pub fn calibration_spec(&self, spec: &RunSpec) -> RunSpec {
+        let planner_prefix = format!("{PLANNER}.");
+        RunSpec {
+            case: spec.case,
+            planner: CALIBRATION_PLANNER.to_string(),
+            estimator: true,
+            sampling: spec.sampling.clone(),
+            seed: CALIBRATION_SEED,
+            seafloor: spec.seafloor.clone(),
+            extra: spec
+                .extra
+                .iter()
+                .filter(|(k, _)| !k.starts_with(&planner_prefix))
+                .cloned()
+                .collect(),
+            keep_series: false,
+        }
+    }
+
+    fn calibration_cell(&self, spec: &RunSpec) -> Arc<OnceLock<Calibration>> {
+        let key = serde_json::to_string(&self.calibration_spec(spec)).unwrap_or_default();
+        let mut map = self
+            .calibrations
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        map.entry(key).or_default().clone()
+    }
+
+    /// The calibrated delay of `spec`'s gravimeter [value, low, high] (s): estimated (model
+    /// `delay`) on its calibration line the first time it is asked for, then reused.
+    pub fn calibrated_delay(&self, spec: &RunSpec) -> Calibration {
+        let cell = self.calibration_cell(spec);
+        cell.get_or_init(|| {
+            let cal = self.calibration_spec(spec);
+            let r = self
+                .run_with(&cal, &[ResponseModel::Delay])
+                .map_err(|e| format!("calibration line ({}): {e}", cal.label()))?;
+            match r.responses.first() {
+                Some(s) if s.error.is_none() && s.delay[0].is_finite() => Ok(s.delay),
+                Some(s) => Err(format!(
+                    "calibration line ({}): {}",
+                    cal.label(),
+                    s.error.as_deref().unwrap_or("no delay estimate")
+                )),
+                None => Err(format!("calibration line ({}): no estimate", cal.label())),
+            }
+        })
+        .clone()
+    }
+
+    /// Use `delay` as the calibration of `spec`'s gravimeter (a task file carries the
+    /// planning process's calibrations, so a worker does not fly the line again). A
+    /// calibration already computed is kept.
+    pub fn preset_calibration(&self, spec: &RunSpec, delay: [f64; 3]) {
+        let _ = self.calibration_cell(spec).set(Ok(delay));
+    }
+
     /// Run one configuration through the FMUs and reduce it.
     pub fn run(&self, spec: &RunSpec) -> Result<RunResult, SurveyError> {
+        self.run_with(spec, &self.responses)
+    }
+
+    fn run_with(
+        &self,
+        spec: &RunSpec,
+        response_models: &[ResponseModel],
+    ) -> Result<RunResult, SurveyError> {
         let started = Instant::now();
         let label = spec.label();
         let signal = || self.interrupt.as_ref().and_then(|i| i.received());
@@ -606,11 +691,25 @@ impl Survey {
         };
         let mut responses = Vec::new();
         let mut recovered_delay = Vec::new();
-        for model in &self.responses {
+        for model in response_models {
             let mut opt = self.reduce_options(Stencil::ThreePoint);
             opt.response.model = *model;
+            let mut calibrated = None;
+            let mut failure = None;
+            if *model == ResponseModel::CalibratedDelay {
+                match self.calibrated_delay(spec) {
+                    Ok(d) => {
+                        opt.response.model = ResponseModel::FixedDelay(d[0]);
+                        calibrated = Some(d);
+                    }
+                    Err(e) => failure = Some(e),
+                }
+            }
             // A response that cannot be estimated on this run is recorded, not fatal.
-            let r = match reduce::reduce(&channels, &opt) {
+            let r = match failure.map_or_else(
+                || reduce::reduce(&channels, &opt).map_err(|e| e.to_string()),
+                Err,
+            ) {
                 Ok(r) => r,
                 Err(e) => {
                     responses.push(ResponseStats {
@@ -638,7 +737,7 @@ impl Survey {
             responses.push(ResponseStats {
                 model: model.label(),
                 stats: stats(&r)?,
-                delay: p(est.and_then(|e| e.delay.as_ref())),
+                delay: calibrated.unwrap_or_else(|| p(est.and_then(|e| e.delay.as_ref()))),
                 time_constant: p(est.and_then(|e| e.time_constant.as_ref())),
                 poorly_determined: est.is_some_and(|e| !e.warnings.is_empty()),
                 error: None,

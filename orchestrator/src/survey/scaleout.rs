@@ -29,7 +29,7 @@ use super::SurveyError;
 use crate::reduce::ResponseModel;
 
 /// The format of a task line and of a per-run file; bumped when either changes shape.
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 /// The drape version that plans and runs tasks (a task from another version is refused).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 /// Per-run files larger than this are refused by the merge (one with its series kept is 5.7 MB on the default track).
@@ -59,6 +59,10 @@ pub struct Task {
     pub responses: Vec<String>,
     /// GUID of each component's FMU (component name → GUID) when planned.
     pub fmus: BTreeMap<String, String>,
+    /// The `cal:delay` calibration of this run's gravimeter [value, low, high] (s), flown
+    /// once by the planning process so that no worker flies the calibration line again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<[f64; 3]>,
     /// Everything else of the run: case, planner, estimator, sampling, seed, seafloor, the
     /// extra overrides (`--set`), whether its series is kept for the figures.
     pub spec: RunSpec,
@@ -175,6 +179,7 @@ pub fn make_tasks(
 ) -> Vec<Task> {
     let fmus = fmu_guids(sv);
     let responses: Vec<String> = sv.responses.iter().map(|r| r.label()).collect();
+    let calibrated = sv.responses.contains(&ResponseModel::CalibratedDelay);
     specs
         .iter()
         .enumerate()
@@ -191,6 +196,8 @@ pub fn make_tasks(
                 system: system.to_path_buf(),
                 responses: responses.clone(),
                 fmus: fmus.clone(),
+                // A failed calibration is left to the worker, which records why.
+                calibration: calibrated.then(|| sv.calibrated_delay(spec).ok()).flatten(),
                 spec: spec.clone(),
             }
         })
@@ -367,6 +374,9 @@ pub fn run_tasks(tasks: &[Task], opt: &TaskOptions) -> Result<Vec<PathBuf>, Scal
         sv.interrupt = opt.interrupt.clone();
         for t in &group {
             check_fmus(t, &sv)?;
+            if let Some(d) = t.calibration {
+                sv.preset_calibration(&t.spec, d);
+            }
         }
         let specs: Vec<RunSpec> = group.iter().map(|t| t.spec.clone()).collect();
         let bar = report::progress_bar(specs.len() as u64, opt.progress, "drape task");
