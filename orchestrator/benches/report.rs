@@ -146,6 +146,8 @@ struct Plain {
     links: Vec<Link>,
     h: f64,
     ticks: u64,
+    /// When set, seconds spent in each component's step (inputs, do_step, outputs).
+    profile: Option<Vec<f64>>,
 }
 
 fn comp_for(name: &str, model_id: &str) -> Result<(Comp, InitFn), String> {
@@ -231,6 +233,7 @@ impl Plain {
             links,
             h,
             ticks,
+            profile: None,
         };
         // Initialization in stepping order: inputs from already-initialized sources.
         let log = Logger::silent("bench");
@@ -289,6 +292,7 @@ impl Plain {
                 }
             }
             for i in 0..self.comps.len() {
+                let started = self.profile.is_some().then(Instant::now);
                 for (j, l) in self.links.iter().enumerate() {
                     if l.to == i {
                         let x = if l.delayed {
@@ -303,6 +307,9 @@ impl Plain {
                 let mut ctx = Ctx::new(&log, None);
                 let m = c.model.as_mut().ok_or("not initialized")?;
                 m.step(&mut c.values, t, self.h, &mut ctx)?;
+                if let (Some(p), Some(t0)) = (self.profile.as_mut(), started) {
+                    p[i] += t0.elapsed().as_secs_f64();
+                }
             }
             record(&self.comps, &mut cols);
         }
@@ -429,13 +436,65 @@ fn survey_vs_in_process(rep: &mut Report, reps: usize, stop: f64) -> Result<(), 
         sb.median / ticks as f64 * 1e6
     ));
     rep.line(&format!(
-        "\n**Ratio master/plain: {:.3}** (min {:.3}, max {:.3}); target ≤ 1.25.",
+        "\n**Ratio master/plain: {:.3}** (min {:.3}, max {:.3}); target ≤ 1.15.",
         sr.median, sr.min, sr.max
     ));
     rep.put("survey_master_s", sa);
     rep.put("survey_plain_s", sb);
     rep.put("survey_ratio_master_over_plain", sr);
     rep.put_value("survey_plain_max_abs_diff", serde_json::json!(max_diff));
+    Ok(())
+}
+
+/// Per-model cost of one closed-loop step in the plain loop: each component's step timed
+/// with `Instant` (inputs, `do_step`, `calculate_outputs`), the cost of an empty timed
+/// interval subtracted. Best of `reps` runs per model.
+fn plain_profile(rep: &mut Report, reps: usize, stop: f64) -> Result<(), String> {
+    let ssd = root().join("systems/auv_survey.ssd");
+    let system = System::load(&ssd, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+    let h = 0.1;
+    let ticks = (stop / h).round() as u64;
+    let order = ["vehicle", "sensors", "planner", "controller"];
+    // An empty interval: what one measurement itself costs.
+    let empty = {
+        let n = 100_000;
+        let mut acc = 0.0;
+        for _ in 0..n {
+            let t = Instant::now();
+            acc += t.elapsed().as_secs_f64();
+        }
+        acc / n as f64
+    };
+    rep.section("1a. Where a plain-loop step goes, per model");
+    rep.line(&format!(
+        "The plain loop of section 1 with each component's step timed (set its inputs, `do_step`,          `calculate_outputs`), {} s = {ticks} steps, best of {reps} runs per model; the cost of a          timed empty interval ({:.0} ns) subtracted. Planner modes: the SSD's default and `smoothed`.\n",
+        stop,
+        empty * 1e9
+    ));
+    rep.line("| model | ns/step, default system | ns/step, planner smoothed |");
+    rep.line("|---|---|---|");
+    let mut rows = vec![[f64::INFINITY; 2]; order.len()];
+    for (k, mode) in [None, Some("smoothed")].into_iter().enumerate() {
+        let mut cfg = RunConfig::default().stop_time(stop);
+        if let Some(m) = mode {
+            cfg = cfg.set("planner.mode", m);
+        }
+        for _ in 0..reps {
+            let mut p = Plain::new(&ssd, &system, &cfg, &order, h, ticks)?;
+            p.profile = Some(vec![0.0; order.len()]);
+            p.run()?;
+            for (i, s) in p.profile.unwrap_or_default().iter().enumerate() {
+                let ns = (s / ticks as f64 - empty) * 1e9;
+                rows[i][k] = rows[i][k].min(ns);
+            }
+        }
+    }
+    let mut json = serde_json::Map::new();
+    for (name, r) in order.iter().zip(&rows) {
+        rep.line(&format!("| {name} | {:.0} | {:.0} |", r[0], r[1]));
+        json.insert(name.to_string(), serde_json::json!({"default": r[0], "smoothed": r[1]}));
+    }
+    rep.put_value("plain_profile_ns_per_step", serde_json::Value::Object(json));
     Ok(())
 }
 
@@ -448,7 +507,12 @@ fn chain_ssd(dir: &Path, n: usize) -> Result<PathBuf, String> {
     let mut cons = String::new();
     for i in 0..n {
         comps.push_str(&format!(
-            r#"      <ssd:Component name="p{i}" source="{}" type="application/x-fmu-sharedlibrary"/>
+            r#"      <ssd:Component name="p{i}" source="{}" type="application/x-fmu-sharedlibrary">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
 "#,
             fmu.display()
         ));
@@ -462,14 +526,20 @@ fn chain_ssd(dir: &Path, n: usize) -> Result<PathBuf, String> {
     }
     let text = format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="chain{n}">
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations" version="1.0" name="chain{n}">
   <ssd:System name="chain{n}">
     <ssd:Elements>
 {comps}    </ssd:Elements>
     <ssd:Connections>
 {cons}    </ssd:Connections>
   </ssd:System>
-  <ssd:DefaultExperiment startTime="0" stopTime="1"/>
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.1"/></osp:Algorithm>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
 </ssd:SystemStructureDescription>
 "#
     );
@@ -667,18 +737,26 @@ fn main() {
             .join(" ")
     ));
     let mut failures = Vec::new();
-    // `--only scaleout`: section 7 alone (it needs no other section; write it with --out).
+    // `--only scaleout | survey | profile | overhead | libcosim`: one section alone (write it with --out).
     let only = args
         .iter()
         .position(|a| a == "--only")
         .and_then(|i| args.get(i + 1));
     if let Some(o) = only {
-        if o != "scaleout" {
-            eprintln!("bench: --only takes `scaleout`");
-            std::process::exit(2);
-        }
-        if let Err(e) = dask_scaleout(&mut rep, quick) {
-            failures.push(format!("Dask scale-out: {e}"));
+        // `survey` and `overhead` are for profiling one section (e.g. under perf).
+        let r = match o.as_str() {
+            "scaleout" => dask_scaleout(&mut rep, quick),
+            "survey" => survey_vs_in_process(&mut rep, reps, if quick { 200.0 } else { 1000.0 }),
+            "overhead" => overhead(&mut rep, reps, if quick { 2000 } else { 20000 }),
+            "profile" => plain_profile(&mut rep, reps, if quick { 200.0 } else { 1000.0 }),
+            "libcosim" => libcosim_peer(&mut rep, 2, if quick { 2000 } else { 10000 }),
+            _ => {
+                eprintln!("bench: --only takes `scaleout`, `survey`, `profile`, `overhead` or `libcosim`");
+                std::process::exit(2);
+            }
+        };
+        if let Err(e) = r {
+            failures.push(format!("{o}: {e}"));
         }
     } else {
         all_sections(&mut rep, quick, reps, &mut failures);
@@ -699,6 +777,9 @@ fn main() {
 fn all_sections(rep: &mut Report, quick: bool, reps: usize, failures: &mut Vec<String>) {
     if let Err(e) = survey_vs_in_process(rep, reps, if quick { 200.0 } else { 1000.0 }) {
         failures.push(format!("survey vs in-process: {e}"));
+    }
+    if let Err(e) = plain_profile(rep, reps, if quick { 200.0 } else { 1000.0 }) {
+        failures.push(format!("plain-loop profile: {e}"));
     }
     if let Err(e) = overhead(rep, reps, if quick { 2000 } else { 20000 }) {
         failures.push(format!("overhead: {e}"));
@@ -743,6 +824,9 @@ fn extra_sections(rep: &mut Report, quick: bool, failures: &mut Vec<String>) {
     }
     if let Err(e) = dask_scaleout(rep, quick) {
         failures.push(format!("Dask scale-out: {e}"));
+    }
+    if let Err(e) = libcosim_peer(rep, if quick { 2 } else { 5 }, if quick { 2000 } else { 10000 }) {
+        failures.push(format!("libcosim: {e}"));
     }
 }
 
@@ -1000,6 +1084,154 @@ fn drape_bin() -> Result<PathBuf, String> {
             p.display()
         ))
     }
+}
+
+/// Pack `ssd` and its FMUs into an `.ssp` with tests/examples/make_ssp.py.
+fn pack_ssp(py: &Path, ssd: &Path, out: &Path) -> Result<(), String> {
+    timed(
+        Command::new(py)
+            .current_dir(root())
+            .arg(root().join("tests/examples/make_ssp.py"))
+            .arg(ssd)
+            .arg(out),
+    )
+    .map(|_| ())
+}
+
+/// Seconds drape's master takes for `steps` steps of `system`, after initialization and one
+/// first step (as libcosim_steps.py times libcosim), nothing recorded.
+fn drape_steps(system: &System, cfg: &RunConfig, steps: u64) -> Result<f64, String> {
+    let (mut m, _) = system.build(cfg).map_err(|e| e.to_string())?;
+    m.initialize().map_err(|e| e.to_string())?;
+    m.step().map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    for _ in 0..steps {
+        m.step().map_err(|e| e.to_string())?;
+    }
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// Seconds libcosim takes for `steps` steps of the archive `ssp` (libcosim_steps.py).
+fn libcosim_steps(py: &Path, ssp: &Path, steps: u64) -> Result<f64, String> {
+    let script = root().join("orchestrator/benches/libcosim_steps.py");
+    let out = Command::new(py)
+        .arg(&script)
+        .arg(ssp)
+        .arg(steps.to_string())
+        .output()
+        .map_err(|e| format!("{script:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "libcosim_steps.py failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+                .chars()
+                .take(2000)
+                .collect::<String>()
+        ));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| format!("libcosim_steps.py output: {e}"))?;
+    v.get("seconds")
+        .and_then(|x| x.as_f64())
+        .ok_or_else(|| "libcosim_steps.py: no seconds".to_string())
+}
+
+/// Section 8: libcosim (libcosimpy) and drape stepping the same packed system and FMUs
+/// (the default survey, Jacobi as libcosim is), and PassThrough chains of 1 and 9 for the
+/// pure master overhead per component-step of each.
+fn libcosim_peer(rep: &mut Report, reps: usize, steps: u64) -> Result<(), String> {
+    let py = root().join(".venv/bin/python");
+    if !py.exists() {
+        return Err(format!(
+            "{} missing (cargo xtask test creates it)",
+            py.display()
+        ));
+    }
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let ssp = dir.path().join("auv_survey.ssp");
+    pack_ssp(&py, &root().join("systems/auv_survey.ssd"), &ssp)?;
+    let system = System::load(&ssp, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+    let cfg = RunConfig::default()
+        .stop_time((steps + 2) as f64 * 0.1)
+        .algorithm(drape::Algorithm::Jacobi)
+        .columns(vec![]);
+    let (mut td, mut tl) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        td.push(drape_steps(&system, &cfg, steps)?);
+        tl.push(libcosim_steps(&py, &ssp, steps)?);
+    }
+    let ratio: Vec<f64> = tl.iter().zip(&td).map(|(l, d)| l / d).collect();
+    let (sd, sl, sr) = (spread(&td), spread(&tl), spread(&ratio));
+    // PassThrough chains: the same .ssp for both masters.
+    let chain = |n: usize| -> Result<(System, PathBuf), String> {
+        let ssd = chain_ssd(dir.path(), n)?;
+        let ssp = dir.path().join(format!("chain{n}.ssp"));
+        pack_ssp(&py, &ssd, &ssp)?;
+        let sys = System::load(&ssp, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+        Ok((sys, ssp))
+    };
+    let (c1, p1) = chain(1)?;
+    let (c9, p9) = chain(9)?;
+    let ccfg = RunConfig::default()
+        .stop_time((steps + 2) as f64 * 0.1)
+        .base_step(0.1)
+        .algorithm(drape::Algorithm::Jacobi)
+        .columns(vec![]);
+    let (mut od, mut ol) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let (d1, d9) = (
+            drape_steps(&c1, &ccfg, steps)?,
+            drape_steps(&c9, &ccfg, steps)?,
+        );
+        let (l1, l9) = (
+            libcosim_steps(&py, &p1, steps)?,
+            libcosim_steps(&py, &p9, steps)?,
+        );
+        od.push((d9 - d1) / (8.0 * steps as f64));
+        ol.push((l9 - l1) / (8.0 * steps as f64));
+    }
+    let (sod, sol) = (spread(&od), spread(&ol));
+    rep.section("8. libcosim (libcosimpy) vs drape on the same packed system and FMUs");
+    rep.line(&format!(
+        "`systems/auv_survey.ssd` packed by `tests/examples/make_ssp.py` into one `.ssp`, loaded by both masters          (libcosimpy 0.0.6 = libcosim 0.11.2; drape `--jacobi`, as libcosim's fixed-step algorithm is Jacobi).          Each times {steps} steps after initialization and a first step, nothing recorded          (`orchestrator/benches/libcosim_steps.py`: `simulate_until` without observers), so start-up is excluded.          {reps} reps, alternating.
+"
+    ));
+    rep.line(&format!(
+        "| | {steps} steps | per step |
+|---|---|---|
+| libcosim | {} | {:.2} µs |
+| drape | {} | {:.2} µs |",
+        fmt(sl, "ms", 1e3),
+        sl.median / steps as f64 * 1e6,
+        fmt(sd, "ms", 1e3),
+        sd.median / steps as f64 * 1e6
+    ));
+    rep.line(&format!(
+        "
+**libcosim / drape: {:.1}×** (min {:.1}, max {:.1}).",
+        sr.median, sr.min, sr.max
+    ));
+    rep.line(&format!(
+        "
+PassThrough chains of 1 and 9 (the section 2 chains, packed), (t9 − t1)/(8·steps) per component-step:          **libcosim {:.0} ns** (min {:.0}, max {:.0}), **drape {:.0} ns** (min {:.0}, max {:.0}); target for drape ≤ 100 ns.",
+        sol.median * 1e9,
+        sol.min * 1e9,
+        sol.max * 1e9,
+        sod.median * 1e9,
+        sod.min * 1e9,
+        sod.max * 1e9
+    ));
+    rep.put("libcosim_s", sl);
+    rep.put("libcosim_drape_jacobi_s", sd);
+    rep.put("libcosim_over_drape", sr);
+    let ns = |s: Spread| Spread {
+        min: s.min * 1e9,
+        median: s.median * 1e9,
+        max: s.max * 1e9,
+    };
+    rep.put("libcosim_overhead_ns_per_component_step", ns(sol));
+    rep.put("drape_jacobi_overhead_ns_per_component_step", ns(sod));
+    Ok(())
 }
 
 /// Per-step cost from two run lengths: (t(long) − t(short)) / (steps(long) − steps(short)),

@@ -184,6 +184,20 @@ pub fn resource_path(uri: &str) -> Option<PathBuf> {
     Some(PathBuf::from(String::from_utf8(out).ok()?))
 }
 
+/// The table's check and GUID, computed once per binary: the table is `'static` and never
+/// changes, so `fmi2Instantiate` need not regenerate and hash the XML for every instance.
+pub type CheckedTable = std::sync::OnceLock<Result<String, String>>;
+
+fn checked_table<M: Model>(cell: &CheckedTable) -> &Result<String, String> {
+    cell.get_or_init(|| {
+        M::TABLE
+            .validate()
+            .map(|()| crate::xml::guid(M::TABLE))
+            .map_err(|e| e.to_string())
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
 pub unsafe fn instantiate<M: Model>(
     instance_name: FmiString,
     fmu_type: c_int,
@@ -192,6 +206,7 @@ pub unsafe fn instantiate<M: Model>(
     functions: *const CallbackFunctions,
     _visible: Boolean,
     logging_on: Boolean,
+    checked: &CheckedTable,
 ) -> Component {
     if functions.is_null() {
         return std::ptr::null_mut();
@@ -217,11 +232,13 @@ pub unsafe fn instantiate<M: Model>(
             ));
             return std::ptr::null_mut();
         }
-        if let Err(e) = M::TABLE.validate() {
-            log.error(&format!("fmi2Instantiate: invalid variable table: {e}"));
-            return std::ptr::null_mut();
-        }
-        let expected = crate::xml::guid(M::TABLE);
+        let expected = match checked_table::<M>(checked) {
+            Ok(g) => g.clone(),
+            Err(e) => {
+                log.error(&format!("fmi2Instantiate: invalid variable table: {e}"));
+                return std::ptr::null_mut();
+            }
+        };
         match cstr(guid) {
             Some(g) if g == expected => {}
             Some(g) => {
@@ -898,7 +915,24 @@ pub mod c {
         visible: Boolean,
         logging: Boolean,
     ) -> Component {
-        super::instantiate::<M>(name, ty, guid, res, funcs, visible, logging)
+        let checked = super::CheckedTable::new();
+        super::instantiate::<M>(name, ty, guid, res, funcs, visible, logging, &checked)
+    }
+
+    /// As [`fmi2Instantiate`], with the table's check and GUID cached in `checked` (the
+    /// export macro passes one `static` per binary).
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn fmi2Instantiate_cached<M: Model>(
+        name: FmiString,
+        ty: c_int,
+        guid: FmiString,
+        res: FmiString,
+        funcs: *const CallbackFunctions,
+        visible: Boolean,
+        logging: Boolean,
+        checked: &super::CheckedTable,
+    ) -> Component {
+        super::instantiate::<M>(name, ty, guid, res, funcs, visible, logging, checked)
     }
 
     pub unsafe extern "C" fn fmi2FreeInstance<M: Model>(c: Component) {
@@ -1175,7 +1209,10 @@ macro_rules! export_fmu {
                 logging: Boolean,
             ) -> Component {
                 $crate::ffi::install_panic_hook();
-                $crate::ffi::c::fmi2Instantiate::<$m>(name, ty, guid, res, funcs, visible, logging)
+                static CHECKED: $crate::ffi::CheckedTable = $crate::ffi::CheckedTable::new();
+                $crate::ffi::c::fmi2Instantiate_cached::<$m>(
+                    name, ty, guid, res, funcs, visible, logging, &CHECKED,
+                )
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: Component) {

@@ -376,7 +376,7 @@ impl SensorSuite {
             suite.out.gravimeter_viga = -p.zg_ddot;
             suite.out.gravimeter_time = s.t;
         }
-        suite.truth()?;
+        suite.truth(&lever, field)?;
         Ok(suite)
     }
 
@@ -505,7 +505,8 @@ impl SensorSuite {
         self.last = end;
         self.emit()?;
         self.prune();
-        self.truth()
+        // `end` is now `self.last`: its lever terms and field are the ones just computed.
+        self.truth(&lever, field1)
     }
 
     fn eps(&self) -> f64 {
@@ -694,15 +695,10 @@ impl SensorSuite {
         }
     }
 
-    fn truth(&mut self) -> Result<(), SensorError> {
+    /// True values at `self.last`, from its lever terms and field (computed by the caller
+    /// for the same sample, so they are not evaluated twice).
+    fn truth(&mut self, lever: &LeverTerms, f: Field) -> Result<(), SensorError> {
         let s = self.last;
-        let lever = self
-            .params
-            .lever
-            .terms(&attitude(s.theta, s.theta_dot, s.theta_ddot));
-        let f = self
-            .world
-            .field(gravimeter_position(&self.world, s.x, s.z, &lever));
         let sea = self.world.seafloor_depth(s.x)?;
         self.out.true_anomaly = f.anomaly;
         self.out.true_seafloor_depth = sea;
