@@ -4,7 +4,8 @@
 
 Loads the archive, takes one step (libcosim initializes the FMUs on the first step), then
 times `simulate_until` over STEPS further steps of the SSD's base step, no observer: the
-master and its FMI calls alone, start-up excluded. Prints one JSON line
+master and its FMI calls alone, start-up excluded. Prints one JSON line (the last; libcosim
+logs its warnings to stdout):
 {"seconds": ..., "steps": ...}.
 """
 import json
@@ -29,7 +30,7 @@ def main(argv):
     seconds = time.perf_counter() - t
     if not ok:
         raise RuntimeError(f"libcosim simulate_until failed: {ex.status()}")
-    print(json.dumps({"seconds": seconds, "steps": steps}))
+    print(json.dumps({"seconds": seconds, "steps": steps}), flush=True)
 
 
 if __name__ == "__main__":

@@ -467,7 +467,7 @@ fn plain_profile(rep: &mut Report, reps: usize, stop: f64) -> Result<(), String>
     };
     rep.section("1a. Where a plain-loop step goes, per model");
     rep.line(&format!(
-        "The plain loop of section 1 with each component's step timed (set its inputs, `do_step`,          `calculate_outputs`), {} s = {ticks} steps, best of {reps} runs per model; the cost of a          timed empty interval ({:.0} ns) subtracted. Planner modes: the SSD's default and `smoothed`.\n",
+        "The plain loop of section 1 with each component's step timed (set its inputs, `do_step`, `calculate_outputs`), {} s = {ticks} steps, best of {reps} runs per model; the cost of a timed empty interval ({:.0} ns) subtracted. Planner modes: the SSD's default and `smoothed`.\n",
         stop,
         empty * 1e9
     ));
@@ -492,7 +492,10 @@ fn plain_profile(rep: &mut Report, reps: usize, stop: f64) -> Result<(), String>
     let mut json = serde_json::Map::new();
     for (name, r) in order.iter().zip(&rows) {
         rep.line(&format!("| {name} | {:.0} | {:.0} |", r[0], r[1]));
-        json.insert(name.to_string(), serde_json::json!({"default": r[0], "smoothed": r[1]}));
+        json.insert(
+            name.to_string(),
+            serde_json::json!({"default": r[0], "smoothed": r[1]}),
+        );
     }
     rep.put_value("plain_profile_ns_per_step", serde_json::Value::Object(json));
     Ok(())
@@ -751,7 +754,9 @@ fn main() {
             "profile" => plain_profile(&mut rep, reps, if quick { 200.0 } else { 1000.0 }),
             "libcosim" => libcosim_peer(&mut rep, 2, if quick { 2000 } else { 10000 }),
             _ => {
-                eprintln!("bench: --only takes `scaleout`, `survey`, `profile`, `overhead` or `libcosim`");
+                eprintln!(
+                    "bench: --only takes `scaleout`, `survey`, `profile`, `overhead` or `libcosim`"
+                );
                 std::process::exit(2);
             }
         };
@@ -825,7 +830,11 @@ fn extra_sections(rep: &mut Report, quick: bool, failures: &mut Vec<String>) {
     if let Err(e) = dask_scaleout(rep, quick) {
         failures.push(format!("Dask scale-out: {e}"));
     }
-    if let Err(e) = libcosim_peer(rep, if quick { 2 } else { 5 }, if quick { 2000 } else { 10000 }) {
+    if let Err(e) = libcosim_peer(
+        rep,
+        if quick { 2 } else { 5 },
+        if quick { 2000 } else { 10000 },
+    ) {
         failures.push(format!("libcosim: {e}"));
     }
 }
@@ -1129,8 +1138,15 @@ fn libcosim_steps(py: &Path, ssp: &Path, steps: u64) -> Result<f64, String> {
                 .collect::<String>()
         ));
     }
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .map_err(|e| format!("libcosim_steps.py output: {e}"))?;
+    // libcosim logs its warnings to stdout too: the result is the last line.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or("");
+    let v: serde_json::Value =
+        serde_json::from_str(last).map_err(|e| format!("libcosim_steps.py output: {e}"))?;
     v.get("seconds")
         .and_then(|x| x.as_f64())
         .ok_or_else(|| "libcosim_steps.py: no seconds".to_string())
@@ -1193,7 +1209,7 @@ fn libcosim_peer(rep: &mut Report, reps: usize, steps: u64) -> Result<(), String
     let (sod, sol) = (spread(&od), spread(&ol));
     rep.section("8. libcosim (libcosimpy) vs drape on the same packed system and FMUs");
     rep.line(&format!(
-        "`systems/auv_survey.ssd` packed by `tests/examples/make_ssp.py` into one `.ssp`, loaded by both masters          (libcosimpy 0.0.6 = libcosim 0.11.2; drape `--jacobi`, as libcosim's fixed-step algorithm is Jacobi).          Each times {steps} steps after initialization and a first step, nothing recorded          (`orchestrator/benches/libcosim_steps.py`: `simulate_until` without observers), so start-up is excluded.          {reps} reps, alternating.
+        "`systems/auv_survey.ssd` packed by `tests/examples/make_ssp.py` into one `.ssp`, loaded by both masters (libcosimpy 0.0.6 = libcosim 0.11.2; drape `--jacobi`, as libcosim's fixed-step algorithm is Jacobi). Each times {steps} steps after initialization and a first step, nothing recorded (`orchestrator/benches/libcosim_steps.py`: `simulate_until` without observers), so start-up is excluded. {reps} reps, alternating.
 "
     ));
     rep.line(&format!(
@@ -1213,7 +1229,7 @@ fn libcosim_peer(rep: &mut Report, reps: usize, steps: u64) -> Result<(), String
     ));
     rep.line(&format!(
         "
-PassThrough chains of 1 and 9 (the section 2 chains, packed), (t9 − t1)/(8·steps) per component-step:          **libcosim {:.0} ns** (min {:.0}, max {:.0}), **drape {:.0} ns** (min {:.0}, max {:.0}); target for drape ≤ 100 ns.",
+PassThrough chains of 1 and 9 (the section 2 chains, packed), (t9 − t1)/(8·steps) per component-step: **libcosim {:.0} ns** (min {:.0}, max {:.0}), **drape {:.0} ns** (min {:.0}, max {:.0}); target for drape ≤ 100 ns.",
         sol.median * 1e9,
         sol.min * 1e9,
         sol.max * 1e9,
@@ -1371,6 +1387,22 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
         ss.median, ss.min, ss.max
     ));
     rep.put("sweep_speedup_2_threads", ss);
+    // One thread: the whole process (start-up, FMU load, report) divided by the runs.
+    let runs = (6 * seeds) as f64;
+    rep.line(&format!(
+        "\nPer run on one thread (whole process / {runs} runs, so start-up and the report's noise floor included): **{:.0} ms** (min {:.0}, max {:.0}); target ≤ 25 ms CPU per run (smoothed runs ≤ 30 ms).",
+        s1.median / runs * 1e3,
+        s1.min / runs * 1e3,
+        s1.max / runs * 1e3
+    ));
+    rep.put(
+        "sweep_ms_per_run_1_thread",
+        Spread {
+            min: s1.min / runs * 1e3,
+            median: s1.median / runs * 1e3,
+            max: s1.max / runs * 1e3,
+        },
+    );
     if !quick {
         let t = timed(&mut survey("2", 100, &dir.path().join("full")))?;
         rep.line(&format!(

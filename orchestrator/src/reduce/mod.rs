@@ -658,16 +658,20 @@ fn reduce_aligned(
     let h = stencil.half_width();
     let interior = h..n - h;
 
+    // The gravimeter's vertical offset on the interior (eq 3), once: the free-water
+    // correction and the response estimate both need it (two trig pairs per sample).
+    let offsets: Vec<f64> = match attitude {
+        Some(a) => interior
+            .clone()
+            .map(|i| opt.lever.vertical_offset(a.pitch[i], a.roll[i]))
+            .collect(),
+        None => vec![opt.lever.vertical_offset(0.0, 0.0); interior.len()],
+    };
     // 3–4: free water and eq 2
     let free_water: Vec<f64> = interior
         .clone()
-        .map(|i| {
-            let offset = match attitude {
-                Some(a) => opt.lever.vertical_offset(a.pitch[i], a.roll[i]),
-                None => opt.lever.vertical_offset(0.0, 0.0),
-            };
-            opt.free_water.correction(ch.depth[i] + offset)
-        })
+        .zip(&offsets)
+        .map(|(i, &offset)| opt.free_water.correction(ch.depth[i] + offset))
         .collect();
     // 6 (first, the estimate needs it): the evaluation window on the interior
     let m = interior.len();
@@ -694,13 +698,8 @@ fn reduce_aligned(
     } else {
         let zg: Vec<f64> = interior
             .clone()
-            .map(|i| {
-                ch.depth[i]
-                    + match attitude {
-                        Some(a) => opt.lever.vertical_offset(a.pitch[i], a.roll[i]),
-                        None => opt.lever.vertical_offset(0.0, 0.0),
-                    }
-            })
+            .zip(&offsets)
+            .map(|(i, &offset)| ch.depth[i] + offset)
             .collect();
         let seg = response::Segment {
             d: &data,

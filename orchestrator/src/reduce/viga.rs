@@ -63,6 +63,23 @@ pub struct AttitudeSeries<'a> {
     pub roll_rate: &'a [f64],
 }
 
+/// sin and cos of pitch (θ) and roll (φ).
+#[derive(Clone, Copy)]
+struct Trig {
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+}
+
+impl Trig {
+    fn new(pitch: f64, roll: f64) -> Trig {
+        let (st, ct) = pitch.sin_cos();
+        let (sp, cp) = roll.sin_cos();
+        Trig { st, ct, sp, cp }
+    }
+}
+
 impl LeverArm {
     /// True if every component is exactly zero (then no attitude data is needed).
     pub fn is_zero(&self) -> bool {
@@ -78,8 +95,10 @@ impl LeverArm {
 
     /// `(J1, J2) = (∂f/∂θ, ∂f/∂φ)` of eq 3 (m/rad).
     pub fn jacobian(&self, pitch: f64, roll: f64) -> (f64, f64) {
-        let (st, ct) = pitch.sin_cos();
-        let (sp, cp) = roll.sin_cos();
+        self.jacobian_of(Trig::new(pitch, roll))
+    }
+
+    fn jacobian_of(&self, Trig { st, ct, sp, cp }: Trig) -> (f64, f64) {
         let j1 = -self.x * ct - self.y * st * sp - self.z * st * cp;
         let j2 = self.y * ct * cp - self.z * ct * sp;
         (j1, j2)
@@ -87,8 +106,10 @@ impl LeverArm {
 
     /// Second partial derivatives `(f_θθ, f_θφ, f_φφ)` (m/rad²).
     pub fn hessian(&self, pitch: f64, roll: f64) -> (f64, f64, f64) {
-        let (st, ct) = pitch.sin_cos();
-        let (sp, cp) = roll.sin_cos();
+        self.hessian_of(Trig::new(pitch, roll))
+    }
+
+    fn hessian_of(&self, Trig { st, ct, sp, cp }: Trig) -> (f64, f64, f64) {
         let ftt = self.x * st - self.y * ct * sp - self.z * ct * cp;
         let ftp = -self.y * st * cp + self.z * st * sp;
         let fpp = -self.y * ct * sp - self.z * ct * cp;
@@ -98,8 +119,10 @@ impl LeverArm {
     /// The lever-arm part of the gravimeter's vertical acceleration (m/s², positive down):
     /// `J1 θ̈ + J2 φ̈ + J̇1 θ̇ + J̇2 φ̇` (eq 3 without z̈).
     pub fn vertical_acceleration(&self, a: &AttitudeState) -> f64 {
-        let (j1, j2) = self.jacobian(a.pitch, a.roll);
-        let (ftt, ftp, fpp) = self.hessian(a.pitch, a.roll);
+        // One sin_cos pair for both (the same values `jacobian` and `hessian` compute).
+        let trig = Trig::new(a.pitch, a.roll);
+        let (j1, j2) = self.jacobian_of(trig);
+        let (ftt, ftp, fpp) = self.hessian_of(trig);
         let j1_dot = ftt * a.pitch_rate + ftp * a.roll_rate;
         let j2_dot = ftp * a.pitch_rate + fpp * a.roll_rate;
         j1 * a.pitch_accel + j2 * a.roll_accel + j1_dot * a.pitch_rate + j2_dot * a.roll_rate

@@ -138,6 +138,23 @@ impl Profile {
         &self.depths
     }
 
+    /// `xs.partition_point(|&v| v <= x)` for `x` in range. Profiles are (nearly) uniform
+    /// grids, so the node is guessed by proportion and confirmed by its neighbours; a guess
+    /// more than two nodes off falls back to the binary search. Same answer either way.
+    fn first_above(&self, x: f64) -> usize {
+        let xs = &self.xs;
+        let n = xs.len();
+        let (min, max) = (xs[0], xs[n - 1]);
+        let guess = ((x - min) / (max - min) * (n - 1) as f64) as usize;
+        // partition_point = i  ⇔  xs[i-1] <= x < xs[i] (with the ends open).
+        let is = |i: usize| (i == 0 || xs[i - 1] <= x) && (i == n || x < xs[i]);
+        let lo = guess.saturating_sub(2);
+        let hi = (guess + 3).min(n);
+        (lo..=hi)
+            .find(|&i| is(i))
+            .unwrap_or_else(|| xs.partition_point(|&v| v <= x))
+    }
+
     /// Seafloor depth at `x` (linear interpolation), error outside the range.
     pub fn depth_at(&self, x: f64) -> Result<f64, SeafloorError> {
         let (min, max) = self.range();
@@ -145,10 +162,7 @@ impl Profile {
             return Err(SeafloorError::OutOfRange { x, min, max });
         }
         // First node strictly greater than x, clamped so [i-1, i] is a valid segment.
-        let i = self
-            .xs
-            .partition_point(|&v| v <= x)
-            .clamp(1, self.xs.len() - 1);
+        let i = self.first_above(x).clamp(1, self.xs.len() - 1);
         let (x0, x1) = (self.xs[i - 1], self.xs[i]);
         let (d0, d1) = (self.depths[i - 1], self.depths[i]);
         // The fraction first: (d1 − d0)·(x − x0) overflows for spans near f64::MAX (found by
@@ -421,6 +435,25 @@ pub fn fft_in_place(re: &mut [f64], im: &mut [f64], inverse: bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn guessed_segment_is_the_binary_search_one() {
+        // Uniform (with rounding in the nodes), clustered and two-node grids; points on and
+        // between nodes and at both ends.
+        let uniform: Vec<f64> = (0..=2000).map(|i| -500.0 + 0.7 * i as f64).collect();
+        let clustered: Vec<f64> = (0..300).map(|i| (i as f64 / 30.0).powi(4)).collect();
+        for xs in [uniform, clustered, vec![-1.0, 3.0]] {
+            let depths = vec![1000.0; xs.len()];
+            let p = Profile::new(xs.clone(), depths).unwrap();
+            let (a, b) = (xs[0], xs[xs.len() - 1]);
+            let mut probes: Vec<f64> = xs.clone();
+            probes.extend((0..5000).map(|k| a + (b - a) * k as f64 / 4999.0));
+            probes.extend(xs.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+            for x in probes {
+                assert_eq!(p.first_above(x), xs.partition_point(|&v| v <= x), "x = {x}");
+            }
+        }
+    }
 
     #[test]
     fn fft_matches_naive_dft() {
