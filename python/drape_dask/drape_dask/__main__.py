@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .core import DrapeError, Options, find_drape, run
+from .core import DrapeError, Options, find_drape, run, start_plan
 
 
 def parser() -> argparse.ArgumentParser:
@@ -64,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
                       plan_file=Path(args.plan_file) if args.plan_file else None,
                       partial=args.partial, resume=args.resume,
                       scratch=args.scratch, command=args.command)
+        # The plan runs while Dask is imported and the cluster starts.
+        planning = None if opt.plan_file else start_plan(
+            drape, survey_args, opt.work / "tasks.jsonl", args.command)
         from distributed import Client, LocalCluster
 
         if args.scheduler or args.scheduler_file:
@@ -73,12 +76,20 @@ def main(argv: list[str] | None = None) -> int:
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=args.threads,
                                    processes=True, dashboard_address=None)
             client = Client(cluster)
+        closed = []
+
+        def release() -> None:
+            # The chunks are done and drape merges: shut the cluster down meanwhile.
+            if not closed:
+                closed.append(True)
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+
         try:
-            merged = run(client, opt)
+            merged = run(client, opt, planning=planning, release=release)
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            release()
     except (DrapeError, ValueError, OSError) as e:
         print(f"drape_dask: error: {e}", file=sys.stderr)
         return 1

@@ -44,8 +44,31 @@ def _drape(cmd: Sequence[str], **kw) -> subprocess.CompletedProcess:
 
 def plan(drape: str, survey_args: Sequence[str], tasks: Path, command: str = "survey") -> list[str]:
     """`drape survey|study <survey_args> --plan tasks`; returns the task lines."""
-    _drape([drape, command, *survey_args, "--plan", str(tasks)])
-    return read_tasks(tasks)
+    return start_plan(drape, survey_args, tasks, command).lines()
+
+
+class Planning:
+    """`drape survey|study … --plan` running in the background (the runner starts it before
+    the cluster, so the two overlap); `lines()` waits for it."""
+
+    def __init__(self, cmd: list[str], tasks: Path):
+        self.cmd, self.tasks = cmd, Path(tasks)
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True)
+
+    def lines(self) -> list[str]:
+        _, err = self.proc.communicate()
+        if self.proc.returncode != 0:
+            raise DrapeError(f"{' '.join(self.cmd[:2])} exited {self.proc.returncode}: "
+                             f"{err.strip()}")
+        return read_tasks(self.tasks)
+
+
+def start_plan(drape: str, survey_args: Sequence[str], tasks: Path,
+               command: str = "survey") -> Planning:
+    """Start `drape survey|study <survey_args> --plan tasks` without waiting for it."""
+    Path(tasks).parent.mkdir(parents=True, exist_ok=True)
+    return Planning([drape, command, *survey_args, "--plan", str(tasks)], tasks)
 
 
 def read_tasks(tasks: Path) -> list[str]:
@@ -64,6 +87,24 @@ def _die_with_parent() -> None:
         pass
 
 
+def _child_env() -> dict[str, str]:
+    """The drape child's environment: the worker's, without the glibc malloc trim threshold
+    that Dask's nanny sets for its Python workers (`distributed.nanny.pre-spawn-environ`,
+    65536). With it drape's allocator hands memory back and faults it in again all the time:
+    ~0.01 s more system time per run of the default survey, 10-20 % of the run's wall time."""
+    env = dict(os.environ)
+    try:
+        import dask
+
+        nanny = dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {}
+    except ImportError:
+        nanny = {}
+    key = "MALLOC_TRIM_THRESHOLD_"
+    if key in nanny and env.get(key) == str(nanny[key]):
+        del env[key]
+    return env
+
+
 def run_chunk(drape: str, lines: Sequence[str], fmu_dirs: Sequence[str] = (),
               system: str | None = None, threads: int = 1,
               scratch: str | None = None) -> dict[str, bytes]:
@@ -77,7 +118,7 @@ def run_chunk(drape: str, lines: Sequence[str], fmu_dirs: Sequence[str] = (),
         if system:
             cmd += ["--system", str(system)]
         preexec = _die_with_parent if sys.platform.startswith("linux") else None
-        _drape(cmd, input="\n".join(lines) + "\n", preexec_fn=preexec)
+        _drape(cmd, input="\n".join(lines) + "\n", preexec_fn=preexec, env=_child_env())
         return {p.name: p.read_bytes() for p in sorted(Path(out).glob("*.json"))}
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -140,9 +181,13 @@ class Options:
 
 
 def run(client, opt: Options,
-        on_progress: Callable[[Progress], None] | None = print_progress) -> subprocess.CompletedProcess:
-    """Plan (unless `opt.plan_file`), run every chunk on `client`, write the per-run files to
-    `opt.work/part`, then merge. Returns the merge's CompletedProcess."""
+        on_progress: Callable[[Progress], None] | None = print_progress,
+        planning: Planning | None = None,
+        release: Callable[[], None] | None = None) -> subprocess.CompletedProcess:
+    """Plan (unless `opt.plan_file`, or `planning` already started with `start_plan`), run
+    every chunk on `client`, write the per-run files to `opt.work/part`, then merge. Returns
+    the merge's CompletedProcess. `release` is called once the chunks are done and the merge
+    has started (e.g. to close a cluster while drape merges)."""
     from distributed import as_completed
 
     started = time.monotonic()
@@ -150,7 +195,11 @@ def run(client, opt: Options,
     part = opt.work / "part"
     part.mkdir(exist_ok=True)
     tasks = opt.plan_file or opt.work / "tasks.jsonl"
-    lines = read_tasks(tasks) if opt.plan_file else plan(opt.drape, opt.survey_args, tasks, opt.command)
+    if opt.plan_file:
+        lines = read_tasks(tasks)
+    else:
+        planning = planning or start_plan(opt.drape, opt.survey_args, tasks, opt.command)
+        lines = planning.lines()
     if opt.chunk < 1:
         raise ValueError("chunk must be at least 1")
     todo = lines
@@ -187,4 +236,10 @@ def run(client, opt: Options,
              "--plan", str(tasks)]
     if opt.partial:
         merge.append("--partial")
-    return _drape(merge)
+    proc = subprocess.Popen(merge, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if release:
+        release()
+    out, err = proc.communicate()
+    if proc.returncode != 0:
+        raise DrapeError(f"{' '.join(merge[:2])} exited {proc.returncode}: {err.strip()}")
+    return subprocess.CompletedProcess(merge, proc.returncode, out, err)
