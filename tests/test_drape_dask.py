@@ -68,6 +68,30 @@ def test_local_cluster_equals_the_local_survey(fmu_dir, tmp_path, local_csv, cli
     assert runs == sorted(runs) and runs[-1] == 36 and seen[-1].chunks == 8
 
 
+def test_one_drape_per_worker_serves_every_chunk(fmu_dir, tmp_path, local_csv, client):
+    """18 chunks on 2 workers, but one `drape task --serve` per worker: the chunks pay no
+    drape start. Without serving (--no-serve) every chunk has its own drape, same result."""
+    import psutil  # a dependency of distributed
+
+    workers = list(client.run(os.getpid).values())
+    seen = set()
+
+    def drapes(_):
+        for w in workers:
+            seen.update(c.pid for c in psutil.Process(w).children()
+                        if "task" in c.cmdline() and "--serve" in c.cmdline())
+
+    drape_dask.run(client, options(fmu_dir, tmp_path, chunk=2), on_progress=drapes)
+    assert merged_csv(tmp_path) == local_csv
+    assert 1 <= len(seen) <= 2, seen
+    # the plugin is gone after the run, and its drape children with it
+    assert not any(c.name() == "drape" for w in workers for c in psutil.Process(w).children())
+    (tmp_path / "x").mkdir()
+    drape_dask.run(client, options(fmu_dir, tmp_path / "x", chunk=9, serve=False),
+                   on_progress=None)
+    assert merged_csv(tmp_path / "x") == local_csv
+
+
 def test_a_killed_worker_still_gives_the_same_merge(fmu_dir, tmp_path, local_csv, client):
     """SIGKILL one worker process while chunks run on both: Dask reschedules its chunk on the
     other (or the restarted) worker and the merge is still byte-identical."""

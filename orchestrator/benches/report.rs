@@ -759,10 +759,13 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
     }
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let seeds = if quick { "1" } else { "8" };
-    let chunk = if quick { "4" } else { "8" };
+    // The runner's default chunk: with one `drape task --serve` per worker a chunk costs a
+    // Dask round trip, not a drape start, so small chunks keep the tail short.
+    let chunk = "4";
+    // The default survey, figures included, on both sides.
     let local = |out: &Path| {
         let mut c = Command::new(&drape);
-        c.args(["survey", "--seeds", seeds, "--no-figures", "-q", "-o"])
+        c.args(["survey", "--seeds", seeds, "-q", "-o"])
             .arg(out)
             .env("RAYON_NUM_THREADS", "2")
             .current_dir(root());
@@ -774,13 +777,22 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
             .arg(&drape)
             .args(["--workers", workers, "--chunk", chunk, "--work"])
             .arg(work)
-            .args(["--seeds", seeds, "--no-figures", "-o"])
+            .args(["--seeds", seeds, "-o"])
             .arg(out)
             .env("PYTHONPATH", root().join("python/drape_dask"))
             .current_dir(root());
         c
     };
-    let reps = if quick { 1 } else { 2 };
+    let reps = if quick { 1 } else { 3 };
+    let load = || {
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .split_whitespace()
+            .next()
+            .unwrap_or("?")
+            .to_string()
+    };
+    let load_before = load();
     let (mut tl, mut t1, mut t2) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..reps {
         let d = dir.path().join(i.to_string());
@@ -796,6 +808,16 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
         .ok()
     };
     let same = csv("local").is_some() && csv("local") == csv("w1") && csv("local") == csv("w2");
+    let pngs = |name: &str| {
+        std::fs::read_dir(dir.path().join(format!("0/{name}/magma_chamber")))
+            .map(|d| {
+                d.filter_map(Result::ok)
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    let (figs_local, figs_dask) = (pngs("local"), pngs("w2"));
     let runs = std::fs::read_dir(dir.path().join("0/work2/part"))
         .map(|d| d.count())
         .unwrap_or(0);
@@ -805,8 +827,9 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
     let (s21, s2l) = (spread(&r21), spread(&r2l));
     rep.section("7. Scale-out: the default survey on a Dask LocalCluster vs drape's own rayon run");
     rep.line(&format!(
-        "The default survey ({runs} runs, {seeds} seeds) three ways, whole processes, plan and merge included: `drape survey` on 2 rayon threads, and `python -m drape_dask survey` (chunks of {chunk} runs, one `drape task --threads 1` per chunk) on a LocalCluster of 1 and of 2 worker processes. summary.csv identical in all three: {}.\n",
-        if same { "yes, byte for byte" } else { "NO" }
+        "The default survey ({runs} runs, {seeds} seeds, figures written: {figs_local} PNGs locally, {figs_dask} by the merge) three ways, whole processes, cluster start, plan and merge included: `drape survey` on 2 rayon threads, and `python -m drape_dask survey` (chunks of {chunk} runs, one `drape task --serve --threads 1` kept per worker) on a LocalCluster of 1 and of 2 single-threaded worker processes, alternating. summary.csv identical in all three: {}. Load average (1 min) before: {load_before}, after: {}.\n",
+        if same { "yes, byte for byte" } else { "NO" },
+        load()
     ));
     rep.line(&format!(
         "| how | wall ({reps} reps) |\n|---|---|\n| drape survey, 2 threads | {} |\n| Dask, 1 worker | {} |\n| Dask, 2 workers | {} |",
@@ -815,7 +838,7 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
         fmt(s2, "s", 1.0)
     ));
     rep.line(&format!(
-        "\n**Dask 1 worker / 2 workers: {:.2}×** (min {:.2}, max {:.2}); **Dask 2 workers / drape survey: {:.2}×** (min {:.2}, max {:.2}), the cost of the plan, a process and FMU load per chunk, and the merge.",
+        "\n**Dask 1 worker / 2 workers: {:.2}×** (min {:.2}, max {:.2}); **Dask 2 workers / drape survey: {:.2}×** (min {:.2}, max {:.2}), the cost of the Dask cluster's start and stop, the plan, a Dask round trip per chunk and the merge.",
         s21.median, s21.min, s21.max, s2l.median, s2l.min, s2l.max
     ));
     rep.put("dask_1_over_2_workers", s21);

@@ -391,3 +391,72 @@ fn study_plan_task_merge_equals_the_local_study() {
         std::fs::read_to_string(Path::new(&merged).join("magma_chamber/study/summary.md")).unwrap();
     assert!(md.contains("partial merge"), "{md}");
 }
+
+/// `drape task - --serve` (what the Dask runner keeps on each worker): batches ended by a blank
+/// line, one JSON answer line each; a bad batch is answered with its error and the next one
+/// still runs; the merge of its files equals the local survey.
+#[test]
+fn task_serve_runs_batches_and_answers_each() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |s: &str| tmp.path().join(s).display().to_string();
+    let fmu_dir = common::fmu_dir().display().to_string();
+    let system = common::auv_system().display().to_string();
+    let base = survey_args(&fmu_dir, &system);
+    let (local, plan, part, merged) = (p("local"), p("tasks.jsonl"), p("part"), p("merged"));
+    ok(&drape(&with(&base, &["-o", &local]), None));
+    ok(&drape(&with(&base, &["--plan", &plan]), None));
+    let text = std::fs::read_to_string(&plan).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut foreign: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    foreign["drape_version"] = "0.0.0-other".into();
+    let mut stdin = String::new();
+    for (i, batch) in lines.chunks(12).enumerate() {
+        if i == 1 {
+            stdin.push_str(&format!("{foreign}\n\n"));
+        }
+        stdin.push_str(&batch.join("\n"));
+        stdin.push_str("\n\n");
+    }
+    let o = drape(
+        &[
+            "task", "-", "--serve", "-o", &part, "--fmu-dir", &fmu_dir, "--quiet",
+        ],
+        Some(stdin.as_bytes()),
+    );
+    ok(&o);
+    let answers: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON answer line"))
+        .collect();
+    assert_eq!(answers.len(), 4, "{answers:?}");
+    let err = answers[1]["error"].as_str().expect("the bad batch's error");
+    assert!(
+        err.contains("0.0.0-other") && err.contains(foreign["id"].as_str().unwrap()),
+        "{err}"
+    );
+    for (a, batch) in [&answers[0], &answers[2], &answers[3]]
+        .into_iter()
+        .zip(lines.chunks(12))
+    {
+        let files = a["files"].as_array().expect("the files written");
+        assert_eq!(files.len(), batch.len());
+        for (f, l) in files.iter().zip(batch) {
+            let id = serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].clone();
+            assert_eq!(f.as_str().unwrap(), format!("{}.json", id.as_str().unwrap()));
+        }
+    }
+    ok(&drape(
+        &with(&base, &["--merge", &part, "--plan", &plan, "-o", &merged]),
+        None,
+    ));
+    assert!(
+        summary_csv(Path::new(&merged)) == summary_csv(Path::new(&local)),
+        "merged summary.csv differs from the local one"
+    );
+    // --serve reads stdin only.
+    refused(
+        &drape(&["task", &plan, "--serve", "-o", &part], None),
+        &["--serve", "stdin"],
+    );
+}

@@ -320,7 +320,14 @@ pub struct TaskOptions {
 }
 
 /// What loads a [`Survey`]: tasks that agree on it share one.
-fn load_key(t: &Task) -> (String, Option<u64>, PathBuf, Vec<String>) {
+type LoadKey = (String, Option<u64>, PathBuf, Vec<String>);
+
+/// Surveys loaded by [`run_tasks_cached`], by what loaded them: `drape task --serve` keeps
+/// them across batches, so a batch pays no FMU unpacking, hashing or loading.
+#[derive(Default)]
+pub struct SurveyCache(Vec<(LoadKey, Survey)>);
+
+fn load_key(t: &Task) -> LoadKey {
     (
         t.scenario.clone(),
         t.track_length.map(f64::to_bits),
@@ -332,6 +339,15 @@ fn load_key(t: &Task) -> (String, Option<u64>, PathBuf, Vec<String>) {
 /// Run `tasks` (in parallel on the rayon pool) and write each result; returns the files written.
 /// Every task is checked (version, FMU GUIDs) before any runs.
 pub fn run_tasks(tasks: &[Task], opt: &TaskOptions) -> Result<Vec<PathBuf>, ScaleoutError> {
+    run_tasks_cached(tasks, opt, &mut SurveyCache::default())
+}
+
+/// [`run_tasks`], loading each survey only if `cache` does not hold it yet.
+pub fn run_tasks_cached(
+    tasks: &[Task],
+    opt: &TaskOptions,
+    cache: &mut SurveyCache,
+) -> Result<Vec<PathBuf>, ScaleoutError> {
     for t in tasks {
         check_version(t)?;
     }
@@ -346,10 +362,18 @@ pub fn run_tasks(tasks: &[Task], opt: &TaskOptions) -> Result<Vec<PathBuf>, Scal
     }
     let mut written = Vec::new();
     let mut failures = Vec::new();
-    for (_, group) in groups {
+    for (key, group) in groups {
         let first = group[0];
-        let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
-        let mut sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
+        let slot = match cache.0.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
+                let sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
+                cache.0.push((key, sv));
+                cache.0.len() - 1
+            }
+        };
+        let sv = &mut cache.0[slot].1;
         sv.responses = first
             .responses
             .iter()
@@ -365,8 +389,9 @@ pub fn run_tasks(tasks: &[Task], opt: &TaskOptions) -> Result<Vec<PathBuf>, Scal
             sv.dump_dir = Some(d.clone());
         }
         sv.interrupt = opt.interrupt.clone();
+        let sv = &*sv;
         for t in &group {
-            check_fmus(t, &sv)?;
+            check_fmus(t, sv)?;
         }
         let specs: Vec<RunSpec> = group.iter().map(|t| t.spec.clone()).collect();
         let bar = report::progress_bar(specs.len() as u64, opt.progress, "drape task");
@@ -677,6 +702,84 @@ pub struct TaskArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Stay up for many batches (with `-`): a blank line on stdin ends a batch, which runs
+    /// and is answered by one JSON line on stdout, `{"files":[names]}` or `{"error":text}`;
+    /// the end of stdin ends drape. The FMUs are loaded once, not per batch.
+    #[arg(long, conflicts_with_all = ["index", "chunk"])]
+    pub serve: bool,
+}
+
+/// The answer to one batch of `drape task --serve`.
+#[derive(Serialize)]
+#[serde(rename_all = "lowercase")]
+enum ServeReply {
+    /// The per-run files written, by name, in the batch's order.
+    Files(Vec<String>),
+    Error(String),
+}
+
+/// Parse one batch of task lines (`line0` is the 1-based line number of its first line).
+fn parse_batch(lines: &[String], line0: usize) -> Result<Vec<Task>, ScaleoutError> {
+    lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| ScaleoutError::BadTask {
+                path: PathBuf::from("-"),
+                line: line0 + i,
+                message: e.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// `drape task - --serve`: run batches from stdin until it ends, the surveys loaded once.
+fn serve(opt: &TaskOptions) -> Result<(), ScaleoutError> {
+    use std::io::{BufRead, Write};
+    let io = |source| ScaleoutError::Io {
+        path: PathBuf::from("-"),
+        source,
+    };
+    let mut cache = SurveyCache::default();
+    let (stdin, stdout) = (std::io::stdin(), std::io::stdout());
+    let mut batch: Vec<String> = Vec::new();
+    let mut line0 = 1;
+    let mut lines = stdin.lock().lines();
+    loop {
+        let line = lines.next().transpose().map_err(io)?;
+        match &line {
+            Some(l) if !l.trim().is_empty() => {
+                batch.push(l.clone());
+                continue;
+            }
+            _ if batch.is_empty() => {}
+            _ => {
+                let done = parse_batch(&batch, line0)
+                    .and_then(|tasks| run_tasks_cached(&tasks, opt, &mut cache));
+                let reply = match done {
+                    Ok(files) => ServeReply::Files(
+                        files
+                            .iter()
+                            .filter_map(|p| p.file_name())
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .collect(),
+                    ),
+                    Err(e @ ScaleoutError::Survey(SurveyError::Interrupted { .. })) => {
+                        return Err(e)
+                    }
+                    Err(e) => ServeReply::Error(e.to_string()),
+                };
+                let text = serde_json::to_string(&reply).map_err(|e| io(e.into()))?;
+                let mut out = stdout.lock();
+                writeln!(out, "{text}").and_then(|()| out.flush()).map_err(io)?;
+            }
+        }
+        line0 += batch.len() + 1;
+        batch.clear();
+        if line.is_none() {
+            return Ok(());
+        }
+    }
 }
 
 /// Select the tasks of `--index`/`--chunk`.
@@ -723,7 +826,15 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
             return fail(&e);
         }
     }
-    let selected = match read_tasks(&a.tasks)
+    if a.serve && a.tasks != Path::new("-") {
+        return fail(&"--serve reads its tasks from stdin: give `-` as the task file");
+    }
+    let all = if a.serve {
+        Ok(Vec::new())
+    } else {
+        read_tasks(&a.tasks)
+    };
+    let selected = match all
         .and_then(|all| select(all, &a.tasks, a.index.as_deref(), a.chunk))
     {
         Ok(s) => s,
@@ -745,6 +856,16 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
         progress: !a.quiet,
         interrupt: Some(interrupt),
     };
+    if a.serve {
+        return match serve(&opt) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(ScaleoutError::Survey(e @ SurveyError::Interrupted { .. })) => {
+                eprintln!("drape task: {e}; the per-run files of completed runs are kept");
+                ExitCode::from(3)
+            }
+            Err(e) => fail(&e),
+        };
+    }
     let started = Instant::now();
     match run_tasks(&selected, &opt) {
         Ok(written) => {

@@ -51,6 +51,9 @@ def add_options(s: argparse.ArgumentParser) -> None:
                    help="FMU directory on the workers (repeatable)")
     s.add_argument("--worker-system", help="system file on the workers (default: the planned one)")
     s.add_argument("--scratch", help="workers' temporary directory (default: the system's)")
+    s.add_argument("--no-serve", dest="serve", action="store_false",
+                   help="one `drape task` process per chunk instead of one `drape task "
+                        "--serve` per worker thread for all its chunks")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
                       threads=args.threads,
                       plan_file=Path(args.plan_file) if args.plan_file else None,
                       partial=args.partial, resume=args.resume,
-                      scratch=args.scratch, command=args.command)
+                      scratch=args.scratch, command=args.command,
+                      serve=args.serve)
         # The plan runs while Dask is imported and the cluster starts.
         planning = None if opt.plan_file else start_plan(
             drape, survey_args, opt.work / "tasks.jsonl", args.command)

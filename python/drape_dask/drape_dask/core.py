@@ -105,20 +105,33 @@ def _child_env() -> dict[str, str]:
     return env
 
 
+def _task_cmd(drape: str, out: str, fmu_dirs: Sequence[str], system: str | None,
+              threads: int) -> list[str]:
+    cmd = [drape, "task", "-", "-o", out, "--quiet", "--threads", str(threads)]
+    for d in fmu_dirs:
+        cmd += ["--fmu-dir", str(d)]
+    if system:
+        cmd += ["--system", str(system)]
+    return cmd
+
+
 def run_chunk(drape: str, lines: Sequence[str], fmu_dirs: Sequence[str] = (),
               system: str | None = None, threads: int = 1,
               scratch: str | None = None) -> dict[str, bytes]:
-    """On a worker: run these task lines with `drape task - -o <tmp>` and return the per-run
-    files (name → bytes). Raises DrapeError (Dask then retries the chunk) if drape fails."""
+    """On a worker: run these task lines and return the per-run files (name → bytes). Raises
+    DrapeError (Dask then retries the chunk) if drape fails. On a worker with the
+    `DrapeServers` plugin the lines go to a `drape task - --serve` kept running there (FMUs
+    loaded once per worker); elsewhere to a `drape task - -o <tmp>` of their own."""
+    from .servers import worker_servers
+
+    servers = worker_servers()
+    if servers is not None:
+        return servers.run(_task_cmd(drape, "{out}", fmu_dirs, system, threads), lines, scratch)
     out = tempfile.mkdtemp(prefix="drape-task-", dir=scratch)
     try:
-        cmd = [drape, "task", "-", "-o", out, "--quiet", "--threads", str(threads)]
-        for d in fmu_dirs:
-            cmd += ["--fmu-dir", str(d)]
-        if system:
-            cmd += ["--system", str(system)]
         preexec = _die_with_parent if sys.platform.startswith("linux") else None
-        _drape(cmd, input="\n".join(lines) + "\n", preexec_fn=preexec, env=_child_env())
+        _drape(_task_cmd(drape, out, fmu_dirs, system, threads),
+               input="\n".join(lines) + "\n", preexec_fn=preexec, env=_child_env())
         return {p.name: p.read_bytes() for p in sorted(Path(out).glob("*.json"))}
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -178,6 +191,9 @@ class Options:
     scratch: str | None = None
     #: `survey` or `study`: the drape subcommand that plans and merges.
     command: str = "survey"
+    #: Keep a `drape task --serve` per worker thread for all its chunks (the FMUs loaded once
+    #: per worker); False starts one `drape task` per chunk.
+    serve: bool = True
 
 
 def run(client, opt: Options,
@@ -188,8 +204,6 @@ def run(client, opt: Options,
     every chunk on `client`, write the per-run files to `opt.work/part`, then merge. Returns
     the merge's CompletedProcess. `release` is called once the chunks are done and the merge
     has started (e.g. to close a cluster while drape merges)."""
-    from distributed import as_completed
-
     started = time.monotonic()
     opt.work.mkdir(parents=True, exist_ok=True)
     part = opt.work / "part"
@@ -207,6 +221,38 @@ def run(client, opt: Options,
         todo = [l for l in lines if not (part / f"{json.loads(l)['id']}.json").exists()]
     chunks = [todo[i:i + opt.chunk] for i in range(0, len(todo), opt.chunk)]
     worker_drape = opt.worker_drape or opt.drape
+    if opt.serve:
+        from .servers import DrapeServers
+
+        client.register_plugin(DrapeServers())
+    try:
+        failures = _run_chunks(client, opt, chunks, worker_drape, part, len(todo), started,
+                               on_progress)
+    finally:
+        if opt.serve:
+            client.unregister_worker_plugin(DrapeServers.name)
+    if failures and not opt.partial:
+        failures.sort(key=lambda x: x[0])
+        raise DrapeError(f"{len(failures)} of {len(chunks)} chunks failed after {opt.retries} "
+                         f"retries; first (tasks from index {failures[0][0]}): {failures[0][1]}")
+    merge = [opt.drape, opt.command, *opt.survey_args, "--merge", str(part),
+             "--plan", str(tasks)]
+    if opt.partial:
+        merge.append("--partial")
+    proc = subprocess.Popen(merge, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if release:
+        release()
+    out, err = proc.communicate()
+    if proc.returncode != 0:
+        raise DrapeError(f"{' '.join(merge[:2])} exited {proc.returncode}: {err.strip()}")
+    return subprocess.CompletedProcess(merge, proc.returncode, out, err)
+
+
+def _run_chunks(client, opt: Options, chunks: list[list[str]], worker_drape: str, part: Path,
+                runs: int, started: float, on_progress) -> list:
+    """Submit every chunk, write the per-run files as chunks finish; returns the failures."""
+    from distributed import as_completed
+
     futures = {}
     for i, c in enumerate(chunks):
         first = json.loads(c[0])["index"]
@@ -226,20 +272,6 @@ def run(client, opt: Options,
         done_runs += len(files)
         done_chunks += 1
         if on_progress:
-            on_progress(Progress(done_chunks, len(chunks), done_runs, len(todo),
+            on_progress(Progress(done_chunks, len(chunks), done_runs, runs,
                                  time.monotonic() - started))
-    if failures and not opt.partial:
-        failures.sort(key=lambda x: x[0])
-        raise DrapeError(f"{len(failures)} of {len(chunks)} chunks failed after {opt.retries} "
-                         f"retries; first (tasks from index {failures[0][0]}): {failures[0][1]}")
-    merge = [opt.drape, opt.command, *opt.survey_args, "--merge", str(part),
-             "--plan", str(tasks)]
-    if opt.partial:
-        merge.append("--partial")
-    proc = subprocess.Popen(merge, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if release:
-        release()
-    out, err = proc.communicate()
-    if proc.returncode != 0:
-        raise DrapeError(f"{' '.join(merge[:2])} exited {proc.returncode}: {err.strip()}")
-    return subprocess.CompletedProcess(merge, proc.returncode, out, err)
+    return failures
