@@ -419,7 +419,14 @@ fn task_serve_runs_batches_and_answers_each() {
     }
     let o = drape(
         &[
-            "task", "-", "--serve", "-o", &part, "--fmu-dir", &fmu_dir, "--quiet",
+            "task",
+            "-",
+            "--serve",
+            "-o",
+            &part,
+            "--fmu-dir",
+            &fmu_dir,
+            "--quiet",
         ],
         Some(stdin.as_bytes()),
     );
@@ -443,7 +450,10 @@ fn task_serve_runs_batches_and_answers_each() {
         assert_eq!(files.len(), batch.len());
         for (f, l) in files.iter().zip(batch) {
             let id = serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].clone();
-            assert_eq!(f.as_str().unwrap(), format!("{}.json", id.as_str().unwrap()));
+            assert_eq!(
+                f.as_str().unwrap(),
+                format!("{}.json", id.as_str().unwrap())
+            );
         }
     }
     ok(&drape(

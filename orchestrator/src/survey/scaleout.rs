@@ -771,7 +771,9 @@ fn serve(opt: &TaskOptions) -> Result<(), ScaleoutError> {
                 };
                 let text = serde_json::to_string(&reply).map_err(|e| io(e.into()))?;
                 let mut out = stdout.lock();
-                writeln!(out, "{text}").and_then(|()| out.flush()).map_err(io)?;
+                writeln!(out, "{text}")
+                    .and_then(|()| out.flush())
+                    .map_err(io)?;
             }
         }
         line0 += batch.len() + 1;
@@ -834,9 +836,7 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
     } else {
         read_tasks(&a.tasks)
     };
-    let selected = match all
-        .and_then(|all| select(all, &a.tasks, a.index.as_deref(), a.chunk))
-    {
+    let selected = match all.and_then(|all| select(all, &a.tasks, a.index.as_deref(), a.chunk)) {
         Ok(s) => s,
         Err(e) => return fail(&e),
     };
