@@ -513,8 +513,9 @@ impl QpSolver {
             _ => new_solver(p)?,
         };
         let kept = self.kept.insert(kept);
-        // Every solve starts from the same data: P and A re-applied (the factorisation
-        // modifies the KKT matrix in place), then this update's b.
+        // Every solve starts from the same data: P and A re-applied, then this update's b.
+        // With b alone the plans differed from a fresh solver's by ~40 ulps (measured):
+        // some KKT data carries over between solves.
         let solver = &mut kept.solver;
         let e = |e: clarabel::solver::DataUpdateError| QpError::Solver(e.to_string());
         solver.update_P(&kept.p_values).map_err(e)?;
