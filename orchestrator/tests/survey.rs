@@ -358,9 +358,9 @@ fn tiny_study_writes_each_sweep() {
         assert!(dir.join(format!("{s}.csv")).is_file(), "{s}.csv");
         assert!(dir.join(format!("{s}.png")).is_file(), "{s}.png");
         // The default planners (constant_depth, constant_altitude, smoothed, optimal).
-        let planners = if *s == "smoothing_time" { 1 } else { 4 };
+        let planners = if s == "smoothing_time" { 1 } else { 4 };
         assert_eq!(
-            rows.iter().filter(|r| r.sweep == *s).count(),
+            rows.iter().filter(|r| r.sweep == s).count(),
             2 * planners,
             "{s}"
         );

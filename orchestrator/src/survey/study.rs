@@ -34,14 +34,86 @@ use super::student::Interval;
 use super::SurveyError;
 use crate::LoadOptions;
 
-/// The sweeps, in order.
-pub const SWEEPS: &[&str] = &[
-    "timing_offset",
-    "roughness",
-    "bandwidth",
-    "estimator_gains",
-    "smoothing_time",
-    "response_delay",
+/// What a sweep varies. Every use matches on it exhaustively, so a new sweep cannot fall into
+/// another's handling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepKind {
+    /// `sensors.gravimeter_delay` with a zero-offset gravimeter (eq 8's excess noise).
+    TimingOffset,
+    /// The seafloor's rms height.
+    Roughness,
+    /// The controller's natural frequency (C1, C2 from ω_n, ζ = 0.7).
+    Bandwidth,
+    /// A factor on both observer gains L1, L2.
+    EstimatorGains,
+    /// The smoothed planner's t_f = update period.
+    SmoothingTime,
+    /// `sensors.gravimeter_delay` with the default gravimeter, the delay estimated.
+    ResponseDelay,
+}
+
+impl SweepKind {
+    /// Every sweep, in the study's order.
+    pub const ALL: [SweepKind; 6] = [
+        SweepKind::TimingOffset,
+        SweepKind::Roughness,
+        SweepKind::Bandwidth,
+        SweepKind::EstimatorGains,
+        SweepKind::SmoothingTime,
+        SweepKind::ResponseDelay,
+    ];
+
+    /// The name on the command line and in file names.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SweepKind::TimingOffset => "timing_offset",
+            SweepKind::Roughness => "roughness",
+            SweepKind::Bandwidth => "bandwidth",
+            SweepKind::EstimatorGains => "estimator_gains",
+            SweepKind::SmoothingTime => "smoothing_time",
+            SweepKind::ResponseDelay => "response_delay",
+        }
+    }
+
+    /// The sweep varies a timing offset against a zero-offset gravimeter: its excess noise is
+    /// compared with eq 8's prediction (d · rms in-band jerk).
+    pub const fn predicts_excess(self) -> bool {
+        match self {
+            SweepKind::TimingOffset => true,
+            SweepKind::Roughness
+            | SweepKind::Bandwidth
+            | SweepKind::EstimatorGains
+            | SweepKind::SmoothingTime
+            | SweepKind::ResponseDelay => false,
+        }
+    }
+
+    /// The sweep varies the gravimeter's delay and reports the delay estimated from the data.
+    pub const fn estimates_delay(self) -> bool {
+        match self {
+            SweepKind::ResponseDelay => true,
+            SweepKind::TimingOffset
+            | SweepKind::Roughness
+            | SweepKind::Bandwidth
+            | SweepKind::EstimatorGains
+            | SweepKind::SmoothingTime => false,
+        }
+    }
+
+    /// The sweep named `name`, if any.
+    pub fn from_name(name: &str) -> Option<SweepKind> {
+        SweepKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// The sweeps' names, in order.
+pub const SWEEPS: [&str; 6] = [
+    SweepKind::TimingOffset.name(),
+    SweepKind::Roughness.name(),
+    SweepKind::Bandwidth.name(),
+    SweepKind::EstimatorGains.name(),
+    SweepKind::SmoothingTime.name(),
+    SweepKind::ResponseDelay.name(),
 ];
 
 /// Options of [`study`].
@@ -116,6 +188,7 @@ pub struct StudyRow {
 }
 
 struct Sweep {
+    kind: SweepKind,
     name: &'static str,
     parameter: &'static str,
     x_desc: &'static str,
@@ -128,7 +201,8 @@ struct Sweep {
 fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
     let all = vec![
         Sweep {
-            name: "timing_offset",
+            kind: SweepKind::TimingOffset,
+            name: SweepKind::TimingOffset.name(),
             parameter: "sensors.gravimeter_delay (s), sampling stencil_matched",
             x_desc: "gravimeter timing offset d (s)",
             values: vec![0.0, 0.025, 0.05, 0.1, 0.2],
@@ -136,7 +210,8 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             planners: None,
         },
         Sweep {
-            name: "roughness",
+            kind: SweepKind::Roughness,
+            name: SweepKind::Roughness.name(),
             parameter: "seafloor rms height (m)",
             x_desc: "seafloor rms height (m)",
             values: vec![0.0, 10.0, 30.0, 60.0, 100.0],
@@ -144,7 +219,8 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             planners: None,
         },
         Sweep {
-            name: "bandwidth",
+            kind: SweepKind::Bandwidth,
+            name: SweepKind::Bandwidth.name(),
             parameter: "controller natural frequency ω_n (rad/s), ζ = 0.7",
             x_desc: "controller ω_n (rad/s)",
             values: vec![0.1, 0.15, 0.2, 0.3, 0.4],
@@ -152,7 +228,8 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             planners: None,
         },
         Sweep {
-            name: "estimator_gains",
+            kind: SweepKind::EstimatorGains,
+            name: SweepKind::EstimatorGains.name(),
             parameter: "log10 of the factor on both observer gains L1, L2",
             x_desc: "log10(gain factor on L1, L2)",
             values: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
@@ -160,7 +237,8 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             planners: None,
         },
         Sweep {
-            name: "smoothing_time",
+            kind: SweepKind::SmoothingTime,
+            name: SweepKind::SmoothingTime.name(),
             parameter: "smoothed planner t_f = update_period (s)",
             x_desc: "transition length t_f = update period (s)",
             values: vec![10.0, 20.0, 40.0, 80.0],
@@ -168,7 +246,8 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             planners: Some(vec!["smoothed".into()]),
         },
         Sweep {
-            name: "response_delay",
+            kind: SweepKind::ResponseDelay,
+            name: SweepKind::ResponseDelay.name(),
             parameter: "sensors.gravimeter_delay (s), sampling interval_mean, delay estimated",
             x_desc: "gravimeter delay d (s)",
             values: vec![0.025, 0.05, 0.1, 0.2],
@@ -181,7 +260,7 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
         Some(w) => w.clone(),
     };
     for w in &wanted {
-        if !SWEEPS.contains(&w.as_str()) {
+        if SweepKind::from_name(w).is_none() {
             return Err(SurveyError::Options(format!(
                 "unknown sweep `{w}` (known: {})",
                 SWEEPS.join(", ")
@@ -209,25 +288,25 @@ fn planners_of<'a>(sw: &'a Sweep, all: &'a [String]) -> &'a [String] {
 
 fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
     let f = |v: f64| format!("{v:?}");
-    match sweep.name {
-        "timing_offset" | "response_delay" => {
+    match sweep.kind {
+        SweepKind::TimingOffset | SweepKind::ResponseDelay => {
             spec.extra
                 .push((format!("{SENSORS}.gravimeter_delay"), f(value)));
         }
-        "roughness" => spec.seafloor.rms_height = value,
-        "bandwidth" => {
+        SweepKind::Roughness => spec.seafloor.rms_height = value,
+        SweepKind::Bandwidth => {
             let (c1, c2) = controller_gains(value, DESIGN_ZETA, TABLE_I_BETA);
             spec.extra.push((format!("{CONTROLLER}.c1"), f(c1)));
             spec.extra.push((format!("{CONTROLLER}.c2"), f(c2)));
         }
-        "smoothing_time" => {
+        SweepKind::SmoothingTime => {
             spec.extra.push((format!("{PLANNER}.t_f"), f(value)));
             spec.extra
                 .push((format!("{PLANNER}.update_period"), f(value)));
             spec.extra
                 .push((format!("{PLANNER}.t_predict"), f(value.max(60.0))));
         }
-        _ => {
+        SweepKind::EstimatorGains => {
             let k = 10f64.powf(value);
             spec.extra
                 .push((format!("{CONTROLLER}.l1"), f(k * DEFAULT_L1)));
@@ -352,12 +431,16 @@ pub fn write_outputs(
                 let iv = Interval::of(&std, LEVEL);
                 let jerk =
                     runs.iter().map(|r| r.inband_jerk_rms).sum::<f64>() / runs.len().max(1) as f64;
-                let base = match sw.name {
-                    "timing_offset" => *reference.get_or_insert(iv.mean),
-                    _ => floor,
+                let base = match sw.kind {
+                    SweepKind::TimingOffset => *reference.get_or_insert(iv.mean),
+                    SweepKind::Roughness
+                    | SweepKind::Bandwidth
+                    | SweepKind::EstimatorGains
+                    | SweepKind::SmoothingTime
+                    | SweepKind::ResponseDelay => floor,
                 };
                 let excess = (iv.mean.powi(2) - base.powi(2)).max(0.0).sqrt();
-                let predicted = if sw.name == "timing_offset" {
+                let predicted = if sw.kind.predicts_excess() {
                     v * jerk
                 } else {
                     f64::NAN
@@ -377,7 +460,7 @@ pub fn write_outputs(
                     delay_hat_ci_high_ms: div.high(),
                     delay_hat_min_ms: dh.iter().cloned().fold(f64::INFINITY, f64::min),
                     delay_hat_max_ms: dh.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                    expected_delay_ms: if sw.name == "response_delay" {
+                    expected_delay_ms: if sw.kind.estimates_delay() {
                         v * 1e3 + t_half
                     } else {
                         f64::NAN
@@ -409,7 +492,7 @@ pub fn write_outputs(
         let mut curves = Vec::new();
         for p in these {
             let mine: Vec<&StudyRow> = rows.iter().filter(|r| &r.planner == p).collect();
-            if sw.name == "response_delay" {
+            if sw.kind.estimates_delay() {
                 curves.push(Curve {
                     label: format!("{p}: estimated delay − (d + T/2), ms"),
                     points: mine
@@ -432,7 +515,7 @@ pub fn write_outputs(
                         .collect(),
                     reference: true,
                 });
-            } else if sw.name == "timing_offset" {
+            } else if sw.kind.predicts_excess() {
                 curves.push(Curve {
                     label: format!("{p}: measured excess"),
                     points: mine
@@ -460,12 +543,12 @@ pub fn write_outputs(
                 });
             }
         }
-        let (title, ylab) = if sw.name == "response_delay" {
+        let (title, ylab) = if sw.kind.estimates_delay() {
             (
                 "Delay estimated from the data vs the gravimeter's delay".to_string(),
                 "δ̂ − (d + T/2) (ms); compensated std (mGal)",
             )
-        } else if sw.name == "timing_offset" {
+        } else if sw.kind.predicts_excess() {
             (
                 "Excess noise vs gravimeter timing offset (eq 8)".to_string(),
                 "excess noise √(std² − std(0)²) (mGal)",
@@ -508,7 +591,7 @@ pub fn write_outputs(
                 r.seafloor_rms_slope
             );
         }
-        if sw.name == "response_delay" {
+        if sw.kind.estimates_delay() {
             let _ = writeln!(md, "\nDelay estimated from each run's data (`delay` response), against d + T/2 (the `interval_mean` offset plus the delay):\n");
             let _ = writeln!(md, "| d (s) | planner | expected (ms) | δ̂ (ms) | min … max over seeds (ms) | std raw (mGal) | std compensated (mGal) |\n|---|---|---|---|---|---|---|");
             for r in &rows {
@@ -535,4 +618,23 @@ pub fn write_outputs(
     }
     write_text(&dir.join("summary.md"), &md)?;
     Ok(all_rows)
+}
+
+#[cfg(test)]
+mod sweep_kind_tests {
+    use super::{SweepKind, SWEEPS};
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_refused() {
+        assert_eq!(SWEEPS.len(), SweepKind::ALL.len());
+        for (k, name) in SweepKind::ALL.into_iter().zip(SWEEPS) {
+            assert_eq!(k.name(), name);
+            assert_eq!(SweepKind::from_name(name), Some(k));
+        }
+        assert_eq!(SweepKind::from_name("estimator_gain"), None);
+        // Exactly one sweep each is compared with eq 8 and estimates the delay.
+        let count = |f: fn(SweepKind) -> bool| SweepKind::ALL.into_iter().filter(|&k| f(k)).count();
+        assert_eq!(count(SweepKind::predicts_excess), 1);
+        assert_eq!(count(SweepKind::estimates_delay), 1);
+    }
 }
