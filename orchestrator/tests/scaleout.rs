@@ -51,6 +51,35 @@ fn refused(o: &Output, needles: &[&str]) {
     }
 }
 
+/// What every plan → task → merge test starts from: a scratch directory, the FMU directory
+/// and system file as arguments, and the usual names in the scratch directory.
+struct Setup {
+    tmp: tempfile::TempDir,
+    fmu_dir: String,
+    system: String,
+    local: String,
+    plan: String,
+    part: String,
+    merged: String,
+}
+
+impl Setup {
+    fn new() -> Setup {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = |s: &str| tmp.path().join(s).display().to_string();
+        let (local, plan, part, merged) = (p("local"), p("tasks.jsonl"), p("part"), p("merged"));
+        Setup {
+            fmu_dir: common::fmu_dir().display().to_string(),
+            system: common::auv_system().display().to_string(),
+            local,
+            plan,
+            part,
+            merged,
+            tmp,
+        }
+    }
+}
+
 /// The survey's arguments, shared by the local run, the plan and the merge.
 fn survey_args(fmu_dir: &str, system: &str) -> Vec<String> {
     [
@@ -114,12 +143,17 @@ fn pareto_md(dir: &Path) -> String {
 
 #[test]
 fn plan_task_merge_equals_the_local_survey_and_refuses_what_does_not_fit() {
-    let tmp = tempfile::tempdir().unwrap();
+    let Setup {
+        tmp,
+        fmu_dir,
+        system,
+        local,
+        plan,
+        part,
+        merged,
+    } = Setup::new();
     let p = |s: &str| tmp.path().join(s).display().to_string();
-    let fmu_dir = common::fmu_dir().display().to_string();
-    let system = common::auv_system().display().to_string();
     let base = survey_args(&fmu_dir, &system);
-    let (local, plan, part, merged) = (p("local"), p("tasks.jsonl"), p("part"), p("merged"));
 
     ok(&drape(&with(&base, &["-o", &local]), None));
     let planout = p("planout");
@@ -333,10 +367,15 @@ fn plan_task_merge_equals_the_local_survey_and_refuses_what_does_not_fit() {
 
 #[test]
 fn study_plan_task_merge_equals_the_local_study() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = |s: &str| tmp.path().join(s).display().to_string();
-    let fmu_dir = common::fmu_dir().display().to_string();
-    let system = common::auv_system().display().to_string();
+    let Setup {
+        tmp: _tmp,
+        fmu_dir,
+        system,
+        local,
+        plan,
+        part,
+        merged,
+    } = Setup::new();
     let base: Vec<String> = [
         "study",
         "--seeds",
@@ -356,7 +395,6 @@ fn study_plan_task_merge_equals_the_local_study() {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let (local, plan, part, merged) = (p("local"), p("tasks.jsonl"), p("part"), p("merged"));
     ok(&drape(&with(&base, &["-o", &local]), None));
     ok(&drape(&with(&base, &["--plan", &plan]), None));
     let n = std::fs::read_to_string(&plan).unwrap().lines().count();
@@ -397,12 +435,16 @@ fn study_plan_task_merge_equals_the_local_study() {
 /// still runs; the merge of its files equals the local survey.
 #[test]
 fn task_serve_runs_batches_and_answers_each() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = |s: &str| tmp.path().join(s).display().to_string();
-    let fmu_dir = common::fmu_dir().display().to_string();
-    let system = common::auv_system().display().to_string();
+    let Setup {
+        tmp: _tmp,
+        fmu_dir,
+        system,
+        local,
+        plan,
+        part,
+        merged,
+    } = Setup::new();
     let base = survey_args(&fmu_dir, &system);
-    let (local, plan, part, merged) = (p("local"), p("tasks.jsonl"), p("part"), p("merged"));
     ok(&drape(&with(&base, &["-o", &local]), None));
     ok(&drape(&with(&base, &["--plan", &plan]), None));
     let text = std::fs::read_to_string(&plan).unwrap();

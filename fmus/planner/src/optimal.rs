@@ -365,7 +365,7 @@ fn rhs(p: &QpProblem) -> Vec<f64> {
 }
 
 /// A new clarabel solver for `p` (all of P, q, A, b and the cones), and P's and A's values.
-fn new_solver(p: &QpProblem) -> Result<Kept, QpError> {
+fn new_solver(p: &QpProblem, structure: Structure) -> Result<Kept, QpError> {
     let n = p.z_floor.len();
     let h = p.h;
     let nv = 3 * (n + 1) + n;
@@ -485,7 +485,7 @@ fn new_solver(p: &QpProblem) -> Result<Kept, QpError> {
     let solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
         .map_err(|e| QpError::Solver(e.to_string()))?;
     Ok(Kept {
-        structure: Structure::of(p),
+        structure,
         p_values: pm.nzval,
         a_values: am.nzval,
         solver: Box::new(solver),
@@ -510,7 +510,7 @@ impl QpSolver {
         let structure = Structure::of(p);
         let kept = match self.kept.take() {
             Some(k) if k.structure == structure => k,
-            _ => new_solver(p)?,
+            _ => new_solver(p, structure)?,
         };
         let kept = self.kept.insert(kept);
         // Every solve starts from the same data: P and A re-applied, then this update's b.

@@ -67,16 +67,8 @@ pub struct SurveyArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Write every run as one task line to FILE and run nothing (docs/scale-out.md); with
-    /// --merge, the plan to check the per-run files against.
-    #[arg(long, value_name = "FILE")]
-    pub plan: Option<PathBuf>,
-    /// Aggregate the per-run files of `drape task` in DIR instead of running.
-    #[arg(long, value_name = "DIR")]
-    pub merge: Option<PathBuf>,
-    /// With --merge: merge even if runs are missing (summary.md names them).
-    #[arg(long, requires = "merge")]
-    pub partial: bool,
+    #[command(flatten)]
+    pub scaleout: ScaleoutArgs,
 }
 
 /// `drape study`.
@@ -89,7 +81,8 @@ pub struct StudyArgs {
     pub output: PathBuf,
     #[arg(long, default_value = "magma_chamber")]
     pub scenario: String,
-    /// Only these sweeps: timing_offset, roughness, bandwidth, estimator_gains.
+    /// Only these sweeps: timing_offset, roughness, bandwidth, estimator_gains, smoothing_time,
+    /// response_delay.
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Vec<String>,
     /// Only the first N values of each sweep (a quick check).
@@ -109,6 +102,13 @@ pub struct StudyArgs {
     pub fmu_dirs: Vec<PathBuf>,
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub scaleout: ScaleoutArgs,
+}
+
+/// Plan and merge (docs/scale-out.md), the same for `drape survey` and `drape study`.
+#[derive(Args, Debug, Clone)]
+pub struct ScaleoutArgs {
     /// Write every run as one task line to FILE and run nothing (docs/scale-out.md); with
     /// --merge, the plan to check the per-run files against.
     #[arg(long, value_name = "FILE")]
@@ -116,7 +116,7 @@ pub struct StudyArgs {
     /// Aggregate the per-run files of `drape task` in DIR instead of running.
     #[arg(long, value_name = "DIR")]
     pub merge: Option<PathBuf>,
-    /// With --merge: merge even if runs are missing (study/summary.md names them).
+    /// With --merge: merge even if runs are missing (the summary names them).
     #[arg(long, requires = "merge")]
     pub partial: bool,
 }
@@ -243,10 +243,11 @@ pub fn survey(a: &SurveyArgs) -> ExitCode {
         Ok(o) => o,
         Err(code) => return code,
     };
-    if let Some(dir) = &a.merge {
-        return super::scaleout::merge_main(&opt, dir, a.plan.as_deref(), a.partial);
+    let so = &a.scaleout;
+    if let Some(dir) = &so.merge {
+        return super::scaleout::merge_main(&opt, dir, so.plan.as_deref(), so.partial);
     }
-    if let Some(plan) = &a.plan {
+    if let Some(plan) = &so.plan {
         return super::scaleout::plan_main(&opt, plan);
     }
     survey_done(&opt, run_survey(&opt))
@@ -358,8 +359,14 @@ pub fn study(a: &StudyArgs) -> ExitCode {
     if let Some(s) = &a.system {
         opt.system = s.clone();
     }
-    if a.merge.is_some() || a.plan.is_some() {
-        return super::scaleout::study_main(&opt, a.merge.as_deref(), a.plan.as_deref(), a.partial);
+    let so = &a.scaleout;
+    if so.merge.is_some() || so.plan.is_some() {
+        return super::scaleout::study_main(
+            &opt,
+            so.merge.as_deref(),
+            so.plan.as_deref(),
+            so.partial,
+        );
     }
     let started = std::time::Instant::now();
     match run_study(&opt) {

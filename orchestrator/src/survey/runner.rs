@@ -542,8 +542,9 @@ impl Survey {
         }
     }
 
-    fn calibration_cell(&self, spec: &RunSpec) -> Arc<OnceLock<Calibration>> {
-        let key = serde_json::to_string(&self.calibration_spec(spec)).unwrap_or_default();
+    /// The cell of calibration line `cal` (a [`Survey::calibration_spec`]).
+    fn calibration_cell(&self, cal: &RunSpec) -> Arc<OnceLock<Calibration>> {
+        let key = serde_json::to_string(cal).unwrap_or_default();
         let mut map = self
             .calibrations
             .lock()
@@ -554,30 +555,29 @@ impl Survey {
     /// The calibrated delay of `spec`'s gravimeter [value, low, high] (s): estimated (model
     /// `delay`) on its calibration line the first time it is asked for, then reused.
     pub fn calibrated_delay(&self, spec: &RunSpec) -> Calibration {
-        let cell = self.calibration_cell(spec);
-        cell.get_or_init(|| {
-            let cal = self.calibration_spec(spec);
-            let r = self
-                .run_with(&cal, &[ResponseModel::Delay])
-                .map_err(|e| format!("calibration line ({}): {e}", cal.label()))?;
-            match r.responses.first() {
-                Some(s) if s.error.is_none() && s.delay[0].is_finite() => Ok(s.delay),
-                Some(s) => Err(format!(
-                    "calibration line ({}): {}",
-                    cal.label(),
-                    s.error.as_deref().unwrap_or("no delay estimate")
-                )),
-                None => Err(format!("calibration line ({}): no estimate", cal.label())),
-            }
-        })
-        .clone()
+        let cal = self.calibration_spec(spec);
+        self.calibration_cell(&cal)
+            .get_or_init(|| {
+                let estimate = match self.run_with(&cal, &[ResponseModel::Delay]) {
+                    Err(e) => Err(e.to_string()),
+                    Ok(r) => match r.responses.into_iter().next() {
+                        Some(s) if s.error.is_none() && s.delay[0].is_finite() => Ok(s.delay),
+                        Some(s) => Err(s.error.unwrap_or_else(|| "no delay estimate".into())),
+                        None => Err("no estimate".into()),
+                    },
+                };
+                estimate.map_err(|e| format!("calibration line ({}): {e}", cal.label()))
+            })
+            .clone()
     }
 
     /// Use `delay` as the calibration of `spec`'s gravimeter (a task file carries the
     /// planning process's calibrations, so a worker does not fly the line again). A
     /// calibration already computed is kept.
     pub fn preset_calibration(&self, spec: &RunSpec, delay: [f64; 3]) {
-        let _ = self.calibration_cell(spec).set(Ok(delay));
+        let _ = self
+            .calibration_cell(&self.calibration_spec(spec))
+            .set(Ok(delay));
     }
 
     /// Run one configuration through the FMUs and reduce it.
@@ -693,23 +693,17 @@ impl Survey {
         let mut recovered_delay = Vec::new();
         for model in response_models {
             let mut opt = self.reduce_options(Stencil::ThreePoint);
-            opt.response.model = *model;
-            let mut calibrated = None;
-            let mut failure = None;
-            if *model == ResponseModel::CalibratedDelay {
-                match self.calibrated_delay(spec) {
-                    Ok(d) => {
-                        opt.response.model = ResponseModel::FixedDelay(d[0]);
-                        calibrated = Some(d);
-                    }
-                    Err(e) => failure = Some(e),
-                }
-            }
+            // `cal:delay` is applied as the fixed delay of its calibration line.
+            let calibrated = (*model == ResponseModel::CalibratedDelay)
+                .then(|| self.calibrated_delay(spec))
+                .transpose();
             // A response that cannot be estimated on this run is recorded, not fatal.
-            let r = match failure.map_or_else(
-                || reduce::reduce(&channels, &opt).map_err(|e| e.to_string()),
-                Err,
-            ) {
+            let reduced = calibrated.clone().and_then(|cal| {
+                opt.response.model = cal.map_or(*model, |d| ResponseModel::FixedDelay(d[0]));
+                reduce::reduce(&channels, &opt).map_err(|e| e.to_string())
+            });
+            let calibrated = calibrated.ok().flatten();
+            let r = match reduced {
                 Ok(r) => r,
                 Err(e) => {
                     responses.push(ResponseStats {
