@@ -1,35 +1,16 @@
-//! The drape co-simulation master: FMU import, SSP systems, stepping, observers,
-//! post-processing (`reduce`) and the case study.
+//! drape: the CLI and one facade over the two library crates, so `drape::System`,
+//! `drape::survey` and `drape::reduce` name the same items as `drape_engine` and
+//! `drape_survey` do.
 //!
-//! Running a system in memory (what the case study and post-processing use):
+//! - [`drape_engine`]: FMU import, SSP systems, the master, observers, compare/regress.
+//! - [`drape_survey`]: reduce, the case study and its sweeps, the noise fit.
+//!
 //! ```no_run
 //! use drape::{LoadOptions, RunConfig, System};
 //! let system = System::load("systems/auv_survey.ssd".as_ref(), &LoadOptions::from_env())?;
-//! let config = RunConfig::default().set("planner.mode", "1").stop_time(1000.0);
-//! let rec = system.run_in_memory(&config)?;
-//! let z: &[f64] = rec.column("vehicle.z").unwrap();
-//! # let _ = z;
+//! let rec = system.run_in_memory(&RunConfig::default().stop_time(10.0))?;
+//! # let _ = rec;
 //! # Ok::<(), drape::Error>(())
 //! ```
-//! See `docs/orchestrator.md` for the stepping semantics.
-pub mod compare;
-pub mod fit_snr;
-pub mod fmu;
-pub mod graph;
-pub mod master;
-pub mod mock;
-pub mod observer;
-pub mod output;
-pub mod probe;
-pub mod reduce;
-pub mod regress;
-pub mod set_file;
-pub mod slave;
-pub mod ssp;
-pub mod survey;
-pub mod system;
-
-pub use master::{Algorithm, ComponentSetup, DiscardPolicy, Master, MasterOptions, SimError};
-pub use observer::{CsvObserver, MemoryObserver, Observer, Outcome, Recording};
-pub use slave::{Slave, SlaveError, Value};
-pub use system::{ConfigError, Error, LoadOptions, RunConfig, System};
+pub use drape_engine::*;
+pub use drape_survey::{fit_snr, reduce, survey};

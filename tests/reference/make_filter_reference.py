@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Reference data for drape's zero-phase Butterworth (orchestrator/src/reduce/butter.rs).
+"""Reference data for drape's zero-phase Butterworth (orchestrator/survey/src/reduce/butter.rs).
 
 Writes, for each case below, tests/reference/butter_<name>.csv with the SOS
 coefficients of scipy.signal.butter(5, fc, fs=fs, output='sos') in '#' header

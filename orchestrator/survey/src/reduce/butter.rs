@@ -235,7 +235,7 @@ mod tests {
 
     fn read_reference(name: &str) -> Reference {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../tests/reference")
+            .join("../../tests/reference")
             .join(format!("butter_{name}.csv"));
         let text = std::fs::read_to_string(&path).unwrap();
         let (mut order, mut fs, mut fc) = (0, 0.0, 0.0);

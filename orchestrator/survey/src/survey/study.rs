@@ -32,7 +32,7 @@ use super::runner::{
 use super::scenario::MGAL;
 use super::student::Interval;
 use super::SurveyError;
-use crate::LoadOptions;
+use drape_engine::LoadOptions;
 
 /// What a sweep varies. Every use matches on it exhaustively, so a new sweep cannot fall into
 /// another's handling.
@@ -131,7 +131,7 @@ pub struct StudyOptions {
     pub max_values: Option<usize>,
     pub progress: bool,
     /// As [`super::SurveyOptions::interrupt`].
-    pub interrupt: Option<crate::output::Interrupt>,
+    pub interrupt: Option<drape_engine::output::Interrupt>,
     /// Overrides for every run (`--set`, `--set-file`), applied before each sweep's own.
     pub extra: Vec<(String, String)>,
 }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::{tube, ColumnReport, CompareError, Table};
-use crate::survey::plot::{bounds, thin};
 
 /// A file name for a column (`vehicle.z` → `vehicle.z.png`; unsafe characters become `_`).
 pub fn file_name(column: &str) -> String {
@@ -136,4 +135,33 @@ pub fn column(
     }
     root.present().map_err(|x| e(x.to_string()))?;
     Ok(path)
+}
+
+/// The finite range of a series, padded by 5 % (a unit range when flat or empty).
+pub fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in it {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Decimate to at most ~2000 points per curve (figures only).
+pub fn thin(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let step = (x.len() / 2000).max(1);
+    x.iter()
+        .zip(y)
+        .step_by(step)
+        .map(|(&a, &b)| (a, b))
+        .collect()
 }

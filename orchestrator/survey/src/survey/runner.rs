@@ -25,8 +25,8 @@ use crate::reduce::{
     self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, LeverArm, ReduceOptions,
     ResponseModel, Speed, Stencil,
 };
-use crate::ssp::{ConnectionSpec, ConnectorSpec, Endpoint};
-use crate::{LoadOptions, RunConfig, System};
+use drape_engine::ssp::{ConnectionSpec, ConnectorSpec, Endpoint};
+use drape_engine::{LoadOptions, RunConfig, System};
 
 /// Component names in `systems/auv_survey.ssd`.
 pub const VEHICLE: &str = "vehicle";
@@ -214,7 +214,7 @@ pub struct Survey {
     pub responses: Vec<ResponseModel>,
     /// When set, a caught signal makes [`Survey::run`] refuse to start and end a running
     /// simulation at its next step boundary ([`SurveyError::RunInterrupted`]).
-    pub interrupt: Option<crate::output::Interrupt>,
+    pub interrupt: Option<drape_engine::output::Interrupt>,
     /// `cal:delay` calibrations, by calibration spec (JSON), computed once on first use.
     calibrations: Mutex<HashMap<String, Arc<OnceLock<Calibration>>>>,
     work: tempfile::TempDir,
@@ -228,7 +228,7 @@ pub fn default_system_path() -> PathBuf {
     if local.is_file() {
         local
     } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../systems/auv_survey.ssd")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../systems/auv_survey.ssd")
     }
 }
 
@@ -604,7 +604,8 @@ impl Survey {
         let world = self.world(&world_file, spec.seed)?;
         let (config, constant_depth) = self.config(spec, &world_file, &world)?;
         let (seafloor_rms_slope, seafloor_std) = relief_stats(&world, &self.scenario, spec)?;
-        let mut memory = crate::observer::MemoryObserver::new().select(config.columns.clone());
+        let mut memory =
+            drape_engine::observer::MemoryObserver::new().select(config.columns.clone());
         let ran = match &self.interrupt {
             // Checked at every step boundary, as `drape run` does.
             Some(i) => self.system.run(&config, &mut [&mut memory, &mut i.clone()]),
@@ -909,19 +910,19 @@ pub fn inband_jerk(
 }
 
 /// Write a recording as CSV (`time` and its columns).
-pub fn write_recording(path: &Path, rec: &crate::Recording) -> Result<(), SurveyError> {
+pub fn write_recording(path: &Path, rec: &drape_engine::Recording) -> Result<(), SurveyError> {
     use std::io::Write;
     let io = |source| SurveyError::Io {
         path: path.to_path_buf(),
         source,
     };
     // Staged: the dump appears whole, with its status line, or not at all.
-    let (staged, f) = crate::output::Staged::create(path)
+    let (staged, f) = drape_engine::output::Staged::create(path)
         .map_err(|e| io(std::io::Error::other(e.to_string())))?;
     let mut w = std::io::BufWriter::new(f);
     let written = (|| -> std::io::Result<()> {
         writeln!(w, "time,{}", rec.names.join(","))?;
-        let mut real = crate::observer::RealFormat::default();
+        let mut real = drape_engine::observer::RealFormat::default();
         for (i, t) in rec.time.iter().enumerate() {
             w.write_all(real.format(*t).as_bytes())?;
             for c in &rec.values {

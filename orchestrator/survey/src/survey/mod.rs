@@ -39,14 +39,14 @@ pub enum SurveyError {
     #[error("unknown scenario `{name}` (known: {known})")]
     UnknownScenario { name: String, known: String },
     #[error(transparent)]
-    System(#[from] crate::Error),
+    System(#[from] drape_engine::Error),
     #[error("the system has no enumeration variable `{component}.{variable}`")]
     NoEnumeration { component: String, variable: String },
     #[error("{label}: {source}")]
     Run {
         label: String,
         #[source]
-        source: Box<crate::Error>,
+        source: Box<drape_engine::Error>,
     },
     #[error("{label}: the recording has no column `{column}`")]
     MissingColumn { label: String, column: String },

@@ -406,7 +406,10 @@ impl Reduction {
             if let Some(t) = &self.true_anomaly {
                 row.push(t[j]);
             }
-            let mut rec: Vec<String> = row.iter().map(|&v| crate::observer::fmt_real(v)).collect();
+            let mut rec: Vec<String> = row
+                .iter()
+                .map(|&v| drape_engine::observer::fmt_real(v))
+                .collect();
             rec.push(if range.contains(&j) { "1" } else { "0" }.to_string());
             w.write_record(&rec).map_err(csv_err)?;
         }

@@ -14,7 +14,7 @@ use super::scenario::{Scenario, MGAL};
 use super::student::Interval;
 use super::SurveyError;
 use crate::reduce::{noise_floor, NoiseFloorSpec, Stencil};
-use crate::LoadOptions;
+use drape_engine::LoadOptions;
 
 /// Confidence level of every interval.
 pub const LEVEL: f64 = 0.95;
@@ -69,7 +69,7 @@ pub struct SurveyOptions {
     /// When set, a signal it catches stops handing out runs and ends the running ones at
     /// their next step boundary; the survey then returns [`SurveyError::Interrupted`]
     /// without writing its outputs.
-    pub interrupt: Option<crate::output::Interrupt>,
+    pub interrupt: Option<drape_engine::output::Interrupt>,
 }
 
 impl Default for SurveyOptions {
@@ -241,9 +241,9 @@ pub fn create_dir(dir: &Path) -> Result<(), SurveyError> {
 }
 
 /// Write a text file.
-/// Written staged (crate::output): a full disk or a kill never leaves a cut file.
+/// Written staged (drape_engine::output): a full disk or a kill never leaves a cut file.
 pub fn write_text(path: &Path, text: &str) -> Result<(), SurveyError> {
-    crate::output::write_atomic(path, text.as_bytes()).map_err(|e| SurveyError::Io {
+    drape_engine::output::write_atomic(path, text.as_bytes()).map_err(|e| SurveyError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     })
@@ -264,7 +264,7 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), SurveyErro
 }
 
 fn write_text_bytes(path: &Path, bytes: &[u8]) -> Result<(), SurveyError> {
-    crate::output::write_atomic(path, bytes).map_err(|e| SurveyError::Io {
+    drape_engine::output::write_atomic(path, bytes).map_err(|e| SurveyError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     })

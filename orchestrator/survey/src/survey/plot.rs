@@ -10,6 +10,7 @@
 
 use std::path::Path;
 
+pub(crate) use drape_engine::compare::plot::{bounds, thin};
 use plotters::prelude::*;
 
 use super::runner::Series;
@@ -37,41 +38,13 @@ fn err(path: &Path) -> impl Fn(String) -> SurveyError + '_ {
     }
 }
 
-pub(crate) fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in it {
-        if v.is_finite() {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0);
-    }
-    if hi - lo < 1e-12 {
-        return (lo - 0.5, hi + 0.5);
-    }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
-}
-
-/// Decimate to at most ~2000 points per curve (figures only).
-pub(crate) fn thin(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    let step = (x.len() / 2000).max(1);
-    x.iter()
-        .zip(y)
-        .step_by(step)
-        .map(|(&a, &b)| (a, b))
-        .collect()
-}
-
 /// Draws into a temporary file beside `path` and renames it into place only when the
 /// drawing succeeded, so a failure (full disk) never leaves a truncated figure.
 pub fn staged(
     path: &Path,
     draw: impl FnOnce(&Path) -> Result<(), SurveyError>,
 ) -> Result<(), SurveyError> {
-    match crate::output::render_atomic(path, draw) {
+    match drape_engine::output::render_atomic(path, draw) {
         Ok(r) => r,
         Err(e) => Err(SurveyError::Plot {
             path: path.to_path_buf(),

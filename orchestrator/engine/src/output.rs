@@ -11,6 +11,7 @@
 //!   removed as the program unwinds normally. A second signal of the same kind kills at once.
 //! * [`write_atomic`], [`read_bounded`]: whole files, written staged, read with a size cap.
 
+pub use crate::format::csv_field;
 use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
@@ -322,16 +323,6 @@ pub fn csv_status(path: &Path) -> Result<Option<String>, OutputError> {
         .find(|l| !l.trim().is_empty())
         .filter(|l| l.starts_with("# status:"))
         .map(|l| l.trim_end().to_string()))
-}
-
-/// One CSV field as RFC 4180 wants it: quoted (inner quotes doubled) when it holds a comma,
-/// a quote or a line break, else as it is.
-pub fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"")).into()
-    } else {
-        s.into()
-    }
 }
 
 /// [`read_bounded`] as UTF-8 text.

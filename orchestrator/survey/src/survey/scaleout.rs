@@ -90,7 +90,7 @@ pub enum ScaleoutError {
         source: std::io::Error,
     },
     #[error(transparent)]
-    Output(#[from] crate::output::OutputError),
+    Output(#[from] drape_engine::output::OutputError),
     #[error("{} line {line}: not a drape task: {message}", path.display())]
     BadTask {
         path: PathBuf,
@@ -232,7 +232,7 @@ pub fn read_tasks(path: &Path) -> Result<Vec<Task>, ScaleoutError> {
             })?;
         s
     } else {
-        let bytes = crate::output::read_bounded(path, MAX_TASK_FILE, "a task file")?;
+        let bytes = drape_engine::output::read_bounded(path, MAX_TASK_FILE, "a task file")?;
         String::from_utf8(bytes).map_err(|e| ScaleoutError::BadTask {
             path: path.to_path_buf(),
             line: 0,
@@ -318,12 +318,12 @@ pub fn run_file_path(dir: &Path, t: &Task) -> PathBuf {
 pub struct TaskOptions {
     /// Replaces the task's system file.
     pub system: Option<PathBuf>,
-    pub load: crate::LoadOptions,
+    pub load: drape_engine::LoadOptions,
     pub out_dir: PathBuf,
     /// Also write every run's recording as CSV here.
     pub dump_runs: Option<PathBuf>,
     pub progress: bool,
-    pub interrupt: Option<crate::output::Interrupt>,
+    pub interrupt: Option<drape_engine::output::Interrupt>,
 }
 
 /// What loads a [`Survey`]: tasks that agree on it share one.
@@ -421,7 +421,7 @@ pub fn run_tasks_cached(
                         path: path.clone(),
                         message: e.to_string(),
                     })?;
-                    crate::output::write_atomic(&path, text.as_bytes())?;
+                    drape_engine::output::write_atomic(&path, text.as_bytes())?;
                     written.push(path);
                 }
                 Err(e) => failures.push(e),
@@ -472,7 +472,7 @@ pub fn run_tasks_cached(
 pub fn write_plan(opt: &SurveyOptions, path: &Path) -> Result<usize, ScaleoutError> {
     let (sv, plan) = report::plan(opt)?;
     let tasks = tasks(opt, &sv, &plan);
-    crate::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
+    drape_engine::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
     Ok(tasks.len())
 }
 
@@ -482,7 +482,7 @@ fn read_run(dir: &Path, t: &Task) -> Result<Option<RunResult>, ScaleoutError> {
     if !path.exists() {
         return Ok(None);
     }
-    let bytes = crate::output::read_bounded(&path, MAX_RUN_FILE, "a per-run file")?;
+    let bytes = drape_engine::output::read_bounded(&path, MAX_RUN_FILE, "a per-run file")?;
     let corrupt = |message: String| ScaleoutError::CorruptRun {
         path: path.clone(),
         message,
@@ -663,7 +663,7 @@ pub fn study_tasks(opt: &StudyOptions, sv: &Survey, plan: &StudyPlan) -> Vec<Tas
 pub fn write_study_plan(opt: &StudyOptions, path: &Path) -> Result<usize, ScaleoutError> {
     let (sv, plan) = study::plan(opt)?;
     let tasks = study_tasks(opt, &sv, &plan);
-    crate::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
+    drape_engine::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
     Ok(tasks.len())
 }
 
@@ -850,11 +850,11 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(&e),
     };
-    let interrupt = match crate::output::Interrupt::install() {
+    let interrupt = match drape_engine::output::Interrupt::install() {
         Ok(i) => i,
         Err(e) => return fail(&format!("cannot install the signal handlers: {e}")),
     };
-    let mut load = crate::LoadOptions::from_env();
+    let mut load = drape_engine::LoadOptions::from_env();
     let mut dirs = a.fmu_dirs.clone();
     dirs.append(&mut load.fmu_dirs);
     load.fmu_dirs = dirs;

@@ -12,7 +12,7 @@ use super::report::{survey as run_survey, SurveyOptions, DEFAULT_SEEDS};
 use super::study::{study as run_study, StudyOptions};
 use super::SurveyError;
 use crate::reduce::{self, ReduceOptions, Stencil};
-use crate::LoadOptions;
+use drape_engine::LoadOptions;
 
 /// `drape survey`.
 #[derive(Args, Debug, Clone)]
@@ -166,7 +166,7 @@ pub const MAX_RESULT_CSV: u64 = 2 << 30;
 
 /// `drape reduce` input checks: a regular file under the size cap whose run completed.
 fn check_reduce_input(a: &ReduceArgs) -> Result<(), String> {
-    use crate::output;
+    use drape_engine::output;
     output::check_input_file(&a.csv, MAX_RESULT_CSV, "a result CSV").map_err(|e| e.to_string())?;
     let status = output::csv_status(&a.csv).map_err(|e| e.to_string())?;
     match status {
@@ -196,8 +196,8 @@ fn nonempty(v: &[String]) -> Option<Vec<String>> {
 }
 
 /// Installs the signal handlers of a survey or study (as `drape run` does).
-fn install_interrupt() -> Result<crate::output::Interrupt, ExitCode> {
-    crate::output::Interrupt::install().map_err(|e| {
+fn install_interrupt() -> Result<drape_engine::output::Interrupt, ExitCode> {
+    drape_engine::output::Interrupt::install().map_err(|e| {
         eprintln!("drape: error: cannot install the signal handlers: {e}");
         ExitCode::from(1)
     })
@@ -257,7 +257,7 @@ pub fn survey(a: &SurveyArgs) -> ExitCode {
 fn survey_options(
     a: &SurveyArgs,
     extra: Vec<(String, String)>,
-    interrupt: crate::output::Interrupt,
+    interrupt: drape_engine::output::Interrupt,
 ) -> Result<SurveyOptions, ExitCode> {
     let mut pareto_lambdas = Vec::new();
     for v in a.pareto_lambdas.iter().filter(|v| !v.trim().is_empty()) {
@@ -495,7 +495,7 @@ pub fn reduce(a: &ReduceArgs) -> ExitCode {
         }
     }
     if let Some(out) = &a.output {
-        let staged = crate::output::render_atomic(out, |tmp| r.write_csv(tmp));
+        let staged = drape_engine::output::render_atomic(out, |tmp| r.write_csv(tmp));
         if let Err(e) = staged
             .map_err(|e| e.to_string())
             .and_then(|r| r.map_err(|e| e.to_string()))

@@ -35,7 +35,7 @@ use crate::survey::runner::{default_system_path, RunResult, RunSpec, PLANNER, SE
 use crate::survey::scenario::MGAL;
 use crate::survey::student::t_quantile;
 use crate::survey::SurveyError;
-use crate::LoadOptions;
+use drape_engine::LoadOptions;
 
 /// The paper's constants of eq 21 (no units given; the Planner's defaults).
 pub const PAPER_N_INDEP: f64 = 6.5e-6;
@@ -204,7 +204,7 @@ pub struct FitOptions {
     /// Further overrides for every run (`--set`, `--set-file`), applied last.
     pub extra: Vec<(String, String)>,
     pub progress: bool,
-    pub interrupt: Option<crate::output::Interrupt>,
+    pub interrupt: Option<drape_engine::output::Interrupt>,
 }
 
 impl Default for FitOptions {
@@ -710,9 +710,9 @@ pub struct FitSnrArgs {
 
 /// The overrides of `--set-file` files then `--set`, each checked (`--set` wins, being last).
 pub fn overrides(set: &[String], files: &[PathBuf]) -> Result<Vec<(String, String)>, String> {
-    let mut out = crate::set_file::read_set_files(files).map_err(|e| e.to_string())?;
+    let mut out = drape_engine::set_file::read_set_files(files).map_err(|e| e.to_string())?;
     for s in set {
-        out.push(crate::RunConfig::parse_set(s).map_err(|e| e.to_string())?);
+        out.push(drape_engine::RunConfig::parse_set(s).map_err(|e| e.to_string())?);
     }
     Ok(out)
 }
@@ -732,7 +732,7 @@ pub fn main(a: &FitSnrArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return fail(format!("--response: {e}")),
     };
-    let interrupt = match crate::output::Interrupt::install() {
+    let interrupt = match drape_engine::output::Interrupt::install() {
         Ok(i) => i,
         Err(e) => return fail(format!("cannot install the signal handlers: {e}")),
     };

@@ -21,11 +21,11 @@ pub const MGAL: f64 = 1e-5;
 pub const BUILTIN: &[(&str, &str)] = &[
     (
         "magma_chamber",
-        include_str!("../../../systems/scenarios/magma_chamber.toml"),
+        include_str!("../../../../systems/scenarios/magma_chamber.toml"),
     ),
     (
         "mef_cylinder",
-        include_str!("../../../systems/scenarios/mef_cylinder.toml"),
+        include_str!("../../../../systems/scenarios/mef_cylinder.toml"),
     ),
 ];
 

@@ -8,7 +8,8 @@
 //!   Reals are written by [`RealFormat`]: exact (they parse back bit for bit) and short.
 //! * [`MemoryObserver`] keeps the columns in memory ([`Recording`]) for tests and post-processing.
 
-use crate::master::Buffers;
+use crate::buffers::Buffers;
+pub use crate::format::{fmt_real, RealFormat};
 use crate::slave::Space;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -150,38 +151,6 @@ fn select(columns: &[Column], selection: &[String]) -> Result<Vec<Column>, Obser
         .collect()
 }
 
-/// Formats reals for result files: the shorter of Rust's shortest round-trip decimal
-/// (`1000.5`, `-0`) and its shortest round-trip exponent form (`1e300`, `2.2e-308`), the
-/// decimal on a tie. Both parse back to the same bits, and a subnormal stays ~10 characters
-/// instead of the 300+ digits of the plain decimal. Holds two scratch buffers so the hot
-/// path does not allocate.
-#[derive(Debug, Default)]
-pub struct RealFormat {
-    plain: String,
-    exp: String,
-}
-
-impl RealFormat {
-    pub fn format(&mut self, x: f64) -> &str {
-        use std::fmt::Write as _;
-        self.plain.clear();
-        self.exp.clear();
-        // Writing to a String cannot fail.
-        let _ = write!(self.plain, "{x}");
-        let _ = write!(self.exp, "{x:e}");
-        if self.exp.len() < self.plain.len() {
-            &self.exp
-        } else {
-            &self.plain
-        }
-    }
-}
-
-/// [`RealFormat::format`] as a new String (outside hot paths).
-pub fn fmt_real(x: f64) -> String {
-    RealFormat::default().format(x).to_owned()
-}
-
 /// Streams results to a CSV file. See the module documentation for the format.
 pub struct CsvObserver {
     path: PathBuf,
@@ -261,7 +230,7 @@ impl Observer for CsvObserver {
         text.push_str("time");
         for c in &self.columns {
             text.push(',');
-            text.push_str(&crate::output::csv_field(&c.name));
+            text.push_str(&crate::format::csv_field(&c.name));
         }
         text.push('\n');
         self.out

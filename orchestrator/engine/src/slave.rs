@@ -92,10 +92,10 @@ impl Value {
 }
 
 impl fmt::Display for Value {
-    /// Reals as in result CSVs ([`crate::observer::RealFormat`]): exact and short.
+    /// Reals as in result CSVs ([`crate::format::RealFormat`]): exact and short.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Value::Real(x) => f.write_str(crate::observer::RealFormat::default().format(*x)),
+            Value::Real(x) => f.write_str(crate::format::RealFormat::default().format(*x)),
             Value::Integer(i) => write!(f, "{i}"),
             Value::Boolean(b) => write!(f, "{b}"),
             Value::String(s) => write!(f, "{s:?}"),
