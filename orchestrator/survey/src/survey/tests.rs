@@ -23,6 +23,7 @@ fn t_quantiles_match_tables() {
     assert!(t_quantile(0.5, 3.0).abs() < 1e-9);
     assert!((t_quantile(0.025, 4.0) + 2.7764).abs() < 1e-4);
     assert!(t_quantile(1.0, 3.0).is_nan());
+    assert!(t_quantile(0.9, 0.0).is_nan() && t_cdf(1.0, -1.0).is_nan());
 }
 
 #[test]
@@ -183,3 +184,4 @@ fn gravimeter_tags_ahead_of_the_rows_are_detected() {
     bad[10] += 0.1;
     assert!(gravimeter_shift(&t, &bad, 0.1, 1e-6).is_err());
 }
+
