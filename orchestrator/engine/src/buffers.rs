@@ -17,6 +17,18 @@ pub(crate) struct Buffers {
 }
 
 impl Buffers {
+    /// Copies `src`'s value at `(space, from)` into this buffer's slot `to` (no allocation:
+    /// strings reuse their buffer).
+    #[inline]
+    pub(crate) fn copy_slot(&mut self, space: Space, to: usize, src: &Buffers, from: usize) {
+        match space {
+            Space::Real => self.real[to] = src.real[from],
+            Space::Integer => self.int[to] = src.int[from],
+            Space::Boolean => self.bool[to] = src.bool[from],
+            Space::String => self.str[to].clone_from(&src.str[from]),
+        }
+    }
+
     pub(crate) fn slot(&self, space: Space, vr: ValueRef) -> Option<usize> {
         let vrs = match space {
             Space::Real => &self.real_vrs,

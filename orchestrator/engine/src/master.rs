@@ -518,13 +518,35 @@ impl Master {
                 Some(d) => (&self.snapshot, d),
                 None => (&self.outputs[s.component], s.from_slot),
             };
-            match s.space {
-                Space::Real => c.inputs.real[s.slot] = buf.real[idx],
-                Space::Integer => c.inputs.int[s.slot] = buf.int[idx],
-                Space::Boolean => c.inputs.bool[s.slot] = buf.bool[idx],
-                Space::String => c.inputs.str[s.slot].clone_from(&buf.str[idx]),
-            }
+            c.inputs.copy_slot(s.space, s.slot, buf, idx);
         }
+    }
+
+    /// Whether component `ci` steps at tick `k` (its multiplier divides `k`).
+    fn due(&self, ci: usize, k: u64) -> bool {
+        k.is_multiple_of(self.components[ci].multiplier)
+    }
+
+    /// Writes `ci`'s input buffer and steps it over its own span from `t`.
+    fn set_inputs_and_step(&mut self, ci: usize, t: f64) -> Result<(), SimError> {
+        let h = self.clock.span(self.components[ci].multiplier);
+        let c = &mut self.components[ci];
+        let r = c.inputs.write(&mut *c.slave);
+        r.map_err(|e| self.fail(ci, "setting inputs", e))?;
+        let c = &mut self.components[ci];
+        match step_component(&mut *c.slave, t, h, self.options.discard) {
+            Ok(n) => {
+                self.retries += n;
+                Ok(())
+            }
+            Err(e) => Err(self.step_failed(ci, e)),
+        }
+    }
+
+    /// Reads `ci`'s outputs into its output buffer.
+    fn read_outputs(&mut self, ci: usize) -> Result<(), SimError> {
+        let r = self.outputs[ci].read(&mut *self.components[ci].slave);
+        r.map_err(|e| self.fail(ci, "reading outputs", e))
     }
 
     /// Initializes every component, one at a time in stepping order:
@@ -602,75 +624,44 @@ impl Master {
         match self.options.algorithm {
             Algorithm::GaussSeidel => {
                 for (d, &(ci, space, slot)) in self.delayed_sources.iter().enumerate() {
-                    let src = &self.outputs[ci];
-                    match space {
-                        Space::Real => self.snapshot.real[d] = src.real[slot],
-                        Space::Integer => self.snapshot.int[d] = src.int[slot],
-                        Space::Boolean => self.snapshot.bool[d] = src.bool[slot],
-                        Space::String => self.snapshot.str[d].clone_from(&src.str[slot]),
-                    }
+                    self.snapshot.copy_slot(space, d, &self.outputs[ci], slot);
                 }
                 for oi in 0..self.order.len() {
                     let ci = self.order[oi];
-                    let m = self.components[ci].multiplier;
-                    if !k.is_multiple_of(m) {
-                        continue;
+                    if self.due(ci, k) {
+                        self.gather_inputs(ci);
+                        self.set_inputs_and_step(ci, t)?;
+                        self.read_outputs(ci)?;
                     }
-                    self.gather_inputs(ci);
-                    let h = self.clock.span(m);
-                    let c = &mut self.components[ci];
-                    let r = c.inputs.write(&mut *c.slave);
-                    r.map_err(|e| self.fail(ci, "setting inputs", e))?;
-                    let c = &mut self.components[ci];
-                    match step_component(&mut *c.slave, t, h, self.options.discard) {
-                        Ok(n) => self.retries += n,
-                        Err(e) => return Err(self.step_failed(ci, e)),
-                    }
-                    let r = self.outputs[ci].read(&mut *self.components[ci].slave);
-                    r.map_err(|e| self.fail(ci, "reading outputs", e))?;
                 }
             }
             Algorithm::Jacobi => {
                 // Delayed and non-delayed links alike read the end of tick k-1.
                 for oi in 0..self.order.len() {
                     let ci = self.order[oi];
-                    if !k.is_multiple_of(self.components[ci].multiplier) {
-                        continue;
-                    }
-                    let c = &mut self.components[ci];
-                    for s in &c.sources {
-                        let buf = &self.outputs[s.component];
-                        match s.space {
-                            Space::Real => c.inputs.real[s.slot] = buf.real[s.from_slot],
-                            Space::Integer => c.inputs.int[s.slot] = buf.int[s.from_slot],
-                            Space::Boolean => c.inputs.bool[s.slot] = buf.bool[s.from_slot],
-                            Space::String => c.inputs.str[s.slot].clone_from(&buf.str[s.from_slot]),
+                    if self.due(ci, k) {
+                        let c = &mut self.components[ci];
+                        for s in &c.sources {
+                            c.inputs.copy_slot(
+                                s.space,
+                                s.slot,
+                                &self.outputs[s.component],
+                                s.from_slot,
+                            );
                         }
                     }
                 }
                 for oi in 0..self.order.len() {
                     let ci = self.order[oi];
-                    let m = self.components[ci].multiplier;
-                    if !k.is_multiple_of(m) {
-                        continue;
-                    }
-                    let h = self.clock.span(m);
-                    let c = &mut self.components[ci];
-                    let r = c.inputs.write(&mut *c.slave);
-                    r.map_err(|e| self.fail(ci, "setting inputs", e))?;
-                    let c = &mut self.components[ci];
-                    match step_component(&mut *c.slave, t, h, self.options.discard) {
-                        Ok(n) => self.retries += n,
-                        Err(e) => return Err(self.step_failed(ci, e)),
+                    if self.due(ci, k) {
+                        self.set_inputs_and_step(ci, t)?;
                     }
                 }
                 for oi in 0..self.order.len() {
                     let ci = self.order[oi];
-                    if !k.is_multiple_of(self.components[ci].multiplier) {
-                        continue;
+                    if self.due(ci, k) {
+                        self.read_outputs(ci)?;
                     }
-                    let r = self.outputs[ci].read(&mut *self.components[ci].slave);
-                    r.map_err(|e| self.fail(ci, "reading outputs", e))?;
                 }
             }
         }

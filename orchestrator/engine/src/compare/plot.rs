@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{tube, ColumnReport, CompareError, Table};
@@ -72,12 +74,7 @@ pub fn column(
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|x| e(x.to_string()))?;
-    chart
-        .configure_mesh()
-        .y_desc(col.name.as_str())
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    mesh(&mut chart, "", col.name.as_str(), 14).map_err(e)?;
     let band = RGBColor(150, 150, 150);
     for (label, ys) in [("allowed band", &lo), ("", &hi)] {
         let s = chart
@@ -90,24 +87,10 @@ pub fn column(
         }
     }
     let (cr, cn) = (BLACK, RGBColor(214, 39, 40));
-    chart
-        .draw_series(LineSeries::new(thin(rt, ry), cr.stroke_width(2)))
-        .map_err(|x| e(x.to_string()))?
-        .label("reference")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], cr.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(thin(nt, ny), cn.stroke_width(1)))
-        .map_err(|x| e(x.to_string()))?
-        .label("new")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], cn.stroke_width(1)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    let (r, n) = (cr.stroke_width(2), cn.stroke_width(1));
+    labelled_line(&mut chart, thin(rt, ry), r, r, "reference").map_err(e)?;
+    labelled_line(&mut chart, thin(nt, ny), n, n, "new").map_err(e)?;
+    legend(&mut chart, 14, SeriesLabelPosition::UpperRight).map_err(e)?;
 
     let mut dchart = ChartBuilder::on(&bottom)
         .margin(12)
@@ -164,4 +147,70 @@ pub fn thin(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
         .step_by(step)
         .map(|(&a, &b)| (a, b))
         .collect()
+}
+
+/// A linear x-y chart on a PNG: what every drape figure draws on.
+pub type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The house frame: `caption` in `caption_px` sans-serif, margin 15, x/y label areas 50/80.
+pub fn chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
+    caption_px: u32,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> Result<Chart<'a, 'b>, String> {
+    ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", caption_px))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x, y)
+        .map_err(|x| x.to_string())
+}
+
+/// The grid with axis descriptions (an empty `x_desc` draws none) and `px` tick labels.
+pub fn mesh(chart: &mut Chart, x_desc: &str, y_desc: &str, px: u32) -> Result<(), String> {
+    let mut m = chart.configure_mesh();
+    if !x_desc.is_empty() {
+        m.x_desc(x_desc);
+    }
+    m.y_desc(y_desc)
+        .label_style(("sans-serif", px))
+        .draw()
+        .map_err(|x| x.to_string())
+}
+
+/// A line with its legend entry, drawn in `key` (a stroke the legend can show when the line's
+/// own style is faint).
+pub fn labelled_line(
+    chart: &mut Chart,
+    points: Vec<(f64, f64)>,
+    line: ShapeStyle,
+    key: ShapeStyle,
+    label: impl Into<String>,
+) -> Result<(), String> {
+    chart
+        .draw_series(LineSeries::new(points, line))
+        .map_err(|x| x.to_string())?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], key));
+    Ok(())
+}
+
+/// The legend box of every drape figure: white at 85 %, black border, `px` labels at `at`.
+pub fn legend<'a, 'b: 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'b>, CT>,
+    px: u32,
+    at: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", px))
+        .position(at)
+        .draw()
+        .map_err(|x| x.to_string())
 }

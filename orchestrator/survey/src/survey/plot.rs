@@ -11,6 +11,7 @@
 use std::path::Path;
 
 pub(crate) use drape_engine::compare::plot::{bounds, thin};
+use drape_engine::compare::plot::{chart, labelled_line, legend, mesh};
 use plotters::prelude::*;
 
 use super::runner::Series;
@@ -30,6 +31,9 @@ pub(crate) fn colour(i: usize) -> RGBColor {
     ];
     C[i % C.len()]
 }
+
+/// The x axis of Fig. 5 and Fig. 7.
+const ALONG_TRACK: &str = "along-track distance from the anomaly x (m)";
 
 fn err(path: &Path) -> impl Fn(String) -> SurveyError + '_ {
     move |message| SurveyError::Plot {
@@ -72,32 +76,13 @@ pub fn fig5(
     );
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Fig. 5 — trajectories over the seafloor ({title})"),
-            ("sans-serif", 24),
-        )
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        // Depth increases downward: the y range runs from deep to shallow.
-        .build_cartesian_2d(x0..x1, dhi..dlo)
-        .map_err(|x| e(x.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("along-track distance from the anomaly x (m)")
-        .y_desc("depth (m)")
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
-    chart
-        .draw_series(LineSeries::new(
-            thin(&first.x, &first.seafloor),
-            BLACK.stroke_width(2),
-        ))
-        .map_err(|x| e(x.to_string()))?
-        .label("seafloor")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    let caption = format!("Fig. 5 — trajectories over the seafloor ({title})");
+    // Depth increases downward: the y range runs from deep to shallow.
+    let mut chart = chart(&root, &caption, 24, x0..x1, dhi..dlo).map_err(&e)?;
+    mesh(&mut chart, ALONG_TRACK, "depth (m)", 16).map_err(&e)?;
+    let black = BLACK.stroke_width(2);
+    let seafloor = thin(&first.x, &first.seafloor);
+    labelled_line(&mut chart, seafloor, black, black, "seafloor").map_err(&e)?;
     let env_lo: Vec<f64> = first
         .seafloor
         .iter()
@@ -108,46 +93,20 @@ pub fn fig5(
         .iter()
         .map(|d| d - scenario.survey.altitude_min_safe)
         .collect();
-    let grey = RGBColor(150, 150, 150);
-    chart
-        .draw_series(LineSeries::new(
-            thin(&first.x, &env_lo),
-            grey.stroke_width(1),
-        ))
-        .map_err(|x| e(x.to_string()))?
-        .label(format!(
-            "envelope top (altitude {} m)",
-            scenario.survey.altitude_max
-        ))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
-    let orange = RGBColor(255, 127, 14);
-    chart
-        .draw_series(LineSeries::new(
-            thin(&first.x, &safe),
-            orange.stroke_width(1),
-        ))
-        .map_err(|x| e(x.to_string()))?
-        .label(format!(
-            "safety floor (altitude {} m)",
-            scenario.survey.altitude_min_safe
-        ))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange));
+    let grey = RGBColor(150, 150, 150).stroke_width(1);
+    let top = format!("envelope top (altitude {} m)", scenario.survey.altitude_max);
+    labelled_line(&mut chart, thin(&first.x, &env_lo), grey, grey, top).map_err(&e)?;
+    let orange = RGBColor(255, 127, 14).stroke_width(1);
+    let floor = format!(
+        "safety floor (altitude {} m)",
+        scenario.survey.altitude_min_safe
+    );
+    labelled_line(&mut chart, thin(&first.x, &safe), orange, orange, floor).map_err(&e)?;
     for (i, (name, s)) in runs.iter().enumerate() {
-        let c = colour(i);
-        chart
-            .draw_series(LineSeries::new(thin(&s.x, &s.z), c.stroke_width(2)))
-            .map_err(|x| e(x.to_string()))?
-            .label(name.to_string())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        let c = colour(i).stroke_width(2);
+        labelled_line(&mut chart, thin(&s.x, &s.z), c, c, name.to_string()).map_err(&e)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, 16, SeriesLabelPosition::LowerRight).map_err(&e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
@@ -175,58 +134,31 @@ pub fn fig7(path: &Path, title: &str, runs: &[(&str, &Series)]) -> Result<(), Su
     let (ylo, yhi) = bounds(all.iter());
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Fig. 7 — signal characteristics ({title})"),
-            ("sans-serif", 24),
-        )
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, ylo..yhi)
-        .map_err(|x| e(x.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("along-track distance from the anomaly x (m)")
-        .y_desc("gravity anomaly (mGal)")
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
-    chart
-        .draw_series(LineSeries::new(
-            thin(&first.x, &mg(&first.seafloor_anomaly)),
-            BLACK.stroke_width(3),
-        ))
-        .map_err(|x| e(x.to_string()))?
-        .label("anomaly at the seafloor")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+    let caption = format!("Fig. 7 — signal characteristics ({title})");
+    let mut chart = chart(&root, &caption, 24, x0..x1, ylo..yhi).map_err(&e)?;
+    mesh(&mut chart, ALONG_TRACK, "gravity anomaly (mGal)", 16).map_err(&e)?;
+    let black = BLACK.stroke_width(3);
+    let seafloor = thin(&first.x, &mg(&first.seafloor_anomaly));
+    labelled_line(
+        &mut chart,
+        seafloor,
+        black,
+        black,
+        "anomaly at the seafloor",
+    )
+    .map_err(&e)?;
     for (i, (name, s)) in runs.iter().enumerate() {
         let c = colour(i);
-        chart
-            .draw_series(LineSeries::new(
-                thin(&s.x, &mg(&s.true_anomaly)),
-                c.stroke_width(4),
-            ))
-            .map_err(|x| e(x.to_string()))?
-            .label(format!("{name}: noiseless on trajectory"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(4)));
-        chart
-            .draw_series(LineSeries::new(
-                thin(&s.x_window, &mg(&s.recovered)),
-                c.mix(0.8).stroke_width(1),
-            ))
-            .map_err(|x| e(x.to_string()))?
-            .label(format!("{name}: recovered, filtered"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(1)));
+        let bold = c.stroke_width(4);
+        let truth = thin(&s.x, &mg(&s.true_anomaly));
+        let label = format!("{name}: noiseless on trajectory");
+        labelled_line(&mut chart, truth, bold, bold, label).map_err(&e)?;
+        let (thin_line, key) = (c.mix(0.8).stroke_width(1), c.stroke_width(1));
+        let recovered = thin(&s.x_window, &mg(&s.recovered));
+        let label = format!("{name}: recovered, filtered");
+        labelled_line(&mut chart, recovered, thin_line, key, label).map_err(&e)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, 16, SeriesLabelPosition::LowerRight).map_err(&e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
@@ -265,31 +197,13 @@ pub fn lines(
     let y0 = y0.min(0.0);
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|x| e(x.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    let mut chart = chart(&root, title, 22, x0..x1, y0..y1).map_err(&e)?;
+    mesh(&mut chart, x_desc, y_desc, 16).map_err(&e)?;
     for (i, c) in curves.iter().enumerate() {
         let col = if c.reference { BLACK } else { colour(i) };
         let pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.0, p.1)).collect();
-        let width = if c.reference { 1 } else { 2 };
-        chart
-            .draw_series(LineSeries::new(pts.clone(), col.stroke_width(width)))
-            .map_err(|x| e(x.to_string()))?
-            .label(c.label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width))
-            });
+        let style = col.stroke_width(if c.reference { 1 } else { 2 });
+        labelled_line(&mut chart, pts.clone(), style, style, c.label.clone()).map_err(&e)?;
         if !c.reference {
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
@@ -304,14 +218,7 @@ pub fn lines(
                 .map_err(|x| e(x.to_string()))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, 16, SeriesLabelPosition::UpperLeft).map_err(&e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
@@ -498,14 +405,7 @@ pub fn pareto(
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(x.to_string()))?;
+        legend(&mut chart, 14, SeriesLabelPosition::UpperRight).map_err(&e)?;
     }
     root.present().map_err(|x| e(x.to_string()))
 }

@@ -184,4 +184,3 @@ fn gravimeter_tags_ahead_of_the_rows_are_detected() {
     bad[10] += 0.1;
     assert!(gravimeter_shift(&t, &bad, 0.1, 1e-6).is_err());
 }
-
