@@ -133,11 +133,7 @@ impl Observer for Progress {
 }
 
 fn load_options(extra: &[PathBuf]) -> LoadOptions {
-    let mut o = LoadOptions::from_env();
-    let mut dirs = extra.to_vec();
-    dirs.append(&mut o.fmu_dirs);
-    o.fmu_dirs = dirs;
-    o
+    LoadOptions::from_env_with(extra)
 }
 
 fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {

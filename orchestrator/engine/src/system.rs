@@ -151,6 +151,14 @@ impl LoadOptions {
         fmu_dirs.push(PathBuf::from("target/fmus"));
         LoadOptions { fmu_dirs }
     }
+
+    /// [`LoadOptions::from_env`] with `first` searched before those directories (the CLI's
+    /// `--fmu-dir`).
+    pub fn from_env_with(first: &[PathBuf]) -> LoadOptions {
+        let mut fmu_dirs = first.to_vec();
+        fmu_dirs.append(&mut LoadOptions::from_env().fmu_dirs);
+        LoadOptions { fmu_dirs }
+    }
 }
 
 /// One component of a loaded system.

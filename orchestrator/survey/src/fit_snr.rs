@@ -688,33 +688,13 @@ pub struct FitSnrArgs {
     /// planner.v_max values swept (m/s, comma-separated): they spread v_f − v_i.
     #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_V_MAX.to_vec())]
     pub v_max: Vec<f64>,
-    /// Extra override for every run, component.variable=value (repeatable).
-    #[arg(long = "set")]
-    pub set: Vec<String>,
-    /// Overrides from a file (lines component.variable=value, `#` comments; repeatable).
-    #[arg(long = "set-file")]
-    pub set_file: Vec<PathBuf>,
-    /// Track length in m (default: the scenario's).
-    #[arg(long)]
-    pub track_length: Option<f64>,
-    #[arg(long)]
-    pub system: Option<PathBuf>,
-    #[arg(long = "fmu-dir")]
-    pub fmu_dirs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub run: crate::survey::cli::RunArgs,
     /// Output directory.
     #[arg(short, long, default_value = "results/fit_snr")]
     pub output: PathBuf,
     #[arg(short, long)]
     pub quiet: bool,
-}
-
-/// The overrides of `--set-file` files then `--set`, each checked (`--set` wins, being last).
-pub fn overrides(set: &[String], files: &[PathBuf]) -> Result<Vec<(String, String)>, String> {
-    let mut out = drape_engine::set_file::read_set_files(files).map_err(|e| e.to_string())?;
-    for s in set {
-        out.push(drape_engine::RunConfig::parse_set(s).map_err(|e| e.to_string())?);
-    }
-    Ok(out)
 }
 
 /// Handle `drape fit-snr`.
@@ -723,7 +703,7 @@ pub fn main(a: &FitSnrArgs) -> ExitCode {
         eprintln!("drape: error: {msg}");
         ExitCode::from(1)
     };
-    let extra = match overrides(&a.set, &a.set_file) {
+    let extra = match a.run.overrides() {
         Ok(e) => e,
         Err(e) => return fail(e),
     };
@@ -736,16 +716,12 @@ pub fn main(a: &FitSnrArgs) -> ExitCode {
         Ok(i) => i,
         Err(e) => return fail(format!("cannot install the signal handlers: {e}")),
     };
-    let mut load = LoadOptions::from_env();
-    let mut dirs = a.fmu_dirs.clone();
-    dirs.append(&mut load.fmu_dirs);
-    load.fmu_dirs = dirs;
     let mut opt = FitOptions {
         scenario: a.scenario.clone(),
         seeds: a.seeds,
         out_dir: a.output.clone(),
-        load,
-        track_length: a.track_length,
+        load: a.run.load(),
+        track_length: a.run.track_length,
         sampling: a.sampling.clone(),
         responses,
         v_max: a.v_max.clone(),
@@ -754,7 +730,7 @@ pub fn main(a: &FitSnrArgs) -> ExitCode {
         interrupt: Some(interrupt),
         ..FitOptions::default()
     };
-    if let Some(s) = &a.system {
+    if let Some(s) = &a.run.system {
         opt.system = s.clone();
     }
     match fit_snr(&opt) {

@@ -32,23 +32,8 @@ pub struct SurveyArgs {
     /// Only these planner modes (comma-separated; default every mode of the Planner FMU).
     #[arg(long, value_delimiter = ',')]
     pub planners: Vec<String>,
-    /// Extra parameter override for every run, `component.variable=value` (repeatable), e.g.
-    /// `--set planner.jerk_weight=1e5` for a λ sweep of the optimal planner.
-    #[arg(long = "set")]
-    pub set: Vec<String>,
-    /// Overrides from a file: lines component.variable=value, `#` comments (repeatable;
-    /// applied before --set), e.g. the `planner_snr.set` of `drape fit-snr`.
-    #[arg(long = "set-file", value_name = "FILE")]
-    pub set_file: Vec<PathBuf>,
-    /// Track length in m (default: the scenario's).
-    #[arg(long)]
-    pub track_length: Option<f64>,
-    /// System file (default systems/auv_survey.ssd).
-    #[arg(long)]
-    pub system: Option<PathBuf>,
-    /// Extra directories to look for FMUs in.
-    #[arg(long = "fmu-dir")]
-    pub fmu_dirs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Skip the figures.
     #[arg(long)]
     pub no_figures: bool,
@@ -88,22 +73,52 @@ pub struct StudyArgs {
     /// Only the first N values of each sweep (a quick check).
     #[arg(long)]
     pub max_values: Option<usize>,
-    /// Extra override for every run, component.variable=value (repeatable).
-    #[arg(long = "set")]
-    pub set: Vec<String>,
-    /// Overrides from a file (as `drape survey --set-file`; applied before --set).
-    #[arg(long = "set-file", value_name = "FILE")]
-    pub set_file: Vec<PathBuf>,
-    #[arg(long)]
-    pub track_length: Option<f64>,
-    #[arg(long)]
-    pub system: Option<PathBuf>,
-    #[arg(long = "fmu-dir")]
-    pub fmu_dirs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub run: RunArgs,
     #[arg(short, long)]
     pub quiet: bool,
     #[command(flatten)]
     pub scaleout: ScaleoutArgs,
+}
+
+/// The run options `drape survey`, `drape study` and `drape fit-snr` share.
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Extra parameter override for every run, `component.variable=value` (repeatable), e.g.
+    /// `--set planner.jerk_weight=1e5` for a λ sweep of the optimal planner.
+    #[arg(long = "set")]
+    pub set: Vec<String>,
+    /// Overrides from a file: lines component.variable=value, `#` comments (repeatable;
+    /// applied before --set), e.g. the `planner_snr.set` of `drape fit-snr`.
+    #[arg(long = "set-file", value_name = "FILE")]
+    pub set_file: Vec<PathBuf>,
+    /// Track length in m (default: the scenario's).
+    #[arg(long)]
+    pub track_length: Option<f64>,
+    /// System file (default systems/auv_survey.ssd).
+    #[arg(long)]
+    pub system: Option<PathBuf>,
+    /// Extra directories to look for FMUs in (before DRAPE_FMU_DIR and target/fmus).
+    #[arg(long = "fmu-dir")]
+    pub fmu_dirs: Vec<PathBuf>,
+}
+
+impl RunArgs {
+    /// The overrides of `--set-file` files then `--set`, each checked (`--set` wins, being
+    /// last).
+    pub fn overrides(&self) -> Result<Vec<(String, String)>, String> {
+        let files = &self.set_file;
+        let mut out = drape_engine::set_file::read_set_files(files).map_err(|e| e.to_string())?;
+        for s in &self.set {
+            out.push(drape_engine::RunConfig::parse_set(s).map_err(|e| e.to_string())?);
+        }
+        Ok(out)
+    }
+
+    /// Where the FMUs are looked for.
+    pub fn load(&self) -> LoadOptions {
+        LoadOptions::from_env_with(&self.fmu_dirs)
+    }
 }
 
 /// Plan and merge (docs/scale-out.md), the same for `drape survey` and `drape study`.
@@ -183,14 +198,6 @@ fn check_reduce_input(a: &ReduceArgs) -> Result<(), String> {
     }
 }
 
-fn load(dirs: &[PathBuf]) -> LoadOptions {
-    let mut o = LoadOptions::from_env();
-    let mut d = dirs.to_vec();
-    d.append(&mut o.fmu_dirs);
-    o.fmu_dirs = d;
-    o
-}
-
 fn nonempty(v: &[String]) -> Option<Vec<String>> {
     (!v.is_empty()).then(|| v.to_vec())
 }
@@ -228,7 +235,7 @@ fn report_failure(e: &SurveyError, what: &str, dir: &Path, dumps: Option<&Path>)
 
 /// Handle `drape survey`.
 pub fn survey(a: &SurveyArgs) -> ExitCode {
-    let extra = match crate::fit_snr::overrides(&a.set, &a.set_file) {
+    let extra = match a.run.overrides() {
         Ok(e) => e,
         Err(e) => {
             eprintln!("drape survey: error: {e}");
@@ -274,18 +281,18 @@ fn survey_options(
         scenario: a.scenario.clone(),
         seeds: a.seeds,
         out_dir: a.output.clone(),
-        load: load(&a.fmu_dirs),
+        load: a.run.load(),
         samplings: nonempty(&a.sampling),
         planners: nonempty(&a.planners),
         extra,
-        track_length: a.track_length,
+        track_length: a.run.track_length,
         progress: !a.quiet,
         figures: !a.no_figures,
         dump_runs: a.dump_runs.clone(),
         interrupt: Some(interrupt),
         ..SurveyOptions::default()
     };
-    if let Some(s) = &a.system {
+    if let Some(s) = &a.run.system {
         opt.system = s.clone();
     }
     if !a.responses.is_empty() {
@@ -332,7 +339,7 @@ pub(super) fn survey_done(
 
 /// Handle `drape study`.
 pub fn study(a: &StudyArgs) -> ExitCode {
-    let extra = match crate::fit_snr::overrides(&a.set, &a.set_file) {
+    let extra = match a.run.overrides() {
         Ok(e) => e,
         Err(e) => {
             eprintln!("drape study: error: {e}");
@@ -347,8 +354,8 @@ pub fn study(a: &StudyArgs) -> ExitCode {
         scenario: a.scenario.clone(),
         seeds: a.seeds,
         out_dir: a.output.clone(),
-        load: load(&a.fmu_dirs),
-        track_length: a.track_length,
+        load: a.run.load(),
+        track_length: a.run.track_length,
         sweeps: nonempty(&a.sweeps),
         max_values: a.max_values,
         progress: !a.quiet,
@@ -356,7 +363,7 @@ pub fn study(a: &StudyArgs) -> ExitCode {
         extra,
         ..StudyOptions::default()
     };
-    if let Some(s) = &a.system {
+    if let Some(s) = &a.run.system {
         opt.system = s.clone();
     }
     let so = &a.scaleout;

@@ -854,13 +854,9 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
         Ok(i) => i,
         Err(e) => return fail(&format!("cannot install the signal handlers: {e}")),
     };
-    let mut load = drape_engine::LoadOptions::from_env();
-    let mut dirs = a.fmu_dirs.clone();
-    dirs.append(&mut load.fmu_dirs);
-    load.fmu_dirs = dirs;
     let opt = TaskOptions {
         system: a.system.clone(),
-        load,
+        load: drape_engine::LoadOptions::from_env_with(&a.fmu_dirs),
         out_dir: a.output.clone(),
         dump_runs: a.dump_runs.clone(),
         progress: !a.quiet,
