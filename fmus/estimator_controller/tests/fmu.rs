@@ -23,28 +23,17 @@ fn inputs(k: usize) -> (f64, f64, f64) {
 
 #[test]
 fn table_is_valid_and_names_are_the_public_interface() {
-    TABLE.validate().unwrap();
-    let md = drape_export::xml::model_description(&TABLE);
-    for (name, causality) in [
-        ("depth", "input"),
-        ("dvl_velocity", "input"),
-        ("z_goal", "input"),
-        ("tau", "output"),
-        ("z_est", "output"),
-        ("v_est", "output"),
-        ("estimator_enabled", "parameter"),
-    ] {
-        let key = format!("name=\"{name}\"");
-        let line = md
-            .lines()
-            .find(|l| l.contains(&key))
-            .unwrap_or_else(|| panic!("{name} missing"));
-        assert!(
-            line.contains(&format!("causality=\"{causality}\"")),
-            "{line}"
-        );
-    }
-    assert!(md.contains("modelIdentifier=\"EstimatorController\""));
+    use drape_export::Causality::{Input, Output, Parameter};
+    let vars = [
+        ("depth", Input),
+        ("dvl_velocity", Input),
+        ("z_goal", Input),
+        ("tau", Output),
+        ("z_est", Output),
+        ("v_est", Output),
+        ("estimator_enabled", Parameter),
+    ];
+    drape_testhost::assert_interface(&TABLE, "EstimatorController", &vars);
 }
 
 fn run_fmu(f: &Fmu, enabled: bool, n: usize) -> (Vec<[f64; 3]>, String) {

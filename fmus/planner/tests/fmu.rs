@@ -18,29 +18,25 @@ fn seafloor(t: f64) -> f64 {
 
 #[test]
 fn table_is_valid_and_names_are_the_public_interface() {
-    TABLE.validate().unwrap();
-    let md = drape_export::xml::model_description(&TABLE);
-    for (name, causality) in [
-        ("depth", "input"),
-        ("altitude", "input"),
-        ("z_goal", "output"),
-        ("v_goal", "output"),
-        ("mode", "parameter"),
-    ] {
-        let key = format!("name=\"{name}\"");
-        let line = md
-            .lines()
-            .find(|l| l.contains(&key))
-            .unwrap_or_else(|| panic!("{name} missing"));
-        assert!(
-            line.contains(&format!("causality=\"{causality}\"")),
-            "{line}"
-        );
-    }
-    assert!(md.contains("modelIdentifier=\"Planner\""));
-    for item in ["constant_depth", "constant_altitude", "smoothed"] {
-        assert!(md.contains(&format!("name=\"{item}\"")), "{item}");
-    }
+    use drape_export::Causality::{Input, Output, Parameter};
+    let vars = [
+        ("depth", Input),
+        ("altitude", Input),
+        ("z_goal", Output),
+        ("v_goal", Output),
+        ("mode", Parameter),
+    ];
+    let md = drape_testhost::assert_interface(&TABLE, "Planner", &vars);
+    let mode = md.model_variables.iter().find(|v| v.name == "mode");
+    let items: Vec<&str> = mode
+        .map_or(&[][..], |v| md.items(v))
+        .iter()
+        .map(|i| i.name.as_str())
+        .collect();
+    assert_eq!(
+        items,
+        ["constant_depth", "constant_altitude", "smoothed", "optimal"]
+    );
 }
 
 /// Without `mode` set (an SSP tool that cannot set Enumerations) the FMU runs the safe

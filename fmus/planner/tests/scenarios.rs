@@ -412,60 +412,32 @@ fn bad_parameters_are_named() {
     ));
 }
 
-mod closed_loop {
-    use super::*;
-    use estimator_controller::model::{EstimatorController, Measurement, Params as EcParams};
-    use vehicle::model::{Params as VParams, State, Vehicle};
-
-    #[test]
-    fn vehicle_follows_the_smoothed_plan_over_a_ramp_above_the_safety_floor() {
-        let slope = -0.1; // rising seafloor: the controller lag puts the vehicle deeper
-        let floor = move |x: f64| 2000.0 + slope * x;
-        let params = Params::default();
-        let mut veh = Vehicle::new(
-            VParams::default(),
-            State {
-                z: 1970.0,
-                ..State::default()
-            },
-            0.01,
-        );
-        let s = veh.state;
-        let (mut pl, p0) = Planner::new(params, 0.0, s.z, floor(s.x) - s.z).unwrap();
-        let m = Measurement {
-            depth: s.z,
-            dvl_velocity: s.z_dot,
-        };
-        let (mut ec, e0) = EstimatorController::new(EcParams::default(), m, p0.z_goal).unwrap();
-        let mut tau = e0.tau;
-        let mut min_alt = f64::MAX;
-        let mut max_lag: f64 = 0.0;
-        for k in 0..6000 {
-            let t = (k + 1) as f64 * H;
-            veh.advance(tau, H);
-            let s = veh.state;
-            let alt = floor(s.x) - s.z;
-            let out = pl.step(t, s.z, alt).unwrap();
-            let m = Measurement {
-                depth: s.z,
-                dvl_velocity: s.z_dot,
-            };
-            tau = ec.step(m, out.z_goal, H).unwrap().tau;
-            min_alt = min_alt.min(alt);
-            if t > 300.0 {
-                max_lag = max_lag.max((s.z - out.z_goal).abs());
-            }
-        }
-        // Steady ramp: lag ≈ (τ_ss − C2 v)/C1 with τ_ss = −(α|v|v + βv + γ) (eq 9 at z̈ = 0).
-        let v = slope * U;
-        let vp = VParams::default();
-        let ecp = EcParams::default();
-        let tau_ss = -(vp.alpha * v.abs() * v + vp.beta * v + vp.gamma);
-        let lag = ((tau_ss - ecp.c2 * v) / ecp.c1).abs();
-        println!("ramp closed loop: min altitude {min_alt:.3} m, lag {max_lag:.3} m (steady-state formula {lag:.3} m)");
-        assert!(min_alt > params.altitude_min_safe);
-        assert!(max_lag < 1.1 * lag);
-    }
+#[test]
+fn vehicle_follows_the_smoothed_plan_over_a_ramp_above_the_safety_floor() {
+    use estimator_controller::model::Params as EcParams;
+    use vehicle::model::Params as VParams;
+    let slope = -0.1; // rising seafloor: the controller lag puts the vehicle deeper
+    let params = Params::default();
+    let run = safety_layer::fly(params, move |x: f64| 2000.0 + slope * x, 1970.0, 6000);
+    // Tick i is t = i·H; the lag after the first 300 s.
+    let max_lag = run
+        .z
+        .iter()
+        .zip(&run.z_goal)
+        .enumerate()
+        .filter(|(i, _)| *i as f64 * H > 300.0)
+        .map(|(_, (z, g))| (z - g).abs())
+        .fold(0.0, f64::max);
+    // Steady ramp: lag ≈ (τ_ss − C2 v)/C1 with τ_ss = −(α|v|v + βv + γ) (eq 9 at z̈ = 0).
+    let v = slope * U;
+    let vp = VParams::default();
+    let ecp = EcParams::default();
+    let tau_ss = -(vp.alpha * v.abs() * v + vp.beta * v + vp.gamma);
+    let lag = ((tau_ss - ecp.c2 * v) / ecp.c1).abs();
+    let min_alt = run.min_alt;
+    println!("ramp closed loop: min altitude {min_alt:.3} m, lag {max_lag:.3} m (steady-state formula {lag:.3} m)");
+    assert!(min_alt > params.altitude_min_safe);
+    assert!(max_lag < 1.1 * lag);
 }
 
 #[test]
@@ -513,14 +485,17 @@ mod safety_layer {
         pub z_goal: Vec<f64>,
         pub v_goal: Vec<f64>,
         pub recovering: Vec<bool>,
+        /// Vehicle depth at each tick (tick i is t = i·H, like the other series).
+        pub z: Vec<f64>,
     }
 
-    /// The vehicle + estimator-controller closed loop of `closed_loop`, over `floor`.
-    pub fn fly(params: Params, floor: impl Fn(f64) -> f64, ticks: usize) -> Run {
+    /// The vehicle + estimator-controller closed loop over `floor`, from depth `z0` at x = 0:
+    /// the planner sees the true depth and altitude, the controller noiseless sensors.
+    pub fn fly(params: Params, floor: impl Fn(f64) -> f64, z0: f64, ticks: usize) -> Run {
         let mut veh = Vehicle::new(
             VParams::default(),
             State {
-                z: 1980.0,
+                z: z0,
                 ..State::default()
             },
             0.01,
@@ -539,6 +514,7 @@ mod safety_layer {
             z_goal: vec![p0.z_goal],
             v_goal: vec![p0.v_goal],
             recovering: vec![pl.recovering],
+            z: vec![s.z],
         };
         for k in 0..ticks {
             let t = (k + 1) as f64 * H;
@@ -556,6 +532,7 @@ mod safety_layer {
             run.z_goal.push(out.z_goal);
             run.v_goal.push(out.v_goal);
             run.recovering.push(pl.recovering);
+            run.z.push(s.z);
         }
         run
     }
@@ -566,7 +543,7 @@ fn steep_rise_closed_loop_stays_above_the_safety_floor() {
     // The vehicle + estimator-controller over a rise of slope 0.5 for 100 m (a 50 m step),
     // steeper than v_max = 0.3: the eq 16-21 planner alone cannot climb it.
     let params = Params::default();
-    let run = safety_layer::fly(params, rise(0.5, 100.0), 8000);
+    let run = safety_layer::fly(params, rise(0.5, 100.0), 1980.0, 8000);
     let episodes = run
         .events
         .iter()
@@ -595,7 +572,7 @@ fn steep_rise_closed_loop_stays_above_the_safety_floor() {
         safety_t_f: 0.1,
         ..params
     };
-    let run = safety_layer::fly(late, rise(0.5, 100.0), 8000);
+    let run = safety_layer::fly(late, rise(0.5, 100.0), 1980.0, 8000);
     println!("late layer: min altitude {:.3} m", run.min_alt);
     assert!(run.min_alt < params.altitude_min_safe);
 }

@@ -82,39 +82,27 @@ fn sample(k: usize) -> VehicleSample {
 
 #[test]
 fn table_is_valid_and_names_are_the_public_interface() {
-    TABLE.validate().unwrap();
-    let md = drape_export::xml::model_description(&TABLE);
-    assert!(md.contains("modelIdentifier=\"SensorSuite\""));
-    let check = |name: &str, causality: &str| {
-        let key = format!("name=\"{name}\"");
-        let line = md
-            .lines()
-            .find(|l| l.contains(&key))
-            .unwrap_or_else(|| panic!("{name} missing"));
-        assert!(
-            line.contains(&format!("causality=\"{causality}\"")),
-            "{line}"
-        );
-    };
-    for n in INPUTS {
-        check(n, "input");
-    }
-    for n in OUTPUTS {
-        check(n, "output");
-    }
-    for n in [
+    use drape_export::Causality::{Input, Output, Parameter};
+    let parameters = [
         "seed",
         "gravimeter_sampling",
         "gravimeter_delay",
         "lever_x",
         "scenario",
         "sphere_mbsf",
-    ] {
-        check(n, "parameter");
-    }
+    ];
+    let vars: Vec<_> = (INPUTS.iter().map(|n| (*n, Input)))
+        .chain(OUTPUTS.iter().map(|n| (*n, Output)))
+        .chain(parameters.iter().map(|n| (*n, Parameter)))
+        .collect();
+    let md = drape_testhost::assert_interface(&TABLE, "SensorSuite", &vars);
     // Display units: mGal for gravity, deg for angles.
-    assert!(md.contains("displayUnit=\"mGal\"") || md.contains("name=\"mGal\""));
-    assert!(md.contains("name=\"deg\""));
+    let display = |var: &str| {
+        let v = md.model_variables.iter().find(|v| v.name == var);
+        v.and_then(|v| md.effective(v).display_unit)
+    };
+    assert_eq!(display("gravimeter").as_deref(), Some("mGal"));
+    assert_eq!(display("pitch").as_deref(), Some("deg"));
 }
 
 fn set_inputs(i: &drape_testhost::Instance, f: &Fmu, k: usize) {

@@ -437,7 +437,10 @@ macro_rules! in_process_api {
     };
 }
 
+pub mod interface;
 pub mod sequence;
+
+pub use interface::assert_interface;
 
 /// A start value for [`observed_dependencies`]' operating points.
 #[derive(Debug, Clone, Copy)]
