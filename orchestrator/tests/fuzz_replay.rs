@@ -39,9 +39,36 @@ fn model_description_corpus() {
 #[test]
 fn ssp_corpus() {
     let base = Path::new("/nonexistent");
-    for (_, t) in texts("ssp") {
-        let _ = drape::ssp::parse_ssd_text(&base.join("SystemStructure.ssd"), &t, base);
+    let path = base.join("SystemStructure.ssd");
+    let (mut parsed, mut refused) = (0, 0);
+    for (p, t) in texts("ssp") {
+        match drape::ssp::parse_ssd_text(&path, &t, base) {
+            // Every refusal names the file it refuses.
+            Err(e) => {
+                refused += 1;
+                let msg = e.to_string();
+                assert!(
+                    msg.starts_with(&path.display().to_string()),
+                    "{}: {msg}",
+                    p.display()
+                );
+            }
+            // What parses has finite times and step sizes where it gives them (a zero or
+            // negative step parses and is refused by the master's options check).
+            Ok(sys) => {
+                parsed += 1;
+                let mut times = [sys.start_time, sys.stop_time].into_iter().flatten();
+                assert!(times.all(f64::is_finite), "{}", p.display());
+                let steps = sys.components.iter().filter_map(|c| c.step_size_hint);
+                let mut steps = steps.chain(sys.base_step);
+                assert!(steps.all(f64::is_finite), "{}", p.display());
+            }
+        }
     }
+    assert!(
+        parsed >= 1 && refused >= 1,
+        "parsed {parsed}, refused {refused}"
+    );
 }
 
 #[test]
