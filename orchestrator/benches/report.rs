@@ -740,7 +740,7 @@ fn main() {
             .join(" ")
     ));
     let mut failures = Vec::new();
-    // `--only scaleout | survey | profile | overhead | libcosim`: one section alone (write it with --out).
+    // `--only scaleout | survey | profile | overhead | libcosim | packages`: one section alone (write it with --out).
     let only = args
         .iter()
         .position(|a| a == "--only")
@@ -753,9 +753,10 @@ fn main() {
             "overhead" => overhead(&mut rep, reps, if quick { 2000 } else { 20000 }),
             "profile" => plain_profile(&mut rep, reps, if quick { 200.0 } else { 1000.0 }),
             "libcosim" => libcosim_peer(&mut rep, 2, if quick { 2000 } else { 10000 }),
+            "packages" => csv_and_packages(&mut rep, 3, if quick { 200.0 } else { 1000.0 }),
             _ => {
                 eprintln!(
-                    "bench: --only takes `scaleout`, `survey`, `profile`, `overhead` or `libcosim`"
+                    "bench: --only takes `scaleout`, `survey`, `profile`, `overhead`, `libcosim` or `packages`"
                 );
                 std::process::exit(2);
             }
@@ -837,6 +838,96 @@ fn extra_sections(rep: &mut Report, quick: bool, failures: &mut Vec<String>) {
     ) {
         failures.push(format!("libcosim: {e}"));
     }
+    if let Err(e) = csv_and_packages(
+        rep,
+        if quick { 3 } else { 9 },
+        if quick { 200.0 } else { 1000.0 },
+    ) {
+        failures.push(format!("CSV output and packaged FMUs: {e}"));
+    }
+}
+
+/// Section 9: what `drape run` adds for its CSV (the same run to a CSV file against in
+/// memory, every output column, side by side), and the packaged FMUs' sizes and load time.
+fn csv_and_packages(rep: &mut Report, reps: usize, stop: f64) -> Result<(), String> {
+    use drape::observer::{CsvObserver, MemoryObserver};
+    let ssd = root().join("systems/auv_survey.ssd");
+    let system = System::load(&ssd, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+    let cfg = RunConfig::default().stop_time(stop);
+    let ticks = (stop / 0.1).round();
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let path = dir.path().join("run.csv");
+    let header = system.header(&cfg).map_err(|e| e.to_string())?;
+    let mut columns = 0;
+    let (ta, tb) = pair(
+        reps,
+        || {
+            if let Ok(f) = std::fs::File::create(&path) {
+                let mut csv = CsvObserver::from_writer(&path, Box::new(f), header.clone());
+                let _ = system.run(&cfg, &mut [&mut csv]);
+            }
+        },
+        || {
+            let mut mem = MemoryObserver::new();
+            let _ = system.run(&cfg, &mut [&mut mem]);
+            columns = mem.into_recording().names.len();
+        },
+    );
+    let extra: Vec<f64> = ta.iter().zip(&tb).map(|(a, b)| (a - b) / ticks).collect();
+    let (sa, sb, se) = (spread(&ta), spread(&tb), spread(&extra));
+    rep.section("9. Result CSV, packaged FMUs");
+    rep.line(&format!(
+        "`systems/auv_survey.ssd`, {stop} s = {ticks} steps, every one of the {columns} columns, {reps} pairs side by side: to a CSV file (`CsvObserver`, what `drape run` writes) {}, in memory {}. \
+         **CSV output: {:.0} ns per step** (min {:.0}, max {:.0}); target ≤ 1 µs.",
+        fmt(sa, "ms", 1e3),
+        fmt(sb, "ms", 1e3),
+        se.median * 1e9,
+        se.min * 1e9,
+        se.max * 1e9
+    ));
+    rep.put("csv_output_per_step_s", se);
+    let fmus = root().join("target/fmus");
+    let mut packages: Vec<PathBuf> = std::fs::read_dir(&fmus)
+        .map_err(|e| format!("{}: {e}", fmus.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "fmu"))
+        .collect();
+    packages.sort();
+    let mut loads = Vec::new();
+    for _ in 0..reps.max(3) {
+        let t = Instant::now();
+        for p in &packages {
+            drape::fmu::Fmu::open(p).map_err(|e| e.to_string())?;
+        }
+        loads.push(t.elapsed().as_secs_f64());
+    }
+    let sl = spread(&loads);
+    rep.line("");
+    rep.line("| FMU | packaged size |");
+    rep.line("|---|---|");
+    let mut largest: u64 = 0;
+    for p in &packages {
+        let bytes = std::fs::metadata(p).map_err(|e| e.to_string())?.len();
+        largest = largest.max(bytes);
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        rep.line(&format!("| {name} | {:.0} kB |", bytes as f64 / 1e3));
+    }
+    rep.line(&format!(
+        "\nLargest {:.0} kB; target ≤ 1 MB each. **Opening all {} (unzip, checks, hash, dlopen): {:.1} ms** (min {:.1}, max {:.1}, {} reps); target ≤ 5 ms.",
+        largest as f64 / 1e3,
+        packages.len(),
+        sl.median * 1e3,
+        sl.min * 1e3,
+        sl.max * 1e3,
+        loads.len()
+    ));
+    rep.put("fmu_open_all_s", sl);
+    rep.put_value("fmu_largest_bytes", serde_json::json!(largest));
+    Ok(())
 }
 
 /// Section 7: the default survey through `python -m drape_dask` on a LocalCluster of 1 and 2
