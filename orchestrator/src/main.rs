@@ -40,7 +40,7 @@ enum Command {
     /// Run tasks of `drape survey --plan` and write each run's result (docs/scale-out.md).
     Task(drape::survey::scaleout::TaskArgs),
     /// Reduce a result CSV: recovered anomaly and its statistics (docs/post-processing.md).
-    Reduce(drape::survey::cli::ReduceArgs),
+    Reduce(drape::reduce::cli::ReduceArgs),
     /// Fit eq 21's noise model (n_indep, n_path_coeff) from smoothed-planner runs (docs/planner.md).
     #[command(name = "fit-snr")]
     FitSnr(drape::fit_snr::FitSnrArgs),
@@ -507,7 +507,7 @@ fn main() -> ExitCode {
         Command::Survey(a) => return drape::survey::cli::survey(a),
         Command::Study(a) => return drape::survey::cli::study(a),
         Command::Task(a) => return drape::survey::scaleout::task_main(a),
-        Command::Reduce(a) => return drape::survey::cli::reduce(a),
+        Command::Reduce(a) => return drape::reduce::cli::reduce(a),
         Command::FitSnr(a) => return drape::fit_snr::main(a),
         Command::Compare(a) => return drape::compare::cli::main(a),
         Command::Regress(a) => return drape::regress::cli::main(a),

@@ -20,6 +20,7 @@
 //! [`noise_floor`] for the analytic floor of a stationary vehicle.
 
 pub mod butter;
+pub mod cli;
 mod io;
 pub mod noise;
 pub mod response;
