@@ -2,7 +2,6 @@
 //! Physics: [`crate::model`]. Value references: the `const`s below. Docs: docs/sensor-suite.md.
 
 use crate::model::kinematics::LeverArm;
-use crate::model::scenario::ScenarioError;
 use crate::model::seafloor::{SeafloorError, VonKarman};
 use crate::model::world::NormalGradient;
 use crate::model::{
@@ -477,9 +476,7 @@ fn build_error(e: BuildError) -> ModelError {
     let msg = e.to_string();
     match e {
         BuildError::Parameter { name, .. } => ModelError::parameter(name, msg),
-        BuildError::Scenario(ScenarioError::Seafloor { .. }) | BuildError::Scenario(_) => {
-            ModelError::parameter(SCENARIO.name, msg)
-        }
+        BuildError::Description(_) => ModelError::parameter(SCENARIO.name, msg),
         BuildError::Seafloor(SeafloorError::Csv { .. }) => {
             ModelError::parameter(SEAFLOOR_CSV.name, msg)
         }

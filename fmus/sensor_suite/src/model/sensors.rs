@@ -14,9 +14,9 @@
 //! (`docs/conventions.md`), so `f = g − VIGA` as in eq 2.
 
 use super::kinematics::{Attitude, Channel, LeverArm, LeverTerms};
-use super::rng::NoiseStream;
-use super::seafloor::SeafloorError;
-use super::world::{Field, World};
+use drape_world::rng::NoiseStream;
+use drape_world::seafloor::SeafloorError;
+use drape_world::world::{Field, World};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use thiserror::Error;
@@ -555,7 +555,7 @@ impl SensorSuite {
     /// Gauss-Legendre per piece: exact for the linear weights used here).
     fn field_integral(&self, a: f64, b: f64, w: &dyn Fn(f64) -> f64) -> Field {
         let mut acc = Field::default();
-        use super::gravity::{GL8_W as W, GL8_X as X};
+        use drape_world::gravity::{GL8_W as W, GL8_X as X};
         for iv in &self.history {
             let lo = a.max(iv.t0);
             let hi = b.min(iv.t1);

@@ -1,7 +1,14 @@
-//! Scenario files (TOML or JSON, chosen by extension): a seafloor and any number of
-//! sources. Unknown keys, missing fields, non-finite numbers and impossible geometry fail
+//! The world description: a seafloor and any number of buried sources, as a typed value
+//! ([`WorldDescription`]) and as a file (TOML or JSON, chosen by extension). The SensorSuite
+//! FMU reads this file from its `scenario` parameter; the survey builds the value and writes
+//! it with [`WorldDescription::write`], so both sides use one format and one parser.
+//!
+//! Reading: unknown keys, missing fields, non-finite numbers and impossible geometry fail
 //! with a message naming the field. Relative paths resolve against a base directory (the
-//! FMU's `resources/` folder).
+//! FMU's `resources/` folder). Writing then reading gives back an equal value (floats are
+//! written in their shortest round-trip form; test `written_descriptions_parse_back_equal`).
+//!
+//! The file format, every key:
 //!
 //! ```toml
 //! [seafloor]
@@ -26,35 +33,63 @@
 //! density_contrast = -600.0
 //! ```
 
-use super::gravity::{Prism, Sphere, VerticalCylinder};
-use super::rng::NoiseStream;
-use super::seafloor::{Profile, SeafloorError, VonKarman};
-use super::world::Source;
-use serde::Deserialize;
+use crate::gravity::{Prism, Sphere, VerticalCylinder};
+use crate::rng::NoiseStream;
+use crate::seafloor::{Profile, SeafloorError, VonKarman};
+use crate::world::{NormalGradient, Relief, Source, World};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-/// Errors reading or validating a scenario.
-/// Largest scenario file read: 1 MiB.
-pub const MAX_SCENARIO: u64 = 1 << 20;
+/// Largest world-description file read: 1 MiB.
+pub const MAX_DESCRIPTION: u64 = 1 << 20;
 
+/// Errors reading, validating or writing a world description. Messages start with
+/// `scenario <path>` (the SensorSuite parameter that names the file).
 #[derive(Debug, Error, Clone, PartialEq)]
-pub enum ScenarioError {
+pub enum DescriptionError {
+    /// The file could not be read (missing, not a regular file, too large, not UTF-8).
     #[error("scenario {path}: cannot read: {message}")]
-    Read { path: PathBuf, message: String },
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The text is not a valid description (syntax, unknown or missing key, unknown format).
     #[error("scenario {path}: {message}")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The file (its name decides the format).
+        path: PathBuf,
+        /// The parser's message, naming the key.
+        message: String,
+    },
+    /// A value is out of range; `field` names it (e.g. `source[0].radius`).
     #[error("scenario {path}: {field}: {reason}")]
     Invalid {
+        /// The file.
         path: PathBuf,
+        /// The field, e.g. `source[0].radius`.
         field: String,
+        /// What is wrong with it.
         reason: String,
     },
+    /// The seafloor could not be built (CSV unreadable, synthesis refused).
     #[error("scenario {path}: {source}")]
     Seafloor {
+        /// The file.
         path: PathBuf,
+        /// The seafloor's error.
         #[source]
         source: SeafloorError,
+    },
+    /// The value could not be written: an unknown extension, or the file cannot be created.
+    #[error("scenario {path}: cannot write: {message}")]
+    Write {
+        /// The file (empty for [`WorldDescription::to_toml`] and `to_json`).
+        path: PathBuf,
+        /// Why.
+        message: String,
     },
 }
 
@@ -63,7 +98,7 @@ fn one() -> f64 {
 }
 
 /// Where a depth is measured from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DepthRef {
     /// Depth below the sea surface.
@@ -73,84 +108,155 @@ pub enum DepthRef {
     Seafloor,
 }
 
-/// The seafloor of a scenario.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// The seafloor of a world description (`[seafloor]`, chosen by `type`). All lengths in m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SeafloorSpec {
+    /// A seeded von Kármán profile ([`VonKarman`]) on the grid `x_min + i·dx`.
     Synthetic {
+        /// Mean depth at the centre of the x-range.
         mean_depth: f64,
+        /// rms height H of the relief (≥ 0).
         rms_height: f64,
+        /// Characteristic length λ = 1/k₀ (> 0).
         length: f64,
+        /// Hurst number ν in (0, 1].
         hurst: f64,
+        /// Regional slope, depth gain per metre of x (default 0).
         #[serde(default)]
         slope: f64,
+        /// Start of the profile.
         x_min: f64,
+        /// End of the profile.
         x_max: f64,
+        /// Grid spacing (default 1 m).
         #[serde(default = "one")]
         dx: f64,
+        /// Seed of the `seafloor` stream; omitted: the reader's seed (the FMU's `seed`).
+        #[serde(skip_serializing_if = "Option::is_none")]
         seed: Option<u64>,
     },
+    /// A CSV file of `x, depth` rows ([`Profile::from_csv_path`]); relative to the base
+    /// directory given to [`WorldDescription::resolve`].
     Csv {
+        /// File name.
         file: String,
     },
+    /// A flat seafloor at `depth` over [`x_min`, `x_max`].
     Flat {
+        /// Depth.
         depth: f64,
+        /// Start of the profile.
         x_min: f64,
+        /// End of the profile (> `x_min`).
         x_max: f64,
     },
 }
 
-/// One source of a scenario.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// One buried source of a world description (`[[source]]`, chosen by `type`). Lengths in m,
+/// depths positive down, density contrasts in kg/m³; `y` defaults to the track line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SourceSpec {
+    /// A homogeneous sphere ([`Sphere`]).
     Sphere {
+        /// Centre x.
         x: f64,
+        /// Centre y; omitted: the track line.
+        #[serde(skip_serializing_if = "Option::is_none")]
         y: Option<f64>,
+        /// Centre depth (below `relative_to`).
         depth: f64,
+        /// What `depth` is measured from.
         #[serde(default)]
         relative_to: DepthRef,
+        /// Radius (> 0).
         radius: f64,
+        /// Density contrast Δρ.
         density_contrast: f64,
     },
+    /// A vertical circular cylinder ([`VerticalCylinder`]).
     Cylinder {
+        /// Axis x.
         x: f64,
+        /// Axis y; omitted: the track line.
+        #[serde(skip_serializing_if = "Option::is_none")]
         y: Option<f64>,
+        /// Radius (> 0).
         radius: f64,
+        /// Depth of the top face (below `relative_to`).
         top: f64,
-        /// Omitted: infinite depth.
+        /// Depth of the bottom face (deeper than `top`); omitted: infinite depth.
+        #[serde(skip_serializing_if = "Option::is_none")]
         bottom: Option<f64>,
+        /// What `top` and `bottom` are measured from.
         #[serde(default)]
         relative_to: DepthRef,
+        /// Density contrast Δρ.
         density_contrast: f64,
     },
+    /// A rectangular prism with faces parallel to the axes ([`Prism`]).
     Prism {
+        /// West face x.
         x_min: f64,
+        /// East face x (> `x_min`).
         x_max: f64,
+        /// South face y.
         y_min: f64,
+        /// North face y (> `y_min`).
         y_max: f64,
+        /// Depth of the top face (below `relative_to`, taken at the prism's centre x).
         top: f64,
+        /// Depth of the bottom face (deeper than `top`).
         bottom: f64,
+        /// What `top` and `bottom` are measured from.
         #[serde(default)]
         relative_to: DepthRef,
+        /// Density contrast Δρ.
         density_contrast: f64,
     },
 }
 
-/// A parsed scenario file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// A world description: what the SensorSuite's `scenario` file holds. Build it in code, or
+/// read it with [`WorldDescription::load`]; write it with [`WorldDescription::write`]; turn
+/// it into a seafloor and sources with [`WorldDescription::resolve`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Scenario {
+pub struct WorldDescription {
+    /// The seafloor (`[seafloor]`).
     pub seafloor: SeafloorSpec,
+    /// The sources (`[[source]]`), in order; errors name them `source[i]`.
     #[serde(default, rename = "source")]
     pub sources: Vec<SourceSpec>,
 }
 
-/// The resolved content of a scenario.
+/// The resolved content of a world description: a seafloor and placed sources.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Resolved {
+    /// The seafloor profile along the track.
     pub seafloor: Profile,
+    /// The sources, with depths made absolute (below the sea surface).
     pub sources: Vec<Source>,
+}
+
+impl Resolved {
+    /// The world of this seafloor and these sources, with the track at `track_y`, an
+    /// optional normal gradient and, if `relief_density` is given, the relief's gravity.
+    pub fn into_world(
+        self,
+        track_y: f64,
+        normal: Option<NormalGradient>,
+        relief_density: Option<f64>,
+    ) -> World {
+        let relief = relief_density.map(|d| Relief::new(&self.seafloor, d));
+        World {
+            seafloor: self.seafloor,
+            sources: self.sources,
+            track_y,
+            normal,
+            relief,
+        }
+    }
 }
 
 /// Resolve `p` against `base` when relative.
@@ -162,48 +268,108 @@ pub fn resolve_path(p: &str, base: Option<&Path>) -> PathBuf {
     }
 }
 
-impl Scenario {
-    /// Parse text; `path` decides the format (`.toml` or `.json`) and names the file in errors.
-    pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
-        let parse_err = |message: String| ScenarioError::Parse {
-            path: path.to_path_buf(),
-            message,
+/// The format of a file, from its extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Toml,
+    Json,
+}
+
+fn format_of(path: &Path) -> Option<Format> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("toml") => Some(Format::Toml),
+        Some("json") => Some(Format::Json),
+        _ => None,
+    }
+}
+
+const UNKNOWN_FORMAT: &str = "unknown format: the file name must end in .toml or .json";
+
+impl WorldDescription {
+    /// The description as TOML text (the format documented in this module).
+    pub fn to_toml(&self) -> Result<String, DescriptionError> {
+        toml::to_string(self).map_err(|e| DescriptionError::Write {
+            path: PathBuf::new(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The description as JSON text (the same keys as the TOML form).
+    pub fn to_json(&self) -> Result<String, DescriptionError> {
+        serde_json::to_string_pretty(self).map_err(|e| DescriptionError::Write {
+            path: PathBuf::new(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The description as text in the format `path`'s extension names (`.toml` or `.json`).
+    pub fn to_text(&self, path: &Path) -> Result<String, DescriptionError> {
+        let named = |e: DescriptionError| match e {
+            DescriptionError::Write { message, .. } => DescriptionError::Write {
+                path: path.to_path_buf(),
+                message,
+            },
+            other => other,
         };
-        match ext.as_deref() {
-            Some("toml") => toml::from_str(text).map_err(|e| parse_err(e.to_string())),
-            Some("json") => serde_json::from_str(text).map_err(|e| parse_err(e.to_string())),
-            _ => Err(parse_err(
-                "unknown format: the file name must end in .toml or .json".into(),
-            )),
+        match format_of(path) {
+            Some(Format::Toml) => self.to_toml().map_err(named),
+            Some(Format::Json) => self.to_json().map_err(named),
+            None => Err(DescriptionError::Write {
+                path: path.to_path_buf(),
+                message: UNKNOWN_FORMAT.into(),
+            }),
         }
     }
 
-    /// Read and parse a file (at most [`MAX_SCENARIO`] bytes, a regular file).
-    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = super::seafloor::read_capped(path, MAX_SCENARIO).map_err(|message| {
-            ScenarioError::Read {
+    /// Write the description to `path` (format by extension); [`WorldDescription::load`]
+    /// reads back an equal value.
+    pub fn write(&self, path: &Path) -> Result<(), DescriptionError> {
+        let text = self.to_text(path)?;
+        std::fs::write(path, text).map_err(|e| DescriptionError::Write {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Parse text; `path` decides the format (`.toml` or `.json`) and names the file in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<WorldDescription, DescriptionError> {
+        let parse_err = |message: String| DescriptionError::Parse {
+            path: path.to_path_buf(),
+            message,
+        };
+        match format_of(path) {
+            Some(Format::Toml) => toml::from_str(text).map_err(|e| parse_err(e.to_string())),
+            Some(Format::Json) => serde_json::from_str(text).map_err(|e| parse_err(e.to_string())),
+            None => Err(parse_err(UNKNOWN_FORMAT.into())),
+        }
+    }
+
+    /// Read and parse a file (at most [`MAX_DESCRIPTION`] bytes, a regular file).
+    pub fn load(path: &Path) -> Result<WorldDescription, DescriptionError> {
+        let text = crate::seafloor::read_capped(path, MAX_DESCRIPTION).map_err(|message| {
+            DescriptionError::Read {
                 path: path.to_path_buf(),
                 message,
             }
         })?;
-        Scenario::parse(&text, path)
+        WorldDescription::parse(&text, path)
     }
 
     /// Validate and resolve: build the seafloor (CSV relative to `base`; synthetic seeded by
     /// its own `seed` or else by `seafloor_stream`) and place the sources. `path` names the
-    /// scenario in errors; `track_y` is the default y of sources.
+    /// description in errors; `track_y` is the default y of sources.
     pub fn resolve(
         &self,
         path: &Path,
         base: Option<&Path>,
         seafloor_stream: &mut NoiseStream,
         track_y: f64,
-    ) -> Result<Resolved, ScenarioError> {
-        let invalid = |field: String, reason: &str| ScenarioError::Invalid {
+    ) -> Result<Resolved, DescriptionError> {
+        let invalid = |field: String, reason: &str| DescriptionError::Invalid {
             path: path.to_path_buf(),
             field,
             reason: reason.to_string(),
@@ -215,7 +381,7 @@ impl Scenario {
                 Err(invalid(field, "must be a finite number"))
             }
         };
-        let sf_err = |source: SeafloorError| ScenarioError::Seafloor {
+        let sf_err = |source: SeafloorError| DescriptionError::Seafloor {
             path: path.to_path_buf(),
             source,
         };
@@ -278,7 +444,7 @@ impl Scenario {
         let mut sources = Vec::with_capacity(self.sources.len());
         for (i, s) in self.sources.iter().enumerate() {
             let f = |name: &str| format!("source[{i}].{name}");
-            let offset = |rel: DepthRef, x: f64| -> Result<f64, ScenarioError> {
+            let offset = |rel: DepthRef, x: f64| -> Result<f64, DescriptionError> {
                 match rel {
                     DepthRef::Surface => Ok(0.0),
                     DepthRef::Seafloor => seafloor.depth_at(x).map_err(|e| {
@@ -288,7 +454,7 @@ impl Scenario {
             };
             // A depth given relative to the seafloor, made absolute: finite inputs can still
             // overflow (found by fuzzing: depth 1e308 below a seafloor at 1e308 gave z = inf).
-            let placed = |name: &str, v: f64, off: f64| -> Result<f64, ScenarioError> {
+            let placed = |name: &str, v: f64, off: f64| -> Result<f64, DescriptionError> {
                 let z = v + off;
                 if z.is_finite() {
                     Ok(z)
@@ -437,9 +603,14 @@ bottom = 2200.0
 density_contrast = 300.0
 "#;
 
-    fn resolve(text: &str, name: &str) -> Result<Resolved, ScenarioError> {
+    fn resolve(text: &str, name: &str) -> Result<Resolved, DescriptionError> {
         let p = Path::new(name);
-        Scenario::parse(text, p)?.resolve(p, None, &mut NoiseStream::new(1, "seafloor"), 3.0)
+        WorldDescription::parse(text, p)?.resolve(
+            p,
+            None,
+            &mut NoiseStream::new(1, "seafloor"),
+            3.0,
+        )
     }
 
     #[test]
@@ -523,16 +694,140 @@ x_max = 100.0
         std::fs::write(dir.path().join("prof.csv"), "x,depth\n0,2000\n100,2010\n").unwrap();
         let text = "[seafloor]\ntype = \"csv\"\nfile = \"prof.csv\"\n";
         let p = Path::new("s.toml");
-        let r = Scenario::parse(text, p)
+        let r = WorldDescription::parse(text, p)
             .unwrap()
             .resolve(p, Some(dir.path()), &mut NoiseStream::new(1, "s"), 0.0)
             .unwrap();
         assert_eq!(r.seafloor.depth_at(50.0).unwrap(), 2005.0);
-        let e = Scenario::parse(text, p)
+        let e = WorldDescription::parse(text, p)
             .unwrap()
             .resolve(p, None, &mut NoiseStream::new(1, "s"), 0.0)
             .unwrap_err();
         assert!(e.to_string().contains("prof.csv"), "{e}");
+    }
+
+    /// Every variant, optional keys present and absent, and floats whose shortest decimal
+    /// form is long (0.1 + 0.2, 776.226…, subnormals, −0.0, 1e300).
+    fn awkward() -> Vec<WorldDescription> {
+        let synthetic = |seed| SeafloorSpec::Synthetic {
+            mean_depth: 2000.0 + 1e-9,
+            rms_height: 0.1 + 0.2,
+            length: 1.0 / 3.0,
+            hurst: 0.8,
+            slope: -0.0,
+            x_min: -1_234.567_890_123_4,
+            x_max: 1e300,
+            dx: 5e-324,
+            seed,
+        };
+        let sources = vec![
+            SourceSpec::Sphere {
+                x: 0.0,
+                y: None,
+                depth: crate::SPHERE_MBSF + f64::EPSILON * 1000.0,
+                relative_to: DepthRef::Seafloor,
+                radius: 500.0,
+                density_contrast: -600.0,
+            },
+            SourceSpec::Cylinder {
+                x: 1.0e-310,
+                y: Some(-2.5),
+                radius: 50.0,
+                top: 0.0,
+                bottom: None,
+                relative_to: DepthRef::Seafloor,
+                density_contrast: 1.0 / 7.0,
+            },
+            SourceSpec::Cylinder {
+                x: 3.0,
+                y: None,
+                radius: 2.0,
+                top: 10.0,
+                bottom: Some(20.000_000_000_000_004),
+                relative_to: DepthRef::Surface,
+                density_contrast: 600.0,
+            },
+            SourceSpec::Prism {
+                x_min: -10.0,
+                x_max: 10.0,
+                y_min: -5.0,
+                y_max: 5.0,
+                top: 2100.0,
+                bottom: 2200.0,
+                relative_to: DepthRef::Surface,
+                density_contrast: 300.0,
+            },
+        ];
+        vec![
+            WorldDescription {
+                seafloor: synthetic(None),
+                sources: sources.clone(),
+            },
+            WorldDescription {
+                seafloor: synthetic(Some(u64::MAX)),
+                sources: vec![],
+            },
+            WorldDescription {
+                seafloor: SeafloorSpec::Csv {
+                    file: "dir/prof \"1\".csv".into(),
+                },
+                sources: sources[..1].to_vec(),
+            },
+            WorldDescription {
+                seafloor: SeafloorSpec::Flat {
+                    depth: 2000.0,
+                    x_min: -100.0,
+                    x_max: 100.0,
+                },
+                sources,
+            },
+        ]
+    }
+
+    #[test]
+    fn written_descriptions_parse_back_equal() {
+        let dir = tempfile::tempdir().unwrap();
+        for (i, d) in awkward().into_iter().enumerate() {
+            for ext in ["toml", "json"] {
+                let path = dir.path().join(format!("w{i}.{ext}"));
+                d.write(&path).unwrap();
+                let back = WorldDescription::load(&path).unwrap();
+                assert_eq!(back, d, "{}", std::fs::read_to_string(&path).unwrap());
+                // Bit for bit, not only ==: −0.0 stays −0.0.
+                assert_eq!(format!("{back:?}"), format!("{d:?}"));
+            }
+        }
+    }
+
+    #[test]
+    fn an_unknown_extension_is_refused_on_writing() {
+        let e = awkward()[0].to_text(Path::new("w.yaml")).unwrap_err();
+        assert!(
+            e.to_string().contains("w.yaml") && e.to_string().contains("unknown format"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_description_in_the_documented_format_parses() {
+        // The example in this module's documentation, verbatim.
+        let doc = include_str!("description.rs");
+        let start = doc.find("//! ```toml\n").unwrap() + "//! ```toml\n".len();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        let text: String = doc[start..end]
+            .lines()
+            .map(|l| {
+                l.strip_prefix("//! ")
+                    .unwrap_or(l.trim_start_matches("//!"))
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let d = WorldDescription::parse(&text, Path::new("doc.toml")).unwrap();
+        assert!(matches!(
+            d.seafloor,
+            SeafloorSpec::Synthetic { seed: Some(42), .. }
+        ));
+        assert_eq!(d.sources.len(), 1);
     }
 
     /// Found by fuzzing (orchestrator/fuzz, `scenario_extremes`): finite depths relative to

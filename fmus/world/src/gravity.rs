@@ -16,14 +16,14 @@ pub const G: f64 = 6.674_30e-11;
 pub const MGAL: f64 = 1e-5;
 
 /// 8-point Gauss-Legendre nodes on [-1, 1] (positive half; the rule is symmetric).
-pub(crate) const GL8_X: [f64; 4] = [
+pub const GL8_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 /// Weights matching [`GL8_X`].
-pub(crate) const GL8_W: [f64; 4] = [
+pub const GL8_W: [f64; 4] = [
     0.362_683_783_378_362,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,

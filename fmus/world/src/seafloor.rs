@@ -2,7 +2,7 @@
 //! 1988) or a CSV (x, depth) profile, both linearly interpolated. Outside the profile's
 //! x-range is an error, never an extrapolation.
 
-use super::rng::NoiseStream;
+use crate::rng::NoiseStream;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -13,13 +13,30 @@ use thiserror::Error;
 pub enum SeafloorError {
     /// A query outside the profile.
     #[error("x = {x} m is outside the seafloor profile [{min}, {max}] m")]
-    OutOfRange { x: f64, min: f64, max: f64 },
+    OutOfRange {
+        /// The query, m.
+        x: f64,
+        /// The profile's first x, m.
+        min: f64,
+        /// The profile's last x, m.
+        max: f64,
+    },
     /// A parameter or profile value is invalid; `field` names it.
     #[error("{field}: {reason}")]
-    Invalid { field: String, reason: String },
+    Invalid {
+        /// The field, e.g. `seafloor_hurst` or `seafloor point 3 x`.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The CSV file could not be read.
     #[error("seafloor CSV {path}: {message}")]
-    Csv { path: PathBuf, message: String },
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// Why, with the line number where there is one.
+        message: String,
+    },
 }
 
 /// Largest seafloor CSV read (64 MiB, about two million points).

@@ -1,15 +1,18 @@
 //! The world the sensors see: the seafloor profile along the track, the buried sources,
 //! the normal free-water gradient and (optionally) the gravity of the seafloor relief.
 
-use super::gravity::{polygon_2d_gz, Prism, Sphere, VerticalCylinder};
-use super::seafloor::{Profile, SeafloorError};
+use crate::gravity::{polygon_2d_gz, Prism, Sphere, VerticalCylinder};
+use crate::seafloor::{Profile, SeafloorError};
 use serde::{Deserialize, Serialize};
 
 /// One buried density contrast.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Source {
+    /// A homogeneous sphere.
     Sphere(Sphere),
+    /// A vertical circular cylinder.
     Cylinder(VerticalCylinder),
+    /// A rectangular prism.
     Prism(Prism),
 }
 
@@ -84,11 +87,15 @@ impl Field {
 /// The world.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct World {
+    /// The seafloor profile along the track.
     pub seafloor: Profile,
+    /// The buried sources.
     pub sources: Vec<Source>,
     /// Cross-track position of the track line, m.
     pub track_y: f64,
+    /// The normal gradient, if on.
     pub normal: Option<NormalGradient>,
+    /// The relief's gravity, if on.
     pub relief: Option<Relief>,
 }
 
@@ -115,7 +122,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::gravity::{G, MGAL};
+    use crate::gravity::{G, MGAL};
     use std::f64::consts::PI;
 
     fn flat(depth: f64) -> Profile {
