@@ -48,7 +48,7 @@ fn ssp_corpus() {
 fn scenario_corpus() {
     for (_, t) in texts("scenario") {
         for name in ["scenario.toml", "scenario.json"] {
-            let _ = sensor_suite::model::scenario::Scenario::parse(&t, Path::new(name));
+            let _ = drape_world::description::WorldDescription::parse(&t, Path::new(name));
         }
     }
 }
@@ -107,7 +107,7 @@ fn reduce_csv_corpus() {
 
 #[test]
 fn seafloor_csv_corpus() {
-    use sensor_suite::model::seafloor::Profile;
+    use drape_world::seafloor::Profile;
     let mut read = 0;
     for (p, t) in texts("seafloor_csv") {
         let Ok(prof) = Profile::from_csv_str(&t, &p) else {
@@ -133,13 +133,13 @@ fn seafloor_csv_corpus() {
 
 #[test]
 fn scenario_extremes_corpus() {
-    use sensor_suite::model::rng::NoiseStream;
-    use sensor_suite::model::scenario::{Scenario, SeafloorSpec};
-    use sensor_suite::model::world::Source;
+    use drape_world::description::{SeafloorSpec, WorldDescription};
+    use drape_world::rng::NoiseStream;
+    use drape_world::world::Source;
     for (p, t) in texts("scenario_extremes") {
         for name in ["scenario.toml", "scenario.json"] {
             let path = Path::new(name);
-            let Ok(sc) = Scenario::parse(&t, path) else {
+            let Ok(sc) = WorldDescription::parse(&t, path) else {
                 continue;
             };
             match &sc.seafloor {

@@ -205,14 +205,11 @@ fn runs_are_deterministic_per_seed_and_the_world_matches_the_fmu() {
         s1.seafloor, s3.seafloor,
         "the seafloor changes with the seed"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let wf = dir.path().join("w.toml");
-    std::fs::write(
-        &wf,
-        sv.scenario.world_toml(0, &sv.scenario.seafloor).unwrap(),
-    )
-    .unwrap();
-    let world = sv.world(&wf, 7).unwrap();
+    let desc = sv
+        .scenario
+        .world_description(0, &sv.scenario.seafloor)
+        .unwrap();
+    let world = sv.world(&desc, "w.toml".as_ref(), 7).unwrap();
     for (x, d) in s1.x.iter().zip(&s1.seafloor) {
         let want = world.seafloor_depth(*x).unwrap();
         assert!((want - d).abs() < 1e-9, "x {x}: {want} vs {d}");
@@ -240,14 +237,14 @@ fn constant_depth_holds_the_prior_maps_shallowest_point() {
     let (x0, x1) = sv.scenario.x_range();
     let dir = tempfile::tempdir().unwrap();
     let wf = dir.path().join("w.toml");
-    std::fs::write(
-        &wf,
-        sv.scenario.world_toml(0, &sv.scenario.seafloor).unwrap(),
-    )
-    .unwrap();
+    let desc = sv
+        .scenario
+        .world_description(0, &sv.scenario.seafloor)
+        .unwrap();
+    desc.write(&wf).unwrap();
     let mut checked = 0;
     for seed in [3, 4] {
-        let world = sv.world(&wf, seed).unwrap();
+        let world = sv.world(&desc, &wf, seed).unwrap();
         let spec = sv.spec(0, "constant_depth", true, "interval_mean", seed);
         let (config, held) = sv.config(&spec, &wf, &world).unwrap();
         let map = prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, seed);
@@ -282,7 +279,7 @@ fn constant_depth_holds_the_prior_maps_shallowest_point() {
     let mut spec = sv.spec(0, "constant_depth", true, "interval_mean", 3);
     spec.keep_series = true;
     let r = sv.run(&spec).unwrap();
-    let world = sv.world(&wf, 3).unwrap();
+    let world = sv.world(&desc, &wf, 3).unwrap();
     let map = prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, 3);
     let want = prior_map::shallowest(&map, x0, x1) - sv.scenario.survey.altitude;
     assert!((r.constant_depth - want).abs() < 1e-9);

@@ -18,15 +18,6 @@ pub use drape_world::{
 };
 pub use drape_world::{description, gravity, rng, seafloor, world};
 
-/// The old path of the world-description file's types, kept until the survey and the fuzz
-/// targets use `drape_world::description` directly.
-pub mod scenario {
-    pub use drape_world::description::{
-        resolve_path, DepthRef, DescriptionError as ScenarioError, Resolved, SeafloorSpec,
-        SourceSpec, WorldDescription as Scenario, MAX_DESCRIPTION as MAX_SCENARIO,
-    };
-}
-
 #[cfg(test)]
 mod tests;
 

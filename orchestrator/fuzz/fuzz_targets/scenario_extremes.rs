@@ -1,13 +1,13 @@
-//! SensorSuite scenario files parsed and resolved (seafloor built, sources placed) with
+//! World-description files (the SensorSuite's `scenario`) parsed and resolved (seafloor built, sources placed) with
 //! numeric extremes (see `fuzz/numbers.dict`): 1e308, subnormals, NaN, inf, huge counts.
 //! Invariants of a success: a finite seafloor profile with x strictly increasing, and every
 //! source's geometry and density finite. CSV seafloors (a file path) are skipped, and
 //! synthetic grids above 2^16 points (valid, but seconds per input) are not built.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use sensor_suite::model::rng::NoiseStream;
-use sensor_suite::model::scenario::{Scenario, SeafloorSpec};
-use sensor_suite::model::world::Source;
+use drape_world::description::{SeafloorSpec, WorldDescription};
+use drape_world::rng::NoiseStream;
+use drape_world::world::Source;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -15,7 +15,7 @@ fuzz_target!(|data: &[u8]| {
     };
     for name in ["scenario.toml", "scenario.json"] {
         let path = std::path::Path::new(name);
-        let Ok(sc) = Scenario::parse(text, path) else {
+        let Ok(sc) = WorldDescription::parse(text, path) else {
             continue;
         };
         match &sc.seafloor {

@@ -3,7 +3,7 @@
 //! strictly increasing, and the interpolated depth finite everywhere on the profile.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use sensor_suite::model::seafloor::Profile;
+use drape_world::seafloor::Profile;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

@@ -3,10 +3,10 @@
 //! gets only this map (constant depth's shallowest point, the optimal planner's map); the
 //! truth stays in the SensorSuite.
 
+use drape_world::seafloor::Profile;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sensor_suite::model::seafloor::Profile;
 
 /// Multibeam footprint at 2000 m depth (full width at half maximum of the Gaussian beam), m:
 /// the middle of the 35–70 m a ship multibeam resolves there.

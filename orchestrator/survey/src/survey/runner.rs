@@ -1,7 +1,7 @@
 //! One survey run through the real FMUs, and its reduction.
 //!
 //! For a [`RunSpec`] (scenario case, planner mode, estimator on/off, gravimeter sampling
-//! mode, seed) the runner writes the SensorSuite world file, derives every parameter
+//! mode, seed) the runner writes the SensorSuite's world description, derives every parameter
 //! override (the same lever arm, free-water gradient and reference depth are given to the
 //! SensorSuite and to [`crate::reduce`]), runs `systems/auv_survey.ssd` in memory, reduces
 //! the record with both stencils and returns the statistics. Runs are independent (own FMU
@@ -14,9 +14,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
+use drape_world::description::WorldDescription;
+use drape_world::rng::NoiseStream;
+use drape_world::world::World;
+use drape_world::NORMAL_GRADIENT;
 use rayon::prelude::*;
-use sensor_suite::model::world::World;
-use sensor_suite::model::{build_world, SeafloorChoice, WorldParams, NORMAL_GRADIENT};
 use serde::{Deserialize, Serialize};
 
 use super::scenario::{ResolvedCase, Scenario, Seafloor};
@@ -370,35 +372,36 @@ impl Survey {
         }
     }
 
-    /// Write the world file of a spec into the work directory (one file per call).
-    fn write_world(&self, spec: &RunSpec) -> Result<PathBuf, SurveyError> {
-        let text = self.scenario.world_toml(spec.case, &spec.seafloor)?;
+    /// Write the world description of a spec into the work directory (one file per call).
+    fn write_world(&self, spec: &RunSpec) -> Result<(PathBuf, WorldDescription), SurveyError> {
+        let desc = self.scenario.world_description(spec.case, &spec.seafloor)?;
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
         let path = self.work.path().join(format!("world_{n}.toml"));
-        std::fs::write(&path, text).map_err(|source| SurveyError::Io {
-            path: path.clone(),
-            source,
+        desc.write(&path).map_err(|e| SurveyError::World {
+            file: path.clone(),
+            message: e.to_string(),
         })?;
-        Ok(path)
+        Ok((path, desc))
     }
 
-    /// The world the SensorSuite builds from `world_file` and `seed`, built in-process by the
-    /// same code (the prior bathymetry map, and the seafloor anomaly of Fig. 7).
-    pub fn world(&self, world_file: &Path, seed: u32) -> Result<World, SurveyError> {
-        let wp = WorldParams {
-            seafloor: SeafloorChoice::Csv(String::new()),
-            sphere: None,
-            scenario: Some(world_file.display().to_string()),
-            track_y: 0.0,
-            normal: None,
-            relief_density: None,
-            seed: u64::from(seed),
-            seafloor_seed: None,
-        };
-        build_world(&wp, None).map_err(|e| SurveyError::World {
-            file: world_file.to_path_buf(),
-            message: e.to_string(),
-        })
+    /// The world the SensorSuite builds from `desc` (written to `world_file`, which names it
+    /// in errors) with its `seed`, built in-process by the same code (the prior bathymetry
+    /// map, and the seafloor anomaly of Fig. 7): the `seafloor` stream of `seed`, the track at
+    /// y = 0 (the SensorSuite's `track_y` default), without normal gradient or relief.
+    pub fn world(
+        &self,
+        desc: &WorldDescription,
+        world_file: &Path,
+        seed: u32,
+    ) -> Result<World, SurveyError> {
+        let mut stream = NoiseStream::new(u64::from(seed), "seafloor");
+        let resolved = desc
+            .resolve(world_file, None, &mut stream, 0.0)
+            .map_err(|e| SurveyError::World {
+                file: world_file.to_path_buf(),
+                message: e.to_string(),
+            })?;
+        Ok(resolved.into_world(0.0, None, None))
     }
 
     /// The run configuration (every override) of a spec; also returns the constant depth.
@@ -600,8 +603,8 @@ impl Survey {
                 started: false,
             });
         }
-        let world_file = self.write_world(spec)?;
-        let world = self.world(&world_file, spec.seed)?;
+        let (world_file, desc) = self.write_world(spec)?;
+        let world = self.world(&desc, &world_file, spec.seed)?;
         let (config, constant_depth) = self.config(spec, &world_file, &world)?;
         let (seafloor_rms_slope, seafloor_std) = relief_stats(&world, &self.scenario, spec)?;
         let mut memory =

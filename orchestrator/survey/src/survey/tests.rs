@@ -66,21 +66,46 @@ fn cylinder_contrast_gives_the_stated_peak_with_both_signs() {
     // On axis at 20 m above the top: 2πGΔρ(√(20² + 50²) − 20).
     let g = 2.0
         * std::f64::consts::PI
-        * sensor_suite::model::gravity::G
+        * drape_world::gravity::G
         * b.density_contrast
         * ((20f64).hypot(50.0) - 20.0);
     assert!((g / MGAL - 1.0).abs() < 1e-9, "{}", g / MGAL);
     assert!((a.peak / MGAL + 1.0).abs() < 1e-9);
 }
 
+/// Each case's world description is written and read back equal, and the world built from it
+/// has the case's anomaly: a sphere's peak on the seafloor above it, a cylinder's on its axis
+/// at the survey altitude (both at x = 0, on the track).
 #[test]
-fn generated_world_files_are_valid_sensor_suite_scenarios() {
+fn generated_world_descriptions_round_trip_and_hold_the_case() {
+    use drape_world::description::WorldDescription;
+    use drape_world::rng::NoiseStream;
+    let dir = tempfile::tempdir().unwrap();
     for name in NAMES {
         let s = Scenario::builtin(name).unwrap();
         for i in 0..s.cases.len() {
-            let text = s.world_toml(i, &s.seafloor).unwrap();
-            let parsed = sensor_suite::model::scenario::Scenario::parse(&text, "w.toml".as_ref());
-            assert!(parsed.is_ok(), "{name} case {i}: {parsed:?}\n{text}");
+            let desc = s.world_description(i, &s.seafloor).unwrap();
+            let path = dir.path().join(format!("{name}_{i}.toml"));
+            desc.write(&path).unwrap();
+            let back = WorldDescription::load(&path).unwrap();
+            assert_eq!(back, desc, "{name} case {i}");
+            let world = back
+                .resolve(&path, None, &mut NoiseStream::new(5, "seafloor"), 0.0)
+                .unwrap()
+                .into_world(0.0, None, None);
+            let c = s.resolve_case(i).unwrap();
+            let floor = world.seafloor_depth(0.0).unwrap();
+            let z = match c.shape {
+                Shape::Sphere => floor,
+                Shape::Cylinder => floor - s.survey.altitude,
+            };
+            let g = world.field([0.0, 0.0, z]).anomaly;
+            assert!(
+                ((g - c.peak) / c.peak).abs() < 1e-6,
+                "{name} case {i}: {} vs {} mGal",
+                g / MGAL,
+                c.peak / MGAL
+            );
         }
     }
 }
@@ -184,4 +209,3 @@ fn gravimeter_tags_ahead_of_the_rows_are_detected() {
     bad[10] += 0.1;
     assert!(gravimeter_shift(&t, &bad, 0.1, 1e-6).is_err());
 }
-
