@@ -1,8 +1,16 @@
 //! Seafloor profile along the track: a seeded synthetic von Kármán profile (Goff & Jordan
 //! 1988) or a CSV (x, depth) profile, both linearly interpolated. Outside the profile's
 //! x-range is an error, never an extrapolation.
+//!
+//! The synthesis's inverse transform is `realfft` (on `rustfft`), not a hand-written FFT: a
+//! maintained, tested library, any length (we keep powers of two so the random draws stay
+//! one per coefficient as before), and a real-output transform that needs only the half
+//! spectrum. Replacing our radix-2 transform moved the default world's seafloor by rounding
+//! only (measured in `docs/sensor-suite.md`).
 
 use crate::rng::NoiseStream;
+use realfft::num_complex::Complex;
+use realfft::RealFftPlanner;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -352,8 +360,9 @@ impl VonKarman {
     /// E|c_m|² ∝ S(k_m) (the von Kármán shape), Hermitian-completed and inverse-transformed.
     /// The m = 0 (mean) and Nyquist terms are zero. The variance is normalised with the
     /// theoretical sum Σ 2 E|c_m|² = H², not with the sample, so the sample rms scatters
-    /// around H as a real stationary process does.
-    pub fn relief_on_fft_grid(&self, stream: &mut NoiseStream) -> Vec<f64> {
+    /// around H as a real stationary process does. The transform is `realfft`'s
+    /// complex-to-real inverse, `h_j = Σ_m c_m e^{+2πi mj/N}` (no 1/N factor).
+    pub fn relief_on_fft_grid(&self, stream: &mut NoiseStream) -> Result<Vec<f64>, SeafloorError> {
         let n = self.fft_len();
         let period = n as f64 * self.dx;
         let shape: Vec<f64> = (0..n / 2)
@@ -366,8 +375,9 @@ impl VonKarman {
             })
             .collect();
         let total: f64 = shape.iter().sum::<f64>() * 2.0;
-        let mut re = vec![0.0; n];
-        let mut im = vec![0.0; n];
+        let inverse = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        // Half spectrum m = 0..=N/2; the other half is the conjugate (a real profile).
+        let mut spectrum = inverse.make_input_vec();
         if total > 0.0 {
             let scale = self.rms_height / total.sqrt();
             for m in 1..n / 2 {
@@ -375,21 +385,21 @@ impl VonKarman {
                 let amp = (shape[m] / 2.0).sqrt() * scale;
                 let a = amp * stream.standard_normal();
                 let b = amp * stream.standard_normal();
-                re[m] = a;
-                im[m] = b;
-                re[n - m] = a;
-                im[n - m] = -b;
+                spectrum[m] = Complex::new(a, b);
             }
         }
-        fft_in_place(&mut re, &mut im, true);
-        re
+        let mut relief = inverse.make_output_vec();
+        inverse
+            .process(&mut spectrum, &mut relief)
+            .map_err(|e| invalid("seafloor", format!("inverse FFT of {n} points: {e}")))?;
+        Ok(relief)
     }
 
     /// Draw a profile: mean depth + slope·(x − x_centre) + relief, on the grid x_min + i·dx
     /// (the last node clamped to x_max).
     pub fn synthesize(&self, stream: &mut NoiseStream) -> Result<Profile, SeafloorError> {
         self.validate("seafloor_")?;
-        let relief = self.relief_on_fft_grid(stream);
+        let relief = self.relief_on_fft_grid(stream)?;
         let n = self.grid_points();
         let xc = 0.5 * (self.x_min + self.x_max);
         let mut xs = Vec::with_capacity(n);
@@ -403,49 +413,6 @@ impl VonKarman {
             depths.push(self.mean_depth + self.slope * (x - xc) + h);
         }
         Profile::new(xs, depths)
-    }
-}
-
-/// In-place iterative radix-2 FFT of (re, im); length must be a power of two.
-/// Forward: X_m = Σ x_j e^{−2πi mj/N}; `inverse` uses e^{+2πi mj/N} and no 1/N factor.
-/// Lengths that are not powers of two are left untouched (callers only pass powers of two).
-pub fn fft_in_place(re: &mut [f64], im: &mut [f64], inverse: bool) {
-    let n = re.len();
-    if n != im.len() || n < 2 || !n.is_power_of_two() {
-        return;
-    }
-    // Bit reversal permutation.
-    let mut j = 0usize;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
-        }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    let sign = if inverse { 1.0 } else { -1.0 };
-    let mut len = 2;
-    while len <= n {
-        let ang = sign * 2.0 * PI / len as f64;
-        for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                // Twiddle computed directly (no recurrence) for accuracy.
-                let (s, c) = (ang * k as f64).sin_cos();
-                let (ar, ai) = (re[start + k], im[start + k]);
-                let (br, bi) = (re[start + k + len / 2], im[start + k + len / 2]);
-                let (tr, ti) = (br * c - bi * s, br * s + bi * c);
-                re[start + k] = ar + tr;
-                im[start + k] = ai + ti;
-                re[start + k + len / 2] = ar - tr;
-                im[start + k + len / 2] = ai - ti;
-            }
-        }
-        len <<= 1;
     }
 }
 
@@ -472,27 +439,96 @@ mod tests {
         }
     }
 
+    /// |X_m|² of the forward DFT X_m = Σ_j x_j e^{−2πi mj/N}, m = 0..=N/2 (`realfft`).
+    fn periodogram(x: &[f64]) -> Vec<f64> {
+        let fwd = RealFftPlanner::<f64>::new().plan_fft_forward(x.len());
+        let mut input = x.to_vec();
+        let mut out = fwd.make_output_vec();
+        fwd.process(&mut input, &mut out).unwrap();
+        out.iter().map(|c| c.norm_sqr()).collect()
+    }
+
+    /// The library's inverse against the defining sum on a small grid: the same draws from
+    /// the same stream, summed directly as h_j = Σ_{m=1}^{N/2−1} 2 (a_m cos θ − b_m sin θ),
+    /// θ = 2π mj/N. Fails on a wrong sign of the exponent, a lost factor 2 or a 1/N.
     #[test]
-    fn fft_matches_naive_dft() {
-        let n = 64;
-        let xr: Vec<f64> = (0..n).map(|i| ((i * 7 % 13) as f64).sin()).collect();
-        let xi: Vec<f64> = (0..n).map(|i| ((i * 3 % 5) as f64) * 0.1).collect();
-        let (mut re, mut im) = (xr.clone(), xi.clone());
-        fft_in_place(&mut re, &mut im, false);
-        for m in 0..n {
-            let (mut sr, mut si) = (0.0, 0.0);
-            for j in 0..n {
-                let a = -2.0 * PI * (m * j) as f64 / n as f64;
-                sr += xr[j] * a.cos() - xi[j] * a.sin();
-                si += xr[j] * a.sin() + xi[j] * a.cos();
+    fn synthesis_equals_the_direct_inverse_dft_on_a_small_grid() {
+        let vk = VonKarman {
+            x_max: 15.0,
+            length: 2.0,
+            ..params(3.0, 2.0, 0.7)
+        };
+        let n = vk.fft_len();
+        assert_eq!(n, 64);
+        let fast = vk
+            .relief_on_fft_grid(&mut NoiseStream::new(11, "seafloor"))
+            .unwrap();
+        let period = n as f64 * vk.dx;
+        let shape: Vec<f64> = (0..n / 2)
+            .map(|m| match m {
+                0 => 0.0,
+                _ => von_karman_shape(2.0 * PI * m as f64 / period, vk.length, vk.hurst),
+            })
+            .collect();
+        let scale = vk.rms_height / (2.0 * shape.iter().sum::<f64>()).sqrt();
+        let mut stream = NoiseStream::new(11, "seafloor");
+        let coef: Vec<(f64, f64)> = (1..n / 2)
+            .map(|m| {
+                let amp = (shape[m] / 2.0).sqrt() * scale;
+                (
+                    amp * stream.standard_normal(),
+                    amp * stream.standard_normal(),
+                )
+            })
+            .collect();
+        let peak = fast.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        for (j, h) in fast.iter().enumerate() {
+            let direct: f64 = coef
+                .iter()
+                .enumerate()
+                .map(|(i, (a, b))| {
+                    let t = 2.0 * PI * ((i + 1) * j) as f64 / n as f64;
+                    2.0 * (a * t.cos() - b * t.sin())
+                })
+                .sum();
+            assert!((h - direct).abs() < 1e-12 * peak, "j {j}: {h} vs {direct}");
+        }
+    }
+
+    /// The mean periodogram over seeds against the closed form: E|X_m|² = N²·H²·S(k_m)/Σ 2S,
+    /// S the von Kármán shape. Averaged over 20 seeds and over octave bands of k (each band
+    /// ≥ 640 exponential variates, so ±4 % one sigma), every band within 15 %.
+    #[test]
+    fn mean_periodogram_matches_the_von_karman_spectrum() {
+        let vk = params(50.0, 200.0, 0.8);
+        let n = vk.fft_len();
+        let seeds = 20;
+        let mut psd = vec![0.0; n / 2 + 1];
+        for seed in 0..seeds {
+            let h = vk
+                .relief_on_fft_grid(&mut NoiseStream::new(seed, "seafloor"))
+                .unwrap();
+            for (p, v) in psd.iter_mut().zip(periodogram(&h)) {
+                *p += v / seeds as f64;
             }
-            assert!((re[m] - sr).abs() < 1e-10 && (im[m] - si).abs() < 1e-10);
         }
-        // Inverse round trip (no 1/N in the inverse).
-        fft_in_place(&mut re, &mut im, true);
-        for j in 0..n {
-            assert!((re[j] / n as f64 - xr[j]).abs() < 1e-12);
+        let period = n as f64 * vk.dx;
+        let shape = |m: usize| von_karman_shape(2.0 * PI * m as f64 / period, vk.length, vk.hurst);
+        let total: f64 = 2.0 * (1..n / 2).map(shape).sum::<f64>();
+        let expect = |m: usize| (n as f64).powi(2) * vk.rms_height.powi(2) * shape(m) / total;
+        let (mut lo, mut bands) = (32, 0);
+        while 2 * lo < n / 2 {
+            let (got, want): (f64, f64) = (lo..2 * lo)
+                .map(|m| (psd[m], expect(m)))
+                .fold((0.0, 0.0), |(g, w), (a, b)| (g + a, w + b));
+            eprintln!("m {lo}..{}: measured/closed form {:.4}", 2 * lo, got / want);
+            assert!((got / want - 1.0).abs() < 0.15, "m {lo}: {}", got / want);
+            lo *= 2;
+            bands += 1;
         }
+        assert!(bands >= 8, "{bands} bands");
+        // The mean and Nyquist terms are zero by construction.
+        assert!(psd[0] < 1e-12 * expect(1) && psd[n / 2] < 1e-12 * expect(1));
     }
 
     #[test]
@@ -583,11 +619,9 @@ mod tests {
             let seeds = 20;
             for seed in 0..seeds {
                 let mut s = NoiseStream::new(seed, "seafloor");
-                let mut re = vk.relief_on_fft_grid(&mut s);
-                let mut im = vec![0.0; n];
-                fft_in_place(&mut re, &mut im, false);
-                for m in 0..n / 2 {
-                    psd[m] += re[m] * re[m] + im[m] * im[m];
+                let h = vk.relief_on_fft_grid(&mut s).unwrap();
+                for (p, v) in psd.iter_mut().zip(periodogram(&h)) {
+                    *p += v;
                 }
             }
             // Least-squares slope of log PSD vs log k over kλ ∈ [20, 200].
