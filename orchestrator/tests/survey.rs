@@ -340,7 +340,7 @@ fn zero_offset_makes_every_planner_equal_to_the_floor() {
 /// A tiny `drape study`: every sweep, two values, one seed, a short track.
 #[test]
 fn tiny_study_writes_each_sweep() {
-    use drape::survey::study::{study, StudyOptions, SWEEPS};
+    use drape::survey::study::{study, StudyOptions, SweepKind, SWEEPS};
     let tmp = tempfile::tempdir().unwrap();
     let opt = StudyOptions {
         seeds: 1,
@@ -360,13 +360,16 @@ fn tiny_study_writes_each_sweep() {
         // The default planners (constant_depth, constant_altitude, smoothed, optimal).
         let planners = if s == "smoothing_time" { 1 } else { 4 };
         assert_eq!(
-            rows.iter().filter(|r| r.sweep == s).count(),
+            rows.iter().filter(|r| r.sweep.name() == s).count(),
             2 * planners,
             "{s}"
         );
     }
     // Timing offset: eq 8's prediction is finite and the zero-offset point has no excess.
-    let t: Vec<_> = rows.iter().filter(|r| r.sweep == "timing_offset").collect();
+    let t: Vec<_> = rows
+        .iter()
+        .filter(|r| r.sweep == SweepKind::TimingOffset)
+        .collect();
     assert!(t.iter().all(|r| r.predicted_mgal.is_finite()));
     assert!(t
         .iter()

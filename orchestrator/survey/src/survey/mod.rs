@@ -20,6 +20,7 @@ pub mod scaleout;
 pub mod scenario;
 pub mod student;
 pub mod study;
+pub mod summary;
 
 #[cfg(test)]
 mod tests;

@@ -12,8 +12,13 @@ use super::plot;
 use super::runner::{default_system_path, RunResult, RunSpec, Survey, LEVER};
 use super::scenario::{Scenario, MGAL};
 use super::student::Interval;
+use super::summary::{self, Group, Metric, Planner, Row, Summary, Table};
+pub use super::summary::{PARETO_PLANNER, PARETO_RESPONSE};
 use super::SurveyError;
-use crate::reduce::{noise_floor, NoiseFloorSpec, Stencil};
+use crate::reduce::{noise_floor, NoiseFloorSpec, ResponseModel, Stencil};
+
+/// The 3-point stencil of the headline rows.
+const THREE: Option<Stencil> = Some(Stencil::ThreePoint);
 use drape_engine::LoadOptions;
 
 /// Confidence level of every interval.
@@ -25,12 +30,6 @@ pub const HEADLINE_SAMPLING: &str = "interval_mean";
 /// The optimal planner's λ (`planner.jerk_weight`) swept for the Pareto figure: two decades
 /// either side of the Planner's default 1e7, from near constant altitude to near constant depth.
 pub const DEFAULT_PARETO_LAMBDAS: [f64; 5] = [1e5, 1e6, 1e7, 1e8, 1e9];
-/// The gravimeter response of the Pareto figure's compensated series: the calibrated delay,
-/// the same compensation for every planner (a per-run estimate is poorly determined on the
-/// optimal planner's quiet lines, docs/case-study.md).
-pub const PARETO_RESPONSE: &str = "cal:delay";
-/// The planner mode the Pareto sweep varies.
-pub const PARETO_PLANNER: &str = "optimal";
 /// The sampling mode with zero effective timing offset against the 3-point stencil; its
 /// Fig. 7 is drawn as well.
 pub const ZERO_OFFSET_SAMPLING: &str = "stencil_matched";
@@ -105,27 +104,9 @@ pub struct SurveyOutput {
     pub results: Vec<RunResult>,
     /// The Pareto sweep's runs (λ, its runs over the seeds), kept apart from `results`.
     pub pareto: Vec<(f64, Vec<RunResult>)>,
-    pub rows: Vec<CsvRow>,
+    pub summary: Summary,
     pub warnings: Vec<String>,
     pub elapsed_s: f64,
-}
-
-/// One row of `summary.csv` (long format; values in mGal, m, m/s³ or % as the metric says).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CsvRow {
-    pub table: String,
-    pub case: String,
-    pub sampling: String,
-    pub planner: String,
-    pub estimator: String,
-    pub stencil: String,
-    pub metric: String,
-    pub n: usize,
-    pub value: f64,
-    pub ci_low: f64,
-    pub ci_high: f64,
-    /// The paper's value where it gives one (NaN otherwise).
-    pub paper: f64,
 }
 
 /// A progress bar on stderr when it is a terminal (hidden otherwise).
@@ -534,6 +515,7 @@ pub fn write_outputs(
     };
     let mut rows = csv_rows(&ctx, &results)?;
     rows.extend(pareto_rows(&ctx, &results, &pareto));
+    let summary = Summary { rows };
     if opt.figures && !pareto.is_empty() {
         for (case, c) in sv.scenario.cases.iter().enumerate() {
             let suffix = if case == 0 {
@@ -542,25 +524,27 @@ pub fn write_outputs(
                 format!("_{}", c.label)
             };
             let p = dir.join(format!("pareto{suffix}.png"));
-            let points = pareto_points(&rows, &c.label);
+            let points = pareto_points(&summary, &c.label);
             let title = format!(
                 "{} — {}, `{headline}`, estimator on, {} seeds",
                 sv.scenario.name,
                 c.label,
                 seeds.len()
             );
-            match plot::staged(&p, |t| plot::pareto(t, &title, PARETO_RESPONSE, &points)) {
+            match plot::staged(&p, |t| {
+                plot::pareto(t, &title, &PARETO_RESPONSE.label(), &points)
+            }) {
                 Ok(()) => figures.push(p),
                 Err(e) => warnings.push(format!("figure not drawn: {e}")),
             }
         }
     }
     let summary_csv = dir.join("summary.csv");
-    write_csv(&summary_csv, &rows)?;
+    summary.write_csv(&summary_csv)?;
     let summary_md = dir.join("summary.md");
     write_text(
         &summary_md,
-        &markdown(&ctx, &results, &rows, &warnings, &figures)?,
+        &markdown(&ctx, &results, &summary, &warnings, &figures)?,
     )?;
     Ok(SurveyOutput {
         dir,
@@ -569,7 +553,7 @@ pub fn write_outputs(
         figures,
         results,
         pareto,
-        rows,
+        summary,
         warnings,
         elapsed_s,
     })
@@ -636,34 +620,28 @@ fn reductions(on: &[&RunResult], off: &[&RunResult], stencil: Stencil) -> Vec<f6
         .collect()
 }
 
-fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, SurveyError> {
+fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<Row>, SurveyError> {
     let g = group(results);
     let sc = &ctx.sv.scenario;
     let paper = &sc.paper;
     let mut rows = Vec::new();
     let nan = f64::NAN;
-    let mut push = |table: &str,
+    let mut push = |table: Table,
                     k: &Key,
-                    stencil: &str,
-                    metric: &str,
+                    stencil: Option<Stencil>,
+                    metric: Metric,
                     iv: Interval,
                     scale: f64,
                     paper: f64| {
-        rows.push(CsvRow {
-            table: table.into(),
-            case: sc.cases[k.0].label.clone(),
-            sampling: k.1.clone(),
-            planner: k.2.clone(),
-            estimator: if k.3 { "on" } else { "off" }.into(),
-            stencil: stencil.into(),
-            metric: metric.into(),
-            n: iv.n,
-            value: iv.mean * scale,
-            ci_low: iv.low() * scale,
-            ci_high: iv.high() * scale,
-            paper,
-        });
+        let key = summary::Key {
+            table,
+            group: Some(Group::new(&sc.cases[k.0].label, &k.1, &k.2, k.3)),
+            stencil,
+            metric,
+        };
+        rows.push(Row::of(key, iv, scale, paper));
     };
+    let three = Some(Stencil::ThreePoint);
     for (k, runs) in &g {
         for stencil in Stencil::ALL {
             let pick = |r: &RunResult| match stencil {
@@ -673,11 +651,7 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             let std: Vec<f64> = runs.iter().map(|r| pick(r).std).collect();
             let mean: Vec<f64> = runs.iter().map(|r| pick(r).mean).collect();
             let truth: Vec<f64> = runs.iter().map(|r| pick(r).mean_true).collect();
-            let table = if stencil == Stencil::ThreePoint {
-                "table2"
-            } else {
-                "stencil"
-            };
+            let table = Table::of_stencil(stencil);
             let with_paper = k.3 && stencil == Stencil::ThreePoint;
             let p_std = if with_paper {
                 paper.std_mgal.get(&k.2).copied().unwrap_or(nan)
@@ -689,11 +663,12 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             } else {
                 nan
             };
+            let st = Some(stencil);
             push(
                 table,
                 k,
-                stencil.label(),
-                "std_mgal",
+                st,
+                Metric::StdMgal,
                 Interval::of(&std, LEVEL),
                 1.0 / MGAL,
                 p_std,
@@ -701,8 +676,8 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             push(
                 table,
                 k,
-                stencil.label(),
-                "mean_mgal",
+                st,
+                Metric::MeanMgal,
                 Interval::of(&mean, LEVEL),
                 1.0 / MGAL,
                 p_mean,
@@ -710,8 +685,8 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
             push(
                 table,
                 k,
-                stencil.label(),
-                "mean_true_mgal",
+                st,
+                Metric::MeanTrueMgal,
                 Interval::of(&truth, LEVEL),
                 1.0 / MGAL,
                 nan,
@@ -728,20 +703,24 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                     .filter(|v| v.is_finite())
                     .collect()
             };
-            let table = format!("response:{model}");
+            let model: ResponseModel = model.parse().map_err(|source| SurveyError::Reduce {
+                label: format!("response model of a run: `{model}`"),
+                source,
+            })?;
+            let table = Table::Response(model);
             let mgal = 1.0 / MGAL;
             for (metric, vals, scale) in [
-                ("std_mgal", get(&|x| x.stats.std), mgal),
-                ("mean_mgal", get(&|x| x.stats.mean), mgal),
-                ("delay_ms", get(&|x| x.delay[0]), 1e3),
+                (Metric::StdMgal, get(&|x| x.stats.std), mgal),
+                (Metric::MeanMgal, get(&|x| x.stats.mean), mgal),
+                (Metric::DelayMs, get(&|x| x.delay[0]), 1e3),
                 (
-                    "delay_half_width_ms",
+                    Metric::DelayHalfWidthMs,
                     get(&|x| 0.5 * (x.delay[2] - x.delay[1])),
                     1e3,
                 ),
-                ("time_constant_s", get(&|x| x.time_constant[0]), 1.0),
+                (Metric::TimeConstantS, get(&|x| x.time_constant[0]), 1.0),
                 (
-                    "time_constant_half_width_s",
+                    Metric::TimeConstantHalfWidthS,
                     get(&|x| 0.5 * (x.time_constant[2] - x.time_constant[1])),
                     1.0,
                 ),
@@ -750,33 +729,25 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                     continue;
                 }
                 push(
-                    &table,
+                    table,
                     k,
-                    "3-point",
+                    three,
                     metric,
                     Interval::of(&vals, LEVEL),
                     scale,
                     nan,
                 );
-                if metric == "delay_ms" || metric == "time_constant_s" {
+                if let Some((min, max)) = metric.spread() {
                     let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
                     let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                     let base = Interval::of(&vals, LEVEL);
-                    for (suffix, v) in [("min", lo), ("max", hi)] {
+                    for (m, v) in [(min, lo), (max, hi)] {
                         let iv = Interval {
                             mean: v,
                             half_width: 0.0,
                             ..base
                         };
-                        push(
-                            &table,
-                            k,
-                            "3-point",
-                            &format!("{metric}_{suffix}"),
-                            iv,
-                            scale,
-                            nan,
-                        );
+                        push(table, k, three, m, iv, scale, nan);
                     }
                 }
             }
@@ -787,31 +758,31 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                 half_width: 0.0,
                 ..Interval::of(&poor, LEVEL)
             };
-            push(&table, k, "3-point", "poorly_determined_runs", iv, 1.0, nan);
+            push(table, k, three, Metric::PoorlyDeterminedRuns, iv, 1.0, nan);
             let failed = get(&|x| f64::from(u8::from(x.error.is_some())));
             let iv = Interval {
                 mean: failed.iter().sum::<f64>(),
                 half_width: 0.0,
                 ..Interval::of(&failed, LEVEL)
             };
-            push(&table, k, "3-point", "failed_runs", iv, 1.0, nan);
+            push(table, k, three, Metric::FailedRuns, iv, 1.0, nan);
         }
         let peak: Vec<f64> = runs.iter().map(|r| r.peak_true).collect();
         push(
-            "signal",
+            Table::Signal,
             k,
-            "3-point",
-            "peak_true_mgal",
+            three,
+            Metric::PeakTrueMgal,
             Interval::of(&peak, LEVEL),
             1.0 / MGAL,
             nan,
         );
         let at: Vec<f64> = runs.iter().map(|r| r.recovered_at_peak).collect();
         push(
-            "signal",
+            Table::Signal,
             k,
-            "3-point",
-            "recovered_at_peak_mgal",
+            three,
+            Metric::RecoveredAtPeakMgal,
             Interval::of(&at, LEVEL),
             1.0 / MGAL,
             nan,
@@ -819,17 +790,33 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
         let alt: Vec<f64> = runs.iter().map(|r| r.min_altitude).collect();
         let min_alt = alt.iter().cloned().fold(f64::INFINITY, f64::min);
         let mut iv = Interval::of(&alt, LEVEL);
-        push("altitude", k, "", "min_altitude_mean_m", iv, 1.0, nan);
+        push(
+            Table::Altitude,
+            k,
+            None,
+            Metric::MinAltitudeMeanM,
+            iv,
+            1.0,
+            nan,
+        );
         iv = Interval {
             mean: min_alt,
             half_width: 0.0,
             ..iv
         };
-        push("altitude", k, "", "min_altitude_over_seeds_m", iv, 1.0, nan);
+        push(
+            Table::Altitude,
+            k,
+            None,
+            Metric::MinAltitudeOverSeedsM,
+            iv,
+            1.0,
+            nan,
+        );
         let floor_m = sc.survey.altitude_min_safe;
         for (metric, limit) in [
-            ("runs_below_safety_floor", floor_m),
-            ("runs_below_seafloor", 0.0),
+            (Metric::RunsBelowSafetyFloor, floor_m),
+            (Metric::RunsBelowSeafloor, 0.0),
         ] {
             let count = alt.iter().filter(|&&a| a < limit).count() as f64;
             let c = Interval {
@@ -837,58 +824,40 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                 half_width: 0.0,
                 ..iv
             };
-            push("altitude", k, "", metric, c, 1.0, nan);
+            push(Table::Altitude, k, None, metric, c, 1.0, nan);
         }
         let mean_alt: Vec<f64> = runs.iter().map(|r| r.mean_altitude_window).collect();
         push(
-            "altitude",
+            Table::Altitude,
             k,
-            "",
-            "mean_altitude_m",
+            None,
+            Metric::MeanAltitudeM,
             Interval::of(&mean_alt, LEVEL),
             1.0,
             nan,
         );
-        let jerk: Vec<f64> = runs.iter().map(|r| r.inband_jerk_rms).collect();
-        push(
-            "mechanism",
-            k,
-            "",
-            "inband_jerk_rms_m_per_s3",
-            Interval::of(&jerk, LEVEL),
-            1.0,
-            nan,
-        );
-        let sj: Vec<f64> = runs.iter().map(|r| r.setpoint_inband_jerk_rms).collect();
-        push(
-            "mechanism",
-            k,
-            "",
-            "setpoint_inband_jerk_rms_m_per_s3",
-            Interval::of(&sj, LEVEL),
-            1.0,
-            nan,
-        );
-        let st: Vec<f64> = runs.iter().map(|r| r.setpoint_jerk_rms).collect();
-        push(
-            "mechanism",
-            k,
-            "",
-            "setpoint_jerk_rms_m_per_s3",
-            Interval::of(&st, LEVEL),
-            1.0,
-            nan,
-        );
-        let sat: Vec<f64> = runs.iter().map(|r| r.saturated_commands).collect();
-        push(
-            "mechanism",
-            k,
-            "",
-            "saturated_commands",
-            Interval::of(&sat, LEVEL),
-            1.0,
-            nan,
-        );
+        for (metric, f) in [
+            (
+                Metric::InbandJerkRms,
+                (|r: &RunResult| r.inband_jerk_rms) as fn(&RunResult) -> f64,
+            ),
+            (Metric::SetpointInbandJerkRms, |r| {
+                r.setpoint_inband_jerk_rms
+            }),
+            (Metric::SetpointJerkRms, |r| r.setpoint_jerk_rms),
+            (Metric::SaturatedCommands, |r| r.saturated_commands),
+        ] {
+            let v: Vec<f64> = runs.iter().map(|r| f(r)).collect();
+            push(
+                Table::Mechanism,
+                k,
+                None,
+                metric,
+                Interval::of(&v, LEVEL),
+                1.0,
+                nan,
+            );
+        }
     }
     for (k, on) in g.iter().filter(|(k, _)| k.3) {
         let off_key = (k.0, k.1.clone(), k.2.clone(), false);
@@ -901,10 +870,10 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
                     nan
                 };
                 push(
-                    "ablation",
+                    Table::Ablation,
                     k,
-                    stencil.label(),
-                    "noise_reduction_pct",
+                    Some(stencil),
+                    Metric::NoiseReductionPct,
                     Interval::of(&red, LEVEL),
                     1.0,
                     p,
@@ -913,19 +882,18 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
         }
     }
     for stencil in Stencil::ALL {
-        let f = floor(stencil, sc.track.speed)?;
-        rows.push(CsvRow {
-            table: "floor".into(),
-            case: String::new(),
-            sampling: String::new(),
-            planner: String::new(),
-            estimator: String::new(),
-            stencil: stencil.label().into(),
-            metric: "noise_floor_mgal".into(),
+        let f = floor(stencil, sc.track.speed)? / MGAL;
+        rows.push(Row {
+            key: summary::Key {
+                table: Table::Floor,
+                group: None,
+                stencil: Some(stencil),
+                metric: Metric::NoiseFloorMgal,
+            },
             n: 0,
-            value: f / MGAL,
-            ci_low: f / MGAL,
-            ci_high: f / MGAL,
+            value: f,
+            ci_low: f,
+            ci_high: f,
             paper: paper.std_mgal.get("constant_depth").copied().unwrap_or(nan),
         });
     }
@@ -934,12 +902,12 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<CsvRow>, Sur
 
 /// The `planner` column of a Pareto sweep row.
 pub fn pareto_label(lambda: f64) -> String {
-    format!("{PARETO_PLANNER}@jerk_weight={lambda:e}")
+    Planner::Swept(lambda).to_string()
 }
 
 /// The Pareto metrics of one group of runs (same case, planner, λ; headline sampling,
 /// estimator on): (metric, interval over seeds, scale to the CSV's unit).
-fn pareto_metrics(runs: &[&RunResult], floor_m: f64) -> Vec<(String, Interval, f64)> {
+fn pareto_metrics(runs: &[&RunResult], floor_m: f64) -> Vec<(Metric, Interval, f64)> {
     let mgal = 1.0 / MGAL;
     let of = |f: &dyn Fn(&RunResult) -> f64| -> Interval {
         let v: Vec<f64> = runs
@@ -958,10 +926,11 @@ fn pareto_metrics(runs: &[&RunResult], floor_m: f64) -> Vec<(String, Interval, f
         n: runs.len(),
         ..exact(value)
     };
+    let label = PARETO_RESPONSE.label();
     let compensated = |r: &RunResult| {
         r.responses
             .iter()
-            .find(|x| x.model == PARETO_RESPONSE)
+            .find(|x| x.model == label)
             .map_or(f64::NAN, |x| x.stats.std)
     };
     let min_alt = runs
@@ -970,29 +939,13 @@ fn pareto_metrics(runs: &[&RunResult], floor_m: f64) -> Vec<(String, Interval, f
         .fold(f64::INFINITY, f64::min);
     let below = |limit: f64| runs.iter().filter(|r| r.min_altitude < limit).count() as f64;
     vec![
-        ("std_mgal".into(), of(&|r| r.three_point.std), mgal),
-        (
-            format!("std_{PARETO_RESPONSE}_mgal"),
-            of(&compensated),
-            mgal,
-        ),
-        (
-            "mean_altitude_m".into(),
-            of(&|r| r.mean_altitude_window),
-            1.0,
-        ),
-        (
-            "mean_true_mgal".into(),
-            of(&|r| r.three_point.mean_true),
-            mgal,
-        ),
-        ("min_altitude_over_seeds_m".into(), n_exact(min_alt), 1.0),
-        (
-            "runs_below_safety_floor".into(),
-            n_exact(below(floor_m)),
-            1.0,
-        ),
-        ("runs_below_seafloor".into(), n_exact(below(0.0)), 1.0),
+        (Metric::StdMgal, of(&|r| r.three_point.std), mgal),
+        (Metric::StdCompensatedMgal, of(&compensated), mgal),
+        (Metric::MeanAltitudeM, of(&|r| r.mean_altitude_window), 1.0),
+        (Metric::MeanTrueMgal, of(&|r| r.three_point.mean_true), mgal),
+        (Metric::MinAltitudeOverSeedsM, n_exact(min_alt), 1.0),
+        (Metric::RunsBelowSafetyFloor, n_exact(below(floor_m)), 1.0),
+        (Metric::RunsBelowSeafloor, n_exact(below(0.0)), 1.0),
     ]
 }
 
@@ -1002,7 +955,7 @@ fn pareto_rows(
     ctx: &Context<'_>,
     results: &[RunResult],
     pareto: &[(f64, Vec<RunResult>)],
-) -> Vec<CsvRow> {
+) -> Vec<Row> {
     let sc = &ctx.sv.scenario;
     let floor_m = sc.survey.altitude_min_safe;
     let mut rows = Vec::new();
@@ -1010,7 +963,7 @@ fn pareto_rows(
         return rows;
     }
     for (case, c) in sc.cases.iter().enumerate() {
-        let mut groups: Vec<(String, Option<f64>, Vec<&RunResult>)> = Vec::new();
+        let mut groups: Vec<(Planner, Vec<&RunResult>)> = Vec::new();
         for p in ctx.planners {
             let runs: Vec<&RunResult> = results
                 .iter()
@@ -1022,102 +975,81 @@ fn pareto_rows(
                 })
                 .collect();
             if !runs.is_empty() {
-                groups.push((p.clone(), None, runs));
+                groups.push((Planner::Mode(p.clone()), runs));
             }
         }
         for (lambda, runs) in pareto {
             let runs: Vec<&RunResult> = runs.iter().filter(|r| r.spec.case == case).collect();
-            groups.push((pareto_label(*lambda), Some(*lambda), runs));
+            groups.push((Planner::Swept(*lambda), runs));
         }
-        for (label, lambda, runs) in groups {
+        for (planner, runs) in groups {
             let mut metrics = pareto_metrics(&runs, floor_m);
-            if let Some(l) = lambda {
+            if let Planner::Swept(l) = planner {
                 let iv = Interval {
                     n: runs.len(),
                     mean: l,
                     half_width: 0.0,
                     ..Interval::of(&[], LEVEL)
                 };
-                metrics.insert(0, ("jerk_weight".into(), iv, 1.0));
+                metrics.insert(0, (Metric::JerkWeight, iv, 1.0));
             }
+            let group = Group {
+                case: c.label.clone(),
+                sampling: ctx.headline.to_string(),
+                planner,
+                estimator: true,
+            };
             for (metric, iv, scale) in metrics {
-                rows.push(CsvRow {
-                    table: "pareto".into(),
-                    case: c.label.clone(),
-                    sampling: ctx.headline.to_string(),
-                    planner: label.clone(),
-                    estimator: "on".into(),
-                    stencil: "3-point".into(),
+                let key = summary::Key {
+                    table: Table::Pareto,
+                    group: Some(group.clone()),
+                    stencil: Some(Stencil::ThreePoint),
                     metric,
-                    n: iv.n,
-                    value: iv.mean * scale,
-                    ci_low: iv.low() * scale,
-                    ci_high: iv.high() * scale,
-                    paper: f64::NAN,
-                });
+                };
+                rows.push(Row::of(key, iv, scale, f64::NAN));
             }
         }
     }
     rows
 }
 
+/// The metric of one planner's Pareto rows, as [value, low, high] (NaN when absent).
+fn pareto_value(rows: &[&Row], planner: &Planner, metric: Metric) -> Option<Row> {
+    rows.iter()
+        .find(|r| {
+            r.key.metric == metric && r.key.group.as_ref().is_some_and(|g| g.planner == *planner)
+        })
+        .map(|r| (*r).clone())
+}
+
 /// The Pareto figure's points of one case, in the order of the `pareto` rows.
-fn pareto_points(rows: &[CsvRow], case: &str) -> Vec<plot::ParetoPoint> {
-    let mut labels: Vec<&str> = Vec::new();
-    for r in rows
-        .iter()
-        .filter(|r| r.table == "pareto" && r.case == case)
-    {
-        if !labels.contains(&r.planner.as_str()) {
-            labels.push(&r.planner);
-        }
-    }
-    let compensated = format!("std_{PARETO_RESPONSE}_mgal");
-    labels
+fn pareto_points(summary: &Summary, case: &str) -> Vec<plot::ParetoPoint> {
+    let (rows, planners) = summary.pareto(case);
+    planners
         .into_iter()
-        .map(|label| {
-            let get = |metric: &str| {
-                rows.iter()
-                    .find(|r| {
-                        r.table == "pareto"
-                            && r.case == case
-                            && r.planner == label
-                            && r.metric == metric
-                    })
+        .map(|planner| {
+            let get = |metric: Metric| {
+                pareto_value(&rows, &planner, metric)
                     .map_or([f64::NAN; 3], |r| [r.value, r.ci_low, r.ci_high])
             };
-            let lambda = get("jerk_weight")[0];
+            let lambda = get(Metric::JerkWeight)[0];
             plot::ParetoPoint {
                 label: if lambda.is_finite() {
                     format!("λ = {lambda:e}")
                 } else {
-                    label.to_string()
+                    planner.to_string()
                 },
                 swept: lambda.is_finite(),
-                std: get("std_mgal"),
-                std_compensated: get(&compensated),
-                mean_altitude: get("mean_altitude_m"),
-                mean_true: get("mean_true_mgal"),
+                std: get(Metric::StdMgal),
+                std_compensated: get(Metric::StdCompensatedMgal),
+                mean_altitude: get(Metric::MeanAltitudeM),
+                mean_true: get(Metric::MeanTrueMgal),
             }
         })
         .collect()
 }
 
-/// The row with `key` = [table, case, sampling, planner, estimator, stencil, metric].
-fn find<'a>(rows: &'a [CsvRow], key: [&str; 7]) -> Option<&'a CsvRow> {
-    let [table, case, sampling, planner, estimator, stencil, metric] = key;
-    rows.iter().find(|r| {
-        r.table == table
-            && r.case == case
-            && r.sampling == sampling
-            && r.planner == planner
-            && r.estimator == estimator
-            && r.stencil == stencil
-            && r.metric == metric
-    })
-}
-
-fn cell(r: Option<&CsvRow>, digits: usize) -> String {
+fn cell(r: Option<&Row>, digits: usize) -> String {
     match r {
         None => "—".into(),
         Some(r) if r.ci_low.is_finite() && r.ci_high.is_finite() && r.n > 1 => format!(
@@ -1142,7 +1074,7 @@ fn paper_cell(v: f64) -> String {
 fn markdown(
     ctx: &Context<'_>,
     results: &[RunResult],
-    rows: &[CsvRow],
+    summary: &Summary,
     warnings: &[String],
     figures: &[PathBuf],
 ) -> Result<String, SurveyError> {
@@ -1236,6 +1168,7 @@ fn markdown(
             "3-point stencil (eq 6), estimator on. Std. deviation = std(recovered − true anomaly at the gravimeter) over the evaluation window; signal mean = mean recovered anomaly (signed; the paper quotes magnitudes).\n"
         );
         for s in ctx.samplings {
+            let on = |p: &str| Group::new(cl, s, p, true);
             let _ = writeln!(m, "### gravimeter_sampling = `{s}`\n");
             let mut head = "| | ".to_string();
             let mut sep = "|---|".to_string();
@@ -1245,13 +1178,13 @@ fn markdown(
             }
             let _ = writeln!(m, "{}\n{sep}", head.trim_end());
             for (metric, name) in [
-                ("std_mgal", "Std. deviation"),
-                ("mean_mgal", "Signal mean"),
-                ("mean_true_mgal", "True mean"),
+                (Metric::StdMgal, "Std. deviation"),
+                (Metric::MeanMgal, "Signal mean"),
+                (Metric::MeanTrueMgal, "True mean"),
             ] {
                 let mut line = format!("| {name} | ");
                 for p in ctx.planners {
-                    let r = find(rows, ["table2", cl, s, p, "on", "3-point", metric]);
+                    let r = summary.at(Table::Table2, &on(p), THREE, metric);
                     let _ = write!(
                         line,
                         "{} | {} | ",
@@ -1262,25 +1195,26 @@ fn markdown(
                 let _ = writeln!(m, "{}", line.trim_end());
             }
             for (metric, name) in [
-                ("peak_true_mgal", "True peak"),
-                ("recovered_at_peak_mgal", "Recovered at the peak"),
+                (Metric::PeakTrueMgal, "True peak"),
+                (Metric::RecoveredAtPeakMgal, "Recovered at the peak"),
             ] {
                 let mut line = format!("| {name} | ");
                 for p in ctx.planners {
-                    let r = find(rows, ["signal", cl, s, p, "on", "3-point", metric]);
+                    let r = summary.at(Table::Signal, &on(p), THREE, metric);
                     let _ = write!(line, "{} | | ", cell(r, 3));
                 }
                 let _ = writeln!(m, "{}", line.trim_end());
             }
             let mut line = "| Std., estimator off | ".to_string();
             for p in ctx.planners {
-                let r = find(rows, ["table2", cl, s, p, "off", "3-point", "std_mgal"]);
+                let off = Group::new(cl, s, p, false);
+                let r = summary.at(Table::Table2, &off, THREE, Metric::StdMgal);
                 let _ = write!(line, "{} | | ", cell(r, 3));
             }
             let _ = writeln!(m, "{}\n", line.trim_end());
         }
 
-        response_tables(&mut m, ctx, rows, cl, floor3);
+        response_tables(&mut m, ctx, summary, cl, floor3);
 
         let _ = writeln!(m, "## Estimator ablation — case `{cl}`\n");
         let _ = writeln!(
@@ -1300,10 +1234,8 @@ fn markdown(
         for s in ctx.samplings {
             let mut line = format!("| {s} | ");
             for p in ctx.planners {
-                let r = find(
-                    rows,
-                    ["ablation", cl, s, p, "on", "3-point", "noise_reduction_pct"],
-                );
+                let g = Group::new(cl, s, p, true);
+                let r = summary.at(Table::Ablation, &g, THREE, Metric::NoiseReductionPct);
                 let _ = write!(line, "{} % | ", cell(r, 1));
             }
             let _ = writeln!(m, "{}", line.trim_end());
@@ -1324,8 +1256,10 @@ fn markdown(
         for s in ctx.samplings {
             let mut line = format!("| {s} | ");
             for p in ctx.planners {
-                let a = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
-                let b = find(rows, ["stencil", cl, s, p, "on", "5-point", "std_mgal"]);
+                let g = Group::new(cl, s, p, true);
+                let a = summary.at(Table::Table2, &g, THREE, Metric::StdMgal);
+                let five = Some(Stencil::FivePoint);
+                let b = summary.at(Table::Stencil, &g, five, Metric::StdMgal);
                 let _ = write!(line, "{} | {} | ", cell(a, 3), cell(b, 3));
             }
             let _ = writeln!(m, "{}", line.trim_end());
@@ -1345,39 +1279,13 @@ fn markdown(
         let _ = writeln!(m, "| sampling | planner | std / floor | excess (mGal) | in-band jerk (m/s³) | excess/jerk (s) | setpoint jerk in band / all (m/s³) | commands saturated |\n|---|---|---|---|---|---|---|---|");
         for s in ctx.samplings {
             for p in ctx.planners {
-                let st = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
-                let j = find(
-                    rows,
-                    ["mechanism", cl, s, p, "on", "", "inband_jerk_rms_m_per_s3"],
-                );
-                let sat = find(
-                    rows,
-                    ["mechanism", cl, s, p, "on", "", "saturated_commands"],
-                );
-                let sp_in = find(
-                    rows,
-                    [
-                        "mechanism",
-                        cl,
-                        s,
-                        p,
-                        "on",
-                        "",
-                        "setpoint_inband_jerk_rms_m_per_s3",
-                    ],
-                );
-                let sp_all = find(
-                    rows,
-                    [
-                        "mechanism",
-                        cl,
-                        s,
-                        p,
-                        "on",
-                        "",
-                        "setpoint_jerk_rms_m_per_s3",
-                    ],
-                );
+                let g = Group::new(cl, s, p, true);
+                let st = summary.at(Table::Table2, &g, THREE, Metric::StdMgal);
+                let mech = |metric| summary.at(Table::Mechanism, &g, None, metric);
+                let j = mech(Metric::InbandJerkRms);
+                let sat = mech(Metric::SaturatedCommands);
+                let sp_in = mech(Metric::SetpointInbandJerkRms);
+                let sp_all = mech(Metric::SetpointJerkRms);
                 if let (Some(st), Some(j)) = (st, j) {
                     let excess = (st.value.powi(2) - floor3.powi(2)).max(0.0).sqrt();
                     let _ = writeln!(
@@ -1404,21 +1312,14 @@ fn markdown(
         let _ = writeln!(m, "| sampling | planner | minimum altitude (m) | mean altitude in window (m) | runs below the safety floor | runs below the seafloor |\n|---|---|---|---|---|---|");
         for s in ctx.samplings {
             for p in ctx.planners {
-                let lo = find(
-                    rows,
-                    ["altitude", cl, s, p, "on", "", "min_altitude_over_seeds_m"],
-                );
-                let mean = find(rows, ["altitude", cl, s, p, "on", "", "mean_altitude_m"]);
-                let below = find(
-                    rows,
-                    ["altitude", cl, s, p, "on", "", "runs_below_safety_floor"],
-                );
-                let under = find(
-                    rows,
-                    ["altitude", cl, s, p, "on", "", "runs_below_seafloor"],
-                );
+                let g = Group::new(cl, s, p, true);
+                let alt = |metric| summary.at(Table::Altitude, &g, None, metric);
+                let lo = alt(Metric::MinAltitudeOverSeedsM);
+                let mean = alt(Metric::MeanAltitudeM);
+                let below = alt(Metric::RunsBelowSafetyFloor);
+                let under = alt(Metric::RunsBelowSeafloor);
                 if let Some(lo) = lo {
-                    let count = |r: Option<&CsvRow>| {
+                    let count = |r: Option<&Row>| {
                         r.map_or("—".to_string(), |r| format!("{:.0} of {}", r.value, r.n))
                     };
                     let _ = writeln!(
@@ -1433,7 +1334,7 @@ fn markdown(
             }
         }
         let _ = writeln!(m);
-        pareto_table(&mut m, ctx, rows, cl);
+        pareto_table(&mut m, ctx, summary, cl);
         let _ = ci;
     }
     if !figures.is_empty() {
@@ -1456,11 +1357,8 @@ fn markdown(
     Ok(m)
 }
 
-fn pareto_table(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str) {
-    let pr: Vec<&CsvRow> = rows
-        .iter()
-        .filter(|r| r.table == "pareto" && r.case == cl)
-        .collect();
+fn pareto_table(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &str) {
+    let (pr, planners) = summary.pareto(cl);
     if pr.is_empty() {
         return;
     }
@@ -1481,36 +1379,25 @@ fn pareto_table(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str) {
         m,
         "| planner / λ | std raw (mGal) | std `{PARETO_RESPONSE}` (mGal) | mean altitude (m) | true mean (mGal) | minimum altitude (m) | runs below the safety floor | runs below the seafloor |\n|---|---|---|---|---|---|---|---|"
     );
-    let mut labels: Vec<&str> = Vec::new();
-    for r in &pr {
-        if !labels.contains(&r.planner.as_str()) {
-            labels.push(&r.planner);
-        }
-    }
-    let compensated = format!("std_{PARETO_RESPONSE}_mgal");
-    for label in labels {
-        let f = |metric: &str| {
-            pr.iter()
-                .find(|r| r.planner == label && r.metric == metric)
-                .copied()
-        };
-        let count = |r: Option<&CsvRow>| {
-            r.map_or("—".to_string(), |r| format!("{:.0} of {}", r.value, r.n))
-        };
-        let name = match f("jerk_weight") {
+    for planner in &planners {
+        let f = |metric: Metric| pareto_value(&pr, planner, metric);
+        let count =
+            |r: Option<&Row>| r.map_or("—".to_string(), |r| format!("{:.0} of {}", r.value, r.n));
+        let name = match f(Metric::JerkWeight) {
             Some(l) => format!("{PARETO_PLANNER}, λ = {:e}", l.value),
-            None => label.to_string(),
+            None => planner.to_string(),
         };
         let _ = writeln!(
             m,
             "| {name} | {} | {} | {} | {} | {} | {} | {} |",
-            cell(f("std_mgal"), 3),
-            cell(f(&compensated), 3),
-            cell(f("mean_altitude_m"), 1),
-            cell(f("mean_true_mgal"), 3),
-            f("min_altitude_over_seeds_m").map_or("—".to_string(), |r| format!("{:.2}", r.value)),
-            count(f("runs_below_safety_floor")),
-            count(f("runs_below_seafloor")),
+            cell(f(Metric::StdMgal).as_ref(), 3),
+            cell(f(Metric::StdCompensatedMgal).as_ref(), 3),
+            cell(f(Metric::MeanAltitudeM).as_ref(), 1),
+            cell(f(Metric::MeanTrueMgal).as_ref(), 3),
+            f(Metric::MinAltitudeOverSeedsM)
+                .map_or("—".to_string(), |r| format!("{:.2}", r.value)),
+            count(f(Metric::RunsBelowSafetyFloor).as_ref()),
+            count(f(Metric::RunsBelowSeafloor).as_ref()),
         );
     }
     let _ = writeln!(m);
@@ -1532,21 +1419,8 @@ pub fn documented_delay(sampling: &str, sample_interval: f64, lag_time_constant:
 /// The SensorSuite's default `gravimeter_lag` (s), the time constant of `first_order_lag`.
 pub const SENSOR_LAG_TIME_CONSTANT: f64 = 1.0;
 
-fn response_tables(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str, floor3: f64) {
-    let models: Vec<String> = {
-        let mut v: Vec<String> = rows
-            .iter()
-            .filter_map(|r| r.table.strip_prefix("response:").map(str::to_string))
-            .collect();
-        v.dedup();
-        let mut seen = Vec::new();
-        for x in v {
-            if !seen.contains(&x) {
-                seen.push(x);
-            }
-        }
-        seen
-    };
+fn response_tables(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &str, floor3: f64) {
+    let models = summary.responses();
     if models.is_empty() {
         return;
     }
@@ -1568,17 +1442,18 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str,
     }
     let _ = writeln!(m, "{}\n{sep}", head.trim_end());
     for s in ctx.samplings {
+        let on = |p: &str| Group::new(cl, s, p, true);
         let mut line = format!("| {s} | none | ");
         for p in ctx.planners {
-            let r = find(rows, ["table2", cl, s, p, "on", "3-point", "std_mgal"]);
+            let r = summary.at(Table::Table2, &on(p), THREE, Metric::StdMgal);
             let _ = write!(line, "{} | ", cell(r, 3));
         }
         let _ = writeln!(m, "{}", line.trim_end());
         for model in &models {
-            let table = format!("response:{model}");
+            let table = Table::Response(*model);
             let mut line = format!("| {s} | {model} | ");
             for p in ctx.planners {
-                let r = find(rows, [&table, cl, s, p, "on", "3-point", "std_mgal"]);
+                let r = summary.at(table, &on(p), THREE, Metric::StdMgal);
                 let _ = write!(line, "{} | ", cell(r, 3));
             }
             let _ = writeln!(m, "{}", line.trim_end());
@@ -1601,16 +1476,19 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, rows: &[CsvRow], cl: &str,
     for s in ctx.samplings {
         let doc = documented_delay(s, dt, SENSOR_LAG_TIME_CONSTANT) * 1e3;
         for model in &models {
-            let table = format!("response:{model}");
+            let table = Table::Response(*model);
             for p in ctx.planners {
-                let f = |metric: &str| find(rows, [&table, cl, s, p, "on", "3-point", metric]);
-                let Some(d) = f("delay_ms") else { continue };
-                let lo = f("delay_ms_min").map_or(f64::NAN, |r| r.value);
-                let hi = f("delay_ms_max").map_or(f64::NAN, |r| r.value);
-                let hw = f("delay_half_width_ms").map_or(f64::NAN, |r| r.value);
-                let tau = f("time_constant_s");
-                let failed = f("failed_runs").map_or(0.0, |r| r.value);
-                let poor = f("poorly_determined_runs").map_or("—".to_string(), |r| {
+                let g = Group::new(cl, s, p, true);
+                let f = |metric| summary.at(table, &g, THREE, metric);
+                let Some(d) = f(Metric::DelayMs) else {
+                    continue;
+                };
+                let lo = f(Metric::DelayMsMin).map_or(f64::NAN, |r| r.value);
+                let hi = f(Metric::DelayMsMax).map_or(f64::NAN, |r| r.value);
+                let hw = f(Metric::DelayHalfWidthMs).map_or(f64::NAN, |r| r.value);
+                let tau = f(Metric::TimeConstantS);
+                let failed = f(Metric::FailedRuns).map_or(0.0, |r| r.value);
+                let poor = f(Metric::PoorlyDeterminedRuns).map_or("—".to_string(), |r| {
                     if failed > 0.0 {
                         format!("{:.0} of {} ({failed:.0} failed)", r.value, r.n)
                     } else {

@@ -25,6 +25,7 @@ use serde::Serialize;
 use super::plot::{self, Curve};
 use super::report::{
     collect, create_dir, prepare, progress_bar, write_csv, write_text, HEADLINE_SAMPLING, LEVEL,
+    ZERO_OFFSET_SAMPLING,
 };
 use super::runner::{
     default_system_path, RunResult, RunSpec, Survey, CONTROLLER, PLANNER, SENSORS,
@@ -154,10 +155,17 @@ impl Default for StudyOptions {
     }
 }
 
+impl Serialize for SweepKind {
+    /// As its [`SweepKind::name`] (the `sweep` column of a sweep's CSV).
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 /// One row of a sweep's CSV.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StudyRow {
-    pub sweep: String,
+    pub sweep: SweepKind,
     pub parameter: String,
     pub value: f64,
     pub planner: String,
@@ -206,7 +214,7 @@ fn sweeps(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
             parameter: "sensors.gravimeter_delay (s), sampling stencil_matched",
             x_desc: "gravimeter timing offset d (s)",
             values: vec![0.0, 0.025, 0.05, 0.1, 0.2],
-            sampling: "stencil_matched".into(),
+            sampling: ZERO_OFFSET_SAMPLING.into(),
             planners: None,
         },
         Sweep {
@@ -400,6 +408,7 @@ pub fn write_outputs(
     let dir = opt.out_dir.join(&sv.scenario.name).join("study");
     create_dir(&dir)?;
     let floor = super::report::floor(crate::reduce::Stencil::ThreePoint, sv.scenario.track.speed)?;
+    let delay_label = crate::reduce::ResponseModel::Delay.label();
     let mut all_rows = Vec::new();
     let mut md = String::new();
     let _ = writeln!(
@@ -447,7 +456,7 @@ pub fn write_outputs(
                 };
                 let resp: Vec<&super::runner::ResponseStats> = runs
                     .iter()
-                    .filter_map(|r| r.responses.iter().find(|x| x.model == "delay"))
+                    .filter_map(|r| r.responses.iter().find(|x| x.model == delay_label))
                     .collect();
                 let dh: Vec<f64> = resp.iter().map(|x| x.delay[0] * 1e3).collect();
                 let div = Interval::of(&dh, LEVEL);
@@ -468,7 +477,7 @@ pub fn write_outputs(
                     compensated_std_mgal: civ.mean,
                     compensated_ci_low: civ.low(),
                     compensated_ci_high: civ.high(),
-                    sweep: sw.name.into(),
+                    sweep: sw.kind,
                     parameter: sw.parameter.into(),
                     value: v,
                     planner: p.clone(),
