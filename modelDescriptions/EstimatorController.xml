@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{cb7c2d61-89e4-0689-a865-c3924999a205}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{f90b6ca9-f3dc-5b92-a4a6-dcacf9c02d2f}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="EstimatorController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/m">
@@ -83,6 +83,15 @@
     </ScalarVariable>
     <ScalarVariable name="substep" valueReference="108" description="Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.000001" max="10" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="design_omega_n" valueReference="109" description="Closed-loop natural frequency ω_n (rad/s) of C1, C2 when gains_from_design" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s" min="0" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="design_zeta" valueReference="110" description="Closed-loop damping ratio ζ of C1, C2 when gains_from_design" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" start="0.7"/>
+    </ScalarVariable>
+    <ScalarVariable name="gains_from_design" valueReference="2" description="true: C1 = ω_n², C2 = −(2ζω_n + β) from design_omega_n, design_zeta and Table I&apos;s β, replacing c1, c2" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="estimator_enabled" valueReference="1" description="false: the controller uses the raw depth and DVL, and z_est/v_est echo them" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>

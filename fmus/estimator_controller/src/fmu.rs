@@ -1,7 +1,11 @@
 //! The EstimatorController FMU: variable table (single source of truth) and the [`Model`]
 //! glue. Estimator and controller: [`crate::model`]; gain design: [`crate::design`].
 
-use crate::model::{EcError, EcEvent, EstimatorController, Measurement, Params};
+use crate::design::controller_gains;
+use crate::model::{
+    EcError, EcEvent, EstimatorController, Measurement, Params, DESIGN_OMEGA_N, DESIGN_ZETA,
+    TABLE_I_BETA,
+};
 use drape_export::units::*;
 use drape_export::{
     Ctx, DefaultExperiment, Dep, Model, ModelError, StepOutcome, Table, Values, Var,
@@ -99,6 +103,21 @@ pub const SUBSTEP: Var = Var::real(108, "substep")
     .max(10.0)
     .unit(&S)
     .describe("Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)");
+pub const DESIGN_OMEGA_N_VAR: Var = Var::real(109, "design_omega_n")
+    .parameter()
+    .start(DESIGN_OMEGA_N)
+    .min(0.0)
+    .unit(&PER_S)
+    .describe("Closed-loop natural frequency ω_n (rad/s) of C1, C2 when gains_from_design");
+pub const DESIGN_ZETA_VAR: Var = Var::real(110, "design_zeta")
+    .parameter()
+    .start(DESIGN_ZETA)
+    .min(0.0)
+    .describe("Closed-loop damping ratio ζ of C1, C2 when gains_from_design");
+pub const GAINS_FROM_DESIGN: Var = Var::boolean(2, "gains_from_design")
+    .parameter()
+    .start_bool(false)
+    .describe("true: C1 = ω_n², C2 = −(2ζω_n + β) from design_omega_n, design_zeta and Table I's β, replacing c1, c2");
 pub const ESTIMATOR_ENABLED: Var = Var::boolean(1, "estimator_enabled")
     .parameter()
     .start_bool(true)
@@ -124,6 +143,9 @@ pub const TABLE: Table = Table {
         L2,
         TAU_MAX,
         SUBSTEP,
+        DESIGN_OMEGA_N_VAR,
+        DESIGN_ZETA_VAR,
+        GAINS_FROM_DESIGN,
         ESTIMATOR_ENABLED,
     ],
     enum_types: &[],
@@ -151,12 +173,21 @@ pub struct EstimatorControllerFmu {
 }
 
 fn params(v: &Values) -> Params {
+    let (c1, c2) = if v.boolean(&GAINS_FROM_DESIGN) {
+        controller_gains(
+            v.real(&DESIGN_OMEGA_N_VAR),
+            v.real(&DESIGN_ZETA_VAR),
+            TABLE_I_BETA,
+        )
+    } else {
+        (v.real(&C1), v.real(&C2))
+    };
     Params {
         alpha_p: v.real(&ALPHA_P),
         beta_p: v.real(&BETA_P),
         gamma_p: v.real(&GAMMA_P),
-        c1: v.real(&C1),
-        c2: v.real(&C2),
+        c1,
+        c2,
         l1: v.real(&L1),
         l2: v.real(&L2),
         tau_max: v.real(&TAU_MAX),
