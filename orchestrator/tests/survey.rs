@@ -67,36 +67,65 @@ fn short_survey_writes_every_row_and_both_figures() {
         mean_alt(0),
         mean_alt(1)
     );
-    // summary.csv: every (sampling, planner, estimator) has std and mean for both stencils,
-    // every (sampling, planner) an ablation row, and the floor is there.
+    // summary.csv: every (sampling, planner, estimator) has a finite value over both seeds for
+    // each metric, in the ranges docs/case-study.md states: no std below 0.9 × the analytic
+    // floor (the zero-offset planners sit on it, −1 %), no true mean beyond the 3.48 mGal peak,
+    // every run above the 5 m safety floor and none below the seafloor.
     let text = std::fs::read_to_string(&out.summary_csv).unwrap();
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
-    let has = |table: &str, s: &str, p: &str, e: &str, st: &str, m: &str| {
-        rows.iter().any(|r| {
-            &r[0] == table && &r[2] == s && &r[3] == p && &r[4] == e && &r[5] == st && &r[6] == m
-        })
+    let get = |table: &str, s: &str, p: &str, e: &str, st: &str, m: &str| -> (usize, f64) {
+        let r = rows
+            .iter()
+            .find(|r| {
+                &r[0] == table
+                    && &r[2] == s
+                    && &r[3] == p
+                    && &r[4] == e
+                    && &r[5] == st
+                    && &r[6] == m
+            })
+            .unwrap_or_else(|| panic!("no row {table} {s} {p} {e} {st} {m}"));
+        let v: f64 = r[8].parse().unwrap();
+        assert!(v.is_finite(), "{table} {s} {p} {e} {st} {m}: {v}");
+        (r[7].parse().unwrap(), v)
     };
+    let floor_row = rows
+        .iter()
+        .find(|r| &r[0] == "floor" && &r[5] == "3-point")
+        .expect("floor row");
+    let floor: f64 = floor_row[8].parse().unwrap();
+    assert!((floor - 0.2163).abs() < 5e-5, "floor {floor}");
     for s in samplings {
         for p in planners {
             for e in ["on", "off"] {
-                for m in ["std_mgal", "mean_mgal", "mean_true_mgal"] {
-                    assert!(has("table2", s, p, e, "3-point", m), "{s} {p} {e} {m}");
-                    assert!(has("stencil", s, p, e, "5-point", m), "{s} {p} {e} {m}");
+                for (table, st) in [("table2", "3-point"), ("stencil", "5-point")] {
+                    let (n, std) = get(table, s, p, e, st, "std_mgal");
+                    assert_eq!(n, 2, "{s} {p} {e}");
+                    assert!(std > 0.9 * floor, "{s} {p} {e} {st}: std {std}");
+                    let (_, truth) = get(table, s, p, e, st, "mean_true_mgal");
+                    assert!(truth < 0.0 && truth > -3.48, "{s} {p} {e}: {truth}");
+                    get(table, s, p, e, st, "mean_mgal");
                 }
-                assert!(has("altitude", s, p, e, "", "min_altitude_over_seeds_m"));
-                assert!(has("altitude", s, p, e, "", "runs_below_safety_floor"));
-                assert!(has("signal", s, p, e, "3-point", "peak_true_mgal"));
-                assert!(has("signal", s, p, e, "3-point", "recovered_at_peak_mgal"));
-                assert!(has("mechanism", s, p, e, "", "inband_jerk_rms_m_per_s3"));
+                let (_, lo) = get("altitude", s, p, e, "", "min_altitude_over_seeds_m");
+                assert!(lo > 5.0, "{s} {p} {e}: min altitude {lo}");
+                assert_eq!(
+                    get("altitude", s, p, e, "", "runs_below_safety_floor").1,
+                    0.0
+                );
+                assert_eq!(get("altitude", s, p, e, "", "runs_below_seafloor").1, 0.0);
+                let (_, peak) = get("signal", s, p, e, "3-point", "peak_true_mgal");
+                assert!(
+                    peak < 0.0 && peak >= -3.48 - 1e-9,
+                    "{s} {p} {e}: peak {peak}"
+                );
+                get("signal", s, p, e, "3-point", "recovered_at_peak_mgal");
+                let (_, jerk) = get("mechanism", s, p, e, "", "inband_jerk_rms_m_per_s3");
+                assert!(jerk > 0.0, "{s} {p} {e}: jerk {jerk}");
             }
-            assert!(
-                has("ablation", s, p, "on", "3-point", "noise_reduction_pct"),
-                "{s} {p}"
-            );
+            get("ablation", s, p, "on", "3-point", "noise_reduction_pct");
         }
     }
-    assert!(rows.iter().any(|r| &r[0] == "floor" && &r[5] == "3-point"));
     // Pareto rows: every planner at its default and each λ, with every metric.
     let pareto_planners: Vec<String> = planners
         .iter()
@@ -117,10 +146,7 @@ fn short_survey_writes_every_row_and_both_figures() {
             "runs_below_safety_floor",
             "runs_below_seafloor",
         ] {
-            assert!(
-                has("pareto", "interval_mean", p, "on", "3-point", m),
-                "{p} {m}"
-            );
+            get("pareto", "interval_mean", p, "on", "3-point", m);
         }
     }
     for r in rows
@@ -365,16 +391,26 @@ fn tiny_study_writes_each_sweep() {
             "{s}"
         );
     }
-    // Timing offset: eq 8's prediction is finite and the zero-offset point has no excess.
+    // Timing offset: at d = 25 ms every planner has an excess over its own d = 0 run, and
+    // where the path dominates (eq 8's d·rms(jerk) above the floor) the excess is eq 8's
+    // prediction within 15 % (docs/case-study.md: within 4 % over the full line).
     let t: Vec<_> = rows
         .iter()
-        .filter(|r| r.sweep == SweepKind::TimingOffset)
+        .filter(|r| r.sweep == SweepKind::TimingOffset && r.value > 0.0)
         .collect();
-    assert!(t.iter().all(|r| r.predicted_mgal.is_finite()));
-    assert!(t
-        .iter()
-        .filter(|r| r.value == 0.0)
-        .all(|r| r.excess_mgal == 0.0));
+    assert_eq!(t.len(), 4);
+    let mut path_dominated = 0;
+    for r in &t {
+        assert!(r.excess_mgal > 0.0, "{}: {}", r.planner, r.excess_mgal);
+        let predicted = r.value * r.inband_jerk_rms / MGAL;
+        assert!((r.predicted_mgal - predicted).abs() <= 1e-12 * predicted);
+        if predicted > 1.0 {
+            path_dominated += 1;
+            let ratio = r.excess_mgal / predicted;
+            assert!((ratio - 1.0).abs() < 0.15, "{}: ratio {ratio}", r.planner);
+        }
+    }
+    assert!(path_dominated >= 1, "{t:?}");
     assert!(std::fs::read_to_string(dir.join("summary.md"))
         .unwrap()
         .contains("## roughness"));
@@ -529,7 +565,7 @@ fn delay_estimated_from_the_data_through_the_fmus() {
         // The delay minimising the true error, by golden section on the truth.
         let csv = dump.path().join(dump_name(&spec));
         let true_std = |delay: f64| {
-            let mut opt = sv.reduce_options(Stencil::ThreePoint);
+            let mut opt = sv.reduce_options(&sv.sensors, Stencil::ThreePoint);
             opt.response.model = ResponseModel::FixedDelay(delay);
             reduce::reduce_csv(&csv, &opt)
                 .unwrap()
@@ -641,4 +677,57 @@ fn calibrated_delay_is_estimated_once_per_gravimeter() {
         "stencil_matched reads on time: {:?}",
         c.delay
     );
+}
+
+/// The SensorSuite parameters the survey shares with the reduction and the noise floor are the
+/// loaded FMU's (its variable table's start values), a run's `--set` moves them, and the floor
+/// follows: doubling σ_g adds exactly 3·(gravimeter term)² to floor².
+#[test]
+fn the_survey_reads_the_sensor_suites_parameters_and_the_floor_follows_them() {
+    use drape_export::table::Start;
+    use sensor_suite::fmu as ss;
+    let sc = Scenario::builtin("magma_chamber").unwrap();
+    let sv = Survey::new(&common::auv_system(), &common::load_options(), sc).unwrap();
+    let start = |v: &drape_export::table::Var| match v.start {
+        Start::Real(x) => x,
+        _ => panic!("{} is not a Real", v.name),
+    };
+    let s = sv.sensors;
+    assert_eq!(s.lever.x, start(&ss::LEVER_X));
+    assert_eq!(s.lever.y, start(&ss::LEVER_Y));
+    assert_eq!(s.lever.z, start(&ss::LEVER_Z));
+    assert_eq!(s.free_water_gradient, start(&ss::NORMAL_GRADIENT_VAR));
+    assert_eq!(s.reference_depth, start(&ss::REFERENCE_DEPTH));
+    assert_eq!(s.sample_rate, start(&ss::SAMPLE_RATE));
+    assert_eq!(s.gravimeter_sigma, start(&ss::GRAVIMETER_SIGMA));
+    assert_eq!(s.rate_sigma, start(&ss::RATE_SIGMA));
+    assert_eq!(s.gravimeter_lag, start(&ss::GRAVIMETER_LAG));
+    let sz = start(&ss::DEPTH_PPB) * 1e-9 * start(&ss::DEPTH_RANGE);
+    assert!(
+        (s.depth_sigma - sz).abs() <= 1e-15 * sz,
+        "{} vs {sz}",
+        s.depth_sigma
+    );
+    // Overrides as a run gives them.
+    let set = |k: &str, v: &str| vec![(format!("sensors.{k}"), v.to_string())];
+    let moved = sv.sensor_params(&set("lever_x", "0.75")).unwrap();
+    assert_eq!(moved.lever.x, 0.75);
+    assert_eq!(moved.lever.z, s.lever.z);
+    assert!(sv.sensor_params(&set("no_such_parameter", "1")).is_err());
+    let floor = |p: &drape::survey::SensorParams| {
+        drape::reduce::noise_floor(&p.noise_floor_spec(drape::reduce::Stencil::ThreePoint, 0.1))
+            .unwrap()
+    };
+    let base = floor(&s);
+    let g2 = sv
+        .sensor_params(&set(
+            "gravimeter_sigma",
+            &format!("{:?}", 2.0 * s.gravimeter_sigma),
+        ))
+        .unwrap();
+    let twice = floor(&g2);
+    let grown = twice.total.powi(2) - base.total.powi(2);
+    let want = 3.0 * base.gravimeter.powi(2);
+    assert!((grown / want - 1.0).abs() < 1e-9, "{grown} vs {want}");
+    assert_eq!(twice.depth, base.depth);
 }

@@ -26,13 +26,13 @@ use clap::Args;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
+use crate::reduce::MGAL;
 use crate::reduce::{ResponseModel, Stencil};
 use crate::survey::report::{
     collect, create_dir, documented_delay, floor, prepare, progress_bar, write_csv, write_text,
-    HEADLINE_SAMPLING, LEVEL, SENSOR_LAG_TIME_CONSTANT,
+    HEADLINE_SAMPLING, LEVEL,
 };
 use crate::survey::runner::{default_system_path, RunResult, RunSpec, PLANNER, SENSORS};
-use crate::survey::scenario::MGAL;
 use crate::survey::student::t_quantile;
 use crate::survey::SurveyError;
 use drape_engine::LoadOptions;
@@ -299,7 +299,13 @@ fn extra_value(extra: &[(String, String)], name: &str) -> Option<f64> {
         .and_then(|(_, v)| v.trim().parse().ok())
 }
 
-fn rows_of(r: &RunResult, opt: &FitOptions, period: f64, extra_delay: f64) -> Vec<FitRow> {
+fn rows_of(
+    r: &RunResult,
+    opt: &FitOptions,
+    period: f64,
+    extra_delay: f64,
+    lag: f64,
+) -> Vec<FitRow> {
     let v_max = extra_value(&r.spec.extra, &format!("{PLANNER}.v_max")).unwrap_or(f64::NAN);
     let (dv, dt) = match &r.series {
         Some(s) => {
@@ -329,7 +335,7 @@ fn rows_of(r: &RunResult, opt: &FitOptions, period: f64, extra_delay: f64) -> Ve
         dv.iter().map(|d| d * d).sum::<f64>() / dv.len() as f64
     };
     let max_abs_dv = dv.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
-    let delay = documented_delay(&r.spec.sampling, dt, SENSOR_LAG_TIME_CONSTANT) + extra_delay;
+    let delay = documented_delay(&r.spec.sampling, dt, lag) + extra_delay;
     let jerk2 = r.inband_jerk_rms.powi(2);
     opt.responses
         .iter()
@@ -430,10 +436,11 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
     let bar = progress_bar(specs.len() as u64, opt.progress, "drape fit-snr");
     let results = collect(sv.run_all(&specs, &|| bar.inc(1)))?;
     bar.finish_and_clear();
+    let sensors = sv.sensor_params(&opt.extra)?;
 
     let rows: Vec<FitRow> = results
         .iter()
-        .flat_map(|r| rows_of(r, opt, period, extra_delay))
+        .flat_map(|r| rows_of(r, opt, period, extra_delay, sensors.gravimeter_lag))
         .collect();
     let fits: Vec<ReductionFit> = opt
         .responses
@@ -464,7 +471,7 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
     create_dir(&dir)?;
     let csv = dir.join("fit_snr.csv");
     write_csv(&csv, &rows)?;
-    let floor3 = floor(Stencil::ThreePoint, sv.scenario.track.speed)?;
+    let floor3 = floor(&sensors, Stencil::ThreePoint, sv.scenario.track.speed)?;
     let mut set_files = Vec::new();
     let mut set_notes = Vec::new();
     for rf in &fits {

@@ -18,6 +18,7 @@ pub mod report;
 pub mod runner;
 pub mod scaleout;
 pub mod scenario;
+pub mod sensors;
 pub mod student;
 pub mod study;
 pub mod summary;
@@ -30,6 +31,7 @@ use std::path::PathBuf;
 pub use report::{survey, SurveyOptions, SurveyOutput};
 pub use runner::{RunResult, RunSpec, Survey};
 pub use scenario::Scenario;
+pub use sensors::SensorParams;
 pub use study::{study, StudyOptions};
 
 /// Everything that can go wrong in the case study.
@@ -41,6 +43,12 @@ pub enum SurveyError {
     UnknownScenario { name: String, known: String },
     #[error(transparent)]
     System(#[from] drape_engine::Error),
+    #[error("the system's `{component}.{name}` {why}")]
+    MissingParameter {
+        component: String,
+        name: String,
+        why: String,
+    },
     #[error("the system has no enumeration variable `{component}.{variable}`")]
     NoEnumeration { component: String, variable: String },
     #[error("{label}: {source}")]

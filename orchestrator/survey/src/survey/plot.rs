@@ -14,8 +14,9 @@ pub(crate) use drape_engine::compare::plot::{bounds, thin};
 use plotters::prelude::*;
 
 use super::runner::Series;
-use super::scenario::{Scenario, MGAL};
+use super::scenario::Scenario;
 use super::SurveyError;
+use crate::reduce::MGAL;
 
 const SIZE: (u32, u32) = (1200, 800);
 

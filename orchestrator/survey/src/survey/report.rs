@@ -9,13 +9,14 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::plot;
-use super::runner::{default_system_path, RunResult, RunSpec, Survey, LEVER};
-use super::scenario::{Scenario, MGAL};
+use super::runner::{default_system_path, RunResult, RunSpec, Survey};
+use super::scenario::Scenario;
+use super::sensors::SensorParams;
 use super::student::Interval;
 use super::summary::{self, Group, Metric, Planner, Row, Summary, Table};
 pub use super::summary::{PARETO_PLANNER, PARETO_RESPONSE};
 use super::SurveyError;
-use crate::reduce::{noise_floor, NoiseFloorSpec, ResponseModel, Stencil};
+use crate::reduce::{noise_floor, ResponseModel, Stencil, MGAL};
 
 /// The 3-point stencil of the headline rows.
 const THREE: Option<Stencil> = Some(Stencil::ThreePoint);
@@ -505,6 +506,7 @@ pub fn write_outputs(
     let elapsed_s = started.elapsed().as_secs_f64();
     let ctx = Context {
         sv,
+        sensors: sv.sensor_params(&opt.extra)?,
         samplings,
         planners,
         seeds,
@@ -561,6 +563,8 @@ pub fn write_outputs(
 
 struct Context<'a> {
     sv: &'a Survey,
+    /// The SensorSuite parameters of the survey's runs (before per-run sweeps).
+    sensors: SensorParams,
     samplings: &'a [String],
     planners: &'a [String],
     seeds: &'a [u32],
@@ -587,16 +591,10 @@ fn group(results: &[RunResult]) -> BTreeMap<Key, Vec<&RunResult>> {
     g
 }
 
-/// The analytic depth+gravimeter+rate noise floor of a stationary vehicle with the survey's
-/// lever arm at θ_eq (m/s²).
-pub fn floor(stencil: Stencil, speed: f64) -> Result<f64, SurveyError> {
-    let spec = NoiseFloorSpec {
-        stencil,
-        cutoff_hz: speed / super::runner::RESOLUTION,
-        lever: LEVER,
-        free_water_gradient: super::runner::FREE_WATER_GRADIENT,
-        ..NoiseFloorSpec::default()
-    };
+/// The analytic depth+gravimeter+rate noise floor of a stationary vehicle with the SensorSuite
+/// parameters `sensors` (σ's, sample rate, lever arm, free-water gradient) at θ_eq (m/s²).
+pub fn floor(sensors: &SensorParams, stencil: Stencil, speed: f64) -> Result<f64, SurveyError> {
+    let spec = sensors.noise_floor_spec(stencil, speed / super::runner::RESOLUTION);
     noise_floor(&spec)
         .map(|f| f.total)
         .map_err(|source| SurveyError::Reduce {
@@ -882,7 +880,7 @@ fn csv_rows(ctx: &Context<'_>, results: &[RunResult]) -> Result<Vec<Row>, Survey
         }
     }
     for stencil in Stencil::ALL {
-        let f = floor(stencil, sc.track.speed)? / MGAL;
+        let f = floor(&ctx.sensors, stencil, sc.track.speed)? / MGAL;
         rows.push(Row {
             key: summary::Key {
                 table: Table::Floor,
@@ -1147,10 +1145,10 @@ fn markdown(
         "| reduction | 5th-order Butterworth forward-backward at fc = u/{} m = {} Hz; lever arm ({}, {}, {}) m and free-water gradient {:.5} mGal/m on both sides |",
         super::runner::RESOLUTION,
         sc.track.speed / super::runner::RESOLUTION,
-        LEVER.x,
-        LEVER.y,
-        LEVER.z,
-        super::runner::FREE_WATER_GRADIENT / MGAL
+        ctx.sensors.lever.x,
+        ctx.sensors.lever.y,
+        ctx.sensors.lever.z,
+        ctx.sensors.free_water_gradient / MGAL
     );
     let _ = writeln!(
         m,
@@ -1159,7 +1157,8 @@ fn markdown(
         ctx.headline
     );
 
-    let floor3 = floor(Stencil::ThreePoint, sc.track.speed)? / MGAL;
+    let floor3 = floor(&ctx.sensors, Stencil::ThreePoint, sc.track.speed)? / MGAL;
+    let sn = &ctx.sensors;
     for (ci, case) in sc.cases.iter().enumerate() {
         let cl = &case.label;
         let _ = writeln!(m, "## Table II — case `{cl}`\n");
@@ -1269,7 +1268,11 @@ fn markdown(
         let _ = writeln!(m, "## Noise floor and mechanism — case `{cl}`\n");
         let _ = writeln!(
             m,
-            "Analytic floor of a stationary vehicle (`reduce::noise_floor`: depth 0.096 mm, gravimeter 0.1 mGal, PHINS rates 0.001 °/s with the lever arm, 10 Hz, 3-point stencil, zero-phase 5th-order Butterworth): **{floor3:.4} mGal** (paper's constant depth: {}).\n",
+            "Analytic floor of a stationary vehicle (`reduce::noise_floor`: depth {} mm, gravimeter {} mGal, PHINS rates {} °/s with the lever arm, {} Hz, 3-point stencil, zero-phase 5th-order Butterworth): **{floor3:.4} mGal** (paper's constant depth: {}).\n",
+            short(sn.depth_sigma * 1e3),
+            short(sn.gravimeter_sigma / MGAL),
+            short(sn.rate_sigma.to_degrees()),
+            short(sn.sample_rate),
             paper_cell(sc.paper.std_mgal.get("constant_depth").copied().unwrap_or(f64::NAN))
         );
         let _ = writeln!(
@@ -1416,8 +1419,11 @@ pub fn documented_delay(sampling: &str, sample_interval: f64, lag_time_constant:
     }
 }
 
-/// The SensorSuite's default `gravimeter_lag` (s), the time constant of `first_order_lag`.
-pub const SENSOR_LAG_TIME_CONSTANT: f64 = 1.0;
+/// `v` to 6 significant digits, shortest form (a sensor σ in the summary's prose).
+fn short(v: f64) -> String {
+    let text = format!("{v:.5e}");
+    text.parse::<f64>().map_or(text, |r| format!("{r}"))
+}
 
 fn response_tables(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &str, floor3: f64) {
     let models = summary.responses();
@@ -1460,13 +1466,14 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &st
         }
     }
     let _ = writeln!(m);
-    let dt = 1.0 / 10.0;
+    let dt = 1.0 / ctx.sensors.sample_rate;
+    let lag = ctx.sensors.gravimeter_lag;
     let _ = writeln!(
         m,
         "Estimated delay δ̂ (ms, positive = the gravimeter reads late; mean over seeds [95 % interval], \
          min … max over seeds, mean half width of the per-run interval from 8 blocks) against the \
          sampling mode's documented delay (docs/sensor-suite.md, staircase column; \
-         `first_order_lag`: T/2 + T/(e^(T/τ_L) − 1) with τ_L = {SENSOR_LAG_TIME_CONSTANT} s). \
+         `first_order_lag`: T/2 + T/(e^(T/τ_L) − 1) with τ_L = {lag} s). \
          For `lag` the delay beside the lag and the time constant τ̂ (s).\n"
     );
     let _ = writeln!(
@@ -1474,7 +1481,7 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &st
         "| sampling | documented (ms) | response | planner | δ̂ (ms) | min … max | per-run ± (ms) | τ̂ (s) | poorly determined runs |\n|---|---|---|---|---|---|---|---|---|"
     );
     for s in ctx.samplings {
-        let doc = documented_delay(s, dt, SENSOR_LAG_TIME_CONSTANT) * 1e3;
+        let doc = documented_delay(s, dt, lag) * 1e3;
         for model in &models {
             let table = Table::Response(*model);
             for p in ctx.planners {

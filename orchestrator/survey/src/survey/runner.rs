@@ -16,14 +16,15 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use sensor_suite::model::world::World;
-use sensor_suite::model::{build_world, SeafloorChoice, WorldParams, NORMAL_GRADIENT};
+use sensor_suite::model::{build_world, SeafloorChoice, WorldParams};
 use serde::{Deserialize, Serialize};
 
 use super::scenario::{ResolvedCase, Scenario, Seafloor};
+use super::sensors::SensorParams;
 use super::SurveyError;
 use crate::reduce::{
-    self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, LeverArm, ReduceOptions,
-    ResponseModel, Speed, Stencil,
+    self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, ReduceOptions, ResponseModel,
+    Speed, Stencil,
 };
 use drape_engine::ssp::{ConnectionSpec, ConnectorSpec, Endpoint};
 use drape_engine::{LoadOptions, RunConfig, System};
@@ -34,17 +35,6 @@ pub const SENSORS: &str = "sensors";
 pub const PLANNER: &str = "planner";
 pub const CONTROLLER: &str = "controller";
 
-/// The gravimeter lever arm of every survey run (body frame, m): the SensorSuite's default
-/// (0.5 m forward, 0.2 m down), given explicitly to both the FMU and the reduction.
-pub const LEVER: LeverArm = LeverArm {
-    x: 0.5,
-    y: 0.0,
-    z: 0.2,
-};
-/// Free-water gradient (s⁻²) given to both the SensorSuite and the reduction.
-pub const FREE_WATER_GRADIENT: f64 = NORMAL_GRADIENT;
-/// Reference depth of the gravimeter's reading (m), both sides.
-pub const REFERENCE_DEPTH: f64 = 0.0;
 /// Spatial resolution of the low-pass (m, a full wavelength: fc = u/λ, docs/post-processing.md).
 pub const RESOLUTION: f64 = 10.0;
 
@@ -208,6 +198,9 @@ pub struct Survey {
     pub sampling_modes: Vec<String>,
     /// Problems with the system file that affect the results (reported in the summary).
     pub warnings: Vec<String>,
+    /// The SensorSuite's lever arm, free-water gradient, σ's… as the system file sets them
+    /// (model-description start values and bindings), before a run's overrides.
+    pub sensors: SensorParams,
     /// When set, every run's recording is also written to `<dir>/<label>.csv`.
     pub dump_dir: Option<PathBuf>,
     /// Gravimeter responses estimated on every run besides the raw reduction.
@@ -334,7 +327,9 @@ impl Survey {
                 path: std::env::temp_dir(),
                 source,
             })?;
+        let sensors = SensorParams::read(&system, SENSORS, &[])?;
         Ok(Survey {
+            sensors,
             system,
             scenario,
             planner_modes,
@@ -462,12 +457,16 @@ impl Survey {
             format!("{SENSORS}.gravimeter_sampling"),
             spec.sampling.clone(),
         );
-        set(format!("{SENSORS}.lever_x"), f(LEVER.x));
-        set(format!("{SENSORS}.lever_y"), f(LEVER.y));
-        set(format!("{SENSORS}.lever_z"), f(LEVER.z));
+        let sn = &self.sensors;
+        set(format!("{SENSORS}.lever_x"), f(sn.lever.x));
+        set(format!("{SENSORS}.lever_y"), f(sn.lever.y));
+        set(format!("{SENSORS}.lever_z"), f(sn.lever.z));
         set(format!("{SENSORS}.normal_gradient_enabled"), "true".into());
-        set(format!("{SENSORS}.normal_gradient"), f(FREE_WATER_GRADIENT));
-        set(format!("{SENSORS}.reference_depth"), f(REFERENCE_DEPTH));
+        set(
+            format!("{SENSORS}.normal_gradient"),
+            f(sn.free_water_gradient),
+        );
+        set(format!("{SENSORS}.reference_depth"), f(sn.reference_depth));
         // Planner: mode, envelope, and constant depth by the planner's own prior-map rule.
         set(format!("{PLANNER}.mode"), spec.planner.clone());
         set(format!("{PLANNER}.altitude_target"), f(sv.altitude));
@@ -501,14 +500,22 @@ impl Survey {
         Ok((c, constant_depth))
     }
 
-    /// Reduction options matching the SensorSuite parameters of every run.
-    pub fn reduce_options(&self, stencil: Stencil) -> ReduceOptions {
+    /// The SensorSuite parameters of a run with overrides `extra` (its `RunSpec::extra`).
+    pub fn sensor_params(&self, extra: &[(String, String)]) -> Result<SensorParams, SurveyError> {
+        if extra.is_empty() {
+            return Ok(self.sensors);
+        }
+        SensorParams::read(&self.system, SENSORS, extra)
+    }
+
+    /// Reduction options matching a run's SensorSuite parameters `sensors`.
+    pub fn reduce_options(&self, sensors: &SensorParams, stencil: Stencil) -> ReduceOptions {
         ReduceOptions {
             stencil,
-            lever: LEVER,
+            lever: sensors.lever,
             free_water: FreeWater {
-                gradient: FREE_WATER_GRADIENT,
-                reference_depth: REFERENCE_DEPTH,
+                gradient: sensors.free_water_gradient,
+                reference_depth: sensors.reference_depth,
             },
             cutoff: Cutoff::Resolution {
                 resolution: RESOLUTION,
@@ -676,7 +683,8 @@ impl Survey {
                 source,
             })
         };
-        let reduce_with = |stencil| reduce_opt(&self.reduce_options(stencil));
+        let sensors = self.sensor_params(&spec.extra)?;
+        let reduce_with = |stencil| reduce_opt(&self.reduce_options(&sensors, stencil));
         let r3 = reduce_with(Stencil::ThreePoint)?;
         let r5 = reduce_with(Stencil::FivePoint)?;
         let stats = |r: &reduce::Reduction| -> Result<StencilStats, SurveyError> {
@@ -693,7 +701,7 @@ impl Survey {
         let mut responses = Vec::new();
         let mut recovered_delay = Vec::new();
         for model in response_models {
-            let mut opt = self.reduce_options(Stencil::ThreePoint);
+            let mut opt = self.reduce_options(&sensors, Stencil::ThreePoint);
             // `cal:delay` is applied as the fixed delay of its calibration line.
             let calibrated = (*model == ResponseModel::CalibratedDelay)
                 .then(|| self.calibrated_delay(spec))

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::SurveyError;
 
 /// 1 mGal in m/s².
-pub const MGAL: f64 = 1e-5;
+pub use crate::reduce::MGAL;
 
 /// The embedded scenarios: (name, TOML text).
 pub const BUILTIN: &[(&str, &str)] = &[

@@ -5,9 +5,9 @@
 //!   offset is zero, so the effective offset is exactly −d): the excess noise
 //!   √(std² − std(d = 0)²) against d, beside eq 8's prediction d·rms(in-band jerk).
 //! * `roughness`: the seafloor's rms height.
-//! * `bandwidth`: the PD controller's natural frequency ω_n (ζ = 0.7, gains by
-//!   `estimator_controller::design::controller_gains`).
-//! * `estimator_gains`: both observer gains L1, L2 scaled by a common factor.
+//! * `bandwidth`: the PD controller's natural frequency ω_n (the EstimatorController's
+//!   `design_omega_n` with `gains_from_design`; its `design_zeta` 0.7).
+//! * `estimator_gains`: the controller's own L1, L2 (start values) scaled by a common factor.
 //! * `smoothing_time`: the smoothed planner's transition length t_f (= update period, and
 //!   t_predict ≥ t_f): longer transitions move the setpoint's jerk below the filter's cutoff.
 //! * `response_delay`: gravimeter delay d with the default `interval_mean` sampling and the
@@ -18,8 +18,6 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use estimator_controller::design::controller_gains;
-use estimator_controller::model::{DEFAULT_L1, DEFAULT_L2, DESIGN_ZETA, TABLE_I_BETA};
 use serde::Serialize;
 
 use super::plot::{self, Curve};
@@ -30,9 +28,9 @@ use super::report::{
 use super::runner::{
     default_system_path, RunResult, RunSpec, Survey, CONTROLLER, PLANNER, SENSORS,
 };
-use super::scenario::MGAL;
 use super::student::Interval;
 use super::SurveyError;
+use crate::reduce::MGAL;
 use drape_engine::LoadOptions;
 
 /// What a sweep varies. Every use matches on it exhaustively, so a new sweep cannot fall into
@@ -294,7 +292,15 @@ fn planners_of<'a>(sw: &'a Sweep, all: &'a [String]) -> &'a [String] {
     }
 }
 
-fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
+/// The observer gains L1, L2 the estimator-gains sweep scales: the controller's, as the
+/// system and the study's overrides set them.
+#[derive(Clone, Copy)]
+struct ObserverGains {
+    l1: f64,
+    l2: f64,
+}
+
+fn apply(sweep: &Sweep, value: f64, gains: ObserverGains, spec: &mut RunSpec) {
     let f = |v: f64| format!("{v:?}");
     match sweep.kind {
         SweepKind::TimingOffset | SweepKind::ResponseDelay => {
@@ -303,9 +309,11 @@ fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
         }
         SweepKind::Roughness => spec.seafloor.rms_height = value,
         SweepKind::Bandwidth => {
-            let (c1, c2) = controller_gains(value, DESIGN_ZETA, TABLE_I_BETA);
-            spec.extra.push((format!("{CONTROLLER}.c1"), f(c1)));
-            spec.extra.push((format!("{CONTROLLER}.c2"), f(c2)));
+            // The controller designs C1, C2 from ω_n (its design_zeta and Table I's β).
+            spec.extra
+                .push((format!("{CONTROLLER}.gains_from_design"), "true".into()));
+            spec.extra
+                .push((format!("{CONTROLLER}.design_omega_n"), f(value)));
         }
         SweepKind::SmoothingTime => {
             spec.extra.push((format!("{PLANNER}.t_f"), f(value)));
@@ -317,9 +325,9 @@ fn apply(sweep: &Sweep, value: f64, spec: &mut RunSpec) {
         SweepKind::EstimatorGains => {
             let k = 10f64.powf(value);
             spec.extra
-                .push((format!("{CONTROLLER}.l1"), f(k * DEFAULT_L1)));
+                .push((format!("{CONTROLLER}.l1"), f(k * gains.l1)));
             spec.extra
-                .push((format!("{CONTROLLER}.l2"), f(k * DEFAULT_L2)));
+                .push((format!("{CONTROLLER}.l2"), f(k * gains.l2)));
         }
     }
 }
@@ -361,6 +369,9 @@ pub fn plan(opt: &StudyOptions) -> Result<(Survey, StudyPlan), SurveyError> {
     sv.interrupt = opt.interrupt.clone();
     let list = sweeps(opt)?;
     let planners = sv.default_planners();
+    let [l1, l2] =
+        super::sensors::real_parameters(&sv.system, CONTROLLER, &opt.extra, ["l1", "l2"])?;
+    let gains = ObserverGains { l1, l2 };
     let mut specs: Vec<(usize, usize, RunSpec)> = Vec::new();
     for (si, sw) in list.iter().enumerate() {
         if !sv.sampling_modes.contains(&sw.sampling) {
@@ -374,7 +385,7 @@ pub fn plan(opt: &StudyOptions) -> Result<(Survey, StudyPlan), SurveyError> {
                 for seed in 1..=opt.seeds {
                     let mut s = sv.spec(0, p, true, &sw.sampling, seed);
                     s.extra.extend(opt.extra.iter().cloned());
-                    apply(sw, v, &mut s);
+                    apply(sw, v, gains, &mut s);
                     specs.push((si, vi, s));
                 }
             }
@@ -407,7 +418,12 @@ pub fn write_outputs(
     } = plan;
     let dir = opt.out_dir.join(&sv.scenario.name).join("study");
     create_dir(&dir)?;
-    let floor = super::report::floor(crate::reduce::Stencil::ThreePoint, sv.scenario.track.speed)?;
+    let sensors = sv.sensor_params(&opt.extra)?;
+    let floor = super::report::floor(
+        &sensors,
+        crate::reduce::Stencil::ThreePoint,
+        sv.scenario.track.speed,
+    )?;
     let delay_label = crate::reduce::ResponseModel::Delay.label();
     let mut all_rows = Vec::new();
     let mut md = String::new();
@@ -462,7 +478,7 @@ pub fn write_outputs(
                 let div = Interval::of(&dh, LEVEL);
                 let cs: Vec<f64> = resp.iter().map(|x| x.stats.std / MGAL).collect();
                 let civ = Interval::of(&cs, LEVEL);
-                let t_half = 0.5e3 / 10.0;
+                let t_half = 0.5e3 / sensors.sample_rate;
                 rows.push(StudyRow {
                     delay_hat_ms: div.mean,
                     delay_hat_ci_low_ms: div.low(),

@@ -43,16 +43,23 @@ fn sphere_depth_from_the_paper_numbers() {
     assert!((d - 776.2).abs() < 0.5, "{d}");
     let p = sphere_peak(500.0, -600.0, 700.0) / MGAL;
     assert!((p - 4.28).abs() < 0.01, "{p}");
+    // The scenarios resolve to the point mass's closed form |GM/d²|, M = 4/3 π R³ Δρ: the
+    // peak-given case to its depth, the depth-given case to its peak.
+    let gm = |c: &ResolvedCase| {
+        sensor_suite::model::gravity::G * 4.0 / 3.0
+            * std::f64::consts::PI
+            * c.radius.powi(3)
+            * c.density_contrast
+    };
     let s = Scenario::builtin("magma_chamber").unwrap();
     let c = s.resolve_case(0).unwrap();
-    assert!(
-        (c.peak / MGAL + 3.48).abs() < 1e-9,
-        "negative anomaly: {}",
-        c.peak
-    );
+    let d = (gm(&c) / c.peak).sqrt();
+    assert!((c.depth_below_seafloor / d - 1.0).abs() < 1e-12, "{d}");
+    assert!((c.depth_below_seafloor - 776.2).abs() < 0.05);
     let s7 = Scenario::builtin("magma_chamber_700m").unwrap();
     let c7 = s7.resolve_case(0).unwrap();
-    assert_eq!(c7.depth_below_seafloor, 700.0);
+    let p7 = gm(&c7) / c7.depth_below_seafloor.powi(2);
+    assert!((c7.peak / p7 - 1.0).abs() < 1e-12, "{} vs {p7}", c7.peak);
     assert!((c7.peak / MGAL + 4.28).abs() < 0.01);
 }
 
@@ -110,47 +117,6 @@ fn scenario_validation_names_the_problem() {
         .contains("track.length"));
     assert!(Scenario::builtin("nope").is_err());
     assert!(Scenario::from_toml("name = 1", "x").is_err());
-}
-
-#[test]
-fn sensor_and_controller_parameter_names_exist_in_the_fmu_tables() {
-    for n in [
-        "seed",
-        "scenario",
-        "gravimeter_sampling",
-        "gravimeter_delay",
-        "lever_x",
-        "lever_y",
-        "lever_z",
-        "normal_gradient_enabled",
-        "normal_gradient",
-        "reference_depth",
-    ] {
-        assert!(
-            sensor_suite::TABLE.by_name(n).is_some(),
-            "SensorSuite has no {n}"
-        );
-    }
-    for n in ["estimator_enabled", "c1", "c2", "l1", "l2"] {
-        assert!(
-            estimator_controller::TABLE.by_name(n).is_some(),
-            "EstimatorController has no {n}"
-        );
-    }
-    for n in ["x0", "z0", "u"] {
-        assert!(vehicle::TABLE.by_name(n).is_some(), "Vehicle has no {n}");
-    }
-    // Both sides of the reduction use the SensorSuite's default lever arm.
-    let lx = format!("{:?}", sensor_suite::fmu::LEVER_X.start);
-    let lz = format!("{:?}", sensor_suite::fmu::LEVER_Z.start);
-    assert!(
-        lx.contains(&format!("{:?}", super::runner::LEVER.x)),
-        "{lx}"
-    );
-    assert!(
-        lz.contains(&format!("{:?}", super::runner::LEVER.z)),
-        "{lz}"
-    );
 }
 
 #[test]
