@@ -339,7 +339,19 @@ fn zero_offset_makes_every_planner_equal_to_the_floor() {
         ..options(tmp.path())
     };
     let out = survey(&opt).unwrap();
-    let floor = drape::survey::report::floor(drape::reduce::Stencil::ThreePoint, 1.0).unwrap();
+    use drape::survey::summary::{Metric, Table};
+    let floor = out
+        .summary
+        .rows
+        .iter()
+        .find(|r| {
+            r.key.table == Table::Floor
+                && r.key.stencil == Some(drape::reduce::Stencil::ThreePoint)
+                && r.key.metric == Metric::NoiseFloorMgal
+        })
+        .expect("floor row")
+        .value
+        * MGAL;
     let mut stds = Vec::new();
     for p in ["constant_depth", "constant_altitude", "smoothed", "optimal"] {
         let v: Vec<f64> = out
