@@ -116,7 +116,7 @@ fn short_survey_writes_every_row_and_both_figures() {
                 assert_eq!(get("altitude", s, p, e, "", "runs_below_seafloor").1, 0.0);
                 let (_, peak) = get("signal", s, p, e, "3-point", "peak_true_mgal");
                 assert!(
-                    peak < 0.0 && peak >= -3.48 - 1e-9,
+                    (-3.48 - 1e-9..0.0).contains(&peak),
                     "{s} {p} {e}: peak {peak}"
                 );
                 get("signal", s, p, e, "3-point", "recovered_at_peak_mgal");
