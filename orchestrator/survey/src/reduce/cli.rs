@@ -17,8 +17,8 @@ pub struct ReduceArgs {
     #[arg(long, default_value_t = 3)]
     pub stencil: u8,
     /// Gravimeter lever arm x,y,z (m). Default: the sensors.lever_x/y/z the CSV header
-    /// records (else the SensorSuite's default 0.5,0,0.2); a value that differs from the
-    /// recorded one is used, with a warning.
+    /// records, else the start values of the SensorSuite.fmu on the FMU path; a value that
+    /// differs from the recorded one is used, with a warning.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub lever: Option<Vec<f64>>,
     /// Free-water gradient (1/s²). Default: the recorded sensors.normal_gradient (0 if
@@ -70,9 +70,28 @@ fn check_reduce_input(a: &ReduceArgs) -> Result<(), String> {
     }
 }
 
-/// The SensorSuite's default lever arm (m), used when the CSV records none.
-fn sensor_suite_defaults() -> [f64; 3] {
-    [0.5, 0.0, 0.2]
+/// The SensorSuite's lever arm (m), the fallback when neither `--lever` nor the CSV gives
+/// one: the start values of `lever_x/y/z` in the SensorSuite.fmu found where `drape run`
+/// looks (`DRAPE_FMU_DIR`, then `target/fmus`), so no second copy of them lives here.
+fn sensor_suite_lever() -> Result<[f64; 3], String> {
+    let dirs = drape_engine::LoadOptions::from_env().fmu_dirs;
+    let path = dirs
+        .iter()
+        .map(|d| d.join("SensorSuite.fmu"))
+        .find(|p| p.is_file())
+        .ok_or("the CSV records no lever arm (sensors.lever_x/y/z) and no SensorSuite.fmu was found in DRAPE_FMU_DIR or target/fmus to take its default from: give --lever x,y,z")?;
+    let fmu = drape_engine::fmu::Fmu::open(&path).map_err(|e| e.to_string())?;
+    let start = |name: &str| {
+        let v = fmu.info().variables.iter().find(|v| v.name == name);
+        match v.and_then(|v| v.start.as_ref()) {
+            Some(drape_engine::Value::Real(x)) => Ok(*x),
+            _ => Err(format!(
+                "{}: no Real start value for {name}",
+                path.display()
+            )),
+        }
+    };
+    Ok([start("lever_x")?, start("lever_y")?, start("lever_z")?])
 }
 
 /// Handle `drape reduce`.
@@ -128,7 +147,19 @@ pub fn reduce(a: &ReduceArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let d = sensor_suite_defaults();
+    let recorded_lever = [recorded.lever_x, recorded.lever_y, recorded.lever_z];
+    let need_default = (0..3).any(|i| lever_given[i].is_none() && recorded_lever[i].is_none());
+    let d = if need_default {
+        match sensor_suite_lever() {
+            Ok(d) => d,
+            Err(e) => {
+                eprintln!("drape: error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    } else {
+        [f64::NAN; 3]
+    };
     let opt = ReduceOptions {
         stencil,
         lever: reduce::LeverArm {

@@ -30,7 +30,7 @@ use super::ReduceError;
 /// gradient 0.3086 mGal/m less 4πGρ_w (ρ_w = 1027 kg/m³; descending by dz moves a water slab
 /// of thickness dz from below the instrument to above it). The SensorSuite's own constant,
 /// so the two sides cannot disagree.
-pub const DEFAULT_FREE_WATER_GRADIENT: f64 = sensor_suite::model::NORMAL_GRADIENT;
+pub const DEFAULT_FREE_WATER_GRADIENT: f64 = drape_world::NORMAL_GRADIENT;
 
 /// Gravimeter position in the body frame relative to the centre of motion (m).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]

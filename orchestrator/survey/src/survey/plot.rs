@@ -15,8 +15,9 @@ use drape_engine::compare::plot::{chart, labelled_line, legend, mesh};
 use plotters::prelude::*;
 
 use super::runner::Series;
-use super::scenario::{Scenario, MGAL};
+use super::scenario::Scenario;
 use super::SurveyError;
+use crate::reduce::MGAL;
 
 const SIZE: (u32, u32) = (1200, 800);
 

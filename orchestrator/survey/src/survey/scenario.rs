@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use super::SurveyError;
 
 /// 1 mGal in m/s².
-pub const MGAL: f64 = 1e-5;
+pub use crate::reduce::MGAL;
 
 /// The embedded scenarios: (name, TOML text).
 pub const BUILTIN: &[(&str, &str)] = &[
