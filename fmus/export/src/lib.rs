@@ -4,7 +4,9 @@
 //! three methods) and calls [`export_fmu!`] once. The kit supplies the rest:
 //!
 //! * every FMI 2.0 common and Co-Simulation function (`ffi`), each inside a panic
-//!   boundary that turns a panic into fmi2Fatal plus a log message;
+//!   boundary that turns a panic into fmi2Fatal plus a log message. The signatures are
+//!   drape-fmi2's (`drape_fmi2::abi`, one list): the kit implements its `Fmi2Api` trait and
+//!   [`export_fmu!`] generates the exported symbols from the same list;
 //! * the FMI 2.0.4 instance state machine (`instance`), typed checks of every argument,
 //!   FMU state get/set/serialize for rollback;
 //! * modelDescription.xml and the GUID generated from the table (`xml`), and
@@ -15,8 +17,8 @@
 //! See `docs/architecture.md`.
 
 pub mod docs;
+pub mod enums;
 pub mod ffi;
-pub mod ffi_types;
 pub mod instance;
 pub mod logger;
 pub mod model;
@@ -25,6 +27,7 @@ pub mod units;
 pub mod values;
 pub mod xml;
 
+pub use enums::FmiEnum;
 pub use instance::{parse_fault, Fault, FaultKind, FmuState};
 pub use logger::Logger;
 pub use model::{Ctx, Model, ModelError, StepOutcome, MAX_WORK_PER_STEP};
@@ -35,13 +38,8 @@ pub use table::{
 pub use values::Values;
 
 /// fmi2Status, ordered from best to worst so statuses can be escalated with `max`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[repr(i32)]
-pub enum Status {
-    Ok = 0,
-    Warning = 1,
-    Discard = 2,
-    Error = 3,
-    Fatal = 4,
-    Pending = 5,
-}
+pub use drape_fmi2::Status;
+
+/// The FMI 2.0 data model and C ABI, for the code [`export_fmu!`] generates in FMU crates.
+#[doc(hidden)]
+pub use drape_fmi2;

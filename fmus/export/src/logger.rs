@@ -1,14 +1,14 @@
 //! Logging through the host's fmi2CallbackLogger only (never stdout/stderr).
 
-use crate::ffi_types::{CallbackLogger, ComponentEnvironment};
 use crate::xml::LOG_CATEGORIES;
 use crate::Status;
+use drape_fmi2::abi::{fmi2CallbackLogger, fmi2ComponentEnvironment};
 use std::ffi::CString;
 
 /// Per-instance logger: the host's callback plus the debug-logging switches.
 pub struct Logger {
-    callback: Option<CallbackLogger>,
-    env: ComponentEnvironment,
+    callback: Option<fmi2CallbackLogger>,
+    env: fmi2ComponentEnvironment,
     name: CString,
     name_str: String,
     debug: bool,
@@ -27,8 +27,8 @@ fn cstring_lossy(s: &str) -> CString {
 
 impl Logger {
     pub(crate) fn new(
-        callback: Option<CallbackLogger>,
-        env: ComponentEnvironment,
+        callback: Option<fmi2CallbackLogger>,
+        env: fmi2ComponentEnvironment,
         name: &str,
         debug: bool,
     ) -> Logger {

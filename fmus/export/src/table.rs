@@ -6,7 +6,7 @@
 
 use crate::units::Unit;
 
-/// FMI base type of a variable.
+/// FMI base type of a variable, with its Enumeration type ([`BaseType`] without it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
     Real,
@@ -18,40 +18,26 @@ pub enum VarType {
 }
 
 impl VarType {
+    /// The FMI base type (the element name in the XML).
+    pub fn base(&self) -> BaseType {
+        match self {
+            VarType::Real => BaseType::Real,
+            VarType::Integer => BaseType::Integer,
+            VarType::Boolean => BaseType::Boolean,
+            VarType::String => BaseType::String,
+            VarType::Enumeration(_) => BaseType::Enumeration,
+        }
+    }
     /// The value-reference space this type lives in (Enumerations share the Integer space).
     pub fn space(&self) -> Space {
-        match self {
-            VarType::Real => Space::Real,
-            VarType::Integer | VarType::Enumeration(_) => Space::Integer,
-            VarType::Boolean => Space::Boolean,
-            VarType::String => Space::String,
-        }
+        self.base().space()
     }
 }
 
-/// The four value-reference spaces of FMI 2.0 (one getter/setter pair each).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Space {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-impl Space {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Space::Real => "Real",
-            Space::Integer => "Integer",
-            Space::Boolean => "Boolean",
-            Space::String => "String",
-        }
-    }
-}
-
-// Causality, variability and initial are the FMI 2.0 data model's (drape-fmi2), shared with
-// the master's reader; the XML writer writes their `name()`.
-pub use drape_fmi2::{Causality, Initial, Variability};
+// Causality, variability, initial, base types and value-reference spaces are the FMI 2.0
+// data model's (drape-fmi2), shared with the master's reader; the XML writer writes their
+// `name()`.
+pub use drape_fmi2::{BaseType, Causality, Initial, Space, Variability};
 
 /// A start value. `None` where the spec forbids one (initial = calculated).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,6 +184,11 @@ impl Var {
         let mut v = Var::base(vr, name, VarType::Enumeration(ty));
         v.variability = Variability::Discrete;
         v
+    }
+
+    /// An Enumeration of the Rust enum `E` ([`crate::fmi_enum!`]), starting at `E::DEFAULT`.
+    pub const fn enumeration_of<E: crate::FmiEnum>(vr: u32, name: &'static str) -> Var {
+        Var::enumeration(vr, name, E::TYPE).start_int(E::DEFAULT_INDEX)
     }
 
     const fn time_variability(&self) -> Variability {

@@ -118,13 +118,7 @@ fn type_attrs(v: &Var) -> Vec<(&'static str, String)> {
 }
 
 fn type_element(v: &Var) -> &'static str {
-    match v.ty {
-        VarType::Real => "Real",
-        VarType::Integer => "Integer",
-        VarType::Boolean => "Boolean",
-        VarType::String => "String",
-        VarType::Enumeration(_) => "Enumeration",
-    }
+    v.ty.base().name()
 }
 
 /// `index`, `dependencies` (ascending indices) and `dependenciesKind` of one Unknown. Both

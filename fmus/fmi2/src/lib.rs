@@ -11,7 +11,11 @@
 //! Attributes keep what the file says ([`TypeAttributes`]); [`ModelDescription::effective`]
 //! applies a variable's `declaredType` (the variable's own attributes win, FMI 2.0 §2.2.7).
 //! The reader is pure Rust (quick-xml + serde) with no global state: safe from any thread.
+//!
+//! [`abi`] is the C side of the same standard: the FMI 2.0 Co-Simulation types and the one
+//! list of its functions, from which the export kit and the hosts generate theirs.
 
+pub mod abi;
 mod names;
 mod raw;
 mod validate;
@@ -44,6 +48,7 @@ mod ser {
     }
 }
 
+pub use abi::Status;
 pub use names::check_structured_name;
 pub use validate::Problem;
 
@@ -152,6 +157,38 @@ fmi_enum!(
         Structured = "structured",
     }
 );
+
+/// The four value-reference spaces of FMI 2.0, one get/set function pair each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Space {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Space {
+    pub fn name(self) -> &'static str {
+        match self {
+            Space::Real => "Real",
+            Space::Integer => "Integer",
+            Space::Boolean => "Boolean",
+            Space::String => "String",
+        }
+    }
+}
+
+impl BaseType {
+    /// The value-reference space of this type (Enumerations use the Integer functions).
+    pub fn space(self) -> Space {
+        match self {
+            BaseType::Real => Space::Real,
+            BaseType::Integer | BaseType::Enumeration => Space::Integer,
+            BaseType::Boolean => Space::Boolean,
+            BaseType::String => Space::String,
+        }
+    }
+}
 
 impl Initial {
     /// The `initial` FMI 2.0 §2.2.7 implies when the attribute is absent; `None` where the

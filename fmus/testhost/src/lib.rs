@@ -4,7 +4,7 @@
 // The host deliberately passes whatever pointers a test gives it: the FMU must cope.
 #![allow(clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
-use drape_export::ffi_types::*;
+use drape_fmi2::abi::*;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -48,63 +48,8 @@ unsafe extern "C" fn logger(
     }
 }
 
-macro_rules! syms {
-    ($($name:ident : $ty:ty),* $(,)?) => {
-        /// The FMI functions of one loaded library.
-        #[allow(non_snake_case)]
-        pub struct Api { $(pub $name: $ty,)* }
-        impl Api {
-            unsafe fn load(lib: &libloading::Library) -> Result<Api, String> {
-                Ok(Api { $($name: *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()).map_err(|e| format!("{}: {e}", stringify!($name)))?,)* })
-            }
-        }
-    };
-}
-
-type GetR = unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> c_int;
-type SetR = unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> c_int;
-type GetI = unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> c_int;
-type SetI = unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> c_int;
-type GetS = unsafe extern "C" fn(Component, *const u32, usize, *mut FmiString) -> c_int;
-type SetS = unsafe extern "C" fn(Component, *const u32, usize, *const FmiString) -> c_int;
-type C0 = unsafe extern "C" fn(Component) -> c_int;
-
-syms! {
-    fmi2GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
-    fmi2GetVersion: unsafe extern "C" fn() -> *const c_char,
-    fmi2SetDebugLogging: unsafe extern "C" fn(Component, Boolean, usize, *const FmiString) -> c_int,
-    fmi2Instantiate: unsafe extern "C" fn(FmiString, c_int, FmiString, FmiString, *const CallbackFunctions, Boolean, Boolean) -> Component,
-    fmi2FreeInstance: unsafe extern "C" fn(Component),
-    fmi2SetupExperiment: unsafe extern "C" fn(Component, Boolean, f64, f64, Boolean, f64) -> c_int,
-    fmi2EnterInitializationMode: C0,
-    fmi2ExitInitializationMode: C0,
-    fmi2Terminate: C0,
-    fmi2Reset: C0,
-    fmi2GetReal: GetR,
-    fmi2GetInteger: GetI,
-    fmi2GetBoolean: GetI,
-    fmi2GetString: GetS,
-    fmi2SetReal: SetR,
-    fmi2SetInteger: SetI,
-    fmi2SetBoolean: SetI,
-    fmi2SetString: SetS,
-    fmi2GetFMUstate: unsafe extern "C" fn(Component, *mut FMUstate) -> c_int,
-    fmi2SetFMUstate: unsafe extern "C" fn(Component, FMUstate) -> c_int,
-    fmi2FreeFMUstate: unsafe extern "C" fn(Component, *mut FMUstate) -> c_int,
-    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Component, FMUstate, *mut usize) -> c_int,
-    fmi2SerializeFMUstate: unsafe extern "C" fn(Component, FMUstate, *mut Byte, usize) -> c_int,
-    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Component, *const Byte, usize, *mut FMUstate) -> c_int,
-    fmi2GetDirectionalDerivative: unsafe extern "C" fn(Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> c_int,
-    fmi2SetRealInputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const c_int, *const f64) -> c_int,
-    fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Component, *const u32, usize, *const c_int, *mut f64) -> c_int,
-    fmi2DoStep: unsafe extern "C" fn(Component, f64, f64, Boolean) -> c_int,
-    fmi2CancelStep: C0,
-    fmi2GetStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    fmi2GetRealStatus: unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
-    fmi2GetIntegerStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    fmi2GetBooleanStatus: unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    fmi2GetStringStatus: unsafe extern "C" fn(Component, c_int, *mut FmiString) -> c_int,
-}
+/// The FMI functions of one loaded library (drape-fmi2's table, generated from its one list).
+pub type Api = Fmi2Functions;
 
 /// A loaded FMU (unpacked tree as produced by `cargo xtask fmus` in target/fmus/<Id>/).
 pub struct Fmu {
@@ -143,7 +88,10 @@ impl Fmu {
         // SAFETY: loading our own FMU library; its initializers are Rust's std only.
         let lib = unsafe { libloading::Library::new(&so) }
             .unwrap_or_else(|e| panic!("{}: {e}", so.display()));
-        let api = unsafe { Api::load(&lib) }.expect("all FMI 2.0 CS symbols present");
+        // SAFETY: an FMU binary; its FMI symbols have the FMI 2.0 signatures.
+        let api = unsafe { Fmi2Symbols::load(&lib) }
+            .complete()
+            .unwrap_or_else(|name| panic!("{}: FMI 2.0 symbol {name} missing", so.display()));
         Fmu {
             _lib: Some(lib),
             api,
@@ -153,7 +101,7 @@ impl Fmu {
         }
     }
 
-    /// An FMU linked into this process (see [`in_process_api!`]); used by fuzz targets,
+    /// An FMU linked into this process (see [`Fmu::of_model`]); used by fuzz targets,
     /// which need the FMU's code instrumented in the same binary.
     pub fn in_process(api: Api, model_description: String) -> Fmu {
         let guid = model_description
@@ -174,7 +122,7 @@ impl Fmu {
     /// The FMU of model type `M`, linked into this process, with its generated description.
     pub fn of_model<M: drape_export::Model>() -> Fmu {
         Fmu::in_process(
-            in_process_api!(M),
+            Fmi2Functions::of::<drape_export::ffi::Kit<M>>(),
             drape_export::xml::model_description(M::TABLE),
         )
     }
@@ -197,7 +145,7 @@ impl Fmu {
         guid: Option<&str>,
     ) -> Result<Instance<'_>, Vec<LogEntry>> {
         let logs: Box<Logs> = Box::new(Mutex::new(Vec::new()));
-        let cb = CallbackFunctions {
+        let cb = fmi2CallbackFunctions {
             // SAFETY: on x86_64 SysV (and aarch64) a non-variadic callee is ABI-compatible
             // with a variadic call whose extra arguments it never reads.
             logger: Some(unsafe {
@@ -209,7 +157,7 @@ impl Fmu {
                         *const c_char,
                         *const c_char,
                     ),
-                    CallbackLogger,
+                    fmi2CallbackLogger,
                 >(logger)
             }),
             allocate_memory: None,
@@ -241,7 +189,7 @@ impl Fmu {
 /// One instance; freed on drop.
 pub struct Instance<'a> {
     pub fmu: &'a Fmu,
-    pub c: Component,
+    pub c: fmi2Component,
     logs: Box<Logs>,
 }
 
@@ -305,7 +253,7 @@ impl Instance<'_> {
         (s, v)
     }
     pub fn get_string(&self, vr: u32) -> (i32, String) {
-        let mut p: FmiString = std::ptr::null();
+        let mut p: fmi2String = std::ptr::null();
         let s = unsafe { (self.fmu.api.fmi2GetString)(self.c, &vr, 1, &mut p) };
         let v = if p.is_null() {
             String::new()
@@ -323,18 +271,18 @@ impl Instance<'_> {
     pub fn reset(&self) -> i32 {
         unsafe { (self.fmu.api.fmi2Reset)(self.c) }
     }
-    pub fn get_state(&self) -> (i32, FMUstate) {
-        let mut s: FMUstate = std::ptr::null_mut();
+    pub fn get_state(&self) -> (i32, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
         let st = unsafe { (self.fmu.api.fmi2GetFMUstate)(self.c, &mut s) };
         (st, s)
     }
-    pub fn set_state(&self, s: FMUstate) -> i32 {
+    pub fn set_state(&self, s: fmi2FMUstate) -> i32 {
         unsafe { (self.fmu.api.fmi2SetFMUstate)(self.c, s) }
     }
-    pub fn free_state(&self, s: &mut FMUstate) -> i32 {
+    pub fn free_state(&self, s: &mut fmi2FMUstate) -> i32 {
         unsafe { (self.fmu.api.fmi2FreeFMUstate)(self.c, s) }
     }
-    pub fn serialize(&self, s: FMUstate) -> (i32, Vec<u8>) {
+    pub fn serialize(&self, s: fmi2FMUstate) -> (i32, Vec<u8>) {
         let mut n = 0usize;
         let st = unsafe { (self.fmu.api.fmi2SerializedFMUstateSize)(self.c, s, &mut n) };
         if st != 0 {
@@ -342,16 +290,16 @@ impl Instance<'_> {
         }
         let mut buf = vec![0u8; n];
         let st = unsafe {
-            (self.fmu.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut Byte, n)
+            (self.fmu.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr() as *mut fmi2Byte, n)
         };
         (st, buf)
     }
-    pub fn deserialize(&self, bytes: &[u8]) -> (i32, FMUstate) {
-        let mut s: FMUstate = std::ptr::null_mut();
+    pub fn deserialize(&self, bytes: &[u8]) -> (i32, fmi2FMUstate) {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
         let st = unsafe {
             (self.fmu.api.fmi2DeSerializeFMUstate)(
                 self.c,
-                bytes.as_ptr() as *const Byte,
+                bytes.as_ptr() as *const fmi2Byte,
                 bytes.len(),
                 &mut s,
             )
@@ -390,51 +338,6 @@ impl Drop for Instance<'_> {
     fn drop(&mut self) {
         unsafe { (self.fmu.api.fmi2FreeInstance)(self.c) }
     }
-}
-
-/// Build an [`Api`] for a model type linked into this process, e.g.
-/// `in_process_api!(vehicle::VehicleFmu)` (uses `drape_export::ffi::c`, whose generic
-/// functions do not collide when several FMU crates are linked into one binary).
-#[macro_export]
-macro_rules! in_process_api {
-    ($m:ty) => {
-        $crate::Api {
-            fmi2GetTypesPlatform: drape_export::ffi::c::fmi2GetTypesPlatform::<$m>,
-            fmi2GetVersion: drape_export::ffi::c::fmi2GetVersion::<$m>,
-            fmi2SetDebugLogging: drape_export::ffi::c::fmi2SetDebugLogging::<$m>,
-            fmi2Instantiate: drape_export::ffi::c::fmi2Instantiate::<$m>,
-            fmi2FreeInstance: drape_export::ffi::c::fmi2FreeInstance::<$m>,
-            fmi2SetupExperiment: drape_export::ffi::c::fmi2SetupExperiment::<$m>,
-            fmi2EnterInitializationMode: drape_export::ffi::c::fmi2EnterInitializationMode::<$m>,
-            fmi2ExitInitializationMode: drape_export::ffi::c::fmi2ExitInitializationMode::<$m>,
-            fmi2Terminate: drape_export::ffi::c::fmi2Terminate::<$m>,
-            fmi2Reset: drape_export::ffi::c::fmi2Reset::<$m>,
-            fmi2GetReal: drape_export::ffi::c::fmi2GetReal::<$m>,
-            fmi2GetInteger: drape_export::ffi::c::fmi2GetInteger::<$m>,
-            fmi2GetBoolean: drape_export::ffi::c::fmi2GetBoolean::<$m>,
-            fmi2GetString: drape_export::ffi::c::fmi2GetString::<$m>,
-            fmi2SetReal: drape_export::ffi::c::fmi2SetReal::<$m>,
-            fmi2SetInteger: drape_export::ffi::c::fmi2SetInteger::<$m>,
-            fmi2SetBoolean: drape_export::ffi::c::fmi2SetBoolean::<$m>,
-            fmi2SetString: drape_export::ffi::c::fmi2SetString::<$m>,
-            fmi2GetFMUstate: drape_export::ffi::c::fmi2GetFMUstate::<$m>,
-            fmi2SetFMUstate: drape_export::ffi::c::fmi2SetFMUstate::<$m>,
-            fmi2FreeFMUstate: drape_export::ffi::c::fmi2FreeFMUstate::<$m>,
-            fmi2SerializedFMUstateSize: drape_export::ffi::c::fmi2SerializedFMUstateSize::<$m>,
-            fmi2SerializeFMUstate: drape_export::ffi::c::fmi2SerializeFMUstate::<$m>,
-            fmi2DeSerializeFMUstate: drape_export::ffi::c::fmi2DeSerializeFMUstate::<$m>,
-            fmi2GetDirectionalDerivative: drape_export::ffi::c::fmi2GetDirectionalDerivative::<$m>,
-            fmi2SetRealInputDerivatives: drape_export::ffi::c::fmi2SetRealInputDerivatives::<$m>,
-            fmi2GetRealOutputDerivatives: drape_export::ffi::c::fmi2GetRealOutputDerivatives::<$m>,
-            fmi2DoStep: drape_export::ffi::c::fmi2DoStep::<$m>,
-            fmi2CancelStep: drape_export::ffi::c::fmi2CancelStep::<$m>,
-            fmi2GetStatus: drape_export::ffi::c::fmi2GetStatus::<$m>,
-            fmi2GetRealStatus: drape_export::ffi::c::fmi2GetRealStatus::<$m>,
-            fmi2GetIntegerStatus: drape_export::ffi::c::fmi2GetIntegerStatus::<$m>,
-            fmi2GetBooleanStatus: drape_export::ffi::c::fmi2GetBooleanStatus::<$m>,
-            fmi2GetStringStatus: drape_export::ffi::c::fmi2GetStringStatus::<$m>,
-        }
-    };
 }
 
 pub mod interface;

@@ -69,7 +69,7 @@ fn wrong_guid_gives_null_with_reason() {
 #[test]
 fn model_exchange_is_refused() {
     let f = fmu();
-    let cb = drape_export::ffi_types::CallbackFunctions {
+    let cb = drape_export::drape_fmi2::abi::fmi2CallbackFunctions {
         logger: None,
         allocate_memory: None,
         free_memory: None,
