@@ -5,7 +5,7 @@ use crate::model::{EnvelopeSource, Mode, Params, Planner, PlannerError, PlannerE
 use crate::optimal::PriorMap;
 use drape_export::units::*;
 use drape_export::{
-    Ctx, DefaultExperiment, Dep, EnumType, Model, ModelError, StepOutcome, Table, Values, Var,
+    Ctx, DefaultExperiment, Dep, FmiEnum, Model, ModelError, StepOutcome, Table, Values, Var,
 };
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -15,31 +15,22 @@ pub const M3_PER_S2: Unit = Unit::new("m3/s2").m(3).s(-2);
 /// λ and ε of the optimal planner: metres of altitude per (m²/s⁵) of jerk energy.
 pub const S5_PER_M: Unit = Unit::new("s5/m").m(-1).s(5);
 
-pub const MODE_T: EnumType = EnumType {
-    name: "PlannerMode",
-    description: "Trajectory planner",
-    items: &[
-        ("constant_depth", "Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"),
-        ("constant_altitude", "Follow the measured altitude to altitude_target at the sensor rate"),
-        ("smoothed", "Smoothed predictive planner of §V (eqs 16-21)"),
-        ("optimal", "Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv)"),
-    ],
-};
+// The FMI Enumerations: items, index conversion and start value from the Rust enums.
+drape_export::fmi_enum! {
+    Mode as "PlannerMode", "Trajectory planner", default Params::DEFAULT.mode, {
+        ConstantDepth => ("constant_depth", "Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"),
+        ConstantAltitude => ("constant_altitude", "Follow the measured altitude to altitude_target at the sensor rate"),
+        Smoothed => ("smoothed", "Smoothed predictive planner of §V (eqs 16-21)"),
+        Optimal => ("optimal", "Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv)"),
+    }
+}
 
-pub const ENVELOPE_T: EnumType = EnumType {
-    name: "EnvelopeSource",
-    description: "Seafloor extrapolation in eq 20",
-    items: &[
-        (
-            "seafloor_depth",
-            "Extrapolate the measured seafloor depth (depth + altitude)",
-        ),
-        (
-            "altitude_literal",
-            "Eq 20 as printed: slope from the altitude history alone",
-        ),
-    ],
-};
+drape_export::fmi_enum! {
+    EnvelopeSource as "EnvelopeSource", "Seafloor extrapolation in eq 20", default Params::DEFAULT.envelope_source, {
+        SeafloorDepth => ("seafloor_depth", "Extrapolate the measured seafloor depth (depth + altitude)"),
+        AltitudeLiteral => ("altitude_literal", "Eq 20 as printed: slope from the altitude history alone"),
+    }
+}
 
 // Inputs
 pub const DEPTH: Var = Var::real(1, "depth")
@@ -63,20 +54,18 @@ pub const V_GOAL: Var = Var::real(11, "v_goal")
     .unit(&M_PER_S)
     .describe("Setpoint velocity (smoothed: derivative of eq 18; constant altitude: rate over the step; constant depth: 0)");
 // Parameters
-/// Start value 1 = `constant_depth`, the safe planner (docs/planner.md, "Default mode"):
-/// SSP tools that cannot set an Enumeration (libcosim 0.11.2) then run the default survey.
-/// It differs from `Params::DEFAULT.mode` (smoothed, the paper's planner) on purpose.
-pub const MODE: Var = Var::enumeration(1, "mode", &MODE_T)
+/// Starts at `Params::DEFAULT.mode` = `constant_depth`, the safe planner (docs/planner.md,
+/// "Default mode"): SSP tools that cannot set an Enumeration (libcosim 0.11.2) then run the
+/// default survey.
+pub const MODE: Var = Var::enumeration_of::<Mode>(1, "mode")
     .parameter()
-    .start_int(1)
     .describe("Planner: constant_depth, constant_altitude, smoothed or optimal");
 pub const N_CANDIDATES: Var = Var::integer(2, "n_candidates")
     .parameter()
     .start_int(Params::DEFAULT.n_candidates as i32)
     .describe("Grid candidates for v_f on [−v_max, v_max] (plus v_i and the three envelope-targeting velocities)");
-pub const ENVELOPE_SOURCE: Var = Var::enumeration(3, "envelope_source", &ENVELOPE_T)
+pub const ENVELOPE_SOURCE: Var = Var::enumeration_of::<EnvelopeSource>(3, "envelope_source")
     .parameter()
-    .start_int(1)
     .describe("Seafloor extrapolation of eq 20");
 pub const USE_DEPTH_TARGET: Var = Var::boolean(1, "use_depth_target")
     .parameter()
@@ -309,7 +298,7 @@ pub const TABLE: Table = Table {
         REPLAN_PERIOD,
         MAP_CLEARANCE,
     ],
-    enum_types: &[&MODE_T, &ENVELOPE_T],
+    enum_types: &[Mode::TYPE, EnvelopeSource::TYPE],
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 600.0,
@@ -349,36 +338,12 @@ pub struct PlannerFmu {
     v_goal: f64,
 }
 
-fn mode_of(v: i32) -> Result<Mode, ModelError> {
-    match MODE_T.name_of(v) {
-        Some("constant_depth") => Ok(Mode::ConstantDepth),
-        Some("constant_altitude") => Ok(Mode::ConstantAltitude),
-        Some("smoothed") => Ok(Mode::Smoothed),
-        Some("optimal") => Ok(Mode::Optimal),
-        _ => Err(ModelError::parameter(
-            MODE.name,
-            format!("{v} is not a PlannerMode item"),
-        )),
-    }
-}
-
-fn envelope_of(v: i32) -> Result<EnvelopeSource, ModelError> {
-    match ENVELOPE_T.name_of(v) {
-        Some("seafloor_depth") => Ok(EnvelopeSource::SeafloorDepth),
-        Some("altitude_literal") => Ok(EnvelopeSource::AltitudeLiteral),
-        _ => Err(ModelError::parameter(
-            ENVELOPE_SOURCE.name,
-            format!("{v} is not an EnvelopeSource item"),
-        )),
-    }
-}
-
 fn params(v: &Values) -> Result<Params, ModelError> {
     let n = v.integer(&N_CANDIDATES);
     let n_candidates = u32::try_from(n)
         .map_err(|_| ModelError::parameter(N_CANDIDATES.name, format!("{n} must be >= 2")))?;
     Ok(Params {
-        mode: mode_of(v.integer(&MODE))?,
+        mode: Mode::read(v, &MODE)?,
         use_depth_target: v.boolean(&USE_DEPTH_TARGET),
         depth_target: v.real(&DEPTH_TARGET),
         prior_shallowest_seafloor_depth: v.real(&PRIOR_SHALLOWEST),
@@ -396,7 +361,7 @@ fn params(v: &Values) -> Result<Params, ModelError> {
         anomaly_gm: v.real(&ANOMALY_GM),
         v_max: v.real(&V_MAX),
         n_candidates,
-        envelope_source: envelope_of(v.integer(&ENVELOPE_SOURCE))?,
+        envelope_source: EnvelopeSource::read(v, &ENVELOPE_SOURCE)?,
         safety_margin: v.real(&SAFETY_MARGIN),
         safety_lookahead: v.real(&SAFETY_LOOKAHEAD),
         safety_trend_past: v.real(&SAFETY_TREND_PAST),

@@ -137,10 +137,10 @@ pub struct Params {
 }
 
 impl Params {
-    /// The documented defaults (also the FMU's start values, except `mode`: the FMU starts
-    /// in `constant_depth`, see docs/planner.md "Default mode").
+    /// The documented defaults, also the FMU's start values: `mode` is `constant_depth`, the
+    /// safe planner the FMU starts in (docs/planner.md "Default mode").
     pub const DEFAULT: Params = Params {
-        mode: Mode::Smoothed,
+        mode: Mode::ConstantDepth,
         use_depth_target: false,
         depth_target: 1900.0,
         prior_shallowest_seafloor_depth: 1950.0,

@@ -51,7 +51,14 @@ fn default_mode_is_constant_depth() {
         .and_then(|s| s.split('"').next())
         .unwrap();
     let start: i32 = start.parse().unwrap();
-    assert_eq!(planner::fmu::MODE_T.name_of(start), Some("constant_depth"));
+    assert_eq!(
+        <Mode as drape_export::FmiEnum>::TYPE.name_of(start),
+        Some("constant_depth")
+    );
+    assert_eq!(
+        start,
+        <Mode as drape_export::FmiEnum>::index(Params::DEFAULT.mode)
+    );
 
     let f = fmu();
     let i = f.instantiate("planner", None).unwrap();

@@ -19,6 +19,15 @@ struct Trace {
     boundaries: Vec<(f64, Segment, Segment)>,
 }
 
+/// The paper's planner (§V), which these scenarios exercise; `Params::DEFAULT` starts in
+/// constant depth, as the FMU does.
+fn smoothed() -> Params {
+    Params {
+        mode: Mode::Smoothed,
+        ..Params::DEFAULT
+    }
+}
+
 fn follow(params: Params, z0: f64, seafloor: impl Fn(f64) -> f64, ticks: usize) -> Trace {
     let (mut p, out0) = Planner::new(params, 0.0, z0, seafloor(0.0) - z0).unwrap();
     let mut tr = Trace {
@@ -57,7 +66,7 @@ fn hilly(x: f64) -> f64 {
 
 #[test]
 fn chained_setpoint_is_c2_across_update_boundaries() {
-    let tr = follow(Params::default(), 1975.0, hilly, 6000);
+    let tr = follow(smoothed(), 1975.0, hilly, 6000);
     assert!(tr.events.is_empty(), "{:?}", tr.events);
     assert!(tr.boundaries.len() >= 59, "{} updates", tr.boundaries.len());
     let mut max_dv: f64 = 0.0;
@@ -90,7 +99,7 @@ fn chained_setpoint_is_c2_across_update_boundaries() {
 
 #[test]
 fn flat_seafloor_settles_to_constant_depth() {
-    let params = Params::default();
+    let params = smoothed();
     // Start 50 m above a flat 2000 m seafloor: above the envelope [15, 40] m.
     let tr = follow(params, 1950.0, |_| 2000.0, 6000);
     let n = tr.t.len();
@@ -133,7 +142,7 @@ fn check_inside(tr: &Trace, params: &Params, from: usize) -> (f64, f64) {
 
 #[test]
 fn ramp_stays_inside_the_envelope() {
-    let params = Params::default();
+    let params = smoothed();
     for slope in [0.05, -0.05, 0.15, -0.15] {
         let floor = move |x: f64| 2000.0 + slope * x;
         let tr = follow(params, 2000.0 - 30.0, floor, 6000);
@@ -152,7 +161,7 @@ fn altitude_literal_envelope_equals_seafloor_source_at_constant_depth() {
     // the seafloor extrapolation see the same slope.
     let base = Params {
         n_path_coeff: 1e3,
-        ..Params::default()
+        ..smoothed()
     };
     let floor = |x: f64| 2000.0 + 0.02 * x;
     let a = follow(base, 1970.0, floor, 600);
@@ -181,7 +190,7 @@ fn huge_path_noise_keeps_the_velocity() {
     let floor = |_: f64| 2000.0;
     let huge = Params {
         n_path_coeff: 1e3,
-        ..Params::default()
+        ..smoothed()
     };
     // Start at 30 m altitude, inside the envelope: v_f = v_i = 0 stays allowed.
     let tr = follow(huge, 1970.0, floor, 3000);
@@ -192,7 +201,7 @@ fn huge_path_noise_keeps_the_velocity() {
     }
     assert!(tr.z_goal.iter().all(|z| *z == 1970.0));
     // Control: with the default n_path the same start dives towards the deep edge.
-    let tr = follow(Params::default(), 1970.0, floor, 3000);
+    let tr = follow(smoothed(), 1970.0, floor, 3000);
     assert!(tr.selections.iter().any(|s| s.v_f != s.v_i));
 }
 
@@ -200,7 +209,7 @@ fn huge_path_noise_keeps_the_velocity() {
 fn zero_path_noise_takes_the_strongest_signal_in_the_envelope() {
     let params = Params {
         n_path_coeff: 0.0,
-        ..Params::default()
+        ..smoothed()
     };
     let tr = follow(params, 1975.0, hilly, 6000);
     let p = Planner::new(params, 0.0, 1975.0, 25.0).unwrap().0;
@@ -254,7 +263,7 @@ fn zero_path_noise_takes_the_strongest_signal_in_the_envelope() {
 #[test]
 fn no_candidate_in_envelope_takes_the_nearest_and_warns() {
     // 200 m above the seafloor with v_max = 0.3 m/s: within 60 s nothing reaches 40 m.
-    let tr = follow(Params::default(), 1800.0, |_| 2000.0, 200);
+    let tr = follow(smoothed(), 1800.0, |_| 2000.0, 200);
     let s = tr.selections[0];
     assert_eq!(s.choice, Choice::NearestEnvelope);
     assert!((s.v_f - 0.3).abs() < 1e-12, "v_f {}", s.v_f);
@@ -274,7 +283,7 @@ fn safety_floor_is_never_planned_through() {
             2000.0 - 0.25 * (x - 100.0)
         }
     };
-    let params = Params::default();
+    let params = smoothed();
     let tr = follow(params, 1984.0, floor, 4000);
     let p = Planner::new(params, 0.0, 1984.0, 16.0).unwrap().0;
     for s in &tr.selections {
@@ -309,7 +318,7 @@ fn safety_floor_is_never_planned_through() {
 #[test]
 fn below_the_safety_floor_it_escapes_and_warns() {
     // Start 3 m above the floor (safety floor 5 m): nothing is safe, climb at v_max.
-    let tr = follow(Params::default(), 1997.0, |_| 2000.0, 10);
+    let tr = follow(smoothed(), 1997.0, |_| 2000.0, 10);
     assert_eq!(tr.selections[0].choice, Choice::Escape);
     assert_eq!(tr.selections[0].v_f, -0.3);
     assert!(tr
@@ -326,7 +335,7 @@ fn below_the_safety_floor_it_escapes_and_warns() {
 fn constant_depth_and_constant_altitude_modes() {
     let cd = Params {
         mode: Mode::ConstantDepth,
-        ..Params::default()
+        ..smoothed()
     };
     // Unset target: prior shallowest seafloor − altitude_target.
     let tr = follow(cd, 1900.0, hilly, 100);
@@ -350,7 +359,7 @@ fn constant_depth_and_constant_altitude_modes() {
     // Constant altitude follows depth + altitude − target.
     let ca = Params {
         mode: Mode::ConstantAltitude,
-        ..Params::default()
+        ..smoothed()
     };
     let tr = follow(ca, 1980.0, hilly, 500);
     for i in 0..tr.t.len() {
@@ -369,28 +378,28 @@ fn bad_parameters_are_named() {
         (
             Params {
                 update_period: 5.0,
-                ..Params::default()
+                ..smoothed()
             },
             "update_period",
         ),
         (
             Params {
                 altitude_min_safe: 20.0,
-                ..Params::default()
+                ..smoothed()
             },
             "altitude_min",
         ),
         (
             Params {
                 n_indep: 0.0,
-                ..Params::default()
+                ..smoothed()
             },
             "n_indep",
         ),
         (
             Params {
                 t_predict: f64::NAN,
-                ..Params::default()
+                ..smoothed()
             },
             "t_predict",
         ),
@@ -401,7 +410,7 @@ fn bad_parameters_are_named() {
             other => panic!("{name}: {other:?}"),
         }
     }
-    let (mut p, _) = Planner::new(Params::default(), 0.0, 1900.0, 100.0).unwrap();
+    let (mut p, _) = Planner::new(smoothed(), 0.0, 1900.0, 100.0).unwrap();
     assert!(matches!(
         p.step(0.1, f64::NAN, 1.0),
         Err(PlannerError::NonFiniteInput { name: "depth", .. })
@@ -417,7 +426,7 @@ fn vehicle_follows_the_smoothed_plan_over_a_ramp_above_the_safety_floor() {
     use estimator_controller::model::Params as EcParams;
     use vehicle::model::Params as VParams;
     let slope = -0.1; // rising seafloor: the controller lag puts the vehicle deeper
-    let params = Params::default();
+    let params = smoothed();
     let run = safety_layer::fly(params, move |x: f64| 2000.0 + slope * x, 1970.0, 6000);
     // Tick i is t = i·H; the lag after the first 300 s.
     let max_lag = run
@@ -446,7 +455,7 @@ fn choices_depend_only_on_the_noise_ratio_not_on_units_or_gm() {
     // A non-negligible path term so that the ratio matters at all.
     let base = Params {
         n_path_coeff: 1e-4,
-        ..Params::default()
+        ..smoothed()
     };
     let reference = follow(base, 1975.0, hilly, 3000).z_goal;
     let in_mgal2 = Params {
@@ -542,7 +551,7 @@ mod safety_layer {
 fn steep_rise_closed_loop_stays_above_the_safety_floor() {
     // The vehicle + estimator-controller over a rise of slope 0.5 for 100 m (a 50 m step),
     // steeper than v_max = 0.3: the eq 16-21 planner alone cannot climb it.
-    let params = Params::default();
+    let params = smoothed();
     let run = safety_layer::fly(params, rise(0.5, 100.0), 1980.0, 8000);
     let episodes = run
         .events
@@ -580,7 +589,7 @@ fn steep_rise_closed_loop_stays_above_the_safety_floor() {
 #[test]
 fn steep_rise_setpoint_keeps_the_safety_floor_and_hands_back_smoothly() {
     // Pure model, ideal follower (no lag) over the same 0.5 x 100 m rise.
-    let params = Params::default();
+    let params = smoothed();
     let floor = rise(0.5, 100.0);
     let tr = follow(params, 1985.0, &floor, 8000);
     let min_alt = tr

@@ -12,7 +12,7 @@ use crate::model::{
 };
 use drape_export::units::*;
 use drape_export::{
-    Ctx, DefaultExperiment, Dep, EnumType, Model, ModelError, StepOutcome, Table, Values, Var,
+    Ctx, DefaultExperiment, Dep, FmiEnum, Model, ModelError, StepOutcome, Table, Values, Var,
 };
 use serde::{Deserialize, Serialize};
 
@@ -140,17 +140,16 @@ pub const GRAVIMETER_VIGA: Var = Var::real(34, "gravimeter_viga")
     .initial_depends_on(&[Dep::on(&Z_DDOT), Dep::on(&THETA), Dep::on(&THETA_DOT), Dep::on(&THETA_DDOT)]);
 
 // ---- Sensor parameters ----
-pub const SAMPLING_T: EnumType = EnumType {
-    name: "GravimeterSampling",
-    description: "How the gravimeter turns the acceleration, which jumps at each communication point, into a sample",
-    items: &[
-        ("before_command", "Instantaneous, just before the new command (left limit); vs the centred 3-point stencil: −1/2 of the z̈ jump at each command (δ = −T/2 for held accelerations)"),
-        ("after_command", "Instantaneous, just after the new command (right limit); output one sample late, tag in gravimeter_time; +1/2 of the jump at its tag"),
-        ("interval_mean", "Mean over the preceding sample interval (integrating instrument, exact from Δż); δ = −T/2"),
-        ("first_order_lag", "First-order lag (time constant gravimeter_lag) on the instantaneous force; δ = −gravimeter_lag for smooth motion"),
-        ("stencil_matched", "Triangular weight over ±T, the 3-point stencil's own kernel; output one sample late; δ = 0 (reference instrument)"),
-    ],
-};
+// The FMI Enumeration: items, index conversion and start value from `enum Sampling`.
+drape_export::fmi_enum! {
+    Sampling as "GravimeterSampling", "How the gravimeter turns the acceleration, which jumps at each communication point, into a sample", default Sampling::IntervalMean, {
+        BeforeCommand => ("before_command", "Instantaneous, just before the new command (left limit); vs the centred 3-point stencil: −1/2 of the z̈ jump at each command (δ = −T/2 for held accelerations)"),
+        AfterCommand => ("after_command", "Instantaneous, just after the new command (right limit); output one sample late, tag in gravimeter_time; +1/2 of the jump at its tag"),
+        IntervalMean => ("interval_mean", "Mean over the preceding sample interval (integrating instrument, exact from Δż); δ = −T/2"),
+        FirstOrderLag => ("first_order_lag", "First-order lag (time constant gravimeter_lag) on the instantaneous force; δ = −gravimeter_lag for smooth motion"),
+        StencilMatched => ("stencil_matched", "Triangular weight over ±T, the 3-point stencil's own kernel; output one sample late; δ = 0 (reference instrument)"),
+    }
+}
 
 pub const SEED: Var = Var::integer(100, "seed")
     .parameter()
@@ -174,9 +173,8 @@ pub const GRAVIMETER_DELAY: Var = Var::real(103, "gravimeter_delay")
     .min(0.0)
     .unit(&S)
     .describe("Gravimeter lag behind the depth sensor (eq 8)");
-pub const GRAVIMETER_SAMPLING: Var = Var::enumeration(104, "gravimeter_sampling", &SAMPLING_T)
+pub const GRAVIMETER_SAMPLING: Var = Var::enumeration_of::<Sampling>(104, "gravimeter_sampling")
     .parameter()
-    .start_int(3)
     .describe("Gravimeter sampling mode (default interval_mean)");
 pub const GRAVIMETER_LAG: Var = Var::real(105, "gravimeter_lag")
     .parameter()
@@ -373,7 +371,7 @@ pub const TABLE: Table = Table {
         SPHERE_ENABLED, SPHERE_X, SPHERE_Y, SPHERE_RADIUS, SPHERE_DENSITY_CONTRAST, SPHERE_MBSF_VAR,
         NORMAL_GRADIENT_ENABLED, NORMAL_GRADIENT_VAR, REFERENCE_DEPTH, RELIEF_GRAVITY, RELIEF_DENSITY_CONTRAST,
     ],
-    enum_types: &[&SAMPLING_T],
+    enum_types: &[Sampling::TYPE],
     default_experiment: DefaultExperiment {
         start: 0.0,
         stop: 100.0,
@@ -398,12 +396,7 @@ pub struct SensorSuiteFmu {
 }
 
 pub fn sensor_params(v: &Values) -> Result<SensorParams, ModelError> {
-    let sampling = Sampling::from_index(v.integer(&GRAVIMETER_SAMPLING)).ok_or_else(|| {
-        ModelError::parameter(
-            GRAVIMETER_SAMPLING.name,
-            "not an item of GravimeterSampling",
-        )
-    })?;
+    let sampling = <Sampling as FmiEnum>::read(v, &GRAVIMETER_SAMPLING)?;
     Ok(SensorParams {
         sample_rate: v.real(&SAMPLE_RATE),
         gravimeter_sigma: v.real(&GRAVIMETER_SIGMA),
