@@ -1,7 +1,7 @@
 //! The Vehicle FMU: variable table (single source of truth) and the [`Model`] glue.
 //! Physics: [`crate::model`]. Value references: the `const`s below.
 
-use crate::model::{Derivatives, Params, State, Vehicle, DEG};
+use crate::model::{Derivatives, Params, State, Vehicle};
 use drape_export::units::*;
 use drape_export::{
     Ctx, DefaultExperiment, Dep, Model, ModelError, StepOutcome, Table, Values, Var,
@@ -69,7 +69,7 @@ pub const Z_DOT0: Var = Var::real(102, "z_dot0")
     .describe("Initial heave velocity");
 pub const THETA0: Var = Var::real(103, "theta0")
     .parameter()
-    .start(-6.0 * DEG)
+    .start(Params::DEFAULT.theta_eq)
     .unit(&RAD)
     .describe("Initial pitch (default: θ_eq)");
 pub const THETA_DOT0: Var = Var::real(104, "theta_dot0")
@@ -80,47 +80,47 @@ pub const THETA_DOT0: Var = Var::real(104, "theta_dot0")
 // Table I
 pub const ALPHA: Var = Var::real(110, "alpha")
     .parameter()
-    .start(-0.6118)
+    .start(Params::DEFAULT.alpha)
     .unit(&PER_M)
     .describe("Quadratic drag α in α|ż|ż (Table I; eq 10 printed α|ż|, see docs/vehicle.md)");
 pub const BETA: Var = Var::real(111, "beta")
     .parameter()
-    .start(-0.1532)
+    .start(Params::DEFAULT.beta)
     .unit(&PER_S)
     .describe("Linear drag β (Table I)");
 pub const GAMMA: Var = Var::real(112, "gamma")
     .parameter()
-    .start(-2.175e-3)
+    .start(Params::DEFAULT.gamma)
     .unit(&M_PER_S2)
     .describe("Net buoyancy γ (Table I); negative = positively buoyant");
 pub const THETA_EQ: Var = Var::real(113, "theta_eq")
     .parameter()
-    .start(-6.0 * DEG)
+    .start(Params::DEFAULT.theta_eq)
     .unit(&RAD)
     .describe("Equilibrium pitch θ_eq (Table I: 354° = −6°)");
 pub const K1: Var = Var::real(114, "k1")
     .parameter()
-    .start(-1.0)
+    .start(Params::DEFAULT.k1)
     .unit(&PER_S2)
     .describe("Righting moment k1 (Table I)");
 pub const K2: Var = Var::real(115, "k2")
     .parameter()
-    .start(-2.0)
+    .start(Params::DEFAULT.k2)
     .unit(&PER_S)
     .describe("Damping moment k2 (Table I)");
 pub const K3: Var = Var::real(116, "k3")
     .parameter()
-    .start(-50.0 * DEG)
+    .start(Params::DEFAULT.k3)
     .unit(&RAD_PER_M)
     .describe("Acceleration moment k3 (Table I: −50°/m)");
 pub const K4: Var = Var::real(117, "k4")
     .parameter()
-    .start(3.0 * DEG)
+    .start(Params::DEFAULT.k4)
     .unit(&RAD_PER_M_S)
     .describe("Velocity moment k4 (Table I: 3°/(m·s))");
 pub const U: Var = Var::real(118, "u")
     .parameter()
-    .start(1.0)
+    .start(Params::DEFAULT.u)
     .unit(&M_PER_S)
     .describe("Constant horizontal speed");
 pub const SUBSTEP: Var = Var::real(119, "substep")

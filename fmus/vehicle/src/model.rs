@@ -38,19 +38,24 @@ pub struct Params {
     pub u: f64,
 }
 
+impl Params {
+    /// Table I (and u = 1 m/s), also the FMU's start values.
+    pub const DEFAULT: Params = Params {
+        alpha: -0.6118,
+        beta: -0.1532,
+        gamma: -2.175e-3,
+        theta_eq: -6.0 * DEG,
+        k1: -1.0,
+        k2: -2.0,
+        k3: -50.0 * DEG,
+        k4: 3.0 * DEG,
+        u: 1.0,
+    };
+}
+
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            alpha: -0.6118,
-            beta: -0.1532,
-            gamma: -2.175e-3,
-            theta_eq: -6.0 * DEG,
-            k1: -1.0,
-            k2: -2.0,
-            k3: -50.0 * DEG,
-            k4: 3.0 * DEG,
-            u: 1.0,
-        }
+        Params::DEFAULT
     }
 }
 
