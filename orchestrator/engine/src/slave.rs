@@ -11,55 +11,12 @@ use std::fmt;
 /// An FMI 2.0 value reference.
 pub type ValueRef = u32;
 
-/// The FMI 2.0 base type of a variable. Enumerations are transported as Integers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-    Enumeration,
-}
-
-impl VarType {
-    pub fn name(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Enumeration => "Enumeration",
-        }
-    }
-
-    /// The value-reference space (FMI 2.0 has one per base type; Enumeration uses Integer's).
-    pub fn space(self) -> Space {
-        match self {
-            VarType::Real => Space::Real,
-            VarType::Integer | VarType::Enumeration => Space::Integer,
-            VarType::Boolean => Space::Boolean,
-            VarType::String => Space::String,
-        }
-    }
-}
-
-impl fmt::Display for VarType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The four get/set spaces of FMI 2.0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Space {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-// One FMI 2.0 data model for the reader and the master: causality, variability, initial.
-pub use drape_fmi2::{Causality, Initial, Variability};
+// One FMI 2.0 data model for the reader, the master and the export kit: base types (`VarType`,
+// Enumerations transported as Integers), value-reference spaces, causality, variability,
+// initial, and the status codes (`FmiStatus`).
+pub use drape_fmi2::{
+    BaseType as VarType, Causality, Initial, Space, Status as FmiStatus, Variability,
+};
 
 /// A typed value (start values, parameter bindings, `--set` overrides).
 #[derive(Debug, Clone, PartialEq)]
@@ -190,36 +147,6 @@ impl ModelInfo {
         self.variables
             .iter()
             .filter(|v| v.causality == Causality::Output)
-    }
-}
-
-/// The FMI 2.0 status codes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum FmiStatus {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-    Pending,
-}
-
-impl FmiStatus {
-    pub fn name(self) -> &'static str {
-        match self {
-            FmiStatus::Ok => "fmi2OK",
-            FmiStatus::Warning => "fmi2Warning",
-            FmiStatus::Discard => "fmi2Discard",
-            FmiStatus::Error => "fmi2Error",
-            FmiStatus::Fatal => "fmi2Fatal",
-            FmiStatus::Pending => "fmi2Pending",
-        }
-    }
-}
-
-impl fmt::Display for FmiStatus {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
     }
 }
 

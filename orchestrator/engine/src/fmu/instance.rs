@@ -12,27 +12,15 @@
 
 use super::{Fmu, FmuError};
 use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, ValueRef};
+use drape_fmi2::abi::{
+    fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, Fmi2Symbols,
+    FMI2_CO_SIMULATION, FMI2_TERMINATED,
+};
 use libloading::Library;
 use std::collections::VecDeque;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
-
-type Component = *mut c_void;
-type Fmi2Status = c_int;
-type Fmi2Boolean = c_int;
-
-type LoggerFn =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
-
-#[repr(C)]
-struct CallbackFunctions {
-    logger: LoggerFn,
-    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
-    component_environment: *mut c_void,
-}
 
 #[repr(C)]
 struct LogEnv {
@@ -125,57 +113,57 @@ unsafe extern "C" fn log_sink(
     state.push(status, &text(category), &text(message));
 }
 
-fn map_status(s: c_int) -> FmiStatus {
-    match s {
-        0 => FmiStatus::Ok,
-        1 => FmiStatus::Warning,
-        2 => FmiStatus::Discard,
-        3 => FmiStatus::Error,
-        4 => FmiStatus::Fatal,
-        5 => FmiStatus::Pending,
-        _ => FmiStatus::Fatal,
+/// A status as the FMU returned it; a value FMI 2.0 does not define counts as Fatal.
+fn map_status(s: fmi2Status) -> FmiStatus {
+    FmiStatus::from_raw(s).unwrap_or(FmiStatus::Fatal)
+}
+
+/// The functions an FMU must export to be run at all. The rest of drape-fmi2's table is
+/// optional: the state functions are used only when canGetAndSetFMUstate is true, and an
+/// FMU without fmi2GetBooleanStatus only loses termination requests.
+const REQUIRED: [&str; 15] = [
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2DoStep",
+];
+
+/// The FMU's functions, loaded by name; every [`REQUIRED`] one is present.
+fn load_api(lib: &Library, fmu: &Fmu) -> Result<Fmi2Symbols, FmuError> {
+    // SAFETY: an FMI 2.0 binary: each symbol of an FMI function's name has its signature.
+    let mut api = unsafe { Fmi2Symbols::load(lib) };
+    if let Some(missing) = REQUIRED.into_iter().find(|name| !api.has(name)) {
+        return Err(FmuError::MissingSymbol {
+            path: fmu.path().to_owned(),
+            binary: fmu.binary.clone(),
+            symbol: missing,
+        });
     }
+    let state = ["fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate"]
+        .into_iter()
+        .all(|name| api.has(name));
+    if !(fmu.info().can_get_and_set_state && state) {
+        api.fmi2GetFMUstate = None;
+        api.fmi2SetFMUstate = None;
+        api.fmi2FreeFMUstate = None;
+    }
+    Ok(api)
 }
 
-macro_rules! api {
-    ($($field:ident : $sym:literal => $ty:ty,)*) => {
-        struct Api { $($field: $ty,)* }
-        impl Api {
-            fn load(lib: &Library, fmu: &Path, binary: &Path) -> Result<Api, FmuError> {
-                Ok(Api { $($field: {
-                    // SAFETY: the symbol is declared with the FMI 2.0 signature of this name.
-                    let s: libloading::Symbol<$ty> = unsafe { lib.get(concat!($sym, "\0").as_bytes()) }
-                        .map_err(|_| FmuError::MissingSymbol { path: fmu.to_owned(), binary: binary.to_owned(), symbol: $sym })?;
-                    *s
-                },)* })
-            }
-        }
-    };
-}
-
-api! {
-    instantiate: "fmi2Instantiate" => unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, Fmi2Boolean, Fmi2Boolean) -> Component,
-    free_instance: "fmi2FreeInstance" => unsafe extern "C" fn(Component),
-    setup_experiment: "fmi2SetupExperiment" => unsafe extern "C" fn(Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status,
-    enter_init: "fmi2EnterInitializationMode" => unsafe extern "C" fn(Component) -> Fmi2Status,
-    exit_init: "fmi2ExitInitializationMode" => unsafe extern "C" fn(Component) -> Fmi2Status,
-    terminate: "fmi2Terminate" => unsafe extern "C" fn(Component) -> Fmi2Status,
-    get_real: "fmi2GetReal" => unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> Fmi2Status,
-    get_integer: "fmi2GetInteger" => unsafe extern "C" fn(Component, *const u32, usize, *mut c_int) -> Fmi2Status,
-    get_boolean: "fmi2GetBoolean" => unsafe extern "C" fn(Component, *const u32, usize, *mut Fmi2Boolean) -> Fmi2Status,
-    get_string: "fmi2GetString" => unsafe extern "C" fn(Component, *const u32, usize, *mut *const c_char) -> Fmi2Status,
-    set_real: "fmi2SetReal" => unsafe extern "C" fn(Component, *const u32, usize, *const f64) -> Fmi2Status,
-    set_integer: "fmi2SetInteger" => unsafe extern "C" fn(Component, *const u32, usize, *const c_int) -> Fmi2Status,
-    set_boolean: "fmi2SetBoolean" => unsafe extern "C" fn(Component, *const u32, usize, *const Fmi2Boolean) -> Fmi2Status,
-    set_string: "fmi2SetString" => unsafe extern "C" fn(Component, *const u32, usize, *const *const c_char) -> Fmi2Status,
-    do_step: "fmi2DoStep" => unsafe extern "C" fn(Component, f64, f64, Fmi2Boolean) -> Fmi2Status,
-}
-
-/// State-saving functions, optional (loaded only when canGetAndSetFMUstate is true).
-struct StateApi {
-    get_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status,
-    set_state: unsafe extern "C" fn(Component, *mut c_void) -> Fmi2Status,
-    free_state: unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status,
+/// Function `f` of the table; `None` is an FMU without it ([`load_api`] checked the required).
+fn function<F>(f: Option<F>, function: &'static str) -> Result<F, SlaveError> {
+    f.ok_or(SlaveError::Unsupported { function })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -187,27 +175,18 @@ enum Health {
     Dead,
 }
 
-/// fmi2GetBooleanStatus, optional (a required FMI 2.0 symbol, but an FMU without it only
-/// loses termination requests).
-type BooleanStatusFn = unsafe extern "C" fn(Component, c_int, *mut Fmi2Boolean) -> Fmi2Status;
-
-/// fmi2StatusKind fmi2Terminated.
-const FMI2_TERMINATED: c_int = 3;
-
 /// One FMU instance. Not `Send`: create it on the thread that runs it.
 pub struct FmuSlave {
-    api: Api,
-    state_api: Option<StateApi>,
-    boolean_status: Option<BooleanStatusFn>,
-    component: Component,
-    saved_state: *mut c_void,
+    api: Fmi2Symbols,
+    component: fmi2Component,
+    saved_state: fmi2FMUstate,
     health: Health,
     /// Reused buffers, so batched Boolean/String calls do not allocate per step.
-    bool_buf: Vec<Fmi2Boolean>,
+    bool_buf: Vec<fmi2Boolean>,
     cstr_buf: Vec<CString>,
     ptr_buf: Vec<*const c_char>,
     // Owned by the instance for its whole life (pointers to them were given to the FMU).
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Box<fmi2CallbackFunctions>,
     _log_env: Box<LogEnv>,
     log: Box<LogState>,
     library: Option<Library>,
@@ -286,36 +265,7 @@ impl FmuSlave {
             binary: fmu.binary.clone(),
             detail: e.to_string(),
         })?;
-        let api = Api::load(&library, &path, &fmu.binary)?;
-        let state_api = if fmu.info().can_get_and_set_state {
-            // SAFETY: FMI 2.0 signatures of these names.
-            unsafe {
-                match (
-                    library.get::<unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status>(
-                        b"fmi2GetFMUstate\0",
-                    ),
-                    library.get::<unsafe extern "C" fn(Component, *mut c_void) -> Fmi2Status>(
-                        b"fmi2SetFMUstate\0",
-                    ),
-                    library.get::<unsafe extern "C" fn(Component, *mut *mut c_void) -> Fmi2Status>(
-                        b"fmi2FreeFMUstate\0",
-                    ),
-                ) {
-                    (Ok(g), Ok(s), Ok(f)) => Some(StateApi {
-                        get_state: *g,
-                        set_state: *s,
-                        free_state: *f,
-                    }),
-                    _ => None,
-                }
-            }
-        } else {
-            None
-        };
-        // SAFETY: FMI 2.0 signature of this name.
-        let boolean_status = unsafe { library.get::<BooleanStatusFn>(b"fmi2GetBooleanStatus\0") }
-            .ok()
-            .map(|f| *f);
+        let api = load_api(&library, &fmu)?;
         let c_name = CString::new(instance_name).map_err(|_| FmuError::BadInstanceName {
             path: path.clone(),
             instance: instance_name.into(),
@@ -339,24 +289,31 @@ impl FmuSlave {
             sink: log_sink,
             data: &*log as *const LogState,
         });
-        let callbacks = Box::new(CallbackFunctions {
-            logger: drape_fmi2_logger,
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(drape_fmi2_logger),
             allocate_memory: Some(calloc),
             free_memory: Some(free),
             step_finished: None,
             component_environment: &*log_env as *const LogEnv as *mut c_void,
         });
+        let instantiate = function(api.fmi2Instantiate, "fmi2Instantiate").map_err(|_| {
+            FmuError::MissingSymbol {
+                path: path.clone(),
+                binary: fmu.binary.clone(),
+                symbol: "fmi2Instantiate",
+            }
+        })?;
         // SAFETY: all pointers are valid NUL-terminated strings or boxed structs owned by the
-        // returned FmuSlave; fmi2CoSimulation = 1.
+        // returned FmuSlave.
         let component = unsafe {
-            (api.instantiate)(
+            instantiate(
                 c_name.as_ptr(),
-                1,
+                FMI2_CO_SIMULATION,
                 c_guid.as_ptr(),
                 url.as_ref().map_or(std::ptr::null(), |u| u.as_ptr()),
                 &*callbacks,
                 0,
-                options.logging_on as Fmi2Boolean,
+                options.logging_on as fmi2Boolean,
             )
         };
         if component.is_null() {
@@ -368,8 +325,6 @@ impl FmuSlave {
         }
         Ok(FmuSlave {
             api,
-            state_api,
-            boolean_status,
             component,
             saved_state: std::ptr::null_mut(),
             health: Health::Alive,
@@ -405,7 +360,7 @@ impl FmuSlave {
 
     /// Maps a returned status; Warning is success (its message was logged).
     #[inline]
-    fn check(&mut self, function: &'static str, status: Fmi2Status) -> Result<(), SlaveError> {
+    fn check(&mut self, function: &'static str, status: fmi2Status) -> Result<(), SlaveError> {
         let status = map_status(status);
         match status {
             FmiStatus::Ok | FmiStatus::Warning => Ok(()),
@@ -436,14 +391,15 @@ impl Slave for FmuSlave {
         stop_time: Option<f64>,
     ) -> Result<(), SlaveError> {
         self.alive("fmi2SetupExperiment")?;
+        let call = function(self.api.fmi2SetupExperiment, "fmi2SetupExperiment")?;
         // SAFETY: component is a live instance.
         let s = unsafe {
-            (self.api.setup_experiment)(
+            call(
                 self.component,
                 0,
                 0.0,
                 start_time,
-                stop_time.is_some() as Fmi2Boolean,
+                stop_time.is_some() as fmi2Boolean,
                 stop_time.unwrap_or(0.0),
             )
         };
@@ -452,47 +408,54 @@ impl Slave for FmuSlave {
 
     fn enter_initialization_mode(&mut self) -> Result<(), SlaveError> {
         self.alive("fmi2EnterInitializationMode")?;
+        let call = function(
+            self.api.fmi2EnterInitializationMode,
+            "fmi2EnterInitializationMode",
+        )?;
         // SAFETY: component is a live instance.
-        let s = unsafe { (self.api.enter_init)(self.component) };
+        let s = unsafe { call(self.component) };
         self.check("fmi2EnterInitializationMode", s)
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), SlaveError> {
         self.alive("fmi2ExitInitializationMode")?;
+        let call = function(
+            self.api.fmi2ExitInitializationMode,
+            "fmi2ExitInitializationMode",
+        )?;
         // SAFETY: component is a live instance.
-        let s = unsafe { (self.api.exit_init)(self.component) };
+        let s = unsafe { call(self.component) };
         self.check("fmi2ExitInitializationMode", s)
     }
 
     fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError> {
         check_len("fmi2SetReal", vrs.len(), values.len())?;
         self.alive("fmi2SetReal")?;
+        let call = function(self.api.fmi2SetReal, "fmi2SetReal")?;
         // SAFETY: equal lengths checked above.
-        let s = unsafe {
-            (self.api.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        };
+        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s)
     }
 
     fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
         check_len("fmi2SetInteger", vrs.len(), values.len())?;
         self.alive("fmi2SetInteger")?;
+        let call = function(self.api.fmi2SetInteger, "fmi2SetInteger")?;
         // SAFETY: equal lengths checked above.
-        let s = unsafe {
-            (self.api.set_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        };
+        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s)
     }
 
     fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError> {
         check_len("fmi2SetBoolean", vrs.len(), values.len())?;
         self.alive("fmi2SetBoolean")?;
+        let call = function(self.api.fmi2SetBoolean, "fmi2SetBoolean")?;
         self.bool_buf.clear();
         self.bool_buf
-            .extend(values.iter().map(|&b| b as Fmi2Boolean));
+            .extend(values.iter().map(|&b| b as fmi2Boolean));
         // SAFETY: equal lengths checked above.
         let s = unsafe {
-            (self.api.set_boolean)(
+            call(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -505,6 +468,7 @@ impl Slave for FmuSlave {
     fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {
         check_len("fmi2SetString", vrs.len(), values.len())?;
         self.alive("fmi2SetString")?;
+        let call = function(self.api.fmi2SetString, "fmi2SetString")?;
         self.cstr_buf.clear();
         for v in values {
             self.cstr_buf.push(
@@ -518,7 +482,7 @@ impl Slave for FmuSlave {
             .extend(self.cstr_buf.iter().map(|c| c.as_ptr()));
         // SAFETY: equal lengths checked above; the CStrings live until after the call.
         let s = unsafe {
-            (self.api.set_string)(
+            call(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -531,31 +495,30 @@ impl Slave for FmuSlave {
     fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), SlaveError> {
         check_len("fmi2GetReal", vrs.len(), out.len())?;
         self.alive("fmi2GetReal")?;
+        let call = function(self.api.fmi2GetReal, "fmi2GetReal")?;
         // SAFETY: equal lengths checked above.
-        let s = unsafe {
-            (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        };
+        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetReal", s)
     }
 
     fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
         check_len("fmi2GetInteger", vrs.len(), out.len())?;
         self.alive("fmi2GetInteger")?;
+        let call = function(self.api.fmi2GetInteger, "fmi2GetInteger")?;
         // SAFETY: equal lengths checked above.
-        let s = unsafe {
-            (self.api.get_integer)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        };
+        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetInteger", s)
     }
 
     fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError> {
         check_len("fmi2GetBoolean", vrs.len(), out.len())?;
         self.alive("fmi2GetBoolean")?;
+        let call = function(self.api.fmi2GetBoolean, "fmi2GetBoolean")?;
         self.bool_buf.clear();
         self.bool_buf.resize(vrs.len(), 0);
         // SAFETY: equal lengths checked above.
         let s = unsafe {
-            (self.api.get_boolean)(
+            call(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -572,11 +535,12 @@ impl Slave for FmuSlave {
     fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError> {
         check_len("fmi2GetString", vrs.len(), out.len())?;
         self.alive("fmi2GetString")?;
+        let call = function(self.api.fmi2GetString, "fmi2GetString")?;
         self.ptr_buf.clear();
         self.ptr_buf.resize(vrs.len(), std::ptr::null());
         // SAFETY: equal lengths checked above.
         let s = unsafe {
-            (self.api.get_string)(
+            call(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
@@ -596,22 +560,16 @@ impl Slave for FmuSlave {
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError> {
         self.alive("fmi2DoStep")?;
+        let call = function(self.api.fmi2DoStep, "fmi2DoStep")?;
         // SAFETY: component is a live instance. noSetFMUStatePriorToCurrentPoint = false,
         // since the master may roll back.
-        let s = unsafe { (self.api.do_step)(self.component, time, step, 0) };
+        let s = unsafe { call(self.component, time, step, 0) };
         self.check("fmi2DoStep", s)
     }
 
     fn save_state(&mut self) -> Result<(), SlaveError> {
         self.alive("fmi2GetFMUstate")?;
-        let get = match &self.state_api {
-            Some(a) => a.get_state,
-            None => {
-                return Err(SlaveError::Unsupported {
-                    function: "fmi2GetFMUstate",
-                })
-            }
-        };
+        let get = function(self.api.fmi2GetFMUstate, "fmi2GetFMUstate")?;
         // SAFETY: passing our previous state pointer (or NULL) lets the FMU reuse it.
         let s = unsafe { get(self.component, &mut self.saved_state) };
         self.check("fmi2GetFMUstate", s)
@@ -619,14 +577,7 @@ impl Slave for FmuSlave {
 
     fn restore_state(&mut self) -> Result<(), SlaveError> {
         self.alive("fmi2SetFMUstate")?;
-        let set = match &self.state_api {
-            Some(a) => a.set_state,
-            None => {
-                return Err(SlaveError::Unsupported {
-                    function: "fmi2SetFMUstate",
-                })
-            }
-        };
+        let set = function(self.api.fmi2SetFMUstate, "fmi2SetFMUstate")?;
         if self.saved_state.is_null() {
             return Err(SlaveError::WrongState {
                 function: "fmi2SetFMUstate",
@@ -642,13 +593,13 @@ impl Slave for FmuSlave {
     /// the one call besides fmi2FreeInstance made then: an FMU may end its simulation that
     /// way. Not after fmi2Fatal. Any answer but (fmi2OK, true) is "no".
     fn terminated(&mut self) -> bool {
-        let Some(f) = self.boolean_status else {
+        let Some(f) = self.api.fmi2GetBooleanStatus else {
             return false;
         };
         if self.health == Health::Dead {
             return false;
         }
-        let mut v: Fmi2Boolean = 0;
+        let mut v: fmi2Boolean = 0;
         // SAFETY: component is an instance that has not returned fmi2Fatal; v outlives the call.
         let s = unsafe { f(self.component, FMI2_TERMINATED, &mut v) };
         map_status(s) == FmiStatus::Ok && v != 0
@@ -656,8 +607,9 @@ impl Slave for FmuSlave {
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
         self.alive("fmi2Terminate")?;
+        let call = function(self.api.fmi2Terminate, "fmi2Terminate")?;
         // SAFETY: component is a live instance.
-        let s = unsafe { (self.api.terminate)(self.component) };
+        let s = unsafe { call(self.component) };
         self.check("fmi2Terminate", s)
     }
 }
@@ -671,13 +623,15 @@ impl Drop for FmuSlave {
             return;
         }
         if !self.saved_state.is_null() {
-            if let Some(a) = &self.state_api {
+            if let Some(free_state) = self.api.fmi2FreeFMUstate {
                 // SAFETY: state from this instance, freed once.
-                unsafe { (a.free_state)(self.component, &mut self.saved_state) };
+                unsafe { free_state(self.component, &mut self.saved_state) };
             }
         }
-        // SAFETY: the instance is freed exactly once, before its library is unloaded.
-        unsafe { (self.api.free_instance)(self.component) };
+        if let Some(free_instance) = self.api.fmi2FreeInstance {
+            // SAFETY: the instance is freed exactly once, before its library is unloaded.
+            unsafe { free_instance(self.component) };
+        }
         self.log.clear();
     }
 }

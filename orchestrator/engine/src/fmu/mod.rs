@@ -347,13 +347,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
     let mut variables = Vec::with_capacity(md.model_variables.len());
     let mut seen: HashMap<(Space, u32), String> = HashMap::new();
     for v in &md.model_variables {
-        let ty = match v.base_type() {
-            md2::BaseType::Real => VarType::Real,
-            md2::BaseType::Integer => VarType::Integer,
-            md2::BaseType::Boolean => VarType::Boolean,
-            md2::BaseType::String => VarType::String,
-            md2::BaseType::Enumeration => VarType::Enumeration,
-        };
+        let ty: VarType = v.base_type();
         let eff = md.effective(v);
         let start = match &v.attributes.start {
             Some(s) => match parse_start(ty, s) {
