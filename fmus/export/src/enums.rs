@@ -91,3 +91,44 @@ macro_rules! fmi_enum {
         };
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::Start;
+
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum Shape {
+        Flat,
+        Ramp,
+        Hill,
+    }
+
+    crate::fmi_enum! {
+        Shape as "Shape", "Seafloor shape", default Shape::Ramp, {
+            Flat => ("flat", "Level"),
+            Ramp => ("ramp", "Constant slope"),
+            Hill => ("hill", "One bump"),
+        }
+    }
+
+    const SHAPE: Var = Var::enumeration_of::<Shape>(1, "shape").parameter();
+
+    #[test]
+    fn items_indices_and_start_come_from_the_enum() {
+        assert_eq!(Shape::TYPE.name, "Shape");
+        let names: Vec<_> = Shape::TYPE.items.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, ["flat", "ramp", "hill"]);
+        for (k, &s) in Shape::VARIANTS.iter().enumerate() {
+            let i = k as i32 + 1;
+            assert_eq!(s.index(), i);
+            assert_eq!(Shape::from_index(i), Some(s));
+            assert_eq!(Shape::TYPE.value_of(s.item_name()), Some(i));
+        }
+        assert_eq!(Shape::from_index(0), None);
+        assert_eq!(Shape::from_index(4), None);
+        assert_eq!(Shape::from_index(-1), None);
+        assert_eq!(Shape::DEFAULT_INDEX, 2);
+        assert_eq!(SHAPE.start, Start::Integer(2));
+    }
+}

@@ -10,6 +10,7 @@
 //! crashes later, inside a step, still ends the run: that is not caught.
 
 use crate::fmu::{Fmu, InstanceOptions};
+use drape_fmi2::abi::Fmi2Symbols;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -19,44 +20,6 @@ pub const PROBE_SUBCOMMAND: &str = "__probe-fmu";
 
 /// How long a child may take to load and instantiate one FMU.
 pub const PROBE_TIMEOUT: Duration = Duration::from_secs(60);
-
-/// Every function an FMI 2.0 Co-Simulation binary must export (FMI 2.0.4 §2.1, §4.2).
-pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
 
 /// In the child: load `path`'s binary, resolve every function, instantiate with the GUID.
 /// Returns the problems found (empty: the binary is usable).
@@ -93,13 +56,13 @@ pub fn probe_here(path: &Path) -> Vec<String> {
         Ok(l) => l,
         Err(e) => return vec![format!("{rel} cannot be loaded: {e}")],
     };
-    let missing: Vec<&str> = FMI2_CS_FUNCTIONS
+    // Every function an FMI 2.0 Co-Simulation binary must export (FMI 2.0.4 §2.1, §4.2):
+    // drape-fmi2's list. SAFETY: the symbols are only looked up here, never called.
+    let found = unsafe { Fmi2Symbols::load(&lib) };
+    let missing: Vec<&str> = Fmi2Symbols::NAMES
         .iter()
         .copied()
-        .filter(|name| {
-            // SAFETY: only the symbol's address is looked up, never called.
-            unsafe { lib.get::<*const ()>(name.as_bytes()) }.is_err()
-        })
+        .filter(|name| !found.has(name))
         .collect();
     if !missing.is_empty() {
         return vec![format!(
