@@ -6,13 +6,14 @@ use crate::model::seafloor::{SeafloorError, VonKarman};
 use crate::model::world::NormalGradient;
 use crate::model::{
     build_world, BuildError, Sampling, SeafloorChoice, SensorError, SensorParams, SensorSuite,
-    SphereParams, StepStart, VehicleSample, WorldParams, NORMAL_GRADIENT, RELIEF_DENSITY,
-    SPHERE_MBSF,
+    SphereParams, StepStart, VehicleSample, WorldParams, DEFAULT_DEPTH_PPB, DEFAULT_DEPTH_RANGE,
+    NORMAL_GRADIENT, RELIEF_DENSITY,
 };
 use drape_export::units::*;
 use drape_export::{
     Ctx, DefaultExperiment, Dep, FmiEnum, Model, ModelError, StepOutcome, Table, Values, Var,
 };
+use drape_world::{DEFAULT_SEAFLOOR, DEFAULT_SPHERE};
 use serde::{Deserialize, Serialize};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -141,7 +142,7 @@ pub const GRAVIMETER_VIGA: Var = Var::real(34, "gravimeter_viga")
 // ---- Sensor parameters ----
 // The FMI Enumeration: items, index conversion and start value from `enum Sampling`.
 drape_export::fmi_enum! {
-    Sampling as "GravimeterSampling", "How the gravimeter turns the acceleration, which jumps at each communication point, into a sample", default Sampling::IntervalMean, {
+    Sampling as "GravimeterSampling", "How the gravimeter turns the acceleration, which jumps at each communication point, into a sample", default SensorParams::DEFAULT.gravimeter_sampling, {
         BeforeCommand => ("before_command", "Instantaneous, just before the new command (left limit); vs the centred 3-point stencil: −1/2 of the z̈ jump at each command (δ = −T/2 for held accelerations)"),
         AfterCommand => ("after_command", "Instantaneous, just after the new command (right limit); output one sample late, tag in gravimeter_time; +1/2 of the jump at its tag"),
         IntervalMean => ("interval_mean", "Mean over the preceding sample interval (integrating instrument, exact from Δż); δ = −T/2"),
@@ -156,19 +157,19 @@ pub const SEED: Var = Var::integer(100, "seed")
     .describe("Master seed: every noise stream and the synthetic seafloor derive from it by name");
 pub const SAMPLE_RATE: Var = Var::real(101, "sample_rate")
     .parameter()
-    .start(10.0)
+    .start(SensorParams::DEFAULT.sample_rate)
     .min(1e-3)
     .unit(&HZ)
     .describe("Sample rate of every sensor (§IV-A: 10 Hz)");
 pub const GRAVIMETER_SIGMA: Var = Var::real(102, "gravimeter_sigma")
     .parameter()
-    .start(1e-6)
+    .start(SensorParams::DEFAULT.gravimeter_sigma)
     .min(0.0)
     .unit(&M_PER_S2)
     .describe("Gravimeter white noise, 1σ (§IV-A: 0.1 mGal)");
 pub const GRAVIMETER_DELAY: Var = Var::real(103, "gravimeter_delay")
     .parameter()
-    .start(0.0)
+    .start(SensorParams::DEFAULT.gravimeter_delay)
     .min(0.0)
     .unit(&S)
     .describe("Gravimeter lag behind the depth sensor (eq 8)");
@@ -177,68 +178,68 @@ pub const GRAVIMETER_SAMPLING: Var = Var::enumeration_of::<Sampling>(104, "gravi
     .describe("Gravimeter sampling mode (default interval_mean)");
 pub const GRAVIMETER_LAG: Var = Var::real(105, "gravimeter_lag")
     .parameter()
-    .start(1.0)
+    .start(SensorParams::DEFAULT.gravimeter_lag)
     .min(1e-9)
     .unit(&S)
     .describe("Time constant of the first_order_lag mode");
 pub const LEVER_X: Var = Var::real(106, "lever_x")
     .parameter()
-    .start(0.5)
+    .start(SensorParams::DEFAULT.lever.x)
     .unit(&M)
     .describe("Gravimeter offset from the centre of motion, body x (forward)");
 pub const LEVER_Y: Var = Var::real(107, "lever_y")
     .parameter()
-    .start(0.0)
+    .start(SensorParams::DEFAULT.lever.y)
     .unit(&M)
     .describe("Gravimeter offset, body y (starboard)");
 pub const LEVER_Z: Var = Var::real(108, "lever_z")
     .parameter()
-    .start(0.2)
+    .start(SensorParams::DEFAULT.lever.z)
     .unit(&M)
     .describe("Gravimeter offset, body z (down)");
 pub const DEPTH_PPB: Var = Var::real(109, "depth_ppb")
     .parameter()
-    .start(24.0)
+    .start(DEFAULT_DEPTH_PPB)
     .min(0.0)
     .describe("Depth-sensor noise, parts per billion of depth_range (§IV-A: 24)");
 pub const DEPTH_RANGE: Var = Var::real(110, "depth_range")
     .parameter()
-    .start(4000.0)
+    .start(DEFAULT_DEPTH_RANGE)
     .min(0.0)
     .unit(&M)
     .describe("Depth-sensor full-scale range (§IV-A: 4000 m)");
 pub const DVL_SIGMA: Var = Var::real(111, "dvl_sigma")
     .parameter()
-    .start(0.002)
+    .start(SensorParams::DEFAULT.dvl_sigma)
     .min(0.0)
     .unit(&M_PER_S)
     .describe("DVL velocity noise, fixed part (§IV-A: 0.2 cm/s)");
 pub const DVL_FRACTION: Var = Var::real(112, "dvl_fraction")
     .parameter()
-    .start(0.004)
+    .start(SensorParams::DEFAULT.dvl_fraction)
     .min(0.0)
     .describe("DVL velocity noise, proportional part (§IV-A: 0.4 %)");
 pub const DVL_FRACTION_OF_SPEED: Var = Var::boolean(113, "dvl_fraction_of_speed")
     .parameter()
-    .start_bool(true)
+    .start_bool(SensorParams::DEFAULT.dvl_fraction_of_speed)
     .describe(
         "Proportional DVL error scales with the speed over ground (true) or with |z_dot| (false)",
     );
 pub const ALTITUDE_SIGMA: Var = Var::real(114, "altitude_sigma")
     .parameter()
-    .start(0.02)
+    .start(SensorParams::DEFAULT.altitude_sigma)
     .min(0.0)
     .unit(&M)
     .describe("DVL altitude noise (§IV-A: 2 cm)");
 pub const ATTITUDE_SIGMA: Var = Var::real(115, "attitude_sigma")
     .parameter()
-    .start(0.01 * DEG)
+    .start(SensorParams::DEFAULT.attitude_sigma)
     .min(0.0)
     .unit(&RAD)
     .describe("PHINS pitch/roll noise (§IV-A: 0.01°)");
 pub const RATE_SIGMA: Var = Var::real(116, "rate_sigma")
     .parameter()
-    .start(0.001 * DEG)
+    .start(SensorParams::DEFAULT.rate_sigma)
     .min(0.0)
     .unit(&RAD_PER_S)
     .describe("PHINS pitch/roll-rate noise (§IV-A: 0.001°/s)");
@@ -256,41 +257,41 @@ pub const SEAFLOOR_CSV: Var = Var::string(121, "seafloor_csv")
     );
 pub const SEAFLOOR_MEAN_DEPTH: Var = Var::real(122, "seafloor_mean_depth")
     .parameter()
-    .start(2000.0)
+    .start(DEFAULT_SEAFLOOR.mean_depth)
     .unit(&M)
     .describe("Synthetic seafloor: mean depth at the centre of its x-range");
 pub const SEAFLOOR_RMS: Var = Var::real(123, "seafloor_rms_height")
     .parameter()
-    .start(100.0)
+    .start(DEFAULT_SEAFLOOR.rms_height)
     .min(0.0)
     .unit(&M)
     .describe("Synthetic seafloor: rms height H (Goff & Jordan 1988)");
 pub const SEAFLOOR_LENGTH: Var = Var::real(124, "seafloor_length")
     .parameter()
-    .start(1000.0)
+    .start(DEFAULT_SEAFLOOR.length)
     .unit(&M)
     .describe("Synthetic seafloor: characteristic length λ = 1/k0");
 pub const SEAFLOOR_HURST: Var = Var::real(125, "seafloor_hurst")
     .parameter()
-    .start(0.8)
+    .start(DEFAULT_SEAFLOOR.hurst)
     .describe("Synthetic seafloor: Hurst number ν in (0, 1]; 1-D spectral slope −(2ν+1)");
 pub const SEAFLOOR_SLOPE: Var = Var::real(126, "seafloor_slope")
     .parameter()
-    .start(0.01)
+    .start(DEFAULT_SEAFLOOR.slope)
     .describe("Synthetic seafloor: regional slope (depth gain per metre of x)");
 pub const SEAFLOOR_X_MIN: Var = Var::real(127, "seafloor_x_min")
     .parameter()
-    .start(-1000.0)
+    .start(DEFAULT_SEAFLOOR.x_min)
     .unit(&M)
     .describe("Synthetic seafloor: start of the profile");
 pub const SEAFLOOR_X_MAX: Var = Var::real(128, "seafloor_x_max")
     .parameter()
-    .start(5000.0)
+    .start(DEFAULT_SEAFLOOR.x_max)
     .unit(&M)
     .describe("Synthetic seafloor: end of the profile");
 pub const SEAFLOOR_DX: Var = Var::real(129, "seafloor_dx")
     .parameter()
-    .start(1.0)
+    .start(DEFAULT_SEAFLOOR.dx)
     .unit(&M)
     .describe("Synthetic seafloor: grid spacing (linear interpolation between nodes)");
 pub const SEAFLOOR_SEED: Var = Var::integer(130, "seafloor_seed")
@@ -308,27 +309,27 @@ pub const SPHERE_ENABLED: Var = Var::boolean(140, "sphere_enabled")
     .describe("Default world: include the sphere (§VI magma chamber)");
 pub const SPHERE_X: Var = Var::real(141, "sphere_x")
     .parameter()
-    .start(1500.0)
+    .start(DEFAULT_SPHERE.x)
     .unit(&M)
     .describe("Sphere centre x");
 pub const SPHERE_Y: Var = Var::real(142, "sphere_y")
     .parameter()
-    .start(0.0)
+    .start(DEFAULT_SPHERE.y)
     .unit(&M)
     .describe("Sphere centre y");
 pub const SPHERE_RADIUS: Var = Var::real(143, "sphere_radius")
     .parameter()
-    .start(500.0)
+    .start(DEFAULT_SPHERE.radius)
     .unit(&M)
     .describe("Sphere radius (§VI: 500 m)");
 pub const SPHERE_DENSITY_CONTRAST: Var = Var::real(144, "sphere_density_contrast")
     .parameter()
-    .start(-600.0)
+    .start(DEFAULT_SPHERE.density_contrast)
     .unit(&KG_PER_M3)
     .describe("Sphere density contrast (§VI: 600 kg/m³, negative per Fig. 7)");
 pub const SPHERE_MBSF_VAR: Var = Var::real(145, "sphere_mbsf")
     .parameter()
-    .start(SPHERE_MBSF)
+    .start(DEFAULT_SPHERE.mbsf)
     .unit(&M)
     .describe("Sphere centre depth below the seafloor at sphere_x (776.226 m: 3.48 mGal peak, §VI; 700 m is the other reading)");
 pub const NORMAL_GRADIENT_ENABLED: Var = Var::boolean(150, "normal_gradient_enabled")

@@ -23,4 +23,5 @@ mod tests;
 
 pub use sensors::{
     Outputs, Sampling, SensorError, SensorParams, SensorSuite, StepStart, VehicleSample,
+    DEFAULT_DEPTH_PPB, DEFAULT_DEPTH_RANGE,
 };

@@ -304,3 +304,12 @@ fn fmu_state_round_trip_reproduces_the_run() {
     };
     drape_testhost::assert_state_round_trip(&i, 100, drive);
 }
+
+#[test]
+fn start_values_build_sensor_params_default() {
+    // The table's start values are SensorParams::DEFAULT: read back through the same
+    // conversion the FMU uses, they give it exactly (depth_sigma = ppb · 1e-9 · range).
+    let values = Values::from_table(&TABLE);
+    let params = sensor_params(&values).unwrap();
+    assert_eq!(params, sensor_suite::model::SensorParams::DEFAULT);
+}

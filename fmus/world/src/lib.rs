@@ -78,6 +78,31 @@ pub const RELIEF_DENSITY: f64 = 1643.0;
 /// at which R = 500 m, Δρ = 600 kg/m³ gives GM/d² = 3.48 mGal (§VI).
 pub const SPHERE_MBSF: f64 = 776.226;
 
+/// The default world's synthetic seafloor (the magma-chamber case): 2000 m mean depth, 100 m
+/// rms relief at a 1000 m correlation length, Hurst 0.8, slope 0.01, on x ∈ [−1000, 5000] m
+/// at 1 m. The SensorSuite's `seafloor_*` start values are these.
+pub const DEFAULT_SEAFLOOR: seafloor::VonKarman = seafloor::VonKarman {
+    mean_depth: 2000.0,
+    rms_height: 100.0,
+    length: 1000.0,
+    hurst: 0.8,
+    slope: 0.01,
+    x_min: -1000.0,
+    x_max: 5000.0,
+    dx: 1.0,
+};
+
+/// The default world's sphere (the magma chamber): radius 500 m, Δρ = −600 kg/m³, centred
+/// at x = 1500 m on the track, [`SPHERE_MBSF`] below the seafloor. The SensorSuite's
+/// `sphere_*` start values are these.
+pub const DEFAULT_SPHERE: SphereParams = SphereParams {
+    x: 1500.0,
+    y: 0.0,
+    radius: 500.0,
+    density_contrast: -600.0,
+    mbsf: SPHERE_MBSF,
+};
+
 /// Depth of a sphere's centre below a point for which GM/d² equals `peak` (m/s²).
 pub fn depth_for_peak(radius: f64, density_contrast: f64, peak: f64) -> f64 {
     let gm = G * 4.0 / 3.0 * PI * radius.powi(3) * density_contrast.abs();

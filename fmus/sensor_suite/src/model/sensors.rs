@@ -89,6 +89,38 @@ pub struct SensorParams {
     pub rate_sigma: f64,
 }
 
+/// Depth-sensor noise of §IV-A: 24 parts per billion of a 4000 m full-scale range.
+pub const DEFAULT_DEPTH_PPB: f64 = 24.0;
+pub const DEFAULT_DEPTH_RANGE: f64 = 4000.0;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+impl SensorParams {
+    /// The sensors of §IV-A at 10 Hz: gravimeter 0.1 mGal, Paroscientific depth 24 ppb of
+    /// 4000 m, DVL 0.2 cm/s + 0.4 %, altitude 2 cm, PHINS 0.01° and 0.001°/s; lever arm
+    /// 0.5 m forward, 0.2 m down; interval-mean sampling without delay. The FMU's start
+    /// values are these.
+    pub const DEFAULT: SensorParams = SensorParams {
+        sample_rate: 10.0,
+        gravimeter_sigma: 1e-6,
+        gravimeter_delay: 0.0,
+        gravimeter_sampling: Sampling::IntervalMean,
+        gravimeter_lag: 1.0,
+        lever: LeverArm {
+            x: 0.5,
+            y: 0.0,
+            z: 0.2,
+        },
+        depth_sigma: DEFAULT_DEPTH_PPB * 1e-9 * DEFAULT_DEPTH_RANGE,
+        dvl_sigma: 0.002,
+        dvl_fraction: 0.004,
+        dvl_fraction_of_speed: true,
+        altitude_sigma: 0.02,
+        attitude_sigma: 0.01 * DEG,
+        rate_sigma: 0.001 * DEG,
+    };
+}
+
 /// Errors of the sensor model.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SensorError {
