@@ -6,8 +6,6 @@
 //! * `run`   — `fmus`, then the main job (`drape` with the given arguments or the default)
 //! * `bench` — `fmus`, then the performance report (bench/report.md, bench/report.json)
 
-mod registry;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -45,35 +43,56 @@ fn cargo() -> Command {
     c
 }
 
+/// One FMU crate, as `drape-fmus list` prints it (the list and the tables live in
+/// fmus/registry, so xtask links no FMU crate).
+struct FmuCrate {
+    package: String,
+    lib_file: String,
+    dir: String,
+    id: String,
+}
+
+/// `cargo run -p drape-fmus -- args`.
+fn drape_fmus(args: &[&str]) -> Command {
+    let mut c = cargo();
+    c.args(["run", "-q", "-p", "drape-fmus", "--"]).args(args);
+    c
+}
+
+fn fmu_list() -> Result<Vec<FmuCrate>> {
+    let mut c = drape_fmus(&["list"]);
+    let out = c.output().map_err(|e| format!("cannot start {c:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "{c:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(
+            |l| match l.split_whitespace().collect::<Vec<_>>().as_slice() {
+                [package, lib_file, dir, id] => Ok(FmuCrate {
+                    package: package.to_string(),
+                    lib_file: lib_file.to_string(),
+                    dir: dir.to_string(),
+                    id: id.to_string(),
+                }),
+                _ => Err(format!("drape-fmus list: unexpected line {l:?}")),
+            },
+        )
+        .collect()
+}
+
 /// Write modelDescriptions/<Id>.xml for every FMU; with `check`, only compare.
 fn xml(check: bool) -> Result<()> {
     let dir = root().join("modelDescriptions");
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-    let mut drift = Vec::new();
-    for f in registry::fmus() {
-        f.table
-            .validate()
-            .map_err(|e| format!("{}: {e}", f.table.model_identifier))?;
-        let path = dir.join(format!("{}.xml", f.table.model_identifier));
-        let xml = drape_export::xml::model_description(f.table);
-        let old = std::fs::read_to_string(&path).unwrap_or_default();
-        if old != xml {
-            if check {
-                drift.push(path.display().to_string());
-            } else {
-                std::fs::write(&path, &xml).map_err(|e| format!("{}: {e}", path.display()))?;
-                eprintln!("xtask: wrote {}", path.display());
-            }
-        }
+    let dir = dir.to_string_lossy();
+    let mut args = vec!["xml", dir.as_ref()];
+    if check {
+        args.push("--check");
     }
-    if drift.is_empty() {
-        Ok(())
-    } else {
-        Err(format!(
-            "model descriptions differ from their variable tables (run `cargo xtask xml`): {}",
-            drift.join(", ")
-        ))
-    }
+    run(&mut drape_fmus(&args))
 }
 
 fn add_file(zip: &mut zip::ZipWriter<std::fs::File>, name: &str, data: &[u8]) -> Result<()> {
@@ -138,12 +157,14 @@ fn stripped(so: &Path, debug: &Path) -> Result<Vec<u8>> {
 /// Build every FMU crate in release mode and package it.
 fn fmus() -> Result<()> {
     xml(false)?;
-    let list = registry::fmus();
+    let list = fmu_list()?;
+    let generated = target_dir().join("fmus-generated");
+    run(&mut drape_fmus(&["generate", &generated.to_string_lossy()]))?;
     let mut c = cargo();
     c.args(["build", "--release"]);
     let mut features = Vec::new();
     for f in &list {
-        c.args(["-p", f.package]);
+        c.args(["-p", &f.package]);
         features.push(format!("{}/export", f.package));
     }
     c.args(["--features", &features.join(",")]);
@@ -151,10 +172,12 @@ fn fmus() -> Result<()> {
     let out_dir = target_dir().join("fmus");
     std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
     for f in &list {
-        let id = f.table.model_identifier;
-        let so = target_dir().join("release").join(f.lib_file);
-        let xml = drape_export::xml::model_description(f.table);
-        let doc = drape_export::docs::index_html(f.table);
+        let id = f.id.as_str();
+        let so = target_dir().join("release").join(&f.lib_file);
+        let read =
+            |p: PathBuf| std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()));
+        let xml = read(generated.join(id).join("modelDescription.xml"))?;
+        let doc = read(generated.join(id).join("documentation").join("index.html"))?;
         // Unpacked tree (what hosts see after unzipping), used by the FFI tests.
         let tree = out_dir.join(id);
         let _ = std::fs::remove_dir_all(&tree);
@@ -173,7 +196,7 @@ fn fmus() -> Result<()> {
         add_file(&mut zip, "modelDescription.xml", xml.as_bytes())?;
         add_file(&mut zip, &format!("binaries/linux64/{id}.so"), &bin)?;
         add_file(&mut zip, "documentation/index.html", doc.as_bytes())?;
-        let res = root().join(f.dir).join("resources");
+        let res = root().join(&f.dir).join("resources");
         if res.is_dir() {
             let mut files = Vec::new();
             collect_files(&res, &res, &mut files)?;
@@ -221,7 +244,7 @@ const FFI_TESTS: &[(&str, &str)] = &[
     ("sensor-suite", "fmu"),
     ("estimator-controller", "fmu"),
     ("planner", "fmu"),
-    ("xtask", "ffi_misuse"),
+    ("drape-fmus", "ffi_misuse"),
 ];
 
 /// Paths of the test executables cargo built for (package, test target).

@@ -1,4 +1,6 @@
-//! The FMUs this repository builds: crate, library file and variable table.
+//! The FMUs this repository builds: crate, library file and variable table, and what is
+//! generated from each table (modelDescription.xml, documentation/index.html). `cargo xtask`
+//! runs the `drape-fmus` binary for these, so xtask itself links no FMU crate.
 
 use drape_export::Table;
 
@@ -56,7 +58,7 @@ mod tests {
     /// The committed modelDescriptions/<Id>.xml must equal what its table generates.
     #[test]
     fn committed_model_descriptions_match_their_tables() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let mut problems = Vec::new();
         for f in fmus() {
             f.table.validate().expect("table is valid");
