@@ -740,3 +740,37 @@ fn the_survey_reads_the_sensor_suites_parameters_and_the_floor_follows_them() {
     assert!((grown / want - 1.0).abs() < 1e-9, "{grown} vs {want}");
     assert_eq!(twice.depth, base.depth);
 }
+
+/// A system file without `vehicle.z_ddot_start -> sensors.z_ddot_start` is refused, naming
+/// the file and the connection (the survey does not rewire a user's system in memory).
+#[test]
+fn a_system_without_the_acceleration_connection_is_refused() {
+    let text = std::fs::read_to_string(common::auv_system()).unwrap();
+    let fmus = common::auv_system()
+        .parent()
+        .unwrap()
+        .join("../target/fmus/");
+    let fmus = fmus.canonicalize().unwrap_or(fmus);
+    let text = text
+        .lines()
+        .filter(|l| !l.contains(r#"startConnector="z_ddot_start""#))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace(
+            r#"source="../target/fmus/"#,
+            &format!(r#"source="{}/"#, fmus.display()),
+        );
+    let tmp = tempfile::tempdir().unwrap();
+    let ssd = tmp.path().join("no_start_acceleration.ssd");
+    std::fs::write(&ssd, text).unwrap();
+    let sc = Scenario::builtin("magma_chamber").unwrap();
+    let e = Survey::new(&ssd, &common::load_options(), sc)
+        .err()
+        .expect("refused");
+    let msg = e.to_string();
+    assert!(msg.contains("no_start_acceleration.ssd"), "{msg}");
+    assert!(
+        msg.contains("vehicle.z_ddot_start -> sensors.z_ddot_start"),
+        "{msg}"
+    );
+}

@@ -43,6 +43,12 @@ pub enum SurveyError {
     UnknownScenario { name: String, known: String },
     #[error(transparent)]
     System(#[from] drape_engine::Error),
+    #[error("{}: no connection {from} -> {to}, which the SensorSuite needs to reconstruct the acceleration inside each step (docs/sensor-suite.md); add it to the system file", system.display())]
+    MissingConnection {
+        system: std::path::PathBuf,
+        from: String,
+        to: String,
+    },
     #[error("the system's `{component}.{name}` {why}")]
     MissingParameter {
         component: String,

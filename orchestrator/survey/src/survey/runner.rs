@@ -27,7 +27,6 @@ use crate::reduce::{
     self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, ReduceOptions, ResponseModel,
     Speed, Stencil,
 };
-use drape_engine::ssp::{ConnectionSpec, ConnectorSpec, Endpoint};
 use drape_engine::{LoadOptions, RunConfig, System};
 
 /// Component names in `systems/auv_survey.ssd`.
@@ -265,7 +264,7 @@ impl Survey {
         let system = System::load(system_path, load)?;
         let planner_modes = enum_items(&system, PLANNER, "mode")?;
         let sampling_modes = enum_items(&system, SENSORS, "gravimeter_sampling")?;
-        let mut warnings = Vec::new();
+        let warnings = Vec::new();
         let connected = |sc: &str, sv: &str, ec: &str, ev: &str| {
             system.connections.iter().any(|c| {
                 c.from.component == sc
@@ -277,39 +276,12 @@ impl Survey {
         if !connected(VEHICLE, "z_ddot_start", SENSORS, "z_ddot_start") {
             // The SensorSuite reconstructs the acceleration inside each step from its right
             // limit at the start (docs/sensor-suite.md); unconnected, it would read 0 there.
-            // Add the connection in memory and say so.
-            let mut system = system;
-            for (comp, kind) in [(VEHICLE, "output"), (SENSORS, "input")] {
-                if let Some(c) = system.components.iter_mut().find(|c| c.name == comp) {
-                    if !c.connectors.iter().any(|k| k.name == "z_ddot_start") {
-                        c.connectors.push(ConnectorSpec {
-                            name: "z_ddot_start".into(),
-                            kind: kind.into(),
-                            ty: None,
-                            unit: Some("m/s2".into()),
-                        });
-                    }
-                }
-            }
-            system.connections.push(ConnectionSpec {
-                from: Endpoint {
-                    component: VEHICLE.into(),
-                    variable: "z_ddot_start".into(),
-                },
-                to: Endpoint {
-                    component: SENSORS.into(),
-                    variable: "z_ddot_start".into(),
-                },
-                delayed: false,
+            // The system file is the user's: refused, not rewired behind their back.
+            return Err(SurveyError::MissingConnection {
+                system: system_path.to_path_buf(),
+                from: format!("{VEHICLE}.z_ddot_start"),
+                to: format!("{SENSORS}.z_ddot_start"),
             });
-            system.check()?;
-            warnings.push(format!(
-                "{} does not connect vehicle.z_ddot_start -> sensors.z_ddot_start, which the \
-                 SensorSuite needs to reconstruct the acceleration inside each step \
-                 (docs/sensor-suite.md); the survey added that connection in memory.",
-                system_path.display()
-            ));
-            return Survey::finish(system, scenario, planner_modes, sampling_modes, warnings);
         }
         Survey::finish(system, scenario, planner_modes, sampling_modes, warnings)
     }
