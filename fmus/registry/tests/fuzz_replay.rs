@@ -15,8 +15,8 @@ fn fmus() -> [Fmu; 4] {
 
 #[test]
 fn fmi_call_corpus_replays_without_violations() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../export/fuzz/corpus/fmi_calls");
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../export/fuzz/corpus/fmi_calls");
     let fmus = fmus();
     let mut entries: Vec<_> = std::fs::read_dir(&dir)
         .expect("corpus dir")
