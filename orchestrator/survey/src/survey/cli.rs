@@ -171,17 +171,23 @@ fn report_failure(e: &SurveyError, what: &str, dir: &Path, dumps: Option<&Path>)
     ExitCode::from(1)
 }
 
+/// What `drape survey` and `drape study` do first: check the overrides, then install the
+/// signal handlers.
+fn start(
+    run: &RunArgs,
+    command: &str,
+) -> Result<(Vec<(String, String)>, drape_engine::output::Interrupt), ExitCode> {
+    let extra = run.overrides().map_err(|e| {
+        eprintln!("drape {command}: error: {e}");
+        ExitCode::FAILURE
+    })?;
+    Ok((extra, install_interrupt()?))
+}
+
 /// Handle `drape survey`.
 pub fn survey(a: &SurveyArgs) -> ExitCode {
-    let extra = match a.run.overrides() {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("drape survey: error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let interrupt = match install_interrupt() {
-        Ok(i) => i,
+    let (extra, interrupt) = match start(&a.run, "survey") {
+        Ok(s) => s,
         Err(code) => return code,
     };
     let opt = match survey_options(a, extra, interrupt) {
@@ -277,15 +283,8 @@ pub(super) fn survey_done(
 
 /// Handle `drape study`.
 pub fn study(a: &StudyArgs) -> ExitCode {
-    let extra = match a.run.overrides() {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("drape study: error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let interrupt = match install_interrupt() {
-        Ok(i) => i,
+    let (extra, interrupt) = match start(&a.run, "study") {
+        Ok(s) => s,
         Err(code) => return code,
     };
     let mut opt = StudyOptions {

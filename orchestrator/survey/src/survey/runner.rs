@@ -566,13 +566,10 @@ impl Survey {
         self.run_with(spec, &self.responses)
     }
 
-    fn run_with(
-        &self,
-        spec: &RunSpec,
-        response_models: &[ResponseModel],
-    ) -> Result<RunResult, SurveyError> {
-        let started = Instant::now();
-        let label = spec.label();
+    /// Runs `spec` through the FMUs: writes its world, runs the system in memory (stopping
+    /// at a signal), keeps the recording (and dumps it when asked), removes the files.
+    fn simulate(&self, spec: &RunSpec, label: &str) -> Result<Simulated, SurveyError> {
+        let label = label.to_string();
         let signal = || self.interrupt.as_ref().and_then(|i| i.received());
         if let Some(signal) = signal() {
             return Err(SurveyError::RunInterrupted {
@@ -622,6 +619,91 @@ impl Survey {
             })?;
         }
         let _ = std::fs::remove_file(&map_file);
+        Ok(Simulated {
+            rec,
+            world,
+            constant_depth,
+            seafloor_rms_slope,
+            seafloor_std,
+        })
+    }
+
+    /// Each gravimeter response of `response_models` estimated (or, for `cal:delay`, applied)
+    /// on one run: its statistics, and the series recovered with `delay` when kept. A
+    /// response that cannot be estimated on this run is recorded, not fatal.
+    fn responses(
+        &self,
+        spec: &RunSpec,
+        channels: &Channels,
+        sensors: &SensorParams,
+        response_models: &[ResponseModel],
+        label: &str,
+    ) -> Result<(Vec<ResponseStats>, Vec<f64>), SurveyError> {
+        let mut responses = Vec::new();
+        let mut recovered_delay = Vec::new();
+        for model in response_models {
+            let mut opt = self.reduce_options(sensors, Stencil::ThreePoint);
+            // `cal:delay` is applied as the fixed delay of its calibration line.
+            let calibrated = (*model == ResponseModel::CalibratedDelay)
+                .then(|| self.calibrated_delay(spec))
+                .transpose();
+            // A response that cannot be estimated on this run is recorded, not fatal.
+            let reduced = calibrated.clone().and_then(|cal| {
+                opt.response.model = cal.map_or(*model, |d| ResponseModel::FixedDelay(d[0]));
+                reduce::reduce(channels, &opt).map_err(|e| e.to_string())
+            });
+            let calibrated = calibrated.ok().flatten();
+            let r = match reduced {
+                Ok(r) => r,
+                Err(e) => {
+                    responses.push(ResponseStats {
+                        model: model.label(),
+                        stats: StencilStats {
+                            std: f64::NAN,
+                            mean: f64::NAN,
+                            mean_true: f64::NAN,
+                        },
+                        delay: [f64::NAN; 3],
+                        time_constant: [f64::NAN; 3],
+                        poorly_determined: true,
+                        error: Some(e.to_string()),
+                    });
+                    continue;
+                }
+            };
+            let est = r.response.as_ref();
+            let p = |e: Option<&reduce::ParamEstimate>| {
+                e.map_or([f64::NAN; 3], |p| [p.value, p.low, p.high])
+            };
+            if spec.keep_series && *model == ResponseModel::Delay {
+                recovered_delay = r.recovered_in_window().to_vec();
+            }
+            responses.push(ResponseStats {
+                model: model.label(),
+                stats: stencil_stats(&r, label)?,
+                delay: calibrated.unwrap_or_else(|| p(est.and_then(|e| e.delay.as_ref()))),
+                time_constant: p(est.and_then(|e| e.time_constant.as_ref())),
+                poorly_determined: est.is_some_and(|e| !e.warnings.is_empty()),
+                error: None,
+            });
+        }
+        Ok((responses, recovered_delay))
+    }
+
+    fn run_with(
+        &self,
+        spec: &RunSpec,
+        response_models: &[ResponseModel],
+    ) -> Result<RunResult, SurveyError> {
+        let started = Instant::now();
+        let label = spec.label();
+        let Simulated {
+            rec,
+            world,
+            constant_depth,
+            seafloor_rms_slope,
+            seafloor_std,
+        } = self.simulate(spec, &label)?;
         let col = |name: &str| -> Result<&[f64], SurveyError> {
             rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
                 label: label.clone(),
@@ -661,65 +743,9 @@ impl Survey {
         let reduce_with = |stencil| reduce_opt(&self.reduce_options(&sensors, stencil));
         let r3 = reduce_with(Stencil::ThreePoint)?;
         let r5 = reduce_with(Stencil::FivePoint)?;
-        let stats = |r: &reduce::Reduction| -> Result<StencilStats, SurveyError> {
-            let missing = || SurveyError::MissingColumn {
-                label: label.clone(),
-                column: "sensors.true_anomaly".into(),
-            };
-            Ok(StencilStats {
-                std: r.stats.std_residual.ok_or_else(missing)?,
-                mean: r.stats.mean_recovered,
-                mean_true: r.stats.mean_true.ok_or_else(missing)?,
-            })
-        };
-        let mut responses = Vec::new();
-        let mut recovered_delay = Vec::new();
-        for model in response_models {
-            let mut opt = self.reduce_options(&sensors, Stencil::ThreePoint);
-            // `cal:delay` is applied as the fixed delay of its calibration line.
-            let calibrated = (*model == ResponseModel::CalibratedDelay)
-                .then(|| self.calibrated_delay(spec))
-                .transpose();
-            // A response that cannot be estimated on this run is recorded, not fatal.
-            let reduced = calibrated.clone().and_then(|cal| {
-                opt.response.model = cal.map_or(*model, |d| ResponseModel::FixedDelay(d[0]));
-                reduce::reduce(&channels, &opt).map_err(|e| e.to_string())
-            });
-            let calibrated = calibrated.ok().flatten();
-            let r = match reduced {
-                Ok(r) => r,
-                Err(e) => {
-                    responses.push(ResponseStats {
-                        model: model.label(),
-                        stats: StencilStats {
-                            std: f64::NAN,
-                            mean: f64::NAN,
-                            mean_true: f64::NAN,
-                        },
-                        delay: [f64::NAN; 3],
-                        time_constant: [f64::NAN; 3],
-                        poorly_determined: true,
-                        error: Some(e.to_string()),
-                    });
-                    continue;
-                }
-            };
-            let est = r.response.as_ref();
-            let p = |e: Option<&reduce::ParamEstimate>| {
-                e.map_or([f64::NAN; 3], |p| [p.value, p.low, p.high])
-            };
-            if spec.keep_series && *model == ResponseModel::Delay {
-                recovered_delay = r.recovered_in_window().to_vec();
-            }
-            responses.push(ResponseStats {
-                model: model.label(),
-                stats: stats(&r)?,
-                delay: calibrated.unwrap_or_else(|| p(est.and_then(|e| e.delay.as_ref()))),
-                time_constant: p(est.and_then(|e| e.time_constant.as_ref())),
-                poorly_determined: est.is_some_and(|e| !e.warnings.is_empty()),
-                error: None,
-            });
-        }
+        let stats = |r: &reduce::Reduction| stencil_stats(r, &label);
+        let (responses, recovered_delay) =
+            self.responses(spec, &channels, &sensors, response_models, &label)?;
         let (peak_true, recovered_at_peak) = {
             let range = r3.window_range();
             let truth = r3.true_anomaly.as_deref().unwrap_or(&[]);
@@ -889,6 +915,28 @@ pub fn inband_jerk(
         ss += j * j;
     }
     Ok((ss / (hi - lo) as f64).sqrt())
+}
+
+/// What [`Survey::simulate`] hands to the reduction.
+struct Simulated {
+    rec: drape_engine::Recording,
+    world: World,
+    constant_depth: f64,
+    seafloor_rms_slope: f64,
+    seafloor_std: f64,
+}
+
+/// The residual statistics of one reduction (the truth column is required).
+fn stencil_stats(r: &reduce::Reduction, label: &str) -> Result<StencilStats, SurveyError> {
+    let missing = || SurveyError::MissingColumn {
+        label: label.to_string(),
+        column: "sensors.true_anomaly".into(),
+    };
+    Ok(StencilStats {
+        std: r.stats.std_residual.ok_or_else(missing)?,
+        mean: r.stats.mean_recovered,
+        mean_true: r.stats.mean_true.ok_or_else(missing)?,
+    })
 }
 
 /// Write a recording as CSV (`time` and its columns).
