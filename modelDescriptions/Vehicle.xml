@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{6307fcec-8978-ee4d-6b29-0c997a79edf4}" description="AUV heave (eq 10, quadratic drag) and pitch (eq 11) with Table I parameters; RK4 with τ held over each step" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{62fbe990-45f6-dda0-0410-686263d1100d}" description="AUV heave (eq 10, quadratic drag) and pitch (eq 11) with Table I parameters; RK4 with τ held over each step" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Vehicle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/m">
@@ -126,7 +126,7 @@
       <Real unit="m/s" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="substep" valueReference="119" description="Maximum RK4 substep inside fmi2DoStep" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.000001" max="10" start="0.01"/>
+      <Real unit="s" min="0.000001" max="10" start="0.025"/>
     </ScalarVariable>
     <ScalarVariable name="fault_injection" valueReference="9000" description="Testing hook: &apos;&lt;error|discard|fatal|panic&gt;@&lt;n&gt;&apos; fails the n-th (0-based) doStep, &apos;terminate@&lt;n&gt;&apos; ends the simulation there (fmi2Discard, fmi2Terminated = true); empty = off" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>

@@ -894,14 +894,28 @@ fn csv_and_packages(rep: &mut Report, reps: usize, stop: f64) -> Result<(), Stri
         .filter(|p| p.extension().is_some_and(|x| x == "fmu"))
         .collect();
     packages.sort();
-    let mut loads = Vec::new();
+    // Side by side: the unpack cache warm (a fresh cache directory, filled by a first open)
+    // and off (every open unzips into its own temporary directory).
+    use drape::fmu::{Fmu, UnpackCache, UnzipLimits};
+    let cache_dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let warm = UnpackCache::Dir(cache_dir.path().to_owned());
+    let open_all = |cache: &UnpackCache| -> Result<(), String> {
+        for p in &packages {
+            Fmu::open_in(p, &UnzipLimits::default(), cache).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    };
+    open_all(&warm)?;
+    let (mut loads, mut cold) = (Vec::new(), Vec::new());
     for _ in 0..reps.max(3) {
         let t = Instant::now();
-        for p in &packages {
-            drape::fmu::Fmu::open(p).map_err(|e| e.to_string())?;
-        }
+        open_all(&warm)?;
         loads.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        open_all(&UnpackCache::Off)?;
+        cold.push(t.elapsed().as_secs_f64());
     }
+    let sc = spread(&cold);
     let sl = spread(&loads);
     rep.line("");
     rep.line("| FMU | packaged size |");
@@ -917,15 +931,20 @@ fn csv_and_packages(rep: &mut Report, reps: usize, stop: f64) -> Result<(), Stri
         rep.line(&format!("| {name} | {:.0} kB |", bytes as f64 / 1e3));
     }
     rep.line(&format!(
-        "\nLargest {:.0} kB; target ≤ 1 MB each. **Opening all {} (unzip, checks, hash, dlopen): {:.1} ms** (min {:.1}, max {:.1}, {} reps); target ≤ 5 ms.",
+        "\nLargest {:.0} kB; target ≤ 1 MB each. **Opening all {} (hash, model description, checks) from the warm unpack cache: {:.1} ms** (min {:.1}, max {:.1}, {} reps); target ≤ 5 ms. With the cache off (unzip into a temporary directory, removed after): {:.1} ms (min {:.1}, max {:.1}), {:.1}× the warm open.",
         largest as f64 / 1e3,
         packages.len(),
         sl.median * 1e3,
         sl.min * 1e3,
         sl.max * 1e3,
-        loads.len()
+        loads.len(),
+        sc.median * 1e3,
+        sc.min * 1e3,
+        sc.max * 1e3,
+        sc.median / sl.median
     ));
     rep.put("fmu_open_all_s", sl);
+    rep.put("fmu_open_all_cache_off_s", sc);
     rep.put_value("fmu_largest_bytes", serde_json::json!(largest));
     Ok(())
 }
@@ -1452,7 +1471,7 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
     let drape = drape_bin()?;
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let seeds = if quick { 2 } else { 8 };
-    let survey = |threads: &str, seeds: u32, out: &Path| {
+    let survey_with = |planners: &str, threads: &str, seeds: u32, out: &Path| {
         let mut c = Command::new(&drape);
         c.args([
             "survey",
@@ -1463,7 +1482,7 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
         ])
         .args([
             "--planners",
-            "constant_depth,constant_altitude,smoothed",
+            planners,
             "--pareto-lambdas",
             "",
             "--no-figures",
@@ -1474,6 +1493,14 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
         .env("RAYON_NUM_THREADS", threads)
         .current_dir(root());
         c
+    };
+    let survey = |threads: &str, seeds: u32, out: &Path| {
+        survey_with(
+            "constant_depth,constant_altitude,smoothed",
+            threads,
+            seeds,
+            out,
+        )
     };
     let reps = if quick { 1 } else { 3 };
     let (mut t1, mut t2) = (Vec::new(), Vec::new());
@@ -1517,6 +1544,52 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
             max: s1.max / runs * 1e3,
         },
     );
+    // The CPU of one run alone: one thread, (t(seeds) − t(2 seeds)) / the extra runs, so the
+    // start-up, the FMU load and the report's noise floor cancel. The mix, and smoothed alone.
+    if seeds > 2 {
+        let small = 2;
+        for (label, planners, per_seed, key) in [
+            (
+                "default mix (constant depth, constant altitude, smoothed)",
+                "constant_depth,constant_altitude,smoothed",
+                6.0,
+                "run_cpu_ms_mix",
+            ),
+            ("smoothed alone", "smoothed", 2.0, "run_cpu_ms_smoothed"),
+        ] {
+            let mut per = Vec::new();
+            for &mix in t1.iter().take(reps) {
+                // The mix at `seeds` is section 4's one-thread run, timed above.
+                let big = if planners.contains(',') {
+                    mix
+                } else {
+                    timed(&mut survey_with(
+                        planners,
+                        "1",
+                        seeds,
+                        &dir.path().join("c"),
+                    ))?
+                };
+                let t = timed(&mut survey_with(
+                    planners,
+                    "1",
+                    small,
+                    &dir.path().join("d"),
+                ))?;
+                per.push((big - t) / (per_seed * f64::from(seeds - small)) * 1e3);
+            }
+            let sp = spread(&per);
+            rep.line(&format!(
+                "\nOne run alone, {label}, 2000 s track, one thread, start-up cancelled ((t({seeds} seeds) − t({small} seeds)) / {:.0} runs, {reps} reps): **{:.1} ms** (min {:.1}, max {:.1}); target ≤ {} ms.",
+                per_seed * f64::from(seeds - small),
+                sp.median,
+                sp.min,
+                sp.max,
+                if planners.contains(',') { 25 } else { 30 }
+            ));
+            rep.put(key, sp);
+        }
+    }
     if !quick {
         let t = timed(&mut survey("2", 100, &dir.path().join("full")))?;
         rep.line(&format!(

@@ -145,7 +145,7 @@ fn stripped(so: &Path, debug: &Path) -> Result<Vec<u8>> {
         .arg(so)
         .arg(debug))?;
     run(Command::new("objcopy")
-        .arg("--strip-debug")
+        .arg("--strip-unneeded")
         .arg(format!("--add-gnu-debuglink={}", debug.display()))
         .arg(so)
         .arg(&tmp))?;

@@ -1,7 +1,7 @@
 //! The Vehicle FMU: variable table (single source of truth) and the [`Model`] glue.
 //! Physics: [`crate::model`]. Value references: the `const`s below.
 
-use crate::model::{Derivatives, Params, State, Vehicle};
+use crate::model::{Derivatives, Params, State, Vehicle, DEFAULT_SUBSTEP};
 use drape_export::units::*;
 use drape_export::{
     Ctx, DefaultExperiment, Dep, Model, ModelError, StepOutcome, Table, Values, Var,
@@ -125,7 +125,7 @@ pub const U: Var = Var::real(118, "u")
     .describe("Constant horizontal speed");
 pub const SUBSTEP: Var = Var::real(119, "substep")
     .parameter()
-    .start(0.01)
+    .start(DEFAULT_SUBSTEP)
     .min(1e-6)
     .max(10.0)
     .unit(&S)

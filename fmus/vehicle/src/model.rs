@@ -155,6 +155,11 @@ impl Params {
     }
 }
 
+/// Default maximum RK4 substep, s: 4 substeps per 0.1 s step instead of 10 at 0.01 s, which
+/// moves the gravimeter output by at most 0.0021 mGal on the default survey (the budget is
+/// 0.01 mGal; docs/vehicle.md, "Integration").
+pub const DEFAULT_SUBSTEP: f64 = 0.025;
+
 /// Vehicle integrator: fixed-substep classical RK4 with the command held over the step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vehicle {

@@ -36,7 +36,10 @@ impl RealFormat {
         // "1e16", "1.5e300". Read back the digits d1..dn and the exponent e of 0.d1..dn·10^e.
         let text = self.digits.format_finite(x);
         let unsigned = text.strip_prefix('-').unwrap_or(text);
-        if !text.contains('e') && !text.ends_with(".0") && !unsigned.starts_with("0.0") {
+        // An exponent is "e", a sign and at most 3 digits: any 'e' is in the last 5 bytes
+        // (a scan of the whole text was 4 % of `drape run`'s time).
+        let tail = &text.as_bytes()[text.len().saturating_sub(5)..];
+        if !tail.contains(&b'e') && !text.ends_with(".0") && !unsigned.starts_with("0.0") {
             // "ddd.ddd" with a nonzero digit before or just after the point: the plain form,
             // n + 1 or n + 2 characters, beats any exponent form (n + 3 or more). Most
             // recorded reals take this path.

@@ -2,13 +2,15 @@
 //! makes in one place, and [`FmuSlave`], the [`Slave`](crate::slave::Slave) implementation that
 //! calls an FMI 2.0 Co-Simulation binary through `libloading`.
 //!
-//! An [`Fmu`] is unzipped once into a temporary directory and shared (`Arc`) by all its
-//! instances, so it can be used from many threads; the directory is removed when the last
-//! instance and the last `Arc<Fmu>` are dropped.
+//! An [`Fmu`] is unzipped once per machine into the unpack cache ([`cache`]; or, with the
+//! cache off, once per open into a temporary directory removed with the last `Arc<Fmu>`)
+//! and shared (`Arc`) by all its instances, so it can be used from many threads.
 
+pub mod cache;
 mod instance;
 pub mod unzip;
 
+pub use cache::UnpackCache;
 pub use instance::{FmuSlave, InstanceOptions};
 pub use unzip::{UnzipError, UnzipLimits};
 
@@ -114,7 +116,7 @@ pub struct Fmu {
     resources: PathBuf,
     sha256: String,
     // Last: the directory outlives everything above that points into it.
-    dir: tempfile::TempDir,
+    dir: cache::Unpacked,
 }
 
 impl Fmu {
@@ -142,20 +144,42 @@ impl Fmu {
         path: &Path,
         limits: &UnzipLimits,
     ) -> Result<(Fmu, Vec<FmuProblem>), FmuError> {
-        let dir = tempfile::Builder::new()
-            .prefix("drape-fmu-")
-            .tempdir()
-            .map_err(|source| FmuError::TempDir {
-                path: path.to_owned(),
-                source,
-            })?;
-        unzip::extract(path, dir.path(), limits)?;
-        let sha256 = file_sha256(path).map_err(|source| {
+        Self::open_in(path, limits, &UnpackCache::from_env())
+    }
+
+    /// [`Fmu::open_unchecked`] with the unpack cache given (the others read it from the
+    /// environment). The cache is used under the default limits only.
+    pub fn open_in(
+        path: &Path,
+        limits: &UnzipLimits,
+        cache: &UnpackCache,
+    ) -> Result<(Fmu, Vec<FmuProblem>), FmuError> {
+        let io = |source| {
             FmuError::Unzip(UnzipError::Io {
                 archive: path.to_owned(),
                 source,
             })
-        })?;
+        };
+        if !std::fs::metadata(path).map_err(io)?.is_file() {
+            return Err(FmuError::Unzip(UnzipError::NotRegular {
+                archive: path.to_owned(),
+            }));
+        }
+        let sha256 = file_sha256(path).map_err(io)?;
+        let err = |e| match e {
+            cache::PrivateError::Unzip(e) => FmuError::Unzip(e),
+            cache::PrivateError::TempDir(source) => FmuError::TempDir {
+                path: path.to_owned(),
+                source,
+            },
+        };
+        let private = || cache::private(path, limits).map_err(err);
+        let dir = match cache {
+            UnpackCache::Dir(root) if *limits == UnzipLimits::default() => {
+                cache::unpacked(root, path, &sha256, limits).map_err(err)?
+            }
+            _ => private()?,
+        };
         let md_path = dir.path().join("modelDescription.xml");
         let text = match std::fs::read(&md_path) {
             Ok(bytes) => String::from_utf8(bytes).map_err(|e| FmuError::ModelDescription {
@@ -173,6 +197,15 @@ impl Fmu {
                 path: path.to_owned(),
                 detail,
             })?;
+        let once = model_description
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process);
+        // Such an FMU gets a copy of its own (its library's globals are per copy).
+        let dir = match dir {
+            cache::Unpacked::Cached(_) if once => private()?,
+            d => d,
+        };
         let binary = dir
             .path()
             .join("binaries")
@@ -213,7 +246,8 @@ impl Fmu {
     pub fn sha256(&self) -> &str {
         &self.sha256
     }
-    /// The directory the FMU was unzipped into (lives as long as this `Fmu`).
+    /// The directory the FMU was unzipped into (lives as long as this `Fmu`): a cache entry
+    /// shared with other opens of the same archive, or a private temporary directory.
     pub fn unzip_dir(&self) -> &Path {
         self.dir.path()
     }

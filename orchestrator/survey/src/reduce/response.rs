@@ -38,6 +38,34 @@ use std::str::FromStr;
 use nalgebra::{DMatrix, DVector};
 use realfft::num_complex::Complex64;
 use realfft::RealFftPlanner;
+use std::cell::RefCell;
+
+thread_local! {
+    /// Each worker thread keeps its FFT plans from run to run: a survey's runs take their
+    /// spectra at the same few lengths, and planning (twiddles, Bluestein's inner FFT) was
+    /// a quarter of the spectra's time. A plan is a pure function of its length, so a kept
+    /// plan gives the same bits as a new one.
+    static PLANS: RefCell<(RealFftPlanner<f64>, std::collections::HashSet<(usize, bool)>)> =
+        RefCell::new((RealFftPlanner::new(), Default::default()));
+}
+
+/// Lengths (forward and inverse counted apart) a thread keeps plans for before starting over.
+const MAX_PLANS: usize = 64;
+
+/// `f` with this thread's FFT planner (not reentrant: `f` must not call `with_planner`).
+fn with_planner<R>(lengths: &[(usize, bool)], f: impl FnOnce(&mut RealFftPlanner<f64>) -> R) -> R {
+    PLANS.with(|cell| {
+        let mut guard = cell.borrow_mut();
+        let (planner, seen) = &mut *guard;
+        seen.extend(lengths.iter().copied());
+        if seen.len() > MAX_PLANS {
+            *planner = RealFftPlanner::new();
+            seen.clear();
+            seen.extend(lengths.iter().copied());
+        }
+        f(planner)
+    })
+}
 use serde::{Deserialize, Serialize};
 
 use super::{Butterworth, ReduceError};
@@ -494,8 +522,9 @@ pub fn delay_criterion(
     filter: &Butterworth,
     delay: f64,
 ) -> Result<f64, ReduceError> {
-    let mut planner = RealFftPlanner::<f64>::new();
-    let s = band_spectra(&mut planner, d, v, &[], dt, band_hz, filter)?;
+    let s = with_planner(&[(d.len(), true)], |planner| {
+        band_spectra(planner, d, v, &[], dt, band_hz, filter)
+    })?;
     Ok(s.delay_criterion(delay))
 }
 
@@ -602,20 +631,21 @@ pub fn estimate(
         _ => 0,
     };
     let u_all = fir_regressors(seg.zg, seg.dt, n_fir);
-    let mut planner = RealFftPlanner::<f64>::new();
-    let spectra = |r: std::ops::Range<usize>, planner: &mut RealFftPlanner<f64>| {
+    let spectra = |r: std::ops::Range<usize>| {
         let u: Vec<Vec<f64>> = u_all.iter().map(|x| x[r.clone()].to_vec()).collect();
-        band_spectra(
-            planner,
-            &seg.d[r.clone()],
-            &seg.v[r.clone()],
-            &u,
-            seg.dt,
-            band,
-            filter,
-        )
+        with_planner(&[(r.len(), true)], |planner| {
+            band_spectra(
+                planner,
+                &seg.d[r.clone()],
+                &seg.v[r.clone()],
+                &u,
+                seg.dt,
+                band,
+                filter,
+            )
+        })
     };
-    let whole = spectra(window.clone(), &mut planner)?;
+    let whole = spectra(window.clone())?;
     let v_power: f64 = whole
         .v
         .iter()
@@ -648,7 +678,7 @@ pub fn estimate(
     let mut bt = Vec::with_capacity(k);
     for b in 0..k {
         let start = window.start + b * block_len;
-        let s = spectra(start..start + block_len, &mut planner)?;
+        let s = spectra(start..start + block_len)?;
         let (d, t, _) = fit(&s);
         bd.push(d);
         bt.push(t);
@@ -776,9 +806,9 @@ pub fn filter_frequency_domain(
     let pad = ((pad_s / dt).ceil() as usize).max(64);
     let len = (n + pad).next_power_of_two();
     let mean = x.iter().sum::<f64>() / n as f64;
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(len);
-    let inv = planner.plan_fft_inverse(len);
+    let (fwd, inv) = with_planner(&[(len, true), (len, false)], |planner| {
+        (planner.plan_fft_forward(len), planner.plan_fft_inverse(len))
+    });
     let mut buf = vec![0.0; len];
     for (b, v) in buf.iter_mut().zip(x) {
         *b = v - mean;
