@@ -128,7 +128,8 @@ fn collect_files(dir: &Path, base: &Path, out: &mut Vec<(String, PathBuf)>) -> R
 
 /// The bytes of `so` without debug info, its debug info written to `debug` (linked by
 /// `.gnu_debuglink`, so gdb and valgrind beside it in the unpacked tree find it): the
-/// packaged FMUs carry no DWARF (smaller, faster to unzip). Without `objcopy` the library is
+/// packaged FMUs carry no DWARF and no static symbol table (`--strip-unneeded` keeps the
+/// dynamic symbols, the FMI functions): smaller, faster to unzip. Without `objcopy` the library is
 /// packaged as built, with a warning.
 fn stripped(so: &Path, debug: &Path) -> Result<Vec<u8>> {
     let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));

@@ -265,6 +265,9 @@ impl FmuSlave {
             binary: fmu.binary.clone(),
             detail: e.to_string(),
         })?;
+        // SAFETY: as above; the binary is loaded already, so this only counts a reference.
+        fmu.keep_loaded
+            .get_or_init(|| unsafe { Library::new(&fmu.binary) }.ok());
         let api = load_api(&library, &fmu)?;
         let c_name = CString::new(instance_name).map_err(|_| FmuError::BadInstanceName {
             path: path.clone(),

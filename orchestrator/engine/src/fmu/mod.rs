@@ -115,6 +115,9 @@ pub struct Fmu {
     binary: PathBuf,
     resources: PathBuf,
     sha256: String,
+    /// A handle on the binary from the first instantiation to the `Fmu`'s end: the library
+    /// stays mapped between runs (no dlopen per run), even if its cache entry is evicted.
+    pub(crate) keep_loaded: std::sync::OnceLock<Option<libloading::Library>>,
     // Last: the directory outlives everything above that points into it.
     dir: cache::Unpacked,
 }
@@ -226,6 +229,7 @@ impl Fmu {
                 binary,
                 resources,
                 sha256,
+                keep_loaded: std::sync::OnceLock::new(),
                 dir,
             },
             problems,
