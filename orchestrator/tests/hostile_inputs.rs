@@ -306,6 +306,7 @@ fn check_and_run_load_each_binary_in_a_child_and_name_what_failed() {
                 )
                 .current_dir(dir.path())
                 .env("TMPDIR", tmp.path())
+                .env("DRAPE_FMU_CACHE", "off")
                 .output()
                 .unwrap();
             let t = text(&o);

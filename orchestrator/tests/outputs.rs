@@ -10,11 +10,58 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// `drape` with a private temporary directory, so leftovers can be counted.
+/// `drape` with a private temporary directory, so leftovers can be counted, and the unpack
+/// cache off, so that every FMU is extracted there (and must be removed).
 fn drape_cmd(tmp: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_drape"));
-    c.env("DRAPE_FMU_DIR", common::fmu_dir()).env("TMPDIR", tmp);
+    c.env("DRAPE_FMU_DIR", common::fmu_dir())
+        .env("TMPDIR", tmp)
+        .env("DRAPE_FMU_CACHE", "off");
     c
+}
+
+#[test]
+fn the_unpack_cache_is_filled_once_and_a_run_leaves_nothing_in_tmpdir() {
+    let tmp = tempfile::tempdir().unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let cache = work.path().join("cache");
+    let fmu = common::fmu("Vehicle");
+    let run = |out: &str| {
+        let o = drape_cmd(tmp.path())
+            .env("DRAPE_FMU_CACHE", &cache)
+            .args([
+                "run",
+                common::path_str(&fmu),
+                "--stop-time",
+                "1",
+                "-q",
+                "-o",
+            ])
+            .arg(work.path().join(out))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    };
+    run("a.csv");
+    let entries = |p: &Path| -> Vec<String> {
+        std::fs::read_dir(p)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect()
+    };
+    let sha = drape::fmu::file_sha256(&fmu).unwrap();
+    assert_eq!(entries(&cache), vec![sha.clone()]);
+    let so = cache.join(&sha).join("binaries/linux64/Vehicle.so");
+    let first = std::fs::metadata(&so).unwrap().modified().unwrap();
+    run("b.csv");
+    // Reused: one entry, its files not rewritten; nothing was ever written to TMPDIR.
+    assert_eq!(entries(&cache), vec![sha]);
+    assert_eq!(std::fs::metadata(&so).unwrap().modified().unwrap(), first);
+    assert!(entries(tmp.path()).is_empty(), "{:?}", entries(tmp.path()));
+    let a = std::fs::read_to_string(work.path().join("a.csv")).unwrap();
+    let b = std::fs::read_to_string(work.path().join("b.csv")).unwrap();
+    assert_eq!(a, b);
 }
 
 /// A Vehicle run long enough to be interrupted (1e6 steps).
@@ -144,6 +191,7 @@ fn a_full_disk_leaves_a_true_partial_and_a_message_saying_what_it_holds() {
         ))
         .env("DRAPE_FMU_DIR", common::fmu_dir())
         .env("TMPDIR", tmp.path())
+        .env("DRAPE_FMU_CACHE", "off")
         .output()
         .unwrap();
     let err = stderr(&o);

@@ -10,7 +10,7 @@ use drape::observer::{MemoryObserver, Outcome};
 use drape::slave::{Causality, Value};
 use drape::ssp::{ConnectionSpec, Endpoint};
 use drape::{Algorithm, ComponentSetup, Master, MasterOptions, RunConfig, System};
-use vehicle::model::{Params, State, Vehicle, DEG};
+use vehicle::model::{Params, State, Vehicle, DEFAULT_SUBSTEP, DEG};
 
 const H: f64 = 0.1;
 
@@ -90,7 +90,7 @@ fn vehicle_fmu_with_mock_controller_matches_the_in_process_model() {
         theta: -6.0 * DEG,
         ..State::default()
     };
-    let mut v = Vehicle::new(p, s0, 0.01);
+    let mut v = Vehicle::new(p, s0, DEFAULT_SUBSTEP);
     let clock = master.clock();
     let mut tau_held = 0.0;
     let mut start_acc = v.accelerations(0.0).z_ddot;

@@ -40,13 +40,18 @@ use realfft::num_complex::Complex64;
 use realfft::RealFftPlanner;
 use std::cell::RefCell;
 
+/// A planner and the (length, forward?) pairs it has plans for.
+type Plans = (
+    RealFftPlanner<f64>,
+    std::collections::HashSet<(usize, bool)>,
+);
+
 thread_local! {
     /// Each worker thread keeps its FFT plans from run to run: a survey's runs take their
     /// spectra at the same few lengths, and planning (twiddles, Bluestein's inner FFT) was
     /// a quarter of the spectra's time. A plan is a pure function of its length, so a kept
     /// plan gives the same bits as a new one.
-    static PLANS: RefCell<(RealFftPlanner<f64>, std::collections::HashSet<(usize, bool)>)> =
-        RefCell::new((RealFftPlanner::new(), Default::default()));
+    static PLANS: RefCell<Plans> = RefCell::new((RealFftPlanner::new(), Default::default()));
 }
 
 /// Lengths (forward and inverse counted apart) a thread keeps plans for before starting over.
