@@ -37,10 +37,14 @@ use std::str::FromStr;
 
 use nalgebra::{DMatrix, DVector};
 use realfft::num_complex::Complex64;
-use realfft::RealFftPlanner;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use std::sync::Arc;
 
-/// A planner and the (length, forward?) pairs it has plans for.
+use super::{Butterworth, ReduceError};
+
+/// A planner and the (length, forward?) pairs it holds plans for.
 type Plans = (
     RealFftPlanner<f64>,
     std::collections::HashSet<(usize, bool)>,
@@ -57,23 +61,29 @@ thread_local! {
 /// Lengths (forward and inverse counted apart) a thread keeps plans for before starting over.
 const MAX_PLANS: usize = 64;
 
-/// `f` with this thread's FFT planner (not reentrant: `f` must not call `with_planner`).
-fn with_planner<R>(lengths: &[(usize, bool)], f: impl FnOnce(&mut RealFftPlanner<f64>) -> R) -> R {
+/// This thread's planner, after counting the plan about to be made (length, forward?).
+fn with_planner<R>(plan: (usize, bool), f: impl FnOnce(&mut RealFftPlanner<f64>) -> R) -> R {
     PLANS.with(|cell| {
         let mut guard = cell.borrow_mut();
-        let (planner, seen) = &mut *guard;
-        seen.extend(lengths.iter().copied());
-        if seen.len() > MAX_PLANS {
+        let (planner, held) = &mut *guard;
+        if held.insert(plan) && held.len() > MAX_PLANS {
             *planner = RealFftPlanner::new();
-            seen.clear();
-            seen.extend(lengths.iter().copied());
+            held.clear();
+            held.insert(plan);
         }
         f(planner)
     })
 }
-use serde::{Deserialize, Serialize};
 
-use super::{Butterworth, ReduceError};
+/// The forward real FFT of length `len`, from this thread's kept plans.
+fn forward_plan(len: usize) -> Arc<dyn RealToComplex<f64>> {
+    with_planner((len, true), |p| p.plan_fft_forward(len))
+}
+
+/// The inverse real FFT of length `len`, from this thread's kept plans.
+fn inverse_plan(len: usize) -> Arc<dyn ComplexToReal<f64>> {
+    with_planner((len, false), |p| p.plan_fft_inverse(len))
+}
 
 /// Which response of the gravimeter to estimate and apply to the VIGA.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -305,8 +315,8 @@ fn detrend_taper(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn forward(planner: &mut RealFftPlanner<f64>, x: &[f64]) -> Result<Vec<Complex64>, ReduceError> {
-    let fft = planner.plan_fft_forward(x.len());
+fn forward(x: &[f64]) -> Result<Vec<Complex64>, ReduceError> {
+    let fft = forward_plan(x.len());
     let mut input = x.to_vec();
     let mut out = fft.make_output_vec();
     fft.process(&mut input, &mut out)
@@ -314,9 +324,7 @@ fn forward(planner: &mut RealFftPlanner<f64>, x: &[f64]) -> Result<Vec<Complex64
     Ok(out)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn band_spectra(
-    planner: &mut RealFftPlanner<f64>,
     d: &[f64],
     v: &[f64],
     u: &[Vec<f64>],
@@ -326,11 +334,11 @@ fn band_spectra(
 ) -> Result<BandSpectra, ReduceError> {
     let n = d.len();
     let df = 1.0 / (n as f64 * dt);
-    let dd = forward(planner, &detrend_taper(d))?;
-    let vv = forward(planner, &detrend_taper(v))?;
+    let dd = forward(&detrend_taper(d))?;
+    let vv = forward(&detrend_taper(v))?;
     let uu: Vec<Vec<Complex64>> = u
         .iter()
-        .map(|x| forward(planner, &detrend_taper(x)))
+        .map(|x| forward(&detrend_taper(x)))
         .collect::<Result<_, _>>()?;
     let mut s = BandSpectra {
         omega: Vec::new(),
@@ -527,9 +535,7 @@ pub fn delay_criterion(
     filter: &Butterworth,
     delay: f64,
 ) -> Result<f64, ReduceError> {
-    let s = with_planner(&[(d.len(), true)], |planner| {
-        band_spectra(planner, d, v, &[], dt, band_hz, filter)
-    })?;
+    let s = band_spectra(d, v, &[], dt, band_hz, filter)?;
     Ok(s.delay_criterion(delay))
 }
 
@@ -638,17 +644,14 @@ pub fn estimate(
     let u_all = fir_regressors(seg.zg, seg.dt, n_fir);
     let spectra = |r: std::ops::Range<usize>| {
         let u: Vec<Vec<f64>> = u_all.iter().map(|x| x[r.clone()].to_vec()).collect();
-        with_planner(&[(r.len(), true)], |planner| {
-            band_spectra(
-                planner,
-                &seg.d[r.clone()],
-                &seg.v[r.clone()],
-                &u,
-                seg.dt,
-                band,
-                filter,
-            )
-        })
+        band_spectra(
+            &seg.d[r.clone()],
+            &seg.v[r.clone()],
+            &u,
+            seg.dt,
+            band,
+            filter,
+        )
     };
     let whole = spectra(window.clone())?;
     let v_power: f64 = whole
@@ -811,9 +814,7 @@ pub fn filter_frequency_domain(
     let pad = ((pad_s / dt).ceil() as usize).max(64);
     let len = (n + pad).next_power_of_two();
     let mean = x.iter().sum::<f64>() / n as f64;
-    let (fwd, inv) = with_planner(&[(len, true), (len, false)], |planner| {
-        (planner.plan_fft_forward(len), planner.plan_fft_inverse(len))
-    });
+    let (fwd, inv) = (forward_plan(len), inverse_plan(len));
     let mut buf = vec![0.0; len];
     for (b, v) in buf.iter_mut().zip(x) {
         *b = v - mean;
@@ -944,8 +945,7 @@ mod tests {
             "{} vs {expect}",
             j1 / jn
         );
-        let mut planner = RealFftPlanner::<f64>::new();
-        let s = band_spectra(&mut planner, &d, &v, &[], DT, band, &f).unwrap();
+        let s = band_spectra(&d, &v, &[], DT, band, &f).unwrap();
         let found = s.fit_delay(2.0, 0.01);
         assert!((found - d0).abs() < 1e-5, "{found} vs {d0}");
     }
