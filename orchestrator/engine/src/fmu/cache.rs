@@ -17,7 +17,8 @@
 //! * Bounded: after each insertion, entries beyond the [`KEEP`] most recently used that were
 //!   last used more than [`EVICT_AGE`] ago are removed.
 
-use super::unzip::{self, UnzipError, UnzipLimits};
+use super::unzip::{self, UnzipLimits};
+use super::FmuError;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -76,22 +77,16 @@ impl Unpacked {
 }
 
 /// A private extraction of `archive` into a new temporary directory.
-pub fn private(archive: &Path, limits: &UnzipLimits) -> Result<Unpacked, PrivateError> {
+pub fn private(archive: &Path, limits: &UnzipLimits) -> Result<Unpacked, FmuError> {
     let dir = tempfile::Builder::new()
         .prefix("drape-fmu-")
         .tempdir()
-        .map_err(PrivateError::TempDir)?;
+        .map_err(|source| FmuError::TempDir {
+            path: archive.to_owned(),
+            source,
+        })?;
     unzip::extract(archive, dir.path(), limits)?;
     Ok(Unpacked::Private(dir))
-}
-
-/// Why a private extraction failed.
-#[derive(Debug, thiserror::Error)]
-pub enum PrivateError {
-    #[error("cannot create a temporary directory: {0}")]
-    TempDir(#[source] std::io::Error),
-    #[error(transparent)]
-    Unzip(#[from] UnzipError),
 }
 
 /// `archive` (whose SHA-256 is `sha256`) unpacked under `root`: the existing entry, or a new
@@ -102,7 +97,7 @@ pub fn unpacked(
     archive: &Path,
     sha256: &str,
     limits: &UnzipLimits,
-) -> Result<Unpacked, PrivateError> {
+) -> Result<Unpacked, FmuError> {
     let entry = root.join(sha256);
     if entry.join("modelDescription.xml").is_file() {
         touch(&entry);
@@ -228,7 +223,7 @@ mod tests {
         std::fs::write(&bad, b"not a zip").unwrap();
         let root = d.path().join("cache");
         let r = unpacked(&root, &bad, &sha(&bad), &UnzipLimits::default());
-        assert!(matches!(r, Err(PrivateError::Unzip(_))), "{r:?}");
+        assert!(matches!(r, Err(FmuError::Unzip(_))), "{r:?}");
         assert_eq!(std::fs::read_dir(&root).unwrap().count(), 0);
     }
 

@@ -116,7 +116,8 @@ pub struct Fmu {
     resources: PathBuf,
     sha256: String,
     /// A handle on the binary from the first instantiation to the `Fmu`'s end: the library
-    /// stays mapped between runs (no dlopen per run), even if its cache entry is evicted.
+    /// stays mapped between runs (each instance's dlopen only counts a reference), even if
+    /// its cache entry is evicted.
     pub(crate) keep_loaded: std::sync::OnceLock<Option<libloading::Library>>,
     // Last: the directory outlives everything above that points into it.
     dir: cache::Unpacked,
@@ -157,29 +158,18 @@ impl Fmu {
         limits: &UnzipLimits,
         cache: &UnpackCache,
     ) -> Result<(Fmu, Vec<FmuProblem>), FmuError> {
-        let io = |source| {
+        // Hashed before unzipping (the hash names the cache entry), so checked here first.
+        unzip::check_regular(path)?;
+        let sha256 = file_sha256(path).map_err(|source| {
             FmuError::Unzip(UnzipError::Io {
                 archive: path.to_owned(),
                 source,
             })
-        };
-        if !std::fs::metadata(path).map_err(io)?.is_file() {
-            return Err(FmuError::Unzip(UnzipError::NotRegular {
-                archive: path.to_owned(),
-            }));
-        }
-        let sha256 = file_sha256(path).map_err(io)?;
-        let err = |e| match e {
-            cache::PrivateError::Unzip(e) => FmuError::Unzip(e),
-            cache::PrivateError::TempDir(source) => FmuError::TempDir {
-                path: path.to_owned(),
-                source,
-            },
-        };
-        let private = || cache::private(path, limits).map_err(err);
+        })?;
+        let private = || cache::private(path, limits);
         let dir = match cache {
             UnpackCache::Dir(root) if *limits == UnzipLimits::default() => {
-                cache::unpacked(root, path, &sha256, limits).map_err(err)?
+                cache::unpacked(root, path, &sha256, limits)?
             }
             _ => private()?,
         };

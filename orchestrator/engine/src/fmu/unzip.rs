@@ -150,6 +150,21 @@ pub enum UnzipError {
     },
 }
 
+/// `archive` exists and is a regular file (not a directory, device or FIFO).
+pub fn check_regular(archive: &Path) -> Result<(), UnzipError> {
+    let meta = std::fs::metadata(archive).map_err(|source| UnzipError::Io {
+        archive: archive.to_owned(),
+        source,
+    })?;
+    if meta.is_file() {
+        Ok(())
+    } else {
+        Err(UnzipError::NotRegular {
+            archive: archive.to_owned(),
+        })
+    }
+}
+
 /// Extracts `archive` into the existing directory `dest` under `limits`.
 /// Returns the relative paths of the files written.
 pub fn extract(
@@ -165,11 +180,7 @@ pub fn extract(
         archive: archive.to_owned(),
         source,
     };
-    if !std::fs::metadata(archive).map_err(io)?.is_file() {
-        return Err(UnzipError::NotRegular {
-            archive: archive.to_owned(),
-        });
-    }
+    check_regular(archive)?;
     let mut file = File::open(archive).map_err(io)?;
     if let Some(entry) = duplicate_name(&mut file).map_err(io)? {
         return Err(UnzipError::Duplicate {
