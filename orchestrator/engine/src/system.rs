@@ -548,33 +548,29 @@ impl System {
         if let Err(e) = self.timing(&RunConfig::default()) {
             out.push(e.to_string());
         }
-        let decls: Vec<crate::graph::ComponentDecl<'_>> = self
-            .components
-            .iter()
-            .map(|c| crate::graph::ComponentDecl {
-                name: &c.name,
-                info: c.fmu.info(),
-                connectors: &c.connectors,
-            })
-            .collect();
+        let decls = self.component_decls();
         if let Err(errors) = crate::graph::check(&decls, &self.connections) {
             out.extend(errors.iter().map(|e| e.to_string()));
         }
         out
     }
 
-    /// Checks bindings and connections without instantiating anything.
-    pub fn check(&self) -> Result<(), Error> {
-        self.bindings(&RunConfig::default())?;
-        let decls: Vec<crate::graph::ComponentDecl<'_>> = self
-            .components
+    /// The components as the connection checker sees them.
+    fn component_decls(&self) -> Vec<crate::graph::ComponentDecl<'_>> {
+        self.components
             .iter()
             .map(|c| crate::graph::ComponentDecl {
                 name: &c.name,
                 info: c.fmu.info(),
                 connectors: &c.connectors,
             })
-            .collect();
+            .collect()
+    }
+
+    /// Checks bindings and connections without instantiating anything.
+    pub fn check(&self) -> Result<(), Error> {
+        self.bindings(&RunConfig::default())?;
+        let decls = self.component_decls();
         crate::graph::check(&decls, &self.connections)
             .map_err(|e| Error::Build(BuildError::Connections(e)))?;
         Ok(())
