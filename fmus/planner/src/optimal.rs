@@ -78,45 +78,14 @@ impl PriorMap {
 
     /// Parse CSV text (see [`PriorMap::from_csv_path`]).
     pub fn from_csv_str(text: &str, path: &Path) -> Result<Self, MapError> {
-        let err = |line: u64, message: String| MapError::Line {
-            path: path.to_path_buf(),
-            line,
-            message,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .flexible(true)
-            .from_reader(text.as_bytes());
-        let (mut xs, mut depths) = (Vec::new(), Vec::new());
-        for (idx, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| err(idx as u64 + 1, e.to_string()))?;
-            let line = rec.position().map(|p| p.line()).unwrap_or(idx as u64 + 1);
-            if rec.iter().all(|f| f.is_empty()) {
-                continue;
-            }
-            if rec.len() != 2 {
-                return Err(err(
+        let (xs, depths) =
+            drape_world::seafloor::parse_x_depth_csv(text).map_err(|(line, message)| {
+                MapError::Line {
+                    path: path.to_path_buf(),
                     line,
-                    format!("expected 2 columns (x, depth), got {}", rec.len()),
-                ));
-            }
-            match (rec[0].parse::<f64>(), rec[1].parse::<f64>()) {
-                (Ok(x), Ok(d)) if x.is_finite() && d.is_finite() => {
-                    xs.push(x);
-                    depths.push(d);
+                    message,
                 }
-                (Ok(_), Ok(_)) => return Err(err(line, "non-finite value".to_string())),
-                _ if xs.is_empty() && idx == 0 => continue, // header
-                _ => {
-                    return Err(err(
-                        line,
-                        format!("cannot parse `{}`, `{}` as numbers", &rec[0], &rec[1]),
-                    ))
-                }
-            }
-        }
+            })?;
         Self::new(xs, depths, path)
     }
 

@@ -207,54 +207,56 @@ impl Profile {
 
     /// Parse CSV text (see [`Profile::from_csv_path`]); `path` is only used in messages.
     pub fn from_csv_str(text: &str, path: &Path) -> Result<Self, SeafloorError> {
-        let err = |line: u64, message: String| SeafloorError::Csv {
+        let (xs, depths) = parse_x_depth_csv(text).map_err(|(line, m)| SeafloorError::Csv {
             path: path.to_path_buf(),
-            message: format!("line {line}: {message}"),
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .flexible(true)
-            .from_reader(text.as_bytes());
-        let mut xs = Vec::new();
-        let mut depths = Vec::new();
-        for (idx, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| err(idx as u64 + 1, e.to_string()))?;
-            let line = rec.position().map(|p| p.line()).unwrap_or(idx as u64 + 1);
-            if rec.iter().all(|f| f.is_empty()) {
-                continue;
-            }
-            if rec.len() != 2 {
-                return Err(err(
-                    line,
-                    format!("expected 2 columns (x, depth), got {}", rec.len()),
-                ));
-            }
-            let px = rec[0].parse::<f64>();
-            let pd = rec[1].parse::<f64>();
-            match (px, pd) {
-                (Ok(x), Ok(d)) => {
-                    if !x.is_finite() || !d.is_finite() {
-                        return Err(err(line, "non-finite value".to_string()));
-                    }
-                    xs.push(x);
-                    depths.push(d);
-                }
-                _ if xs.is_empty() && idx == 0 => continue, // header
-                _ => {
-                    return Err(err(
-                        line,
-                        format!("cannot parse `{}`, `{}` as numbers", &rec[0], &rec[1]),
-                    ))
-                }
-            }
-        }
+            message: format!("line {line}: {m}"),
+        })?;
         Profile::new(xs, depths).map_err(|e| SeafloorError::Csv {
             path: path.to_path_buf(),
             message: e.to_string(),
         })
     }
+}
+
+/// The rows of an `x, depth` CSV (m), as a seafloor profile and the Planner's prior map
+/// are written: an optional header line, blank lines and lines starting with `#` are
+/// skipped; anything else that is not two finite numbers is an error `(line, message)`.
+pub fn parse_x_depth_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), (u64, String)> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let (mut xs, mut depths) = (Vec::new(), Vec::new());
+    for (idx, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| (idx as u64 + 1, e.to_string()))?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(idx as u64 + 1);
+        if rec.iter().all(|f| f.is_empty()) {
+            continue;
+        }
+        if rec.len() != 2 {
+            return Err((
+                line,
+                format!("expected 2 columns (x, depth), got {}", rec.len()),
+            ));
+        }
+        match (rec[0].parse::<f64>(), rec[1].parse::<f64>()) {
+            (Ok(x), Ok(d)) if x.is_finite() && d.is_finite() => {
+                xs.push(x);
+                depths.push(d);
+            }
+            (Ok(_), Ok(_)) => return Err((line, "non-finite value".to_string())),
+            _ if xs.is_empty() && idx == 0 => continue, // header
+            _ => {
+                return Err((
+                    line,
+                    format!("cannot parse `{}`, `{}` as numbers", &rec[0], &rec[1]),
+                ))
+            }
+        }
+    }
+    Ok((xs, depths))
 }
 
 /// One-sided shape of the 1-D von Kármán spectrum along a profile through an isotropic
