@@ -28,7 +28,9 @@ pub mod stats;
 pub mod stencil;
 pub mod viga;
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 use serde::{Deserialize, Serialize};
 
@@ -527,240 +529,354 @@ pub fn gravimeter_shift(
 
 /// Reduce in-memory channels (see the module docs for the pipeline).
 pub fn reduce(ch: &Channels<'_>, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
-    let Some(gt) = ch.gravimeter_time else {
-        return reduce_aligned(ch, opt, 0);
-    };
-    let n = ch.time.len();
-    let mut lens = vec![
-        ("gravimeter_time", gt.len()),
-        ("gravimeter", ch.gravimeter.len()),
-        ("depth", ch.depth.len()),
-    ];
-    if let Some(a) = &ch.attitude {
-        lens.extend([
-            ("pitch", a.pitch.len()),
-            ("pitch_rate", a.pitch_rate.len()),
-            ("roll", a.roll.len()),
-            ("roll_rate", a.roll_rate.len()),
-        ]);
-    }
-    if let Some(t) = ch.true_anomaly {
-        lens.push(("true_anomaly", t.len()));
-    }
-    if let Some(x) = ch.x {
-        lens.push(("x", x.len()));
-    }
-    for (name, len) in lens {
-        if len != n {
-            return Err(ReduceError::LengthMismatch {
-                name: name.to_string(),
-                len,
-                expected: n,
-            });
-        }
-    }
-    check_series("time", ch.time, n)?;
-    check_series("gravimeter_time", gt, n)?;
-    let dt = sample_interval(ch.time, opt.time_tolerance)?;
-    let shift = gravimeter_shift(ch.time, gt, dt, opt.time_tolerance.max(1e-6))?;
-    // Rows a..b of the motion go with rows a+shift..b+shift of the gravimeter.
-    let k = shift.unsigned_abs() as usize;
-    let (a, b, ga) = if shift >= 0 { (0, n - k, k) } else { (k, n, 0) };
-    let m = b - a;
-    let trimmed = Channels {
-        time: &ch.time[a..b],
-        gravimeter: &ch.gravimeter[ga..ga + m],
-        gravimeter_time: None,
-        depth: &ch.depth[a..b],
-        attitude: ch.attitude.map(|at| AttitudeSeries {
-            pitch: &at.pitch[a..b],
-            pitch_rate: &at.pitch_rate[a..b],
-            roll: &at.roll[a..b],
-            roll_rate: &at.roll_rate[a..b],
-        }),
-        true_anomaly: ch.true_anomaly.map(|t| &t[a..b]),
-        x: ch.x.map(|x| &x[a..b]),
-    };
-    let mut r = reduce_aligned(&trimmed, opt, if shift >= 0 { k } else { 0 })?;
-    if shift < 0 {
-        // Indices refer to the caller's rows.
-        r.gravimeter_lead = k;
-        r.offset += k;
-        r.window.start += k;
-        r.window.end += k;
-    }
-    Ok(r)
+    Reducer::new(*ch).reduce(opt)
 }
 
-fn reduce_aligned(
-    ch: &Channels<'_>,
-    opt: &ReduceOptions,
-    gravimeter_lag: usize,
-) -> Result<Reduction, ReduceError> {
-    if !(opt.time_tolerance.is_finite() && opt.time_tolerance >= 0.0 && opt.time_tolerance < 0.5) {
-        return Err(ReduceError::InvalidParameter {
-            name: "time_tolerance",
-            value: opt.time_tolerance,
-            reason: "must be in [0, 0.5)",
-        });
+/// Several reductions of one record. Reductions whose options differ only in the response
+/// model (a survey run reduces each run once per response) share the steps before the
+/// response (alignment, VIGA, free water, the filtered truth) and the response estimates'
+/// spectra and delay fit. Every result is the same bits as [`reduce`] with those options.
+pub struct Reducer<'a> {
+    ch: Channels<'a>,
+    /// Prepared steps, by options with the response reset to its default.
+    prepared: RefCell<Vec<(ReduceOptions, Rc<Prepared<'a>>)>>,
+}
+
+impl<'a> Reducer<'a> {
+    pub fn new(ch: Channels<'a>) -> Self {
+        Self {
+            ch,
+            prepared: RefCell::new(Vec::new()),
+        }
     }
-    for (name, v) in [
-        ("lever.x", opt.lever.x),
-        ("lever.y", opt.lever.y),
-        ("lever.z", opt.lever.z),
-        ("free_water.gradient", opt.free_water.gradient),
-        ("free_water.reference_depth", opt.free_water.reference_depth),
-    ] {
-        if !v.is_finite() {
+
+    /// Reduce with `opt` (see the module docs for the pipeline).
+    pub fn reduce(&self, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
+        let mut key = opt.clone();
+        key.response = ResponseOptions::default();
+        let cached = self
+            .prepared
+            .borrow()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, p)| p.clone());
+        let p = match cached {
+            Some(p) => p,
+            None => {
+                let p = Rc::new(Prepared::new(&self.ch, opt)?);
+                self.prepared.borrow_mut().push((key, p.clone()));
+                p
+            }
+        };
+        p.finish(opt)
+    }
+}
+
+/// The steps of a reduction before the response: alignment, VIGA, free water, window.
+struct Prepared<'a> {
+    /// The channels with the gravimeter realigned (rows trimmed).
+    ch: Channels<'a>,
+    gravimeter_lag: usize,
+    /// Rows trimmed from the caller's start (a gravimeter ahead of its tags).
+    lead: usize,
+    dt: f64,
+    cutoff_hz: f64,
+    speed: Option<f64>,
+    filter: Butterworth,
+    stencil: Stencil,
+    /// The stencil interior and the evaluation window on it.
+    interior: std::ops::Range<usize>,
+    ws: usize,
+    we: usize,
+    viga: Vec<f64>,
+    offsets: Vec<f64>,
+    free_water: Vec<f64>,
+    /// `g_measured − free water` on the interior.
+    data: Vec<f64>,
+    /// The true anomaly on the interior and filtered.
+    true_anomaly: Option<Vec<f64>>,
+    filtered_truth: Option<Vec<f64>>,
+    shared: response::Shared,
+}
+
+impl<'a> Prepared<'a> {
+    /// Align the gravimeter to its time tags (if any), then the steps before the response.
+    fn new(ch: &Channels<'a>, opt: &ReduceOptions) -> Result<Self, ReduceError> {
+        let Some(gt) = ch.gravimeter_time else {
+            return Self::aligned(*ch, opt, 0, 0);
+        };
+        let n = ch.time.len();
+        let mut lens = vec![
+            ("gravimeter_time", gt.len()),
+            ("gravimeter", ch.gravimeter.len()),
+            ("depth", ch.depth.len()),
+        ];
+        if let Some(a) = &ch.attitude {
+            lens.extend([
+                ("pitch", a.pitch.len()),
+                ("pitch_rate", a.pitch_rate.len()),
+                ("roll", a.roll.len()),
+                ("roll_rate", a.roll_rate.len()),
+            ]);
+        }
+        if let Some(t) = ch.true_anomaly {
+            lens.push(("true_anomaly", t.len()));
+        }
+        if let Some(x) = ch.x {
+            lens.push(("x", x.len()));
+        }
+        for (name, len) in lens {
+            if len != n {
+                return Err(ReduceError::LengthMismatch {
+                    name: name.to_string(),
+                    len,
+                    expected: n,
+                });
+            }
+        }
+        check_series("time", ch.time, n)?;
+        check_series("gravimeter_time", gt, n)?;
+        let dt = sample_interval(ch.time, opt.time_tolerance)?;
+        let shift = gravimeter_shift(ch.time, gt, dt, opt.time_tolerance.max(1e-6))?;
+        // Rows a..b of the motion go with rows a+shift..b+shift of the gravimeter.
+        let k = shift.unsigned_abs() as usize;
+        let (a, b, ga) = if shift >= 0 { (0, n - k, k) } else { (k, n, 0) };
+        let m = b - a;
+        let trimmed = Channels {
+            time: &ch.time[a..b],
+            gravimeter: &ch.gravimeter[ga..ga + m],
+            gravimeter_time: None,
+            depth: &ch.depth[a..b],
+            attitude: ch.attitude.map(|at| AttitudeSeries {
+                pitch: &at.pitch[a..b],
+                pitch_rate: &at.pitch_rate[a..b],
+                roll: &at.roll[a..b],
+                roll_rate: &at.roll_rate[a..b],
+            }),
+            true_anomaly: ch.true_anomaly.map(|t| &t[a..b]),
+            x: ch.x.map(|x| &x[a..b]),
+        };
+        let (lag, lead) = if shift >= 0 { (k, 0) } else { (0, k) };
+        Self::aligned(trimmed, opt, lag, lead)
+    }
+
+    fn aligned(
+        ch: Channels<'a>,
+        opt: &ReduceOptions,
+        gravimeter_lag: usize,
+        lead: usize,
+    ) -> Result<Self, ReduceError> {
+        if !(opt.time_tolerance.is_finite()
+            && opt.time_tolerance >= 0.0
+            && opt.time_tolerance < 0.5)
+        {
             return Err(ReduceError::InvalidParameter {
-                name,
-                value: v,
-                reason: "must be finite",
+                name: "time_tolerance",
+                value: opt.time_tolerance,
+                reason: "must be in [0, 0.5)",
             });
         }
-    }
-    let n = ch.time.len();
-    check_series("time", ch.time, n)?;
-    check_series("gravimeter", ch.gravimeter, n)?;
-    check_series("depth", ch.depth, n)?;
-    if let Some(t) = ch.true_anomaly {
-        check_series("true_anomaly", t, n)?;
-    }
-    if let Some(x) = ch.x {
-        check_series("x", x, n)?;
-    }
-    let attitude = if opt.lever.is_zero() {
-        None
-    } else {
-        let a = ch.attitude.as_ref().ok_or(ReduceError::MissingAttitude)?;
-        check_series("pitch", a.pitch, n)?;
-        check_series("pitch_rate", a.pitch_rate, n)?;
-        check_series("roll", a.roll, n)?;
-        check_series("roll_rate", a.roll_rate, n)?;
-        Some(a)
-    };
-    let dt = sample_interval(ch.time, opt.time_tolerance)?;
-    let fs = 1.0 / dt;
-
-    let (cutoff_hz, speed) = match opt.cutoff {
-        Cutoff::Frequency(f) => (f, None),
-        Cutoff::Resolution { resolution, speed } => {
-            let u = match speed {
-                Speed::Fixed(u) => u,
-                Speed::FromTrack => {
-                    let x = ch.x.ok_or(ReduceError::NoSpeed)?;
-                    (x[n - 1] - x[0]) / (ch.time[n - 1] - ch.time[0])
-                }
-            };
-            (butter::cutoff_from_resolution(u, resolution)?, Some(u))
+        for (name, v) in [
+            ("lever.x", opt.lever.x),
+            ("lever.y", opt.lever.y),
+            ("lever.z", opt.lever.z),
+            ("free_water.gradient", opt.free_water.gradient),
+            ("free_water.reference_depth", opt.free_water.reference_depth),
+        ] {
+            if !v.is_finite() {
+                return Err(ReduceError::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be finite",
+                });
+            }
         }
-    };
-    let filter = Butterworth::lowpass(opt.order, cutoff_hz, fs)?;
-    let discard = filter.edge_samples(opt.edge_periods)?;
+        let n = ch.time.len();
+        check_series("time", ch.time, n)?;
+        check_series("gravimeter", ch.gravimeter, n)?;
+        check_series("depth", ch.depth, n)?;
+        if let Some(t) = ch.true_anomaly {
+            check_series("true_anomaly", t, n)?;
+        }
+        if let Some(x) = ch.x {
+            check_series("x", x, n)?;
+        }
+        let attitude = if opt.lever.is_zero() {
+            None
+        } else {
+            let a = ch.attitude.as_ref().ok_or(ReduceError::MissingAttitude)?;
+            check_series("pitch", a.pitch, n)?;
+            check_series("pitch_rate", a.pitch_rate, n)?;
+            check_series("roll", a.roll, n)?;
+            check_series("roll_rate", a.roll_rate, n)?;
+            Some(a)
+        };
+        let dt = sample_interval(ch.time, opt.time_tolerance)?;
+        let fs = 1.0 / dt;
 
-    // 1–2: VIGA on the stencil interior
-    let stencil = opt.stencil;
-    let viga = viga::viga(stencil, ch.depth, attitude, &opt.lever, dt)?;
-    let h = stencil.half_width();
-    let interior = h..n - h;
+        let (cutoff_hz, speed) = match opt.cutoff {
+            Cutoff::Frequency(f) => (f, None),
+            Cutoff::Resolution { resolution, speed } => {
+                let u = match speed {
+                    Speed::Fixed(u) => u,
+                    Speed::FromTrack => {
+                        let x = ch.x.ok_or(ReduceError::NoSpeed)?;
+                        (x[n - 1] - x[0]) / (ch.time[n - 1] - ch.time[0])
+                    }
+                };
+                (butter::cutoff_from_resolution(u, resolution)?, Some(u))
+            }
+        };
+        let filter = Butterworth::lowpass(opt.order, cutoff_hz, fs)?;
+        let discard = filter.edge_samples(opt.edge_periods)?;
 
-    // The gravimeter's vertical offset on the interior (eq 3), once: the free-water
-    // correction and the response estimate both need it (two trig pairs per sample).
-    let offsets: Vec<f64> = match attitude {
-        Some(a) => interior
-            .clone()
-            .map(|i| opt.lever.vertical_offset(a.pitch[i], a.roll[i]))
-            .collect(),
-        None => vec![opt.lever.vertical_offset(0.0, 0.0); interior.len()],
-    };
-    // 3–4: free water and eq 2
-    let free_water: Vec<f64> = interior
-        .clone()
-        .zip(&offsets)
-        .map(|(i, &offset)| opt.free_water.correction(ch.depth[i] + offset))
-        .collect();
-    // 6 (first, the estimate needs it): the evaluation window on the interior
-    let m = interior.len();
-    if m < filter.min_len() {
-        return Err(ReduceError::TooShort {
-            what: "forward-backward Butterworth (sosfiltfilt padding)",
-            len: m,
-            min: filter.min_len(),
-        });
-    }
-    if m < 2 * discard + 2 {
-        return Err(ReduceError::EmptyWindow { len: m, discard });
-    }
-    let (ws, we) = (discard, m - discard);
+        // 1–2: VIGA on the stencil interior
+        let stencil = opt.stencil;
+        let viga = viga::viga(stencil, ch.depth, attitude, &opt.lever, dt)?;
+        let h = stencil.half_width();
+        let interior = h..n - h;
 
-    // The gravimeter's response, from the data in the window (no truth), applied to the VIGA.
-    let data: Vec<f64> = interior
-        .clone()
-        .zip(&free_water)
-        .map(|(i, fw)| ch.gravimeter[i] - fw)
-        .collect();
-    let (viga, viga_raw, response) = if opt.response.model == ResponseModel::None {
-        (viga, None, None)
-    } else {
-        let zg: Vec<f64> = interior
+        // The gravimeter's vertical offset on the interior (eq 3), once: the free-water
+        // correction and the response estimate both need it (two trig pairs per sample).
+        let offsets: Vec<f64> = match attitude {
+            Some(a) => interior
+                .clone()
+                .map(|i| opt.lever.vertical_offset(a.pitch[i], a.roll[i]))
+                .collect(),
+            None => vec![opt.lever.vertical_offset(0.0, 0.0); interior.len()],
+        };
+        // 3–4: free water and eq 2
+        let free_water: Vec<f64> = interior
             .clone()
             .zip(&offsets)
-            .map(|(i, &offset)| ch.depth[i] + offset)
+            .map(|(i, &offset)| opt.free_water.correction(ch.depth[i] + offset))
             .collect();
-        let seg = response::Segment {
-            d: &data,
-            v: &viga,
-            zg: &zg,
-            dt,
-        };
-        match response::estimate(&seg, ws..we, &filter, &stencil.taps(), &opt.response)? {
-            Some(est) => {
-                let applied = response::apply(&est, &viga, &zg, dt);
-                (applied, Some(viga), Some(est))
-            }
-            None => (viga, None, None),
+        // 6 (first, the estimate needs it): the evaluation window on the interior
+        let m = interior.len();
+        if m < filter.min_len() {
+            return Err(ReduceError::TooShort {
+                what: "forward-backward Butterworth (sosfiltfilt padding)",
+                len: m,
+                min: filter.min_len(),
+            });
         }
-    };
-    let unfiltered: Vec<f64> = data.iter().zip(&viga).map(|(d, v)| d - v).collect();
+        if m < 2 * discard + 2 {
+            return Err(ReduceError::EmptyWindow { len: m, discard });
+        }
+        let (ws, we) = (discard, m - discard);
+        let data: Vec<f64> = interior
+            .clone()
+            .zip(&free_water)
+            .map(|(i, fw)| ch.gravimeter[i] - fw)
+            .collect();
+        let true_anomaly: Option<Vec<f64>> = ch.true_anomaly.map(|t| t[interior.clone()].to_vec());
+        let filtered_truth = match &true_anomaly {
+            Some(t) => Some(filter.filtfilt(t)?),
+            None => None,
+        };
+        Ok(Self {
+            ch,
+            gravimeter_lag,
+            lead,
+            dt,
+            cutoff_hz,
+            speed,
+            filter,
+            stencil,
+            interior,
+            ws,
+            we,
+            viga,
+            offsets,
+            free_water,
+            data,
+            true_anomaly,
+            filtered_truth,
+            shared: response::Shared::default(),
+        })
+    }
 
-    // 5: zero-phase low-pass
-    let recovered = filter.filtfilt(&unfiltered)?;
-    let window = Window {
-        start: ws + h,
-        end: we + h,
-        t_start: ch.time[ws + h],
-        t_end: ch.time[we - 1 + h],
-    };
-    let true_anomaly: Option<Vec<f64>> = ch.true_anomaly.map(|t| t[interior.clone()].to_vec());
-    let filtered_truth = match &true_anomaly {
-        Some(t) => Some(filter.filtfilt(t)?),
-        None => None,
-    };
-    let stats = stats::window_stats(
-        &recovered[ws..we],
-        true_anomaly.as_ref().map(|t| &t[ws..we]),
-        filtered_truth.as_ref().map(|t| &t[ws..we]),
-    )?;
-    Ok(Reduction {
-        stencil,
-        sample_interval: dt,
-        cutoff_hz,
-        speed,
-        offset: h,
-        gravimeter_lag,
-        gravimeter_lead: 0,
-        response,
-        viga_raw,
-        time: ch.time[interior.clone()].to_vec(),
-        x: ch.x.map(|x| x[interior.clone()].to_vec()),
-        viga,
-        free_water,
-        unfiltered,
-        recovered,
-        true_anomaly,
-        window,
-        stats,
-    })
+    /// The response (estimated from the data in the window, no truth), the low-pass and
+    /// the statistics.
+    fn finish(&self, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
+        let (ch, dt, stencil, filter) = (&self.ch, self.dt, self.stencil, &self.filter);
+        let (interior, ws, we) = (self.interior.clone(), self.ws, self.we);
+        let h = stencil.half_width();
+        let (viga, viga_raw, response) = if opt.response.model == ResponseModel::None {
+            (self.viga.clone(), None, None)
+        } else {
+            let zg: Vec<f64> = interior
+                .clone()
+                .zip(&self.offsets)
+                .map(|(i, &offset)| ch.depth[i] + offset)
+                .collect();
+            let seg = response::Segment {
+                d: &self.data,
+                v: &self.viga,
+                zg: &zg,
+                dt,
+            };
+            let est = response::estimate(
+                &seg,
+                ws..we,
+                filter,
+                &stencil.taps(),
+                &opt.response,
+                &self.shared,
+            )?;
+            match est {
+                Some(est) => {
+                    let applied = response::apply(&est, &self.viga, &zg, dt);
+                    (applied, Some(self.viga.clone()), Some(est))
+                }
+                None => (self.viga.clone(), None, None),
+            }
+        };
+        let unfiltered: Vec<f64> = self.data.iter().zip(&viga).map(|(d, v)| d - v).collect();
+
+        // 5: zero-phase low-pass
+        let recovered = filter.filtfilt(&unfiltered)?;
+        let window = Window {
+            start: ws + h,
+            end: we + h,
+            t_start: ch.time[ws + h],
+            t_end: ch.time[we - 1 + h],
+        };
+        let stats = stats::window_stats(
+            &recovered[ws..we],
+            self.true_anomaly.as_ref().map(|t| &t[ws..we]),
+            self.filtered_truth.as_ref().map(|t| &t[ws..we]),
+        )?;
+        let mut r = Reduction {
+            stencil,
+            sample_interval: dt,
+            cutoff_hz: self.cutoff_hz,
+            speed: self.speed,
+            offset: h,
+            gravimeter_lag: self.gravimeter_lag,
+            gravimeter_lead: 0,
+            response,
+            viga_raw,
+            time: ch.time[interior.clone()].to_vec(),
+            x: ch.x.map(|x| x[interior.clone()].to_vec()),
+            viga,
+            free_water: self.free_water.clone(),
+            unfiltered,
+            recovered,
+            true_anomaly: self.true_anomaly.clone(),
+            window,
+            stats,
+        };
+        if self.lead > 0 {
+            // Indices refer to the caller's rows.
+            let k = self.lead;
+            r.gravimeter_lead = k;
+            r.offset += k;
+            r.window.start += k;
+            r.window.end += k;
+        }
+        Ok(r)
+    }
 }
 
 /// Read a result CSV (columns named by `options.columns`; `#` lines are comments) and reduce it.

@@ -40,6 +40,8 @@ use realfft::num_complex::Complex64;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
 use std::sync::Arc;
 
 use super::{Butterworth, ReduceError};
@@ -282,15 +284,41 @@ impl ResponseEstimate {
     }
 }
 
-/// Spectra of one segment in the band.
-struct BandSpectra {
+/// Spectra of the data and the VIGA on one segment, in the band.
+struct Core {
+    /// Indices of the band's bins in the segment's full spectrum.
+    bins: std::ops::Range<usize>,
     /// Angular frequency (rad/s) and weight of each bin.
     omega: Vec<f64>,
     weight: Vec<f64>,
     d: Vec<Complex64>,
     v: Vec<Complex64>,
+}
+
+/// Spectra of one segment in the band.
+struct BandSpectra {
+    key: SpanKey,
+    c: Rc<Core>,
     /// Spectra of the FIR regressors (third differences of z_g).
-    u: Vec<Vec<Complex64>>,
+    u: RegressorSpectra,
+}
+
+/// A segment and a band: (first sample, samples, band edges' bits).
+type SpanKey = (usize, usize, [u64; 2]);
+/// Band bins of each FIR regressor's spectrum.
+type RegressorSpectra = Rc<Vec<Vec<Complex64>>>;
+
+/// What the response models fitted on one series have in common, kept between their
+/// estimates: the spectra of the data and the VIGA on the window and on each block, the
+/// regressors' spectra per FIR length and the delay fit (the `lag` fit starts from the
+/// `delay` one). Each entry is what a fresh estimate would compute, so the results are the
+/// same bits with or without it; only a [`super::Reducer`] holds one, for one series.
+#[derive(Default)]
+pub(crate) struct Shared {
+    core: RefCell<HashMap<SpanKey, Rc<Core>>>,
+    fir: RefCell<HashMap<(SpanKey, usize), RegressorSpectra>>,
+    delay: RefCell<HashMap<(SpanKey, [u64; 2]), f64>>,
+    regressors: RefCell<HashMap<usize, Rc<Vec<Vec<f64>>>>>,
 }
 
 fn detrend_taper(x: &[f64]) -> Vec<f64> {
@@ -324,51 +352,76 @@ fn forward(x: &[f64]) -> Result<Vec<Complex64>, ReduceError> {
     Ok(out)
 }
 
-fn band_spectra(
+/// The band's bins of the data's and the VIGA's spectra on one segment.
+fn core_spectra(
     d: &[f64],
     v: &[f64],
-    u: &[Vec<f64>],
     dt: f64,
     band: [f64; 2],
     filter: &Butterworth,
-) -> Result<BandSpectra, ReduceError> {
+) -> Result<Core, ReduceError> {
     let n = d.len();
     let df = 1.0 / (n as f64 * dt);
     let dd = forward(&detrend_taper(d))?;
     let vv = forward(&detrend_taper(v))?;
-    let uu: Vec<Vec<Complex64>> = u
-        .iter()
-        .map(|x| forward(&detrend_taper(x)))
-        .collect::<Result<_, _>>()?;
-    let mut s = BandSpectra {
-        omega: Vec::new(),
-        weight: Vec::new(),
-        d: Vec::new(),
-        v: Vec::new(),
-        u: vec![Vec::new(); u.len()],
+    let bins = band_bins(dd.len(), df, band);
+    let mut c = Core {
+        bins: bins.clone(),
+        omega: Vec::with_capacity(bins.len()),
+        weight: Vec::with_capacity(bins.len()),
+        d: dd[bins.clone()].to_vec(),
+        v: vv[bins.clone()].to_vec(),
     };
-    for k in 0..dd.len() {
+    for k in bins {
         let f = k as f64 * df;
-        if f < band[0] || f > band[1] {
-            continue;
-        }
-        s.omega.push(2.0 * std::f64::consts::PI * f);
-        s.weight.push(filter.magnitude(f).powi(4));
-        s.d.push(dd[k]);
-        s.v.push(vv[k]);
-        for (m, x) in uu.iter().enumerate() {
-            s.u[m].push(x[k]);
-        }
+        c.omega.push(2.0 * std::f64::consts::PI * f);
+        c.weight.push(filter.magnitude(f).powi(4));
     }
-    Ok(s)
+    Ok(c)
+}
+
+/// The bins `k` of a `len`-bin spectrum with `band[0] ≤ k·df ≤ band[1]`.
+fn band_bins(len: usize, df: f64, band: [f64; 2]) -> std::ops::Range<usize> {
+    let inside = |k: usize| {
+        let f = k as f64 * df;
+        f >= band[0] && f <= band[1]
+    };
+    let start = (0..len).find(|&k| inside(k)).unwrap_or(len);
+    let end = (start..len).find(|&k| !inside(k)).unwrap_or(len);
+    start..end
+}
+
+/// The band's bins of the FIR regressors' spectra on one segment.
+fn regressor_spectra(
+    u: &[Vec<f64>],
+    bins: std::ops::Range<usize>,
+) -> Result<Vec<Vec<Complex64>>, ReduceError> {
+    u.iter()
+        .map(|x| Ok(forward(&detrend_taper(x))?[bins.clone()].to_vec()))
+        .collect()
 }
 
 impl BandSpectra {
+    /// The spectra of a whole segment, without FIR regressors and kept nowhere.
+    fn without_fir(
+        d: &[f64],
+        v: &[f64],
+        dt: f64,
+        band: [f64; 2],
+        filter: &Butterworth,
+    ) -> Result<Self, ReduceError> {
+        Ok(Self {
+            key: (0, d.len(), [band[0].to_bits(), band[1].to_bits()]),
+            c: Rc::new(core_spectra(d, v, dt, band, filter)?),
+            u: Rc::new(Vec::new()),
+        })
+    }
+
     fn criterion(&self, h: impl Fn(f64) -> Complex64) -> f64 {
         let mut j = 0.0;
-        for k in 0..self.omega.len() {
-            let r = self.d[k] - h(self.omega[k]) * self.v[k];
-            j += self.weight[k] * r.norm_sqr();
+        for k in 0..self.c.omega.len() {
+            let r = self.c.d[k] - h(self.c.omega[k]) * self.c.v[k];
+            j += self.c.weight[k] * r.norm_sqr();
         }
         j
     }
@@ -413,18 +466,18 @@ impl BandSpectra {
         for _ in 0..100 {
             // Normal equations of the residual r = D − H V in (τ, d).
             let (mut a, mut g) = ([[0.0; 2]; 2], [0.0; 2]);
-            for k in 0..self.omega.len() {
-                let w = self.omega[k];
-                let m = lag_response(w, tau, del) * self.v[k];
-                let r = self.d[k] - m;
+            for k in 0..self.c.omega.len() {
+                let w = self.c.omega[k];
+                let m = lag_response(w, tau, del) * self.c.v[k];
+                let r = self.c.d[k] - m;
                 let iw = Complex64::new(0.0, w);
                 let jd = iw * m;
                 let jt = iw / Complex64::new(1.0, w * tau) * m;
                 let jac = [jt, jd];
                 for p in 0..2 {
-                    g[p] += self.weight[k] * (jac[p].conj() * r).re;
+                    g[p] += self.c.weight[k] * (jac[p].conj() * r).re;
                     for q in 0..2 {
-                        a[p][q] += self.weight[k] * (jac[p].conj() * jac[q]).re;
+                        a[p][q] += self.c.weight[k] * (jac[p].conj() * jac[q]).re;
                     }
                 }
             }
@@ -461,12 +514,12 @@ impl BandSpectra {
     /// Corrections `c_m` of the FIR (third-difference kernels) by linear least squares.
     fn fit_fir(&self) -> Vec<f64> {
         let m = self.u.len();
-        let nb = self.omega.len();
+        let nb = self.c.omega.len();
         let mut a = DMatrix::<f64>::zeros(2 * nb, m);
         let mut b = DVector::<f64>::zeros(2 * nb);
         for k in 0..nb {
-            let s = self.weight[k].sqrt();
-            let r = self.d[k] - self.v[k];
+            let s = self.c.weight[k].sqrt();
+            let r = self.c.d[k] - self.c.v[k];
             b[2 * k] = s * r.re;
             b[2 * k + 1] = s * r.im;
             for (c, u) in self.u.iter().enumerate() {
@@ -484,12 +537,12 @@ impl BandSpectra {
 
     fn fir_criterion(&self, c: &[f64]) -> f64 {
         let mut j = 0.0;
-        for k in 0..self.omega.len() {
-            let mut r = self.d[k] - self.v[k];
-            for (cm, u) in c.iter().zip(&self.u) {
+        for k in 0..self.c.omega.len() {
+            let mut r = self.c.d[k] - self.c.v[k];
+            for (cm, u) in c.iter().zip(self.u.iter()) {
                 r -= *cm * u[k];
             }
-            j += self.weight[k] * r.norm_sqr();
+            j += self.c.weight[k] * r.norm_sqr();
         }
         j
     }
@@ -535,8 +588,7 @@ pub fn delay_criterion(
     filter: &Butterworth,
     delay: f64,
 ) -> Result<f64, ReduceError> {
-    let s = band_spectra(d, v, &[], dt, band_hz, filter)?;
-    Ok(s.delay_criterion(delay))
+    Ok(BandSpectra::without_fir(d, v, dt, band_hz, filter)?.delay_criterion(delay))
 }
 
 /// The FIR layout for `n` taps: first tap index `j0 = −⌊n/2⌋` (an even N is centred half a
@@ -586,12 +638,13 @@ fn fir_regressors(zg: &[f64], dt: f64, n_taps: usize) -> Vec<Vec<f64>> {
 
 /// Estimate the response on the evaluation window. `window` is the range of samples of the
 /// full series used for the estimate; `filter` the reduction's low-pass.
-pub fn estimate(
+pub(crate) fn estimate(
     seg: &Segment<'_>,
     window: std::ops::Range<usize>,
     filter: &Butterworth,
     base_stencil: &[f64],
     opt: &ResponseOptions,
+    shared: &Shared,
 ) -> Result<Option<ResponseEstimate>, ReduceError> {
     let model = opt.model;
     let fc = filter.cutoff_hz();
@@ -641,23 +694,46 @@ pub fn estimate(
         ResponseModel::Fir(n) => n,
         _ => 0,
     };
-    let u_all = fir_regressors(seg.zg, seg.dt, n_fir);
-    let spectra = |r: std::ops::Range<usize>| {
-        let u: Vec<Vec<f64>> = u_all.iter().map(|x| x[r.clone()].to_vec()).collect();
-        band_spectra(
-            &seg.d[r.clone()],
-            &seg.v[r.clone()],
-            &u,
-            seg.dt,
-            band,
-            filter,
-        )
+    let bits = [band[0].to_bits(), band[1].to_bits()];
+    let cached = shared.regressors.borrow().get(&n_fir).cloned();
+    let u_all = match cached {
+        Some(u) => u,
+        None => {
+            let u = Rc::new(fir_regressors(seg.zg, seg.dt, n_fir));
+            shared.regressors.borrow_mut().insert(n_fir, u.clone());
+            u
+        }
+    };
+    let spectra = |r: std::ops::Range<usize>| -> Result<BandSpectra, ReduceError> {
+        let key = (r.start, r.len(), bits);
+        let cached = shared.core.borrow().get(&key).cloned();
+        let c = match cached {
+            Some(c) => c,
+            None => {
+                let c = core_spectra(&seg.d[r.clone()], &seg.v[r.clone()], seg.dt, band, filter)?;
+                let c = Rc::new(c);
+                shared.core.borrow_mut().insert(key, c.clone());
+                c
+            }
+        };
+        let cached = shared.fir.borrow().get(&(key, n_fir)).cloned();
+        let u = match cached {
+            Some(u) => u,
+            None => {
+                let x: Vec<Vec<f64>> = u_all.iter().map(|x| x[r.clone()].to_vec()).collect();
+                let u = Rc::new(regressor_spectra(&x, c.bins.clone())?);
+                shared.fir.borrow_mut().insert((key, n_fir), u.clone());
+                u
+            }
+        };
+        Ok(BandSpectra { key, c, u })
     };
     let whole = spectra(window.clone())?;
     let v_power: f64 = whole
+        .c
         .v
         .iter()
-        .zip(&whole.weight)
+        .zip(&whole.c.weight)
         .map(|(v, w)| w * v.norm_sqr())
         .sum();
     if v_power.is_nan() || v_power <= 0.0 {
@@ -665,12 +741,22 @@ pub fn estimate(
     }
     let max_delay = 0.25 / band[1];
     let step = seg.dt / 10.0;
+    // The delay fit on a segment, shared by `delay` and the start of `lag`.
+    let fit_delay = |s: &BandSpectra| -> f64 {
+        let key = (s.key, [max_delay.to_bits(), step.to_bits()]);
+        if let Some(&d) = shared.delay.borrow().get(&key) {
+            return d;
+        }
+        let d = s.fit_delay(max_delay, step);
+        shared.delay.borrow_mut().insert(key, d);
+        d
+    };
     // One fit on a segment: (delay, time constant, FIR corrections).
     let fit = |s: &BandSpectra| -> (f64, f64, Vec<f64>) {
         match model {
-            ResponseModel::Delay => (s.fit_delay(max_delay, step), f64::NAN, Vec::new()),
+            ResponseModel::Delay => (fit_delay(s), f64::NAN, Vec::new()),
             ResponseModel::Lag => {
-                let d0 = s.fit_delay(max_delay, step);
+                let d0 = fit_delay(s);
                 let (t, d) = s.fit_lag(d0);
                 (d, t, Vec::new())
             }
@@ -945,7 +1031,7 @@ mod tests {
             "{} vs {expect}",
             j1 / jn
         );
-        let s = band_spectra(&d, &v, &[], DT, band, &f).unwrap();
+        let s = BandSpectra::without_fir(&d, &v, DT, band, &f).unwrap();
         let found = s.fit_delay(2.0, 0.01);
         assert!((found - d0).abs() < 1e-5, "{found} vs {d0}");
     }

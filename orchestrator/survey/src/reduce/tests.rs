@@ -704,3 +704,68 @@ fn the_csv_reader_refuses_non_finite_values_naming_line_and_column() {
     let p = recorded_parameters_from(head.as_bytes(), Path::new("r.csv")).unwrap();
     assert_eq!(p.lever_x, None);
 }
+
+#[test]
+fn a_reducer_gives_each_reduction_the_bits_of_a_fresh_one() {
+    // Motion in the response band (0.025–0.15 Hz at fc = 0.1 Hz) and gravimeter noise, so
+    // every response model has something to fit.
+    let mut rec = moving_record(12_000);
+    let mut rng = stream(7, "gravimeter");
+    for (i, (z, g)) in rec.depth.iter_mut().zip(&mut rec.gravimeter).enumerate() {
+        let t = i as f64 / FS;
+        for (f, a) in [(0.05, 0.04), (0.08, 0.03), (0.12, 0.02)] {
+            let w = 2.0 * std::f64::consts::PI * f;
+            *z += a * (w * t).sin();
+            *g += a * w * w * (w * t).sin();
+        }
+        *g += 1e-6 * rng.sample::<f64, _>(StandardNormal);
+    }
+    let with = |model, stencil, band_fractions| ReduceOptions {
+        stencil,
+        lever: LEVER,
+        response: ResponseOptions {
+            model,
+            band_fractions,
+            ..ResponseOptions::default()
+        },
+        ..ReduceOptions::default()
+    };
+    let band = ResponseOptions::default().band_fractions;
+    let cases = [
+        with(ResponseModel::Delay, Stencil::ThreePoint, band),
+        with(ResponseModel::Lag, Stencil::ThreePoint, band),
+        with(ResponseModel::Fir(5), Stencil::ThreePoint, band),
+        with(ResponseModel::None, Stencil::ThreePoint, band),
+        with(ResponseModel::None, Stencil::FivePoint, band),
+        with(ResponseModel::Fir(6), Stencil::FivePoint, band),
+        with(ResponseModel::Delay, Stencil::ThreePoint, [0.3, 1.2]),
+        with(ResponseModel::Delay, Stencil::ThreePoint, band),
+    ];
+    let ch = rec.channels();
+    let shared = Reducer::new(ch);
+    for opt in &cases {
+        let fresh = reduce(&ch, opt).unwrap();
+        assert!(fresh.response.is_some() || opt.response.model == ResponseModel::None);
+        assert_eq!(
+            shared.reduce(opt).unwrap(),
+            fresh,
+            "{:?}",
+            opt.response.model
+        );
+    }
+    // An error is an error each time, and leaves the reducer usable.
+    let bad = ReduceOptions {
+        time_tolerance: f64::NAN,
+        ..cases[0].clone()
+    };
+    for _ in 0..2 {
+        assert!(matches!(
+            shared.reduce(&bad),
+            Err(ReduceError::InvalidParameter { .. })
+        ));
+    }
+    assert_eq!(
+        shared.reduce(&cases[1]).unwrap(),
+        reduce(&ch, &cases[1]).unwrap()
+    );
+}

@@ -634,7 +634,7 @@ impl Survey {
     fn responses(
         &self,
         spec: &RunSpec,
-        channels: &Channels,
+        reducer: &reduce::Reducer<'_>,
         sensors: &SensorParams,
         response_models: &[ResponseModel],
         label: &str,
@@ -650,7 +650,7 @@ impl Survey {
             // A response that cannot be estimated on this run is recorded, not fatal.
             let reduced = calibrated.clone().and_then(|cal| {
                 opt.response.model = cal.map_or(*model, |d| ResponseModel::FixedDelay(d[0]));
-                reduce::reduce(channels, &opt).map_err(|e| e.to_string())
+                reducer.reduce(&opt).map_err(|e| e.to_string())
             });
             let calibrated = calibrated.ok().flatten();
             let r = match reduced {
@@ -733,8 +733,10 @@ impl Survey {
             true_anomaly: Some(true_anomaly),
             x: Some(x),
         };
+        // The reductions of one record (two stencils, one per response) share their steps.
+        let reducer = reduce::Reducer::new(channels);
         let reduce_opt = |opt: &ReduceOptions| {
-            reduce::reduce(&channels, opt).map_err(|source| SurveyError::Reduce {
+            reducer.reduce(opt).map_err(|source| SurveyError::Reduce {
                 label: label.clone(),
                 source,
             })
@@ -745,7 +747,7 @@ impl Survey {
         let r5 = reduce_with(Stencil::FivePoint)?;
         let stats = |r: &reduce::Reduction| stencil_stats(r, &label);
         let (responses, recovered_delay) =
-            self.responses(spec, &channels, &sensors, response_models, &label)?;
+            self.responses(spec, &reducer, &sensors, response_models, &label)?;
         let (peak_true, recovered_at_peak) = {
             let range = r3.window_range();
             let truth = r3.true_anomaly.as_deref().unwrap_or(&[]);
