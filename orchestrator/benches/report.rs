@@ -950,7 +950,8 @@ fn csv_and_packages(rep: &mut Report, reps: usize, stop: f64) -> Result<(), Stri
 }
 
 /// Section 7: the default survey through `python -m drape_dask` on a LocalCluster of 1 and 2
-/// worker processes against `drape survey`'s own rayon run on 2 threads (docs/scale-out.md).
+/// workers (threads of the runner, its default) against `drape survey`'s own rayon run on 2
+/// threads (docs/scale-out.md).
 fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
     let drape = drape_bin()?;
     let py = root().join(".venv/bin/python");
@@ -1030,7 +1031,7 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
     let (s21, s2l) = (spread(&r21), spread(&r2l));
     rep.section("7. Scale-out: the default survey on a Dask LocalCluster vs drape's own rayon run");
     rep.line(&format!(
-        "The default survey ({runs} runs, {seeds} seeds, figures written: {figs_local} PNGs locally, {figs_dask} by the merge) three ways, whole processes, cluster start, plan and merge included: `drape survey` on 2 rayon threads, and `python -m drape_dask survey` (chunks of {chunk} runs, one `drape task --serve --threads 1` kept per worker) on a LocalCluster of 1 and of 2 single-threaded worker processes, alternating. summary.csv identical in all three: {}. Load average (1 min) before: {load_before}, after: {}.\n",
+        "The default survey ({runs} runs, {seeds} seeds, figures written: {figs_local} PNGs locally, {figs_dask} by the merge) three ways, whole processes, cluster start, plan and merge included: `drape survey` on 2 rayon threads, and `python -m drape_dask survey` (chunks of {chunk} runs, one `drape task --serve --threads 1` kept per worker) on a LocalCluster of 1 and of 2 single-threaded workers (the runner's default: worker threads of its own process, Dask's worker profiler off), alternating. summary.csv identical in all three: {}. Load average (1 min) before: {load_before}, after: {}.\n",
         if same { "yes, byte for byte" } else { "NO" },
         load()
     ));

@@ -32,7 +32,11 @@ def add_options(s: argparse.ArgumentParser) -> None:
                                        "(default: a LocalCluster on this machine)")
     s.add_argument("--scheduler-file", help="scheduler file of a running Dask scheduler")
     s.add_argument("--workers", type=int, default=2,
-                   help="LocalCluster worker processes (default 2)")
+                   help="LocalCluster workers (default 2)")
+    s.add_argument("--worker-processes", action="store_true",
+                   help="LocalCluster workers as processes of their own (default: threads of "
+                        "this process; each worker's runs are in its own drape child either "
+                        "way)")
     s.add_argument("--chunk", type=int, default=4, help="runs per Dask task (default 4)")
     s.add_argument("--retries", type=int, default=3,
                    help="retries of a failed chunk (default 3)")
@@ -56,6 +60,19 @@ def add_options(s: argparse.ArgumentParser) -> None:
                         "--serve` per worker thread for all its chunks")
 
 
+#: Dask settings for the LocalCluster this runner starts. Its workers only hand lines to a drape
+#: child and wait, so the worker-side sampling made for Python workloads is switched off or
+#: slowed: the statistical profiler (every 10 ms by default), the event-loop tick check
+#: (20 ms), the memory monitor (100 ms) and the system monitor (500 ms). Together they took
+#: about a tenth of a core while the default survey ran (docs/scale-out.md).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     args, survey_args = parser().parse_known_args(argv)
     try:
@@ -71,14 +88,17 @@ def main(argv: list[str] | None = None) -> int:
         # The plan runs while Dask is imported and the cluster starts.
         planning = None if opt.plan_file else start_plan(
             drape, survey_args, opt.work / "tasks.jsonl", args.command)
+        import dask
         from distributed import Client, LocalCluster
 
         if args.scheduler or args.scheduler_file:
             client = Client(args.scheduler, scheduler_file=args.scheduler_file)
             cluster = None
         else:
+            # Our own cluster, so our own settings (a running scheduler keeps its own).
+            dask.config.set(LOCAL_CLUSTER_CONFIG)
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=args.threads,
-                                   processes=True, dashboard_address=None)
+                                   processes=args.worker_processes, dashboard_address=None)
             client = Client(cluster)
         closed = []
 

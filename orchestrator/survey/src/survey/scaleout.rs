@@ -603,10 +603,17 @@ fn gather(
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such directory"),
         });
     }
+    // Parsing is most of a merge's reading (JSON5, for the NaNs): the files are read on the
+    // rayon pool, then taken in the plan's order, so the first bad file named is the plan's
+    // first.
+    let read: Vec<_> = {
+        use rayon::prelude::*;
+        tasks.par_iter().map(|t| read_run(dir, t)).collect()
+    };
     let mut results = Vec::with_capacity(tasks.len());
     let mut missing = Vec::new();
-    for t in tasks {
-        match read_run(dir, t)? {
+    for (t, r) in tasks.iter().zip(read) {
+        match r? {
             Some(r) => results.push(r),
             None => missing.push(t.clone()),
         }
