@@ -51,6 +51,17 @@ fn fmt(s: Spread, unit: &str, scale: f64) -> String {
     )
 }
 
+/// CPU time of this process so far (user + system, all threads), in seconds.
+fn process_cpu_s() -> f64 {
+    // SAFETY: getrusage writes the struct it is given; a zeroed rusage is a valid value.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    tv(u.ru_utime) + tv(u.ru_stime)
+}
+
 /// Time `a` and `b` alternately `reps` times (after one warm-up each).
 fn pair(reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (Vec<f64>, Vec<f64>) {
     a();
@@ -859,33 +870,47 @@ fn csv_and_packages(rep: &mut Report, reps: usize, stop: f64) -> Result<(), Stri
     let path = dir.path().join("run.csv");
     let header = system.header(&cfg).map_err(|e| e.to_string())?;
     let mut columns = 0;
+    // Wall time from `pair`, and the process's CPU time (all threads: the CSV writer's too).
+    let (mut ca, mut cb) = (Vec::new(), Vec::new());
     let (ta, tb) = pair(
         reps,
         || {
+            let c = process_cpu_s();
             if let Ok(f) = std::fs::File::create(&path) {
                 let mut csv = CsvObserver::from_writer(&path, Box::new(f), header.clone());
                 let _ = system.run(&cfg, &mut [&mut csv]);
             }
+            ca.push(process_cpu_s() - c);
         },
         || {
+            let c = process_cpu_s();
             let mut mem = MemoryObserver::new();
             let _ = system.run(&cfg, &mut [&mut mem]);
             columns = mem.into_recording().names.len();
+            cb.push(process_cpu_s() - c);
         },
     );
+    // `pair` runs each once more first (a warm-up): its CPU times are left out.
+    let (ca, cb) = (&ca[1..], &cb[1..]);
     let extra: Vec<f64> = ta.iter().zip(&tb).map(|(a, b)| (a - b) / ticks).collect();
-    let (sa, sb, se) = (spread(&ta), spread(&tb), spread(&extra));
+    let extra_cpu: Vec<f64> = ca.iter().zip(cb).map(|(a, b)| (a - b) / ticks).collect();
+    let (sa, sb, se, sc) = (spread(&ta), spread(&tb), spread(&extra), spread(&extra_cpu));
     rep.section("9. Result CSV, packaged FMUs");
     rep.line(&format!(
-        "`systems/auv_survey.ssd`, {stop} s = {ticks} steps, every one of the {columns} columns, {reps} pairs side by side: to a CSV file (`CsvObserver`, what `drape run` writes) {}, in memory {}. \
-         **CSV output: {:.0} ns per step** (min {:.0}, max {:.0}); target ≤ 1 µs.",
+        "`systems/auv_survey.ssd`, {stop} s = {ticks} steps, every one of the {columns} columns, {reps} pairs side by side: to a CSV file (`CsvObserver`, what `drape run` writes: the master's thread copies each row into a batch, the observer's writer thread formats and writes) {}, in memory {}. \
+         **CSV output: {:.0} ns per step** of wall time (min {:.0}, max {:.0}); target ≤ 1 µs. \
+         The CPU time it adds, both threads together: {:.0} ns per step (min {:.0}, max {:.0}).",
         fmt(sa, "ms", 1e3),
         fmt(sb, "ms", 1e3),
         se.median * 1e9,
         se.min * 1e9,
-        se.max * 1e9
+        se.max * 1e9,
+        sc.median * 1e9,
+        sc.min * 1e9,
+        sc.max * 1e9
     ));
     rep.put("csv_output_per_step_s", se);
+    rep.put("csv_output_cpu_per_step_s", sc);
     let fmus = root().join("target/fmus");
     let mut packages: Vec<PathBuf> = std::fs::read_dir(&fmus)
         .map_err(|e| format!("{}: {e}", fmus.display()))?

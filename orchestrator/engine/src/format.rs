@@ -6,14 +6,15 @@
 /// decimal on a tie. Both parse back to the same bits, and a subnormal stays ~10 characters
 /// instead of the 300+ digits of the plain decimal.
 ///
-/// The shortest digits come from `ryu` once per value, and only the chosen form is written:
-/// the same text as formatting with `{}` and `{:e}` and keeping the shorter, at a fraction
-/// of the cost (test `ryu_text_equals_the_two_std_forms`). Holds its buffers, so the hot
-/// path does not allocate.
+/// The shortest digits come from `zmij` once per value (Schubfach; 0.6× ryu's time per value
+/// on this project's result rows, the same text), and only the chosen form is written: the
+/// same text as formatting with `{}` and `{:e}` and keeping the shorter, at a fraction of the
+/// cost (test `shortest_text_is_the_std_text_but_for_exact_ties_to_even`). Holds its buffers,
+/// so the hot path does not allocate.
 #[derive(Default)]
 pub struct RealFormat {
-    digits: ryu::Buffer,
-    out: String,
+    digits: zmij::Buffer,
+    out: Vec<u8>,
 }
 
 impl std::fmt::Debug for RealFormat {
@@ -24,48 +25,104 @@ impl std::fmt::Debug for RealFormat {
 
 impl RealFormat {
     pub fn format(&mut self, x: f64) -> &str {
+        self.format_bytes(x);
+        // Only ASCII was written: digits, '-', '.', 'e', and std's "NaN", "inf".
+        std::str::from_utf8(&self.out).unwrap_or("NaN")
+    }
+
+    /// [`RealFormat::format`] as bytes (what the CSV writer copies).
+    pub fn format_bytes(&mut self, x: f64) -> &[u8] {
         self.out.clear();
         if !x.is_finite() || x == 0.0 {
             // `{}` and `{:e}` give NaN, inf, -inf, 0 and -0 (against 0e0): the decimal.
-            use std::fmt::Write as _;
-            // Writing to a String cannot fail.
+            use std::io::Write as _;
+            // Writing to a Vec cannot fail.
             let _ = write!(self.out, "{x}");
             return &self.out;
         }
-        // ryu's text is some placement of the shortest round-trip digits: "123.0", "0.00012",
-        // "1e16", "1.5e300". Read back the digits d1..dn and the exponent e of 0.d1..dn·10^e.
-        let text = self.digits.format_finite(x);
-        let unsigned = text.strip_prefix('-').unwrap_or(text);
-        // An exponent is "e", a sign and at most 3 digits: any 'e' is in the last 5 bytes
-        // (a scan of the whole text was 4 % of `drape run`'s time).
-        let tail = &text.as_bytes()[text.len().saturating_sub(5)..];
-        if !tail.contains(&b'e') && !text.ends_with(".0") && !unsigned.starts_with("0.0") {
+        // zmij's text is some placement of the shortest round-trip digits: "123.0", "0.00012",
+        // "1e16", "1.5e300". Read back the digits d1..dn and the exponent of 0.d1..dn·10^point.
+        let text = self.digits.format_finite(x).as_bytes();
+        let unsigned = text.strip_prefix(b"-").unwrap_or(text);
+        // An exponent is "e", a sign and at most 3 digits: any 'e' is in the last 5 bytes.
+        let tail = &text[text.len().saturating_sub(5)..];
+        if !tail.contains(&b'e') && !text.ends_with(b".0") && !unsigned.starts_with(b"0.0") {
             // "ddd.ddd" with a nonzero digit before or just after the point: the plain form,
             // n + 1 or n + 2 characters, beats any exponent form (n + 3 or more). Most
             // recorded reals take this path.
-            self.out.push_str(text);
+            self.out.extend_from_slice(text);
             return &self.out;
         }
-        let (negative, text) = match text.strip_prefix('-') {
-            Some(t) => (true, t),
-            None => (false, text),
-        };
-        let (mantissa, exp10) = match text.split_once('e') {
-            Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
-            None => (text, 0),
-        };
-        let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-        let mut digits = [0u8; 32];
-        let mut n = 0;
-        let mut point = int.len() as i32 + exp10;
-        for &b in int.as_bytes().iter().chain(frac.as_bytes()) {
-            if n == 0 && b == b'0' {
-                point -= 1;
-            } else if n < digits.len() {
-                digits[n] = b;
-                n += 1;
+        if let Some(rest) = unsigned.strip_prefix(b"0.00") {
+            if !tail.contains(&b'e') {
+                // 0.00…0d1..dn (|x| < 1e-2): n shortest digits after z zeros. The
+                // plain form is 2 + z + n characters, the exponent form d1.d2..dn e-(z+1) is
+                // n + (n > 1) + 3: the decimal is shorter or tied for z = 2 (the tie goes to
+                // the decimal), the exponent form for z ≥ 3 when n > 1 (or z ≥ 2 when n = 1).
+                let z = 2 + rest.iter().take_while(|&&b| b == b'0').count();
+                let d = &unsigned[2 + z..];
+                let n = d.len();
+                let exp_len = n + usize::from(n > 1) + 3;
+                if exp_len >= 2 + z + n {
+                    self.out.extend_from_slice(text);
+                } else {
+                    if unsigned.len() < text.len() {
+                        self.out.push(b'-');
+                    }
+                    self.out.push(d[0]);
+                    if n > 1 {
+                        self.out.push(b'.');
+                        self.out.extend_from_slice(&d[1..]);
+                    }
+                    self.out.push(b'e');
+                    let e = -(z as i32) - 1;
+                    self.out.extend_from_slice(itoa(e, &mut [0u8; 12]));
+                }
+                return &self.out;
             }
         }
+        let negative = unsigned.len() < text.len();
+        let mut digits = [0u8; 32];
+        let mut n = 0;
+        let mut point = 0i32; // digits before the point, leading zeros not counted
+        let mut seen_point = false;
+        let mut exp10 = 0i32;
+        let mut i = 0;
+        while i < unsigned.len() {
+            match unsigned[i] {
+                b'.' => seen_point = true,
+                b'e' => {
+                    let e = &unsigned[i + 1..];
+                    let (neg, e) = match e.strip_prefix(b"-") {
+                        Some(e) => (true, e),
+                        None => (false, e.strip_prefix(b"+").unwrap_or(e)),
+                    };
+                    let m = e
+                        .iter()
+                        .fold(0i32, |m, &d| m * 10 + i32::from(d.wrapping_sub(b'0')));
+                    exp10 = if neg { -m } else { m };
+                    break;
+                }
+                b'0' if n == 0 => {
+                    if seen_point {
+                        point -= 1;
+                    }
+                }
+                d => {
+                    if n < digits.len() {
+                        digits[n] = d;
+                        n += 1;
+                    }
+                    if !seen_point {
+                        point += 1;
+                    }
+                }
+            }
+            i += 1;
+        }
+        // Zeros after the first nonzero digit but before the point were counted as digits;
+        // trailing zeros are dropped below (they belong to `point`).
+        point += exp10;
         while n > 1 && digits[n - 1] == b'0' {
             n -= 1;
         }
@@ -80,37 +137,32 @@ impl RealFormat {
         };
         let e = point - 1;
         let exp_len = ni + i32::from(n > 1) + 1 + decimal_len(e);
+        let out = &mut self.out;
         if negative {
-            self.out.push('-');
+            out.push(b'-');
         }
         if exp_len < plain_len {
-            self.out.push(char::from(digits[0]));
+            out.push(digits[0]);
             if n > 1 {
-                self.out.push('.');
-                self.out.push_str(ascii(&digits[1..]));
+                out.push(b'.');
+                out.extend_from_slice(&digits[1..]);
             }
-            self.out.push('e');
-            self.out.push_str(itoa(e, &mut [0u8; 12]));
+            out.push(b'e');
+            out.extend_from_slice(itoa(e, &mut [0u8; 12]));
         } else if point <= 0 {
-            self.out.push_str("0.");
-            self.out.extend(std::iter::repeat_n('0', (-point) as usize));
-            self.out.push_str(ascii(digits));
+            out.extend_from_slice(b"0.");
+            out.extend(std::iter::repeat_n(b'0', (-point) as usize));
+            out.extend_from_slice(digits);
         } else if point < ni {
-            self.out.push_str(ascii(&digits[..point as usize]));
-            self.out.push('.');
-            self.out.push_str(ascii(&digits[point as usize..]));
+            out.extend_from_slice(&digits[..point as usize]);
+            out.push(b'.');
+            out.extend_from_slice(&digits[point as usize..]);
         } else {
-            self.out.push_str(ascii(digits));
-            self.out
-                .extend(std::iter::repeat_n('0', (point - ni) as usize));
+            out.extend_from_slice(digits);
+            out.extend(std::iter::repeat_n(b'0', (point - ni) as usize));
         }
         &self.out
     }
-}
-
-/// Digits as text (they are ASCII digits: ryu wrote them).
-fn ascii(d: &[u8]) -> &str {
-    std::str::from_utf8(d).unwrap_or("")
 }
 
 /// Characters of `e` in decimal, with its minus sign.
@@ -125,7 +177,7 @@ fn decimal_len(e: i32) -> i32 {
 }
 
 /// `e` in decimal, written into `buf`.
-fn itoa(e: i32, buf: &mut [u8; 12]) -> &str {
+fn itoa(e: i32, buf: &mut [u8; 12]) -> &[u8] {
     let mut i = buf.len();
     let mut m = e.unsigned_abs();
     loop {
@@ -140,7 +192,7 @@ fn itoa(e: i32, buf: &mut [u8; 12]) -> &str {
         i -= 1;
         buf[i] = b'-';
     }
-    std::str::from_utf8(&buf[i..]).unwrap_or("0")
+    &buf[i..]
 }
 
 /// [`RealFormat::format`] as a new String (outside hot paths).
@@ -173,7 +225,7 @@ mod tests {
     }
 
     /// Same text as `by_std`, except where the value lies exactly halfway between two
-    /// shortest candidates: std rounds that last digit up, ryu to even. Both parse back to
+    /// shortest candidates: std rounds that last digit up, zmij to even. Both parse back to
     /// the same bits and have the same length. Returns whether it was such a tie.
     fn check(f: &mut RealFormat, x: f64) -> bool {
         let (ours, std) = (f.format(x).to_owned(), by_std(x));
@@ -204,7 +256,7 @@ mod tests {
     }
 
     #[test]
-    fn ryu_text_is_the_std_text_but_for_exact_ties_to_even() {
+    fn shortest_text_is_the_std_text_but_for_exact_ties_to_even() {
         use rand::{Rng, SeedableRng};
         let mut f = RealFormat::default();
         let special = [

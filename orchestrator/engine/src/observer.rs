@@ -3,8 +3,9 @@
 //! * [`CsvObserver`] streams a CSV file: `# key: value` header lines (system hash, every
 //!   parameter value, seeds, FMU GUIDs, drape version, …), the column line `time,<component>.<variable>,…`,
 //!   one row per recorded tick (the state after initialization at `t_0`, then one row per
-//!   completed tick) through a 64 KiB buffer (flushed when full and at the end, not per row:
-//!   `flush_every` opts in), and a final `# status: …` line saying how the run ended.
+//!   completed tick), formatted and written by a writer thread of its own through a 64 KiB
+//!   buffer (flushed when full and at the end, not per row: `flush_every` opts in), and a
+//!   final `# status: …` line saying how the run ended.
 //!   Reals are written by [`RealFormat`]: exact (they parse back bit for bit) and short.
 //! * [`MemoryObserver`] keeps the columns in memory ([`Recording`]) for tests and post-processing.
 
@@ -152,18 +153,118 @@ fn select(columns: &[Column], selection: &[String]) -> Result<Vec<Column>, Obser
 }
 
 /// Streams results to a CSV file. See the module documentation for the format.
+///
+/// The master's thread only copies each row's values into a batch; a writer thread of this
+/// observer formats the batches and writes them, so a run's stepping and its text output
+/// overlap (bench section 9). At most [`CsvObserver::QUEUED`] batches wait, so memory stays
+/// bounded and a slow disk slows the run instead of filling memory. A write error stops the
+/// writer; the next row or [`Observer::finish`] returns it.
 pub struct CsvObserver {
     path: PathBuf,
-    out: std::io::BufWriter<Box<dyn Write + Send>>,
     header: Vec<(String, String)>,
     selection: Vec<String>,
     columns: Vec<Column>,
     flush_every: u64,
-    rows: u64,
+    /// Rows per batch handed to the writer.
+    batch_rows: usize,
+    batch: Vec<Cell>,
+    rows_in_batch: usize,
+    state: WriterState,
+}
+
+/// One recorded value, owned, on its way to the writer thread.
+enum Cell {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(Box<str>),
+}
+
+enum Message {
+    /// Rows of cells, `columns` + 1 (time) per row.
+    Rows(Vec<Cell>),
+    /// Text as it is (the header; the status line), then a flush.
+    Text(Vec<u8>),
+}
+
+/// What formats and writes: the buffered file and the real formatter.
+struct Writer {
+    out: std::io::BufWriter<Box<dyn Write + Send>>,
     real: RealFormat,
+    width: usize,
+    flush_every: u64,
+    rows: u64,
+}
+
+impl Writer {
+    fn rows(&mut self, cells: &[Cell]) -> std::io::Result<()> {
+        for row in cells.chunks(self.width) {
+            for (i, c) in row.iter().enumerate() {
+                if i > 0 {
+                    self.out.write_all(b",")?;
+                }
+                match c {
+                    Cell::Real(x) => self.out.write_all(self.real.format_bytes(*x))?,
+                    Cell::Integer(v) => write!(self.out, "{v}")?,
+                    Cell::Boolean(b) => self.out.write_all(if *b { b"1" } else { b"0" })?,
+                    Cell::String(s) => {
+                        self.out.write_all(b"\"")?;
+                        self.out.write_all(s.replace('"', "\"\"").as_bytes())?;
+                        self.out.write_all(b"\"")?;
+                    }
+                }
+            }
+            self.out.write_all(b"\n")?;
+            self.rows += 1;
+            if self.rows.is_multiple_of(self.flush_every) {
+                self.out.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn text(&mut self, text: &[u8]) -> std::io::Result<()> {
+        self.out.write_all(text)?;
+        self.out.flush()
+    }
+
+    /// The writer thread: batches in, emptied batches back for reuse, the first error out.
+    fn serve(
+        mut self,
+        rx: std::sync::mpsc::Receiver<Message>,
+        free: std::sync::mpsc::Sender<Vec<Cell>>,
+    ) -> std::io::Result<()> {
+        for m in rx {
+            match m {
+                Message::Rows(mut cells) => {
+                    self.rows(&cells)?;
+                    cells.clear();
+                    // The observer may be gone (it then drops the batch itself).
+                    let _ = free.send(cells);
+                }
+                Message::Text(t) => self.text(&t)?,
+            }
+        }
+        self.out.flush()
+    }
+}
+
+enum WriterState {
+    /// Before `start`: the file, not yet handed to a thread.
+    Idle(Box<dyn Write + Send>),
+    Running {
+        tx: std::sync::mpsc::SyncSender<Message>,
+        free: std::sync::mpsc::Receiver<Vec<Cell>>,
+        thread: std::thread::JoinHandle<std::io::Result<()>>,
+    },
+    /// Finished, or the writer stopped on an error (already reported).
+    Done,
 }
 
 impl CsvObserver {
+    /// Batches waiting for the writer thread at most.
+    pub const QUEUED: usize = 4;
+
     /// Creates (truncates) `path`. `header` becomes `# key: value` lines.
     pub fn create(
         path: &Path,
@@ -184,13 +285,14 @@ impl CsvObserver {
     ) -> CsvObserver {
         CsvObserver {
             path: path.to_owned(),
-            out: std::io::BufWriter::with_capacity(64 * 1024, w),
             header,
             selection: Vec::new(),
             columns: Vec::new(),
             flush_every: u64::MAX,
-            rows: 0,
-            real: RealFormat::default(),
+            batch_rows: 64,
+            batch: Vec::new(),
+            rows_in_batch: 0,
+            state: WriterState::Idle(w),
         }
     }
 
@@ -202,8 +304,10 @@ impl CsvObserver {
 
     /// Flush every `n` rows (default: never per row; the buffer reaches the OS when full and
     /// at [`Observer::finish`], which the master calls on every exit path with the status line).
+    /// A row reaches the writer thread with its batch: every `n` rows when `n` is smaller.
     pub fn flush_every(mut self, n: u64) -> Self {
         self.flush_every = n.max(1);
+        self.batch_rows = self.batch_rows.min(self.flush_every as usize);
         self
     }
 
@@ -212,6 +316,60 @@ impl CsvObserver {
             path: self.path.clone(),
             source,
         }
+    }
+
+    /// Hands a message to the writer thread; if it stopped, its error.
+    fn send(&mut self, m: Message) -> Result<(), ObserverError> {
+        let WriterState::Running { tx, .. } = &self.state else {
+            return Err(self.io(std::io::Error::other("the CSV writer is not running")));
+        };
+        if tx.send(m).is_ok() {
+            return Ok(());
+        }
+        // The writer returned: with its first error.
+        Err(match self.stop() {
+            Err(e) => e,
+            Ok(()) => self.io(std::io::Error::other("the CSV writer stopped")),
+        })
+    }
+
+    /// Sends the batch so far (if any rows) and takes an emptied one back.
+    fn send_batch(&mut self) -> Result<(), ObserverError> {
+        if self.rows_in_batch == 0 {
+            return Ok(());
+        }
+        let next = match &self.state {
+            WriterState::Running { free, .. } => free.try_recv().ok(),
+            _ => None,
+        };
+        let width = self.columns.len() + 1;
+        let next = next.unwrap_or_else(|| Vec::with_capacity(self.batch_rows * width));
+        let full = std::mem::replace(&mut self.batch, next);
+        self.rows_in_batch = 0;
+        self.send(Message::Rows(full))
+    }
+
+    /// Ends the writer thread (after what it was sent) and returns its result.
+    fn stop(&mut self) -> Result<(), ObserverError> {
+        match std::mem::replace(&mut self.state, WriterState::Done) {
+            WriterState::Running { tx, thread, .. } => {
+                drop(tx);
+                match thread.join() {
+                    Ok(r) => r.map_err(|e| self.io(e)),
+                    Err(_) => Err(self.io(std::io::Error::other("the CSV writer panicked"))),
+                }
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Drop for CsvObserver {
+    /// Without a `finish` (a panic in the run): what was recorded is still written, without
+    /// a status line, so the file shows the run did not end.
+    fn drop(&mut self) {
+        let _ = self.send_batch();
+        let _ = self.stop();
     }
 }
 
@@ -233,46 +391,61 @@ impl Observer for CsvObserver {
             text.push_str(&crate::format::csv_field(&c.name));
         }
         text.push('\n');
-        self.out
-            .write_all(text.as_bytes())
+        let WriterState::Idle(w) = std::mem::replace(&mut self.state, WriterState::Done) else {
+            return Err(self.io(std::io::Error::other("CSV observer started twice")));
+        };
+        let width = self.columns.len() + 1;
+        let mut writer = Writer {
+            out: std::io::BufWriter::with_capacity(64 * 1024, w),
+            real: RealFormat::default(),
+            width,
+            flush_every: self.flush_every,
+            rows: 0,
+        };
+        // The header is on disk before the first step (also when the thread cannot start).
+        writer.text(text.as_bytes()).map_err(|e| self.io(e))?;
+        let (tx, rx) = std::sync::mpsc::sync_channel(Self::QUEUED);
+        let (free_tx, free) = std::sync::mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("drape-csv".into())
+            .spawn(move || writer.serve(rx, free_tx))
             .map_err(|e| self.io(e))?;
-        self.out.flush().map_err(|e| self.io(e))
+        self.batch = Vec::with_capacity(self.batch_rows * width);
+        self.state = WriterState::Running { tx, free, thread };
+        Ok(())
     }
 
     fn record(&mut self, _tick: u64, time: f64, sample: &Sample<'_>) -> Result<(), ObserverError> {
-        let r = (|| -> std::io::Result<()> {
-            self.out.write_all(self.real.format(time).as_bytes())?;
-            for c in &self.columns {
-                match sample.value(c) {
-                    SampleValue::Real(x) => {
-                        self.out.write_all(b",")?;
-                        self.out.write_all(self.real.format(x).as_bytes())?;
-                    }
-                    SampleValue::Integer(i) => write!(self.out, ",{i}")?,
-                    SampleValue::Boolean(b) => write!(self.out, ",{}", u8::from(b))?,
-                    SampleValue::String(s) => {
-                        self.out.write_all(b",\"")?;
-                        self.out.write_all(s.replace('"', "\"\"").as_bytes())?;
-                        self.out.write_all(b"\"")?;
-                    }
-                }
-            }
-            self.out.write_all(b"\n")?;
-            self.rows += 1;
-            if self.rows.is_multiple_of(self.flush_every) {
-                self.out.flush()?;
-            }
-            Ok(())
-        })();
-        r.map_err(|e| self.io(e))
+        self.batch.push(Cell::Real(time));
+        for c in &self.columns {
+            self.batch.push(match sample.value(c) {
+                SampleValue::Real(x) => Cell::Real(x),
+                SampleValue::Integer(i) => Cell::Integer(i),
+                SampleValue::Boolean(b) => Cell::Boolean(b),
+                SampleValue::String(s) => Cell::String(s.into()),
+            });
+        }
+        self.rows_in_batch += 1;
+        if self.rows_in_batch >= self.batch_rows {
+            self.send_batch()?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, outcome: &Outcome) -> Result<(), ObserverError> {
-        let line = format!("{}\n", outcome.status_line());
-        self.out
-            .write_all(line.as_bytes())
-            .map_err(|e| self.io(e))?;
-        self.out.flush().map_err(|e| self.io(e))
+        let line = format!("{}\n", outcome.status_line()).into_bytes();
+        if let WriterState::Idle(w) = &mut self.state {
+            // Never started: the status line alone.
+            let r = w.write_all(&line).and_then(|()| w.flush());
+            self.state = WriterState::Done;
+            return r.map_err(|e| self.io(e));
+        }
+        if matches!(self.state, WriterState::Done) {
+            return Ok(());
+        }
+        self.send_batch()?;
+        self.send(Message::Text(line))?;
+        self.stop()
     }
 }
 
@@ -370,6 +543,182 @@ impl Observer for MemoryObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A writer the test can read after the observer gave it to its thread; it fails once
+    /// `fail_after` bytes were written.
+    #[derive(Clone)]
+    struct Shared {
+        bytes: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+        fail_after: usize,
+    }
+
+    impl Write for Shared {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let mut b = self
+                .bytes
+                .lock()
+                .map_err(|_| std::io::Error::other("poisoned"))?;
+            if b.len() + buf.len() > self.fail_after {
+                return Err(std::io::Error::other("disk full (test)"));
+            }
+            b.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Shared {
+        fn new(fail_after: usize) -> Shared {
+            Shared {
+                bytes: Default::default(),
+                fail_after,
+            }
+        }
+        fn text(&self) -> String {
+            String::from_utf8(self.bytes.lock().unwrap().clone()).unwrap()
+        }
+    }
+
+    /// One component with one output of each space; row `k` holds values made from `k`.
+    fn columns_and_rows(rows: usize) -> (Vec<Column>, Vec<Buffers>) {
+        let col = |name: &str, space, slot| Column {
+            name: name.into(),
+            component: 0,
+            space,
+            slot,
+            unit: None,
+        };
+        let columns = vec![
+            col("c.x", Space::Real, 0),
+            col("c.y", Space::Real, 1),
+            col("c.n", Space::Integer, 0),
+            col("c.b", Space::Boolean, 0),
+            col("c.s", Space::String, 0),
+        ];
+        let rows = (0..rows)
+            .map(|k| Buffers {
+                real: vec![k as f64 * 1e-4, -(k as f64) / 3.0],
+                int: vec![k as i32 - 7],
+                bool: vec![k % 2 == 1],
+                str: vec![format!("say \"{k}\", then ,")],
+                ..Buffers::default()
+            })
+            .collect();
+        (columns, rows)
+    }
+
+    /// The file as the observer must write it: header, column line, rows, status line.
+    fn expected(rows: &[Buffers], status: Option<&Outcome>) -> String {
+        let mut f = RealFormat::default();
+        let mut t = String::from("# k: v\ntime,c.x,c.y,c.n,c.b,c.s\n");
+        for (k, b) in rows.iter().enumerate() {
+            let s = b.str[0].replace('"', "\"\"");
+            t += &format!("{},", f.format(k as f64 * 0.1));
+            t += &format!("{},", f.format(b.real[0]));
+            t += &format!(
+                "{},{},{},\"{s}\"\n",
+                f.format(b.real[1]),
+                b.int[0],
+                u8::from(b.bool[0])
+            );
+        }
+        if let Some(o) = status {
+            t += &format!("{}\n", o.status_line());
+        }
+        t
+    }
+
+    fn run_csv(
+        csv: &mut CsvObserver,
+        columns: &[Column],
+        rows: &[Buffers],
+    ) -> Result<(), ObserverError> {
+        csv.start(columns)?;
+        for (k, b) in rows.iter().enumerate() {
+            let sample = Sample {
+                outputs: std::slice::from_ref(b),
+            };
+            csv.record(k as u64, k as f64 * 0.1, &sample)?;
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_writer_thread_writes_every_row_in_order_then_the_status_line() {
+        // Fewer rows than a batch, exactly batches, and a remainder; and flushing per row.
+        for (n, flush) in [
+            (3, None),
+            (128, None),
+            (1001, None),
+            (5, Some(1)),
+            (300, Some(7)),
+        ] {
+            let (columns, rows) = columns_and_rows(n);
+            let w = Shared::new(usize::MAX);
+            let mut csv = CsvObserver::from_writer(
+                Path::new("t.csv"),
+                Box::new(w.clone()),
+                vec![("k".into(), "v".into())],
+            );
+            if let Some(f) = flush {
+                csv = csv.flush_every(f);
+            }
+            run_csv(&mut csv, &columns, &rows).unwrap();
+            let done = Outcome::Completed {
+                ticks: n as u64 - 1,
+            };
+            csv.finish(&done).unwrap();
+            assert_eq!(w.text(), expected(&rows, Some(&done)), "{n} rows");
+            // Dropped after finish: nothing more is written.
+            drop(csv);
+            assert_eq!(w.text(), expected(&rows, Some(&done)));
+        }
+    }
+
+    #[test]
+    fn a_dropped_observer_still_writes_its_rows_without_a_status_line() {
+        let (columns, rows) = columns_and_rows(200);
+        let w = Shared::new(usize::MAX);
+        let mut csv = CsvObserver::from_writer(
+            Path::new("t.csv"),
+            Box::new(w.clone()),
+            vec![("k".into(), "v".into())],
+        );
+        run_csv(&mut csv, &columns, &rows).unwrap();
+        drop(csv);
+        assert_eq!(w.text(), expected(&rows, None));
+    }
+
+    #[test]
+    fn a_write_error_on_the_writer_thread_is_returned_with_the_path() {
+        let (columns, rows) = columns_and_rows(5000);
+        let w = Shared::new(20_000);
+        let mut csv = CsvObserver::from_writer(
+            Path::new("full.csv"),
+            Box::new(w.clone()),
+            vec![("k".into(), "v".into())],
+        );
+        // The error comes back from a later row (the writer is behind) or from finish.
+        let err = match run_csv(&mut csv, &columns, &rows) {
+            Err(e) => e,
+            Ok(()) => csv
+                .finish(&Outcome::Completed { ticks: 4999 })
+                .expect_err("finish after a write error"),
+        };
+        let msg = err.to_string();
+        assert!(
+            msg.starts_with("full.csv: ") && msg.contains("disk full (test)"),
+            "{msg}"
+        );
+        // A second finish (the master's, after the failed row) neither hangs nor panics.
+        let _ = csv.finish(&Outcome::Failed {
+            ticks: 1,
+            message: msg,
+        });
+        assert!(w.text().len() <= 20_000);
+    }
 
     #[test]
     fn reals_round_trip_exactly_and_stay_short() {
