@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{f90b6ca9-f3dc-5b92-a4a6-dcacf9c02d2f}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="EstimatorController" guid="{d89fd797-cab0-be6d-3cbd-663c8f2ef009}" description="State estimator (eqs 12-15, model parameters 10 % off Table I) and PD depth controller (eq 9) at the sensor rate" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="EstimatorController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/m">
@@ -81,8 +81,8 @@
     <ScalarVariable name="tau_max" valueReference="107" description="Thrust limit |τ| ≤ tau_max (terminal heave speed ≈ 0.52 m/s at the default)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" displayUnit="mGal" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="substep" valueReference="108" description="Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.000001" max="10" start="0.01"/>
+    <ScalarVariable name="substep" valueReference="108" description="Maximum observer substep: RK4 for the velocity (reduced further so that its rate·substep ≤ 0.5), the depth solved exactly" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.000001" max="10" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="design_omega_n" valueReference="109" description="Closed-loop natural frequency ω_n (rad/s) of C1, C2 when gains_from_design" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" min="0" start="0.2"/>

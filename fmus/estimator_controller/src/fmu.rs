@@ -102,7 +102,7 @@ pub const SUBSTEP: Var = Var::real(108, "substep")
     .min(1e-6)
     .max(10.0)
     .unit(&S)
-    .describe("Maximum RK4 substep of the observer (reduced further so that gain·substep ≤ 0.5)");
+    .describe("Maximum observer substep: RK4 for the velocity (reduced further so that its rate·substep ≤ 0.5), the depth solved exactly");
 pub const DESIGN_OMEGA_N_VAR: Var = Var::real(109, "design_omega_n")
     .parameter()
     .start(DESIGN_OMEGA_N)

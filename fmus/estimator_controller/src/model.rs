@@ -65,7 +65,8 @@ pub struct Params {
     pub tau_max: f64,
     /// When false the controller uses the raw measurements and z_est/v_est echo them.
     pub estimator_enabled: bool,
-    /// Maximum RK4 substep for the observer, s (further reduced for large gains).
+    /// Maximum substep for the observer, s (further reduced for large velocity gains): RK4
+    /// for eq 15; eq 14 is solved exactly over each substep.
     pub substep: f64,
 }
 
@@ -92,7 +93,7 @@ impl Params {
         l2: DEFAULT_L2,
         tau_max: DEFAULT_TAU_MAX,
         estimator_enabled: true,
-        substep: 0.01,
+        substep: 0.05,
     };
 }
 
@@ -215,6 +216,34 @@ pub struct EstimatorController {
     pub saturation_reported: bool,
     /// Number of commands that were clipped this episode.
     pub saturated_commands: u64,
+    /// The depth update's weights for the last `x = L1·dt` (two transcendental calls per
+    /// step saved; not part of the state).
+    #[serde(skip)]
+    weights: WeightCache,
+}
+
+/// `HermiteWeights` of one `x`, kept between steps. Equal to any other cache: it is a pure
+/// function of the parameters and the step, so states compare (and serialize) without it.
+#[derive(Debug, Clone, Copy, Default)]
+struct WeightCache(Option<(f64, HermiteWeights)>);
+
+impl PartialEq for WeightCache {
+    fn eq(&self, _: &WeightCache) -> bool {
+        true
+    }
+}
+
+impl WeightCache {
+    fn get(&mut self, x: f64) -> HermiteWeights {
+        match self.0 {
+            Some((cx, w)) if cx.to_bits() == x.to_bits() => w,
+            _ => {
+                let w = HermiteWeights::new(x);
+                self.0 = Some((x, w));
+                w
+            }
+        }
+    }
 }
 
 impl EstimatorController {
@@ -236,45 +265,54 @@ impl EstimatorController {
             tau: 0.0,
             saturation_reported: false,
             saturated_commands: 0,
+            weights: WeightCache::default(),
         };
         let out = ec.command(z_goal);
         Ok((ec, out))
     }
 
-    /// Observer right-hand side (eqs 14-15). Eq 15 writes the drag on `ż_est`; we use the
+    /// Velocity right-hand side (eq 15). Eq 15 writes the drag on `ż_est`; we use the
     /// estimated velocity state `v_est` (eq 12: ż = v) so that the depth innovation
-    /// `L1 (z_meas − z_est)` does not leak depth noise into the drag term.
-    fn rhs(&self, z: f64, v: f64, meas: &Measurement) -> (f64, f64) {
+    /// `L1 (z_meas − z_est)` does not leak depth noise into the drag term. With that choice
+    /// eq 15 does not involve `z_est`, and eq 14 is linear in it.
+    fn v_rhs(&self, v: f64, meas: &Measurement) -> f64 {
         let p = &self.params;
-        (
-            v + p.l1 * (meas.depth - z),
-            p.model_accel(v, self.tau) + p.l2 * (meas.dvl_velocity - v),
-        )
+        p.model_accel(v, self.tau) + p.l2 * (meas.dvl_velocity - v)
     }
 
-    /// Number of RK4 substeps for an interval `h`: at most `substep` long, and short
-    /// enough that `rate · dt ≤ 0.5` for the stiffest observer mode (RK4 is stable to 2.78).
+    /// Number of substeps for an interval `h`: at most `substep` long, and short enough that
+    /// `rate · dt ≤ 0.5` for the velocity equation's linearisation (RK4 is stable to 2.78).
+    /// The depth equation is solved exactly and sets no limit.
     fn substeps(&self, h: f64) -> u64 {
         let p = &self.params;
-        let rate =
-            p.l1.max(p.l2 + p.beta_p.abs() + 2.0 * p.alpha_p.abs() * self.v_est.abs());
+        let rate = p.l2 + p.beta_p.abs() + 2.0 * p.alpha_p.abs() * self.v_est.abs();
         let by_len = (h / p.substep - 1e-9).ceil();
         let by_rate = (h * rate / 0.5).ceil();
         by_len.max(by_rate).clamp(1.0, 1e6) as u64
     }
 
-    /// Integrate eqs 14-15 over `h` with τ and the measurement held (RK4).
+    /// Integrate eqs 14-15 over `h` with τ and the measurement held. Eq 15 (velocity, slow
+    /// and nonlinear) by RK4; eq 14 (depth, `ż = −L1 (z − d) + v`, stiff: L1·h ≈ 2.8) exactly
+    /// for `v` the cubic Hermite interpolant of each substep's end values and slopes:
+    /// `z₁ = d + e^{−x}(z₀ − d) + dt·∫₀¹ e^{−x(1−s)} v(s) ds` with `x = L1·dt`
+    /// (docs/estimator-controller.md).
     fn integrate(&mut self, meas: &Measurement, h: f64) {
         let n = self.substeps(h);
         let dt = h / n as f64;
+        let w = self.weights.get(self.params.l1 * dt);
+        let d = meas.depth;
         let (mut z, mut v) = (self.z_est, self.v_est);
+        let mut b1 = self.v_rhs(v, meas);
         for _ in 0..n {
-            let (a1, b1) = self.rhs(z, v, meas);
-            let (a2, b2) = self.rhs(z + 0.5 * dt * a1, v + 0.5 * dt * b1, meas);
-            let (a3, b3) = self.rhs(z + 0.5 * dt * a2, v + 0.5 * dt * b2, meas);
-            let (a4, b4) = self.rhs(z + dt * a3, v + dt * b3, meas);
-            z += dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-            v += dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            let b2 = self.v_rhs(v + 0.5 * dt * b1, meas);
+            let b3 = self.v_rhs(v + 0.5 * dt * b2, meas);
+            let b4 = self.v_rhs(v + dt * b3, meas);
+            let v1 = v + dt / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            // The slope at the end is the next substep's first stage.
+            let m1 = self.v_rhs(v1, meas);
+            z = d + w.decay * (z - d) + dt * (w.v0 * v + w.v1 * v1 + dt * (w.m0 * b1 + w.m1 * m1));
+            v = v1;
+            b1 = m1;
         }
         self.z_est = z;
         self.v_est = v;
@@ -330,6 +368,57 @@ impl EstimatorController {
     }
 }
 
+/// Weights of the exact depth update over one substep: `e^{−x}`, and `∫₀¹ e^{−x(1−s)} H(s) ds`
+/// for the four cubic Hermite basis functions H (values `v0`, `v1`; slopes `m0`, `m1`, per
+/// unit of `dt`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HermiteWeights {
+    decay: f64,
+    v0: f64,
+    m0: f64,
+    v1: f64,
+    m1: f64,
+}
+
+impl HermiteWeights {
+    fn new(x: f64) -> HermiteWeights {
+        let i = moments(x);
+        HermiteWeights {
+            decay: (-x).exp(),
+            v0: 2.0 * i[3] - 3.0 * i[2] + i[0],
+            m0: i[3] - 2.0 * i[2] + i[1],
+            v1: -2.0 * i[3] + 3.0 * i[2],
+            m1: i[3] - i[2],
+        }
+    }
+}
+
+/// `I_k = ∫₀¹ e^{−x(1−s)} s^k ds`, k = 0..3, x ≥ 0. From x = 0.5 up by the recurrence
+/// `I_k = (1 − k·I_{k−1})/x` (integration by parts; its cancellation grows like x^{−k}, at most
+/// 8 ulp here); below by the series `I_k = Σₙ (−x)ⁿ k!/(n+k+1)!` (16 terms: truncation below
+/// 0.5¹⁶/17! ≈ 4e-20).
+fn moments(x: f64) -> [f64; 4] {
+    let mut i = [0.0; 4];
+    if x >= 0.5 {
+        i[0] = -(-x).exp_m1() / x;
+        for k in 1..4 {
+            i[k] = (1.0 - k as f64 * i[k - 1]) / x;
+        }
+        return i;
+    }
+    for (k, ik) in i.iter_mut().enumerate() {
+        // term n = (−x)ⁿ k!/(n+k+1)!, from n = 0: k!/(k+1)! = 1/(k+1).
+        let mut term = 1.0 / (k as f64 + 1.0);
+        let mut sum = term;
+        for n in 1..16 {
+            term *= -x / (n + k + 1) as f64;
+            sum += term;
+        }
+        *ik = sum;
+    }
+    i
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -375,9 +464,20 @@ mod tests {
             let t = k as f64 * h;
             ec.step(meas(v_star * t, v_star), 0.0, h).unwrap();
             ec.tau = tau; // keep the command fixed (the controller is not under test)
-            let expected = v_star + e0 * (-(params.l2 - TABLE_I_BETA) * t).exp();
+            let rate = params.l2 - TABLE_I_BETA;
+            let expected = v_star + e0 * (-rate * t).exp();
+            // RK4 at 2 substeps per step (x = rate·dt ≈ 0.078): exactly its amplification
+            // factor per substep, and within its truncation (x⁵/120 per substep) of e^{−rate t}.
+            let x = rate * 0.05;
+            let g = 1.0 - x + x * x / 2.0 - x.powi(3) / 6.0 + x.powi(4) / 24.0;
+            let rk4 = v_star + e0 * g.powi(2 * k);
             assert!(
-                (ec.v_est - expected).abs() < 1e-9 * e0,
+                (ec.v_est - rk4).abs() < 1e-15,
+                "t {t}: {} vs {rk4}",
+                ec.v_est
+            );
+            assert!(
+                (ec.v_est - expected).abs() < 2e-7 * e0,
                 "t {t}: {} vs {expected}",
                 ec.v_est
             );
@@ -385,35 +485,85 @@ mod tests {
     }
 
     #[test]
-    fn depth_observer_tracks_a_held_sample_at_l1() {
-        // With v_est = 0 exactly (L2 large, still DVL, α′ = β′ = γ′ = 0, τ = 0) the depth error
-        // decays as exp(−L1 t) towards the held sample.
-        let params = Params {
-            alpha_p: 0.0,
-            beta_p: 0.0,
-            gamma_p: 0.0,
-            c1: 1e-6,
-            c2: 0.0,
-            ..Params::default()
-        };
-        let (mut ec, _) = EstimatorController::new(params, meas(0.0, 0.0), 0.0).unwrap();
-        ec.tau = 0.0;
-        ec.step(meas(1.0, 0.0), 0.0, 0.1).unwrap();
-        let expected = 1.0 - (-params.l1 * 0.1).exp();
-        // RK4 on ẋ = −L1 x with x = L1·dt = 0.28 per substep: truncation ≈ 10·x⁵/120 ≈ 1.5e-4
-        // relative per unit decay; the exact RK4 amplification factor must match to rounding.
-        let x = params.l1 * 0.01;
-        let g = 1.0 - x + x * x / 2.0 - x.powi(3) / 6.0 + x.powi(4) / 24.0;
-        assert!(
-            (ec.z_est - (1.0 - g.powi(10))).abs() < 1e-14,
-            "{}",
-            ec.z_est
-        );
-        assert!(
-            (ec.z_est - expected).abs() < 1e-4,
-            "{} vs {expected}",
-            ec.z_est
-        );
+    fn depth_observer_is_exact_for_a_linearly_changing_velocity() {
+        // α′ = β′ = γ′ = 0 and L2 = 0: v̇ = τ, so v = v0 + τ t (RK4 is exact on it), and eq 14,
+        // ż = −L1 (z − d) + v, has the closed form
+        // z(t) = d + (v(t) − τ/L1)/L1 + (z0 − d − (v0 − τ/L1)/L1) e^{−L1 t}.
+        // 0.05: x = L1·dt = 0.0025, the series side of `exp_weights`.
+        for l1 in [28.12, 1.0, 0.05, 0.0] {
+            let params = Params {
+                alpha_p: 0.0,
+                beta_p: 0.0,
+                gamma_p: 0.0,
+                l1,
+                l2: 0.0,
+                c1: 1e-6,
+                c2: 0.0,
+                ..Params::default()
+            };
+            let (z0, v0, d, tau) = (3.0, 0.2, 5.0, 0.03);
+            let (mut ec, _) = EstimatorController::new(params, meas(z0, v0), 0.0).unwrap();
+            for k in 1..=30 {
+                ec.tau = tau; // held: the command is not under test
+                              // A new held sample at every step: z restarts from the step's start.
+                let (zs, vs) = (ec.z_est, ec.v_est);
+                ec.step(meas(d, 0.0), 0.0, 0.1).unwrap();
+                let h = 0.1;
+                let expected = if l1 == 0.0 {
+                    zs + vs * h + tau * h * h / 2.0
+                } else {
+                    let (v1, a) = (vs + tau * h, (vs - tau / l1) / l1);
+                    d + (v1 - tau / l1) / l1 + (zs - d - a) * (-l1 * h).exp()
+                };
+                assert!(
+                    (ec.z_est - expected).abs() < 1e-12 * (1.0 + expected.abs()),
+                    "L1 {l1}, step {k}: {} vs {expected}",
+                    ec.z_est
+                );
+                assert!((ec.v_est - (v0 + tau * h * k as f64)).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn hermite_weights_match_their_integrals_on_both_sides_of_the_series_switch() {
+        // I_k = ∫₀¹ e^{−x(1−s)} s^k ds by composite Simpson (error ~1e-16), then the weights
+        // must reproduce ∫₀¹ e^{−x(1−s)} p(s) ds for a cubic p given by its end values and slopes.
+        for x in [
+            0.0, 1e-8, 1e-3, 0.2, 0.499_999, 0.5, 0.500_001, 1.406, 2.8, 40.0,
+        ] {
+            let n = 20_000;
+            let mut simpson = [0.0; 4];
+            for j in 0..=n {
+                let s = j as f64 / n as f64;
+                let w = if j == 0 || j == n {
+                    1.0
+                } else if j % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let f = (-x * (1.0 - s)).exp();
+                for (k, m) in simpson.iter_mut().enumerate() {
+                    *m += w * f * s.powi(k as i32) / (3.0 * n as f64);
+                }
+            }
+            let i = moments(x);
+            for k in 0..4 {
+                assert!(
+                    (i[k] - simpson[k]).abs() < 1e-13,
+                    "x {x}, I_{k}: {} vs {}",
+                    i[k],
+                    simpson[k]
+                );
+            }
+            // p(s) = 1 − 2s + 3s² + 5s³: p(0) = 1, p(1) = 7, p′(0) = −2, p′(1) = 19.
+            let w = HermiteWeights::new(x);
+            let exact = simpson[0] - 2.0 * simpson[1] + 3.0 * simpson[2] + 5.0 * simpson[3];
+            let ours = w.v0 * 1.0 + w.v1 * 7.0 + w.m0 * -2.0 + w.m1 * 19.0;
+            assert!((ours - exact).abs() < 1e-12, "x {x}: {ours} vs {exact}");
+            assert!((w.decay - (-x).exp()).abs() < 1e-16);
+        }
     }
 
     #[test]

@@ -46,8 +46,11 @@ fn vehicle_with_a_huge_command_is_an_error_naming_the_output_not_nan() {
 
 #[test]
 fn estimator_with_a_huge_step_is_an_error_naming_tau() {
+    // The depth equation is solved exactly, so only the velocity's RK4 can diverge: with the
+    // largest velocity gain its substeps (capped at 1e6) are far too long for a 1e6 s step.
     let f = Fmu::load("EstimatorController");
     let i = f.instantiate("e", None).unwrap();
+    assert_eq!(i.set_real(f.vr("l2"), 1e4), OK);
     assert_eq!(i.init(), OK);
     let (st, _) = step_until_failure(&i, 1e6, 2);
     assert_eq!(st, ERROR);
