@@ -185,6 +185,10 @@ pub struct RunResult {
     pub responses: Vec<ResponseStats>,
     /// Wall-clock time of the simulation and reduction, s.
     pub elapsed_s: f64,
+    /// Of that, the simulation through the FMUs (world, system run, recording), s; the rest
+    /// is the reduction (bench section 4a).
+    #[serde(default)]
+    pub simulate_s: f64,
     pub series: Option<Series>,
 }
 
@@ -704,6 +708,7 @@ impl Survey {
             seafloor_rms_slope,
             seafloor_std,
         } = self.simulate(spec, &label)?;
+        let simulate_s = started.elapsed().as_secs_f64();
         let col = |name: &str| -> Result<&[f64], SurveyError> {
             rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
                 label: label.clone(),
@@ -828,6 +833,7 @@ impl Survey {
             seafloor_std,
             responses,
             elapsed_s: started.elapsed().as_secs_f64(),
+            simulate_s,
             series,
         })
     }
