@@ -54,7 +54,6 @@ fn space_idx(s: Space) -> usize {
 }
 
 impl Index {
-    #[inline]
     fn map(&self, s: Space) -> &Vec<u32> {
         match s {
             Space::Real => &self.real,
@@ -65,7 +64,6 @@ impl Index {
     }
 
     /// Slot of `vr` in space `s`, if the table declares it.
-    #[inline]
     pub(crate) fn slot(&self, s: Space, vr: u32) -> Option<usize> {
         match self.map(s).get(vr as usize) {
             Some(&i) if i != NONE => Some(i as usize),
@@ -158,7 +156,6 @@ impl Values {
         v
     }
 
-    #[inline]
     pub(crate) fn index(&self) -> &Index {
         // Always set by from_table; restored by `restore_index` after deserialization.
         match &self.index {
@@ -175,7 +172,6 @@ impl Values {
         self.index = i;
     }
 
-    #[inline]
     fn slot(&self, v: &Var, s: Space) -> usize {
         match self.index().slot(s, v.vr) {
             Some(i) if v.space() == s => i,
@@ -203,30 +199,24 @@ impl Values {
     }
 
     /// Value of a Real variable.
-    #[inline]
     pub fn real(&self, v: &Var) -> f64 {
         self.reals[self.slot(v, Space::Real)]
     }
-    #[inline]
     pub fn set_real(&mut self, v: &Var, x: f64) {
         let i = self.slot(v, Space::Real);
         self.reals[i] = x;
     }
     /// Value of an Integer or Enumeration variable.
-    #[inline]
     pub fn integer(&self, v: &Var) -> i32 {
         self.integers[self.slot(v, Space::Integer)]
     }
-    #[inline]
     pub fn set_integer(&mut self, v: &Var, x: i32) {
         let i = self.slot(v, Space::Integer);
         self.integers[i] = x;
     }
-    #[inline]
     pub fn boolean(&self, v: &Var) -> bool {
         self.booleans[self.slot(v, Space::Boolean)]
     }
-    #[inline]
     pub fn set_boolean(&mut self, v: &Var, x: bool) {
         let i = self.slot(v, Space::Boolean);
         self.booleans[i] = x;
