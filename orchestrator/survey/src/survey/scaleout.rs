@@ -577,10 +577,32 @@ pub fn merge(
 ) -> Result<Merged, ScaleoutError> {
     let started = Instant::now();
     let (sv, plan) = report::plan(opt)?;
+    let planned = read_plan(&sv, plan_file)?;
     let tasks = tasks(opt, &sv, &plan);
-    let (results, missing, notes) = gather(&tasks, dir, plan_file, partial)?;
+    let (results, missing, notes) = gather(&tasks, dir, planned, partial)?;
     let output = report::write_outputs(opt, &sv, &plan, results, started, &notes)?;
     Ok(Merged { output, missing })
+}
+
+/// The plan file's tasks, if one was given; their calibrations are preset in `sv`, so the
+/// merge does not fly the calibration lines again (the planning process flew them, with the
+/// FMUs whose GUIDs [`check_plan`] then compares; the merge's own tasks are checked against
+/// the plan as before).
+fn read_plan<'a>(
+    sv: &Survey,
+    plan_file: Option<&'a Path>,
+) -> Result<Option<(&'a Path, Vec<Task>)>, ScaleoutError> {
+    let Some(p) = plan_file else {
+        return Ok(None);
+    };
+    let planned = read_tasks(p)?;
+    for t in &planned {
+        check_version(t)?;
+        if let Some(d) = t.calibration {
+            sv.preset_calibration(&t.spec, d);
+        }
+    }
+    Ok(Some((p, planned)))
 }
 
 /// What [`gather`] returns: the results, the tasks without a file, the notes for the summary.
@@ -591,11 +613,11 @@ type Gathered = (Vec<RunResult>, Vec<Task>, Vec<String>);
 fn gather(
     tasks: &[Task],
     dir: &Path,
-    plan_file: Option<&Path>,
+    planned: Option<(&Path, Vec<Task>)>,
     partial: bool,
 ) -> Result<Gathered, ScaleoutError> {
-    if let Some(p) = plan_file {
-        check_plan(p, &read_tasks(p)?, tasks)?;
+    if let Some((p, planned)) = planned {
+        check_plan(p, &planned, tasks)?;
     }
     if !dir.is_dir() {
         return Err(ScaleoutError::Io {
@@ -683,8 +705,9 @@ pub fn merge_study(
 ) -> Result<(Vec<study::StudyRow>, Vec<Task>), ScaleoutError> {
     let started = Instant::now();
     let (sv, plan) = study::plan(opt)?;
+    let planned = read_plan(&sv, plan_file)?;
     let tasks = study_tasks(opt, &sv, &plan);
-    let (results, missing, notes) = gather(&tasks, dir, plan_file, partial)?;
+    let (results, missing, notes) = gather(&tasks, dir, planned, partial)?;
     let rows = study::write_outputs(opt, &sv, &plan, results, started, &notes)?;
     Ok((rows, missing))
 }
