@@ -417,6 +417,7 @@ fn survey_vs_in_process(rep: &mut Report, reps: usize, stop: f64) -> Result<(), 
          It reproduces the master's {compared} output columns with max |difference| = {max_diff:e}."
     ));
     rep.put_value("survey_plain_max_abs_diff", serde_json::json!(max_diff));
+    rep.put_value("survey_steps", serde_json::json!(ticks));
     if reps == 0 {
         return Ok(());
     }
@@ -730,6 +731,40 @@ fn main() {
         }
         return;
     }
+    // `--targets DIR`: rebuild the targets section of DIR/report.md from DIR/report.json.
+    if let Some(dir) = args
+        .iter()
+        .position(|a| a == "--targets")
+        .and_then(|i| args.get(i + 1))
+    {
+        let dir = PathBuf::from(dir);
+        let read = |n: &str| std::fs::read_to_string(dir.join(n));
+        let (Ok(md), Ok(js)) = (read("report.md"), read("report.json")) else {
+            eprintln!("bench: {}: report.md and report.json needed", dir.display());
+            std::process::exit(2);
+        };
+        let Ok(json) = serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&js) else {
+            eprintln!("bench: {}: report.json is not a JSON object", dir.display());
+            std::process::exit(2);
+        };
+        let kept = match md.find("\n## Targets") {
+            Some(i) => {
+                let rest = &md[i + 1..];
+                let end = rest[3..].find("\n## ").map(|j| i + 1 + 3 + j + 1);
+                format!("{}{}", &md[..i], end.map(|e| &md[e - 1..]).unwrap_or(""))
+            }
+            None => md,
+        };
+        let md = match kept.find("\n## Not measured") {
+            Some(i) => format!("{}{}{}", &kept[..i], targets(&json), &kept[i..]),
+            None => format!("{kept}{}", targets(&json)),
+        };
+        if let Err(e) = std::fs::write(dir.join("report.md"), md) {
+            eprintln!("bench: {}: {e}", dir.display());
+            std::process::exit(1);
+        }
+        return;
+    }
     let quick = args.iter().any(|a| a == "--quick");
     let out = args
         .iter()
@@ -779,6 +814,9 @@ fn main() {
     } else {
         all_sections(&mut rep, quick, reps, &mut failures);
     }
+    if only.is_none() {
+        rep.md.push_str(&targets(&rep.json));
+    }
     if !failures.is_empty() {
         rep.section("Not measured");
         for f in &failures {
@@ -789,6 +827,198 @@ fn main() {
     if !failures.is_empty() {
         std::process::exit(1);
     }
+}
+
+/// The last section: every target of the performance issue against this run's figure, met
+/// or missed, and for a miss the measurements of this report that explain it. Built from
+/// the JSON only, so `--targets DIR` rebuilds it for a saved report.
+fn targets(j: &BTreeMap<String, serde_json::Value>) -> String {
+    let get = |k: &str, f: &str| j.get(k).and_then(|v| v.get(f)).and_then(|v| v.as_f64());
+    let med = |k: &str| get(k, "median");
+    let one = |k: &str| j.get(k).and_then(|v| v.as_f64());
+    let range =
+        |k: &str, scale: f64, digits: usize| match (get(k, "median"), get(k, "min"), get(k, "max"))
+        {
+            (Some(m), Some(a), Some(b)) => format!(
+                "{:.d$} ({:.d$}–{:.d$})",
+                m * scale,
+                a * scale,
+                b * scale,
+                d = digits
+            ),
+            _ => "not measured".into(),
+        };
+    let prof = |model: &str| {
+        j.get("plain_profile_ns_per_step")
+            .and_then(|v| v.get(model))
+            .and_then(|v| v.get("default"))
+            .and_then(|v| v.as_f64())
+            .unwrap_or(f64::NAN)
+    };
+    let steps = one("survey_steps").unwrap_or(f64::NAN);
+    let per_step = |k: &str| med(k).map(|t| t / steps * 1e6);
+    let (master, plain) = (per_step("survey_master_s"), per_step("survey_plain_s"));
+    let ov = med("overhead_ns_per_component_step");
+    let (sim, red) = (
+        med("run_simulate_ms_constant_depth"),
+        med("run_reduce_ms_constant_depth"),
+    );
+    let (sim_s, red_s) = (
+        med("run_simulate_ms_smoothed"),
+        med("run_reduce_ms_smoothed"),
+    );
+    let f = |x: Option<f64>, d: usize| x.map_or("?".into(), |x| format!("{x:.d$}"));
+    let models = format!(
+        "the models alone take {} µs per step (section 1a: SensorSuite {:.0}, Vehicle {:.0}, EstimatorController {:.0}, Planner {:.0} ns)",
+        f(plain, 2),
+        prof("sensors"),
+        prof("vehicle"),
+        prof("controller"),
+        prof("planner")
+    );
+    let fmi = format!(
+        "the master and the FMI shell add {} ns per component-step (section 2), × 4 components",
+        f(ov, 0)
+    );
+    // (figure, measured, met, target, why when missed)
+    let rows: Vec<(&str, String, Option<bool>, &str, String)> = vec![
+        (
+            "survey run CPU, default mix, 2000 s track, one thread (section 4)",
+            format!("{} ms", range("run_cpu_ms_mix", 1.0, 1)),
+            med("run_cpu_ms_mix").map(|m| m <= 25.0),
+            "≤ 25 ms",
+            format!(
+                "section 4a: a run is {} ms of simulation through the FMUs ({} steps at the closed loop's cost, below) and {} ms of reduction (every response estimate); either alone is near or above the target",
+                f(sim, 1),
+                f(one("run_steps"), 0),
+                f(red, 1)
+            ),
+        ),
+        (
+            "survey run CPU, smoothed planner (section 4)",
+            format!("{} ms", range("run_cpu_ms_smoothed", 1.0, 1)),
+            med("run_cpu_ms_smoothed").map(|m| m <= 30.0),
+            "≤ 30 ms",
+            format!("section 4a: {} ms simulation + {} ms reduction", f(sim_s, 1), f(red_s, 1)),
+        ),
+        (
+            "closed loop through FMI per step, four FMUs (section 1)",
+            format!("{} µs", f(master, 2)),
+            master.map(|m| m <= 1.0),
+            "≤ 1.0 µs",
+            format!("{models}; {fmi}"),
+        ),
+        (
+            "master + FMI overhead per component-step (section 2)",
+            format!("{} ns", range("overhead_ns_per_component_step", 1.0, 0)),
+            ov.map(|m| m <= 100.0),
+            "≤ 100 ns",
+            "PassThrough chains: the master's three FMI calls per component and the shell's checks".into(),
+        ),
+        (
+            "master through the FMUs / plain loop (section 1)",
+            format!("{}×", range("survey_ratio_master_over_plain", 1.0, 3)),
+            med("survey_ratio_master_over_plain").map(|m| m <= 1.15),
+            "≤ 1.15×",
+            format!(
+                "{models}, so 1.15× leaves {} µs per step for FMI; {fmi} = {} µs",
+                f(plain.map(|p| 0.15 * p), 2),
+                f(ov.map(|o| 4.0 * o / 1e3), 2)
+            ),
+        ),
+        (
+            "`drape run` CSV output per step, 28 columns, wall (section 9)",
+            format!("{} ns", range("csv_output_per_step_s", 1e9, 0)),
+            med("csv_output_per_step_s").map(|m| m <= 1e-6),
+            "≤ 1 µs",
+            format!(
+                "formatting runs on the observer's writer thread; its CPU, {} ns per step, shows when no core is free",
+                f(med("csv_output_cpu_per_step_s").map(|c| c * 1e9), 0)
+            ),
+        ),
+        (
+            "largest packaged FMU (section 9)",
+            format!("{} kB", f(one("fmu_largest_bytes").map(|b| b / 1e3), 0)),
+            one("fmu_largest_bytes").map(|b| b <= 1e6),
+            "≤ 1 MB",
+            String::new(),
+        ),
+        (
+            "opening all five FMUs, warm unpack cache (section 9)",
+            format!("{} ms", range("fmu_open_all_s", 1e3, 1)),
+            med("fmu_open_all_s").map(|m| m <= 5e-3),
+            "≤ 5 ms",
+            String::new(),
+        ),
+        (
+            "48-run sweep, 2 threads / 1 thread (section 4)",
+            format!("{}×", range("sweep_speedup_2_threads", 1.0, 2)),
+            med("sweep_speedup_2_threads").map(|m| m >= 1.8),
+            "≥ 1.8×",
+            "whole processes of 2–4 s: the serial start-up and report (noise floor, figures) weigh".into(),
+        ),
+        (
+            "full 600-run study on 2 threads (section 4)",
+            format!("{} s", f(one("full_study_600_runs_s"), 1)),
+            one("full_study_600_runs_s").map(|t| t < 60.0),
+            "< 60 s",
+            String::new(),
+        ),
+        (
+            "optimal planner run / smoothed (section 6)",
+            format!("{}×", range("optimal_vs_smoothed_run_ratio", 1.0, 2)),
+            med("optimal_vs_smoothed_run_ratio").map(|m| m <= 2.0),
+            "≤ 2×",
+            String::new(),
+        ),
+        (
+            "Dask LocalCluster, 1 worker / 2 workers (section 7)",
+            format!("{}×", range("dask_1_over_2_workers", 1.0, 2)),
+            med("dask_1_over_2_workers").map(|m| m >= 1.8),
+            "≥ 1.8×",
+            "the serial part (Dask import, cluster start and stop, plan, merge) against ~15 s of runs".into(),
+        ),
+        (
+            "Dask 2 workers / `drape survey` on 2 threads (section 7)",
+            format!("{}×", range("dask_2_workers_over_rayon", 1.0, 2)),
+            med("dask_2_workers_over_rayon").map(|m| m <= 1.1),
+            "≤ 1.1×",
+            "fixed costs a 15 s survey cannot amortise: importing Dask and starting and stopping the cluster, the plan, a round trip per chunk, the merge (docs/scale-out.md times them piece by piece)".into(),
+        ),
+        (
+            "fmpy FMU2Slave master / drape, per step (section 3)",
+            format!("{}×", range("python_over_drape_per_step", 1.0, 0)),
+            med("python_over_drape_per_step").map(|m| m >= 100.0),
+            "≥ 100×",
+            "drape's side includes formatting 28 CSV columns per step; fmpy pays its ctypes calls".into(),
+        ),
+        (
+            "libcosim / drape `--jacobi`, per step (section 8)",
+            format!("{}×", range("libcosim_over_drape", 1.0, 1)),
+            None,
+            "reported",
+            String::new(),
+        ),
+        (
+            "drape per component-step on the packed SSP (section 8)",
+            format!("{} ns", range("drape_jacobi_overhead_ns_per_component_step", 1.0, 0)),
+            med("drape_jacobi_overhead_ns_per_component_step").map(|m| m <= 100.0),
+            "≤ 100 ns",
+            "PassThrough chains through `--jacobi` on a busy machine (compare section 2)".into(),
+        ),
+    ];
+    let mut md = String::from(
+        "\n## Targets\n\nEvery target against this run's figure (medians, min–max); for a miss, what in this report explains it.\n\n| figure | measured | target | | why (for a miss) |\n|---|---|---|---|---|\n",
+    );
+    for (figure, measured, met, target, why) in rows {
+        let (verdict, why) = match met {
+            Some(true) => ("met", String::new()),
+            Some(false) => ("**missed**", why),
+            None => ("", String::new()),
+        };
+        md += &format!("| {figure} | {measured} | {target} | {verdict} | {why} |\n");
+    }
+    md
 }
 
 /// Sections 1–7.
@@ -878,6 +1108,9 @@ fn run_breakdown(rep: &mut Report, quick: bool) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     let seeds: u32 = if quick { 1 } else { 4 };
     let track = sv.scenario.track.length;
+    let duration = track / sv.scenario.track.speed;
+    // The system's 10 Hz communication step.
+    rep.put_value("run_steps", serde_json::json!((duration / 0.1).round()));
     rep.section("4a. Where a survey run's time goes: simulation against reduction");
     let mut rows = String::new();
     for planner in ["constant_depth", "constant_altitude", "smoothed", "optimal"] {
@@ -907,7 +1140,7 @@ fn run_breakdown(rep: &mut Report, quick: bool) -> Result<(), String> {
         rep.put(&format!("run_reduce_ms_{planner}"), b);
     }
     rep.line(&format!(
-        "One run of the default survey (magma chamber, {track} m track = 2000 s, estimator on, `interval_mean`, every gravimeter response the survey estimates by default), in process on one thread, seeds 1..={seeds} per planner, medians with min–max, timed by the runner itself: the simulation through the four FMUs (world built, system run, every needed column recorded) and the reduction after it (alignment, VIGA, stencils, filters, response estimates).\n\n\
+        "One run of the default survey (magma chamber, {track} m track = {duration} s, estimator on, `interval_mean`, every gravimeter response the survey estimates by default), in process on one thread, seeds 1..={seeds} per planner, medians with min–max, timed by the runner itself: the simulation through the four FMUs (world built, system run, every needed column recorded) and the reduction after it (alignment, VIGA, stencils, filters, response estimates).\n\n\
          | planner | simulation, ms | reduction, ms | run, ms |\n|---|---|---|---|\n{rows}"
     ));
     Ok(())
