@@ -965,6 +965,24 @@ fn targets(j: &BTreeMap<String, serde_json::Value>) -> String {
             String::new(),
         ),
         (
+            "`drape survey --seeds 100` on 2 threads, wall (section 4)",
+            format!("{} s", f(one("seeds100_survey_s"), 1)),
+            None,
+            "reported",
+            String::new(),
+        ),
+        (
+            "default survey (`drape survey`) on 2 threads, wall (section 7)",
+            format!(
+                "{} s, {} runs",
+                range("default_survey_2_threads_s", 1.0, 1),
+                f(one("default_survey_runs"), 0)
+            ),
+            None,
+            "reported",
+            String::new(),
+        ),
+        (
             "optimal planner run / smoothed (section 6)",
             format!("{}×", range("optimal_vs_smoothed_run_ratio", 1.0, 2)),
             med("optimal_vs_smoothed_run_ratio").map(|m| m <= 2.0),
@@ -1360,6 +1378,8 @@ fn dask_scaleout(rep: &mut Report, quick: bool) -> Result<(), String> {
     ));
     rep.put("dask_1_over_2_workers", s21);
     rep.put("dask_2_workers_over_rayon", s2l);
+    rep.put("default_survey_2_threads_s", sl);
+    rep.put_value("default_survey_runs", serde_json::json!(runs));
     Ok(())
 }
 
@@ -1826,7 +1846,9 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
     let (s1, s2, ss) = (spread(&t1), spread(&t2), spread(&sp));
     let same = std::fs::read_to_string(dir.path().join("a/magma_chamber/summary.csv")).ok()
         == std::fs::read_to_string(dir.path().join("b/magma_chamber/summary.csv")).ok();
-    rep.section("4. Monte Carlo sweep: 1 vs 2 threads, and the full 600-run study");
+    rep.section(
+        "4. Monte Carlo sweep: 1 vs 2 threads, the full 600-run study and the 100-seed survey",
+    );
     rep.line(&format!(
         "`drape survey` over 3 planners × 2 estimator settings × {seeds} seeds = {} runs (magma chamber, interval_mean), RAYON_NUM_THREADS = 1 vs 2, whole processes. summary.csv identical for 1 and 2 threads: {}.\n",
         6 * seeds,
@@ -1910,6 +1932,22 @@ fn sweep(rep: &mut Report, quick: bool) -> Result<(), String> {
             "\nFull study, 3 × 2 × 100 = 600 runs on 2 threads: **{t:.1} s** (one run); target < 60 s."
         ));
         rep.put_value("full_study_600_runs_s", serde_json::json!(t));
+        // The committed 100-seed study itself, as `results/seeds100` was made.
+        let out = dir.path().join("s100");
+        let mut c = Command::new(&drape);
+        c.args(["survey", "--seeds", "100", "-q", "-o"])
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", "2")
+            .current_dir(root());
+        let t = timed(&mut c)?;
+        let file = "magma_chamber/summary.csv";
+        let same = std::fs::read(out.join(file)).ok()
+            == std::fs::read(root().join("results/seeds100").join(file)).ok();
+        rep.line(&format!(
+            "\n`drape survey --seeds 100` (every sampling, planner and estimator setting, the Pareto sweep and the figures: the study committed in `results/seeds100`) on 2 threads: **{t:.1} s** (one run); its summary.csv byte-identical to the committed one: {}.",
+            if same { "yes" } else { "NO" }
+        ));
+        rep.put_value("seeds100_survey_s", serde_json::json!(t));
     }
     Ok(())
 }
