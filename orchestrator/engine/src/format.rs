@@ -69,14 +69,7 @@ impl RealFormat {
                     if unsigned.len() < text.len() {
                         self.out.push(b'-');
                     }
-                    self.out.push(d[0]);
-                    if n > 1 {
-                        self.out.push(b'.');
-                        self.out.extend_from_slice(&d[1..]);
-                    }
-                    self.out.push(b'e');
-                    let e = -(z as i32) - 1;
-                    self.out.extend_from_slice(itoa(e, &mut [0u8; 12]));
+                    push_exponent_form(&mut self.out, d, -(z as i32) - 1);
                 }
                 return &self.out;
             }
@@ -142,13 +135,7 @@ impl RealFormat {
             out.push(b'-');
         }
         if exp_len < plain_len {
-            out.push(digits[0]);
-            if n > 1 {
-                out.push(b'.');
-                out.extend_from_slice(&digits[1..]);
-            }
-            out.push(b'e');
-            out.extend_from_slice(itoa(e, &mut [0u8; 12]));
+            push_exponent_form(out, digits, e);
         } else if point <= 0 {
             out.extend_from_slice(b"0.");
             out.extend(std::iter::repeat_n(b'0', (-point) as usize));
@@ -163,6 +150,17 @@ impl RealFormat {
         }
         &self.out
     }
+}
+
+/// `d1.d2..dn e<e>` (no point for one digit): the exponent form of the digits `d`.
+fn push_exponent_form(out: &mut Vec<u8>, d: &[u8], e: i32) {
+    out.push(d[0]);
+    if d.len() > 1 {
+        out.push(b'.');
+        out.extend_from_slice(&d[1..]);
+    }
+    out.push(b'e');
+    out.extend_from_slice(itoa(e, &mut [0u8; 12]));
 }
 
 /// Characters of `e` in decimal, with its minus sign.

@@ -167,8 +167,8 @@ pub struct CsvObserver {
     flush_every: u64,
     /// Rows per batch handed to the writer.
     batch_rows: usize,
+    /// Rows not yet handed over, `columns` + 1 cells each.
     batch: Vec<Cell>,
-    rows_in_batch: usize,
     state: WriterState,
 }
 
@@ -291,7 +291,6 @@ impl CsvObserver {
             flush_every: u64::MAX,
             batch_rows: 64,
             batch: Vec::new(),
-            rows_in_batch: 0,
             state: WriterState::Idle(w),
         }
     }
@@ -335,7 +334,7 @@ impl CsvObserver {
 
     /// Sends the batch so far (if any rows) and takes an emptied one back.
     fn send_batch(&mut self) -> Result<(), ObserverError> {
-        if self.rows_in_batch == 0 {
+        if self.batch.is_empty() {
             return Ok(());
         }
         let next = match &self.state {
@@ -345,7 +344,6 @@ impl CsvObserver {
         let width = self.columns.len() + 1;
         let next = next.unwrap_or_else(|| Vec::with_capacity(self.batch_rows * width));
         let full = std::mem::replace(&mut self.batch, next);
-        self.rows_in_batch = 0;
         self.send(Message::Rows(full))
     }
 
@@ -425,8 +423,7 @@ impl Observer for CsvObserver {
                 SampleValue::String(s) => Cell::String(s.into()),
             });
         }
-        self.rows_in_batch += 1;
-        if self.rows_in_batch >= self.batch_rows {
+        if self.batch.len() >= self.batch_rows * (self.columns.len() + 1) {
             self.send_batch()?;
         }
         Ok(())

@@ -585,9 +585,8 @@ pub fn merge(
 }
 
 /// The plan file's tasks, if one was given; their calibrations are preset in `sv`, so the
-/// merge does not fly the calibration lines again (the planning process flew them, with the
-/// FMUs whose GUIDs [`check_plan`] then compares; the merge's own tasks are checked against
-/// the plan as before).
+/// merge does not fly the calibration lines again (the planning process flew them). Version,
+/// GUIDs and arguments are [`check_plan`]'s, as before.
 fn read_plan<'a>(
     sv: &Survey,
     plan_file: Option<&'a Path>,
@@ -597,7 +596,6 @@ fn read_plan<'a>(
     };
     let planned = read_tasks(p)?;
     for t in &planned {
-        check_version(t)?;
         if let Some(d) = t.calibration {
             sv.preset_calibration(&t.spec, d);
         }
