@@ -489,7 +489,8 @@ mod tests {
         // α′ = β′ = γ′ = 0 and L2 = 0: v̇ = τ, so v = v0 + τ t (RK4 is exact on it), and eq 14,
         // ż = −L1 (z − d) + v, has the closed form
         // z(t) = d + (v(t) − τ/L1)/L1 + (z0 − d − (v0 − τ/L1)/L1) e^{−L1 t}.
-        // 0.05: x = L1·dt = 0.0025, the series side of `exp_weights`.
+        // L1 = 0.05 and 1.0 (x = L1·dt = 0.0025, 0.05) take the series side of `moments`,
+        // 28.12 (x = 1.406) its recurrence.
         for l1 in [28.12, 1.0, 0.05, 0.0] {
             let params = Params {
                 alpha_p: 0.0,
@@ -504,8 +505,8 @@ mod tests {
             let (z0, v0, d, tau) = (3.0, 0.2, 5.0, 0.03);
             let (mut ec, _) = EstimatorController::new(params, meas(z0, v0), 0.0).unwrap();
             for k in 1..=30 {
-                ec.tau = tau; // held: the command is not under test
-                              // A new held sample at every step: z restarts from the step's start.
+                // τ held (the command is not under test); z restarts from each step's start.
+                ec.tau = tau;
                 let (zs, vs) = (ec.z_est, ec.v_est);
                 ec.step(meas(d, 0.0), 0.0, 0.1).unwrap();
                 let h = 0.1;
