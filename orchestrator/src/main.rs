@@ -107,6 +107,9 @@ struct CheckArgs {
     path: PathBuf,
     #[arg(long = "fmu-dir")]
     fmu_dirs: Vec<PathBuf>,
+    /// Check for a run under Jacobi (loops of connections are no algebraic loops there).
+    #[arg(long)]
+    jacobi: bool,
 }
 
 /// A progress bar as an observer (only on a terminal, not with --quiet).
@@ -146,6 +149,13 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
     if let Some(code) = refuse_unloadable(&system) {
         return Ok(code);
     }
+    if !args.quiet {
+        for c in &system.components {
+            for w in c.fmu.warnings() {
+                eprintln!("drape: warning: component {:?}: {w}", c.name);
+            }
+        }
+    }
     let mut config = RunConfig {
         stop_time: args.stop_time,
         base_step: args.step,
@@ -180,7 +190,9 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
     let (mut master, ticks) = system.build(&config)?;
     // An unknown column is bad input: refused before any file exists.
     for name in &config.columns {
-        if !master.columns().iter().any(|c| &c.name == name) {
+        if !master.columns().iter().any(|c| &c.name == name)
+            && !master.fixed_names().any(|n| n == name)
+        {
             return Err(drape::observer::ObserverError::UnknownColumn(name.clone()).into());
         }
     }
@@ -365,6 +377,10 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         let doc = serde_json::json!({
             "modelDescription": md,
             "effective": effective,
+            "aliasSets": alias_sets(&info)
+                .iter()
+                .map(|(_, names)| names.clone())
+                .collect::<Vec<_>>(),
             "problems": problems.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
@@ -452,6 +468,14 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     for r in &rows {
         line(r);
     }
+    let sets = alias_sets(&info);
+    if !sets.is_empty() {
+        println!();
+        println!("alias sets (one value each; a master sets them through the settable one):");
+        for (key, names) in &sets {
+            println!("  {key}: {}", names.join(", "));
+        }
+    }
     if !problems.is_empty() {
         eprintln!(
             "drape: {} problem(s) (drape check lists them):",
@@ -462,6 +486,23 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The alias sets of a model (FMI 2.0: variables sharing a value reference and base type),
+/// each as ("<type> vr <n>", names in model order), in model order of their first member.
+fn alias_sets(info: &drape::slave::ModelInfo) -> Vec<(String, Vec<String>)> {
+    let mut sets: Vec<(String, Vec<String>)> = Vec::new();
+    for v in &info.variables {
+        let first = info.aliases(v).next().map(|f| std::ptr::eq(f, v));
+        if first != Some(true) || info.aliases(v).nth(1).is_none() {
+            continue;
+        }
+        sets.push((
+            format!("{} vr {}", v.ty.name(), v.vr),
+            info.aliases(v).map(|a| a.name.clone()).collect(),
+        ));
+    }
+    sets
 }
 
 /// Loads every distinct FMU of `system` in a child process first ([`drape::probe`]): a
@@ -480,7 +521,16 @@ fn refuse_unloadable(system: &System) -> Option<ExitCode> {
 
 fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
     let opts = load_options(&args.fmu_dirs);
-    let mut problems = drape::system::check_file(&args.path, &opts)?;
+    let algorithm = if args.jacobi {
+        drape::Algorithm::Jacobi
+    } else {
+        drape::Algorithm::GaussSeidel
+    };
+    let report = drape::system::check_file_for(&args.path, &opts, algorithm)?;
+    for w in &report.warnings {
+        println!("  warning: {w}");
+    }
+    let mut problems = report.problems;
     // Structure fine: now load each binary (in a child process) and instantiate it.
     if problems.is_empty() {
         let system = System::load(&args.path, &opts)?;

@@ -156,7 +156,7 @@ fn decimated_component_steps_exactly_every_tenth_tick() {
         log.borrow()
             .iter()
             .filter_map(|c| match c {
-                Call::DoStep { time, step } => Some((*time, *step)),
+                Call::DoStep { time, step, .. } => Some((*time, *step)),
                 _ => None,
             })
             .collect()
@@ -607,7 +607,7 @@ fn discard_stops_by_default_and_can_be_retried_with_halved_steps() {
         .borrow()
         .iter()
         .filter_map(|c| match c {
-            Call::DoStep { time, step } if *step < 0.03 => Some((*time, *step)),
+            Call::DoStep { time, step, .. } if *step < 0.03 => Some((*time, *step)),
             _ => None,
         })
         .collect();

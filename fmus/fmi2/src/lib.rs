@@ -50,7 +50,7 @@ mod ser {
 
 pub use abi::Status;
 pub use names::check_structured_name;
-pub use validate::Problem;
+pub use validate::{Problem, Warning};
 
 use serde::Serialize;
 use std::fmt;
@@ -513,5 +513,11 @@ impl ModelDescription {
     /// Every problem with the rules of FMI 2.0 found (empty: valid).
     pub fn validate(&self) -> Vec<Problem> {
         validate::validate(self)
+    }
+
+    /// What FMI 2.0 asks for and this description leaves out, where a master can still
+    /// proceed by assuming the conservative case (no problem: the FMU is valid to run).
+    pub fn warnings(&self) -> Vec<Warning> {
+        validate::warnings(self)
     }
 }

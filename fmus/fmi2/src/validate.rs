@@ -120,6 +120,45 @@ pub enum Problem {
     },
 }
 
+/// Something FMI 2.0 asks for that a model description leaves out, where a master can still
+/// proceed safely by assuming the conservative case. Tools run such FMUs (fmpy, libcosim), so
+/// drape warns instead of refusing.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Warning {
+    #[error("ModelStructure/InitialUnknowns is missing or empty but FMI 2.0 §2.2.8 requires {expected:?}; drape assumes each of them depends on every input")]
+    NoInitialUnknowns { expected: Vec<u32> },
+    #[error("ModelStructure/{list}: Unknown {index} ({name:?}) has no dependencies attribute; drape assumes it depends on every input (FMI 2.0 §2.2.8)")]
+    NoDependencies {
+        list: &'static str,
+        index: u32,
+        name: String,
+    },
+}
+
+/// The [`Warning`]s of a model description.
+pub(crate) fn warnings(md: &ModelDescription) -> Vec<Warning> {
+    let mut out = Vec::new();
+    let ms = &md.model_structure;
+    let expected = expected_initial_unknowns(md);
+    if ms.initial_unknowns.is_empty() && !expected.is_empty() {
+        out.push(Warning::NoInitialUnknowns {
+            expected: expected.into_iter().collect(),
+        });
+    }
+    for (list, unknowns) in [("Outputs", &ms.outputs), ("Derivatives", &ms.derivatives)] {
+        for u in unknowns.iter().filter(|u| u.dependencies.is_none()) {
+            out.push(Warning::NoDependencies {
+                list,
+                index: u.index,
+                name: md
+                    .variable_at(u.index)
+                    .map_or_else(String::new, |v| v.name.clone()),
+            });
+        }
+    }
+    out
+}
+
 fn fmt_bound(b: Option<f64>) -> String {
     b.map_or("-inf/+inf".into(), |x| x.to_string())
 }
@@ -426,12 +465,54 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<Problem> {
     check_unknowns(md, "Derivatives", &ms.derivatives, &mut out);
     check_unknowns(md, "InitialUnknowns", &ms.initial_unknowns, &mut out);
 
-    let approx_or_calc = |v: &ScalarVariable| {
-        matches!(
-            v.initial_or_default(),
-            Some(Initial::Approx | Initial::Calculated)
-        )
-    };
+    for d in bad_derivatives(md) {
+        out.push(d);
+    }
+    let expected = expected_initial_unknowns(md);
+    let actual: BTreeSet<u32> = ms.initial_unknowns.iter().map(|u| u.index).collect();
+    // Missing or empty is a Warning (a master can assume full dependency); a wrong list is not.
+    if expected != actual && !actual.is_empty() {
+        out.push(Problem::InitialUnknowns {
+            expected: expected.into_iter().collect(),
+            actual: actual.into_iter().collect(),
+        });
+    }
+    out
+}
+
+fn approx_or_calc(v: &ScalarVariable) -> bool {
+    matches!(
+        v.initial_or_default(),
+        Some(Initial::Approx | Initial::Calculated)
+    )
+}
+
+/// Derivatives that do not name a Real state.
+fn bad_derivatives(md: &ModelDescription) -> Vec<Problem> {
+    let mut out = Vec::new();
+    for u in &md.model_structure.derivatives {
+        let Some(der) = md.variable_at(u.index) else {
+            continue;
+        };
+        let state = der
+            .attributes
+            .derivative
+            .and_then(|s| md.variable_at(s).map(|v| (s, v)));
+        match state {
+            Some((_, state))
+                if der.base_type() == BaseType::Real && state.base_type() == BaseType::Real => {}
+            _ => out.push(Problem::BadDerivative {
+                name: der.name.clone(),
+            }),
+        }
+    }
+    out
+}
+
+/// The indices FMI 2.0 §2.2.8 requires in InitialUnknowns: outputs and states/derivatives
+/// with initial approx or calculated, and calculated parameters.
+fn expected_initial_unknowns(md: &ModelDescription) -> BTreeSet<u32> {
+    let ms = &md.model_structure;
     let mut expected: BTreeSet<u32> = md
         .model_variables
         .iter()
@@ -450,10 +531,8 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<Problem> {
             .attributes
             .derivative
             .and_then(|s| md.variable_at(s).map(|v| (s, v)));
-        match state {
-            Some((s, state))
-                if der.base_type() == BaseType::Real && state.base_type() == BaseType::Real =>
-            {
+        if let Some((s, state)) = state {
+            if der.base_type() == BaseType::Real && state.base_type() == BaseType::Real {
                 if approx_or_calc(der) {
                     expected.insert(u.index);
                 }
@@ -461,17 +540,7 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<Problem> {
                     expected.insert(s);
                 }
             }
-            _ => out.push(Problem::BadDerivative {
-                name: der.name.clone(),
-            }),
         }
     }
-    let actual: BTreeSet<u32> = ms.initial_unknowns.iter().map(|u| u.index).collect();
-    if expected != actual {
-        out.push(Problem::InitialUnknowns {
-            expected: expected.into_iter().collect(),
-            actual: actual.into_iter().collect(),
-        });
-    }
-    out
+    expected
 }

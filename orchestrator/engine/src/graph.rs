@@ -65,7 +65,7 @@ pub enum ConnectionError {
         input: String,
         first: String,
     },
-    #[error("algebraic loop {cycle}: connections {} form a cycle with no delayed connection; mark one as delayed with <ssd:Annotations><ssc:Annotation type=\"com.drape.delay\"/></ssd:Annotations>", connections.join(", "))]
+    #[error("algebraic loop {cycle}: connections {} form a cycle with no delayed connection; mark one as delayed with <ssd:Annotations><ssc:Annotation type=\"com.drape.delay\"/></ssd:Annotations>, or run under Jacobi (--jacobi), where no loop is algebraic", connections.join(", "))]
     AlgebraicLoop {
         cycle: String,
         connections: Vec<String>,
@@ -107,7 +107,19 @@ fn check_connectors(components: &[ComponentDecl<'_>], errors: &mut Vec<Connectio
                 connector: k.name.clone(),
                 detail,
             };
-            let Some(v) = c.info.variable(&k.name) else {
+            let causality = match k.kind.as_str() {
+                "input" => Some(Causality::Input),
+                "output" => Some(Causality::Output),
+                "parameter" => Some(Causality::Parameter),
+                "calculatedParameter" => Some(Causality::CalculatedParameter),
+                _ => None,
+            };
+            // A connector may name any member of an alias set.
+            let found = match causality {
+                Some(cz) => c.info.variable_as(&k.name, cz),
+                None => c.info.variable(&k.name),
+            };
+            let Some(v) = found else {
                 errors.push(err(format!(
                     "the FMU {} has no variable of that name",
                     c.info.model_identifier
@@ -134,10 +146,30 @@ fn check_connectors(components: &[ComponentDecl<'_>], errors: &mut Vec<Connectio
     }
 }
 
-/// Checks all connections and derives the stepping order. Returns every problem found.
+/// Checks all connections and derives the Gauss-Seidel stepping order, refusing algebraic
+/// loops. Returns every problem found.
 pub fn check(
     components: &[ComponentDecl<'_>],
     connections: &[ConnectionSpec],
+) -> Result<Plan, Vec<ConnectionError>> {
+    check_with(components, connections, Loops::Refuse)
+}
+
+/// What a cycle of non-delayed connections is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Loops {
+    /// An algebraic loop: an error (Gauss-Seidel, where a component reads outputs of this tick).
+    Refuse,
+    /// No loop at all (Jacobi, where every input reads the end of the previous tick): the order
+    /// only decides initialization, and a cycle is broken at its first-declared component.
+    Allow,
+}
+
+/// [`check`] with the treatment of loops given.
+pub fn check_with(
+    components: &[ComponentDecl<'_>],
+    connections: &[ConnectionSpec],
+    loops: Loops,
 ) -> Result<Plan, Vec<ConnectionError>> {
     let mut errors = Vec::new();
     check_connectors(components, &mut errors);
@@ -146,7 +178,11 @@ pub fn check(
     let mut inputs_seen: Vec<((usize, ValueRef, Space), String)> = Vec::new();
     for conn in connections {
         let cname = conn.to_string();
-        let mut resolve = |ep: &crate::ssp::Endpoint| -> Option<(usize, &crate::slave::Variable)> {
+        // An endpoint may name any member of an alias set: the member with the causality
+        // the connection needs (output at its start, input at its end) is the one used.
+        let mut resolve = |ep: &crate::ssp::Endpoint,
+                           want: Causality|
+         -> Option<(usize, &crate::slave::Variable)> {
             let Some(ci) = find(&ep.component) else {
                 errors.push(ConnectionError::UnknownComponent {
                     connection: cname.clone(),
@@ -154,7 +190,7 @@ pub fn check(
                 });
                 return None;
             };
-            match components[ci].info.variable(&ep.variable) {
+            match components[ci].info.variable_as(&ep.variable, want) {
                 Some(v) => Some((ci, v)),
                 None => {
                     errors.push(ConnectionError::UnknownVariable {
@@ -166,8 +202,8 @@ pub fn check(
                 }
             }
         };
-        let from = resolve(&conn.from);
-        let to = resolve(&conn.to);
+        let from = resolve(&conn.from, Causality::Output);
+        let to = resolve(&conn.to, Causality::Input);
         let (Some((fc, fv)), Some((tc, tv))) = (from, to) else {
             continue;
         };
@@ -229,7 +265,7 @@ pub fn check(
             });
         }
     }
-    let order = match order(components, &links) {
+    let order = match order(components, &links, loops) {
         Ok(o) => o,
         Err(e) => {
             errors.push(e);
@@ -243,8 +279,15 @@ pub fn check(
     }
 }
 
-/// Kahn's algorithm over non-delayed links, smallest declaration index first.
-fn order(components: &[ComponentDecl<'_>], links: &[Link]) -> Result<Vec<usize>, ConnectionError> {
+/// Kahn's algorithm over non-delayed links, smallest declaration index first. With
+/// [`Loops::Allow`], when only cycles are left the first-declared remaining component goes
+/// next (its inputs from later components keep their start values during initialization), so
+/// an acyclic system gets the same order under both algorithms.
+fn order(
+    components: &[ComponentDecl<'_>],
+    links: &[Link],
+    loops: Loops,
+) -> Result<Vec<usize>, ConnectionError> {
     let n = components.len();
     let mut indeg = vec![0usize; n];
     let mut succ: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -255,13 +298,15 @@ fn order(components: &[ComponentDecl<'_>], links: &[Link]) -> Result<Vec<usize>,
     let mut done = vec![false; n];
     let mut order = Vec::with_capacity(n);
     while order.len() < n {
-        let Some(next) = (0..n).find(|&i| !done[i] && indeg[i] == 0) else {
-            return Err(find_cycle(components, links, &done));
+        let next = match (0..n).find(|&i| !done[i] && indeg[i] == 0) {
+            Some(next) => next,
+            None if loops == Loops::Allow => (0..n).find(|&i| !done[i]).unwrap_or(0),
+            None => return Err(find_cycle(components, links, &done)),
         };
         done[next] = true;
         order.push(next);
         for &s in &succ[next] {
-            indeg[s] -= 1;
+            indeg[s] = indeg[s].saturating_sub(1);
         }
     }
     Ok(order)

@@ -121,6 +121,12 @@ pub struct ComponentSetup {
     pub parameters: Vec<(Space, ValueRef, Value)>,
     /// Connectors declared in the system file (checked against the model).
     pub connectors: Vec<ConnectorSpec>,
+    /// Variables recorded each step besides the outputs, when asked for by name (aliases,
+    /// locals, inputs): extra columns `<component>.<name>`, [`Column::on_request`].
+    pub observed: Vec<String>,
+    /// Variables read once after initialization (parameters, calculated parameters,
+    /// constants): [`Master::fixed_values`], handed to observers before they start.
+    pub fixed: Vec<String>,
 }
 
 impl ComponentSetup {
@@ -131,6 +137,8 @@ impl ComponentSetup {
             multiplier: 1,
             parameters: Vec::new(),
             connectors: Vec::new(),
+            observed: Vec::new(),
+            fixed: Vec::new(),
         }
     }
     pub fn multiplier(mut self, m: u32) -> Self {
@@ -187,13 +195,16 @@ fn step_component(
         DiscardPolicy::Retry { max_halvings } if slave.info().can_get_and_set_state => {
             attempt(slave, t, h, max_halvings)
         }
-        _ => slave.do_step(t, h).map(|()| 0),
+        // No rollback will follow: noSetFMUStatePriorToCurrentPoint = true, as fmpy and
+        // libcosim pass it.
+        _ => slave.do_step(t, h, true).map(|()| 0),
     }
 }
 
 fn attempt(slave: &mut dyn Slave, t: f64, h: f64, depth: u32) -> Result<u64, SlaveError> {
     slave.save_state()?;
-    match slave.do_step(t, h) {
+    // The state saved above may be restored: noSetFMUStatePriorToCurrentPoint = false.
+    match slave.do_step(t, h, false) {
         Ok(()) => Ok(0),
         // A component that asks to end the simulation is not retried.
         Err(SlaveError::Status {
@@ -221,6 +232,8 @@ pub enum BuildError {
     Step(f64),
     #[error("component name {0:?} is used twice")]
     DuplicateName(String),
+    #[error("component {component:?} has no variable {variable:?} to record")]
+    UnknownVariable { component: String, variable: String },
 }
 
 /// A failure during initialization or stepping. Names the component, the call and the time.
@@ -297,6 +310,9 @@ pub struct Master {
     delayed_sources: Vec<(usize, Space, usize)>,
     snapshot: Buffers,
     columns: Vec<Column>,
+    /// Values to read once after initialization: (component, column name, variable).
+    fixed: Vec<(usize, String, Variable)>,
+    fixed_values: Vec<(String, Value)>,
     clock: Clock,
     options: MasterOptions,
     tick: u64,
@@ -345,7 +361,11 @@ impl Master {
                     connectors: &s.connectors,
                 })
                 .collect();
-            graph::check(&decls, connections).map_err(BuildError::Connections)?
+            let loops = match options.algorithm {
+                Algorithm::GaussSeidel => graph::Loops::Refuse,
+                Algorithm::Jacobi => graph::Loops::Allow,
+            };
+            graph::check_with(&decls, connections, loops).map_err(BuildError::Connections)?
         };
 
         // Output buffers: every output of every component, in model order.
@@ -361,9 +381,32 @@ impl Master {
                 .filter(|v| v.causality == Causality::Output)
             {
                 let slot = b.push(v.ty.space(), v.vr, v.start.as_ref());
-                columns.push(column(ci, &s.name, v, slot));
+                columns.push(column(ci, &s.name, &v.name, v, slot, false));
+            }
+            for name in &s.observed {
+                let info = s.slave.info();
+                let Some(v) = info.variable(name) else {
+                    return Err(BuildError::UnknownVariable {
+                        component: s.name.clone(),
+                        variable: name.clone(),
+                    });
+                };
+                let slot = b.push(v.ty.space(), v.vr, v.start.as_ref());
+                columns.push(column(ci, &s.name, name, v, slot, true));
             }
             outputs.push(b);
+        }
+        let mut fixed = Vec::new();
+        for (ci, s) in setups.iter().enumerate() {
+            for name in &s.fixed {
+                let Some(v) = s.slave.info().variable(name) else {
+                    return Err(BuildError::UnknownVariable {
+                        component: s.name.clone(),
+                        variable: name.clone(),
+                    });
+                };
+                fixed.push((ci, format!("{}.{name}", s.name), v.clone()));
+            }
         }
 
         let mut components: Vec<Component> = setups
@@ -414,6 +457,8 @@ impl Master {
             delayed_sources,
             snapshot,
             columns,
+            fixed,
+            fixed_values: Vec::new(),
             clock: Clock::new(options.start_time, options.base_step),
             options,
             tick: 0,
@@ -436,6 +481,16 @@ impl Master {
 
     pub fn columns(&self) -> &[Column] {
         &self.columns
+    }
+
+    /// The names of the values read once after initialization ([`ComponentSetup::fixed`]).
+    pub fn fixed_names(&self) -> impl Iterator<Item = &str> {
+        self.fixed.iter().map(|(_, n, _)| n.as_str())
+    }
+
+    /// Those values, once [`Master::initialize`] has read them.
+    pub fn fixed_values(&self) -> &[(String, Value)] {
+        &self.fixed_values
     }
 
     pub fn clock(&self) -> &Clock {
@@ -613,6 +668,14 @@ impl Master {
             r.map_err(|e| self.fail(ci, "reading outputs after initialization", e))?;
             self.components[ci].initialized = true;
         }
+        let mut values = Vec::with_capacity(self.fixed.len());
+        for (ci, name, v) in &self.fixed {
+            match crate::slave::get_value(&mut *self.components[*ci].slave, v) {
+                Ok(x) => values.push((name.clone(), x)),
+                Err(e) => return Err(self.fail(*ci, "reading values after initialization", e)),
+            }
+        }
+        self.fixed_values = values;
         self.initialized = true;
         Ok(())
     }
@@ -698,25 +761,49 @@ impl Master {
         ticks: u64,
         observers: &mut [&mut dyn Observer],
     ) -> Result<Outcome, SimError> {
+        // Initialized first, so the values that cannot change reach the observers' headers.
+        let init = if self.initialized {
+            Ok(())
+        } else {
+            self.initialize()
+        };
         for o in observers.iter_mut() {
             // t_0 and one row per tick.
             o.expect_rows(ticks.saturating_add(1));
+            o.fixed(&self.fixed_values);
             o.start(&self.columns)
                 .map_err(|source| SimError::Observer {
                     time: self.time(),
                     source,
                 })?;
         }
-        let mut result = self.run_inner(ticks, observers);
+        let mut result = init.and_then(|()| self.run_inner(ticks, observers));
         // A termination request ends the run cleanly: terminate every component, then
         // report the request (or the failure of fmi2Terminate) as the outcome.
         let mut terminated = None;
         if let Err(SimError::Terminated {
-            component, time, ..
+            component,
+            time,
+            status,
+            ..
         }) = &result
         {
-            terminated = Some((component.clone(), *time));
-            result = self.terminate_after_request(component);
+            let (component, time, status) = (component.clone(), *time, *status);
+            // The requester's last row: where it says it got to (fmi2LastSuccessfulTime).
+            let end = match self.final_row(&component, time, status) {
+                Some(end) => match self.record_at(end, observers) {
+                    Ok(()) => end,
+                    Err(e) => {
+                        result = Err(e);
+                        time
+                    }
+                },
+                None => time,
+            };
+            terminated = Some((component.clone(), end));
+            if !matches!(result, Err(SimError::Observer { .. })) {
+                result = self.terminate_after_request(&component);
+            }
         }
         let outcome = match (&result, terminated) {
             (Ok(()), Some((component, time))) => Outcome::Terminated {
@@ -763,8 +850,33 @@ impl Master {
         self.terminate()
     }
 
+    /// After `requester` asked to end the simulation in the step from `time`: the time it
+    /// reached, when it says (fmi2LastSuccessfulTime) and that lies inside the refused step,
+    /// with its outputs read there. Not after fmi2Error (only fmi2FreeInstance may follow),
+    /// nor when reading fails. The other components keep the outputs of their last step.
+    fn final_row(&mut self, requester: &str, time: f64, status: FmiStatus) -> Option<f64> {
+        if status != FmiStatus::Discard {
+            return None;
+        }
+        let ci = self.components.iter().position(|c| c.name == requester)?;
+        let span = self.clock.span(self.components[ci].multiplier);
+        let end = self.components[ci].slave.last_successful_time()?;
+        if !(end > time && end <= time + span) {
+            return None;
+        }
+        self.read_outputs(ci).ok()?;
+        Some(end)
+    }
+
     fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<(), SimError> {
-        let time = self.time();
+        self.record_at(self.time(), observers)
+    }
+
+    fn record_at(
+        &mut self,
+        time: f64,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<(), SimError> {
         let sample = Sample {
             outputs: &self.outputs,
         };
@@ -776,12 +888,20 @@ impl Master {
     }
 }
 
-fn column(component: usize, component_name: &str, v: &Variable, slot: usize) -> Column {
+fn column(
+    component: usize,
+    component_name: &str,
+    name: &str,
+    v: &Variable,
+    slot: usize,
+    on_request: bool,
+) -> Column {
     Column {
-        name: format!("{component_name}.{}", v.name),
+        name: format!("{component_name}.{name}"),
         component,
         space: v.ty.space(),
         slot,
         unit: v.unit.clone(),
+        on_request,
     }
 }

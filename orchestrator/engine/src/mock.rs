@@ -21,10 +21,11 @@ pub enum Call {
     },
     EnterInit,
     ExitInit,
-    /// `do_step(time, step)`.
+    /// `do_step(time, step, no_set_prior)`.
     DoStep {
         time: f64,
         step: f64,
+        no_set_prior: bool,
     },
     Set {
         name: String,
@@ -371,8 +372,12 @@ impl Slave for MockSlave {
         })
     }
 
-    fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError> {
-        self.log.borrow_mut().push(Call::DoStep { time, step });
+    fn do_step(&mut self, time: f64, step: f64, no_set_prior: bool) -> Result<(), SlaveError> {
+        self.log.borrow_mut().push(Call::DoStep {
+            time,
+            step,
+            no_set_prior,
+        });
         (self.step)(&mut self.io, time, step).map_err(|status| SlaveError::Status {
             function: "fmi2DoStep",
             status,

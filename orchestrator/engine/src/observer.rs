@@ -23,6 +23,9 @@ pub struct Column {
     pub space: Space,
     pub slot: usize,
     pub unit: Option<String>,
+    /// Recorded only when selected by name (an alias, a local or an input asked for with
+    /// `--columns`); the default selection is every output.
+    pub on_request: bool,
 }
 
 /// The values at one recorded tick.
@@ -130,18 +133,28 @@ pub trait Observer {
     /// Called before [`Observer::start`] with the number of rows the run will record if it
     /// completes (a hint for reserving memory; the default ignores it).
     fn expect_rows(&mut self, _rows: u64) {}
+    /// Values that cannot change during the run (parameters, calculated parameters,
+    /// constants asked for by name), read once after initialization; called before
+    /// [`Observer::start`]. A selection naming one of them is satisfied by this call.
+    fn fixed(&mut self, _values: &[(String, crate::slave::Value)]) {}
     fn start(&mut self, columns: &[Column]) -> Result<(), ObserverError>;
     fn record(&mut self, tick: u64, time: f64, sample: &Sample<'_>) -> Result<(), ObserverError>;
     fn finish(&mut self, outcome: &Outcome) -> Result<(), ObserverError>;
 }
 
-/// Resolves a selection of column names (empty = all).
-fn select(columns: &[Column], selection: &[String]) -> Result<Vec<Column>, ObserverError> {
+/// Resolves a selection of column names (empty = every column not recorded on request only);
+/// names of `fixed` values are left to the header.
+fn select(
+    columns: &[Column],
+    selection: &[String],
+    fixed: &[(String, crate::slave::Value)],
+) -> Result<Vec<Column>, ObserverError> {
     if selection.is_empty() {
-        return Ok(columns.to_vec());
+        return Ok(columns.iter().filter(|c| !c.on_request).cloned().collect());
     }
     selection
         .iter()
+        .filter(|name| !fixed.iter().any(|(n, _)| n == *name))
         .map(|name| {
             columns
                 .iter()
@@ -164,6 +177,8 @@ pub struct CsvObserver {
     header: Vec<(String, String)>,
     selection: Vec<String>,
     columns: Vec<Column>,
+    /// Values read once after initialization ([`Observer::fixed`]).
+    fixed: Vec<(String, crate::slave::Value)>,
     flush_every: u64,
     /// Rows per batch handed to the writer.
     batch_rows: usize,
@@ -288,6 +303,7 @@ impl CsvObserver {
             header,
             selection: Vec::new(),
             columns: Vec::new(),
+            fixed: Vec::new(),
             flush_every: u64::MAX,
             batch_rows: 64,
             batch: Vec::new(),
@@ -377,11 +393,23 @@ fn one_line(s: &str) -> String {
 }
 
 impl Observer for CsvObserver {
+    fn fixed(&mut self, values: &[(String, crate::slave::Value)]) {
+        self.fixed = values.to_vec();
+    }
+
     fn start(&mut self, columns: &[Column]) -> Result<(), ObserverError> {
-        self.columns = select(columns, &self.selection)?;
+        self.columns = select(columns, &self.selection, &self.fixed)?;
         let mut text = String::new();
         for (k, v) in &self.header {
             text.push_str(&format!("# {}: {}\n", one_line(k), one_line(v)));
+        }
+        // Selected values that cannot change: once, here, instead of a column.
+        for (name, value) in self
+            .fixed
+            .iter()
+            .filter(|(n, _)| self.selection.contains(n))
+        {
+            text.push_str(&format!("# value {}: {value}\n", one_line(name)));
         }
         text.push_str("time");
         for c in &self.columns {
@@ -454,6 +482,9 @@ pub struct Recording {
     pub units: Vec<Option<String>>,
     pub time: Vec<f64>,
     pub values: Vec<Vec<f64>>,
+    /// Selected values that cannot change during the run (parameters, calculated
+    /// parameters, constants), read once after initialization.
+    pub fixed: Vec<(String, crate::slave::Value)>,
     pub outcome: Option<Outcome>,
 }
 
@@ -480,6 +511,7 @@ impl Recording {
 pub struct MemoryObserver {
     selection: Vec<String>,
     columns: Vec<Column>,
+    fixed: Vec<(String, crate::slave::Value)>,
     /// Rows to reserve per column at start ([`Observer::expect_rows`]).
     expect: usize,
     pub recording: Recording,
@@ -506,8 +538,12 @@ impl Observer for MemoryObserver {
         self.expect = rows.min(1 << 20) as usize;
     }
 
+    fn fixed(&mut self, values: &[(String, crate::slave::Value)]) {
+        self.fixed = values.to_vec();
+    }
+
     fn start(&mut self, columns: &[Column]) -> Result<(), ObserverError> {
-        self.columns = select(columns, &self.selection)?
+        self.columns = select(columns, &self.selection, &self.fixed)?
             .into_iter()
             .filter(|c| c.space != Space::String)
             .collect();
@@ -517,6 +553,12 @@ impl Observer for MemoryObserver {
             time: Vec::with_capacity(self.expect),
             values: (0..self.columns.len())
                 .map(|_| Vec::with_capacity(self.expect))
+                .collect(),
+            fixed: self
+                .fixed
+                .iter()
+                .filter(|(n, _)| self.selection.contains(n))
+                .cloned()
                 .collect(),
             ..Recording::default()
         };
@@ -586,6 +628,7 @@ mod tests {
             space,
             slot,
             unit: None,
+            on_request: false,
         };
         let columns = vec![
             col("c.x", Space::Real, 0),

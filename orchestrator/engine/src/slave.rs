@@ -136,6 +136,39 @@ impl ModelInfo {
         self.variables.iter().find(|v| v.name == name)
     }
 
+    /// The alias set of `v`: every variable with its value reference and base type (FMI 2.0
+    /// §2.2.7: they always have the same value), `v` included, in model order.
+    pub fn aliases<'a>(&'a self, v: &'a Variable) -> impl Iterator<Item = &'a Variable> + 'a {
+        self.variables
+            .iter()
+            .filter(move |o| o.vr == v.vr && o.ty == v.ty)
+    }
+
+    /// The variable named `name`, seen with causality `causality`: itself if it has it, else
+    /// the member of its alias set that has it (a connection may name `gain.y`, a local alias
+    /// of the output `y`); else itself, so a check can name what it found.
+    pub fn variable_as(&self, name: &str, causality: Causality) -> Option<&Variable> {
+        let v = self.variable(name)?;
+        if v.causality == causality {
+            return Some(v);
+        }
+        Some(
+            self.aliases(v)
+                .find(|a| a.causality == causality)
+                .unwrap_or(v),
+        )
+    }
+
+    /// The variable the master sets for `name`: itself if it is settable, else the settable
+    /// member of its alias set (at most one may be: `check` refuses more); else itself.
+    pub fn settable(&self, name: &str) -> Option<&Variable> {
+        let v = self.variable(name)?;
+        if v.is_settable() {
+            return Some(v);
+        }
+        Some(self.aliases(v).find(|a| a.is_settable()).unwrap_or(v))
+    }
+
     pub fn enumeration(&self, type_name: &str) -> Option<&[EnumItem]> {
         self.enumerations
             .iter()
@@ -257,7 +290,10 @@ pub trait Slave {
 
     /// Advance from `time` to `time + step`. A Discard is reported as
     /// `SlaveError::Status { status: Discard, .. }` so the master can decide to retry.
-    fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError>;
+    /// `no_set_prior` is FMI 2.0's `noSetFMUStatePriorToCurrentPoint`: true when the master
+    /// will never restore a state from before `time + step` (an FMU may then drop its
+    /// history, and some change their numerics), false only when it may roll back.
+    fn do_step(&mut self, time: f64, step: f64, no_set_prior: bool) -> Result<(), SlaveError>;
 
     /// Save the component's state into its single internal slot (overwriting the previous one).
     fn save_state(&mut self) -> Result<(), SlaveError> {
@@ -277,6 +313,12 @@ pub trait Slave {
     /// simulation (FMI 2.0 `fmi2GetBooleanStatus(fmi2Terminated)`)? Default: no.
     fn terminated(&mut self) -> bool {
         false
+    }
+
+    /// After a termination request: the time the component reached (FMI 2.0
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`), if it can say. Default: unknown.
+    fn last_successful_time(&mut self) -> Option<f64> {
+        None
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError>;

@@ -400,8 +400,9 @@ impl System {
             .position(|x| x.name == component)
             .unwrap_or(0);
         let info = c.fmu.info();
+        // Any name of an alias set sets the set's one settable member.
         let var = info
-            .variable(variable)
+            .settable(variable)
             .ok_or_else(|| ConfigError::UnknownVariable {
                 origin: origin.into(),
                 component: component.into(),
@@ -534,8 +535,14 @@ impl System {
         Ok((h, stop, ticks, mult))
     }
 
-    /// Every problem of the bindings, timing and connections (for `drape check`).
+    /// Every problem of the bindings, timing and connections (for `drape check`), for a run
+    /// under Gauss-Seidel.
     pub fn problems(&self) -> Vec<String> {
+        self.problems_for(Algorithm::GaussSeidel)
+    }
+
+    /// [`System::problems`] for a run under `algorithm` (Jacobi runs loops).
+    pub fn problems_for(&self, algorithm: Algorithm) -> Vec<String> {
         let mut out = Vec::new();
         for c in &self.components {
             for p in &c.parameters {
@@ -549,7 +556,7 @@ impl System {
             out.push(e.to_string());
         }
         let decls = self.component_decls();
-        if let Err(errors) = crate::graph::check(&decls, &self.connections) {
+        if let Err(errors) = crate::graph::check_with(&decls, &self.connections, loops(algorithm)) {
             out.extend(errors.iter().map(|e| e.to_string()));
         }
         out
@@ -567,11 +574,13 @@ impl System {
             .collect()
     }
 
-    /// Checks bindings and connections without instantiating anything.
+    /// Checks bindings and connections without instantiating anything. A loop of
+    /// connections is not an error here: it runs under Jacobi, and a Gauss-Seidel run refuses
+    /// it when its master is built, before anything is instantiated.
     pub fn check(&self) -> Result<(), Error> {
         self.bindings(&RunConfig::default())?;
         let decls = self.component_decls();
-        crate::graph::check(&decls, &self.connections)
+        crate::graph::check_with(&decls, &self.connections, crate::graph::Loops::Allow)
             .map_err(|e| Error::Build(BuildError::Connections(e)))?;
         Ok(())
     }
@@ -579,6 +588,11 @@ impl System {
     /// Instantiates the FMUs and builds a master for `config` (initialization not yet done).
     pub fn build(&self, config: &RunConfig) -> Result<(Master, u64), Error> {
         let (h, stop, ticks, mult) = self.timing(config)?;
+        // A Gauss-Seidel run refuses a loop before any FMU is instantiated.
+        let decls = self.component_decls();
+        crate::graph::check_with(&decls, &self.connections, loops(config.algorithm))
+            .map_err(|e| Error::Build(BuildError::Connections(e)))?;
+        drop(decls);
         let bindings = self.bindings(config)?;
         let options = InstanceOptions {
             logging_on: false,
@@ -589,6 +603,15 @@ impl System {
             let slave = c.fmu.instantiate(&c.name, &options)?;
             let mut s = ComponentSetup::new(&c.name, Box::new(slave)).multiplier(mult[ci]);
             s.connectors = c.connectors.clone();
+            for (cj, name, fixed) in self.requested(&config.columns) {
+                if cj == ci {
+                    if fixed {
+                        s.fixed.push(name);
+                    } else {
+                        s.observed.push(name);
+                    }
+                }
+            }
             s.parameters = bindings
                 .iter()
                 .filter(|b| b.0 == ci)
@@ -608,6 +631,47 @@ impl System {
             },
         )?;
         Ok((master, ticks))
+    }
+
+    /// The selected columns that are not outputs, as (component, variable name, fixed):
+    /// values that cannot change during a run (parameters, calculated parameters, fixed and
+    /// constant variables, by any of their alias names) are `fixed`, read once after
+    /// initialization; the others (aliases of outputs, locals, inputs) are recorded each step.
+    /// Names that match no variable are left out (the observers refuse them by name).
+    fn requested(&self, columns: &[String]) -> Vec<(usize, String, bool)> {
+        let mut out = Vec::new();
+        for name in columns {
+            // The longest component name that prefixes `name` (variable names contain dots).
+            let Some((ci, var)) = self
+                .components
+                .iter()
+                .enumerate()
+                .filter_map(|(ci, c)| {
+                    let rest = name.strip_prefix(c.name.as_str())?.strip_prefix('.')?;
+                    Some((ci, rest))
+                })
+                .min_by_key(|(_, rest)| rest.len())
+            else {
+                continue;
+            };
+            let Some(v) = self.components[ci].fmu.info().variable(var) else {
+                continue;
+            };
+            if v.causality == Causality::Output {
+                continue;
+            }
+            let fixed = matches!(
+                v.causality,
+                Causality::Parameter | Causality::CalculatedParameter
+            ) || matches!(
+                v.variability,
+                crate::slave::Variability::Constant | crate::slave::Variability::Fixed
+            );
+            if !out.iter().any(|(c, n, _)| *c == ci && n == var) {
+                out.push((ci, var.to_string(), fixed));
+            }
+        }
+        out
     }
 
     /// The `# key: value` lines of a CSV for `config`: drape version, system file and hash,
@@ -716,7 +780,9 @@ impl System {
         let header = self.header(config)?;
         let (mut master, ticks) = self.build(config)?;
         for name in &config.columns {
-            if !master.columns().iter().any(|c| &c.name == name) {
+            if !master.columns().iter().any(|c| &c.name == name)
+                && !master.fixed_names().any(|n| n == name)
+            {
                 return Err(ObserverError::UnknownColumn(name.clone()).into());
             }
         }
@@ -746,6 +812,14 @@ impl System {
     pub fn run_many(&self, configs: &[RunConfig]) -> Vec<Result<Recording, Error>> {
         use rayon::prelude::*;
         configs.par_iter().map(|c| self.run_in_memory(c)).collect()
+    }
+}
+
+/// How the connection checks treat a loop under `algorithm`.
+fn loops(algorithm: Algorithm) -> crate::graph::Loops {
+    match algorithm {
+        Algorithm::GaussSeidel => crate::graph::Loops::Refuse,
+        Algorithm::Jacobi => crate::graph::Loops::Allow,
     }
 }
 
@@ -790,6 +864,31 @@ fn non_finite_starts(info: &ModelInfo) -> Vec<String> {
 /// problems (all FMUs, not only the first bad one), then, if every FMU could be read, the
 /// parameter bindings, timing and connections. `Err` only when the file itself is unreadable.
 pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error> {
+    check_file_for(path, opts, Algorithm::GaussSeidel).map(|r| r.problems)
+}
+
+/// What `drape check` found: problems (the file is refused) and warnings (it runs).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CheckReport {
+    pub problems: Vec<String>,
+    pub warnings: Vec<String>,
+}
+
+/// The warnings of one FMU, each prefixed with `prefix`.
+fn fmu_warnings(fmu: &Fmu, prefix: &str) -> Vec<String> {
+    fmu.warnings()
+        .iter()
+        .map(|w| format!("{prefix}{w}"))
+        .collect()
+}
+
+/// [`check_file`] for a run under `algorithm` (Jacobi runs loops of connections), with the
+/// warnings.
+pub fn check_file_for(
+    path: &Path,
+    opts: &LoadOptions,
+    algorithm: Algorithm,
+) -> Result<CheckReport, Error> {
     let limits = crate::fmu::UnzipLimits::default();
     let ext = path
         .extension()
@@ -800,11 +899,15 @@ pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error>
             let (fmu, problems) = Fmu::open_unchecked(path, &limits)?;
             let mut out: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
             out.extend(non_finite_starts(fmu.info()));
-            Ok(out)
+            Ok(CheckReport {
+                problems: out,
+                warnings: fmu_warnings(&fmu, ""),
+            })
         }
         "ssp" | "ssd" => {
             let file = ssp::open(path)?;
             let mut out = Vec::new();
+            let mut warnings = Vec::new();
             for c in &file.spec.components {
                 match resolve_source(&file.spec.base_dir, &c.source, opts) {
                     Err(tried) => out.push(
@@ -818,6 +921,8 @@ pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error>
                     Ok(p) => match Fmu::open_unchecked(&p, &limits) {
                         Err(e) => out.push(format!("component {:?}: {e}", c.name)),
                         Ok((fmu, problems)) => {
+                            let prefix = format!("component {:?} ({}): ", c.name, p.display());
+                            warnings.extend(fmu_warnings(&fmu, &prefix));
                             out.extend(problems.iter().map(|pr| {
                                 format!("component {:?} ({}): {pr}", c.name, p.display())
                             }));
@@ -830,9 +935,12 @@ pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error>
             }
             if out.is_empty() {
                 let system = System::from_system_file(path, opts)?;
-                out.extend(system.problems());
+                out.extend(system.problems_for(algorithm));
             }
-            Ok(out)
+            Ok(CheckReport {
+                problems: out,
+                warnings,
+            })
         }
         _ => Err(ConfigError::FileType {
             path: path.to_owned(),

@@ -14,7 +14,7 @@ use super::{Fmu, FmuError};
 use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, ValueRef};
 use drape_fmi2::abi::{
     fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, Fmi2Symbols,
-    FMI2_CO_SIMULATION, FMI2_TERMINATED,
+    FMI2_CO_SIMULATION, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED,
 };
 use libloading::Library;
 use std::collections::VecDeque;
@@ -561,12 +561,11 @@ impl Slave for FmuSlave {
         Ok(())
     }
 
-    fn do_step(&mut self, time: f64, step: f64) -> Result<(), SlaveError> {
+    fn do_step(&mut self, time: f64, step: f64, no_set_prior: bool) -> Result<(), SlaveError> {
         self.alive("fmi2DoStep")?;
         let call = function(self.api.fmi2DoStep, "fmi2DoStep")?;
-        // SAFETY: component is a live instance. noSetFMUStatePriorToCurrentPoint = false,
-        // since the master may roll back.
-        let s = unsafe { call(self.component, time, step, 0) };
+        // SAFETY: component is a live instance.
+        let s = unsafe { call(self.component, time, step, fmi2Boolean::from(no_set_prior)) };
         self.check("fmi2DoStep", s)
     }
 
@@ -606,6 +605,19 @@ impl Slave for FmuSlave {
         // SAFETY: component is an instance that has not returned fmi2Fatal; v outlives the call.
         let s = unsafe { f(self.component, FMI2_TERMINATED, &mut v) };
         map_status(s) == FmiStatus::Ok && v != 0
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime), asked after a termination request; `None`
+    /// without the function, on any status but fmi2OK, or on a non-finite answer.
+    fn last_successful_time(&mut self) -> Option<f64> {
+        let f = self.api.fmi2GetRealStatus?;
+        if self.health == Health::Dead {
+            return None;
+        }
+        let mut t = f64::NAN;
+        // SAFETY: component is an instance that has not returned fmi2Fatal; t outlives the call.
+        let s = unsafe { f(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut t) };
+        (map_status(s) == FmiStatus::Ok && t.is_finite()).then_some(t)
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError> {

@@ -39,12 +39,29 @@ pub enum FmuProblem {
         expected: String,
         found: Vec<String>,
     },
-    #[error("{space:?} value reference {vr} is used by both {first:?} and {second:?} (aliases are not supported)")]
-    DuplicateValueRef {
+    #[error("{space:?} value reference {vr} is used by {first:?} ({first_type}) and {second:?} ({second_type}); aliases must have the same base type (FMI 2.0 §2.2.7)")]
+    AliasBaseType {
         space: Space,
         vr: u32,
         first: String,
+        first_type: VarType,
         second: String,
+        second_type: VarType,
+    },
+    #[error("alias set {} ({ty} value reference {vr}) has {} variables a master may set ({}); FMI 2.0 §2.2.7 allows a start value on one variable of an alias set only", names.join(", "), settable.len(), settable.join(", "))]
+    AliasSettable {
+        ty: VarType,
+        vr: u32,
+        names: Vec<String>,
+        settable: Vec<String>,
+    },
+    #[error("alias set {} ({ty} value reference {vr}): {constant:?} is a constant but {other:?} is not, or has another start value; an alias of a constant is that constant (FMI 2.0 §2.2.7)", names.join(", "))]
+    AliasConstant {
+        ty: VarType,
+        vr: u32,
+        names: Vec<String>,
+        constant: String,
+        other: String,
     },
     #[error("variable {name:?}: start value {start:?} is not a valid {ty}")]
     BadStart {
@@ -115,6 +132,8 @@ pub struct Fmu {
     binary: PathBuf,
     resources: PathBuf,
     sha256: String,
+    /// What FMI 2.0 asks for and the model description leaves out (the FMU still runs).
+    warnings: Vec<md2::Warning>,
     /// A handle on the binary from the first instantiation to the `Fmu`'s end: the library
     /// stays mapped between runs (each instance's dlopen only counts a reference), even if
     /// its cache entry is evicted.
@@ -211,10 +230,16 @@ impl Fmu {
             });
         }
         let resources = dir.path().join("resources");
+        let warnings = if model_description.fmi_version.is_empty() {
+            Vec::new()
+        } else {
+            model_description.warnings()
+        };
         Ok((
             Fmu {
                 path: path.to_owned(),
                 info,
+                warnings,
                 model_description,
                 binary,
                 resources,
@@ -228,6 +253,12 @@ impl Fmu {
 
     pub fn info(&self) -> &ModelInfo {
         &self.info
+    }
+    /// What FMI 2.0 asks for and the model description leaves out, where drape assumes the
+    /// conservative case (e.g. missing InitialUnknowns: every output depends on every input,
+    /// which is what the master's initialization in stepping order assumes anyway).
+    pub fn warnings(&self) -> &[md2::Warning] {
+        &self.warnings
     }
     /// Everything modelDescription.xml says, as read.
     pub fn model_description(&self) -> &md2::ModelDescription {
@@ -373,7 +404,8 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
         problems.push(FmuProblem::EmptyGuid);
     }
     let mut variables = Vec::with_capacity(md.model_variables.len());
-    let mut seen: HashMap<(Space, u32), String> = HashMap::new();
+    // The first variable of each value reference per space, with its base type.
+    let mut seen: HashMap<(Space, u32), (String, VarType)> = HashMap::new();
     for v in &md.model_variables {
         let ty: VarType = v.base_type();
         let eff = md.effective(v);
@@ -391,13 +423,21 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
             },
             None => None,
         };
-        if let Some(first) = seen.insert((ty.space(), v.value_reference), v.name.clone()) {
-            problems.push(FmuProblem::DuplicateValueRef {
-                space: ty.space(),
-                vr: v.value_reference,
-                first,
-                second: v.name.clone(),
-            });
+        match seen.get(&(ty.space(), v.value_reference)) {
+            Some((first, first_type)) if *first_type != ty => {
+                problems.push(FmuProblem::AliasBaseType {
+                    space: ty.space(),
+                    vr: v.value_reference,
+                    first: first.clone(),
+                    first_type: *first_type,
+                    second: v.name.clone(),
+                    second_type: ty,
+                });
+            }
+            Some(_) => {}
+            None => {
+                seen.insert((ty.space(), v.value_reference), (v.name.clone(), ty));
+            }
         }
         variables.push(Variable {
             name: v.name.clone(),
@@ -415,6 +455,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
             max: eff.max,
         });
     }
+    alias_problems(&variables, problems);
     // ModelStructure/Outputs must list exactly the outputs.
     let outputs = &md.model_structure.outputs;
     let declared = variables
@@ -475,6 +516,57 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
     }
 }
 
+/// The FMI 2.0 rules for alias sets (variables sharing a value reference and base type): at
+/// most one member a master may set, and an alias of a constant is the same constant.
+fn alias_problems(variables: &[Variable], problems: &mut Vec<FmuProblem>) {
+    let mut sets: HashMap<(VarType, u32), Vec<&Variable>> = HashMap::new();
+    let mut order = Vec::new();
+    for v in variables {
+        let set = sets.entry((v.ty, v.vr)).or_default();
+        if set.is_empty() {
+            order.push((v.ty, v.vr));
+        }
+        set.push(v);
+    }
+    for key in order {
+        let set = &sets[&key];
+        if set.len() < 2 {
+            continue;
+        }
+        let names: Vec<String> = set.iter().map(|v| v.name.clone()).collect();
+        let settable: Vec<String> = set
+            .iter()
+            .filter(|v| v.is_settable())
+            .map(|v| v.name.clone())
+            .collect();
+        if settable.len() > 1 {
+            problems.push(FmuProblem::AliasSettable {
+                ty: key.0,
+                vr: key.1,
+                names: names.clone(),
+                settable,
+            });
+        }
+        if let Some(c) = set
+            .iter()
+            .find(|v| v.variability == crate::slave::Variability::Constant)
+        {
+            if let Some(o) = set.iter().find(|o| {
+                o.variability != crate::slave::Variability::Constant
+                    || (o.start.is_some() && o.start != c.start)
+            }) {
+                problems.push(FmuProblem::AliasConstant {
+                    ty: key.0,
+                    vr: key.1,
+                    names,
+                    constant: c.name.clone(),
+                    other: o.name.clone(),
+                });
+            }
+        }
+    }
+}
+
 /// The fmiVersion attribute of the root element, found without a full parse.
 fn peek_fmi_version(text: &str) -> Option<String> {
     let mut reader = quick_xml::Reader::from_str(text);
@@ -523,14 +615,69 @@ mod tests {
     }
 
     #[test]
-    fn reports_duplicate_value_references() {
+    fn alias_sets_follow_the_fmi_rules() {
+        // An input and a parameter sharing a value reference: two settable aliases.
         let md = MD.replace(
             r#"name="k" valueReference="3""#,
             r#"name="k" valueReference="1""#,
         );
         let (_, problems) = parse_model_description(&md).unwrap();
         assert!(
-            problems.iter().any(|p| matches!(p, FmuProblem::DuplicateValueRef { vr: 1, first, second, .. } if first == "u" && second == "k")),
+            problems.iter().any(|p| matches!(p, FmuProblem::AliasSettable { vr: 1, settable, .. } if settable == &["u", "k"])),
+            "{problems:?}"
+        );
+        // A local alias of the output (no start, as tools write them) is fine and found by
+        // either name with the output's causality.
+        let alias = r#"<ScalarVariable name="gain.y" valueReference="2" causality="local" variability="continuous"><Real/></ScalarVariable>
+  </ModelVariables>"#;
+        let md = MD.replace("  </ModelVariables>", alias);
+        let (info, problems) = parse_model_description(&md).unwrap();
+        assert!(problems.is_empty(), "{problems:?}");
+        let y = info.variable_as("gain.y", Causality::Output).unwrap();
+        assert_eq!((y.name.as_str(), y.vr), ("y", 2));
+        assert_eq!(info.aliases(y).count(), 2);
+        // An Integer on a Real's value reference is another space: no alias.
+        let int = r#"<ScalarVariable name="n" valueReference="2" causality="local" variability="discrete" initial="exact"><Integer start="0"/></ScalarVariable>
+  </ModelVariables>"#;
+        let (_, problems) =
+            parse_model_description(&MD.replace("  </ModelVariables>", int)).unwrap();
+        assert!(problems.is_empty(), "{problems:?}");
+        // An Integer and an Enumeration share a space: same value reference, other base type.
+        let en = r#"<ScalarVariable name="n" valueReference="7" causality="local" variability="discrete" initial="exact"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="e" valueReference="7" causality="local" variability="discrete"><Enumeration declaredType="E"/></ScalarVariable>
+  </ModelVariables>"#;
+        let md = MD
+            .replace("  </ModelVariables>", en)
+            .replace(
+                "<ModelVariables>",
+                r#"<TypeDefinitions><SimpleType name="E"><Enumeration><Item name="a" value="0"/></Enumeration></SimpleType></TypeDefinitions>
+  <ModelVariables>"#,
+            );
+        let (_, problems) = parse_model_description(&md).unwrap();
+        assert!(
+            problems
+                .iter()
+                .any(|p| matches!(p, FmuProblem::AliasBaseType { vr: 7, .. })),
+            "{problems:?}"
+        );
+        // An alias of a constant is the same constant.
+        let c = r#"<ScalarVariable name="c" valueReference="9" causality="local" variability="constant" initial="exact"><Real start="5"/></ScalarVariable>
+    <ScalarVariable name="c2" valueReference="9" causality="local" variability="constant" initial="exact"><Real start="5"/></ScalarVariable>
+  </ModelVariables>"#;
+        let (_, problems) = parse_model_description(&MD.replace("  </ModelVariables>", c)).unwrap();
+        assert!(problems.is_empty(), "{problems:?}");
+        let (_, problems) = parse_model_description(&MD.replace(
+            "  </ModelVariables>",
+            &c.replace(
+                r#"<Real start="5"/></ScalarVariable>
+  </M"#,
+                r#"<Real start="6"/></ScalarVariable>
+  </M"#,
+            ),
+        ))
+        .unwrap();
+        assert!(
+            problems.iter().any(|p| matches!(p, FmuProblem::AliasConstant { constant, other, .. } if constant == "c" && other == "c2")),
             "{problems:?}"
         );
     }
