@@ -215,6 +215,81 @@ fn fmus() -> Result<()> {
         zip.finish().map_err(|e| e.to_string())?;
         eprintln!("xtask: packaged {}", fmu_path.display());
     }
+    foreign_fmus()
+}
+
+/// The foreign test FMUs (tests/foreign/README.md): (FMU name = modelIdentifier, model source
+/// in tests/foreign/models/). Each is the shared shell tests/foreign/shell.c over its model,
+/// with the hand-written tests/foreign/<Name>/modelDescription.xml.
+const FOREIGN_FMUS: &[(&str, &str)] = &[
+    ("Rollback", "rollback.c"),
+    ("Aliases", "aliases.c"),
+    ("NoInitialUnknowns", "initial_unknowns.c"),
+    ("EmptyInitialUnknowns", "initial_unknowns.c"),
+    ("Gain", "gain.c"),
+    ("Stair", "stair.c"),
+    ("Source", "source.c"),
+];
+
+/// The value of attribute `name` of the root element `<fmiModelDescription ...>` of `xml`.
+fn root_attribute(xml: &str, name: &str) -> Option<String> {
+    let start = xml.find("<fmiModelDescription")?;
+    let tag = &xml[start..start + xml[start..].find('>')?];
+    let key = format!("{name}=\"");
+    let at = tag.match_indices(&key).map(|(i, _)| i).find(|&i| {
+        tag[..i]
+            .chars()
+            .next_back()
+            .is_some_and(char::is_whitespace)
+    })?;
+    let rest = &tag[at + key.len()..];
+    Some(rest[..rest.find('"')?].to_string())
+}
+
+/// Compile every foreign test FMU with the system C compiler (`$CC`, else `cc`) and package it
+/// as target/fmus/foreign/<Name>.fmu (modelDescription.xml, binaries/linux64/<Name>.so). The
+/// binary's GUID is the one of its modelDescription.xml (passed as `-DMODEL_GUID`).
+fn foreign_fmus() -> Result<()> {
+    let src = root().join("tests").join("foreign");
+    let build = target_dir().join("foreign-build");
+    let out_dir = target_dir().join("fmus").join("foreign");
+    for dir in [&build, &out_dir] {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    for (name, model) in FOREIGN_FMUS {
+        let md_path = src.join(name).join("modelDescription.xml");
+        let xml =
+            std::fs::read_to_string(&md_path).map_err(|e| format!("{}: {e}", md_path.display()))?;
+        let guid = root_attribute(&xml, "guid")
+            .ok_or_else(|| format!("{}: no guid attribute", md_path.display()))?;
+        if !xml.contains(&format!("modelIdentifier=\"{name}\"")) {
+            return Err(format!(
+                "{}: modelIdentifier is not {name}",
+                md_path.display()
+            ));
+        }
+        let so = build.join(format!("{name}.so"));
+        run(Command::new(&cc)
+            .args(["-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Werror"])
+            .arg("-fvisibility=hidden")
+            .arg(format!("-DMODEL_IDENTIFIER=\"{name}\""))
+            .arg(format!("-DMODEL_GUID=\"{guid}\""))
+            .arg(src.join("shell.c"))
+            .arg(src.join("models").join(model))
+            .arg("-o")
+            .arg(&so)
+            .arg("-lm"))?;
+        let bin = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
+        let fmu_path = out_dir.join(format!("{name}.fmu"));
+        let file =
+            std::fs::File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
+        add_file(&mut zip, "modelDescription.xml", xml.as_bytes())?;
+        add_file(&mut zip, &format!("binaries/linux64/{name}.so"), &bin)?;
+        zip.finish().map_err(|e| e.to_string())?;
+        eprintln!("xtask: packaged {}", fmu_path.display());
+    }
     Ok(())
 }
 
