@@ -468,28 +468,6 @@ fn inspect_lists_variables() {
     assert_eq!(v["problems"].as_array().unwrap().len(), 0);
 }
 
-/// Rewrites an FMU with its modelDescription.xml passed through `edit`.
-fn edited_fmu(src: &Path, dst: &Path, edit: impl Fn(String) -> String) {
-    let mut zin = zip::ZipArchive::new(std::fs::File::open(src).unwrap()).unwrap();
-    let mut zout = zip::ZipWriter::new(std::fs::File::create(dst).unwrap());
-    for i in 0..zin.len() {
-        let mut e = zin.by_index(i).unwrap();
-        let name = e.name().to_string();
-        if e.is_dir() {
-            continue;
-        }
-        let mut data = Vec::new();
-        e.read_to_end(&mut data).unwrap();
-        if name == "modelDescription.xml" {
-            data = edit(String::from_utf8(data).unwrap()).into_bytes();
-        }
-        zout.start_file(name, zip::write::SimpleFileOptions::default())
-            .unwrap();
-        zout.write_all(&data).unwrap();
-    }
-    zout.finish().unwrap();
-}
-
 #[test]
 fn check_lists_every_problem() {
     let fmu = common::fmu("Vehicle");
@@ -499,8 +477,8 @@ fn check_lists_every_problem() {
 
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("Bad.fmu");
-    edited_fmu(&fmu, &bad, |x| {
-        x.replace("valueReference=\"11\"", "valueReference=\"10\"")
+    common::edited_fmu(&fmu, &bad, |x| {
+        x.replace("valueReference=\"101\"", "valueReference=\"100\"")
             .replace(
                 "modelIdentifier=\"Vehicle\"",
                 "modelIdentifier=\"Elsewhere\"",
@@ -510,7 +488,9 @@ fn check_lists_every_problem() {
     assert_eq!(o.status.code(), Some(1));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("value reference 10 is used by both \"x\" and \"z\""),
+        out.contains(
+            "alias set x0, z0 (Real value reference 100) has 2 variables a master may set (x0, z0)"
+        ),
         "{out}"
     );
     assert!(
@@ -522,7 +502,7 @@ fn check_lists_every_problem() {
 
     // A GUID that does not match the binary: loading works, instantiation names the cause.
     let wrong_guid = dir.path().join("WrongGuid.fmu");
-    edited_fmu(&fmu, &wrong_guid, |x| {
+    common::edited_fmu(&fmu, &wrong_guid, |x| {
         let start = x.find("guid=\"").unwrap() + 6;
         let end = start + x[start..].find('"').unwrap();
         format!(
@@ -566,7 +546,7 @@ fn units_and_enumerations_from_any_type_definition_are_seen() {
     // is a unit mismatch.
     let dir = tempfile::tempdir().unwrap();
     let vehicle = dir.path().join("Vehicle.fmu");
-    edited_fmu(&common::fmu("Vehicle"), &vehicle, |x| {
+    common::edited_fmu(&common::fmu("Vehicle"), &vehicle, |x| {
         x.replace(
             "  </UnitDefinitions>",
             "    <Unit name=\"km\"><BaseUnit m=\"1\" factor=\"1000\"/></Unit>\n  </UnitDefinitions>\n  <TypeDefinitions>\n    <SimpleType name=\"Flag\"><Boolean/></SimpleType>\n    <SimpleType name=\"Depth\"><Real unit=\"km\"/></SimpleType>\n  </TypeDefinitions>",

@@ -182,6 +182,11 @@ fn decimated_component_steps_exactly_every_tenth_tick() {
 
 /// A: y ← u + 1; B: w ← 2·v; A.y → B.v, B.w → A.u (delayed); y₀ = w₀ = 0.
 fn loop_pair(algorithm: Algorithm) -> (Vec<f64>, Vec<f64>) {
+    loop_pair_with(algorithm, true)
+}
+
+/// The same loop, its `b.w -> a.u` delayed or not.
+fn loop_pair_with(algorithm: Algorithm, delayed: bool) -> (Vec<f64>, Vec<f64>) {
     let a = MockBuilder::new("A")
         .input("u", 0.0)
         .output("y", 0.0)
@@ -200,7 +205,7 @@ fn loop_pair(algorithm: Algorithm) -> (Vec<f64>, Vec<f64>) {
         });
     let mut m = build(
         vec![setup("a", a), setup("b", b)],
-        &[conn("a.y", "b.v", false), conn("b.w", "a.u", true)],
+        &[conn("a.y", "b.v", false), conn("b.w", "a.u", delayed)],
         algorithm,
     );
     let mut obs = MemoryObserver::new();
@@ -238,6 +243,9 @@ fn gauss_seidel_and_jacobi_on_a_two_slave_loop() {
         };
         assert_eq!((y[k as usize], w[k as usize]), (ey, ew), "Jacobi tick {k}");
     }
+    // Under Jacobi no loop is algebraic: without the delay annotation the loop runs, and
+    // the same way (initialization breaks it at the first-declared component, a).
+    assert_eq!(loop_pair_with(Algorithm::Jacobi, false), (y, w));
 }
 
 #[test]
@@ -620,6 +628,26 @@ fn discard_stops_by_default_and_can_be_retried_with_halved_steps() {
             .count()
             == 9
     );
+
+    // Every step the master may roll back (its state saved before it) says so:
+    // noSetFMUStatePriorToCurrentPoint = false; without Retry every step says true.
+    assert!(log
+        .borrow()
+        .iter()
+        .all(|c| !matches!(c, Call::DoStep { no_set_prior, .. } if *no_set_prior)));
+    let p = picky();
+    let plain = p.call_log();
+    let mut m = build(vec![setup("p", p)], &[], Algorithm::GaussSeidel);
+    m.run(4, &mut []).unwrap();
+    let flags: Vec<bool> = plain
+        .borrow()
+        .iter()
+        .filter_map(|c| match c {
+            Call::DoStep { no_set_prior, .. } => Some(*no_set_prior),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(flags, vec![true; 4]);
 
     // Not enough halvings: the error says the step was retried.
     let mut m = Master::new(

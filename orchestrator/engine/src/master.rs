@@ -859,11 +859,20 @@ impl Master {
             return None;
         }
         let ci = self.components.iter().position(|c| c.name == requester)?;
-        let span = self.clock.span(self.components[ci].multiplier);
+        let m = self.components[ci].multiplier;
+        let span = self.clock.span(m);
         let end = self.components[ci].slave.last_successful_time()?;
-        if !(end > time && end <= time + span) {
+        // FMUs that add up their steps are off the grid by rounding: within a billionth of
+        // the step, the step's start means "no progress" and its end is the grid's time.
+        let tol = 1e-9 * span;
+        let grid_end = self.clock.time(self.tick + m);
+        let end = if (end - grid_end).abs() <= tol {
+            grid_end
+        } else if end > time + tol && end < grid_end {
+            end
+        } else {
             return None;
-        }
+        };
         self.read_outputs(ci).ok()?;
         Some(end)
     }
