@@ -74,11 +74,24 @@ fn rollback_is_announced_only_where_the_master_may_roll_back() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = foreign("Rollback");
     let h = 0.1;
-    for (retry, name) in [(false, "plain.csv"), (true, "retry.csv")] {
+    // A halved step needs canHandleVariableCommunicationStepSize: without it the master never
+    // retries, so it never saves a state and never announces a rollback.
+    let fixed_step = dir.path().join("FixedStep.fmu");
+    common::edited_fmu(&fmu, &fixed_step, |x| {
+        x.replace(
+            r#"canHandleVariableCommunicationStepSize="true""#,
+            r#"canHandleVariableCommunicationStepSize="false""#,
+        )
+    });
+    for (retry, name, path) in [
+        (false, "plain.csv", &fmu),
+        (true, "retry.csv", &fmu),
+        (false, "fixed.csv", &fixed_step),
+    ] {
         let out = dir.path().join(name);
-        let mut args = vec!["run", s(&fmu), "-o", s(&out), "--step", "0.1"];
+        let mut args = vec!["run", s(path), "-o", s(&out), "--step", "0.1"];
         args.extend(["--stop-time", "2", "-q"]);
-        if retry {
+        if retry || name == "fixed.csv" {
             args.extend(["--retry-discard", "2"]);
         }
         run_ok(&args);

@@ -177,8 +177,8 @@ pub enum DiscardPolicy {
     /// Stop the run (default).
     #[default]
     Stop,
-    /// For components that can get and set their state (canGetAndSetFMUstate): save the
-    /// state before every step; on Discard restore it and redo the step as two halves, each
+    /// For components that can get and set their state (canGetAndSetFMUstate) and take steps
+    /// of any length (canHandleVariableCommunicationStepSize): save the state before every step; on Discard restore it and redo the step as two halves, each
     /// retried the same way, at most `max_halvings` levels deep (the inputs stay those set
     /// for the whole step). Components without state support stop the run as with `Stop`.
     Retry { max_halvings: u32 },
@@ -192,13 +192,20 @@ fn step_component(
     policy: DiscardPolicy,
 ) -> Result<u64, SlaveError> {
     match policy {
-        DiscardPolicy::Retry { max_halvings } if slave.info().can_get_and_set_state => {
+        // Halving needs both capabilities: restoring the state, and steps of other lengths.
+        DiscardPolicy::Retry { max_halvings } if retryable(slave.info()) => {
             attempt(slave, t, h, max_halvings)
         }
         // No rollback will follow: noSetFMUStatePriorToCurrentPoint = true, as fmpy and
         // libcosim pass it.
         _ => slave.do_step(t, h, true).map(|()| 0),
     }
+}
+
+/// Can a discarded step of this component be redone as halves? (canGetAndSetFMUstate and
+/// canHandleVariableCommunicationStepSize.)
+fn retryable(info: &crate::slave::ModelInfo) -> bool {
+    info.can_get_and_set_state && info.can_handle_variable_step
 }
 
 fn attempt(slave: &mut dyn Slave, t: f64, h: f64, depth: u32) -> Result<u64, SlaveError> {
@@ -557,7 +564,7 @@ impl Master {
 
     fn step_phase(&self, ci: usize, e: &SlaveError) -> &'static str {
         let retried = matches!(self.options.discard, DiscardPolicy::Retry { max_halvings } if max_halvings > 0)
-            && self.components[ci].slave.info().can_get_and_set_state
+            && retryable(self.components[ci].slave.info())
             && e.status() == FmiStatus::Discard;
         if retried {
             "fmi2DoStep (still discarded after halving the step)"
