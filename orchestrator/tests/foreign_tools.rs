@@ -391,3 +391,36 @@ fn a_termination_request_ends_at_the_last_successful_time() {
         assert!(before[0] < 9.0 && before[1] == 9.0, "{before:?}");
     }
 }
+
+/// An FMU declaring canBeInstantiatedOnlyOncePerProcess gets an unpacked copy (so a library)
+/// of its own per component; others share one.
+#[test]
+fn once_per_process_fmus_get_a_copy_per_component() {
+    let dir = tempfile::tempdir().unwrap();
+    let once = dir.path().join("Once.fmu");
+    common::edited_fmu(&foreign("Gain"), &once, |x| {
+        x.replacen(
+            "<CoSimulation",
+            r#"<CoSimulation canBeInstantiatedOnlyOncePerProcess="true""#,
+            1,
+        )
+    });
+    std::fs::copy(foreign("Gain"), dir.path().join("Gain.fmu")).unwrap();
+    for (fmu, shared) in [("Once", false), ("Gain", true)] {
+        let ssd = write_ssd(
+            dir.path(),
+            &format!("{fmu}.ssd"),
+            "0",
+            &(component("a", fmu, "") + &component("b", fmu, "")),
+            &connection("a.y", "b.u"),
+        );
+        let system = drape::System::load(&ssd, &drape::LoadOptions::default()).unwrap();
+        let (a, b) = (&system.components[0].fmu, &system.components[1].fmu);
+        assert_eq!(a.unzip_dir() == b.unzip_dir(), shared, "{fmu}");
+        let rec = system
+            .run_in_memory(&drape::RunConfig::default().stop_time(0.5))
+            .unwrap();
+        // b.y = 0.5 (0.5 u_a + 1) + 1 with u_a = 0.
+        assert_eq!(rec.column("b.y").unwrap()[5], 1.5, "{fmu}");
+    }
+}

@@ -462,7 +462,13 @@ fn initialization_sequence_and_initial_propagation() {
 #[test]
 fn a_failure_at_step_k_keeps_exactly_k_steps() {
     let k_fail = 5usize;
-    for status in [FmiStatus::Error, FmiStatus::Discard, FmiStatus::Fatal] {
+    // fmi2Pending too: drape steps synchronously, so an asynchronous step is a failure.
+    for status in [
+        FmiStatus::Error,
+        FmiStatus::Discard,
+        FmiStatus::Fatal,
+        FmiStatus::Pending,
+    ] {
         let mut n = 0usize;
         let bad = MockBuilder::new("Bad")
             .output("y", 0.0)
