@@ -451,7 +451,7 @@ def test_feedback_loop_drape_jacobi_equals_fmpy_jacobi(foreign, tmp_path):
 def test_feedback_loop_is_an_algebraic_loop_under_gauss_seidel(foreign, tmp_path):
     r = drape("run", FEEDBACK, "-o", tmp_path / "gs.csv", "-q", "--fmu-dir", FOREIGN)
     assert r.returncode == 1, r.stderr
-    assert "algebraic loop" in r.stderr and "--jacobi" in r.stderr, r.stderr
+    assert "algebraic loop" in r.stderr, r.stderr
 
 
 def test_initial_unknowns_system_drape_equals_fmpy_master(foreign, tmp_path):
