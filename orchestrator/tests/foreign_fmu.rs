@@ -120,6 +120,7 @@ fn pythonfmu_fmu_runs_under_our_master() {
             from: ep("src", "u"),
             to: ep("gain", "u"),
             delayed: false,
+            ..ConnectionSpec::default()
         }],
         MasterOptions::default(),
     )

@@ -23,6 +23,7 @@ fn conn(from: &str, to: &str, delayed: bool) -> ConnectionSpec {
         from: ep(from),
         to: ep(to),
         delayed,
+        ..ConnectionSpec::default()
     }
 }
 

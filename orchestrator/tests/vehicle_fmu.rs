@@ -51,16 +51,19 @@ fn vehicle_fmu_with_mock_controller_matches_the_in_process_model() {
             from: ep("vehicle", "z"),
             to: ep("controller", "z"),
             delayed: false,
+            ..ConnectionSpec::default()
         },
         ConnectionSpec {
             from: ep("vehicle", "z_dot"),
             to: ep("controller", "z_dot"),
             delayed: false,
+            ..ConnectionSpec::default()
         },
         ConnectionSpec {
             from: ep("controller", "tau"),
             to: ep("vehicle", "tau"),
             delayed: true,
+            ..ConnectionSpec::default()
         },
     ];
     let mut master = Master::new(

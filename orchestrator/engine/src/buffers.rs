@@ -2,6 +2,7 @@
 //! them) and the observers (which read them), so neither module imports the other.
 
 use crate::slave::{Slave, SlaveError, Space, Value, ValueRef};
+use crate::transform::Conversion;
 
 /// Values read from (or written to) one component, per space, with their value references.
 #[derive(Debug, Clone, Default)]
@@ -26,6 +27,27 @@ impl Buffers {
             Space::Integer => self.int[to] = src.int[from],
             Space::Boolean => self.bool[to] = src.bool[from],
             Space::String => self.str[to].clone_from(&src.str[from]),
+        }
+    }
+
+    /// [`Buffers::copy_slot`] through a connection's conversion, if it has one.
+    #[inline]
+    pub(crate) fn copy_slot_converted(
+        &mut self,
+        space: Space,
+        to: usize,
+        src: &Buffers,
+        from: usize,
+        conversion: Option<&Conversion>,
+    ) {
+        match conversion {
+            None => self.copy_slot(space, to, src, from),
+            Some(c) => match space {
+                Space::Real => self.real[to] = c.real(src.real[from]),
+                Space::Integer => self.int[to] = c.integer(src.int[from]),
+                Space::Boolean => self.bool[to] = c.boolean(src.bool[from]),
+                Space::String => self.str[to].clone_from(&src.str[from]),
+            },
         }
     }
 

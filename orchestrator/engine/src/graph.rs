@@ -2,15 +2,18 @@
 //!
 //! Before the first step every connection is checked against the components' model
 //! descriptions: unknown components or variables, a start that is not an output, an end that
-//! is not an input, type mismatches, unit mismatches (when both sides declare a unit), inputs
-//! connected twice, and algebraic cycles not broken by a delayed connection. Every problem is
-//! collected (not only the first) and each names its connection.
+//! is not an input, type mismatches, units that differ and do not convert, transformations
+//! that do not fit the connection's types ([`crate::transform::resolve`]), inputs connected
+//! twice, and algebraic cycles not broken by a delayed connection. Every problem is collected
+//! (not only the first) and each names its connection. Each link carries the
+//! [`Conversion`] the master applies to its values.
 //!
 //! The Gauss-Seidel order is a topological order of the graph of non-delayed connections;
 //! ties are broken by declaration order, so the order is deterministic.
 
 use crate::slave::{Causality, ModelInfo, Space, ValueRef, VarType};
 use crate::ssp::{ConnectionSpec, ConnectorSpec};
+use crate::transform::{self, Conversion, End, NotConvertible, ResolveError};
 
 /// One component as the checks see it.
 #[derive(Debug, Clone, Copy)]
@@ -53,11 +56,18 @@ pub enum ConnectionError {
         from: VarType,
         to: VarType,
     },
-    #[error("connection {connection}: unit mismatch, {from:?} -> {to:?}")]
+    #[error("connection {connection}: unit mismatch, {from:?} -> {to:?}: {reason} (add suppressUnitConversion=\"true\" to pass the value unconverted)")]
     UnitMismatch {
         connection: String,
         from: String,
         to: String,
+        reason: NotConvertible,
+    },
+    #[error("connection {connection}: the <ssc:{element}> {detail}")]
+    Transformation {
+        connection: String,
+        element: &'static str,
+        detail: String,
     },
     #[error("connection {connection}: input {input} is already connected by {first}")]
     InputConnectedTwice {
@@ -89,6 +99,8 @@ pub struct Link {
     pub delayed: bool,
     /// `a.y -> b.u`, for messages.
     pub name: String,
+    /// What the link does to each value (unit conversion, transformation); `None`: nothing.
+    pub conversion: Option<Conversion>,
 }
 
 /// The result of the checks: links and the stepping order.
@@ -125,10 +137,17 @@ fn check_connectors(components: &[ComponentDecl<'_>], errors: &mut Vec<Connectio
                     errors.push(err(format!("declared type {ty} but the FMU's is {}", v.ty)));
                 }
             }
-            if let (Some(a), Some(b)) = (&k.unit, &v.unit) {
-                if a != b {
-                    errors.push(err(format!("declared unit {a:?} but the FMU's is {b:?}")));
-                }
+            let end = End {
+                info: c.info,
+                var: v,
+                connector: Some(k),
+            };
+            if let (Some(a), Some(b), Err(why)) =
+                (&k.unit, &v.unit, transform::connector_conversion(&end))
+            {
+                errors.push(err(format!(
+                    "declared unit {a:?} but the FMU's is {b:?}, and {why}"
+                )));
             }
         }
     }
@@ -196,14 +215,36 @@ pub fn check(
             });
             ok = false;
         }
-        if let (Some(a), Some(b)) = (&fv.unit, &tv.unit) {
-            if a != b {
-                errors.push(ConnectionError::UnitMismatch {
-                    connection: cname.clone(),
-                    from: a.clone(),
-                    to: b.clone(),
-                });
-                ok = false;
+        let mut conversion = None;
+        if fv.ty == tv.ty {
+            let end = |ci: usize, v, name: &str| End {
+                info: components[ci].info,
+                var: v,
+                connector: components[ci].connectors.iter().find(|k| k.name == name),
+            };
+            let ends = (
+                end(fc, fv, &conn.from.variable),
+                end(tc, tv, &conn.to.variable),
+            );
+            match transform::resolve(&ends.0, &ends.1, conn) {
+                Ok(c) => conversion = c,
+                Err(ResolveError::Units { from, to, reason }) => {
+                    errors.push(ConnectionError::UnitMismatch {
+                        connection: cname.clone(),
+                        from,
+                        to,
+                        reason,
+                    });
+                    ok = false;
+                }
+                Err(ResolveError::Transformation { element, detail }) => {
+                    errors.push(ConnectionError::Transformation {
+                        connection: cname.clone(),
+                        element,
+                        detail,
+                    });
+                    ok = false;
+                }
             }
         }
         let key = (tc, tv.vr, tv.ty.space());
@@ -226,6 +267,7 @@ pub fn check(
                 to_vr: tv.vr,
                 delayed: conn.delayed,
                 name: cname,
+                conversion,
             });
         }
     }

@@ -29,6 +29,7 @@ pub mod set_file;
 pub mod slave;
 pub mod ssp;
 pub mod system;
+pub mod transform;
 
 pub use master::{Algorithm, ComponentSetup, DiscardPolicy, Master, MasterOptions, SimError};
 pub use observer::{CsvObserver, MemoryObserver, Observer, Outcome, Recording};

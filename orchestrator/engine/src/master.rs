@@ -30,6 +30,7 @@ use crate::graph::{self, ComponentDecl, ConnectionError, Plan};
 use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
 use crate::slave::{Causality, FmiStatus, Slave, SlaveError, Space, Value, ValueRef, Variable};
 use crate::ssp::{ConnectionSpec, ConnectorSpec};
+use crate::transform::Conversion;
 
 /// Jacobi or Gauss-Seidel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -265,7 +266,7 @@ impl SimError {
 }
 
 /// Where one input slot takes its value from.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Source {
     space: Space,
     /// Index of the input slot in the target's input buffers.
@@ -275,6 +276,8 @@ struct Source {
     from_slot: usize,
     /// Index into the delayed snapshot, for delayed links.
     delayed: Option<usize>,
+    /// The link's unit conversion or transformation, applied on every copy.
+    conversion: Option<Conversion>,
 }
 
 struct Component {
@@ -405,6 +408,7 @@ impl Master {
                 component: l.from_component,
                 from_slot,
                 delayed,
+                conversion: l.conversion.clone(),
             });
         }
         Ok(Master {
@@ -518,7 +522,8 @@ impl Master {
                 Some(d) => (&self.snapshot, d),
                 None => (&self.outputs[s.component], s.from_slot),
             };
-            c.inputs.copy_slot(s.space, s.slot, buf, idx);
+            c.inputs
+                .copy_slot_converted(s.space, s.slot, buf, idx, s.conversion.as_ref());
         }
     }
 
@@ -602,6 +607,10 @@ impl Master {
                             Value::String(buf.str[s.from_slot].clone()),
                         ),
                     };
+                    let v = match &s.conversion {
+                        Some(conv) => conv.value(v),
+                        None => v,
+                    };
                     partial.push(s.space, vr, Some(&v));
                 }
             }
@@ -642,11 +651,12 @@ impl Master {
                     if self.due(ci, k) {
                         let c = &mut self.components[ci];
                         for s in &c.sources {
-                            c.inputs.copy_slot(
+                            c.inputs.copy_slot_converted(
                                 s.space,
                                 s.slot,
                                 &self.outputs[s.component],
                                 s.from_slot,
+                                s.conversion.as_ref(),
                             );
                         }
                     }

@@ -62,6 +62,13 @@ impl MockIo {
             _ => i32::MIN,
         }
     }
+    /// The Boolean value of `name` (false if there is no such Boolean).
+    pub fn boolean(&self, name: &str) -> bool {
+        matches!(
+            self.by_name.get(name).map(|&i| &self.values[i]),
+            Some(Value::Boolean(true))
+        )
+    }
     pub fn string(&self, name: &str) -> &str {
         match self.by_name.get(name).map(|&i| &self.values[i]) {
             Some(Value::String(s)) => s,
@@ -147,6 +154,49 @@ impl MockBuilder {
             max: None,
         });
         self.start.push(start);
+        self
+    }
+
+    /// Adds an Enumeration variable of enumeration type `type_name` (declare the type with
+    /// [`MockBuilder::enumeration_type`]).
+    pub fn enumeration(
+        mut self,
+        name: &str,
+        causality: Causality,
+        type_name: &str,
+        start: i32,
+    ) -> Self {
+        self = self.var(name, causality, Value::Integer(start), None);
+        if let Some(v) = self.info.variables.last_mut() {
+            v.ty = VarType::Enumeration;
+            v.declared_type = Some(type_name.into());
+        }
+        self
+    }
+
+    /// Declares an enumeration type with `(item name, value)` items.
+    pub fn enumeration_type(mut self, type_name: &str, items: &[(&str, i32)]) -> Self {
+        self.info.enumerations.push((
+            type_name.into(),
+            items
+                .iter()
+                .map(|(n, v)| crate::slave::EnumItem {
+                    name: (*n).into(),
+                    value: *v,
+                    description: None,
+                })
+                .collect(),
+        ));
+        self
+    }
+
+    /// Declares a unit of `UnitDefinitions`.
+    pub fn unit_definition(mut self, name: &str, base: drape_fmi2::BaseUnit) -> Self {
+        self.info.units.push(drape_fmi2::Unit {
+            name: name.into(),
+            base_unit: Some(base),
+            display_units: Vec::new(),
+        });
         self
     }
 

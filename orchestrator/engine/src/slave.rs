@@ -126,6 +126,8 @@ pub struct ModelInfo {
     pub variables: Vec<Variable>,
     /// Enumeration types by name, with their items.
     pub enumerations: Vec<(String, Vec<EnumItem>)>,
+    /// `UnitDefinitions` (for unit conversions on connections and parameter values).
+    pub units: Vec<drape_fmi2::Unit>,
     pub default_experiment: DefaultExperiment,
     pub can_get_and_set_state: bool,
     pub can_handle_variable_step: bool,
@@ -141,6 +143,14 @@ impl ModelInfo {
             .iter()
             .find(|(n, _)| n == type_name)
             .map(|(_, items)| items.as_slice())
+    }
+
+    /// The base unit of a unit of `UnitDefinitions`, if it is defined with one.
+    pub fn unit_base(&self, name: &str) -> Option<&drape_fmi2::BaseUnit> {
+        self.units
+            .iter()
+            .find(|u| u.name == name)
+            .and_then(|u| u.base_unit.as_ref())
     }
 
     pub fn outputs(&self) -> impl Iterator<Item = &Variable> {

@@ -12,6 +12,7 @@ use crate::master::{
 use crate::observer::{CsvObserver, MemoryObserver, Observer, ObserverError, Outcome, Recording};
 use crate::slave::{Causality, ModelInfo, Value, VarType, Variable};
 use crate::ssp::{self, ConnectionSpec, ConnectorSpec, ParameterSpec, SspError};
+use crate::transform::UnitRef;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -132,6 +133,16 @@ pub enum ConfigError {
     },
     #[error("{path}: unknown file type; expected .ssp, .ssd or .fmu")]
     FileType { path: PathBuf },
+    #[error("{origin}: {component}.{variable}: the value is in unit {unit:?}, {detail}")]
+    ParameterUnit {
+        origin: String,
+        component: String,
+        variable: String,
+        unit: String,
+        detail: String,
+    },
+    #[error("--ssd and --parameter-set choose inside a system file; {path} is an FMU")]
+    SystemOptionsOnFmu { path: PathBuf },
 }
 
 /// Where FMUs named by a system file are looked for, besides the path relative to the file.
@@ -140,6 +151,12 @@ pub struct LoadOptions {
     /// Directories searched (in order) for the FMU's file name when the relative path does
     /// not exist. `DRAPE_FMU_DIR` (colon-separated) is appended by [`LoadOptions::from_env`].
     pub fmu_dirs: Vec<PathBuf>,
+    /// The `.ssd` of a `.ssp` to load (file name with or without `.ssd`, or its root's
+    /// `name`; default `SystemStructure.ssd`). The CLI's `--ssd`.
+    pub ssd: Option<String>,
+    /// Apply only the parameter sets of this name (as libcosim's named parameter sets; the
+    /// CLI's `--parameter-set`); default every set, a parameter bound by two sets refused.
+    pub parameter_set: Option<String>,
 }
 
 impl LoadOptions {
@@ -149,7 +166,10 @@ impl LoadOptions {
             .map(|v| std::env::split_paths(&v).collect())
             .unwrap_or_default();
         fmu_dirs.push(PathBuf::from("target/fmus"));
-        LoadOptions { fmu_dirs }
+        LoadOptions {
+            fmu_dirs,
+            ..LoadOptions::default()
+        }
     }
 
     /// [`LoadOptions::from_env`] with `first` searched before those directories (the CLI's
@@ -157,7 +177,28 @@ impl LoadOptions {
     pub fn from_env_with(first: &[PathBuf]) -> LoadOptions {
         let mut fmu_dirs = first.to_vec();
         fmu_dirs.append(&mut LoadOptions::from_env().fmu_dirs);
-        LoadOptions { fmu_dirs }
+        LoadOptions {
+            fmu_dirs,
+            ..LoadOptions::default()
+        }
+    }
+
+    /// The `.ssd` and parameter set choices, for [`ssp::open_with`].
+    pub fn open_options(&self) -> ssp::OpenOptions {
+        ssp::OpenOptions {
+            ssd: self.ssd.clone(),
+            parameter_set: self.parameter_set.clone(),
+        }
+    }
+
+    /// Refuses `--ssd`/`--parameter-set` for a single FMU (they would be ignored).
+    fn refuse_for_fmu(&self, path: &Path) -> Result<(), ConfigError> {
+        if self.ssd.is_some() || self.parameter_set.is_some() {
+            return Err(ConfigError::SystemOptionsOnFmu {
+                path: path.to_owned(),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -305,7 +346,10 @@ impl System {
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
             .unwrap_or_default();
         let system = match ext.as_str() {
-            "fmu" => Self::from_fmu(path)?,
+            "fmu" => {
+                opts.refuse_for_fmu(path)?;
+                Self::from_fmu(path)?
+            }
             "ssp" | "ssd" => Self::from_system_file(path, opts)?,
             _ => {
                 return Err(ConfigError::FileType {
@@ -341,7 +385,7 @@ impl System {
     }
 
     fn from_system_file(path: &Path, opts: &LoadOptions) -> Result<System, Error> {
-        let file = ssp::open(path)?;
+        let file = ssp::open_with(path, &opts.open_options())?;
         let spec = &file.spec;
         let mut components = Vec::new();
         let mut opened = std::collections::HashMap::new();
@@ -393,6 +437,34 @@ impl System {
         text: &str,
         origin: &str,
     ) -> Result<(usize, Variable, Value), ConfigError> {
+        self.resolve_value_in(component, variable, text, origin, None)
+    }
+
+    /// A parameter binding's value, converted from the `unit` of its `ssv:Real` (if any).
+    fn binding_value(
+        &self,
+        c: &SystemComponent,
+        p: &ParameterSpec,
+    ) -> Result<(usize, Variable, Value, String), ConfigError> {
+        let origin = format!("{} parameter binding ({})", self.path.display(), p.origin);
+        let unit = p.unit.as_deref().map(|name| UnitRef {
+            name,
+            base: p.unit_base.as_ref(),
+        });
+        let (ci, var, value) = self.resolve_value_in(&c.name, &p.name, &p.text, &origin, unit)?;
+        Ok((ci, var, value, origin))
+    }
+
+    /// [`System::resolve_value`] for a value given in `unit`: converted into the variable's
+    /// unit (the FMU's, else the one its connector declares) before the bounds are checked.
+    fn resolve_value_in(
+        &self,
+        component: &str,
+        variable: &str,
+        text: &str,
+        origin: &str,
+        unit: Option<UnitRef<'_>>,
+    ) -> Result<(usize, Variable, Value), ConfigError> {
         let c = self.component(component, origin)?;
         let ci = self
             .components
@@ -434,6 +506,32 @@ impl System {
                 })
                 .unwrap_or_default(),
         })?;
+        let value = match (unit, value) {
+            (Some(from), Value::Real(x)) => {
+                let unit_err = |detail: String| ConfigError::ParameterUnit {
+                    origin: origin.into(),
+                    component: component.into(),
+                    variable: variable.into(),
+                    unit: from.name.into(),
+                    detail,
+                };
+                let end = crate::transform::End {
+                    info,
+                    var,
+                    connector: c.connectors.iter().find(|k| k.name == variable),
+                };
+                let to = end.fmu_unit().or_else(|| end.connector_unit()).ok_or_else(|| {
+                    unit_err(
+                        "but the variable has no unit (neither in the FMU nor on a connector): drape cannot tell what to convert it to"
+                            .into(),
+                    )
+                })?;
+                let a = crate::transform::convert(from, to)
+                    .map_err(|why| unit_err(format!("the variable's is {:?}: {why}", to.name)))?;
+                Value::Real(a.apply(x))
+            }
+            (_, v) => v,
+        };
         let number = match value {
             Value::Real(x) => Some(x),
             Value::Integer(i) => Some(f64::from(i)),
@@ -472,9 +570,7 @@ impl System {
         };
         for c in &self.components {
             for p in &c.parameters {
-                let origin = format!("{} parameter binding ({})", self.path.display(), p.origin);
-                let (ci, var, value) = self.resolve_value(&c.name, &p.name, &p.text, &origin)?;
-                put((ci, var, value, origin));
+                put(self.binding_value(c, p)?);
             }
         }
         for (name, text) in &config.overrides {
@@ -539,8 +635,7 @@ impl System {
         let mut out = Vec::new();
         for c in &self.components {
             for p in &c.parameters {
-                let origin = format!("{} parameter binding ({})", self.path.display(), p.origin);
-                if let Err(e) = self.resolve_value(&c.name, &p.name, &p.text, &origin) {
+                if let Err(e) = self.binding_value(c, p) {
                     out.push(e.to_string());
                 }
             }
@@ -797,13 +892,14 @@ pub fn check_file(path: &Path, opts: &LoadOptions) -> Result<Vec<String>, Error>
         .unwrap_or_default();
     match ext.as_str() {
         "fmu" => {
+            opts.refuse_for_fmu(path)?;
             let (fmu, problems) = Fmu::open_unchecked(path, &limits)?;
             let mut out: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
             out.extend(non_finite_starts(fmu.info()));
             Ok(out)
         }
         "ssp" | "ssd" => {
-            let file = ssp::open(path)?;
+            let file = ssp::open_with(path, &opts.open_options())?;
             let mut out = Vec::new();
             for c in &file.spec.components {
                 match resolve_source(&file.spec.base_dir, &c.source, opts) {

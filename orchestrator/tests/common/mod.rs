@@ -31,6 +31,7 @@ pub fn auv_system() -> PathBuf {
 pub fn load_options() -> drape::LoadOptions {
     drape::LoadOptions {
         fmu_dirs: vec![fmu_dir()],
+        ..drape::LoadOptions::default()
     }
 }
 

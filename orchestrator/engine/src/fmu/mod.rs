@@ -464,6 +464,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
         generation_tool: md.generation_tool.clone(),
         variables,
         enumerations,
+        units: md.unit_definitions.clone(),
         default_experiment: DefaultExperiment {
             start_time: de.start_time,
             stop_time: de.stop_time,
