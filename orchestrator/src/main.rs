@@ -89,16 +89,36 @@ struct RunArgs {
     /// No progress bar, no FMU warnings on stderr.
     #[arg(short, long)]
     quiet: bool,
+    #[command(flatten)]
+    choice: SystemChoice,
+}
+
+/// What to take from a system file (both refused for a single FMU).
+#[derive(Args, Debug, Clone, Default)]
+struct SystemChoice {
+    /// The .ssd of a .ssp archive (file name, with or without .ssd, or the name of its root
+    /// element; default SystemStructure.ssd).
+    #[arg(long, value_name = "NAME")]
+    ssd: Option<String>,
+    /// Apply only the parameter sets (ssv:ParameterSet name) of this name; default every set
+    /// (a parameter bound by two sets is then refused).
+    #[arg(long = "parameter-set", value_name = "NAME")]
+    parameter_set: Option<String>,
 }
 
 #[derive(Args, Debug)]
 struct InspectArgs {
-    /// FMU (.fmu), or a bare modelDescription file (.xml).
+    /// FMU (.fmu), a bare modelDescription file (.xml), or a system file (.ssp: its .ssd
+    /// files; for the chosen one its components and parameter sets).
+    #[arg(value_name = "FILE")]
     fmu: PathBuf,
     /// Print everything the reader read as JSON (model description as read, each variable's
     /// attributes with its declared type applied, the problems found) instead of the table.
     #[arg(long)]
     json: bool,
+    /// The .ssd of a .ssp archive to describe (default SystemStructure.ssd).
+    #[arg(long, value_name = "NAME")]
+    ssd: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -107,6 +127,8 @@ struct CheckArgs {
     path: PathBuf,
     #[arg(long = "fmu-dir")]
     fmu_dirs: Vec<PathBuf>,
+    #[command(flatten)]
+    choice: SystemChoice,
 }
 
 /// A progress bar as an observer (only on a terminal, not with --quiet).
@@ -132,8 +154,12 @@ impl Observer for Progress {
     }
 }
 
-fn load_options(extra: &[PathBuf]) -> LoadOptions {
-    LoadOptions::from_env_with(extra)
+fn load_options(extra: &[PathBuf], choice: &SystemChoice) -> LoadOptions {
+    LoadOptions {
+        ssd: choice.ssd.clone(),
+        parameter_set: choice.parameter_set.clone(),
+        ..LoadOptions::from_env_with(extra)
+    }
 }
 
 fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
@@ -142,7 +168,7 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
         path: PathBuf::from("<signal handlers>"),
         source,
     })?;
-    let system = System::load(&args.path, &load_options(&args.fmu_dirs))?;
+    let system = System::load(&args.path, &load_options(&args.fmu_dirs, &args.choice))?;
     if let Some(code) = refuse_unloadable(&system) {
         return Ok(code);
     }
@@ -344,7 +370,89 @@ fn default_output(system_name: &str) -> PathBuf {
     PathBuf::from(format!("{safe}_out.csv"))
 }
 
+/// `drape inspect` of a system file: its .ssd files (of a .ssp), and for the chosen one its
+/// name, components (name, source, parameter sets) and every parameter set's name.
+fn inspect_system(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
+    let file = drape::ssp::open_all(&args.fmu, args.ssd.as_deref())?;
+    let spec = &file.spec;
+    let sets = drape::ssp::parameter_set_names(spec);
+    if args.json {
+        let components: Vec<_> = spec
+            .components
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "name": c.name,
+                    "source": c.source,
+                    "parameter_sets": c.parameter_sets,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "ssd_files": file.ssd_files,
+            "ssd": file.ssd,
+            "name": spec.name,
+            "components": components,
+            "parameter_sets": sets,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !file.ssd_files.is_empty() {
+        println!(
+            "{}: {} system structure file(s): {}",
+            args.fmu.display(),
+            file.ssd_files.len(),
+            file.ssd_files.join(", ")
+        );
+    }
+    println!("system {:?} ({}):", spec.name, file.ssd);
+    let w = spec
+        .components
+        .iter()
+        .map(|c| c.name.len())
+        .max()
+        .unwrap_or(0)
+        .max("component".len());
+    let ws = spec
+        .components
+        .iter()
+        .map(|c| c.source.len())
+        .max()
+        .unwrap_or(0)
+        .max("source".len());
+    println!("  {:w$}  {:ws$}  parameter sets", "component", "source");
+    for c in &spec.components {
+        println!(
+            "  {:w$}  {:ws$}  {}",
+            c.name,
+            c.source,
+            c.parameter_sets.join(", ")
+        );
+    }
+    if sets.is_empty() {
+        println!("parameter sets: none");
+    } else {
+        println!("parameter sets: {}", sets.join(", "));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
+    let ext = args
+        .fmu
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext == "ssp" || ext == "ssd" {
+        return inspect_system(args);
+    }
+    if args.ssd.is_some() {
+        return Err(drape::ConfigError::SystemOptionsOnFmu {
+            path: args.fmu.clone(),
+        }
+        .into());
+    }
     let (md, info, problems) = read_for_inspect(&args.fmu)?;
     if args.json {
         let effective: Vec<_> = md
@@ -479,7 +587,7 @@ fn refuse_unloadable(system: &System) -> Option<ExitCode> {
 }
 
 fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
-    let opts = load_options(&args.fmu_dirs);
+    let opts = load_options(&args.fmu_dirs, &args.choice);
     let mut problems = drape::system::check_file(&args.path, &opts)?;
     // Structure fine: now load each binary (in a child process) and instantiate it.
     if problems.is_empty() {
