@@ -350,3 +350,301 @@ fn find_cycle(components: &[ComponentDecl<'_>], links: &[Link], done: &[bool]) -
         connections: conns,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mock::MockBuilder;
+    use crate::slave::{Slave, Value};
+    use crate::ssp::{Endpoint, Transformation};
+    use crate::transform::{Affine, BaseUnit};
+
+    fn length(factor: f64) -> BaseUnit {
+        BaseUnit {
+            m: 1,
+            factor,
+            ..BaseUnit::default()
+        }
+    }
+
+    /// `a`: outputs y (Real, km), i (Integer), b (Boolean), e (Enumeration Speed), t (Real, s);
+    /// `b`: the matching inputs, u in m, and f of enumeration type Gear.
+    fn pair() -> (Box<dyn Slave>, Box<dyn Slave>) {
+        let a = MockBuilder::new("A")
+            .var("y", Causality::Output, Value::Real(0.0), Some("km"))
+            .var("t", Causality::Output, Value::Real(0.0), Some("s"))
+            .var("i", Causality::Output, Value::Integer(0), None)
+            .var("b", Causality::Output, Value::Boolean(false), None)
+            .enumeration_type("Speed", &[("slow", 1), ("fast", 2), ("stop", 3)])
+            .enumeration("e", Causality::Output, "Speed", 1)
+            .unit_definition("km", length(1000.0))
+            .unit_definition(
+                "s",
+                BaseUnit {
+                    s: 1,
+                    ..BaseUnit::default()
+                },
+            )
+            .build(|_, _, _| Ok(()));
+        let b = MockBuilder::new("B")
+            .var("u", Causality::Input, Value::Real(0.0), Some("m"))
+            .var("v", Causality::Input, Value::Real(0.0), None)
+            .var("i", Causality::Input, Value::Integer(0), None)
+            .var("b", Causality::Input, Value::Boolean(false), None)
+            .enumeration_type("Gear", &[("fast", 10), ("slow", 20), ("halt", 30)])
+            .enumeration("e", Causality::Input, "Gear", 10)
+            .unit_definition("m", length(1.0))
+            .build(|_, _, _| Ok(()));
+        (Box::new(a), Box::new(b))
+    }
+
+    fn conn(from: &str, to: &str, t: Option<Transformation>) -> ConnectionSpec {
+        let ep = |s: &str| {
+            let (c, v) = s.split_once('.').unwrap_or((s, ""));
+            Endpoint {
+                component: c.into(),
+                variable: v.into(),
+            }
+        };
+        ConnectionSpec {
+            from: ep(from),
+            to: ep(to),
+            transformation: t,
+            ..ConnectionSpec::default()
+        }
+    }
+
+    fn run_check(
+        connectors: (&[ConnectorSpec], &[ConnectorSpec]),
+        connections: &[ConnectionSpec],
+    ) -> Result<Plan, Vec<ConnectionError>> {
+        let (a, b) = pair();
+        let decls = [
+            ComponentDecl {
+                name: "a",
+                info: a.info(),
+                connectors: connectors.0,
+            },
+            ComponentDecl {
+                name: "b",
+                info: b.info(),
+                connectors: connectors.1,
+            },
+        ];
+        check(&decls, connections)
+    }
+
+    fn conversion(c: ConnectionSpec) -> Option<Conversion> {
+        run_check((&[], &[]), &[c]).unwrap().links[0]
+            .conversion
+            .clone()
+    }
+
+    fn error(
+        connectors: (&[ConnectorSpec], &[ConnectorSpec]),
+        c: ConnectionSpec,
+    ) -> ConnectionError {
+        let e = run_check(connectors, &[c]).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        e[0].clone()
+    }
+
+    fn real_connector(name: &str, kind: &str, unit: &str, base: Option<BaseUnit>) -> ConnectorSpec {
+        ConnectorSpec {
+            name: name.into(),
+            kind: kind.into(),
+            ty: Some(crate::slave::VarType::Real),
+            unit: Some(unit.into()),
+            unit_base: base,
+        }
+    }
+
+    #[test]
+    fn units_convert_through_their_definitions() {
+        // km -> m by the FMUs' UnitDefinitions
+        let c = conversion(conn("a.y", "b.u", None)).unwrap();
+        assert_eq!(c.real(2.5), 2500.0);
+        // a unitless end: no conversion
+        assert_eq!(conversion(conn("a.y", "b.v", None)), None);
+        // suppressUnitConversion: the value crosses as it is
+        let mut s = conn("a.y", "b.u", None);
+        s.suppress_unit_conversion = true;
+        assert_eq!(conversion(s), None);
+        // a linear transformation after the unit conversion (SSP 1.0 §4.5.2.1)
+        let lin = Transformation::Linear {
+            factor: 2.0,
+            offset: 1.0,
+        };
+        let c = conversion(conn("a.y", "b.u", Some(lin.clone()))).unwrap();
+        assert_eq!(c.real(1.0), 2001.0);
+        let mut s = conn("a.y", "b.u", Some(lin));
+        s.suppress_unit_conversion = true;
+        assert_eq!(
+            conversion(s),
+            Some(Conversion::Affine(Affine {
+                factor: 2.0,
+                offset: 1.0
+            }))
+        );
+    }
+
+    #[test]
+    fn units_that_do_not_convert_are_refused_naming_both() {
+        let e = error((&[], &[]), conn("a.t", "b.u", None));
+        assert_eq!(
+            e.to_string(),
+            "connection a.t -> b.u: unit mismatch, \"s\" -> \"m\": \"s\" is s and \"m\" is m: different quantities (add suppressUnitConversion=\"true\" to pass the value unconverted)"
+        );
+        // a connector unit with no definition anywhere
+        let k = [real_connector("v", "input", "ft", None)];
+        let e = error((&[], &k), conn("a.y", "b.v", None));
+        assert!(
+            e.to_string()
+                .contains("unit mismatch, \"km\" -> \"ft\": unit \"ft\" has no definition"),
+            "{e}"
+        );
+        // with its definition from the system file: converted
+        let k = [real_connector("v", "input", "ft", Some(length(0.3048)))];
+        let plan = run_check((&[], &k), &[conn("a.y", "b.v", None)]).unwrap();
+        let c = plan.links[0].conversion.clone().unwrap();
+        assert!((c.real(0.3048) - 1000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn connector_units_other_than_the_fmu_s_convert_or_are_refused() {
+        // a.y is km in the FMU, its connector says m: the connection sees m (y*1000) and
+        // b.u is m: one conversion, km -> m.
+        let ka = [real_connector("y", "output", "m", Some(length(1.0)))];
+        let plan = run_check((&ka, &[]), &[conn("a.y", "b.u", None)]).unwrap();
+        assert_eq!(plan.links[0].conversion.clone().unwrap().real(3.0), 3000.0);
+        // with suppressUnitConversion the FMU-to-connector conversion still applies
+        let mut s = conn("a.y", "b.u", None);
+        s.suppress_unit_conversion = true;
+        let plan = run_check((&ka, &[]), &[s]).unwrap();
+        assert_eq!(plan.links[0].conversion.clone().unwrap().real(3.0), 3000.0);
+        // a connector unit of another quantity is refused on the connector
+        let ka = [real_connector(
+            "y",
+            "output",
+            "s",
+            Some(BaseUnit {
+                s: 1,
+                ..BaseUnit::default()
+            }),
+        )];
+        let e = run_check((&ka, &[]), &[]).unwrap_err();
+        assert_eq!(
+            e[0].to_string(),
+            "component \"a\", connector \"y\": declared unit \"s\" but the FMU's is \"km\", and \"km\" is m and \"s\" is s: different quantities"
+        );
+    }
+
+    #[test]
+    fn transformations_are_checked_against_the_types() {
+        let lin = Transformation::Linear {
+            factor: 2.0,
+            offset: 0.0,
+        };
+        let e = error((&[], &[]), conn("a.i", "b.i", Some(lin)));
+        assert_eq!(
+            e.to_string(),
+            "connection a.i -> b.i: the <ssc:LinearTransformation> is valid between Real connectors only; a.i is Integer and b.i is Integer"
+        );
+        let e = error(
+            (&[], &[]),
+            conn(
+                "a.y",
+                "b.u",
+                Some(Transformation::BooleanMap(vec![(true, false)])),
+            ),
+        );
+        assert!(
+            e.to_string().contains(
+                "the <ssc:BooleanMappingTransformation> is valid between Boolean connectors only"
+            ),
+            "{e}"
+        );
+        let e = error(
+            (&[], &[]),
+            conn("a.b", "b.b", Some(Transformation::IntegerMap(vec![(1, 2)]))),
+        );
+        assert!(e.to_string().contains("IntegerMappingTransformation> is valid between Integer connectors or between Enumeration connectors only"), "{e}");
+        let e = error(
+            (&[], &[]),
+            conn("a.i", "b.i", Some(Transformation::EnumerationMap(vec![]))),
+        );
+        assert!(
+            e.to_string()
+                .contains("valid between Enumeration connectors only"),
+            "{e}"
+        );
+        // the maps themselves
+        let c = conversion(conn(
+            "a.b",
+            "b.b",
+            Some(Transformation::BooleanMap(vec![(false, true)])),
+        ))
+        .unwrap();
+        assert!(c.boolean(false) && c.boolean(true));
+        let c = conversion(conn(
+            "a.i",
+            "b.i",
+            Some(Transformation::IntegerMap(vec![(1, 7), (2, -2)])),
+        ))
+        .unwrap();
+        assert_eq!((c.integer(1), c.integer(2), c.integer(5)), (7, -2, 5));
+    }
+
+    #[test]
+    fn enumeration_maps_go_through_each_fmu_s_items() {
+        let map = |entries: &[(&str, &str)]| {
+            Some(Transformation::EnumerationMap(
+                entries
+                    .iter()
+                    .map(|(s, t)| (s.to_string(), t.to_string()))
+                    .collect(),
+            ))
+        };
+        // stop -> halt; slow and fast keep their names (Speed 1, 2 -> Gear 20, 10)
+        let c = conversion(conn("a.e", "b.e", map(&[("stop", "halt")]))).unwrap();
+        assert_eq!((c.integer(1), c.integer(2), c.integer(3)), (20, 10, 30));
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("fast", "slow")])));
+        assert_eq!(
+            e.to_string(),
+            "connection a.e -> b.e: the <ssc:EnumerationMappingTransformation> leaves the item \"stop\" of a.e unmapped, and b.e has no item of that name (fast=10, slow=20, halt=30)"
+        );
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("crawl", "halt")])));
+        assert!(
+            e.to_string()
+                .contains("maps \"crawl\", which is not an item of a.e (slow=1, fast=2, stop=3)"),
+            "{e}"
+        );
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("stop", "park")])));
+        assert!(
+            e.to_string()
+                .contains("maps to \"park\", which is not an item of b.e"),
+            "{e}"
+        );
+        // an integer map between enumerations: every result must be a target item
+        let c = conversion(conn(
+            "a.e",
+            "b.e",
+            Some(Transformation::IntegerMap(vec![(1, 20), (2, 10), (3, 30)])),
+        ))
+        .unwrap();
+        assert_eq!(c.integer(3), 30);
+        let e = error(
+            (&[], &[]),
+            conn(
+                "a.e",
+                "b.e",
+                Some(Transformation::IntegerMap(vec![(1, 20)])),
+            ),
+        );
+        assert!(
+            e.to_string()
+                .contains("turns the item \"fast\" of a.e into 2, which is not a value of b.e"),
+            "{e}"
+        );
+    }
+}
