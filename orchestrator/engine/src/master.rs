@@ -296,8 +296,9 @@ pub struct Master {
     /// Output buffers, one per component (separate from `components` for borrowing).
     outputs: Vec<Buffers>,
     order: Vec<usize>,
-    /// Delayed links: (source component, space, source slot); and their snapshot.
-    delayed_sources: Vec<(usize, Space, usize)>,
+    /// Delayed links: (source component, space, source slot, snapshot slot in that space);
+    /// and their snapshot.
+    delayed_sources: Vec<(usize, Space, usize, usize)>,
     snapshot: Buffers,
     columns: Vec<Column>,
     clock: Clock,
@@ -388,8 +389,9 @@ impl Master {
                 .slot(l.space, l.from_vr)
                 .unwrap_or_default();
             let delayed = if l.delayed {
-                delayed_sources.push((l.from_component, l.space, from_slot));
-                Some(snapshot.push(l.space, 0, None))
+                let d = snapshot.push(l.space, 0, None);
+                delayed_sources.push((l.from_component, l.space, from_slot, d));
+                Some(d)
             } else {
                 None
             };
@@ -632,7 +634,7 @@ impl Master {
         let t = self.clock.time(k);
         match self.options.algorithm {
             Algorithm::GaussSeidel => {
-                for (d, &(ci, space, slot)) in self.delayed_sources.iter().enumerate() {
+                for &(ci, space, slot, d) in &self.delayed_sources {
                     self.snapshot.copy_slot(space, d, &self.outputs[ci], slot);
                 }
                 for oi in 0..self.order.len() {
