@@ -563,13 +563,13 @@ fn check_lists_every_problem() {
 #[test]
 fn units_and_enumerations_from_any_type_definition_are_seen() {
     // A unit declared only through a declaredType: a connection to an input in another unit
-    // is a unit mismatch.
+    // that does not convert (km has no BaseUnit here) is a unit mismatch.
     let dir = tempfile::tempdir().unwrap();
     let vehicle = dir.path().join("Vehicle.fmu");
     edited_fmu(&common::fmu("Vehicle"), &vehicle, |x| {
         x.replace(
             "  </UnitDefinitions>",
-            "    <Unit name=\"km\"><BaseUnit m=\"1\" factor=\"1000\"/></Unit>\n  </UnitDefinitions>\n  <TypeDefinitions>\n    <SimpleType name=\"Flag\"><Boolean/></SimpleType>\n    <SimpleType name=\"Depth\"><Real unit=\"km\"/></SimpleType>\n  </TypeDefinitions>",
+            "    <Unit name=\"km\"/>\n  </UnitDefinitions>\n  <TypeDefinitions>\n    <SimpleType name=\"Flag\"><Boolean/></SimpleType>\n    <SimpleType name=\"Depth\"><Real unit=\"km\"/></SimpleType>\n  </TypeDefinitions>",
         )
         .replace(
             "causality=\"output\" variability=\"continuous\" initial=\"calculated\">\n      <Real unit=\"m\"/>",

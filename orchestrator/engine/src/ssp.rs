@@ -618,10 +618,22 @@ fn transformation(
         Ok(())
     }
     let parsed = match t.name.as_str() {
-        "LinearTransformation" => Transformation::Linear {
-            factor: number(path, t, "factor")?.unwrap_or(1.0),
-            offset: number(path, t, "offset")?.unwrap_or(0.0),
-        },
+        "LinearTransformation" => {
+            let num = |attribute: &'static str, default: f64| {
+                number(path, t, attribute)
+                    .map_err(|_| {
+                        bad(format!(
+                            "has {attribute}={:?}, not a finite number",
+                            t.attr(attribute).unwrap_or("")
+                        ))
+                    })
+                    .map(|x| x.unwrap_or(default))
+            };
+            Transformation::Linear {
+                factor: num("factor", 1.0)?,
+                offset: num("offset", 0.0)?,
+            }
+        }
         "BooleanMappingTransformation" => {
             let mut map = Vec::new();
             for (s, g) in entries()? {
@@ -1368,7 +1380,7 @@ mod tests {
         let cases = [
             (
                 r#"<ssc:LinearTransformation factor="NaN"/>"#,
-                "<LinearTransformation> attribute factor=\"NaN\" is not a valid number",
+                "the <ssc:LinearTransformation> of connection a.y -> b.u has factor=\"NaN\", not a finite number",
             ),
             (
                 r#"<ssc:LinearTransformation/><ssc:IntegerMappingTransformation><ssc:MapEntry source="1" target="2"/></ssc:IntegerMappingTransformation>"#,
