@@ -160,6 +160,8 @@ fn expected(r: f64, i: f64, b: f64, e: f64) -> [f64; 4] {
     [1.3 * r + 50.0, i, 1.0 - b, e]
 }
 
+// Rows of four columns compared by index, `lag` rows apart.
+#[allow(clippy::needless_range_loop)]
 fn check_rows(rec: &drape::Recording, lag: usize) {
     let col = |n: &str| rec.column(n).unwrap().to_vec();
     let (r, i, b, e) = (col("a.r"), col("a.i"), col("a.b"), col("a.e"));
@@ -404,6 +406,22 @@ fn signal_dictionaries_and_misfit_transformations_are_refused() {
             "{e}"
         );
     }
+    // a bound name that is no variable of the FMU (SSP 1.0 §5.2.3 would ignore it)
+    let ssd = write(
+        dir.path(),
+        "n.ssd",
+        &system("1", "<ssc:Real/>", "<ssc:Real/>", "", "", "").replace(
+            r#"<ssv:Parameter name="u">"#,
+            r#"<ssv:Parameter name="nope">"#,
+        ),
+    );
+    let o = drape(&["check", s(&ssd)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned() + &stderr(&o);
+    assert!(
+        out.contains("component \"a\" has no variable \"nope\""),
+        "{out}"
+    );
     // a Boolean mapping on Reals
     let ssd = write(
         dir.path(),

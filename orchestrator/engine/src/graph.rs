@@ -61,7 +61,7 @@ pub enum ConnectionError {
         connection: String,
         from: String,
         to: String,
-        reason: NotConvertible,
+        reason: Box<NotConvertible>,
     },
     #[error("connection {connection}: the <ssc:{element}> {detail}")]
     Transformation {

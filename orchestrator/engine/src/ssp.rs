@@ -109,17 +109,9 @@ pub enum SspError {
         name: String,
         found: String,
     },
-    #[error("{path}: component {component:?}: parameter {name:?} is bound by parameter set {first_set:?} ({first}) and by parameter set {second_set:?} ({second}): SSP 1.0 gives the later binding priority but libcosim applies only a component's first set, so drape refuses to guess; choose one with --parameter-set NAME (sets: {})", sets.join(", "))]
-    ParameterInTwoSets {
-        path: PathBuf,
-        component: String,
-        name: String,
-        first: String,
-        first_set: String,
-        second: String,
-        second_set: String,
-        sets: Vec<String>,
-    },
+    /// A parameter bound by two parameter sets of different names (boxed: it is large).
+    #[error(transparent)]
+    ParameterInTwoSets(Box<TwoSets>),
     #[error("{path}: no parameter set is named {name:?} (parameter sets: {})", if sets.is_empty() { "none".to_string() } else { sets.join(", ") })]
     UnknownParameterSet {
         path: PathBuf,
@@ -151,6 +143,20 @@ pub enum SspError {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// A parameter of one component bound by two parameter sets of different names.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: component {component:?}: parameter {name:?} is bound by parameter set {first_set:?} ({first}) and by parameter set {second_set:?} ({second}): SSP 1.0 gives the later binding priority but libcosim applies only a component's first set, so drape refuses to guess; choose one with --parameter-set NAME (sets: {})", sets.join(", "))]
+pub struct TwoSets {
+    pub path: PathBuf,
+    pub component: String,
+    pub name: String,
+    pub first: String,
+    pub first_set: String,
+    pub second: String,
+    pub second_set: String,
+    pub sets: Vec<String>,
 }
 
 /// One connector declared on a component.
@@ -646,7 +652,7 @@ fn transformation(
                     }
                 }
             }
-            unique(&map, &bad)?;
+            unique(&map, bad)?;
             Transformation::BooleanMap(map)
         }
         "IntegerMappingTransformation" => {
@@ -661,7 +667,7 @@ fn transformation(
                     }
                 }
             }
-            unique(&map, &bad)?;
+            unique(&map, bad)?;
             Transformation::IntegerMap(map)
         }
         "EnumerationMappingTransformation" => {
@@ -669,7 +675,7 @@ fn transformation(
                 .into_iter()
                 .map(|(s, g)| (s.trim().to_string(), g.trim().to_string()))
                 .collect();
-            unique(&map, &bad)?;
+            unique(&map, bad)?;
             Transformation::EnumerationMap(map)
         }
         other => {
@@ -987,7 +993,7 @@ fn refuse_duplicate_parameters(
     for p in &comp.parameters {
         if let Some(prev) = first.insert(&p.name, p) {
             if prev.set != p.set {
-                return Err(SspError::ParameterInTwoSets {
+                return Err(SspError::ParameterInTwoSets(Box::new(TwoSets {
                     path: path.to_owned(),
                     component: comp.name.clone(),
                     name: p.name.clone(),
@@ -996,7 +1002,7 @@ fn refuse_duplicate_parameters(
                     second: p.origin.clone(),
                     second_set: p.set.clone(),
                     sets: sets.to_vec(),
-                });
+                })));
             }
             return Err(SspError::DuplicateParameter {
                 path: path.to_owned(),
@@ -1544,6 +1550,16 @@ mod tests {
             let e = e.to_string();
             assert!(e.contains(expect), "{e}");
         }
+        let e = parse(&SSD.replace(
+            "<ssd:Elements>",
+            r#"<ssd:Connectors><ssd:Connector name="x" kind="input"/></ssd:Connectors><ssd:Elements>"#,
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("system-level connector \"x\": drape supports components' connectors only"),
+            "{e}"
+        );
         // Geometry and graphical elements are read as nothing, and harmless.
         let harmless = SSD
             .replace(

@@ -133,10 +133,10 @@ pub enum ConfigError {
     },
     #[error("{path}: unknown file type; expected .ssp, .ssd or .fmu")]
     FileType { path: PathBuf },
-    #[error("{origin}: {component}.{variable}: the value is in unit {unit:?}, {detail}")]
+    #[error("{origin}: {variable}: the value is in unit {unit:?}, {detail}")]
     ParameterUnit {
         origin: String,
-        component: String,
+        /// `component.variable`.
         variable: String,
         unit: String,
         detail: String,
@@ -510,8 +510,7 @@ impl System {
             (Some(from), Value::Real(x)) => {
                 let unit_err = |detail: String| ConfigError::ParameterUnit {
                     origin: origin.into(),
-                    component: component.into(),
-                    variable: variable.into(),
+                    variable: format!("{component}.{variable}"),
                     unit: from.name.into(),
                     detail,
                 };

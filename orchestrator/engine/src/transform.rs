@@ -266,7 +266,7 @@ pub enum ResolveError {
     Units {
         from: String,
         to: String,
-        reason: NotConvertible,
+        reason: Box<NotConvertible>,
     },
     /// The transformation does not fit the ends.
     Transformation {
@@ -305,7 +305,7 @@ pub fn resolve(
                 convert(a, b).map_err(|reason| ResolveError::Units {
                     from: a.name.into(),
                     to: b.name.into(),
-                    reason,
+                    reason: Box::new(reason),
                 })?
             }
             _ => Affine::IDENTITY,
