@@ -505,6 +505,25 @@ fn ssd_and_parameter_set_are_chosen_inside_an_ssp() {
         let y = b_y(d, &ssp, &["--ssd", variant, "--parameter-set", "high"]);
         assert!(y.iter().all(|v| *v == 15.0), "{variant}: {y:?}");
     }
+    // The CSV header records the choice.
+    let out = dir.path().join("h.csv");
+    let o = drape(&[
+        "run",
+        s(&ssp),
+        "--ssd",
+        "tripled",
+        "--parameter-set",
+        "high",
+        "-o",
+        s(&out),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        csv.contains("# ssd: Variant.ssd\n# parameter_set: high\n# algorithm:"),
+        "{csv}"
+    );
     let o = drape(&[
         "check",
         s(&ssp),

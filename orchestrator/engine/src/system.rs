@@ -225,6 +225,9 @@ pub struct System {
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub base_step: Option<f64>,
+    /// What [`LoadOptions`] chose inside the system file: the `.ssd` of a `.ssp` (when
+    /// `--ssd` was given) and the parameter set; recorded in the CSV header.
+    pub choice: Vec<(String, String)>,
     _file: Option<ssp::SystemFile>,
 }
 
@@ -380,6 +383,7 @@ impl System {
             start_time: info.default_experiment.start_time.unwrap_or(0.0),
             stop_time: info.default_experiment.stop_time,
             base_step: info.default_experiment.step_size,
+            choice: Vec::new(),
             _file: None,
         })
     }
@@ -414,6 +418,17 @@ impl System {
             start_time: spec.start_time.unwrap_or(0.0),
             stop_time: spec.stop_time,
             base_step: spec.base_step,
+            choice: opts
+                .ssd
+                .as_ref()
+                .map(|_| ("ssd".to_string(), file.ssd.clone()))
+                .into_iter()
+                .chain(
+                    opts.parameter_set
+                        .clone()
+                        .map(|p| ("parameter_set".to_string(), p)),
+                )
+                .collect(),
             _file: Some(file),
         })
     }
@@ -718,12 +733,15 @@ impl System {
             ),
             ("system".into(), self.path.display().to_string()),
             ("system_sha256".into(), self.sha256.clone()),
-            ("algorithm".into(), config.algorithm.name().into()),
+        ];
+        hd.extend(self.choice.iter().cloned());
+        hd.extend([
+            ("algorithm".to_string(), config.algorithm.name().to_string()),
             ("start_time".into(), self.start_time.to_string()),
             ("stop_time".into(), stop.to_string()),
             ("base_step".into(), h.to_string()),
-            ("steps".into(), ticks.to_string()),
-        ];
+            ("steps".to_string(), ticks.to_string()),
+        ]);
         let mut seeds = Vec::new();
         for (ci, c) in self.components.iter().enumerate() {
             let info = c.fmu.info();
