@@ -2,15 +2,18 @@
 //!
 //! Before the first step every connection is checked against the components' model
 //! descriptions: unknown components or variables, a start that is not an output, an end that
-//! is not an input, type mismatches, unit mismatches (when both sides declare a unit), inputs
-//! connected twice, and algebraic cycles not broken by a delayed connection. Every problem is
-//! collected (not only the first) and each names its connection.
+//! is not an input, type mismatches, units that differ and do not convert, transformations
+//! that do not fit the connection's types ([`crate::transform::resolve`]), inputs connected
+//! twice, and algebraic cycles not broken by a delayed connection. Every problem is collected
+//! (not only the first) and each names its connection. Each link carries the
+//! [`Conversion`] the master applies to its values.
 //!
 //! The Gauss-Seidel order is a topological order of the graph of non-delayed connections;
 //! ties are broken by declaration order, so the order is deterministic.
 
 use crate::slave::{Causality, ModelInfo, Space, ValueRef, VarType};
 use crate::ssp::{ConnectionSpec, ConnectorSpec};
+use crate::transform::{self, Conversion, End, NotConvertible, ResolveError};
 
 /// One component as the checks see it.
 #[derive(Debug, Clone, Copy)]
@@ -53,11 +56,18 @@ pub enum ConnectionError {
         from: VarType,
         to: VarType,
     },
-    #[error("connection {connection}: unit mismatch, {from:?} -> {to:?}")]
+    #[error("connection {connection}: unit mismatch, {from:?} -> {to:?}: {reason} (add suppressUnitConversion=\"true\" to pass the value unconverted)")]
     UnitMismatch {
         connection: String,
         from: String,
         to: String,
+        reason: Box<NotConvertible>,
+    },
+    #[error("connection {connection}: the <ssc:{element}> {detail}")]
+    Transformation {
+        connection: String,
+        element: &'static str,
+        detail: String,
     },
     #[error("connection {connection}: input {input} is already connected by {first}")]
     InputConnectedTwice {
@@ -89,6 +99,8 @@ pub struct Link {
     pub delayed: bool,
     /// `a.y -> b.u`, for messages.
     pub name: String,
+    /// What the link does to each value (unit conversion, transformation); `None`: nothing.
+    pub conversion: Option<Conversion>,
 }
 
 /// The result of the checks: links and the stepping order.
@@ -137,10 +149,17 @@ fn check_connectors(components: &[ComponentDecl<'_>], errors: &mut Vec<Connectio
                     errors.push(err(format!("declared type {ty} but the FMU's is {}", v.ty)));
                 }
             }
-            if let (Some(a), Some(b)) = (&k.unit, &v.unit) {
-                if a != b {
-                    errors.push(err(format!("declared unit {a:?} but the FMU's is {b:?}")));
-                }
+            let end = End {
+                info: c.info,
+                var: v,
+                connector: Some(k),
+            };
+            if let (Some(a), Some(b), Err(why)) =
+                (&k.unit, &v.unit, transform::connector_conversion(&end))
+            {
+                errors.push(err(format!(
+                    "declared unit {a:?} but the FMU's is {b:?}, and {why}"
+                )));
             }
         }
     }
@@ -232,14 +251,36 @@ pub fn check_with(
             });
             ok = false;
         }
-        if let (Some(a), Some(b)) = (&fv.unit, &tv.unit) {
-            if a != b {
-                errors.push(ConnectionError::UnitMismatch {
-                    connection: cname.clone(),
-                    from: a.clone(),
-                    to: b.clone(),
-                });
-                ok = false;
+        let mut conversion = None;
+        if fv.ty == tv.ty {
+            let end = |ci: usize, v, name: &str| End {
+                info: components[ci].info,
+                var: v,
+                connector: components[ci].connectors.iter().find(|k| k.name == name),
+            };
+            let ends = (
+                end(fc, fv, &conn.from.variable),
+                end(tc, tv, &conn.to.variable),
+            );
+            match transform::resolve(&ends.0, &ends.1, conn) {
+                Ok(c) => conversion = c,
+                Err(ResolveError::Units { from, to, reason }) => {
+                    errors.push(ConnectionError::UnitMismatch {
+                        connection: cname.clone(),
+                        from,
+                        to,
+                        reason,
+                    });
+                    ok = false;
+                }
+                Err(ResolveError::Transformation { element, detail }) => {
+                    errors.push(ConnectionError::Transformation {
+                        connection: cname.clone(),
+                        element,
+                        detail,
+                    });
+                    ok = false;
+                }
             }
         }
         let key = (tc, tv.vr, tv.ty.space());
@@ -262,6 +303,7 @@ pub fn check_with(
                 to_vr: tv.vr,
                 delayed: conn.delayed,
                 name: cname,
+                conversion,
             });
         }
     }
@@ -351,5 +393,303 @@ fn find_cycle(components: &[ComponentDecl<'_>], links: &[Link], done: &[bool]) -
     ConnectionError::AlgebraicLoop {
         cycle: names.join(" -> "),
         connections: conns,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mock::MockBuilder;
+    use crate::slave::{Slave, Value};
+    use crate::ssp::{Endpoint, Transformation};
+    use crate::transform::{Affine, BaseUnit};
+
+    fn length(factor: f64) -> BaseUnit {
+        BaseUnit {
+            m: 1,
+            factor,
+            ..BaseUnit::default()
+        }
+    }
+
+    /// `a`: outputs y (Real, km), i (Integer), b (Boolean), e (Enumeration Speed), t (Real, s);
+    /// `b`: the matching inputs, u in m, and f of enumeration type Gear.
+    fn pair() -> (Box<dyn Slave>, Box<dyn Slave>) {
+        let a = MockBuilder::new("A")
+            .var("y", Causality::Output, Value::Real(0.0), Some("km"))
+            .var("t", Causality::Output, Value::Real(0.0), Some("s"))
+            .var("i", Causality::Output, Value::Integer(0), None)
+            .var("b", Causality::Output, Value::Boolean(false), None)
+            .enumeration_type("Speed", &[("slow", 1), ("fast", 2), ("stop", 3)])
+            .enumeration("e", Causality::Output, "Speed", 1)
+            .unit_definition("km", length(1000.0))
+            .unit_definition(
+                "s",
+                BaseUnit {
+                    s: 1,
+                    ..BaseUnit::default()
+                },
+            )
+            .build(|_, _, _| Ok(()));
+        let b = MockBuilder::new("B")
+            .var("u", Causality::Input, Value::Real(0.0), Some("m"))
+            .var("v", Causality::Input, Value::Real(0.0), None)
+            .var("i", Causality::Input, Value::Integer(0), None)
+            .var("b", Causality::Input, Value::Boolean(false), None)
+            .enumeration_type("Gear", &[("fast", 10), ("slow", 20), ("halt", 30)])
+            .enumeration("e", Causality::Input, "Gear", 10)
+            .unit_definition("m", length(1.0))
+            .build(|_, _, _| Ok(()));
+        (Box::new(a), Box::new(b))
+    }
+
+    fn conn(from: &str, to: &str, t: Option<Transformation>) -> ConnectionSpec {
+        let ep = |s: &str| {
+            let (c, v) = s.split_once('.').unwrap_or((s, ""));
+            Endpoint {
+                component: c.into(),
+                variable: v.into(),
+            }
+        };
+        ConnectionSpec {
+            from: ep(from),
+            to: ep(to),
+            transformation: t,
+            ..ConnectionSpec::default()
+        }
+    }
+
+    fn run_check(
+        connectors: (&[ConnectorSpec], &[ConnectorSpec]),
+        connections: &[ConnectionSpec],
+    ) -> Result<Plan, Vec<ConnectionError>> {
+        let (a, b) = pair();
+        let decls = [
+            ComponentDecl {
+                name: "a",
+                info: a.info(),
+                connectors: connectors.0,
+            },
+            ComponentDecl {
+                name: "b",
+                info: b.info(),
+                connectors: connectors.1,
+            },
+        ];
+        check(&decls, connections)
+    }
+
+    fn conversion(c: ConnectionSpec) -> Option<Conversion> {
+        run_check((&[], &[]), &[c]).unwrap().links[0]
+            .conversion
+            .clone()
+    }
+
+    fn error(
+        connectors: (&[ConnectorSpec], &[ConnectorSpec]),
+        c: ConnectionSpec,
+    ) -> ConnectionError {
+        let e = run_check(connectors, &[c]).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        e[0].clone()
+    }
+
+    fn real_connector(name: &str, kind: &str, unit: &str, base: Option<BaseUnit>) -> ConnectorSpec {
+        ConnectorSpec {
+            name: name.into(),
+            kind: kind.into(),
+            ty: Some(crate::slave::VarType::Real),
+            unit: Some(unit.into()),
+            unit_base: base,
+        }
+    }
+
+    #[test]
+    fn units_convert_through_their_definitions() {
+        // km -> m by the FMUs' UnitDefinitions
+        let c = conversion(conn("a.y", "b.u", None)).unwrap();
+        assert_eq!(c.real(2.5), 2500.0);
+        // a unitless end: no conversion
+        assert_eq!(conversion(conn("a.y", "b.v", None)), None);
+        // suppressUnitConversion: the value crosses as it is
+        let mut s = conn("a.y", "b.u", None);
+        s.suppress_unit_conversion = true;
+        assert_eq!(conversion(s), None);
+        // a linear transformation after the unit conversion (SSP 1.0 §4.5.2.1)
+        let lin = Transformation::Linear {
+            factor: 2.0,
+            offset: 1.0,
+        };
+        let c = conversion(conn("a.y", "b.u", Some(lin.clone()))).unwrap();
+        assert_eq!(c.real(1.0), 2001.0);
+        let mut s = conn("a.y", "b.u", Some(lin));
+        s.suppress_unit_conversion = true;
+        assert_eq!(
+            conversion(s),
+            Some(Conversion::Affine(Affine {
+                factor: 2.0,
+                offset: 1.0
+            }))
+        );
+    }
+
+    #[test]
+    fn units_that_do_not_convert_are_refused_naming_both() {
+        let e = error((&[], &[]), conn("a.t", "b.u", None));
+        assert_eq!(
+            e.to_string(),
+            "connection a.t -> b.u: unit mismatch, \"s\" -> \"m\": \"s\" is s and \"m\" is m: different quantities (add suppressUnitConversion=\"true\" to pass the value unconverted)"
+        );
+        // a connector unit with no definition anywhere
+        let k = [real_connector("v", "input", "ft", None)];
+        let e = error((&[], &k), conn("a.y", "b.v", None));
+        assert!(
+            e.to_string()
+                .contains("unit mismatch, \"km\" -> \"ft\": unit \"ft\" has no definition"),
+            "{e}"
+        );
+        // with its definition from the system file: converted
+        let k = [real_connector("v", "input", "ft", Some(length(0.3048)))];
+        let plan = run_check((&[], &k), &[conn("a.y", "b.v", None)]).unwrap();
+        let c = plan.links[0].conversion.clone().unwrap();
+        assert!((c.real(0.3048) - 1000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn connector_units_other_than_the_fmu_s_convert_or_are_refused() {
+        // a.y is km in the FMU, its connector says m: the connection sees m (y*1000) and
+        // b.u is m: one conversion, km -> m.
+        let ka = [real_connector("y", "output", "m", Some(length(1.0)))];
+        let plan = run_check((&ka, &[]), &[conn("a.y", "b.u", None)]).unwrap();
+        assert_eq!(plan.links[0].conversion.clone().unwrap().real(3.0), 3000.0);
+        // with suppressUnitConversion the FMU-to-connector conversion still applies
+        let mut s = conn("a.y", "b.u", None);
+        s.suppress_unit_conversion = true;
+        let plan = run_check((&ka, &[]), &[s]).unwrap();
+        assert_eq!(plan.links[0].conversion.clone().unwrap().real(3.0), 3000.0);
+        // a connector unit of another quantity is refused on the connector
+        let ka = [real_connector(
+            "y",
+            "output",
+            "s",
+            Some(BaseUnit {
+                s: 1,
+                ..BaseUnit::default()
+            }),
+        )];
+        let e = run_check((&ka, &[]), &[]).unwrap_err();
+        assert_eq!(
+            e[0].to_string(),
+            "component \"a\", connector \"y\": declared unit \"s\" but the FMU's is \"km\", and \"km\" is m and \"s\" is s: different quantities"
+        );
+    }
+
+    #[test]
+    fn transformations_are_checked_against_the_types() {
+        let lin = Transformation::Linear {
+            factor: 2.0,
+            offset: 0.0,
+        };
+        let e = error((&[], &[]), conn("a.i", "b.i", Some(lin)));
+        assert_eq!(
+            e.to_string(),
+            "connection a.i -> b.i: the <ssc:LinearTransformation> is valid between Real connectors only; a.i is Integer and b.i is Integer"
+        );
+        let e = error(
+            (&[], &[]),
+            conn(
+                "a.y",
+                "b.u",
+                Some(Transformation::BooleanMap(vec![(true, false)])),
+            ),
+        );
+        assert!(
+            e.to_string().contains(
+                "the <ssc:BooleanMappingTransformation> is valid between Boolean connectors only"
+            ),
+            "{e}"
+        );
+        let e = error(
+            (&[], &[]),
+            conn("a.b", "b.b", Some(Transformation::IntegerMap(vec![(1, 2)]))),
+        );
+        assert!(e.to_string().contains("IntegerMappingTransformation> is valid between Integer connectors or between Enumeration connectors only"), "{e}");
+        let e = error(
+            (&[], &[]),
+            conn("a.i", "b.i", Some(Transformation::EnumerationMap(vec![]))),
+        );
+        assert!(
+            e.to_string()
+                .contains("valid between Enumeration connectors only"),
+            "{e}"
+        );
+        // the maps themselves
+        let c = conversion(conn(
+            "a.b",
+            "b.b",
+            Some(Transformation::BooleanMap(vec![(false, true)])),
+        ))
+        .unwrap();
+        assert!(c.boolean(false) && c.boolean(true));
+        let c = conversion(conn(
+            "a.i",
+            "b.i",
+            Some(Transformation::IntegerMap(vec![(1, 7), (2, -2)])),
+        ))
+        .unwrap();
+        assert_eq!((c.integer(1), c.integer(2), c.integer(5)), (7, -2, 5));
+    }
+
+    #[test]
+    fn enumeration_maps_go_through_each_fmu_s_items() {
+        let map = |entries: &[(&str, &str)]| {
+            Some(Transformation::EnumerationMap(
+                entries
+                    .iter()
+                    .map(|(s, t)| (s.to_string(), t.to_string()))
+                    .collect(),
+            ))
+        };
+        // stop -> halt; slow and fast keep their names (Speed 1, 2 -> Gear 20, 10)
+        let c = conversion(conn("a.e", "b.e", map(&[("stop", "halt")]))).unwrap();
+        assert_eq!((c.integer(1), c.integer(2), c.integer(3)), (20, 10, 30));
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("fast", "slow")])));
+        assert_eq!(
+            e.to_string(),
+            "connection a.e -> b.e: the <ssc:EnumerationMappingTransformation> leaves the item \"stop\" of a.e unmapped, and b.e has no item of that name (fast=10, slow=20, halt=30)"
+        );
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("crawl", "halt")])));
+        assert!(
+            e.to_string()
+                .contains("maps \"crawl\", which is not an item of a.e (slow=1, fast=2, stop=3)"),
+            "{e}"
+        );
+        let e = error((&[], &[]), conn("a.e", "b.e", map(&[("stop", "park")])));
+        assert!(
+            e.to_string()
+                .contains("maps to \"park\", which is not an item of b.e"),
+            "{e}"
+        );
+        // an integer map between enumerations: every result must be a target item
+        let c = conversion(conn(
+            "a.e",
+            "b.e",
+            Some(Transformation::IntegerMap(vec![(1, 20), (2, 10), (3, 30)])),
+        ))
+        .unwrap();
+        assert_eq!(c.integer(3), 30);
+        let e = error(
+            (&[], &[]),
+            conn(
+                "a.e",
+                "b.e",
+                Some(Transformation::IntegerMap(vec![(1, 20)])),
+            ),
+        );
+        assert!(
+            e.to_string()
+                .contains("turns the item \"fast\" of a.e into 2, which is not a value of b.e"),
+            "{e}"
+        );
     }
 }

@@ -30,6 +30,7 @@ use crate::graph::{self, ComponentDecl, ConnectionError, Plan};
 use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
 use crate::slave::{Causality, FmiStatus, Slave, SlaveError, Space, Value, ValueRef, Variable};
 use crate::ssp::{ConnectionSpec, ConnectorSpec};
+use crate::transform::Conversion;
 
 /// Jacobi or Gauss-Seidel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -285,7 +286,7 @@ impl SimError {
 }
 
 /// Where one input slot takes its value from.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Source {
     space: Space,
     /// Index of the input slot in the target's input buffers.
@@ -295,6 +296,8 @@ struct Source {
     from_slot: usize,
     /// Index into the delayed snapshot, for delayed links.
     delayed: Option<usize>,
+    /// The link's unit conversion or transformation, applied on every copy.
+    conversion: Option<Conversion>,
 }
 
 struct Component {
@@ -313,8 +316,9 @@ pub struct Master {
     /// Output buffers, one per component (separate from `components` for borrowing).
     outputs: Vec<Buffers>,
     order: Vec<usize>,
-    /// Delayed links: (source component, space, source slot); and their snapshot.
-    delayed_sources: Vec<(usize, Space, usize)>,
+    /// Delayed links: (source component, space, source slot, snapshot slot in that space);
+    /// and their snapshot.
+    delayed_sources: Vec<(usize, Space, usize, usize)>,
     snapshot: Buffers,
     columns: Vec<Column>,
     /// Values to read once after initialization: (component, column name, variable).
@@ -435,8 +439,9 @@ impl Master {
                 .slot(l.space, l.from_vr)
                 .unwrap_or_default();
             let delayed = if l.delayed {
-                delayed_sources.push((l.from_component, l.space, from_slot));
-                Some(snapshot.push(l.space, 0, None))
+                let d = snapshot.push(l.space, 0, None);
+                delayed_sources.push((l.from_component, l.space, from_slot, d));
+                Some(d)
             } else {
                 None
             };
@@ -455,6 +460,7 @@ impl Master {
                 component: l.from_component,
                 from_slot,
                 delayed,
+                conversion: l.conversion.clone(),
             });
         }
         Ok(Master {
@@ -580,7 +586,8 @@ impl Master {
                 Some(d) => (&self.snapshot, d),
                 None => (&self.outputs[s.component], s.from_slot),
             };
-            c.inputs.copy_slot(s.space, s.slot, buf, idx);
+            c.inputs
+                .copy_slot_converted(s.space, s.slot, buf, idx, s.conversion.as_ref());
         }
     }
 
@@ -664,6 +671,10 @@ impl Master {
                             Value::String(buf.str[s.from_slot].clone()),
                         ),
                     };
+                    let v = match &s.conversion {
+                        Some(conv) => conv.value(v),
+                        None => v,
+                    };
                     partial.push(s.space, vr, Some(&v));
                 }
             }
@@ -693,7 +704,7 @@ impl Master {
         let t = self.clock.time(k);
         match self.options.algorithm {
             Algorithm::GaussSeidel => {
-                for (d, &(ci, space, slot)) in self.delayed_sources.iter().enumerate() {
+                for &(ci, space, slot, d) in &self.delayed_sources {
                     self.snapshot.copy_slot(space, d, &self.outputs[ci], slot);
                 }
                 for oi in 0..self.order.len() {
@@ -712,11 +723,12 @@ impl Master {
                     if self.due(ci, k) {
                         let c = &mut self.components[ci];
                         for s in &c.sources {
-                            c.inputs.copy_slot(
+                            c.inputs.copy_slot_converted(
                                 s.space,
                                 s.slot,
                                 &self.outputs[s.component],
                                 s.from_slot,
+                                s.conversion.as_ref(),
                             );
                         }
                     }
