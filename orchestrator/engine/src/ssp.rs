@@ -1479,6 +1479,18 @@ mod tests {
 
     #[test]
     fn refuses_what_drape_does_not_implement_by_name() {
+        // Binary connectors (SSP 1.0 has them; FMI 2.0 has no such type).
+        let e = parse(&SSD.replace(
+            r#"<ssc:Real unit="m"/></ssd:Connector>"#,
+            r#"<ssc:Binary mime-type="application/octet-stream"/></ssd:Connector>"#,
+        ))
+        .unwrap_err();
+        assert!(matches!(e, SspError::ConnectorType { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .contains("unsupported connector type <Binary> for \"y\""),
+            "{e}"
+        );
         let cases = [
             (
                 SSD.replace(
