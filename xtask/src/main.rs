@@ -229,6 +229,7 @@ const FOREIGN_FMUS: &[(&str, &str)] = &[
     ("Gain", "gain.c"),
     ("Stair", "stair.c"),
     ("Source", "source.c"),
+    ("Types", "types.c"),
 ];
 
 /// The value of attribute `name` of the root element `<fmiModelDescription ...>` of `xml`.
