@@ -1,5 +1,6 @@
-//! `drape compare REF.csv NEW.csv`. Exit codes: 0 every column passes, 1 a column fails,
-//! 2 bad input (unreadable file, missing column, bad tolerance) or usage.
+//! `drape compare REF.csv NEW.csv`. Exit codes: 0 every column passes, 1 a column fails or a
+//! file does not hold a complete run (status line, rows), 2 bad input (unreadable or
+//! non-regular file, duplicate column or time, missing column, bad tolerance) or usage.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +34,10 @@ pub struct CompareArgs {
     /// Write a PNG per failing column (reference, new, allowed band, deviation) into DIR.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Accept a file whose run did not complete (`# status: failed …`, or a drape CSV
+    /// without a status line) and compare the time range both files cover.
+    #[arg(long)]
+    pub allow_partial: bool,
 }
 
 fn go(a: &CompareArgs) -> Result<bool, CompareError> {
@@ -47,6 +52,7 @@ fn go(a: &CompareArgs) -> Result<bool, CompareError> {
             tube_width: a.tube_width,
         },
         per_column: Vec::new(),
+        allow_partial: a.allow_partial,
     };
     let c = compare(&r, &n, &spec)?;
     print!("{}", render(&c));

@@ -2,15 +2,20 @@
 //! (`docs/regression.md`).
 //!
 //! Two ways to compare a column (the [`Tolerance`] says which):
-//! * **point-wise**: `|new − ref| ≤ atol + rtol·|ref|` at every reference time. Equal time
-//!   grids (same length, times equal to 1e-9 of the time span) are compared row by row;
-//!   otherwise NEW is interpolated linearly onto the reference's times, and reference times
-//!   outside NEW's range fail (a run that ended early is a regression).
+//! * **point-wise**: `|new − ref| ≤ atol + rtol·|ref|` row by row. The two files must have
+//!   the same time grid (times equal to 1e-9 of the time span): a reference row without a
+//!   NEW row at its time, or a NEW row at a time the reference lacks, fails the comparison,
+//!   and the verdict says which rows.
 //! * **tube** ([`tube`], csv-compare's algorithm): every NEW sample, at its own time, must
 //!   lie in the band swept by a rectangle of `±dx` s × `±dy` around the reference polyline.
-//!   NEW must also reach both ends of the reference to within `dx`.
+//!   NEW may have another grid, but every reference row needs a NEW sample within
+//!   `max(dx, the reference's step there)`, NEW must reach both ends to within `dx`, and a
+//!   NEW sample farther than `dx` outside the reference's time range fails.
 //!
-//! NaN equals NaN at the same place and nothing else.
+//! Either way a non-finite reference value (NaN, ±inf) passes only where NEW holds the same
+//! value at the same time. Both files' `# status:` lines are read ([`Table::incomplete`]):
+//! an incomplete file fails the comparison unless [`Spec::allow_partial`], which compares
+//! the time range both files cover. A reference of one row fails: it checks nothing.
 
 pub mod cli;
 pub mod plot;
@@ -22,13 +27,16 @@ mod tests;
 
 use std::path::PathBuf;
 
-pub use table::Table;
+pub use table::{RunStatus, Table};
 pub use tube::TubeSize;
 
 /// Everything that can go wrong reading or comparing result files (not a failed comparison:
 /// that is a [`ColumnReport`] with `passed == false`).
 #[derive(Debug, thiserror::Error)]
 pub enum CompareError {
+    /// Refused by the bounded reader (not a regular file, too large) or unreadable.
+    #[error(transparent)]
+    Input(#[from] crate::output::OutputError),
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -56,6 +64,21 @@ pub enum CompareError {
         line: u64,
         time: f64,
         previous: f64,
+    },
+    #[error("{} line {line}: a second row at time {time} (two rows at one time are refused: which one is compared would hide the other)", path.display())]
+    DuplicateTime { path: PathBuf, line: u64, time: f64 },
+    #[error("{}: column {column:?} appears twice (columns {first} and {second}): which one would be compared?", path.display())]
+    DuplicateColumn {
+        path: PathBuf,
+        column: String,
+        first: usize,
+        second: usize,
+    },
+    #[error("{} line {line}: rows after the status line \"# status: {status}\" (a status line ends a file)", path.display())]
+    AfterStatus {
+        path: PathBuf,
+        line: u64,
+        status: String,
     },
     #[error("{}: no column {column:?} (columns: {available})", path.display())]
     MissingColumn {
@@ -141,6 +164,9 @@ pub struct Spec {
     pub default: Tolerance,
     /// Per-column overrides of `default`.
     pub per_column: Vec<(String, Tolerance)>,
+    /// An incomplete file (failed status, a drape CSV without status) is not by itself a
+    /// failure: the time range both files cover is compared, and the verdict says so.
+    pub allow_partial: bool,
 }
 
 impl Spec {
@@ -152,14 +178,59 @@ impl Spec {
     }
 }
 
-/// How the time grids were aligned.
+/// How the time grids compare.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Grid {
     /// Same times: compared row by row, no interpolation.
     Equal,
-    /// Different times: NEW interpolated linearly onto the reference's times (point-wise);
-    /// the tube is evaluated at NEW's times.
-    Interpolated,
+    /// Different times: point-wise columns compare the rows at common times and fail for
+    /// the others; the tube is evaluated at NEW's times.
+    Different,
+}
+
+/// Rows of one file (0-based data row index and time).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Rows(pub Vec<(usize, f64)>);
+
+impl Rows {
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// `rows 101–601 (t = 10 … 60 s)`: 1-based row numbers as runs, at most four of them.
+    pub fn describe(&self) -> String {
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for &(k, _) in &self.0 {
+            match runs.last_mut() {
+                Some(r) if r.1 + 1 == k => r.1 = k,
+                _ => runs.push((k, k)),
+            }
+        }
+        let mut parts: Vec<String> = runs
+            .iter()
+            .take(4)
+            .map(|&(a, b)| {
+                if a == b {
+                    format!("{}", a + 1)
+                } else {
+                    format!("{}–{}", a + 1, b + 1)
+                }
+            })
+            .collect();
+        if runs.len() > 4 {
+            parts.push(format!("and {} more runs", runs.len() - 4));
+        }
+        let word = if self.0.len() == 1 { "row" } else { "rows" };
+        let times = match (self.0.first(), self.0.last()) {
+            (Some(a), Some(b)) if self.0.len() > 1 => format!("t = {} … {} s", a.1, b.1),
+            (Some(a), _) => format!("t = {} s", a.1),
+            _ => String::new(),
+        };
+        format!("{word} {} ({times})", parts.join(", "))
+    }
 }
 
 /// One column's verdict.
@@ -181,7 +252,12 @@ pub struct ColumnReport {
     pub failed_points: usize,
     /// First failing time.
     pub first_failure: Option<f64>,
-    /// Why a column fails apart from values (NEW ends early, NaN mismatch).
+    /// Tube: reference rows NEW has no sample near (see the module documentation).
+    pub missing: Rows,
+    /// Tube: NEW rows farther than `dx` outside the reference's time range.
+    pub extra: Rows,
+    /// Why a column fails apart from values (rows missing or past the reference, a
+    /// non-finite reference value NEW does not match, a tube that cannot be sized).
     pub note: Option<String>,
 }
 
@@ -196,13 +272,30 @@ pub struct Comparison {
     pub columns: Vec<ColumnReport>,
     /// Numeric columns of NEW not in the reference (not compared).
     pub extra: Vec<String>,
-    /// NEW's `# status:` line when it is not `completed …`.
-    pub new_status: Option<String>,
+    /// Why the reference cannot vouch for anything (incomplete, one row): each fails.
+    pub reference_problems: Vec<String>,
+    /// Why NEW is not a complete run: each fails.
+    pub new_problems: Vec<String>,
+    /// Point-wise columns: rows of one file without a row at the same time in the other
+    /// (each fails).
+    pub row_problems: Vec<String>,
+    /// What was not compared and why (`--allow-partial`).
+    pub notes: Vec<String>,
 }
 
 impl Comparison {
     pub fn passed(&self) -> bool {
-        self.columns.iter().all(|c| c.passed)
+        self.reference_problems.is_empty()
+            && self.new_problems.is_empty()
+            && self.row_problems.is_empty()
+            && self.columns.iter().all(|c| c.passed)
+    }
+    /// Every file-level reason for failing, one line each.
+    pub fn problems(&self) -> impl Iterator<Item = &String> {
+        self.reference_problems
+            .iter()
+            .chain(&self.new_problems)
+            .chain(&self.row_problems)
     }
     pub fn failed_columns(&self) -> impl Iterator<Item = &ColumnReport> {
         self.columns.iter().filter(|c| !c.passed)
@@ -248,19 +341,22 @@ impl Acc {
             first: None,
         }
     }
-    /// `dev`: |Δ| (NaN = NaN mismatch), `excess`: beyond what is allowed (> 0 fails).
-    fn add(&mut self, t: f64, dev: f64, excess: f64) {
+    /// `dev`: |Δ| (NaN = NaN mismatch; `None`: no reference value to measure it from),
+    /// `excess`: beyond what is allowed (> 0 or NaN fails).
+    fn add(&mut self, t: f64, dev: Option<f64>, excess: f64) {
         self.points += 1;
-        let dev = if dev.is_nan() { f64::INFINITY } else { dev };
+        if let Some(dev) = dev {
+            let dev = if dev.is_nan() { f64::INFINITY } else { dev };
+            if dev > self.max_dev {
+                self.max_dev = dev;
+                self.at = Some(t);
+            }
+        }
         let excess = if excess.is_nan() {
             f64::INFINITY
         } else {
             excess
         };
-        if dev > self.max_dev {
-            self.max_dev = dev;
-            self.at = Some(t);
-        }
         if excess > 0.0 {
             self.failed += 1;
             self.first.get_or_insert(t);
@@ -270,6 +366,55 @@ impl Acc {
             }
         }
     }
+}
+
+/// Two times are the same row when they differ by at most this (1e-9 of the files' joint
+/// time span, which absorbs fmpy's `0.30000000000000004` against drape's `0.3`).
+fn time_eps(a: &[f64], b: &[f64]) -> f64 {
+    let lo = a[0].min(b[0]);
+    let hi = a[a.len() - 1].max(b[b.len() - 1]);
+    1e-9 * (hi - lo).abs().max(f64::MIN_POSITIVE)
+}
+
+/// Rows of `a` and `b` at the same times; rows of `a` without a partner; rows of `b`
+/// without one. Both increasing.
+fn align(a: &[f64], b: &[f64], eps: f64) -> (Vec<(usize, usize)>, Rows, Rows) {
+    let (mut pairs, mut only_a, mut only_b) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        if i == a.len() {
+            only_b.push((j, b[j]));
+            j += 1;
+        } else if j == b.len() {
+            only_a.push((i, a[i]));
+            i += 1;
+        } else if (a[i] - b[j]).abs() <= eps {
+            pairs.push((i, j));
+            i += 1;
+            j += 1;
+        } else if a[i] < b[j] {
+            only_a.push((i, a[i]));
+            i += 1;
+        } else {
+            only_b.push((j, b[j]));
+            j += 1;
+        }
+    }
+    (pairs, Rows(only_a), Rows(only_b))
+}
+
+/// The row of `t` (increasing) at time `x` to within `eps`.
+fn row_at(t: &[f64], x: f64, eps: f64) -> Option<usize> {
+    let i = t.partition_point(|&v| v < x - eps);
+    (i < t.len() && (t[i] - x).abs() <= eps).then_some(i)
+}
+
+/// Distance from `x` to the nearest time of `t` (increasing, not empty).
+fn nearest(t: &[f64], x: f64) -> f64 {
+    let i = t.partition_point(|&v| v < x);
+    let after = t.get(i).map_or(f64::INFINITY, |v| v - x);
+    let before = i.checked_sub(1).map_or(f64::INFINITY, |k| x - t[k]);
+    after.min(before)
 }
 
 /// Compares the columns of `spec` (or all of the reference's numeric columns).
@@ -288,24 +433,100 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
             path: reference.path.clone(),
         });
     }
-    let grid = if equal_grids(&reference.time, &new.time) {
+    for name in &names {
+        spec.tolerance(name).check(name)?;
+        reference.column(name)?;
+        new.column(name)?;
+    }
+    let (mut reference_problems, mut new_problems, mut notes) =
+        (Vec::new(), Vec::new(), Vec::new());
+    // Incomplete files: failures, or with allow_partial the range both cover.
+    let eps = time_eps(&reference.time, &new.time);
+    let (mut r_tab, mut n_tab) = (
+        std::borrow::Cow::Borrowed(reference),
+        std::borrow::Cow::Borrowed(new),
+    );
+    for (who, t, problems) in [
+        ("the reference", reference, &mut reference_problems),
+        ("NEW", new, &mut new_problems),
+    ] {
+        let Some((acceptable, why)) = t.incomplete() else {
+            continue;
+        };
+        if !(spec.allow_partial && acceptable) {
+            let hint = if acceptable {
+                " (--allow-partial compares the time range both files cover)"
+            } else {
+                ""
+            };
+            problems.push(format!("{who} {}: {why}{hint}", t.path.display()));
+            continue;
+        }
+        let end = t.time[t.time.len() - 1];
+        notes.push(format!(
+            "--allow-partial: {who} is incomplete ({why}); compared up to its last row at t = {end} s"
+        ));
+        if std::ptr::eq(t, reference) {
+            n_tab = std::borrow::Cow::Owned(n_tab.until(end + eps));
+        } else {
+            r_tab = std::borrow::Cow::Owned(r_tab.until(end + eps));
+        }
+    }
+    let (reference_t, new_t) = (&*r_tab, &*n_tab);
+    if reference_t.time.len() < 2 {
+        reference_problems.push(format!(
+            "the reference {} has {} row (t = {} s): a single row checks nothing",
+            reference.path.display(),
+            reference_t.time.len(),
+            reference_t.time[0]
+        ));
+    }
+    let grid = if equal_grids(&reference_t.time, &new_t.time) {
         Grid::Equal
     } else {
-        Grid::Interpolated
+        Grid::Different
     };
+    let (pairs, only_ref, only_new) = align(&reference_t.time, &new_t.time, eps);
+    let mut row_problems = Vec::new();
+    let pointwise: Vec<&str> = names
+        .iter()
+        .filter(|n| spec.tolerance(n).tube.is_none())
+        .map(String::as_str)
+        .collect();
+    if !pointwise.is_empty() {
+        if !only_ref.is_empty() {
+            row_problems.push(format!(
+                "NEW has no row at {} of the reference's {} times: reference {} (point-wise columns need the same time grid)",
+                only_ref.len(),
+                reference_t.time.len(),
+                only_ref.describe()
+            ));
+        }
+        if !only_new.is_empty() {
+            row_problems.push(format!(
+                "NEW has {} rows at times the reference does not have: NEW {} (point-wise columns need the same time grid)",
+                only_new.len(),
+                only_new.describe()
+            ));
+        }
+    }
     let mut columns = Vec::with_capacity(names.len());
     for name in &names {
         let tol = spec.tolerance(name);
-        tol.check(name)?;
-        let r = reference.column(name)?;
-        let n = new.column(name)?;
-        columns.push(compare_column(
-            name,
-            (&reference.time, r),
-            (&new.time, n),
-            tol,
-            grid,
-        ));
+        let r = reference_t.column(name)?;
+        let n = new_t.column(name)?;
+        columns.push(match tol.tube {
+            None => pointwise_column(name, (&reference_t.time, r), n, &pairs, tol),
+            Some(rel) => tube_column(
+                name,
+                (&reference_t.time, r),
+                (&new_t.time, n),
+                rel,
+                tol,
+                grid,
+                eps,
+            ),
+        });
     }
     let extra = new
         .numeric_names()
@@ -313,10 +534,6 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
         .filter(|n| !reference.names.iter().any(|r| r == n))
         .map(str::to_string)
         .collect();
-    let new_status = new
-        .meta("status")
-        .filter(|s| !s.starts_with("completed"))
-        .map(str::to_string);
     Ok(Comparison {
         reference: reference.path.clone(),
         new: new.path.clone(),
@@ -325,83 +542,23 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
         new_rows: new.time.len(),
         columns,
         extra,
-        new_status,
+        reference_problems,
+        new_problems,
+        row_problems,
+        notes,
     })
 }
 
-/// One column; `grid` from [`equal_grids`] of the two time vectors.
-pub fn compare_column(
+fn report(
     name: &str,
-    (rt, ry): (&[f64], &[f64]),
-    (nt, ny): (&[f64], &[f64]),
     tol: Tolerance,
-    grid: Grid,
+    size: Option<TubeSize>,
+    acc: Acc,
+    missing: Rows,
+    extra: Rows,
+    notes: Vec<String>,
 ) -> ColumnReport {
-    let mut acc = Acc::new();
-    let mut note = None;
-    let mut size = None;
-    match tol.tube {
-        None => {
-            let (n0, n1) = (nt[0], nt[nt.len() - 1]);
-            let eps = 1e-9 * (rt[rt.len() - 1] - rt[0]).abs();
-            let mut outside = 0;
-            for (i, (&t, &r)) in rt.iter().zip(ry).enumerate() {
-                let v = match grid {
-                    Grid::Equal => ny[i],
-                    Grid::Interpolated => {
-                        if t < n0 - eps || t > n1 + eps {
-                            outside += 1;
-                            acc.add(t, f64::INFINITY, f64::INFINITY);
-                            continue;
-                        }
-                        tube::interp(nt, ny, t)
-                    }
-                };
-                if same(r, v) {
-                    acc.add(t, 0.0, 0.0);
-                    continue;
-                }
-                let dev = (v - r).abs();
-                acc.add(t, dev, dev - (tol.atol + tol.rtol * r.abs()));
-            }
-            if outside > 0 {
-                note = Some(format!(
-                    "{outside} reference times outside NEW's time range [{n0}, {n1}] s"
-                ));
-            }
-        }
-        Some(rel) => {
-            let s = TubeSize::relative(rt, ry, rel, tol.atol, tol.tube_width);
-            size = Some(s);
-            let (lo, hi) = tube::bounds(rt, ry, s, nt);
-            for (k, (&t, &v)) in nt.iter().zip(ny).enumerate() {
-                let (l, h) = (lo[k], hi[k]);
-                let r = match grid {
-                    Grid::Equal => ry[k],
-                    Grid::Interpolated => tube::interp(rt, ry, t),
-                };
-                if l.is_nan() {
-                    // Beyond the reference's time range by more than dx: not comparable.
-                    continue;
-                }
-                let dev = if same(r, v) { 0.0 } else { (v - r).abs() };
-                let excess = if v.is_nan() {
-                    f64::NAN
-                } else {
-                    (v - h).max(l - v).max(0.0)
-                };
-                acc.add(t, dev, excess);
-            }
-            let (r0, r1) = (rt[0], rt[rt.len() - 1]);
-            let (n0, n1) = (nt[0], nt[nt.len() - 1]);
-            if n0 > r0 + s.dx || n1 < r1 - s.dx {
-                note = Some(format!(
-                    "NEW covers [{n0}, {n1}] s, the reference [{r0}, {r1}] s (tube half-width {:.3e} s)",
-                    s.dx
-                ));
-            }
-        }
-    }
+    let note = (!notes.is_empty()).then(|| notes.join("; "));
     let passed = acc.failed == 0 && note.is_none() && acc.points > 0;
     ColumnReport {
         name: name.to_string(),
@@ -415,8 +572,149 @@ pub fn compare_column(
         points: acc.points,
         failed_points: acc.failed,
         first_failure: acc.first,
+        missing,
+        extra,
         note,
     }
+}
+
+/// One point-wise column over the rows at common times (`pairs` of reference and NEW rows).
+fn pointwise_column(
+    name: &str,
+    (rt, ry): (&[f64], &[f64]),
+    ny: &[f64],
+    pairs: &[(usize, usize)],
+    tol: Tolerance,
+) -> ColumnReport {
+    let mut acc = Acc::new();
+    for &(i, j) in pairs {
+        let (t, r, v) = (rt[i], ry[i], ny[j]);
+        if same(r, v) {
+            acc.add(t, Some(0.0), 0.0);
+            continue;
+        }
+        // A non-finite reference (or NEW) value other than the same one: |Δ| is inf or
+        // NaN, and so is the excess: a failure.
+        let dev = (v - r).abs();
+        acc.add(t, Some(dev), dev - (tol.atol + tol.rtol * r.abs()));
+    }
+    report(
+        name,
+        tol,
+        None,
+        acc,
+        Rows::default(),
+        Rows::default(),
+        Vec::new(),
+    )
+}
+
+/// One tube column, evaluated at NEW's times.
+fn tube_column(
+    name: &str,
+    (rt, ry): (&[f64], &[f64]),
+    (nt, ny): (&[f64], &[f64]),
+    rel: f64,
+    tol: Tolerance,
+    grid: Grid,
+    eps: f64,
+) -> ColumnReport {
+    let mut acc = Acc::new();
+    let mut notes = Vec::new();
+    let s = TubeSize::relative(rt, ry, rel, tol.atol, tol.tube_width);
+    if let Some((lo, hi)) = TubeSize::overflow(ry) {
+        notes.push(format!(
+            "the reference's values span {lo:e} … {hi:e}: {rel} × that range overflows, so no finite tube exists (compare this column point-wise)"
+        ));
+    }
+    let (lo, hi) = tube::bounds(rt, ry, s, nt);
+    let (r0, r1) = (rt[0], rt[rt.len() - 1]);
+    let mut extra = Vec::new();
+    let mut nonfinite: Vec<String> = Vec::new();
+    for (k, (&t, &v)) in nt.iter().zip(ny).enumerate() {
+        if t < r0 - s.dx - eps || t > r1 + s.dx + eps {
+            extra.push((k, t));
+            continue;
+        }
+        // At a reference row holding NaN or ±inf only the same value passes.
+        if let Some(i) = row_at(rt, t, eps).filter(|&i| !ry[i].is_finite()) {
+            if same(ry[i], v) {
+                acc.add(t, Some(0.0), 0.0);
+            } else {
+                acc.add(t, Some(f64::INFINITY), f64::INFINITY);
+                nonfinite.push(format!("t = {t} s: reference {}, NEW {v}", ry[i]));
+            }
+            continue;
+        }
+        let (l, h) = (lo[k], hi[k]);
+        let r = match grid {
+            Grid::Equal => ry[k],
+            Grid::Different => tube::interp(rt, ry, t),
+        };
+        let dev = if same(r, v) {
+            Some(0.0)
+        } else {
+            r.is_finite().then(|| (v - r).abs())
+        };
+        // No finite reference value in the window: no band, so nothing passes.
+        let excess = if l.is_nan() || h.is_nan() || !v.is_finite() {
+            f64::INFINITY
+        } else {
+            (v - h).max(l - v).max(0.0)
+        };
+        acc.add(t, dev, excess);
+    }
+    // Reference rows holding NaN or ±inf that NEW has no row for.
+    for (&t, &r) in rt.iter().zip(ry) {
+        if !r.is_finite() && row_at(nt, t, eps).is_none() {
+            acc.add(t, None, f64::INFINITY);
+            nonfinite.push(format!("t = {t} s: reference {r}, NEW has no row"));
+        }
+    }
+    if !nonfinite.is_empty() {
+        let more = if nonfinite.len() > 3 {
+            format!(" and {} more", nonfinite.len() - 3)
+        } else {
+            String::new()
+        };
+        notes.push(format!(
+            "the reference is not finite at {} times NEW does not match ({}{more})",
+            nonfinite.len(),
+            nonfinite[..nonfinite.len().min(3)].join("; ")
+        ));
+    }
+    // Every reference row needs a NEW sample within max(dx, its step), and the ends within dx.
+    let (n0, n1) = (nt[0], nt[nt.len() - 1]);
+    let mut missing = Vec::new();
+    for (i, &t) in rt.iter().enumerate() {
+        let step = [
+            i.checked_sub(1).map_or(0.0, |j| t - rt[j]),
+            rt.get(i + 1).map_or(0.0, |x| x - t),
+        ];
+        let reach = s.dx.max(step[0]).max(step[1]) + eps;
+        if t < n0 - s.dx - eps || t > n1 + s.dx + eps || nearest(nt, t) > reach {
+            missing.push((i, t));
+        }
+    }
+    let (missing, extra) = (Rows(missing), Rows(extra));
+    if !missing.is_empty() {
+        notes.push(format!(
+            "NEW covers [{n0}, {n1}] s and has no sample near {} of the reference's {} rows (within the tube's half-width {:.3e} s, or the reference's step there): reference {}",
+            missing.len(),
+            rt.len(),
+            s.dx,
+            missing.describe()
+        ));
+    }
+    if !extra.is_empty() {
+        notes.push(format!(
+            "NEW has {} rows farther than the tube's half-width {:.3e} s outside the reference's time range [{r0}, {r1}] s: NEW {}",
+            extra.len(),
+            s.dx,
+            extra.describe()
+        ));
+    }
+    report(name, tol, Some(s), acc, missing, extra, notes)
 }
 
 fn opt_t(t: Option<f64>) -> String {
@@ -433,12 +731,15 @@ pub fn render(c: &Comparison) -> String {
         c.new_rows,
         match c.grid {
             Grid::Equal => "equal time grids: compared row by row (no interpolation)",
-            Grid::Interpolated =>
-                "different time grids: NEW interpolated linearly onto the reference's times (tube: evaluated at NEW's times)",
+            Grid::Different =>
+                "different time grids: point-wise at the common times only (the other rows fail); tube evaluated at NEW's times",
         }
     );
-    if let Some(st) = &c.new_status {
-        s.push_str(&format!("NEW's run did not complete: {st}\n"));
+    for p in c.problems() {
+        s.push_str(&format!("FAIL {p}\n"));
+    }
+    for n in &c.notes {
+        s.push_str(&format!("note: {n}\n"));
     }
     let w = c
         .columns
@@ -491,11 +792,17 @@ pub fn render(c: &Comparison) -> String {
             c.extra.join(", ")
         ));
     }
+    let problems = c.problems().count();
     s.push_str(&format!(
-        "{}: {} of {} columns pass\n",
+        "{}: {} of {} columns pass{}\n",
         if c.passed() { "PASS" } else { "FAIL" },
         c.columns.iter().filter(|x| x.passed).count(),
-        c.columns.len()
+        c.columns.len(),
+        match problems {
+            0 => String::new(),
+            1 => "; 1 problem with the files (above)".to_string(),
+            n => format!("; {n} problems with the files (above)"),
+        }
     ));
     s
 }

@@ -116,7 +116,8 @@ fn equal_grids_need_no_interpolation() {
     let c = compare(&r, &n, &Spec::default()).unwrap();
     assert_eq!(c.grid, Grid::Equal);
     assert_eq!(c.columns[0].max_deviation, 0.0);
-    // A different grid is interpolated (linearly: exact for a linear column).
+    // A different grid is not interpolated point-wise: the rows without a partner fail,
+    // named; the common ones are compared.
     let half = grid(21, 0.05);
     let lin = table(
         "lin",
@@ -125,9 +126,25 @@ fn equal_grids_need_no_interpolation() {
     );
     let rl = table("rl", &t, &[("y", t.iter().map(|x| 3.0 * x).collect())]);
     let c = compare(&rl, &lin, &Spec::default()).unwrap();
-    assert_eq!(c.grid, Grid::Interpolated);
-    assert!(c.passed(), "{}", render(&c));
-    assert!(c.columns[0].max_deviation < 1e-12);
+    assert_eq!(c.grid, Grid::Different);
+    assert!(!c.passed(), "{}", render(&c));
+    assert!(c.columns[0].passed && c.columns[0].points == 11);
+    let out = render(&c);
+    assert!(
+        out.contains("NEW has 10 rows at times the reference does not have: NEW rows 2, 4, 6, 8, and 6 more runs"),
+        "{out}"
+    );
+    // The tube evaluates NEW at its own times: that passes.
+    assert!(compare(
+        &rl,
+        &lin,
+        &Spec {
+            default: tube(0.002),
+            ..Spec::default()
+        }
+    )
+    .unwrap()
+    .passed());
 }
 
 #[test]
@@ -164,11 +181,17 @@ fn a_run_that_ended_early_fails() {
     let short: Vec<f64> = t[..60].to_vec();
     let r = table("ref", &t, &[("y", t.clone())]);
     let n = table("new", &short, &[("y", short.clone())]);
-    for tol in [Tolerance::default(), tube(0.002)] {
-        let c = one(&r, &n, tol);
-        assert!(!c.passed, "{c:?}");
-        assert!(c.note.is_some());
-    }
+    let c = compare(&r, &n, &Spec::default()).unwrap();
+    assert!(!c.passed());
+    assert!(
+        c.row_problems[0].contains("NEW has no row at 41 of the reference's 101 times: reference rows 61–101 (t = 6 … 10 s)"),
+        "{:?}",
+        c.row_problems
+    );
+    let c = one(&r, &n, tube(0.002));
+    assert!(!c.passed, "{c:?}");
+    assert_eq!(c.missing.len(), 41);
+    assert!(c.note.unwrap().contains("reference rows 61–101"));
 }
 
 #[test]
@@ -293,4 +316,268 @@ fn failing_column_plot_is_written() {
     let col = c.failed_columns().next().unwrap();
     let p = plot::column(dir.path(), "v.y", &r, &n, col).unwrap();
     assert!(std::fs::metadata(&p).unwrap().len() > 1000);
+}
+
+/// A drape CSV as `drape run` writes it: header, rows, and `status` (None: no line).
+fn drape_csv(t: &[f64], y: &[f64], status: Option<&str>) -> String {
+    let mut s = String::from("# drape_version: 0.1.0\n# steps: 600\ntime,v.y\n");
+    for (a, b) in t.iter().zip(y) {
+        s.push_str(&format!("{a},{b}\n"));
+    }
+    if let Some(st) = status {
+        s.push_str(&format!("# status: {st}\n"));
+    }
+    s
+}
+
+fn parse(name: &str, text: &str) -> Table {
+    Table::parse(Path::new(name), text).unwrap()
+}
+
+fn spec(tol: Tolerance, allow_partial: bool) -> Spec {
+    Spec {
+        default: tol,
+        allow_partial,
+        ..Spec::default()
+    }
+}
+
+#[test]
+fn nan_and_inf_in_the_reference_pass_only_where_new_holds_the_same() {
+    let t = grid(101, 0.1);
+    let mut y: Vec<f64> = t.iter().map(|x| (x / 3.0).sin()).collect();
+    y[40] = f64::NAN;
+    y[41] = f64::NAN;
+    y[70] = f64::INFINITY;
+    let r = table("ref", &t, &[("y", y.clone())]);
+    for tol in [Tolerance::default(), tube(0.01)] {
+        // The same file passes; NEW = 1e6 where the reference is NaN or inf fails there.
+        assert!(one(&r, &r, tol).passed, "{tol:?}");
+        for k in [40, 70] {
+            let mut z = y.clone();
+            z[k] = 1e6;
+            let c = one(&r, &table("new", &t, &[("y", z)]), tol);
+            assert!(!c.passed, "{tol:?} {k}: {c:?}");
+            assert_eq!(c.first_failure, Some(t[k]), "{tol:?} {k}: {c:?}");
+        }
+        // NaN where the reference has inf (and the reverse) is no match either.
+        let mut z = y.clone();
+        z[70] = f64::NAN;
+        assert!(!one(&r, &table("new", &t, &[("y", z)]), tol).passed);
+    }
+    // A tube over NEW on another grid that skips the NaN rows: they are not matched.
+    let other: Vec<f64> = (0..67).map(|i| f64::from(i) * 0.15).collect();
+    let z: Vec<f64> = other.iter().map(|x| (x / 3.0).sin()).collect();
+    let c = one(&r, &table("new", &other, &[("y", z)]), tube(0.01));
+    assert!(!c.passed, "{c:?}");
+    assert!(
+        c.note
+            .as_deref()
+            .unwrap()
+            .contains("t = 4 s: reference NaN, NEW has no row"),
+        "{c:?}"
+    );
+}
+
+#[test]
+fn a_reference_holding_1e308_never_makes_the_tube_infinite() {
+    let t = grid(101, 0.1);
+    let mut y: Vec<f64> = t.iter().map(|x| x.sin()).collect();
+    y[30] = 1e308;
+    y[60] = -1e308;
+    let r = table("ref", &t, &[("y", y.clone())]);
+    // NEW far from the reference everywhere: with an infinite tube it passed.
+    let n = table("new", &t, &[("y", vec![1e6; 101])]);
+    let c = one(&r, &n, tube(0.002));
+    assert!(!c.passed, "{c:?}");
+    assert!(c.tube.unwrap().dy.is_finite());
+    assert!(
+        c.note
+            .as_deref()
+            .unwrap()
+            .contains("overflows, so no finite tube exists"),
+        "{c:?}"
+    );
+    // A range that fits: a finite tube, bounds within ±f64::MAX, inf outside it.
+    let mut y2 = y.clone();
+    y2[60] = 0.0;
+    let r2 = table("ref", &t, &[("y", y2.clone())]);
+    let big = one(&r2, &r2, tube(0.9));
+    assert!(big.passed && big.tube.unwrap().dy.is_finite(), "{big:?}");
+    let (lo, hi) = tube::bounds(&t, &y2, big.tube.unwrap(), &t);
+    assert!(lo.iter().chain(&hi).all(|v| v.is_finite()));
+    let mut z = y2.clone();
+    z[30] = f64::INFINITY;
+    assert!(!one(&r2, &table("new", &t, &[("y", z)]), tube(0.9)).passed);
+    // Point-wise, 1e308 against -1e308 overflows |Δ| to inf: a failure, not a NaN pass.
+    let mut z = y.clone();
+    z[30] = -1e308;
+    assert!(!one(&r, &table("new", &t, &[("y", z)]), Tolerance::default()).passed);
+}
+
+#[test]
+fn a_one_row_reference_passes_no_new() {
+    let r = parse("one.csv", "time,v.y\n0,1\n");
+    let t = grid(601, 0.1);
+    for (name, n) in [
+        ("same", parse("n.csv", "time,v.y\n0,1\n")),
+        ("longer", table("n", &t, &[("v.y", vec![1.0; 601])])),
+        ("wild", table("n", &t, &[("v.y", vec![1e6; 601])])),
+    ] {
+        for tol in [Tolerance::default(), tube(0.002)] {
+            let c = compare(&r, &n, &spec(tol, false)).unwrap();
+            assert!(!c.passed(), "{name} {tol:?}: {}", render(&c));
+            assert!(
+                c.reference_problems[0]
+                    .contains("has 1 row (t = 0 s): a single row checks nothing"),
+                "{:?}",
+                c.reference_problems
+            );
+        }
+    }
+}
+
+#[test]
+fn new_rows_past_the_reference_are_compared_or_reported() {
+    let t = grid(101, 0.1);
+    let long = grid(201, 0.1);
+    let r = table("ref", &t, &[("y", t.clone())]);
+    // Up to 10 s NEW equals the reference; after it, 1e6.
+    let z: Vec<f64> = long
+        .iter()
+        .map(|&x| if x <= 10.0 { x } else { 1e6 })
+        .collect();
+    let n = table("new", &long, &[("y", z)]);
+    let c = compare(&r, &n, &Spec::default()).unwrap();
+    assert!(!c.passed());
+    assert!(
+        c.row_problems[0]
+            .contains("NEW has 100 rows at times the reference does not have: NEW rows 102–201"),
+        "{:?}",
+        c.row_problems
+    );
+    let c = one(&r, &n, tube(0.002));
+    assert!(!c.passed);
+    assert_eq!(c.extra.len(), 100);
+    assert!(c
+        .note
+        .unwrap()
+        .contains("outside the reference's time range [0, 10] s"));
+}
+
+#[test]
+fn duplicate_columns_and_times_are_refused() {
+    let e = Table::parse(Path::new("d.csv"), "time,a,a\n0,1,1\n1,1,5\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("d.csv") && e.contains("\"a\" appears twice (columns 2 and 3)"),
+        "{e}"
+    );
+    let e = Table::parse(Path::new("d.csv"), "Time,time,a\n0,0,1\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("appears twice"), "{e}");
+    // A second row at t = 1 holding 1e6: interpolation saw only the first.
+    let e = Table::parse(Path::new("n.csv"), "time,a\n0,1\n1,1\n1,1e6\n2,1\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n.csv line 4: a second row at time 1"), "{e}");
+}
+
+#[test]
+fn the_status_lines_of_both_files_are_read() {
+    let t = grid(601, 0.1);
+    let y: Vec<f64> = t.iter().map(|x| x.sin()).collect();
+    let full = parse("ref.csv", &drape_csv(&t, &y, Some("completed (600 steps)")));
+    assert_eq!(full.run_status(), RunStatus::Completed(Some(600)));
+    assert!(full.incomplete().is_none());
+    // A truncated baseline (100 of 601 rows, no status line) against a NEW of 100 rows.
+    let cut = parse("cut.csv", &drape_csv(&t[..100], &y[..100], None));
+    for tol in [Tolerance::default(), tube(0.002)] {
+        let c = compare(&cut, &cut, &spec(tol, false)).unwrap();
+        assert!(!c.passed(), "{}", render(&c));
+        assert!(
+            c.reference_problems[0].contains("without a `# status:` line")
+                && c.new_problems[0].contains("without a `# status:` line"),
+            "{c:?}"
+        );
+    }
+    // A failed status in either file fails; --allow-partial compares the common range.
+    let failed = parse(
+        "f.csv",
+        &drape_csv(
+            &t[..100],
+            &y[..100],
+            Some("failed after 99 completed steps: boom"),
+        ),
+    );
+    for (r, n) in [(&full, &failed), (&failed, &full)] {
+        let c = compare(r, n, &Spec::default()).unwrap();
+        assert!(!c.passed(), "{}", render(&c));
+        assert!(render(&c).contains("its run did not complete: \"# status: failed after 99"));
+        let c = compare(r, n, &spec(Tolerance::default(), true)).unwrap();
+        assert!(c.passed(), "{}", render(&c));
+        assert!(
+            c.notes[0].contains("compared up to its last row at t = 9.9 s"),
+            "{:?}",
+            c.notes
+        );
+    }
+    // "completed (600 steps)" over 100 rows: damaged, even with --allow-partial.
+    let lying = parse(
+        "l.csv",
+        &drape_csv(&t[..100], &y[..100], Some("completed (600 steps)")),
+    );
+    let c = compare(&lying, &full, &spec(Tolerance::default(), true)).unwrap();
+    assert!(!c.passed());
+    assert!(
+        c.reference_problems[0].contains("says 600 steps (601 rows) but it holds 100 rows"),
+        "{c:?}"
+    );
+    // A plain CSV (fmpy's) has no status line and is taken as complete.
+    let mut plain = String::from("\"time\",\"v.y\"\n");
+    for (a, b) in t.iter().zip(&y) {
+        plain.push_str(&format!("{a},{b}\n"));
+    }
+    let p = parse("p.csv", &plain);
+    assert!(compare(&p, &full, &Spec::default()).unwrap().passed());
+    assert!(compare(&full, &p, &Spec::default()).unwrap().passed());
+    // Terminated by an FMU: complete.
+    let term = parse(
+        "t.csv",
+        &drape_csv(&t[..100], &y[..100], Some("terminated by v at t = 9.9")),
+    );
+    assert!(compare(&term, &term, &Spec::default()).unwrap().passed());
+    // Rows after the status line: refused.
+    let e = Table::parse(
+        Path::new("a.csv"),
+        "time,v.y\n0,1\n# status: completed (1 steps)\n1,2\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("a.csv line 4: rows after the status line"),
+        "{e}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn fifos_and_devices_are_refused_before_they_are_opened() {
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("f.csv");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    for p in [fifo.as_path(), Path::new("/dev/zero")] {
+        let e = Table::read(p).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+}
+
+#[test]
+fn row_lists_are_described_as_runs() {
+    let rows = Rows((0..10).chain([20, 22]).map(|k| (k, k as f64)).collect());
+    assert_eq!(rows.describe(), "rows 1–10, 21, 23 (t = 0 … 22 s)");
+    assert_eq!(Rows(vec![(4, 0.5)]).describe(), "row 5 (t = 0.5 s)");
 }

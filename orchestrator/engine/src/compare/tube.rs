@@ -8,9 +8,25 @@
 //! Tube size as csv-compare's default: `dx = tol·(t_end − t_start)`,
 //! `dy = tol·(max r − min r)` (if the reference is constant: `tol·|r|`, and at least
 //! `1e-16`), plus an absolute floor `atol` on `dy`; `dx` may be given in seconds instead.
+//!
+//! Non-finite reference values (NaN, ±inf) take no part in the band: they neither widen it
+//! nor size it; [`super::compare_column`] requires NEW to hold the same value at their
+//! times. The band's bounds are finite: sizing that would overflow is reported
+//! ([`TubeSize::overflow`]) and each bound is kept within ±`f64::MAX`.
 
-/// Linear interpolation of `(t, y)` at `x` (`t` non-decreasing, `x` within its range;
-/// outside, the end value). At a repeated time the first of the equal points is used.
+/// `y0` to `y1` at fraction `f` ∈ [0, 1], without overflowing between two huge values of
+/// opposite signs (1e308 and −1e308).
+fn lerp(y0: f64, y1: f64, f: f64) -> f64 {
+    let d = y1 - y0;
+    if d.is_finite() {
+        y0 + d * f
+    } else {
+        y0 * (1.0 - f) + y1 * f
+    }
+}
+
+/// Linear interpolation of `(t, y)` at `x` (`t` increasing, `x` within its range;
+/// outside, the end value). Next to a non-finite value the result is not finite.
 pub fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
     let n = t.len();
     if n == 0 {
@@ -28,7 +44,10 @@ pub fn interp(t: &[f64], y: &[f64], x: f64) -> f64 {
         return y[i];
     }
     let (t0, t1, y0, y1) = (t[i - 1], t[i], y[i - 1], y[i]);
-    y0 + (y1 - y0) * (x - t0) / (t1 - t0)
+    if !(y0.is_finite() && y1.is_finite()) {
+        return f64::NAN;
+    }
+    lerp(y0, y1, (x - t0) / (t1 - t0))
 }
 
 /// Range minimum and maximum over index intervals in O(1) after O(n log n) set-up.
@@ -70,18 +89,14 @@ impl SparseTable {
 pub struct TubeSize {
     /// Half-width in time, s.
     pub dx: f64,
-    /// Half-height, in the column's unit.
+    /// Half-height, in the column's unit (finite).
     pub dy: f64,
 }
 
 impl TubeSize {
-    /// csv-compare's default sizing (see the module documentation).
+    /// csv-compare's default sizing (see the module documentation), over the finite values.
     pub fn relative(t: &[f64], y: &[f64], tol: f64, atol: f64, width: Option<f64>) -> TubeSize {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &v in y.iter().filter(|v| v.is_finite()) {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
+        let (lo, hi) = finite_range(y);
         let mut base_y = if hi >= lo { hi - lo } else { 0.0 };
         if base_y == 0.0 && hi.is_finite() {
             base_y = hi.abs();
@@ -95,21 +110,44 @@ impl TubeSize {
             _ => 1.0,
         };
         TubeSize {
-            dx: width.unwrap_or(tol * base_x),
-            dy: tol * base_y + atol,
+            dx: width.unwrap_or(tol * base_x).min(f64::MAX),
+            dy: (tol * base_y + atol).min(f64::MAX),
         }
+    }
+
+    /// When the reference's finite values span more than `f64::MAX` (−1e308 … 1e308), the
+    /// relative height `tol · range` has no finite value: the range, for the message.
+    pub fn overflow(y: &[f64]) -> Option<(f64, f64)> {
+        let (lo, hi) = finite_range(y);
+        (hi >= lo && !(hi - lo).is_finite()).then_some((lo, hi))
     }
 }
 
-/// Lower and upper tube bounds around the reference `(t, y)` at each time of `at`.
-/// A time farther than `dx` outside the reference's range has no bounds (NaN).
+/// The smallest and largest finite value (`(inf, -inf)` if none).
+fn finite_range(y: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in y.iter().filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    (lo, hi)
+}
+
+/// Lower and upper tube bounds around the reference `(t, y)` at each time of `at`, over
+/// the reference's finite values. A time farther than `dx` outside the reference's range,
+/// or one whose window holds no finite reference value, has no bounds (NaN).
 pub fn bounds(t: &[f64], y: &[f64], size: TubeSize, at: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let mut lo = Vec::with_capacity(at.len());
     let mut hi = Vec::with_capacity(at.len());
     if t.is_empty() {
         return (vec![f64::NAN; at.len()], vec![f64::NAN; at.len()]);
     }
-    let table = SparseTable::new(y);
+    // NaN is ignored by f64::min/max, so non-finite values become NaN here.
+    let finite: Vec<f64> = y
+        .iter()
+        .map(|&v| if v.is_finite() { v } else { f64::NAN })
+        .collect();
+    let table = SparseTable::new(&finite);
     let (t0, t1) = (t[0], t[t.len() - 1]);
     for &x in at {
         let a = (x - size.dx).max(t0);
@@ -119,8 +157,8 @@ pub fn bounds(t: &[f64], y: &[f64], size: TubeSize, at: &[f64]) -> (Vec<f64>, Ve
             hi.push(f64::NAN);
             continue;
         }
-        let ya = interp(t, y, a);
-        let yb = interp(t, y, b);
+        let ya = interp(t, &finite, a);
+        let yb = interp(t, &finite, b);
         let (mut mn, mut mx) = (ya.min(yb), ya.max(yb));
         // Vertices strictly inside (a, b).
         let i = t.partition_point(|&v| v <= a);
@@ -130,8 +168,13 @@ pub fn bounds(t: &[f64], y: &[f64], size: TubeSize, at: &[f64]) -> (Vec<f64>, Ve
             mn = mn.min(vmin);
             mx = mx.max(vmax);
         }
-        lo.push(mn - size.dy);
-        hi.push(mx + size.dy);
+        if mn.is_nan() || mx.is_nan() {
+            lo.push(f64::NAN);
+            hi.push(f64::NAN);
+            continue;
+        }
+        lo.push((mn - size.dy).max(f64::MIN));
+        hi.push((mx + size.dy).min(f64::MAX));
     }
     (lo, hi)
 }

@@ -311,6 +311,7 @@ impl Suite {
                 columns: c.columns.clone(),
                 default,
                 per_column: per.into_iter().collect(),
+                allow_partial: false,
             };
             spec.default
                 .check("*")
