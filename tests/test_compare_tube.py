@@ -106,3 +106,25 @@ def test_the_spike_and_the_drift_fail_where_expected():
     # The drift leaves the band after it exceeds dy (0.02) plus the band's widening by dx.
     first = numpy_tube(T, SIN, T, SIN + 0.0006 * T, TOL)[0]
     assert 0.02 / 0.0006 < first < 100.0
+
+
+def test_nan_and_huge_reference_values_never_widen_the_tube(tmp_path):
+    """A NaN in the reference used to drop those points from the tube (NEW = 1e6 passed
+    there), and ±1e308 made the tube infinitely high (anything passed)."""
+    y = SIN.copy()
+    y[400:410] = np.nan
+    write_csv(tmp_path / "ref.csv", T, y)
+    z = SIN.copy()
+    z[400:410] = 1e6
+    write_csv(tmp_path / "new.csv", T, z, plain=True)
+    passed, _, _, out = drape_tube(tmp_path / "ref.csv", tmp_path / "new.csv", TOL)
+    assert not passed and "reference NaN, NEW 1000000" in out, out
+    # NaN where the reference is NaN passes.
+    write_csv(tmp_path / "same.csv", T, y, plain=True)
+    assert drape_tube(tmp_path / "ref.csv", tmp_path / "same.csv", TOL)[0]
+    huge = SIN.copy()
+    huge[300], huge[600] = 1e308, -1e308
+    write_csv(tmp_path / "huge.csv", T, huge)
+    write_csv(tmp_path / "flat.csv", T, np.full_like(T, 1e6), plain=True)
+    passed, _, _, out = drape_tube(tmp_path / "huge.csv", tmp_path / "flat.csv", TOL)
+    assert not passed and "no finite tube" in out, out

@@ -56,6 +56,9 @@ fn go(a: &CompareArgs) -> Result<bool, CompareError> {
     };
     let c = compare(&r, &n, &spec)?;
     print!("{}", render(&c));
+    if c.allow_partial_applies {
+        println!("hint: --allow-partial compares the time range both files cover");
+    }
     if let Some(dir) = &a.plot {
         for col in c.failed_columns() {
             let p = plot::column(dir, &col.name, &r, &n, col)?;

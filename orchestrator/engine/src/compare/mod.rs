@@ -281,6 +281,8 @@ pub struct Comparison {
     pub row_problems: Vec<String>,
     /// What was not compared and why (`--allow-partial`).
     pub notes: Vec<String>,
+    /// A file is incomplete in a way [`Spec::allow_partial`] would accept.
+    pub allow_partial_applies: bool,
 }
 
 impl Comparison {
@@ -440,6 +442,7 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
     }
     let (mut reference_problems, mut new_problems, mut notes) =
         (Vec::new(), Vec::new(), Vec::new());
+    let mut allow_partial_applies = false;
     // Incomplete files: failures, or with allow_partial the range both cover.
     let eps = time_eps(&reference.time, &new.time);
     let (mut r_tab, mut n_tab) = (
@@ -454,12 +457,8 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
             continue;
         };
         if !(spec.allow_partial && acceptable) {
-            let hint = if acceptable {
-                " (--allow-partial compares the time range both files cover)"
-            } else {
-                ""
-            };
-            problems.push(format!("{who} {}: {why}{hint}", t.path.display()));
+            allow_partial_applies |= acceptable;
+            problems.push(format!("{who} {}: {why}", t.path.display()));
             continue;
         }
         let end = t.time[t.time.len() - 1];
@@ -546,6 +545,7 @@ pub fn compare(reference: &Table, new: &Table, spec: &Spec) -> Result<Comparison
         new_problems,
         row_problems,
         notes,
+        allow_partial_applies,
     })
 }
 
@@ -673,7 +673,7 @@ fn tube_column(
     }
     if !nonfinite.is_empty() {
         let more = if nonfinite.len() > 3 {
-            format!(" and {} more", nonfinite.len() - 3)
+            format!("; and {} more", nonfinite.len() - 3)
         } else {
             String::new()
         };
