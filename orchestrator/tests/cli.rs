@@ -4,7 +4,7 @@ mod common;
 
 use common::{drape, path_str as s, stderr};
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
