@@ -1,5 +1,8 @@
 //! `drape regress SUITE.toml`. Exit codes: 0 every case passes (or was re-blessed by
-//! `--update`), 1 a case failed, errored or has a changed FMU, 2 bad suite or usage.
+//! `--update`), 1 a case failed, errored or has a changed FMU, 2 bad suite, output path or
+//! usage (before anything runs), 3 interrupted by SIGINT, SIGTERM or SIGHUP (workers
+//! stopped, temporary folders removed, the reports written with the unfinished cases as
+//! errors).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -7,6 +10,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::{junit, line, render, run, Options, RegressError, Suite};
+use crate::output::Interrupt;
 
 #[derive(Args, Debug)]
 pub struct RegressArgs {
@@ -29,7 +33,20 @@ pub struct RegressArgs {
     pub filter: Option<String>,
 }
 
-fn go(a: &RegressArgs) -> Result<bool, RegressError> {
+/// How a run ended, for the exit code.
+enum End {
+    Passed,
+    NotPassed,
+    Interrupted,
+}
+
+fn go(a: &RegressArgs) -> Result<End, RegressError> {
+    // From here on SIGINT/SIGTERM/SIGHUP stop the run (see the module documentation of
+    // `regress`); a second signal of the same kind kills at once.
+    let interrupt = Interrupt::install().map_err(|source| RegressError::Io {
+        path: PathBuf::from("<signal handlers>"),
+        source,
+    })?;
     let suite = Suite::load(&a.suite)?;
     let exe = std::env::current_exe().map_err(|source| RegressError::Io {
         path: PathBuf::from("drape"),
@@ -46,6 +63,8 @@ fn go(a: &RegressArgs) -> Result<bool, RegressError> {
         update: a.update,
         filter: a.filter.clone(),
         report_dir: a.report.clone(),
+        junit: a.junit.clone(),
+        interrupt: Some(interrupt),
     };
     let selected = suite
         .cases
@@ -72,13 +91,21 @@ fn go(a: &RegressArgs) -> Result<bool, RegressError> {
     if let Some(d) = &a.report {
         println!("report: {}", d.join("report.html").display());
     }
-    Ok(outcome.passed())
+    Ok(if let Some(sig) = outcome.interrupted {
+        eprintln!("drape regress: interrupted by {sig}");
+        End::Interrupted
+    } else if outcome.passed() {
+        End::Passed
+    } else {
+        End::NotPassed
+    })
 }
 
 pub fn main(a: &RegressArgs) -> ExitCode {
     match go(a) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(1),
+        Ok(End::Passed) => ExitCode::SUCCESS,
+        Ok(End::NotPassed) => ExitCode::from(1),
+        Ok(End::Interrupted) => ExitCode::from(3),
         Err(e) => {
             eprintln!("drape regress: error: {e}");
             ExitCode::from(2)

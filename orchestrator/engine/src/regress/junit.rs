@@ -10,10 +10,19 @@ use quick_xml::Writer;
 
 use super::{Outcome, RegressError, Status};
 
-/// XML 1.0 forbids most control characters even escaped.
-fn clean(s: &str) -> String {
+/// XML 1.0 allows only `#x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] |
+/// [#x10000-#x10FFFF]`, even escaped: anything else (C0 controls but tab and newline,
+/// U+FFFE, U+FFFF) becomes U+FFFD, and so do the C1 controls (allowed but invisible);
+/// carriage returns are dropped.
+pub fn clean(s: &str) -> String {
     s.chars()
-        .filter(|c| !c.is_control() || matches!(c, '\n' | '\t'))
+        .filter_map(|c| match c {
+            '\t' | '\n' => Some(c),
+            '\r' => None,
+            '\u{FFFE}' | '\u{FFFF}' => Some('\u{FFFD}'),
+            c if c.is_control() => Some('\u{FFFD}'),
+            c => Some(c),
+        })
         .collect()
 }
 
@@ -92,7 +101,7 @@ fn xml(o: &Outcome) -> std::io::Result<Vec<u8>> {
     Ok(v)
 }
 
-/// Writes the report to `path`.
+/// Writes the report to `path` (staged and renamed into place).
 pub fn write(o: &Outcome, path: &Path) -> Result<(), RegressError> {
     let io = |source| RegressError::Io {
         path: path.to_path_buf(),
@@ -102,5 +111,6 @@ pub fn write(o: &Outcome, path: &Path) -> Result<(), RegressError> {
     if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(p).map_err(io)?;
     }
-    std::fs::write(path, bytes).map_err(io)
+    crate::output::write_atomic(path, &bytes)?;
+    Ok(())
 }

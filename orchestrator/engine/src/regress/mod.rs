@@ -12,6 +12,23 @@
 //! SHA-256 of its `.fmu`; the new run's must match. A different GUID (another variable
 //! table) always fails the case; a different binary fails it as "binary changed" unless the
 //! suite says `binary_change = "warn"`.
+//!
+//! What a verdict is computed on: the paths are made absolute once, here in the parent
+//! (the suite's folder, `--report`), and workers get absolute `-o` paths. A case's output
+//! file (and its `.partial` and `.stderr`) is deleted before its worker starts and must
+//! exist as a regular file afterwards, so only what this run's worker wrote is compared.
+//! The baseline and the output are read through the bounded reader within the case's
+//! timeout. Nothing a run writes (the report folder's `cases/`, `plots/`, `report.md`,
+//! `report.html`, the JUnit file) may be a baseline or the suite file; `--update` writes
+//! only baselines of this suite, never through a symbolic link, and replaces an existing
+//! file only if it is a baseline (`# baseline_case:` first line).
+//!
+//! Workers run in their own process group with their own `TMPDIR` (a temporary folder of
+//! this process): a timeout kills the group; SIGINT, SIGTERM or SIGHUP (with
+//! [`Options::interrupt`]) stop starting cases, send SIGTERM to each running worker's group
+//! (SIGKILL after [`GRACE`]), and the run returns with the unfinished cases as errors, so
+//! the temporary folders are removed. On Linux a worker also gets SIGKILL when this process
+//! dies without cleaning up (`PR_SET_PDEATHSIG`).
 
 pub mod cli;
 pub mod junit;
@@ -22,13 +39,18 @@ pub mod suite;
 mod tests;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use crate::compare::{self, Comparison, Table};
+use crate::output::Interrupt;
 pub use suite::{BinaryChange, Case, Suite};
+
+/// How long an interrupted worker may take to stop at its step boundary before its process
+/// group is killed.
+pub const GRACE: Duration = Duration::from_secs(5);
 
 #[derive(Debug, thiserror::Error)]
 pub enum RegressError {
@@ -38,10 +60,20 @@ pub enum RegressError {
         #[source]
         source: std::io::Error,
     },
+    /// Refused by the bounded reader (FIFO, device, too large) or unreadable.
+    #[error(transparent)]
+    Input(#[from] crate::output::OutputError),
     #[error("{}: {what}: {message}", path.display())]
     Suite {
         path: PathBuf,
         what: String,
+        message: String,
+    },
+    /// An output path that would overwrite an input or cannot be written.
+    #[error("{option} {}: {message}", path.display())]
+    Output {
+        option: &'static str,
+        path: PathBuf,
         message: String,
     },
     #[error("--filter {0:?} matches no case")]
@@ -67,6 +99,29 @@ pub struct Options {
     pub filter: Option<String>,
     /// Where worker CSVs, plots and the reports go (default: a temporary directory).
     pub report_dir: Option<PathBuf>,
+    /// The JUnit file the caller will write (checked before anything runs, and an earlier
+    /// one removed so that it cannot be mistaken for this run's).
+    pub junit: Option<PathBuf>,
+    /// Signals that stop the run (see the module documentation); `None`: none handled.
+    pub interrupt: Option<Interrupt>,
+}
+
+impl Options {
+    /// `jobs` workers of `exe`, nothing else set.
+    pub fn new(exe: PathBuf, jobs: usize) -> Options {
+        Options {
+            exe,
+            jobs,
+            update: false,
+            filter: None,
+            report_dir: None,
+            junit: None,
+            interrupt: None,
+        }
+    }
+    fn interrupted(&self) -> Option<&'static str> {
+        self.interrupt.as_ref().and_then(Interrupt::received)
+    }
 }
 
 /// One FMU as recorded in a CSV header: `# component <name>: fmu=… model=… guid=… sha256=…`.
@@ -194,6 +249,8 @@ pub struct Outcome {
     pub results: Vec<CaseResult>,
     pub seconds: f64,
     pub report_dir: PathBuf,
+    /// The signal that stopped the run, if one did (its unfinished cases are errors).
+    pub interrupted: Option<&'static str>,
 }
 
 impl Outcome {
@@ -216,7 +273,7 @@ impl Outcome {
         )
     }
     pub fn passed(&self) -> bool {
-        self.results.iter().all(|r| r.status.ok())
+        self.interrupted.is_none() && self.results.iter().all(|r| r.status.ok())
     }
 }
 
@@ -225,51 +282,153 @@ enum Worker {
     Done,
     Failed { code: Option<i32>, stderr: String },
     TimedOut,
+    Interrupted(&'static str),
 }
 
-fn run_worker(
-    exe: &Path,
-    dir: &Path,
-    args: &[String],
-    timeout: f64,
-    stderr_path: &Path,
-) -> Result<Worker, RegressError> {
-    let err_file = std::fs::File::create(stderr_path).map_err(|source| RegressError::Io {
-        path: stderr_path.to_path_buf(),
+/// Sends `sig` to the process group a worker leads (its own children with it).
+#[cfg(unix)]
+fn signal_group(child: &Child, sig: i32) {
+    if let Ok(pid) = i32::try_from(child.id()) {
+        // SAFETY: kill(2) has no memory effects; the group is our own unreaped child's.
+        unsafe {
+            libc::kill(-pid, sig);
+        }
+    }
+}
+
+/// Kills what is left of the worker's group and reaps the worker.
+fn kill_and_reap(child: &mut Child) {
+    #[cfg(unix)]
+    signal_group(child, libc::SIGKILL);
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// The worker in its own process group (so that a timeout or a signal reaches the FMU
+/// probes it starts too), and on Linux killed if this process dies first.
+#[cfg(unix)]
+fn own_group(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    cmd.process_group(0);
+    #[cfg(target_os = "linux")]
+    {
+        let parent = std::process::id() as libc::pid_t;
+        // SAFETY: only async-signal-safe calls (prctl, getppid) between fork and exec.
+        unsafe {
+            cmd.pre_exec(move || {
+                if libc::prctl(
+                    libc::PR_SET_PDEATHSIG,
+                    libc::SIGKILL as libc::c_ulong,
+                    0,
+                    0,
+                    0,
+                ) != 0
+                {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // The parent may have died before prctl: then do not run at all.
+                if libc::getppid() != parent {
+                    return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+                }
+                Ok(())
+            });
+        }
+    }
+}
+
+/// The first and last 64 KiB of a worker's stderr (what the messages are taken from).
+fn read_stderr(path: &Path) -> String {
+    use std::io::{Read, Seek, SeekFrom};
+    const PART: u64 = 64 * 1024;
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return String::new();
+    };
+    let len = f.metadata().map_or(0, |m| m.len());
+    let mut head = Vec::new();
+    let _ = (&mut f).take(PART).read_to_end(&mut head);
+    let mut text = String::from_utf8_lossy(&head).into_owned();
+    if len > 2 * PART {
+        let mut tail = Vec::new();
+        if f.seek(SeekFrom::Start(len - PART)).is_ok() {
+            let _ = f.take(PART).read_to_end(&mut tail);
+        }
+        text.push_str(&format!("\n[… {} bytes left out …]\n", len - 2 * PART));
+        text.push_str(&String::from_utf8_lossy(&tail));
+    } else if len > PART {
+        let mut rest = Vec::new();
+        let _ = f.take(PART).read_to_end(&mut rest);
+        text.push_str(&String::from_utf8_lossy(&rest));
+    }
+    text
+}
+
+struct WorkerRun<'a> {
+    exe: &'a Path,
+    dir: &'a Path,
+    args: &'a [String],
+    deadline: Instant,
+    stderr_path: &'a Path,
+    tmpdir: &'a Path,
+}
+
+fn run_worker(w: &WorkerRun<'_>, opts: &Options) -> Result<Worker, RegressError> {
+    let err_file = std::fs::File::create(w.stderr_path).map_err(|source| RegressError::Io {
+        path: w.stderr_path.to_path_buf(),
         source,
     })?;
-    let mut child = Command::new(exe)
-        .args(args)
-        .current_dir(dir)
+    let mut cmd = Command::new(w.exe);
+    cmd.args(w.args)
+        .current_dir(w.dir)
+        .env("TMPDIR", w.tmpdir)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(err_file)
-        .spawn()
-        .map_err(|source| RegressError::Spawn {
-            exe: exe.to_path_buf(),
-            source,
-        })?;
-    let start = Instant::now();
+        .stderr(err_file);
+    #[cfg(unix)]
+    own_group(&mut cmd);
+    let mut child = cmd.spawn().map_err(|source| RegressError::Spawn {
+        exe: w.exe.to_path_buf(),
+        source,
+    })?;
+    let mut stopping: Option<(&'static str, Instant)> = None;
     let status = loop {
         match child.try_wait() {
             Ok(Some(s)) => break Some(s),
             Ok(None) => {}
             Err(source) => {
+                kill_and_reap(&mut child);
                 return Err(RegressError::Spawn {
-                    exe: exe.to_path_buf(),
+                    exe: w.exe.to_path_buf(),
                     source,
-                })
+                });
             }
         }
-        if start.elapsed().as_secs_f64() > timeout {
-            // Our own child, by its handle.
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
+        match stopping {
+            None => {
+                if let Some(sig) = opts.interrupted() {
+                    // Let the worker stop at its step boundary and clean up.
+                    #[cfg(unix)]
+                    signal_group(&child, libc::SIGTERM);
+                    #[cfg(not(unix))]
+                    let _ = child.kill();
+                    stopping = Some((sig, Instant::now() + GRACE));
+                } else if Instant::now() > w.deadline {
+                    kill_and_reap(&mut child);
+                    break None;
+                }
+            }
+            Some((sig, until)) => {
+                if Instant::now() > until {
+                    kill_and_reap(&mut child);
+                    return Ok(Worker::Interrupted(sig));
+                }
+            }
         }
         std::thread::sleep(Duration::from_millis(20));
     };
-    let stderr = std::fs::read_to_string(stderr_path).unwrap_or_default();
+    if let Some((sig, _)) = stopping {
+        return Ok(Worker::Interrupted(sig));
+    }
+    let stderr = read_stderr(w.stderr_path);
     Ok(match status {
         None => Worker::TimedOut,
         Some(s) if s.success() => Worker::Done,
@@ -317,16 +476,64 @@ fn tail(s: &str, lines: usize) -> String {
     v[v.len().saturating_sub(lines)..].join("\n")
 }
 
-/// Writes `new`'s CSV as the baseline with `# baseline_…` provenance lines in front.
-fn bless(case: &Case, suite: &Suite, new_csv: &Path, args: &[String]) -> Result<(), RegressError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| RegressError::Io { path, source }
+/// Why `--update` must not write `target` (a case's baseline), if it must not: a path on
+/// the way that resolves outside the suite's folder, a symbolic link (neither written
+/// through nor replaced), something other than a regular file, or a file that is not a
+/// baseline (its first line is not `# baseline_case: …`).
+fn refuse_bless(target: &Path, dir: &Path) -> Option<String> {
+    match suite::resolve_existing(target) {
+        Some(real) if real.starts_with(dir) => {}
+        Some(real) => {
+            return Some(format!(
+                "{} resolves to {}, outside the suite's folder",
+                target.display(),
+                real.display()
+            ))
+        }
+        None => return Some(format!("{} cannot be resolved", target.display())),
+    }
+    let Ok(m) = std::fs::symlink_metadata(target) else {
+        return None;
     };
-    let body = std::fs::read_to_string(new_csv).map_err(io(new_csv))?;
+    if m.file_type().is_symlink() {
+        return Some(format!(
+            "{} is a symbolic link: --update neither writes through it nor replaces it",
+            target.display()
+        ));
+    }
+    if !m.is_file() {
+        return Some(format!("{} is not a regular file", target.display()));
+    }
+    use std::io::Read;
+    let mut head = Vec::new();
+    let first_line_ok = std::fs::File::open(target)
+        .and_then(|f| f.take(4096).read_to_end(&mut head))
+        .is_ok()
+        && head.starts_with(b"# baseline_case: ");
+    (!first_line_ok).then(|| {
+        format!(
+            "{} exists and is not a baseline written by drape regress --update (its first line is not `# baseline_case: …`): not overwritten; remove it if it should be replaced",
+            target.display()
+        )
+    })
+}
+
+/// Writes `new`'s CSV as the baseline with `# baseline_…` provenance lines in front,
+/// staged beside it and renamed into place (never through a link).
+fn bless(case: &Case, suite: &Suite, body: &str, args: &[String]) -> Result<(), String> {
     let target = suite.dir.join(&case.baseline);
+    if let Some(why) = refuse_bless(&target, &suite.dir) {
+        return Err(why);
+    }
     if let Some(p) = target.parent() {
-        std::fs::create_dir_all(p).map_err(io(p))?;
+        std::fs::create_dir_all(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        // Created inside (checked above), and still inside now that it exists.
+        if !std::fs::canonicalize(p).is_ok_and(|c| c.starts_with(&suite.dir)) {
+            return Err(format!(
+                "{} does not resolve inside the suite's folder",
+                p.display()
+            ));
+        }
     }
     let mut text = format!(
         "# baseline_case: {}\n# baseline_made_by: drape {} regress --update\n# baseline_git_commit: {}\n# baseline_command: drape {}\n",
@@ -335,8 +542,8 @@ fn bless(case: &Case, suite: &Suite, new_csv: &Path, args: &[String]) -> Result<
         git_commit(&suite.dir).unwrap_or_else(|| "none".into()),
         args.join(" ")
     );
-    text.push_str(&body);
-    std::fs::write(&target, text).map_err(io(&target))
+    text.push_str(body);
+    crate::output::write_atomic(&target, text.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// A case's `.fmu` that is not where the suite says is looked for by file name in the
@@ -370,8 +577,77 @@ fn resolve_fmu(system: &Path, suite: &Suite) -> PathBuf {
         .unwrap_or_else(|| system.to_path_buf())
 }
 
-fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResult {
+/// Removes what an earlier run left at `p` (a link is removed, not followed).
+fn remove_stale(p: &Path) -> Result<(), String> {
+    match std::fs::symlink_metadata(p) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("{}: {e}", p.display())),
+        Ok(m) if m.is_dir() => {
+            std::fs::remove_dir_all(p).map_err(|e| format!("{}: {e}", p.display()))
+        }
+        Ok(_) => std::fs::remove_file(p).map_err(|e| format!("{}: {e}", p.display())),
+    }
+}
+
+/// What the reading thread hands back: NEW's text and table, and the baseline (`Err`: why
+/// there is none to compare with).
+type ReadBack = (Result<(String, Table), String>, Result<Table, String>);
+
+/// Reads NEW and the baseline (bounded) in a thread and waits for it until `deadline` or a
+/// signal: a slow file system costs the case, not the suite.
+fn read_within(
+    output: &Path,
+    baseline: &Path,
+    deadline: Instant,
+    opts: &Options,
+) -> Result<ReadBack, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (output, baseline) = (output.to_path_buf(), baseline.to_path_buf());
+    std::thread::spawn(move || {
+        let new = crate::output::read_text_bounded(
+            &output,
+            compare::table::MAX_CSV_BYTES,
+            "a result CSV",
+        )
+        .map_err(|e| e.to_string())
+        .and_then(|text| {
+            Table::parse(&output, &text)
+                .map(|t| (text, t))
+                .map_err(|e| e.to_string())
+        });
+        let base = match std::fs::symlink_metadata(&baseline) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(format!(
+                "field `baseline`: {} does not exist (create it with --update)",
+                baseline.display()
+            )),
+            _ => Table::read(&baseline).map_err(|e| format!("field `baseline`: {e}")),
+        };
+        let _ = tx.send((new, base));
+    });
+    loop {
+        if let Some(sig) = opts.interrupted() {
+            return Err(format!("interrupted by {sig} while reading the results"));
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(
+                "reading the baseline and the worker's result took longer than the case's timeout"
+                    .into(),
+            );
+        }
+        match rx.recv_timeout(left.min(Duration::from_millis(50))) {
+            Ok(r) => return Ok(r),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err("the thread reading the results ended without an answer".into())
+            }
+        }
+    }
+}
+
+fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path, tmp: &Path) -> CaseResult {
     let started = Instant::now();
+    let deadline = started + Duration::from_secs_f64(case.timeout.min(1e9));
     let output = work.join("cases").join(format!("{}.csv", case.name));
     let mut r = CaseResult {
         name: case.name.clone(),
@@ -388,6 +664,25 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
         r.seconds = started.elapsed().as_secs_f64();
         r
     };
+    let stderr_path = work.join("cases").join(format!("{}.stderr", case.name));
+    let plots = work.join("plots").join(&case.name);
+    // What an earlier run left: only this run's worker output may be compared.
+    for p in [
+        &output,
+        &crate::output::with_suffix(&output, ".partial"),
+        &stderr_path,
+        &plots,
+    ] {
+        if let Err(e) = remove_stale(p) {
+            r.summary = format!("cannot remove the earlier run's file: {e}");
+            return finish(r);
+        }
+    }
+    let worker_tmp = tmp.join(&case.name);
+    if let Err(e) = std::fs::create_dir_all(&worker_tmp) {
+        r.summary = format!("{}: {e}", worker_tmp.display());
+        return finish(r);
+    }
     let mut case = case.clone();
     case.system = resolve_fmu(&case.system, suite);
     let case = &case;
@@ -396,8 +691,17 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
     args.push("--quiet".into());
     args.push("-o".into());
     args.push(output.display().to_string());
-    let stderr_path = work.join("cases").join(format!("{}.stderr", case.name));
-    match run_worker(&opts.exe, &suite.dir, &args, case.timeout, &stderr_path) {
+    let w = WorkerRun {
+        exe: &opts.exe,
+        dir: &suite.dir,
+        args: &args,
+        deadline,
+        stderr_path: &stderr_path,
+        tmpdir: &worker_tmp,
+    };
+    let worker = run_worker(&w, opts);
+    let _ = std::fs::remove_dir_all(&worker_tmp);
+    match worker {
         Err(e) => {
             r.summary = e.to_string();
             return finish(r);
@@ -407,6 +711,10 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
                 "worker killed after the case's timeout of {} s",
                 case.timeout
             );
+            return finish(r);
+        }
+        Ok(Worker::Interrupted(sig)) => {
+            r.summary = format!("interrupted by {sig}: the worker was stopped");
             return finish(r);
         }
         Ok(Worker::Failed { code, stderr }) => {
@@ -436,31 +744,43 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
         }
         Ok(Worker::Done) => {}
     }
-    let new = match Table::read(&output) {
+    // Deleted before the worker started: a regular file here now is the worker's.
+    if !std::fs::symlink_metadata(&output).is_ok_and(|m| m.is_file()) {
+        r.summary = format!(
+            "the worker exited 0 but wrote no result at {}",
+            output.display()
+        );
+        return finish(r);
+    }
+    let baseline_path = suite.dir.join(&case.baseline);
+    let (new, baseline) = match read_within(&output, &baseline_path, deadline, opts) {
+        Ok(x) => x,
+        Err(e) => {
+            r.summary = e;
+            return finish(r);
+        }
+    };
+    let (new_text, new) = match new {
         Ok(t) => t,
         Err(e) => {
             r.summary = format!("worker output unreadable: {e}");
             return finish(r);
         }
     };
-    let baseline_path = suite.dir.join(&case.baseline);
-    let baseline = if baseline_path.exists() {
-        Table::read(&baseline_path).map_err(|e| format!("field `baseline`: {e}"))
-    } else {
-        Err(format!(
-            "field `baseline`: {} does not exist (create it with --update)",
-            baseline_path.display()
-        ))
-    };
+    if let Some((_, why)) = new.incomplete() {
+        // Never blessed: a run that did not complete is no baseline.
+        r.summary = format!("the worker's result is incomplete: {why}");
+        return finish(r);
+    }
     let blessed = |mut r: CaseResult, was: String| {
-        match bless(case, suite, &output, &shown_args) {
+        match bless(case, suite, &new_text, &shown_args) {
             Ok(()) => {
                 r.status = Status::Updated;
                 r.summary = format!("baseline written to {} ({was})", case.baseline.display());
             }
             Err(e) => {
                 r.status = Status::Error;
-                r.summary = format!("--update: {e}");
+                r.summary = format!("--update: {e} ({was})");
             }
         }
         finish(r)
@@ -469,7 +789,7 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
         Ok(b) => b,
         Err(msg) => {
             if opts.update {
-                return blessed(r, "it had none".into());
+                return blessed(r, format!("was: {msg}"));
             }
             r.summary = msg;
             return finish(r);
@@ -493,18 +813,30 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
             return finish(r);
         }
     };
+    let mut details = compare::render(&cmp);
+    if !cmp.reference_problems.is_empty() {
+        // The baseline cannot vouch for anything: no verdict on the values.
+        let why = format!("baseline unusable: {}", cmp.reference_problems.join("; "));
+        r.comparison = Some(cmp);
+        if opts.update {
+            return blessed(r, format!("was: {why}"));
+        }
+        r.summary = why;
+        r.details = details;
+        return finish(r);
+    }
     let failing: Vec<String> = cmp
-        .failed_columns()
-        .map(|c| {
+        .problems()
+        .cloned()
+        .chain(cmp.failed_columns().map(|c| {
             format!(
                 "{} (max |Δ| {:.3e} at t = {} s)",
                 c.name,
                 c.max_deviation,
                 c.at.map_or("-".into(), |t| t.to_string())
             )
-        })
+        }))
         .collect();
-    let mut details = compare::render(&cmp);
     let mut status = if cmp.passed() {
         Status::Pass
     } else {
@@ -513,10 +845,15 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
     let mut summary = if cmp.passed() {
         format!("{} columns within tolerance", cmp.columns.len())
     } else {
+        let cols = cmp.failed_columns().count();
         format!(
-            "{} of {} columns out of tolerance: {}",
-            failing.len(),
+            "{} of {} columns out of tolerance{}: {}",
+            cols,
             cmp.columns.len(),
+            match cmp.problems().count() {
+                0 => String::new(),
+                n => format!(", {n} problem(s) with the rows"),
+            },
             failing.join(", ")
         )
     };
@@ -548,10 +885,9 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
         return blessed(r, format!("was {}", status.label()));
     }
     if !cmp.passed() {
-        let dir = work.join("plots").join(&case.name);
         for col in cmp.failed_columns() {
             let title = format!("{}: {}", case.name, col.name);
-            match compare::plot::column(&dir, &title, &baseline, &new, col) {
+            match compare::plot::column(&plots, &title, &baseline, &new, col) {
                 Ok(p) => r.plots.push(p),
                 Err(e) => details.push_str(&format!("\nplot: {e}")),
             }
@@ -564,13 +900,125 @@ fn run_case(case: &Case, suite: &Suite, opts: &Options, work: &Path) -> CaseResu
     finish(r)
 }
 
+/// Where each file the run writes goes, checked before anything runs: none may be a
+/// baseline or the suite file (resolved, links followed), and the JUnit path must not be a
+/// folder or other non-regular file.
+fn check_outputs(
+    suite: &Suite,
+    work: Option<&Path>,
+    junit: Option<&Path>,
+) -> Result<(), RegressError> {
+    let inputs: Vec<(PathBuf, String)> = suite
+        .cases
+        .iter()
+        .filter_map(|c| {
+            let p = suite.dir.join(&c.baseline);
+            suite::resolve_existing(&p).map(|r| (r, format!("the baseline of case {:?}", c.name)))
+        })
+        .chain(suite::resolve_existing(&suite.path).map(|p| (p, "the suite file".to_string())))
+        .collect();
+    let hit = |p: &Path, whole_tree: bool| {
+        inputs
+            .iter()
+            .find(|(i, _)| if whole_tree { i.starts_with(p) } else { i == p })
+    };
+    if let Some(w) = work {
+        let real = suite::resolve_existing(w).unwrap_or_else(|| w.to_path_buf());
+        for (sub, tree) in [
+            ("cases", true),
+            ("plots", true),
+            ("report.md", false),
+            ("report.html", false),
+        ] {
+            // Resolved itself: `cases` may be a link to the baselines' folder.
+            let at = suite::resolve_existing(&w.join(sub)).unwrap_or_else(|| real.join(sub));
+            if let Some((_, what)) = hit(&at, tree) {
+                return Err(RegressError::Output {
+                    option: "--report",
+                    path: w.to_path_buf(),
+                    message: format!(
+                        "its {sub} would overwrite {what}: choose a folder that holds no baseline there"
+                    ),
+                });
+            }
+        }
+        if let Ok(m) = std::fs::metadata(w) {
+            if !m.is_dir() {
+                return Err(RegressError::Output {
+                    option: "--report",
+                    path: w.to_path_buf(),
+                    message: "exists and is not a folder".into(),
+                });
+            }
+        }
+    }
+    if let Some(j) = junit {
+        let parent = j.parent().filter(|p| !p.as_os_str().is_empty());
+        if let Some(m) = parent.and_then(|p| std::fs::metadata(p).ok()) {
+            if !m.is_dir() {
+                return Err(RegressError::Output {
+                    option: "--junit",
+                    path: j.to_path_buf(),
+                    message: "its parent is not a folder".into(),
+                });
+            }
+        }
+        if let Ok(m) = std::fs::metadata(j) {
+            if !m.is_file() {
+                return Err(RegressError::Output {
+                    option: "--junit",
+                    path: j.to_path_buf(),
+                    message:
+                        "exists and is not a regular file (a folder?): the JUnit report is a file"
+                            .into(),
+                });
+            }
+        }
+        let real = suite::resolve_existing(j).unwrap_or_else(|| j.to_path_buf());
+        let in_report = work.and_then(suite::resolve_existing).is_some_and(|w| {
+            ["report.md", "report.html"]
+                .iter()
+                .any(|f| real == w.join(f))
+        });
+        if let Some((_, what)) = hit(&real, false) {
+            return Err(RegressError::Output {
+                option: "--junit",
+                path: j.to_path_buf(),
+                message: format!("would overwrite {what}"),
+            });
+        }
+        if in_report {
+            return Err(RegressError::Output {
+                option: "--junit",
+                path: j.to_path_buf(),
+                message: "is one of --report's own files".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Runs the suite's (filtered) cases on `opts.jobs` workers; results in suite order.
-/// `on_done` is called as each case finishes (for the console).
+/// `on_done` is called as each case finishes (for the console). Relative paths (the
+/// suite's folder, `report_dir`, `junit`) are made absolute here, once.
 pub fn run(
     suite: &Suite,
     opts: &Options,
     on_done: &(dyn Fn(&CaseResult) + Sync),
 ) -> Result<Outcome, RegressError> {
+    let mut suite = suite.clone();
+    suite.check_paths()?;
+    let suite = &suite;
+    let abs = |p: &Path| {
+        std::path::absolute(p).map_err(|source| RegressError::Io {
+            path: p.to_path_buf(),
+            source,
+        })
+    };
+    let mut opts = opts.clone();
+    opts.report_dir = opts.report_dir.as_deref().map(abs).transpose()?;
+    opts.junit = opts.junit.as_deref().map(abs).transpose()?;
+    let opts = &opts;
     let cases: Vec<&Case> = suite
         .cases
         .iter()
@@ -585,14 +1033,23 @@ pub fn run(
             opts.filter.clone().unwrap_or_default(),
         ));
     }
+    check_outputs(suite, opts.report_dir.as_deref(), opts.junit.as_deref())?;
+    let tempdir = |what: &str| {
+        tempfile::Builder::new()
+            .prefix(what)
+            .tempdir()
+            .map_err(|source| RegressError::Io {
+                path: std::env::temp_dir(),
+                source,
+            })
+    };
+    // The workers' TMPDIR: whatever a killed worker leaves there goes with this folder.
+    let tmp = tempdir("drape-regress-tmp-")?;
     let temp;
     let work = match &opts.report_dir {
         Some(d) => d.clone(),
         None => {
-            temp = tempfile::tempdir().map_err(|source| RegressError::Io {
-                path: std::env::temp_dir(),
-                source,
-            })?;
+            temp = tempdir("drape-regress-")?;
             temp.path().to_path_buf()
         }
     };
@@ -601,6 +1058,21 @@ pub fn run(
         path: cases_dir.clone(),
         source,
     })?;
+    // Created now: check again where they really are (a link made meanwhile).
+    check_outputs(suite, Some(&work), opts.junit.as_deref())?;
+    // An earlier run's reports must not pass for this run's if this one is cut short.
+    let stale: Vec<PathBuf> = [work.join("report.md"), work.join("report.html")]
+        .into_iter()
+        .chain(opts.junit.clone())
+        .collect();
+    for p in &stale {
+        if std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_dir()) {
+            std::fs::remove_file(p).map_err(|source| RegressError::Io {
+                path: p.clone(),
+                source,
+            })?;
+        }
+    }
     let started = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<CaseResult>>> = Mutex::new(vec![None; cases.len()]);
@@ -608,9 +1080,12 @@ pub fn run(
     std::thread::scope(|s| {
         for _ in 0..jobs {
             s.spawn(|| loop {
+                if opts.interrupted().is_some() {
+                    break;
+                }
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(case) = cases.get(k) else { break };
-                let r = run_case(case, suite, opts, &work);
+                let r = run_case(case, suite, opts, &work, tmp.path());
                 on_done(&r);
                 if let Ok(mut v) = results.lock() {
                     v[k] = Some(r);
@@ -618,17 +1093,35 @@ pub fn run(
             });
         }
     });
+    let interrupted = opts.interrupted();
     let results: Vec<CaseResult> = results
         .into_inner()
         .unwrap_or_default()
         .into_iter()
-        .flatten()
+        .zip(&cases)
+        .map(|(r, c)| {
+            r.unwrap_or_else(|| CaseResult {
+                name: c.name.clone(),
+                status: Status::Error,
+                summary: format!(
+                    "not run: interrupted by {}",
+                    interrupted.unwrap_or("a signal")
+                ),
+                details: String::new(),
+                comparison: None,
+                warnings: Vec::new(),
+                seconds: 0.0,
+                output: work.join("cases").join(format!("{}.csv", c.name)),
+                plots: Vec::new(),
+            })
+        })
         .collect();
     let outcome = Outcome {
         suite: suite.name.clone(),
         results,
         seconds: started.elapsed().as_secs_f64(),
         report_dir: work.clone(),
+        interrupted,
     };
     if opts.report_dir.is_some() {
         report::write(&outcome, &work)?;
@@ -674,6 +1167,11 @@ pub fn render(o: &Outcome) -> String {
         }
     }
     s.push_str(&format!("\n{}: {}\n", o.suite, o.tally()));
+    if let Some(sig) = o.interrupted {
+        s.push_str(&format!(
+            "interrupted by {sig}: running workers were stopped, no further case was started; this is no verdict\n"
+        ));
+    }
     s
 }
 

@@ -23,9 +23,12 @@ fn md_cell(s: &str) -> String {
 
 pub fn markdown(o: &Outcome) -> String {
     let mut s = format!(
-        "# Regression report: {}\n\n{}.\n\n| case | verdict | time [s] | summary |\n|---|---|---|---|\n",
+        "# Regression report: {}\n\n{}.\n\n{}| case | verdict | time [s] | summary |\n|---|---|---|---|\n",
         o.suite,
-        o.tally()
+        o.tally(),
+        o.interrupted.map_or(String::new(), |sig| format!(
+            "**Interrupted by {sig}**: running workers were stopped, no further case was started; this is no verdict.\n\n"
+        ))
     );
     for r in &o.results {
         s.push_str(&format!(
@@ -113,11 +116,10 @@ pub fn html(o: &Outcome) -> String {
     s
 }
 
-/// Writes `report.md` and `report.html` into `dir`.
+/// Writes `report.md` and `report.html` into `dir` (each staged and renamed into place).
 pub fn write(o: &Outcome, dir: &Path) -> Result<(), RegressError> {
     for (name, text) in [("report.md", markdown(o)), ("report.html", html(o))] {
-        let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|source| RegressError::Io { path: p, source })?;
+        crate::output::write_atomic(&dir.join(name), text.as_bytes())?;
     }
     Ok(())
 }

@@ -1,9 +1,16 @@
 //! The suite file (TOML, `docs/regression.md`): `[defaults]` for every case, then one
 //! `[[case]]` table per case. Unknown keys, wrong types, a case without a system or
-//! baseline, and duplicate names are errors naming the case and the field.
+//! baseline, duplicate names, negative times and steps are errors naming the case and the
+//! field.
+//!
+//! Baselines are the only files a suite makes drape write (`--update`), so each must stay
+//! inside the suite's folder: a relative path without `..`, not the suite file, not shared
+//! by two cases ([`Suite::parse`]), and once resolved on disk (symbolic links followed)
+//! still inside the folder and a regular file if it exists ([`Suite::check_paths`]).
+//! Systems and FMU directories are only read and may be anywhere.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
@@ -122,6 +129,60 @@ pub struct Case {
     pub timeout: f64,
 }
 
+/// The largest suite file read.
+pub const MAX_SUITE_BYTES: u64 = 16 << 20;
+
+/// `p` without `.` components, or why it cannot name a file inside the suite's folder.
+fn inside_relative(p: &Path) -> Result<PathBuf, String> {
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::Normal(x) => out.push(x),
+            Component::CurDir => {}
+            Component::ParentDir => {
+                return Err(format!(
+                    "{} contains `..`: baselines must stay inside the suite's folder",
+                    p.display()
+                ))
+            }
+            Component::RootDir | Component::Prefix(_) => {
+                return Err(format!(
+                "{} is absolute: baselines are relative to the suite's folder and stay inside it",
+                p.display()
+            ))
+            }
+        }
+    }
+    if out.as_os_str().is_empty() {
+        return Err(format!("{:?} names no file", p.display().to_string()));
+    }
+    Ok(out)
+}
+
+/// `p` with its longest existing ancestor resolved (symbolic links followed), the rest
+/// appended: where a write to `p` would land. `None` if nothing of it exists.
+pub fn resolve_existing(p: &Path) -> Option<PathBuf> {
+    let mut head = p.to_path_buf();
+    let mut tail: Vec<std::ffi::OsString> = Vec::new();
+    loop {
+        if let Ok(c) = std::fs::canonicalize(&head) {
+            let mut out = c;
+            for t in tail.iter().rev() {
+                out.push(t);
+            }
+            return Some(out);
+        }
+        let name = head.file_name()?.to_os_string();
+        tail.push(name);
+        if !head.pop() {
+            return None;
+        }
+        if head.as_os_str().is_empty() {
+            head = PathBuf::from(".");
+        }
+    }
+}
+
 impl Case {
     /// The `drape run` arguments of this case (without `-o`).
     pub fn run_args(&self, fmu_dirs: &[PathBuf]) -> Vec<String> {
@@ -197,12 +258,75 @@ fn with_field<T: serde::de::DeserializeOwned>(v: &toml::Value, e: toml::de::Erro
 }
 
 impl Suite {
+    /// Reads (bounded: a FIFO or device is refused before it is opened), parses and
+    /// [`check_paths`](Self::check_paths).
     pub fn load(path: &Path) -> Result<Suite, RegressError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RegressError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::parse(path, &text)
+        let text = crate::output::read_text_bounded(path, MAX_SUITE_BYTES, "a regress suite")?;
+        let mut s = Self::parse(path, &text)?;
+        s.check_paths()?;
+        Ok(s)
+    }
+
+    /// Makes [`dir`](Self::dir) and [`path`](Self::path) absolute (symbolic links resolved)
+    /// and checks every baseline on disk: where it resolves to (links followed) must be
+    /// inside the suite's folder and not the suite file, no two cases may reach the same
+    /// file, and an existing one must be a regular file (not a FIFO, device or folder). Run
+    /// by [`load`](Self::load) and again by [`super::run`].
+    pub fn check_paths(&mut self) -> Result<(), RegressError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| RegressError::Io { path, source }
+        };
+        let dir = std::fs::canonicalize(&self.dir).map_err(io(&self.dir))?;
+        let path = match self.path.file_name() {
+            Some(f) => dir.join(f),
+            None => self.path.clone(),
+        };
+        let file = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+        let mut seen: Vec<(PathBuf, String)> = Vec::new();
+        for c in &self.cases {
+            let bad = |message: String| RegressError::Suite {
+                path: self.path.clone(),
+                what: format!("case {:?}", c.name),
+                message: format!("field `baseline`: {message}"),
+            };
+            let target = dir.join(&c.baseline);
+            let Some(real) = resolve_existing(&target) else {
+                return Err(bad(format!("{} cannot be resolved", target.display())));
+            };
+            if !real.starts_with(&dir) {
+                return Err(bad(format!(
+                    "{} resolves to {}, outside the suite's folder {} (a symbolic link on the way?)",
+                    c.baseline.display(),
+                    real.display(),
+                    dir.display()
+                )));
+            }
+            if real == file {
+                return Err(bad(format!(
+                    "{} is the suite file itself",
+                    c.baseline.display()
+                )));
+            }
+            if let Some((_, other)) = seen.iter().find(|(p, _)| *p == real) {
+                return Err(bad(format!(
+                    "{} is the same file as the baseline of case {other:?}",
+                    c.baseline.display()
+                )));
+            }
+            if let Ok(m) = std::fs::metadata(&target) {
+                if !m.is_file() {
+                    return Err(bad(format!(
+                        "{} is not a regular file (a folder, FIFO or device)",
+                        target.display()
+                    )));
+                }
+            }
+            seen.push((real, c.name.clone()));
+        }
+        self.dir = dir;
+        self.path = path;
+        Ok(())
     }
 
     /// Parses suite text (`path` locates relative paths and names the file in messages).
@@ -320,6 +444,41 @@ impl Suite {
                 t.check(col)
                     .map_err(|e| bad(label.clone(), format!("field `tolerances`: {e}")))?;
             }
+            let stop_time = c.stop_time.or(defaults.stop_time);
+            if let Some(t) = stop_time.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+                return Err(bad(
+                    label,
+                    format!("field `stop_time` = {t} must be a finite time >= 0 s"),
+                ));
+            }
+            let step = c.step.or(defaults.step);
+            if let Some(h) = step.filter(|h| !(h.is_finite() && *h > 0.0)) {
+                return Err(bad(
+                    label,
+                    format!("field `step` = {h} must be a finite step > 0 s"),
+                ));
+            }
+            let baseline = inside_relative(&c.baseline)
+                .map_err(|m| bad(label.clone(), format!("field `baseline`: {m}")))?;
+            if path.file_name().is_some_and(|f| baseline.as_os_str() == f) {
+                return Err(bad(
+                    label,
+                    format!(
+                        "field `baseline`: {} is the suite file itself",
+                        c.baseline.display()
+                    ),
+                ));
+            }
+            if let Some(other) = cases.iter().find(|x| x.baseline == baseline) {
+                return Err(bad(
+                    label,
+                    format!(
+                        "field `baseline`: {} is also the baseline of case {:?} (each case needs its own: --update would overwrite one with the other)",
+                        c.baseline.display(),
+                        other.name
+                    ),
+                ));
+            }
             let timeout = c.timeout.or(defaults.timeout).unwrap_or(600.0);
             if !(timeout > 0.0 && timeout.is_finite()) {
                 return Err(bad(
@@ -331,11 +490,11 @@ impl Suite {
                 name: c.name,
                 system,
                 set: c.set,
-                stop_time: c.stop_time.or(defaults.stop_time),
-                step: c.step.or(defaults.step),
+                stop_time,
+                step,
                 jacobi: c.jacobi,
                 columns: c.columns,
-                baseline: c.baseline,
+                baseline,
                 spec,
                 binary_change: c.binary_change.unwrap_or(defaults.binary_change),
                 timeout,

@@ -173,3 +173,108 @@ fn provenance_differences() {
     let (guid, _) = provenance_diff(&same, &stamps(&fewer));
     assert!(guid[0].contains("component s") && guid[0].contains("not in the run"));
 }
+
+#[test]
+fn negative_times_and_steps_are_refused_at_load() {
+    for (from, to, want) in [
+        (
+            "stop_time = 5.0",
+            "stop_time = -5.0",
+            "field `stop_time` = -5 must be a finite time >= 0 s",
+        ),
+        (
+            "stop_time = 10.0",
+            "stop_time = 10.0\nstep = -0.1",
+            "field `step` = -0.1 must be a finite step > 0 s",
+        ),
+        (
+            "stop_time = 10.0",
+            "stop_time = 10.0\nstep = 0.0",
+            "field `step` = 0 must be",
+        ),
+        (
+            "stop_time = 10.0",
+            "stop_time = inf",
+            "field `stop_time` = inf",
+        ),
+    ] {
+        let e = parse(&GOOD.replacen(from, to, 1)).unwrap_err();
+        assert!(e.contains(want), "{to}: {e}");
+    }
+}
+
+#[test]
+fn baselines_must_stay_inside_the_suite_folder_and_be_their_own() {
+    for (baseline, want) in [
+        ("suite.toml", "is the suite file itself"),
+        ("./suite.toml", "is the suite file itself"),
+        ("../elsewhere.csv", "contains `..`"),
+        ("b/../../x.csv", "contains `..`"),
+        ("/tmp/x.csv", "is absolute"),
+        (".", "names no file"),
+        ("b/one.csv", "is also the baseline of case \"one\""),
+        ("./b//one.csv", "is also the baseline of case \"one\""),
+    ] {
+        let text = GOOD.replace("\"b/two.csv\"", &format!("{baseline:?}"));
+        let e = parse(&text).unwrap_err();
+        assert!(
+            e.contains("case \"two\"") && e.contains("field `baseline`") && e.contains(want),
+            "{baseline}: {e}"
+        );
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn baselines_that_resolve_outside_or_onto_the_suite_are_refused_on_disk() {
+    let outside = tempfile::tempdir().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let suite = d.path().join("suite.toml");
+    std::fs::write(&suite, GOOD).unwrap();
+    std::fs::create_dir(d.path().join("b")).unwrap();
+    let load = || Suite::load(&suite).map_err(|e| e.to_string());
+    assert!(load().is_ok());
+    // A baseline that is a link to the suite file.
+    std::os::unix::fs::symlink(&suite, d.path().join("b/one.csv")).unwrap();
+    let e = load().unwrap_err();
+    assert!(
+        e.contains("case \"one\"") && e.contains("suite file itself"),
+        "{e}"
+    );
+    std::fs::remove_file(d.path().join("b/one.csv")).unwrap();
+    // A folder on the way that is a link out of the suite's folder.
+    std::fs::remove_dir(d.path().join("b")).unwrap();
+    std::os::unix::fs::symlink(outside.path(), d.path().join("b")).unwrap();
+    let e = load().unwrap_err();
+    assert!(e.contains("outside the suite's folder"), "{e}");
+    std::fs::remove_file(d.path().join("b")).unwrap();
+    // Two names for one file.
+    std::fs::create_dir(d.path().join("b")).unwrap();
+    std::fs::write(d.path().join("b/one.csv"), "x").unwrap();
+    std::os::unix::fs::symlink(d.path().join("b/one.csv"), d.path().join("b/two.csv")).unwrap();
+    let e = load().unwrap_err();
+    assert!(
+        e.contains("same file as the baseline of case \"one\""),
+        "{e}"
+    );
+    std::fs::remove_file(d.path().join("b/two.csv")).unwrap();
+    // A FIFO as baseline (or a link to /dev/zero, which is outside): refused, not opened.
+    let fifo = std::ffi::CString::new(d.path().join("b/two.csv").to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(fifo.as_ptr(), 0o600) }, 0);
+    let e = load().unwrap_err();
+    assert!(e.contains("not a regular file"), "{e}");
+    std::fs::remove_file(d.path().join("b/two.csv")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", d.path().join("b/two.csv")).unwrap();
+    let e = load().unwrap_err();
+    assert!(e.contains("resolves to /dev/zero, outside"), "{e}");
+    let z = d.path().join("zero.toml");
+    std::os::unix::fs::symlink("/dev/zero", &z).unwrap();
+    let e = Suite::load(&z).unwrap_err().to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+}
+
+#[test]
+fn junit_text_is_always_well_formed_xml() {
+    let s = junit::clean("a\u{FFFE}b\u{FFFF}c\u{1}d\u{85}e\r\n\tf");
+    assert_eq!(s, "a\u{FFFD}b\u{FFFD}c\u{FFFD}d\u{FFFD}e\n\tf");
+}
