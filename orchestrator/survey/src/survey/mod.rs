@@ -12,6 +12,7 @@
 //!   estimator gains.
 
 pub mod cli;
+mod finite;
 pub mod plot;
 pub mod prior_map;
 pub mod report;
