@@ -9,19 +9,25 @@
 //!   through the same [`report::write_outputs`] as a local survey, so `summary.csv` is byte
 //!   for byte the local one.
 //!
+//! Every task carries its plan's identity ([`plan_identity`]: a SHA-256 of everything that
+//! makes the plan's results), and so does every per-run file (its task is in it); a per-run
+//! file ends with a checksum of its own content ([`seal`]). The merge recomputes the identity
+//! from its own arguments and FMUs and refuses any file that differs, naming the field.
+//!
 //! A task line is plain JSON (serde_json, reals as shortest round-trip decimals, read back
 //! exactly with `float_roundtrip`). A per-run file is JSON5 (json5 crate): the results hold
 //! `NaN` (e.g. a response that could not be estimated), which plain JSON cannot; json5 writes
 //! reals as Rust's round-trip decimal and reads them back exactly.
 
 use std::collections::BTreeMap;
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::finite;
 use super::report::{self, SurveyOptions, SurveyPlan};
 use super::runner::{RunResult, RunSpec, Survey};
 use super::study::{self, StudyOptions, StudyPlan};
@@ -29,13 +35,20 @@ use super::SurveyError;
 use crate::reduce::ResponseModel;
 
 /// The format of a task line and of a per-run file; bumped when either changes shape.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 /// The drape version that plans and runs tasks (a task from another version is refused).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 /// Per-run files larger than this are refused by the merge (one with its series kept is 5.7 MB on the default track).
 pub const MAX_RUN_FILE: u64 = 256 << 20;
 /// Task files larger than this are refused (the default 360-run plan is 277 kB).
 pub const MAX_TASK_FILE: u64 = 1 << 30;
+/// A task line longer than this is refused by `drape task - --serve` (a line is about 1 kB).
+pub const MAX_TASK_LINE: u64 = 1 << 20;
+/// Longest task id: `<id>.json` and its temporary `.<id>.json.XXXXXX.tmp` stay within the
+/// 255 bytes of a file name.
+pub const MAX_ID: usize = 200;
+/// How a per-run file's last line starts: `// sha256 <hex>` of every byte before that line.
+pub const CHECKSUM_LINE: &str = "// sha256 ";
 
 /// One run of a survey, self-contained: with the same drape version and FMUs, any machine
 /// reproduces the run bit for bit from this line alone.
@@ -44,7 +57,10 @@ pub const MAX_TASK_FILE: u64 = 1 << 30;
 pub struct Task {
     pub format: u32,
     pub drape_version: String,
-    /// Unique within its plan, stable for the same arguments: the per-run file's name.
+    /// The plan's identity ([`plan_identity`]), the same in every task of a plan.
+    pub plan: String,
+    /// Unique within its plan, stable for the same arguments: the per-run file's name
+    /// (ASCII letters, digits, `-` and `_` only).
     pub id: String,
     /// Position in the plan (0-based), what `drape task --index` selects.
     pub index: usize,
@@ -55,10 +71,14 @@ pub struct Task {
     pub track_length: Option<f64>,
     /// The system file as planned (`drape task --system` replaces it on a worker).
     pub system: PathBuf,
+    /// SHA-256 of the system file as planned (a worker's system file must have it too).
+    pub system_sha256: String,
     /// Gravimeter responses estimated besides the raw reduction ([`ResponseModel::label`]).
     pub responses: Vec<String>,
     /// GUID of each component's FMU (component name → GUID) when planned.
     pub fmus: BTreeMap<String, String>,
+    /// SHA-256 of each component's FMU archive (component name → hex) when planned.
+    pub fmu_sha256: BTreeMap<String, String>,
     /// The `cal:delay` calibration of this run's gravimeter [value, low, high] (s), flown
     /// once by the planning process so that no worker flies the calibration line again.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -68,7 +88,8 @@ pub struct Task {
     pub spec: RunSpec,
 }
 
-/// What `drape task` writes for one task: the task and its result.
+/// What `drape task` writes for one task: the task and its result (then, on the file's last
+/// line, its checksum: [`seal`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunFile {
@@ -97,6 +118,8 @@ pub enum ScaleoutError {
         line: usize,
         message: String,
     },
+    #[error("{}: no tasks in it", path.display())]
+    NoTasks { path: PathBuf },
     #[error("{}: {count} tasks, none selected by --index {index} (indices 0..{count})", path.display())]
     BadIndex {
         path: PathBuf,
@@ -105,11 +128,25 @@ pub enum ScaleoutError {
     },
     #[error("--index `{0}`: expected i, i..j (j excluded) or i..=j")]
     IndexSyntax(String),
+    #[error("--index `{index}`: {what} overflows (indices are at most {})", usize::MAX - 1)]
+    IndexOverflow { index: String, what: String },
     #[error("task {id}: planned by drape {planned} (task format {format}), this is drape {VERSION} (format {FORMAT}); plan it again with this drape")]
     Version {
         id: String,
         planned: String,
         format: u32,
+    },
+    #[error("task at index {index}: id {id:?} is not a plain file name ({reason}); its per-run file is `<id>.json` inside -o, so an id is ASCII letters, digits, `-` and `_`, at most {MAX_ID} bytes")]
+    BadId {
+        index: usize,
+        id: String,
+        reason: String,
+    },
+    #[error("task {id} is given twice (indices {first} and {second}): both would write {id}.json")]
+    DuplicateId {
+        id: String,
+        first: usize,
+        second: usize,
     },
     #[error("task {id}: component `{component}` was planned with FMU GUID {planned}, but {} has GUID {found}", path.display())]
     Guid {
@@ -119,11 +156,42 @@ pub enum ScaleoutError {
         found: String,
         path: PathBuf,
     },
+    #[error("task {id}: component `{component}` was planned with the FMU archive of SHA-256 {planned}, but {} has SHA-256 {found} (another build of the FMU)", path.display())]
+    FmuHash {
+        id: String,
+        component: String,
+        planned: String,
+        found: String,
+        path: PathBuf,
+    },
     #[error("task {id}: component `{component}` was planned, the system has no such component")]
     MissingComponent { id: String, component: String },
+    #[error("task {id}: the system's component `{component}` has no planned FMU {what} (the task's `{field}` names {named}); a task names the FMU of every component")]
+    Unplanned {
+        id: String,
+        component: String,
+        what: &'static str,
+        field: &'static str,
+        named: String,
+    },
+    #[error("task {id}: planned with a system file of SHA-256 {planned}, but {} has SHA-256 {found}", path.display())]
+    SystemHash {
+        id: String,
+        planned: String,
+        found: String,
+        path: PathBuf,
+    },
+    #[error("{}: {kind}, not a regular file: refused as {what} before it was opened", path.display())]
+    NotRegularIn {
+        path: PathBuf,
+        kind: &'static str,
+        what: &'static str,
+    },
+    #[error("{}: exists and is not a regular file (a symlink, a directory or a device); drape task writes per-run files only as regular files of their own", path.display())]
+    NotRegularOut { path: PathBuf },
     #[error("{}: corrupt per-run file: {message}", path.display())]
     CorruptRun { path: PathBuf, message: String },
-    #[error("{}: per-run file of another run: {message}", path.display())]
+    #[error("{}: per-run file {message}", path.display())]
     ForeignRun { path: PathBuf, message: String },
     #[error("the plan {} does not match these survey arguments: {message}", path.display())]
     PlanMismatch { path: PathBuf, message: String },
@@ -134,6 +202,8 @@ pub enum ScaleoutError {
         dir: PathBuf,
         names: String,
     },
+    #[error("none of the {total} runs has a result in {}: --partial merges the runs that are there, and there are none", dir.display())]
+    NothingToMerge { total: usize, dir: PathBuf },
     #[error("{failed} of {total} tasks failed (the others were written); first: {first}")]
     Failed {
         failed: usize,
@@ -149,6 +219,15 @@ fn file_stem(s: &str) -> String {
         .collect()
 }
 
+/// SHA-256 of `bytes`, lower-case hex.
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
 /// Component name → GUID of the loaded system's FMUs.
 pub fn fmu_guids(sv: &Survey) -> BTreeMap<String, String> {
     sv.system
@@ -158,8 +237,71 @@ pub fn fmu_guids(sv: &Survey) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// Component name → SHA-256 of the loaded system's FMU archives.
+pub fn fmu_hashes(sv: &Survey) -> BTreeMap<String, String> {
+    sv.system
+        .components
+        .iter()
+        .map(|c| (c.name.clone(), c.fmu.sha256().to_string()))
+        .collect()
+}
+
+/// What a plan's identity is the hash of.
+#[derive(Serialize)]
+struct Identity<'a> {
+    format: u32,
+    drape_version: &'a str,
+    scenario: &'a str,
+    track_length: Option<f64>,
+    system_sha256: &'a str,
+    responses: &'a [String],
+    fmus: &'a BTreeMap<String, String>,
+    fmu_sha256: &'a BTreeMap<String, String>,
+    /// Every run in order: case, planner, estimator, sampling, seed, seafloor, overrides
+    /// (`--set`, `--set-file`, the Pareto sweep's λ), which runs keep their series.
+    specs: &'a [RunSpec],
+}
+
+/// The identity of a plan: SHA-256 (hex) of the JSON of everything that makes its results,
+/// the drape version and task format, scenario, track length, system file hash, responses,
+/// every FMU's GUID and archive hash, and every run's spec in order (sampling, seeds,
+/// planners, estimator, seafloor, overrides). The system file's path is left out (it may
+/// differ between machines; its content is in).
+#[allow(clippy::too_many_arguments)]
+pub fn plan_identity(
+    scenario: &str,
+    track_length: Option<f64>,
+    system_sha256: &str,
+    responses: &[String],
+    fmus: &BTreeMap<String, String>,
+    fmu_sha256: &BTreeMap<String, String>,
+    specs: &[RunSpec],
+) -> Result<String, ScaleoutError> {
+    let id = Identity {
+        format: FORMAT,
+        drape_version: VERSION,
+        scenario,
+        track_length,
+        system_sha256,
+        responses,
+        fmus,
+        fmu_sha256,
+        specs,
+    };
+    let json = serde_json::to_vec(&id).map_err(|e| ScaleoutError::BadTask {
+        path: PathBuf::from("(plan)"),
+        line: 0,
+        message: e.to_string(),
+    })?;
+    Ok(sha256_hex(&json))
+}
+
 /// The tasks of a survey plan, in the plan's order.
-pub fn tasks(opt: &SurveyOptions, sv: &Survey, plan: &SurveyPlan) -> Vec<Task> {
+pub fn tasks(
+    opt: &SurveyOptions,
+    sv: &Survey,
+    plan: &SurveyPlan,
+) -> Result<Vec<Task>, ScaleoutError> {
     make_tasks(
         &opt.scenario,
         opt.track_length,
@@ -176,11 +318,21 @@ pub fn make_tasks(
     system: &Path,
     sv: &Survey,
     specs: &[RunSpec],
-) -> Vec<Task> {
+) -> Result<Vec<Task>, ScaleoutError> {
     let fmus = fmu_guids(sv);
+    let fmu_sha256 = fmu_hashes(sv);
     let responses: Vec<String> = sv.responses.iter().map(|r| r.label()).collect();
+    let plan = plan_identity(
+        scenario,
+        track_length,
+        &sv.system.sha256,
+        &responses,
+        &fmus,
+        &fmu_sha256,
+        specs,
+    )?;
     let calibrated = sv.responses.contains(&ResponseModel::CalibratedDelay);
-    specs
+    Ok(specs
         .iter()
         .enumerate()
         .map(|(index, spec)| {
@@ -188,20 +340,23 @@ pub fn make_tasks(
             Task {
                 format: FORMAT,
                 drape_version: VERSION.to_string(),
+                plan: plan.clone(),
                 id: format!("{index:05}-{}", file_stem(&label)),
                 index,
                 label,
                 scenario: scenario.to_string(),
                 track_length,
                 system: system.to_path_buf(),
+                system_sha256: sv.system.sha256.clone(),
                 responses: responses.clone(),
                 fmus: fmus.clone(),
+                fmu_sha256: fmu_sha256.clone(),
                 // A failed calibration is left to the worker, which records why.
                 calibration: calibrated.then(|| sv.calibrated_delay(spec).ok()).flatten(),
                 spec: spec.clone(),
             }
         })
-        .collect()
+        .collect())
 }
 
 /// One line per task.
@@ -219,26 +374,96 @@ pub fn to_lines(tasks: &[Task]) -> Result<String, ScaleoutError> {
     Ok(out)
 }
 
-/// Read tasks from a file, or from stdin for `-`. Blank lines are skipped.
+/// Read a user-named input whole (a task file, a plan, a per-run file): what the path names
+/// (symlinks followed) must be a regular file, checked here first so that a FIFO, a device, a
+/// socket or a directory is refused by kind before anything opens it, then
+/// [`drape_engine::output::read_bounded`] checks again, opens and reads at most `limit` bytes.
+fn read_input(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, ScaleoutError> {
+    let m = std::fs::metadata(path).map_err(|source| ScaleoutError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if !m.is_file() {
+        let t = m.file_type();
+        #[cfg(unix)]
+        let kind = {
+            use std::os::unix::fs::FileTypeExt;
+            if t.is_fifo() {
+                "a FIFO"
+            } else if t.is_char_device() {
+                "a character device"
+            } else if t.is_block_device() {
+                "a block device"
+            } else if t.is_socket() {
+                "a socket"
+            } else if t.is_dir() {
+                "a directory"
+            } else {
+                "not a file"
+            }
+        };
+        #[cfg(not(unix))]
+        let kind = if t.is_dir() {
+            "a directory"
+        } else {
+            "not a file"
+        };
+        return Err(ScaleoutError::NotRegularIn {
+            path: path.to_path_buf(),
+            kind,
+            what,
+        });
+    }
+    Ok(drape_engine::output::read_bounded(path, limit, what)?)
+}
+
+/// `bytes` as text, or which line (1-based) holds the first byte that is not UTF-8.
+fn utf8_text(bytes: Vec<u8>) -> Result<String, (usize, String)> {
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        (
+            line,
+            format!(
+                "not UTF-8 (byte {:#04x} at offset {at})",
+                bytes.get(at).copied().unwrap_or(0)
+            ),
+        )
+    })
+}
+
+/// Read tasks from a file, or from stdin for `-`. Blank lines are skipped. A file goes
+/// through [`read_input`] (a FIFO, a device or a directory is refused before it is opened,
+/// and anything over [`MAX_TASK_FILE`]).
 pub fn read_tasks(path: &Path) -> Result<Vec<Task>, ScaleoutError> {
-    let text = if path == Path::new("-") {
-        let mut s = String::new();
+    let bytes = if path == Path::new("-") {
+        let mut b = Vec::new();
         std::io::stdin()
-            .take(MAX_TASK_FILE)
-            .read_to_string(&mut s)
+            .take(MAX_TASK_FILE + 1)
+            .read_to_end(&mut b)
             .map_err(|source| ScaleoutError::Io {
                 path: path.to_path_buf(),
                 source,
             })?;
-        s
+        if b.len() as u64 > MAX_TASK_FILE {
+            return Err(drape_engine::output::OutputError::TooLarge {
+                path: path.to_path_buf(),
+                size: b.len() as u64,
+                limit: MAX_TASK_FILE,
+                what: "a task file",
+            }
+            .into());
+        }
+        b
     } else {
-        let bytes = drape_engine::output::read_bounded(path, MAX_TASK_FILE, "a task file")?;
-        String::from_utf8(bytes).map_err(|e| ScaleoutError::BadTask {
-            path: path.to_path_buf(),
-            line: 0,
-            message: e.to_string(),
-        })?
+        read_input(path, MAX_TASK_FILE, "a task file")?
     };
+    let text = utf8_text(bytes).map_err(|(line, message)| ScaleoutError::BadTask {
+        path: path.to_path_buf(),
+        line,
+        message,
+    })?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
@@ -258,16 +483,26 @@ pub fn read_tasks(path: &Path) -> Result<Vec<Task>, ScaleoutError> {
 pub fn parse_index(s: &str) -> Result<std::ops::Range<usize>, ScaleoutError> {
     let bad = || ScaleoutError::IndexSyntax(s.to_string());
     let num = |t: &str| t.trim().parse::<usize>().map_err(|_| bad());
+    let after = |b: usize| {
+        b.checked_add(1)
+            .ok_or_else(|| ScaleoutError::IndexOverflow {
+                index: s.to_string(),
+                what: format!("{b} + 1"),
+            })
+    };
     if let Some((a, b)) = s.split_once("..=") {
         let (a, b) = (num(a)?, num(b)?);
-        return (a <= b).then(|| a..b + 1).ok_or_else(bad);
+        if a > b {
+            return Err(bad());
+        }
+        return Ok(a..after(b)?);
     }
     if let Some((a, b)) = s.split_once("..") {
         let (a, b) = (num(a)?, num(b)?);
         return (a < b).then_some(a..b).ok_or_else(bad);
     }
     let a = num(s)?;
-    Ok(a..a + 1)
+    Ok(a..after(a)?)
 }
 
 /// Refuse a task of another drape version or task format.
@@ -282,35 +517,171 @@ pub fn check_version(t: &Task) -> Result<(), ScaleoutError> {
     Ok(())
 }
 
-/// Refuse a task whose FMU GUIDs differ from those of the loaded system.
+/// Refuse a task id that is not a plain file name: its per-run file `<id>.json` must lie
+/// inside the output directory (`../../x`, `/tmp/x`, `.hidden` and the like are refused).
+pub fn check_id(t: &Task) -> Result<(), ScaleoutError> {
+    let bad = |reason: String| ScaleoutError::BadId {
+        index: t.index,
+        id: t.id.clone(),
+        reason,
+    };
+    if t.id.is_empty() {
+        return Err(bad("it is empty".into()));
+    }
+    if t.id.len() > MAX_ID {
+        return Err(bad(format!("it is {} bytes long", t.id.len())));
+    }
+    if let Some(c) =
+        t.id.chars()
+            .find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_'))
+    {
+        return Err(bad(format!("it holds {c:?}")));
+    }
+    Ok(())
+}
+
+/// Refuse a task whose FMUs or system file differ from those of the loaded system: every
+/// component of the system must be planned with its FMU's GUID and archive hash (an empty
+/// `fmus` is refused), no other component may be planned, and the system file's hash must
+/// be the planned one.
 pub fn check_fmus(t: &Task, sv: &Survey) -> Result<(), ScaleoutError> {
-    for (component, planned) in &t.fmus {
-        let c = sv
-            .system
-            .components
-            .iter()
-            .find(|c| &c.name == component)
-            .ok_or_else(|| ScaleoutError::MissingComponent {
+    let named = |m: &BTreeMap<String, String>| {
+        if m.is_empty() {
+            "no component".to_string()
+        } else {
+            m.keys()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    for c in &sv.system.components {
+        let Some(planned) = t.fmus.get(&c.name) else {
+            return Err(ScaleoutError::Unplanned {
                 id: t.id.clone(),
-                component: component.clone(),
-            })?;
+                component: c.name.clone(),
+                what: "GUID",
+                field: "fmus",
+                named: named(&t.fmus),
+            });
+        };
         let found = &c.fmu.info().guid;
         if found != planned {
             return Err(ScaleoutError::Guid {
                 id: t.id.clone(),
-                component: component.clone(),
+                component: c.name.clone(),
                 planned: planned.clone(),
                 found: found.clone(),
                 path: c.fmu.path().to_path_buf(),
             });
         }
+        let Some(planned) = t.fmu_sha256.get(&c.name) else {
+            return Err(ScaleoutError::Unplanned {
+                id: t.id.clone(),
+                component: c.name.clone(),
+                what: "archive hash",
+                field: "fmu_sha256",
+                named: named(&t.fmu_sha256),
+            });
+        };
+        let found = c.fmu.sha256();
+        if found != planned {
+            return Err(ScaleoutError::FmuHash {
+                id: t.id.clone(),
+                component: c.name.clone(),
+                planned: planned.clone(),
+                found: found.to_string(),
+                path: c.fmu.path().to_path_buf(),
+            });
+        }
+    }
+    for component in t.fmus.keys().chain(t.fmu_sha256.keys()) {
+        if !sv.system.components.iter().any(|c| &c.name == component) {
+            return Err(ScaleoutError::MissingComponent {
+                id: t.id.clone(),
+                component: component.clone(),
+            });
+        }
+    }
+    if t.system_sha256 != sv.system.sha256 {
+        return Err(ScaleoutError::SystemHash {
+            id: t.id.clone(),
+            planned: t.system_sha256.clone(),
+            found: sv.system.sha256.clone(),
+            path: sv.system.path.clone(),
+        });
     }
     Ok(())
 }
 
-/// Where `drape task` writes a task's result.
+/// Where `drape task` writes a task's result (the id checked by [`check_id`]).
 pub fn run_file_path(dir: &Path, t: &Task) -> PathBuf {
     dir.join(format!("{}.json", t.id))
+}
+
+/// A per-run file's text: `body`, then a last line `// sha256 <hex>` of `body`'s bytes (a
+/// JSON5 comment).
+pub fn seal(body: &str) -> String {
+    format!("{body}\n{CHECKSUM_LINE}{}\n", sha256_hex(body.as_bytes()))
+}
+
+/// The body of a sealed per-run file, if its checksum line is there and agrees.
+fn unseal(text: &str) -> Result<&str, String> {
+    let trimmed = text.strip_suffix('\n').unwrap_or(text);
+    let (body, last) = trimmed.rsplit_once('\n').unwrap_or(("", trimmed));
+    let Some(sum) = last.strip_prefix(CHECKSUM_LINE) else {
+        return Err(format!(
+            "no checksum line at its end (`{CHECKSUM_LINE}…`): the file is cut, or was not written by drape task (format {FORMAT})"
+        ));
+    };
+    let sum = sum.trim();
+    if sum.len() != 64 || !sum.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(format!(
+            "its checksum line is incomplete (`{CHECKSUM_LINE}{sum}`): the file is cut"
+        ));
+    }
+    let found = sha256_hex(body.as_bytes());
+    if sum != found {
+        return Err(format!(
+            "checksum mismatch: its content has SHA-256 {found}, its checksum line says {sum}: the file was changed after drape task wrote it"
+        ));
+    }
+    Ok(body)
+}
+
+/// Write a per-run file inside `dir` without following a symlink: an existing destination
+/// that is not a regular file is refused, the content goes to a new temporary file beside it
+/// (created exclusively, so never through a planted link), which is renamed over it.
+fn write_run_file(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ScaleoutError> {
+    use std::io::Write;
+    let path = dir.join(name);
+    let io = |source| ScaleoutError::Io {
+        path: path.clone(),
+        source,
+    };
+    match std::fs::symlink_metadata(&path) {
+        Ok(m) if !m.file_type().is_file() => {
+            return Err(ScaleoutError::NotRegularOut { path });
+        }
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(io(e)),
+    }
+    let prefix = format!(".{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        // As File::create would (the umask applies), not tempfile's 0600.
+        b.permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    let mut tmp = b.tempfile_in(dir).map_err(io)?;
+    tmp.write_all(text.as_bytes())
+        .and_then(|()| tmp.as_file().sync_all())
+        .map_err(io)?;
+    tmp.persist(&path).map_err(|e| io(e.error))?;
+    Ok(path)
 }
 
 /// Options of [`run_tasks`].
@@ -344,7 +715,7 @@ fn load_key(t: &Task) -> LoadKey {
 }
 
 /// Run `tasks` (in parallel on the rayon pool) and write each result; returns the files written.
-/// Every task is checked (version, FMU GUIDs) before any runs.
+/// Every task is checked (version, id, FMU GUIDs and hashes, system file) before any runs.
 pub fn run_tasks(tasks: &[Task], opt: &TaskOptions) -> Result<Vec<PathBuf>, ScaleoutError> {
     run_tasks_cached(tasks, opt, &mut SurveyCache::default())
 }
@@ -355,10 +726,19 @@ pub fn run_tasks_cached(
     opt: &TaskOptions,
     cache: &mut SurveyCache,
 ) -> Result<Vec<PathBuf>, ScaleoutError> {
+    let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
     for t in tasks {
         check_version(t)?;
+        check_id(t)?;
+        if let Some(&first) = seen.get(t.id.as_str()) {
+            return Err(ScaleoutError::DuplicateId {
+                id: t.id.clone(),
+                first,
+                second: t.index,
+            });
+        }
+        seen.insert(&t.id, t.index);
     }
-    report::create_dir(&opt.out_dir)?;
     let mut groups: Vec<(_, Vec<&Task>)> = Vec::new();
     for t in tasks {
         let k = load_key(t);
@@ -367,16 +747,17 @@ pub fn run_tasks_cached(
             None => groups.push((k, vec![t])),
         }
     }
-    let mut written = Vec::new();
-    let mut failures = Vec::new();
-    for (key, group) in groups {
+    // Every group's survey is loaded and every task checked against it before anything is
+    // written or run.
+    let mut slots = Vec::with_capacity(groups.len());
+    for (key, group) in &groups {
         let first = group[0];
-        let slot = match cache.0.iter().position(|(k, _)| *k == key) {
+        let slot = match cache.0.iter().position(|(k, _)| k == key) {
             Some(i) => i,
             None => {
                 let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
                 let sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
-                cache.0.push((key, sv));
+                cache.0.push((key.clone(), sv));
                 cache.0.len() - 1
             }
         };
@@ -391,14 +772,25 @@ pub fn run_tasks_cached(
                 line: first.index + 1,
                 message: e.to_string(),
             })?;
+        for t in group {
+            check_fmus(t, sv)?;
+        }
+        slots.push(slot);
+    }
+    report::create_dir(&opt.out_dir)?;
+    if let Some(d) = &opt.dump_runs {
+        report::create_dir(d)?;
+    }
+    let mut written = Vec::new();
+    let mut failures = Vec::new();
+    for ((_, group), slot) in groups.iter().zip(slots) {
+        let sv = &mut cache.0[slot].1;
         if let Some(d) = &opt.dump_runs {
-            report::create_dir(d)?;
             sv.dump_dir = Some(d.clone());
         }
         sv.interrupt = opt.interrupt.clone();
         let sv = &*sv;
-        for t in &group {
-            check_fmus(t, sv)?;
+        for t in group {
             if let Some(d) = t.calibration {
                 sv.preset_calibration(&t.spec, d);
             }
@@ -416,12 +808,12 @@ pub fn run_tasks_cached(
                         task: (*t).clone(),
                         result,
                     };
-                    let path = run_file_path(&opt.out_dir, t);
                     let text = json5::to_string(&file).map_err(|e| ScaleoutError::CorruptRun {
-                        path: path.clone(),
+                        path: run_file_path(&opt.out_dir, t),
                         message: e.to_string(),
                     })?;
-                    drape_engine::output::write_atomic(&path, text.as_bytes())?;
+                    let path =
+                        write_run_file(&opt.out_dir, &format!("{}.json", t.id), &seal(&text))?;
                     written.push(path);
                 }
                 Err(e) => failures.push(e),
@@ -471,24 +863,86 @@ pub fn run_tasks_cached(
 /// `drape survey … --plan FILE`: write the survey's tasks; returns how many.
 pub fn write_plan(opt: &SurveyOptions, path: &Path) -> Result<usize, ScaleoutError> {
     let (sv, plan) = report::plan(opt)?;
-    let tasks = tasks(opt, &sv, &plan);
+    let tasks = tasks(opt, &sv, &plan)?;
     drape_engine::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
     Ok(tasks.len())
 }
 
-/// Read and check the per-run file of `t` in `dir`: `None` if it does not exist.
+/// The first field in which two tasks differ (the system file's path left out: it may differ
+/// between machines, its hash may not; and the plan's identity, which the callers compare
+/// after every field), with both values as JSON; `None` if they agree. The
+/// fields that tell plans apart come first when `plan_first`, those that tell the runs of one
+/// plan apart otherwise. A spec is compared field by field (`spec.extra`).
+fn task_difference(a: &Task, b: &Task, plan_first: bool) -> Option<(String, String, String)> {
+    use serde_json::Value;
+    let show = |v: Option<&Value>| {
+        let s = v.map_or_else(|| "nothing".to_string(), Value::to_string);
+        if s.chars().count() > 300 {
+            format!("{}…", s.chars().take(300).collect::<String>())
+        } else {
+            s
+        }
+    };
+    let (Ok(Value::Object(x)), Ok(Value::Object(y))) =
+        (serde_json::to_value(a), serde_json::to_value(b))
+    else {
+        return Some(("(task)".into(), a.label.clone(), b.label.clone()));
+    };
+    const PLAN: &[&str] = &[
+        "format",
+        "drape_version",
+        "scenario",
+        "track_length",
+        "system_sha256",
+        "responses",
+        "fmus",
+        "fmu_sha256",
+    ];
+    const RUN: &[&str] = &["id", "index", "label", "spec", "calibration"];
+    let (first, second) = if plan_first { (PLAN, RUN) } else { (RUN, PLAN) };
+    let keys = first
+        .iter()
+        .chain(second)
+        .map(|k| k.to_string())
+        .chain(x.keys().cloned())
+        .chain(y.keys().cloned());
+    for k in keys {
+        // The identity (`plan`) is compared last, by the callers: a field names more.
+        if k == "system" || k == "plan" || x.get(&k) == y.get(&k) {
+            continue;
+        }
+        if let (Some(Value::Object(sx)), Some(Value::Object(sy))) = (x.get(&k), y.get(&k)) {
+            for sk in sx.keys().chain(sy.keys()) {
+                if sx.get(sk) != sy.get(sk) {
+                    return Some((format!("{k}.{sk}"), show(sx.get(sk)), show(sy.get(sk))));
+                }
+            }
+        }
+        return Some((k.clone(), show(x.get(&k)), show(y.get(&k))));
+    }
+    None
+}
+
+/// Read and check the per-run file of `t` in `dir`: `None` if there is none. In order: a
+/// regular file within [`MAX_RUN_FILE`] (a FIFO or device is refused before it is opened),
+/// UTF-8, its checksum line agrees, JSON5 of a [`RunFile`], this drape's version and format,
+/// every real finite (NaN allowed), its task is the plan's task `t` in every field (the plan's
+/// identity included), its result is of that task.
 fn read_run(dir: &Path, t: &Task) -> Result<Option<RunResult>, ScaleoutError> {
     let path = run_file_path(dir, t);
-    if !path.exists() {
-        return Ok(None);
+    match std::fs::symlink_metadata(&path) {
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(ScaleoutError::Io { path, source }),
     }
-    let bytes = drape_engine::output::read_bounded(&path, MAX_RUN_FILE, "a per-run file")?;
+    let bytes = read_input(&path, MAX_RUN_FILE, "a per-run file")?;
     let corrupt = |message: String| ScaleoutError::CorruptRun {
         path: path.clone(),
         message,
     };
-    let text = String::from_utf8(bytes).map_err(|e| corrupt(e.to_string()))?;
-    let f: RunFile = json5::from_str(&text).map_err(|e| corrupt(e.to_string()))?;
+    let text = utf8_text(bytes).map_err(|(line, m)| corrupt(format!("line {line}: {m}")))?;
+    let body = unseal(&text).map_err(corrupt)?;
+    let f: RunFile = json5::from_str(body).map_err(|e| corrupt(e.to_string()))?;
     let foreign = |message: String| ScaleoutError::ForeignRun {
         path: path.clone(),
         message,
@@ -499,18 +953,53 @@ fn read_run(dir: &Path, t: &Task) -> Result<Option<RunResult>, ScaleoutError> {
             f.drape_version, f.format
         )));
     }
-    if f.task.spec != t.spec || f.result.spec != t.spec {
+    if let Some(inf) = finite::first_infinite(&f) {
+        let place = match inf.row_column() {
+            Some((column, row)) => format!("row {row} of column `{column}`"),
+            None => format!("field `{}`", inf.path_text()),
+        };
+        return Err(corrupt(format!(
+            "{} in {place}: a per-run file holds finite reals (or NaN where a statistic could not be computed)",
+            inf.value
+        )));
+    }
+    let same_plan = f.task.plan == t.plan;
+    if let Some((field, file, plan)) = task_difference(&f.task, t, !same_plan) {
+        let of = if same_plan {
+            "of another run"
+        } else {
+            "of another plan"
+        };
         return Err(foreign(format!(
-            "it holds `{}`, the plan's task {} is `{}`",
+            "{of}: its task's `{field}` is {file}, the plan's task {} (`{}`) has {plan}",
+            t.id, t.label
+        )));
+    }
+    if f.task.plan != t.plan {
+        return Err(foreign(format!(
+            "of another plan: its task's `plan` (the plan's identity) is {}, these arguments make {} (task {})",
+            f.task.plan, t.plan, t.id
+        )));
+    }
+    let spec_json = |s: &RunSpec| serde_json::to_value(s).ok();
+    if spec_json(&f.result.spec) != spec_json(&t.spec) {
+        return Err(foreign(format!(
+            "of another run: its result is of `{}`, its task (the plan's task {}) is `{}`",
             f.result.spec.label(),
             t.id,
             t.label
         )));
     }
-    if f.task.fmus != t.fmus {
+    let models: Vec<&str> = f
+        .result
+        .responses
+        .iter()
+        .map(|r| r.model.as_str())
+        .collect();
+    if models != t.responses.iter().map(String::as_str).collect::<Vec<_>>() {
         return Err(foreign(format!(
-            "it was run with other FMUs than planned ({:?}, planned {:?})",
-            f.task.fmus, t.fmus
+            "of another run: its `result.responses` are {models:?}, its task (the plan's task {}) lists {:?}",
+            t.id, t.responses
         )));
     }
     Ok(Some(f.result))
@@ -531,11 +1020,6 @@ fn check_plan(path: &Path, planned: &[Task], now: &[Task]) -> Result<(), Scaleou
     }
     for (p, n) in planned.iter().zip(now) {
         check_version(p)?;
-        // The system path may differ between machines; everything else must agree.
-        let same = Task {
-            system: n.system.clone(),
-            ..p.clone()
-        };
         if p.fmus != n.fmus {
             return Err(mismatch(format!(
                 "task {} was planned with FMU GUIDs {:?}, the FMUs loaded here have {:?}",
@@ -549,12 +1033,20 @@ fn check_plan(path: &Path, planned: &[Task], now: &[Task]) -> Result<(), Scaleou
                 p.id, p.label, p.spec.extra, n.spec.extra
             )));
         }
-        if &same != n {
+        // The system path may differ between machines; everything else must agree.
+        if let Some((field, planned, here)) = task_difference(p, n, true) {
             return Err(mismatch(format!(
-                "task {} is `{}` in the plan, these arguments make {} `{}`",
-                p.id, p.label, n.id, n.label
+                "task {} (`{}`): its `{field}` is {planned} in the plan, these arguments make {here}",
+                p.id, p.label
             )));
         }
+    }
+    // Every field agrees task by task; the identity also covers what no single task shows.
+    if let Some((p, n)) = planned.iter().zip(now).find(|(p, n)| p.plan != n.plan) {
+        return Err(mismatch(format!(
+            "task {}: the plan's identity is {}, these arguments make {}",
+            p.id, p.plan, n.plan
+        )));
     }
     Ok(())
 }
@@ -578,7 +1070,7 @@ pub fn merge(
     let started = Instant::now();
     let (sv, plan) = report::plan(opt)?;
     let planned = read_plan(&sv, plan_file)?;
-    let tasks = tasks(opt, &sv, &plan);
+    let tasks = tasks(opt, &sv, &plan)?;
     let (results, missing, notes) = gather(&tasks, dir, planned, partial)?;
     let output = report::write_outputs(opt, &sv, &plan, results, started, &notes)?;
     Ok(Merged { output, missing })
@@ -651,6 +1143,13 @@ fn gather(
         s.join(", ")
     };
     let mut notes = Vec::new();
+    if results.is_empty() && !tasks.is_empty() {
+        // Also with --partial: a summary of no run says nothing, and exit 0 would say it.
+        return Err(ScaleoutError::NothingToMerge {
+            total: tasks.len(),
+            dir: dir.to_path_buf(),
+        });
+    }
     if !missing.is_empty() {
         if !partial {
             return Err(ScaleoutError::Missing {
@@ -676,7 +1175,11 @@ fn gather(
 }
 
 /// The tasks of a study plan, in the plan's order.
-pub fn study_tasks(opt: &StudyOptions, sv: &Survey, plan: &StudyPlan) -> Vec<Task> {
+pub fn study_tasks(
+    opt: &StudyOptions,
+    sv: &Survey,
+    plan: &StudyPlan,
+) -> Result<Vec<Task>, ScaleoutError> {
     make_tasks(
         &opt.scenario,
         opt.track_length,
@@ -689,7 +1192,7 @@ pub fn study_tasks(opt: &StudyOptions, sv: &Survey, plan: &StudyPlan) -> Vec<Tas
 /// `drape study … --plan FILE`: write the study's tasks; returns how many.
 pub fn write_study_plan(opt: &StudyOptions, path: &Path) -> Result<usize, ScaleoutError> {
     let (sv, plan) = study::plan(opt)?;
-    let tasks = study_tasks(opt, &sv, &plan);
+    let tasks = study_tasks(opt, &sv, &plan)?;
     drape_engine::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
     Ok(tasks.len())
 }
@@ -704,7 +1207,7 @@ pub fn merge_study(
     let started = Instant::now();
     let (sv, plan) = study::plan(opt)?;
     let planned = read_plan(&sv, plan_file)?;
-    let tasks = study_tasks(opt, &sv, &plan);
+    let tasks = study_tasks(opt, &sv, &plan)?;
     let (results, missing, notes) = gather(&tasks, dir, planned, partial)?;
     let rows = study::write_outputs(opt, &sv, &plan, results, started, &notes)?;
     Ok((rows, missing))
@@ -771,29 +1274,104 @@ fn parse_batch(lines: &[String], line0: usize) -> Result<Vec<Task>, ScaleoutErro
         .collect()
 }
 
-/// `drape task - --serve`: run batches from stdin until it ends, the surveys loaded once.
+/// One line of `--serve`'s stdin: its text, or why it cannot be a task line.
+enum ServeLine {
+    Text(String),
+    Bad(String),
+}
+
+/// Read one line (without its end) of at most [`MAX_TASK_LINE`] bytes; `None` at the end of
+/// the input. A longer line is read to its end and dropped; a line that is not UTF-8 is kept
+/// as the reason it is refused. Only a read error of the input itself is an error.
+fn read_serve_line(input: &mut impl BufRead) -> std::io::Result<Option<ServeLine>> {
+    let mut buf = Vec::new();
+    let n = input
+        .by_ref()
+        .take(MAX_TASK_LINE + 1)
+        .read_until(b'\n', &mut buf)?;
+    if n == 0 {
+        return Ok(None);
+    }
+    if buf.last() == Some(&b'\n') {
+        buf.pop();
+    } else if buf.len() as u64 > MAX_TASK_LINE {
+        // Skip the rest of the line, in bounded pieces.
+        let mut skipped = buf.len() as u64;
+        loop {
+            let mut rest = Vec::new();
+            let n = input
+                .by_ref()
+                .take(MAX_TASK_LINE)
+                .read_until(b'\n', &mut rest)?;
+            skipped += n as u64;
+            if n == 0 || rest.last() == Some(&b'\n') {
+                break;
+            }
+        }
+        return Ok(Some(ServeLine::Bad(format!(
+            "longer than {MAX_TASK_LINE} bytes ({skipped} or more); a task line is about 1 kB"
+        ))));
+    }
+    Ok(Some(match utf8_text(buf) {
+        Ok(s) => ServeLine::Text(s),
+        Err((_, why)) => ServeLine::Bad(why),
+    }))
+}
+
+/// `drape task - --serve`: run batches from stdin until it ends, the surveys loaded once. A
+/// batch with a line that is not a task (not UTF-8, too long, not JSON of a task) is answered
+/// with `{"error": …}` naming the line and not run; the next batch is read as usual.
 fn serve(opt: &TaskOptions) -> Result<(), ScaleoutError> {
-    use std::io::{BufRead, Write};
+    use std::io::Write;
     let io = |source| ScaleoutError::Io {
         path: PathBuf::from("-"),
         source,
     };
     let mut cache = SurveyCache::default();
     let (stdin, stdout) = (std::io::stdin(), std::io::stdout());
+    let mut input = stdin.lock();
     let mut batch: Vec<String> = Vec::new();
+    // The first line of this batch that cannot be a task: its number and why.
+    let mut bad: Option<(usize, String)> = None;
+    let mut batch_bytes = 0u64;
     let mut line0 = 1;
-    let mut lines = stdin.lock().lines();
+    let mut lines_in_batch = 0;
     loop {
-        let line = lines.next().transpose().map_err(io)?;
-        match &line {
-            Some(l) if !l.trim().is_empty() => {
-                batch.push(l.clone());
+        let line = read_serve_line(&mut input).map_err(io)?;
+        let eof = line.is_none();
+        match line {
+            Some(ServeLine::Text(l)) if !l.trim().is_empty() => {
+                lines_in_batch += 1;
+                batch_bytes += l.len() as u64;
+                if bad.is_none() && batch_bytes > MAX_TASK_FILE {
+                    bad = Some((
+                        line0 + lines_in_batch - 1,
+                        format!("the batch is over {MAX_TASK_FILE} bytes"),
+                    ));
+                }
+                if bad.is_none() {
+                    batch.push(l);
+                }
                 continue;
             }
-            _ if batch.is_empty() => {}
+            Some(ServeLine::Bad(why)) => {
+                lines_in_batch += 1;
+                if bad.is_none() {
+                    bad = Some((line0 + lines_in_batch - 1, why));
+                }
+                continue;
+            }
+            _ if lines_in_batch == 0 => {}
             _ => {
-                let done = parse_batch(&batch, line0)
-                    .and_then(|tasks| run_tasks_cached(&tasks, opt, &mut cache));
+                let done = match bad.take() {
+                    Some((line, message)) => Err(ScaleoutError::BadTask {
+                        path: PathBuf::from("-"),
+                        line,
+                        message: format!("{message}; the batch was not run"),
+                    }),
+                    None => parse_batch(&batch, line0)
+                        .and_then(|tasks| run_tasks_cached(&tasks, opt, &mut cache)),
+                };
                 let reply = match done {
                     Ok(files) => ServeReply::Files(
                         files
@@ -814,9 +1392,11 @@ fn serve(opt: &TaskOptions) -> Result<(), ScaleoutError> {
                     .map_err(io)?;
             }
         }
-        line0 += batch.len() + 1;
+        line0 += lines_in_batch + 1;
+        lines_in_batch = 0;
+        batch_bytes = 0;
         batch.clear();
-        if line.is_none() {
+        if eof {
             return Ok(());
         }
     }
@@ -839,7 +1419,14 @@ pub fn select(
                 "{index} with --chunk 0"
             )));
         }
-        r = r.start.saturating_mul(k)..r.end.saturating_mul(k).min(all.len());
+        let times = |i: usize| {
+            i.checked_mul(k)
+                .ok_or_else(|| ScaleoutError::IndexOverflow {
+                    index: index.to_string(),
+                    what: format!("{i} × --chunk {k}"),
+                })
+        };
+        r = times(r.start)?..times(r.end)?.min(all.len());
     }
     if r.start >= all.len() {
         return Err(ScaleoutError::BadIndex {
@@ -872,7 +1459,15 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
     let all = if a.serve {
         Ok(Vec::new())
     } else {
-        read_tasks(&a.tasks)
+        read_tasks(&a.tasks).and_then(|all| {
+            if all.is_empty() {
+                Err(ScaleoutError::NoTasks {
+                    path: a.tasks.clone(),
+                })
+            } else {
+                Ok(all)
+            }
+        })
     };
     let selected = match all.and_then(|all| select(all, &a.tasks, a.index.as_deref(), a.chunk)) {
         Ok(s) => s,
@@ -1013,6 +1608,75 @@ mod tests {
         assert_eq!(parse_index("2..=5").unwrap(), 2..6);
         for bad in ["", "a", "5..2", "5..5", "-1", "1..=x", "3..=2"] {
             assert!(parse_index(bad).is_err(), "{bad}");
+        }
+        // The end of `..=` past usize::MAX is refused, not wrapped to an empty range.
+        let max = usize::MAX.to_string();
+        for over in [format!("0..={max}"), max.clone()] {
+            let e = parse_index(&over).unwrap_err();
+            assert!(
+                matches!(e, ScaleoutError::IndexOverflow { .. })
+                    && e.to_string().contains("overflows"),
+                "{e}"
+            );
+        }
+        assert_eq!(parse_index(&format!("0..{max}")).unwrap(), 0..usize::MAX);
+    }
+
+    #[test]
+    fn a_sealed_per_run_file_opens_and_any_change_is_refused() {
+        let body = "{\n  format: 3,\n  x: NaN,\n}";
+        let text = seal(body);
+        assert_eq!(unseal(&text).unwrap(), body);
+        let changed = text.replacen("format: 3", "format: 4", 1);
+        assert!(unseal(&changed).unwrap_err().contains("checksum mismatch"));
+        for cut in [&text[..text.len() / 2], &text[..text.len() - 10]] {
+            assert!(unseal(cut).unwrap_err().contains("cut"), "{cut}");
+        }
+        assert!(unseal("").unwrap_err().contains("no checksum line"));
+    }
+
+    #[test]
+    fn task_ids_are_plain_file_names() {
+        let spec = RunSpec {
+            case: 0,
+            planner: "p".into(),
+            estimator: true,
+            sampling: "s".into(),
+            seed: 1,
+            seafloor: super::super::scenario::Seafloor {
+                mean_depth: 100.0,
+                rms_height: 1.0,
+                length: 10.0,
+                hurst: 0.8,
+                slope: 0.0,
+            },
+            extra: Vec::new(),
+            keep_series: false,
+        };
+        let task = |id: &str| Task {
+            format: FORMAT,
+            drape_version: VERSION.into(),
+            plan: String::new(),
+            id: id.into(),
+            index: 0,
+            label: String::new(),
+            scenario: String::new(),
+            track_length: None,
+            system: PathBuf::new(),
+            system_sha256: String::new(),
+            responses: Vec::new(),
+            fmus: BTreeMap::new(),
+            fmu_sha256: BTreeMap::new(),
+            calibration: None,
+            spec: spec.clone(),
+        };
+        assert!(check_id(&task("00001-case_0_planner_x")).is_ok());
+        let long = "a".repeat(MAX_ID + 1);
+        for bad in [
+            "", "../../x", "/tmp/x", ".hidden", "a/b", "..", "a\0b", "é", &long,
+        ] {
+            let e = check_id(&task(bad)).unwrap_err();
+            assert!(matches!(e, ScaleoutError::BadId { .. }), "{bad}: {e}");
         }
     }
 }
