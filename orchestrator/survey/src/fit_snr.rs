@@ -299,6 +299,33 @@ fn extra_value(extra: &[(String, String)], name: &str) -> Option<f64> {
         .and_then(|(_, v)| v.trim().parse().ok())
 }
 
+/// The `planner.v_max` values the runs use, and a note when the sweep is not `--v-max`'s: an
+/// override of `planner.v_max` (`--set`, `--set-file`) is applied last, so it fixes v_max for
+/// every run and the sweep is that one value.
+fn v_max_used(opt: &FitOptions) -> Result<(Vec<f64>, Option<String>), SurveyError> {
+    let key = format!("{PLANNER}.v_max");
+    let Some((_, text)) = opt.extra.iter().rev().find(|(k, _)| *k == key) else {
+        return Ok((opt.v_max.clone(), None));
+    };
+    let v = text
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .ok_or_else(|| {
+            SurveyError::Options(format!(
+                "`{key}={text}`: not a finite positive velocity (m/s)"
+            ))
+        })?;
+    let note = (opt.v_max != [v]).then(|| {
+        format!(
+            "The override `{key}={text}` fixes v_max for every run, so v_max is {v:?} m/s only (the --v-max sweep {:?} was not run).",
+            opt.v_max
+        )
+    });
+    Ok((vec![v], note))
+}
+
 fn rows_of(
     r: &RunResult,
     opt: &FitOptions,
@@ -411,9 +438,10 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
             "the Planner FMU has no `smoothed` mode".into(),
         ));
     }
+    let (v_max, v_max_note) = v_max_used(opt)?;
     let f = |v: f64| format!("{v:?}");
     let mut specs: Vec<RunSpec> = Vec::new();
-    for &v in &opt.v_max {
+    for &v in &v_max {
         for seed in 1..=opt.seeds {
             let mut s = sv.spec(0, "smoothed", true, &opt.sampling, seed);
             s.keep_series = true;
@@ -496,7 +524,7 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
         }
         let mut text = format!(
             "# drape fit-snr: eq 21 noise model fitted to the `{}` reduction, scenario {}, sampling {}, seeds 1..={}, planner.v_max {:?}\n# noise variance = n_indep + n_path_coeff * mean((v_f - v_i)^2); SI units (m^2/s^4, 1/s^2)\n",
-            rf.reduction, sv.scenario.name, opt.sampling, opt.seeds, opt.v_max
+            rf.reduction, sv.scenario.name, opt.sampling, opt.seeds, v_max
         );
         let k = if fit.slope.value < 0.0 {
             let _ = writeln!(
@@ -518,6 +546,8 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
     let elapsed_s = started.elapsed().as_secs_f64();
     let md = markdown(
         opt,
+        &v_max,
+        v_max_note.as_deref(),
         &sv.scenario.name,
         &rows,
         &fits,
@@ -541,6 +571,8 @@ pub fn fit_snr(opt: &FitOptions) -> Result<FitOutput, SurveyError> {
 #[allow(clippy::too_many_arguments)]
 fn markdown(
     opt: &FitOptions,
+    v_max: &[f64],
+    v_max_note: Option<&str>,
     scenario: &str,
     rows: &[FitRow],
     fits: &[ReductionFit],
@@ -565,14 +597,14 @@ fn markdown(
         m,
         "# drape fit-snr: eq 21's noise model from simulation\n\n\
          Scenario `{scenario}`, smoothed planner, estimator on, gravimeter_sampling `{}`, 3-point stencil; \
-         `planner.v_max` ∈ {:?} m/s × seeds 1..={} = {runs} runs in {elapsed_s:.1} s. Extra overrides: {}.\n\n\
+         `planner.v_max` ∈ {:?} m/s × seeds 1..={} = {runs} runs in {elapsed_s:.1} s. Extra overrides: {}.{}\n\n\
          Model: noise variance = n_indep + k · mean((v_f − v_i)²), fitted by ordinary least squares over runs, \
          {:.0} % Student-t intervals. Noise variance = std² of (recovered − true anomaly) over the evaluation window \
          of one run, (m/s²)². v_f − v_i = the setpoint velocity (backward difference of `planner.z_goal`) at the \
          next update minus that at this update, for each update inside the window; mean((v_f − v_i)²) over \
          them, (m/s)²: {} to {} over the runs.\n",
         opt.sampling,
-        opt.v_max,
+        v_max,
         opt.seeds,
         if opt.extra.is_empty() {
             "none".to_string()
@@ -583,6 +615,7 @@ fn markdown(
                 .collect::<Vec<_>>()
                 .join(", ")
         },
+        v_max_note.map_or_else(String::new, |n| format!(" {n}")),
         LEVEL * 100.0,
         fmt_e(xmin),
         fmt_e(xmax),
