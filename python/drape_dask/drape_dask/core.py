@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -71,9 +73,52 @@ def start_plan(drape: str, survey_args: Sequence[str], tasks: Path,
     return Planning([drape, command, *survey_args, "--plan", str(tasks)], tasks)
 
 
+#: Task files larger than this are refused (drape's own limit, 1 GiB).
+MAX_TASK_FILE = 1 << 30
+
+#: A task id: what drape accepts (ASCII letters, digits, `-`, `_`; at most 200 bytes), so
+#: that its per-run file `<id>.json` is a plain name inside the part directory.
+_ID = re.compile(r"[A-Za-z0-9_-]{1,200}")
+
+
 def read_tasks(tasks: Path) -> list[str]:
-    """The non-blank lines of a task file (each one JSON task)."""
+    """The non-blank lines of a task file (each one JSON task). What the path names must be a
+    regular file (a FIFO or a device is refused before it is opened) of at most 1 GiB."""
+    try:
+        st = os.stat(tasks)
+    except OSError as e:
+        raise DrapeError(f"{tasks}: {e.strerror}") from e
+    if not stat.S_ISREG(st.st_mode):
+        raise DrapeError(f"{tasks}: not a regular file (a FIFO, a device or a directory): "
+                         "refused as a task file before it was opened")
+    if st.st_size > MAX_TASK_FILE:
+        raise DrapeError(f"{tasks}: {st.st_size} bytes, more than the {MAX_TASK_FILE} allowed "
+                         "for a task file")
     return [l for l in Path(tasks).read_text().splitlines() if l.strip()]
+
+
+def task_id(line: str) -> str:
+    """The id of a task line, refused unless it is a plain file name (as drape refuses it)."""
+    try:
+        t = json.loads(line)
+        tid, index = t["id"], t.get("index")
+    except (ValueError, KeyError, TypeError) as e:
+        raise DrapeError(f"not a drape task line ({e}): {line[:200]}") from e
+    if not isinstance(tid, str) or not _ID.fullmatch(tid):
+        raise DrapeError(f"task at index {index}: id {tid!r} is not a plain file name (ASCII "
+                         "letters, digits, `-` and `_`, at most 200 bytes); its per-run file "
+                         "would not be inside the part directory")
+    return tid
+
+
+def run_file_name(name: str) -> str:
+    """A per-run file name drape answered with: `<id>.json` for a plain id, else refused (no
+    path from a worker is ever joined to a local directory as given)."""
+    if not (isinstance(name, str) and name.endswith(".json")
+            and _ID.fullmatch(name[:-len(".json")])):
+        raise DrapeError(f"drape task answered with a file name {name!r} that is not "
+                         "`<task id>.json`")
+    return name
 
 
 def _die_with_parent() -> None:
@@ -132,7 +177,7 @@ def run_chunk(drape: str, lines: Sequence[str], fmu_dirs: Sequence[str] = (),
         preexec = _die_with_parent if sys.platform.startswith("linux") else None
         _drape(_task_cmd(drape, out, fmu_dirs, system, threads),
                input="\n".join(lines) + "\n", preexec_fn=preexec, env=_child_env())
-        return {p.name: p.read_bytes() for p in sorted(Path(out).glob("*.json"))}
+        return {run_file_name(p.name): p.read_bytes() for p in sorted(Path(out).glob("*.json"))}
     finally:
         shutil.rmtree(out, ignore_errors=True)
 
@@ -216,9 +261,11 @@ def run(client, opt: Options,
         lines = planning.lines()
     if opt.chunk < 1:
         raise ValueError("chunk must be at least 1")
+    # Every id is checked before anything is submitted.
+    ids = [task_id(l) for l in lines]
     todo = lines
     if opt.resume:
-        todo = [l for l in lines if not (part / f"{json.loads(l)['id']}.json").exists()]
+        todo = [l for l, i in zip(lines, ids) if not (part / f"{i}.json").exists()]
     chunks = [todo[i:i + opt.chunk] for i in range(0, len(todo), opt.chunk)]
     worker_drape = opt.worker_drape or opt.drape
     if opt.serve:
@@ -268,7 +315,7 @@ def _run_chunks(client, opt: Options, chunks: list[list[str]], worker_drape: str
             failures.append((json.loads(futures[f][0])["index"], e))
             continue
         for name, data in files.items():
-            write_atomic(part / name, data)
+            write_atomic(part / run_file_name(name), data)
         done_runs += len(files)
         done_chunks += 1
         if on_progress:

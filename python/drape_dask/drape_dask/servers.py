@@ -14,7 +14,7 @@ from typing import Sequence
 from distributed import get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .core import DrapeError, _child_env, _die_with_parent
+from .core import DrapeError, _child_env, _die_with_parent, run_file_name
 
 
 class _Server:
@@ -46,7 +46,7 @@ class _Server:
             raise DrapeError(f"drape task: {reply['error']}")
         files = {}
         for name in reply["files"]:
-            p = Path(self.out) / name
+            p = Path(self.out) / run_file_name(name)
             files[name] = p.read_bytes()
             p.unlink()
         return files
