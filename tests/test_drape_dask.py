@@ -161,3 +161,75 @@ def test_the_cli_runs_a_study_and_resumes_what_is_missing(fmu_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "2/2 runs (1/1 chunks)" in r.stderr, r.stderr
     assert (tmp_path / "dask" / csv).read_bytes() == (tmp_path / "local" / csv).read_bytes()
+
+
+def _plan(fmu_dir, tmp_path):
+    """A two-run plan (constant depth, estimator on and off, one seed) and its lines."""
+    tasks = tmp_path / "tasks.jsonl"
+    args = ["--seeds", "1", "--track-length", "400", "--sampling", "interval_mean",
+            "--planners", "constant_depth", "--pareto-lambdas", "", "--fmu-dir", str(fmu_dir),
+            "--system", str(ROOT / "systems" / "auv_survey.ssd"), "-o", str(tmp_path / "out")]
+    subprocess.run([str(drape_binary()), "survey", *args, "--plan", str(tasks)], check=True,
+                   capture_output=True)
+    return tasks, args, tasks.read_text().splitlines()
+
+
+@pytest.mark.parametrize("hostile", ["../../x", "/tmp/drape-dask-abs", ".hidden", "a/b"])
+def test_a_task_id_that_is_not_a_file_name_is_refused_before_anything_runs(fmu_dir, tmp_path,
+                                                                          hostile):
+    """A task `id` of `../../x` or an absolute path named a per-run file outside the part
+    directory. The runner refuses it before it submits anything (so no client is needed
+    here), and drape itself refuses it on a worker; nothing is written outside."""
+    tasks, args, lines = _plan(fmu_dir, tmp_path)
+    t = json.loads(lines[0])
+    t["id"] = hostile
+    lines[0] = json.dumps(t)
+    tasks.write_text("\n".join(lines) + "\n")
+    work = tmp_path / "deep" / "er" / "work"
+    opt = drape_dask.Options(drape=str(drape_binary()), survey_args=args, work=work,
+                             worker_fmu_dirs=[str(fmu_dir)], scratch=str(tmp_path),
+                             plan_file=tasks)
+    with pytest.raises(drape_dask.DrapeError) as e:
+        drape_dask.run(None, opt, on_progress=None)
+    assert repr(hostile) in str(e.value) and "not a plain file name" in str(e.value), e.value
+    # drape on the worker: the same refusal, from `drape task -`.
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    with pytest.raises(drape_dask.DrapeError) as e:
+        drape_dask.run_chunk(str(drape_binary()), [lines[0]], [str(fmu_dir)],
+                             scratch=str(scratch))
+    assert "not a plain file name" in str(e.value), e.value
+    assert not (tmp_path / "deep" / "x.json").exists()
+    assert not pathlib.Path("/tmp/drape-dask-abs.json").exists()
+    assert list(scratch.iterdir()) == [], "the chunk's scratch directory is removed"
+    assert not list((work / "part").glob("*")), "no per-run file written"
+
+
+def test_file_names_from_a_worker_are_plain_per_run_file_names():
+    """The names drape answers with are joined to the part directory only if they are
+    `<id>.json` for a plain id."""
+    from drape_dask.core import run_file_name
+
+    assert run_file_name("00001-case_0_x.json") == "00001-case_0_x.json"
+    for bad in ["../x.json", "/tmp/x.json", "a/b.json", ".x.json", "x.txt", "", "x.json/.."]:
+        with pytest.raises(drape_dask.DrapeError):
+            run_file_name(bad)
+
+
+def test_a_fifo_or_device_as_the_plan_file_is_refused_not_waited_on(tmp_path):
+    """`--plan FIFO` would block in open(); `/dev/zero` would read until memory runs out.
+    Both are refused by kind before anything opens them (in a child, so a regression fails
+    by timeout instead of hanging the suite)."""
+    fifo = tmp_path / "tasks.jsonl"
+    os.mkfifo(fifo)
+    zero = tmp_path / "zero.jsonl"
+    zero.symlink_to("/dev/zero")
+    code = ("import sys, drape_dask\n"
+            "try:\n    drape_dask.read_tasks(sys.argv[1])\nexcept drape_dask.DrapeError as e:\n"
+            "    print(e)\nelse:\n    sys.exit('read')\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python" / "drape_dask"))
+    for p in (fifo, zero):
+        r = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, text=True,
+                           env=env, timeout=60)
+        assert r.returncode == 0, r.stderr
+        assert str(p) in r.stdout and "not a regular file" in r.stdout, r.stdout
