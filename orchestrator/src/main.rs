@@ -329,7 +329,12 @@ fn read_for_inspect(
             path: path.to_owned(),
             detail,
         };
-        let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let bytes = drape::output::read_user_file(
+            path,
+            drape::fmu::unzip::MAX_XML_ENTRY,
+            "a model description",
+        )
+        .map_err(|e| bad(e.to_string()))?;
         let text = String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8: {e}")))?;
         Ok(drape::fmu::read_model_description(&text).map_err(bad)?)
     } else {

@@ -10,6 +10,9 @@
 //!   at the next step boundary, so the CSV gets its status line and temporary directories are
 //!   removed as the program unwinds normally. A second signal of the same kind kills at once.
 //! * [`write_atomic`], [`read_bounded`]: whole files, written staged, read with a size cap.
+//! * [`read_user_file`]: the one reader of files a user names (`--set-file`, a bare
+//!   modelDescription): a FIFO, device, socket or directory is refused before it is opened,
+//!   and so is a file over the cap.
 
 pub use crate::format::csv_field;
 use crate::observer::{Column, Observer, ObserverError, Outcome, Sample};
@@ -29,6 +32,12 @@ pub enum OutputError {
     },
     #[error("{0}: not a regular file (outputs are written beside the destination and renamed into place)")]
     NotRegular(PathBuf),
+    #[error("{path}: not a regular file but {kind}; {what} is read from a regular file only (refused without opening it)")]
+    NotRegularInput {
+        path: PathBuf,
+        kind: &'static str,
+        what: &'static str,
+    },
     #[error("{path}: {size} bytes, more than the {limit} bytes allowed for {what}")]
     TooLarge {
         path: PathBuf,
@@ -261,30 +270,82 @@ pub fn render_atomic<E>(
     Ok(Ok(()))
 }
 
-/// Reads a user-named file whole, refusing what is not a regular file (a FIFO, `/dev/zero`,
-/// a directory; symlinks are followed) and anything over `limit` bytes. The cap is checked
-/// on the metadata and again while reading, so a file growing meanwhile cannot exceed it.
+/// Reads a user-named file whole: [`read_user_file`].
 pub fn read_bounded(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, OutputError> {
-    let m = std::fs::metadata(path).map_err(io_err(path))?;
-    if !m.is_file() {
-        return Err(OutputError::NotRegular(path.to_owned()));
+    read_user_file(path, limit, what)
+}
+
+/// What a file that is not a regular one is, for messages.
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
     }
-    let too_large = |size| OutputError::TooLarge {
-        path: path.to_owned(),
-        size,
-        limit,
-        what,
+}
+
+/// Reads a file a user named (`what` says which, for messages) whole, with at most `limit`
+/// bytes. A FIFO, device, socket or directory (symlinks are followed) is refused before it
+/// is opened: opening a FIFO for reading blocks until a writer comes, where no signal
+/// handler can end the wait, and `/dev/zero` never ends. The file is then opened
+/// non-blocking and checked again on the open handle (the same regular file), so a name
+/// swapped for a FIFO in between cannot block either; the cap is checked on the size and
+/// again while reading, so a file growing meanwhile cannot exceed it.
+pub fn read_user_file(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, OutputError> {
+    use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+    let check = |m: &std::fs::Metadata| {
+        if !m.is_file() {
+            return Err(OutputError::NotRegularInput {
+                path: path.to_owned(),
+                kind: file_kind(m.file_type()),
+                what,
+            });
+        }
+        if m.len() > limit {
+            return Err(OutputError::TooLarge {
+                path: path.to_owned(),
+                size: m.len(),
+                limit,
+                what,
+            });
+        }
+        Ok(())
     };
-    if m.len() > limit {
-        return Err(too_large(m.len()));
+    let before = std::fs::metadata(path).map_err(io_err(path))?;
+    check(&before)?;
+    let f = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+        .open(path)
+        .map_err(io_err(path))?;
+    let now = f.metadata().map_err(io_err(path))?;
+    check(&now)?;
+    if (now.dev(), now.ino()) != (before.dev(), before.ino()) {
+        return Err(OutputError::Io {
+            path: path.to_owned(),
+            source: std::io::Error::other("replaced by another file while being opened"),
+        });
     }
-    let f = File::open(path).map_err(io_err(path))?;
-    let mut buf = Vec::with_capacity(m.len() as usize);
+    let mut buf = Vec::with_capacity(now.len() as usize);
     f.take(limit + 1)
         .read_to_end(&mut buf)
         .map_err(io_err(path))?;
     if buf.len() as u64 > limit {
-        return Err(too_large(buf.len() as u64));
+        return Err(OutputError::TooLarge {
+            path: path.to_owned(),
+            size: buf.len() as u64,
+            limit,
+            what,
+        });
     }
     Ok(buf)
 }
@@ -458,7 +519,10 @@ mod tests {
         ));
         assert!(matches!(
             read_bounded(Path::new("/dev/zero"), 10, "a test"),
-            Err(OutputError::NotRegular(_))
+            Err(OutputError::NotRegularInput {
+                kind: "a character device",
+                ..
+            })
         ));
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("big");
@@ -469,5 +533,43 @@ mod tests {
             "{e}"
         );
         assert_eq!(read_bounded(&p, 11, "a test").unwrap().len(), 11);
+    }
+
+    #[test]
+    fn a_fifo_a_directory_and_a_device_are_refused_without_blocking() {
+        let d = tempfile::tempdir().unwrap();
+        let fifo = d.path().join("fifo");
+        let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        // Through a symlink too: the link is followed, the FIFO is never opened (no writer
+        // exists, so an open for reading would block this test forever).
+        let link = d.path().join("link.set");
+        std::os::unix::fs::symlink(&fifo, &link).unwrap();
+        for (p, kind) in [
+            (fifo.as_path(), "a FIFO"),
+            (link.as_path(), "a FIFO"),
+            (d.path(), "a directory"),
+            (Path::new("/dev/null"), "a character device"),
+        ] {
+            let e = read_user_file(p, 1 << 20, "a parameter file").unwrap_err();
+            assert!(
+                matches!(&e, OutputError::NotRegularInput { kind: k, .. } if *k == kind),
+                "{}: {e}",
+                p.display()
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.contains("not a regular file") && msg.contains("a parameter file"),
+                "{msg}"
+            );
+        }
+        let ok = d.path().join("ok");
+        std::fs::write(&ok, b"a.b=1\n").unwrap();
+        assert_eq!(read_user_file(&ok, 6, "x").unwrap(), b"a.b=1\n");
+        assert!(matches!(
+            read_user_file(&ok, 5, "x"),
+            Err(OutputError::TooLarge { size: 6, .. })
+        ));
     }
 }

@@ -1,20 +1,24 @@
 //! Parameter files (`--set-file FILE`): one `component.variable=value` per line, the syntax
 //! of `--set` (parsed by [`RunConfig::parse_set`]); blank lines and lines starting with `#`
 //! are skipped. `drape fit-snr` writes such a file (`planner_snr.set`) for the Planner.
+//! Files are read by [`output::read_user_file`](crate::output::read_user_file): a FIFO or
+//! device is refused before it is opened, and a file over [`MAX_SET_FILE`] is refused.
 
 use std::path::{Path, PathBuf};
 
+use crate::output::{read_user_file, OutputError};
 use crate::RunConfig;
+
+/// Largest parameter file read: 1 MiB (some 20 000 lines; `drape fit-snr` writes five).
+pub const MAX_SET_FILE: u64 = 1 << 20;
 
 /// Why a parameter file could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SetFileError {
-    #[error("--set-file {}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("--set-file {0}")]
+    Read(#[source] OutputError),
+    #[error("--set-file {}: not UTF-8 text", path.display())]
+    NotText { path: PathBuf },
     #[error("--set-file {}, line {line}: {text:?} is not component.variable=value", path.display())]
     Syntax {
         path: PathBuf,
@@ -43,9 +47,10 @@ pub fn parse_set_text(path: &Path, text: &str) -> Result<Vec<(String, String)>, 
 
 /// Read a parameter file.
 pub fn read_set_file(path: &Path) -> Result<Vec<(String, String)>, SetFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SetFileError::Io {
+    let bytes = read_user_file(path, MAX_SET_FILE, "a parameter file (--set-file)")
+        .map_err(SetFileError::Read)?;
+    let text = String::from_utf8(bytes).map_err(|_| SetFileError::NotText {
         path: path.to_path_buf(),
-        source,
     })?;
     parse_set_text(path, &text)
 }
@@ -100,7 +105,27 @@ mod tests {
     #[test]
     fn a_missing_file_is_an_io_error_naming_it() {
         let e = read_set_file(Path::new("/nonexistent/x.set")).unwrap_err();
-        assert!(matches!(e, SetFileError::Io { .. }));
+        assert!(matches!(e, SetFileError::Read(OutputError::Io { .. })));
         assert!(e.to_string().contains("/nonexistent/x.set"));
+    }
+
+    #[test]
+    fn devices_oversize_and_binary_files_are_refused() {
+        let e = read_set_file(Path::new("/dev/zero"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("/dev/zero: not a regular file but a character device"),
+            "{e}"
+        );
+        let d = tempfile::tempdir().unwrap();
+        let big = d.path().join("big.set");
+        std::fs::write(&big, vec![b'#'; MAX_SET_FILE as usize + 1]).unwrap();
+        let e = read_set_file(&big).unwrap_err().to_string();
+        assert!(e.contains("more than the 1048576 bytes allowed"), "{e}");
+        let bin = d.path().join("bin.set");
+        std::fs::write(&bin, b"a.b=\xff\n").unwrap();
+        let e = read_set_file(&bin).unwrap_err().to_string();
+        assert!(e.contains("not UTF-8"), "{e}");
     }
 }
