@@ -165,6 +165,27 @@ pub fn check_regular(archive: &Path) -> Result<(), UnzipError> {
     }
 }
 
+/// Directories are created `rwxr-xr-x` and files `rw-r--r--` (less what the umask takes
+/// away), whatever the umask allows: nobody but their owner may change an extracted FMU
+/// (the unpack cache refuses entries that others could write).
+fn create_dirs(path: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::DirBuilderExt;
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o755)
+        .create(path)
+}
+
+fn create_file(path: &Path) -> std::io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o644)
+        .open(path)
+}
+
 /// Extracts `archive` into the existing directory `dest` under `limits`.
 /// Returns the relative paths of the files written.
 pub fn extract(
@@ -181,7 +202,21 @@ pub fn extract(
         source,
     };
     check_regular(archive)?;
-    let mut file = File::open(archive).map_err(io)?;
+    // Non-blocking, and checked again on the open handle: a name swapped for a FIFO after
+    // the check above cannot make the open wait for a writer.
+    let mut file = {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+            .open(archive)
+            .map_err(io)?
+    };
+    if !file.metadata().map_err(io)?.is_file() {
+        return Err(UnzipError::NotRegular {
+            archive: archive.to_owned(),
+        });
+    }
     if let Some(entry) = duplicate_name(&mut file).map_err(io)? {
         return Err(UnzipError::Duplicate {
             archive: archive.to_owned(),
@@ -260,14 +295,14 @@ pub fn extract(
             source,
         };
         if is_dir {
-            std::fs::create_dir_all(&out_path).map_err(write_err)?;
+            create_dirs(&out_path).map_err(write_err)?;
             continue;
         }
         if let Some(parent) = out_path.parent() {
-            std::fs::create_dir_all(parent).map_err(write_err)?;
+            create_dirs(parent).map_err(write_err)?;
         }
         let entry = zip.by_index(i).map_err(zip_err)?;
-        let mut out = File::create(&out_path).map_err(write_err)?;
+        let mut out = create_file(&out_path).map_err(write_err)?;
         let limit = entry_limit(&name, limits);
         let mut limited = entry.take(limit + 1);
         let mut buf = [0u8; 64 * 1024];
