@@ -231,6 +231,10 @@ pub struct ModelDescription {
     pub default_experiment: Option<DefaultExperiment>,
     pub model_variables: Vec<ScalarVariable>,
     pub model_structure: ModelStructure,
+    /// The child elements of `<fmiModelDescription>` in document order, each with its
+    /// 1-based line (FMI 2.0 §2.2.1 fixes their order; [`Problem::ElementOrder`]).
+    #[serde(skip)]
+    pub child_elements: Vec<(String, usize)>,
 }
 
 /// `<CoSimulation>`: absent flags are `false` (0 for the derivative order), as the XSD says.

@@ -354,11 +354,13 @@ impl At<'_> {
     }
 }
 
-/// 1-based line of every `<ScalarVariable>` start tag directly in `<ModelVariables>`, in order.
-fn variable_lines(text: &str) -> Vec<usize> {
+/// 1-based line of every `<ScalarVariable>` start tag directly in `<ModelVariables>`, in
+/// order, and the root's child elements in order with their lines.
+fn element_lines(text: &str) -> (Vec<usize>, Vec<(String, usize)>) {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(text);
     let mut lines = Vec::new();
+    let mut children = Vec::new();
     let (mut counted, mut line) = (0usize, 1usize);
     let mut stack: Vec<Vec<u8>> = Vec::new();
     loop {
@@ -371,11 +373,13 @@ fn variable_lines(text: &str) -> Vec<usize> {
                 stack.pop();
                 continue;
             }
-            Ok(Event::Eof) | Err(_) => return lines,
+            Ok(Event::Eof) | Err(_) => return (lines, children),
             Ok(_) => continue,
         };
-        if name == b"ScalarVariable" && stack.len() == 2 && stack[1].as_slice() == b"ModelVariables"
-        {
+        let variable = name == b"ScalarVariable"
+            && stack.len() == 2
+            && stack[1].as_slice() == b"ModelVariables";
+        if variable || stack.len() == 1 {
             // The tag starts at the first '<' after `before` (whitespace may precede it).
             let start = text
                 .get(before..)
@@ -387,7 +391,11 @@ fn variable_lines(text: &str) -> Vec<usize> {
                 .filter(|&&b| b == b'\n')
                 .count();
             counted = start;
-            lines.push(line);
+            if variable {
+                lines.push(line);
+            } else {
+                children.push((String::from_utf8_lossy(&name).into_owned(), line));
+            }
         }
         if is_start {
             stack.push(name);
@@ -703,7 +711,7 @@ pub(crate) fn read(text: &str) -> Result<ModelDescription, ReadError> {
         }
     };
 
-    let lines = variable_lines(text);
+    let (lines, child_elements) = element_lines(text);
     let mut model_variables = Vec::new();
     for (i, v) in root
         .model_variables
@@ -807,5 +815,6 @@ pub(crate) fn read(text: &str) -> Result<ModelDescription, ReadError> {
         default_experiment,
         model_variables,
         model_structure,
+        child_elements,
     })
 }

@@ -80,9 +80,23 @@ pub enum Problem {
     NoItems { name: String },
     #[error("enumeration type {name:?}: item value {value} is used twice (FMI 2.0 §2.2.3)")]
     DuplicateItem { name: String, value: i32 },
+    #[error("enumeration type {name:?}: item name {item:?} is used twice (values {first} and {second}); a value given by name would be ambiguous (FMI 2.0 §2.2.3)")]
+    DuplicateItemName {
+        name: String,
+        item: String,
+        first: i32,
+        second: i32,
+    },
+    #[error("<{element}> (line {line}) comes after <{after}> (line {after_line}), but the schema of fmiModelDescription orders its elements {} (FMI 2.0 §2.2.1)", ELEMENT_ORDER.join(", "))]
+    ElementOrder {
+        element: String,
+        line: usize,
+        after: String,
+        after_line: usize,
+    },
     #[error("{owner}: min {min} is greater than max {max} (FMI 2.0 §2.2.7)")]
     MinAboveMax { owner: String, min: f64, max: f64 },
-    #[error("variable {name:?} (line {line}): start {start} is outside [{}, {}] (FMI 2.0 §2.2.7: min <= start <= max)", fmt_bound(*min), fmt_bound(*max))]
+    #[error("variable {name:?} (line {line}): start {start} is outside [{}, {}] (FMI 2.0 §2.2.7: min <= start <= max)", fmt_bound(*min, "-inf"), fmt_bound(*max, "+inf"))]
     StartOutOfBounds {
         name: String,
         line: usize,
@@ -159,8 +173,45 @@ pub(crate) fn warnings(md: &ModelDescription) -> Vec<Warning> {
     out
 }
 
-fn fmt_bound(b: Option<f64>) -> String {
-    b.map_or("-inf/+inf".into(), |x| x.to_string())
+/// A bound for messages: `missing` (`-inf` for a min, `+inf` for a max) when there is none.
+fn fmt_bound(b: Option<f64>, missing: &str) -> String {
+    b.map_or(missing.into(), |x| x.to_string())
+}
+
+/// The elements of `<fmiModelDescription>` in the order its schema's `xs:sequence` gives
+/// them (FMI 2.0 §2.2.1), each at most once.
+const ELEMENT_ORDER: [&str; 9] = [
+    "ModelExchange",
+    "CoSimulation",
+    "UnitDefinitions",
+    "TypeDefinitions",
+    "LogCategories",
+    "DefaultExperiment",
+    "VendorAnnotations",
+    "ModelVariables",
+    "ModelStructure",
+];
+
+/// Each known element that comes after one the schema puts later. (The reader itself takes
+/// the elements in any order; fmpy's schema validation refuses such a file.)
+fn element_order(md: &ModelDescription, out: &mut Vec<Problem>) {
+    let rank = |name: &str| ELEMENT_ORDER.iter().position(|e| *e == name);
+    let mut latest: Option<(usize, &str, usize)> = None;
+    for (name, line) in &md.child_elements {
+        let Some(r) = rank(name) else {
+            continue;
+        };
+        match latest {
+            Some((lr, after, after_line)) if r < lr => out.push(Problem::ElementOrder {
+                element: name.clone(),
+                line: *line,
+                after: after.to_string(),
+                after_line,
+            }),
+            Some((lr, ..)) if r == lr => {}
+            _ => latest = Some((r, name, *line)),
+        }
+    }
 }
 
 const LEGAL: &[(Causality, Variability, Option<Initial>)] = {
@@ -265,6 +316,7 @@ fn check_unknowns(
 
 pub(crate) fn validate(md: &ModelDescription) -> Vec<Problem> {
     let mut out = Vec::new();
+    element_order(md, &mut out);
 
     let mut seen_units = BTreeSet::new();
     for u in &md.unit_definitions {
@@ -298,12 +350,23 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<Problem> {
                 });
             }
             let mut values = BTreeSet::new();
+            let mut names: HashMap<&str, i32> = HashMap::new();
             for i in &t.items {
                 if !values.insert(i.value) {
                     out.push(Problem::DuplicateItem {
                         name: t.name.clone(),
                         value: i.value,
                     });
+                }
+                if let Some(&first) = names.get(i.name.as_str()) {
+                    out.push(Problem::DuplicateItemName {
+                        name: t.name.clone(),
+                        item: i.name.clone(),
+                        first,
+                        second: i.value,
+                    });
+                } else {
+                    names.insert(&i.name, i.value);
                 }
             }
         }
@@ -543,4 +606,108 @@ fn expected_initial_unknowns(md: &ModelDescription) -> BTreeSet<u32> {
         }
     }
     expected
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::ModelDescription;
+
+    const MD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="T" guid="{t}">
+  <CoSimulation modelIdentifier="T"/>
+  <UnitDefinitions><Unit name="m"/></UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="E"><Enumeration><Item name="a" value="1"/><Item name="b" value="2"/></Enumeration></SimpleType>
+  </TypeDefinitions>
+  <DefaultExperiment stopTime="1"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="1" causality="parameter" variability="fixed"><Real start="5" unit="m"/></ScalarVariable>
+    <ScalarVariable name="e" valueReference="2" causality="parameter" variability="fixed"><Enumeration declaredType="E" start="1"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#;
+
+    fn problems(text: &str) -> Vec<String> {
+        ModelDescription::from_text(text)
+            .unwrap()
+            .validate()
+            .iter()
+            .map(|p| p.to_string())
+            .collect()
+    }
+
+    #[test]
+    fn the_valid_description_has_no_problem() {
+        assert_eq!(problems(MD), Vec::<String>::new());
+    }
+
+    #[test]
+    fn a_missing_bound_prints_as_the_infinity_of_its_side() {
+        let only_max = MD.replace(r#"<Real start="5""#, r#"<Real start="5" max="1""#);
+        assert!(
+            problems(&only_max)
+                .iter()
+                .any(|p| p.contains("start 5 is outside [-inf, 1]")),
+            "{:?}",
+            problems(&only_max)
+        );
+        let only_min = MD.replace(r#"<Real start="5""#, r#"<Real start="5" min="7""#);
+        assert!(
+            problems(&only_min)
+                .iter()
+                .any(|p| p.contains("start 5 is outside [7, +inf]")),
+            "{:?}",
+            problems(&only_min)
+        );
+    }
+
+    #[test]
+    fn duplicate_enumeration_item_names_are_a_problem() {
+        let dup = MD.replace(
+            r#"<Item name="b" value="2"/>"#,
+            r#"<Item name="a" value="2"/>"#,
+        );
+        assert_eq!(
+            problems(&dup),
+            vec![
+                r#"enumeration type "E": item name "a" is used twice (values 1 and 2); a value given by name would be ambiguous (FMI 2.0 §2.2.3)"#
+            ]
+        );
+    }
+
+    #[test]
+    fn elements_out_of_the_schema_order_are_a_problem_naming_both() {
+        // TypeDefinitions before UnitDefinitions: the reader reads both either way.
+        let units = "  <UnitDefinitions><Unit name=\"m\"/></UnitDefinitions>\n";
+        let swapped = MD.replace(units, "").replace(
+            "  <DefaultExperiment",
+            &format!("{units}  <DefaultExperiment"),
+        );
+        let md = ModelDescription::from_text(&swapped).unwrap();
+        assert_eq!(md.unit_definitions.len(), 1);
+        assert_eq!(md.type_definitions.len(), 1);
+        let p = problems(&swapped);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(
+            p[0].starts_with(
+                "<UnitDefinitions> (line 7) comes after <TypeDefinitions> (line 4), but the schema of fmiModelDescription orders its elements ModelExchange, CoSimulation, UnitDefinitions, TypeDefinitions,"
+            ) && p[0].ends_with("(FMI 2.0 §2.2.1)"),
+            "{p:?}"
+        );
+        // CoSimulation last: it comes after every other element.
+        let cs = "  <CoSimulation modelIdentifier=\"T\"/>\n";
+        let last = MD.replace(cs, "").replace(
+            "</fmiModelDescription>",
+            &format!("{cs}</fmiModelDescription>"),
+        );
+        let p = problems(&last);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(
+            p[0].starts_with("<CoSimulation> (line 13) comes after <ModelStructure> (line 12)"),
+            "{p:?}"
+        );
+        // Unknown elements (not in the schema) are skipped by the order rule as by the reader.
+        let extra = MD.replace("  <ModelStructure/>", "  <ModelStructure/>\n  <Extension/>");
+        assert_eq!(problems(&extra), Vec::<String>::new());
+    }
 }

@@ -391,6 +391,7 @@ fn empty_description() -> md2::ModelDescription {
         default_experiment: None,
         model_variables: Vec::new(),
         model_structure: md2::ModelStructure::default(),
+        child_elements: Vec::new(),
     }
 }
 
