@@ -972,6 +972,41 @@ fn non_finite_starts(info: &ModelInfo) -> Vec<String> {
         .collect()
 }
 
+/// Said of a component's [`default_experiment_problems`] (warnings, not problems).
+const UNUSED_EXPERIMENT: &str = "not used: the system's DefaultExperiment counts";
+
+/// What `drape run` of a lone FMU refuses in its DefaultExperiment (it gives the run's
+/// defaults): a value that is not a finite number (`NaN`, `INF`, `1e400`), a step that is
+/// not positive, a stop before the start. A system file's own DefaultExperiment counts
+/// instead of its components', so there these are warnings.
+fn default_experiment_problems(info: &ModelInfo) -> Vec<String> {
+    let de = info.default_experiment;
+    let mut out = Vec::new();
+    for (attribute, value) in [
+        ("startTime", de.start_time),
+        ("stopTime", de.stop_time),
+        ("stepSize", de.step_size),
+        ("tolerance", de.tolerance),
+    ] {
+        if let Some(x) = value.filter(|x| !x.is_finite()) {
+            out.push(format!(
+                "DefaultExperiment {attribute}={x} is not a finite number"
+            ));
+        }
+    }
+    if let Some(h) = de.step_size.filter(|h| *h <= 0.0) {
+        out.push(format!("DefaultExperiment stepSize={h} is not positive"));
+    }
+    if let (Some(start), Some(stop)) = (de.start_time, de.stop_time) {
+        if stop < start {
+            out.push(format!(
+                "DefaultExperiment stopTime={stop} is before startTime={start}"
+            ));
+        }
+    }
+    out
+}
+
 /// Lists every problem of an FMU or system file without running it: each FMU's structural
 /// problems (all FMUs, not only the first bad one), then, if every FMU could be read, the
 /// parameter bindings, timing and connections. `Err` only when the file itself is unreadable.
@@ -1012,6 +1047,7 @@ pub fn check_file_for(
             let (fmu, problems) = Fmu::open_unchecked(path, &limits)?;
             let mut out: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
             out.extend(non_finite_starts(fmu.info()));
+            out.extend(default_experiment_problems(fmu.info()));
             Ok(CheckReport {
                 problems: out,
                 warnings: fmu_warnings(&fmu, ""),
@@ -1036,6 +1072,11 @@ pub fn check_file_for(
                         Ok((fmu, problems)) => {
                             let prefix = format!("component {:?} ({}): ", c.name, p.display());
                             warnings.extend(fmu_warnings(&fmu, &prefix));
+                            warnings.extend(
+                                default_experiment_problems(fmu.info())
+                                    .iter()
+                                    .map(|w| format!("{prefix}{w} ({UNUSED_EXPERIMENT})")),
+                            );
                             out.extend(problems.iter().map(|pr| {
                                 format!("component {:?} ({}): {pr}", c.name, p.display())
                             }));
