@@ -12,6 +12,7 @@ use drape::{Algorithm, LoadOptions, RunConfig, System};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -132,6 +133,39 @@ struct CheckArgs {
     jacobi: bool,
     #[command(flatten)]
     choice: SystemChoice,
+}
+
+/// Set once a write to standard output has failed: the rest of a listing is dropped.
+static STDOUT_GONE: AtomicBool = AtomicBool::new(false);
+/// Set if that failure was not EPIPE (a full disk): the command then exits 1.
+static STDOUT_FAILED: AtomicBool = AtomicBool::new(false);
+
+/// `println!` for the listings of `check` and `inspect`. When the reader has gone
+/// (`drape check X | head -1`), writes fail with EPIPE, where `println!` panics (exit 101):
+/// here the rest of the listing is dropped and the command ends as it would have, with its
+/// own exit code, quietly and with its temporary files removed. Another write error is
+/// reported once and makes the exit code 1.
+macro_rules! out {
+    () => {
+        say(format_args!(""))
+    };
+    ($($arg:tt)*) => {
+        say(format_args!($($arg)*))
+    };
+}
+
+fn say(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return;
+    }
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{line}") {
+        STDOUT_GONE.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            STDOUT_FAILED.store(true, Ordering::Relaxed);
+            eprintln!("drape: error: cannot write to standard output: {e}");
+        }
+    }
 }
 
 /// A progress bar as an observer (only on a terminal, not with --quiet).
@@ -412,18 +446,18 @@ fn inspect_system(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
             "components": components,
             "parameter_sets": sets,
         });
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        out!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
         return Ok(ExitCode::SUCCESS);
     }
     if !file.ssd_files.is_empty() {
-        println!(
+        out!(
             "{}: {} system structure file(s): {}",
             args.fmu.display(),
             file.ssd_files.len(),
             file.ssd_files.join(", ")
         );
     }
-    println!("system {:?} ({}):", spec.name, file.ssd);
+    out!("system {:?} ({}):", spec.name, file.ssd);
     let w = spec
         .components
         .iter()
@@ -438,9 +472,9 @@ fn inspect_system(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         .max()
         .unwrap_or(0)
         .max("source".len());
-    println!("  {:w$}  {:ws$}  parameter sets", "component", "source");
+    out!("  {:w$}  {:ws$}  parameter sets", "component", "source");
     for c in &spec.components {
-        println!(
+        out!(
             "  {:w$}  {:ws$}  {}",
             c.name,
             c.source,
@@ -448,9 +482,9 @@ fn inspect_system(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         );
     }
     if sets.is_empty() {
-        println!("parameter sets: none");
+        out!("parameter sets: none");
     } else {
-        println!("parameter sets: {}", sets.join(", "));
+        out!("parameter sets: {}", sets.join(", "));
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -496,19 +530,20 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
                 .collect::<Vec<_>>(),
             "problems": problems.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        out!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
+    out!(
         "model:      {} ({})",
-        info.model_name, info.model_identifier
+        info.model_name,
+        info.model_identifier
     );
-    println!("guid:       {}", info.guid);
+    out!("guid:       {}", info.guid);
     if let Some(t) = &info.generation_tool {
-        println!("tool:       {t}");
+        out!("tool:       {t}");
     }
     if let Some(d) = &info.description {
-        println!("about:      {d}");
+        out!("about:      {d}");
     }
     let de = info.default_experiment;
     let parts: Vec<String> = [
@@ -520,7 +555,7 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     .iter()
     .filter_map(|(k, v)| v.map(|v| format!("{k} {}", drape::observer::fmt_real(v))))
     .collect();
-    println!(
+    out!(
         "experiment: {}",
         if parts.is_empty() {
             "(none)".to_string()
@@ -528,7 +563,7 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
             parts.join(", ")
         }
     );
-    println!();
+    out!();
     let header = [
         "name",
         "vr",
@@ -575,7 +610,7 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
                 out.push_str(&" ".repeat(width[i] - c.chars().count() + 2));
             }
         }
-        println!("{}", out.trim_end());
+        out!("{}", out.trim_end());
     };
     line(&header.map(str::to_string));
     for r in &rows {
@@ -583,10 +618,10 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     }
     let sets = alias_sets(&info);
     if !sets.is_empty() {
-        println!();
-        println!("alias sets (one value each; a master sets them through the settable one):");
+        out!();
+        out!("alias sets (one value each; a master sets them through the settable one):");
         for (key, names) in &sets {
-            println!("  {key}: {}", names.join(", "));
+            out!("  {key}: {}", names.join(", "));
         }
     }
     if !problems.is_empty() {
@@ -641,7 +676,7 @@ fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
     };
     let report = drape::system::check_file_for(&args.path, &opts, algorithm)?;
     for w in &report.warnings {
-        println!("  warning: {w}");
+        out!("  warning: {w}");
     }
     let mut problems = report.problems;
     // Structure fine: now load each binary (in a child process) and instantiate it.
@@ -651,12 +686,12 @@ fn check(args: &CheckArgs) -> Result<ExitCode, drape::Error> {
             drape::probe::probe_all(system.components.iter().map(|c| c.fmu.path().to_owned()));
     }
     if problems.is_empty() {
-        println!("{}: OK", args.path.display());
+        out!("{}: OK", args.path.display());
         return Ok(ExitCode::SUCCESS);
     }
-    println!("{}: {} problem(s)", args.path.display(), problems.len());
+    out!("{}: {} problem(s)", args.path.display(), problems.len());
     for p in &problems {
-        println!("  - {p}");
+        out!("  - {p}");
     }
     Ok(ExitCode::from(1))
 }
@@ -683,6 +718,7 @@ fn main() -> ExitCode {
         }
     };
     match result {
+        Ok(_) if STDOUT_FAILED.load(Ordering::Relaxed) => ExitCode::from(1),
         Ok(code) => code,
         Err(e) => {
             eprintln!("drape: error: {e}");
