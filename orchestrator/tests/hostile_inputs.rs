@@ -380,3 +380,251 @@ fn many_components_of_one_fmu_share_one_extracted_copy() {
     let rec = system.run_in_memory(&drape::RunConfig::default()).unwrap();
     assert_eq!(rec.len(), 11);
 }
+
+/// Makes a FIFO at `path` (nobody ever writes to it: opening it to read would block).
+fn mkfifo(path: &Path) {
+    let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+}
+
+#[test]
+fn fifos_devices_and_oversize_files_named_by_the_user_are_refused_before_opening() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("p.set");
+    mkfifo(&fifo);
+    let link = dir.path().join("link.set");
+    std::os::unix::fs::symlink(&fifo, &link).unwrap();
+    let big = dir.path().join("big.set");
+    std::fs::write(&big, vec![b'#'; (1 << 20) + 1]).unwrap();
+    let vehicle = common::fmu("Vehicle");
+    for (set_file, expect) in [
+        (s(&fifo), "not a regular file but a FIFO"),
+        (s(&link), "not a regular file but a FIFO"),
+        ("/dev/zero", "not a regular file but a character device"),
+        (
+            s(&big),
+            "1048577 bytes, more than the 1048576 bytes allowed",
+        ),
+    ] {
+        let started = Instant::now();
+        let o = drape(
+            dir.path(),
+            &[
+                "run",
+                s(&vehicle),
+                "--set-file",
+                set_file,
+                "-q",
+                "-o",
+                "o.csv",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(1), "{set_file}: {}", text(&o));
+        assert!(text(&o).contains(expect), "{set_file}: {}", text(&o));
+        assert!(started.elapsed() < Duration::from_secs(30), "{set_file}");
+        assert!(!dir.path().join("o.csv").exists());
+    }
+    // A model description given to inspect, and the system files and parameter sets of an
+    // .ssd (already checked by the SSP reader): a FIFO is refused, never opened.
+    let xml = dir.path().join("md.xml");
+    mkfifo(&xml);
+    let o = drape(dir.path(), &["inspect", s(&xml)]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("not a regular file but a FIFO"),
+        "{}",
+        text(&o)
+    );
+    let ssd_fifo = dir.path().join("fifo.ssd");
+    mkfifo(&ssd_fifo);
+    let ssv_fifo = dir.path().join("p.ssv");
+    mkfifo(&ssv_fifo);
+    std::fs::copy(&vehicle, dir.path().join("Vehicle.fmu")).unwrap();
+    let ssd = dir.path().join("binds.ssd");
+    std::fs::write(
+        &ssd,
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="s"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription">
+  <ssd:System name="s"><ssd:Elements>
+    <ssd:Component name="v" source="Vehicle.fmu">
+      <ssd:ParameterBindings><ssd:ParameterBinding source="p.ssv"/></ssd:ParameterBindings>
+    </ssd:Component>
+  </ssd:Elements></ssd:System>
+</ssd:SystemStructureDescription>"#,
+    )
+    .unwrap();
+    for path in [&ssd_fifo, &ssd] {
+        for cmd in ["check", "run"] {
+            let o = drape(dir.path(), &[cmd, s(path)]);
+            assert_eq!(
+                o.status.code(),
+                Some(1),
+                "{cmd} {}: {}",
+                path.display(),
+                text(&o)
+            );
+            assert!(
+                text(&o).contains("not a regular file"),
+                "{cmd} {}: {}",
+                path.display(),
+                text(&o)
+            );
+        }
+    }
+}
+
+#[test]
+fn check_refuses_a_default_experiment_that_run_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let de = r#"<DefaultExperiment startTime="0" stopTime="100" stepSize="0.1"/>"#;
+    for (edited, expect) in [
+        (
+            r#"<DefaultExperiment startTime="0" stopTime="100" stepSize="NaN"/>"#,
+            "DefaultExperiment stepSize=NaN is not a finite number",
+        ),
+        (
+            r#"<DefaultExperiment startTime="0" stopTime="1e400" stepSize="0.1"/>"#,
+            "DefaultExperiment stopTime=inf is not a finite number",
+        ),
+        (
+            r#"<DefaultExperiment startTime="0" stopTime="100" stepSize="-0.1"/>"#,
+            "DefaultExperiment stepSize=-0.1 is not positive",
+        ),
+        (
+            r#"<DefaultExperiment startTime="5" stopTime="1" stepSize="0.1"/>"#,
+            "DefaultExperiment stopTime=1 is before startTime=5",
+        ),
+    ] {
+        let fmu = dir.path().join("de.fmu");
+        common::edited_fmu(&common::fmu("Vehicle"), &fmu, |md| {
+            assert!(md.contains(de));
+            md.replace(de, edited)
+        });
+        let o = drape(dir.path(), &["check", s(&fmu)]);
+        assert_eq!(o.status.code(), Some(1), "{edited}: {}", text(&o));
+        assert!(text(&o).contains(expect), "{edited}: {}", text(&o));
+        // What check says is what run does: refused before the run, no file.
+        let o = drape(dir.path(), &["run", s(&fmu), "-q", "-o", "o.csv"]);
+        assert_eq!(o.status.code(), Some(1), "{edited}: run: {}", text(&o));
+        assert!(!dir.path().join("o.csv").exists());
+    }
+}
+
+#[test]
+fn check_and_inspect_end_quietly_when_their_reader_has_gone() {
+    let vehicle = common::fmu("Vehicle");
+    for args in [
+        vec!["check", s(&vehicle)],
+        vec!["inspect", s(&vehicle)],
+        vec!["inspect", "--json", s(&vehicle)],
+    ] {
+        // As `drape check X | head -1` once head has exited: the pipe's reading end closed.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
+            .args(&args)
+            .env("DRAPE_FMU_DIR", common::fmu_dir())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        // Its own exit code (the FMU is fine), nothing on stderr.
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+    // A check that finds problems keeps its exit code 1; another write error (a full disk)
+    // is reported, exit 1.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str], stdout: std::process::Stdio| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
+            .args(args)
+            .stdout(stdout)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        child.wait_with_output().unwrap()
+    };
+    let nofmi = dir.path().join("nofmi.fmu");
+    vehicle_with(&nofmi, "binaries/linux64/Vehicle.so", b"");
+    let o = run(&["check", s(&nofmi)], std::process::Stdio::piped());
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = run(&["inspect", s(&vehicle)], full.into());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot write to standard output: No space left on device"),
+        "{err}"
+    );
+}
+
+#[test]
+fn check_refuses_elements_out_of_schema_order_and_duplicate_item_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let planner = common::fmu("Planner");
+    // TypeDefinitions moved before UnitDefinitions: both still read, but against the order
+    // of fmiModelDescription's schema.
+    let fmu = dir.path().join("order.fmu");
+    common::edited_fmu(&planner, &fmu, |md| {
+        let (a, rest) = md.split_once("  <UnitDefinitions>").unwrap();
+        let (units, rest) = rest.split_once("  <TypeDefinitions>").unwrap();
+        let (types, rest) = rest.split_once("</TypeDefinitions>\n").unwrap();
+        format!("{a}  <TypeDefinitions>{types}</TypeDefinitions>\n  <UnitDefinitions>{units}{rest}")
+    });
+    let o = drape(dir.path(), &["check", s(&fmu)]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("<UnitDefinitions> (line ")
+            && text(&o).contains(") comes after <TypeDefinitions> (line 4)")
+            && text(&o).contains("(FMI 2.0 §2.2.1)"),
+        "{}",
+        text(&o)
+    );
+    // Two enumeration items named "smoothed": `--set Planner.mode=smoothed` would take one
+    // of them silently.
+    let fmu = dir.path().join("items.fmu");
+    common::edited_fmu(&planner, &fmu, |md| {
+        assert!(md.contains(r#"<Item name="optimal" value="4""#));
+        md.replace(
+            r#"<Item name="optimal" value="4""#,
+            r#"<Item name="smoothed" value="4""#,
+        )
+    });
+    let expect =
+        r#"enumeration type "PlannerMode": item name "smoothed" is used twice (values 3 and 4)"#;
+    let o = drape(dir.path(), &["check", s(&fmu)]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains(expect), "{}", text(&o));
+    let o = drape(
+        dir.path(),
+        &[
+            "run",
+            s(&fmu),
+            "--set",
+            "Planner.mode=smoothed",
+            "-q",
+            "-o",
+            "o.csv",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains(expect), "{}", text(&o));
+}
