@@ -399,7 +399,8 @@ fn signal_dictionaries_and_misfit_transformations_are_refused() {
     for args in [vec!["check", s(&ssd)], vec!["run", s(&ssd), "-o", s(&out)]] {
         let o = drape(&args);
         assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-        let e = stderr(&o);
+        // run says it on stderr; check lists it among the file's problems.
+        let e = stderr(&o) + &String::from_utf8_lossy(&o.stdout);
         assert!(
             e.contains("d.ssd: the <ssd:SignalDictionaries> of system \"pair\"")
                 && e.contains("is not supported by drape"),
@@ -489,7 +490,7 @@ fn ssd_and_parameter_set_are_chosen_inside_an_ssp() {
     // Without a choice the two sets bind a.u twice: refused, naming the sets.
     let o = drape(&["check", s(&ssp)]);
     assert_eq!(o.status.code(), Some(1));
-    let e = stderr(&o);
+    let e = String::from_utf8_lossy(&o.stdout);
     assert!(
         e.contains("choose one with --parameter-set NAME (sets: low, high)"),
         "{e}"

@@ -523,13 +523,16 @@ fn parameter_set(
     prefix: &str,
     origin: &str,
     ssd_units: &[Unit],
-) -> Result<(), SspError> {
+    errs: &mut Vec<SspError>,
+) {
     let set_name = set.attr("name").unwrap_or("").to_string();
-    let own_units = units(path, set)?;
+    let own_units = note(errs, units(path, set)).unwrap_or_default();
     comp.parameter_sets.push(set_name.clone());
     for params in set.children_named("Parameters") {
         for p in params.children_named("Parameter") {
-            let name = required(path, p, "name")?;
+            let Some(name) = note(errs, required(path, p, "name")) else {
+                continue;
+            };
             let Some(name) = name.strip_prefix(prefix) else {
                 continue;
             };
@@ -541,8 +544,11 @@ fn parameter_set(
                 component: comp.name.clone(),
                 name: name.into(),
                 found: v.name.clone(),
-            })?;
-            let text = required(path, v, "value")?;
+            });
+            let (Some(ty), Some(text)) = (note(errs, ty), note(errs, required(path, v, "value")))
+            else {
+                continue;
+            };
             let unit = match ty {
                 VarType::Real => v.attr("unit").map(str::to_owned),
                 _ => None,
@@ -561,7 +567,18 @@ fn parameter_set(
             });
         }
     }
-    Ok(())
+}
+
+/// Keeps a recoverable problem and goes on without the element it concerns, so that
+/// `drape check` lists every problem of a system file at once ([`open_for_check`]).
+fn note<T>(errs: &mut Vec<SspError>, r: Result<T, SspError>) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            errs.push(e);
+            None
+        }
+    }
 }
 
 /// `xs:boolean`.
@@ -710,6 +727,28 @@ pub fn parse_ssd_text(path: &Path, text: &str, base_dir: &Path) -> Result<System
 /// Parses `.ssd` text keeping the parameters of every parameter set (each tagged with its
 /// set's name), before [`select_parameter_set`].
 pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemSpec, SspError> {
+    let mut errs = Vec::new();
+    let spec = parse_ssd_collecting(path, text, base_dir, &mut errs)?;
+    first_or(spec, errs)
+}
+
+/// `value`, or the first of `errs`.
+fn first_or<T>(value: T, errs: Vec<SspError>) -> Result<T, SspError> {
+    match errs.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(value),
+    }
+}
+
+/// [`parse_ssd_all`] that goes on after a problem it can leave behind (a component,
+/// connector, parameter, binding or connection of its own, a bad number), keeping it in
+/// `errs`; `Err` only when nothing more can be read (not XML, not an SSD, no system).
+fn parse_ssd_collecting(
+    path: &Path,
+    text: &str,
+    base_dir: &Path,
+    errs: &mut Vec<SspError>,
+) -> Result<SystemSpec, SspError> {
     let root = parse_tree(path, text)?;
     if root.name != "SystemStructureDescription" {
         return Err(SspError::NotSsd {
@@ -727,29 +766,34 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
             .unwrap_or("system")
             .into(),
         base_dir: base_dir.to_owned(),
-        units: units(path, &root)?,
+        units: note(errs, units(path, &root)).unwrap_or_default(),
         ..SystemSpec::default()
     };
     if let Some(conns) = system.child("Connectors") {
         if let Some(c) = conns.children_named("Connector").next() {
-            return Err(SspError::SystemConnector {
+            errs.push(SspError::SystemConnector {
                 path: path.to_owned(),
                 name: c.attr("name").unwrap_or("?").into(),
             });
         }
     }
     let mut seen = HashMap::new();
-    refuse_unsupported(path, system)?;
+    note(errs, refuse_unsupported(path, system));
     if let Some(elements) = system.child("Elements") {
         for c in elements.children_named("Component") {
-            let name = required(path, c, "name")?.to_string();
+            let Some(name) = note(errs, required(path, c, "name")).map(str::to_string) else {
+                continue;
+            };
             if seen.insert(name.clone(), ()).is_some() {
-                return Err(SspError::DuplicateComponent {
+                errs.push(SspError::DuplicateComponent {
                     path: path.to_owned(),
                     name,
                 });
+                continue;
             }
-            let source = required(path, c, "source")?.to_string();
+            let Some(source) = note(errs, required(path, c, "source")).map(str::to_string) else {
+                continue;
+            };
             let mut comp = ComponentSpec {
                 name: name.clone(),
                 source,
@@ -760,22 +804,29 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
             };
             for conns in c.children_named("Connectors") {
                 for k in conns.children_named("Connector") {
-                    let cname = required(path, k, "name")?.to_string();
-                    let kind = required(path, k, "kind")?.to_string();
+                    let (Some(cname), Some(kind)) = (
+                        note(errs, required(path, k, "name")).map(str::to_string),
+                        note(errs, required(path, k, "kind")).map(str::to_string),
+                    ) else {
+                        continue;
+                    };
                     let (ty, unit) = match k
                         .children
                         .iter()
                         .find(|n| n.name != "Annotations" && n.name != "ConnectorGeometry")
                     {
-                        Some(t) => (
-                            Some(type_of(&t.name).ok_or_else(|| SspError::ConnectorType {
+                        Some(t) => {
+                            let ty = type_of(&t.name).ok_or_else(|| SspError::ConnectorType {
                                 path: path.to_owned(),
                                 component: name.clone(),
                                 name: cname.clone(),
                                 found: t.name.clone(),
-                            })?),
-                            t.attr("unit").map(str::to_owned),
-                        ),
+                            });
+                            let Some(ty) = note(errs, ty) else {
+                                continue;
+                            };
+                            (Some(ty), t.attr("unit").map(str::to_owned))
+                        }
                         None => (None, None),
                     };
                     let unit_base = unit.as_deref().and_then(|u| unit_base(&spec.units, u));
@@ -793,13 +844,17 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
                     let prefix = pb.attr("prefix").unwrap_or("");
                     if let Some(src) = pb.attr("source") {
                         let ssv_path = base_dir.join(src);
-                        let ssv_text = read_limited(&ssv_path)?;
-                        let ssv = parse_tree(&ssv_path, &ssv_text)?;
-                        parameter_set(&ssv_path, &mut comp, &ssv, prefix, src, &spec.units)?;
+                        let ssv =
+                            read_limited(&ssv_path).and_then(|text| parse_tree(&ssv_path, &text));
+                        if let Some(ssv) = note(errs, ssv) {
+                            let units = &spec.units;
+                            parameter_set(&ssv_path, &mut comp, &ssv, prefix, src, units, errs);
+                        }
                     }
                     for pv in pb.children_named("ParameterValues") {
                         for set in pv.children_named("ParameterSet") {
-                            parameter_set(path, &mut comp, set, prefix, "inline", &spec.units)?;
+                            let units = &spec.units;
+                            parameter_set(path, &mut comp, set, prefix, "inline", units, errs);
                         }
                     }
                 }
@@ -807,7 +862,7 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
             for a in annotations(c) {
                 if a.attr("type") == Some(OSP_ANNOTATION) {
                     if let Some(h) = a.child("StepSizeHint") {
-                        comp.step_size_hint = number(path, h, "value")?;
+                        comp.step_size_hint = note(errs, number(path, h, "value")).flatten();
                     }
                 }
             }
@@ -817,35 +872,47 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
     if let Some(conns) = system.child("Connections") {
         for c in conns.children_named("Connection") {
             let delayed = annotations(c).any(|a| a.attr("type") == Some(DELAY_ANNOTATION));
+            let mut attr = |a| note(errs, required(path, c, a)).map(str::to_string);
+            let (Some(sc), Some(sv), Some(ec), Some(ev)) = (
+                attr("startElement"),
+                attr("startConnector"),
+                attr("endElement"),
+                attr("endConnector"),
+            ) else {
+                continue;
+            };
             let mut conn = ConnectionSpec {
                 from: Endpoint {
-                    component: required(path, c, "startElement")?.into(),
-                    variable: required(path, c, "startConnector")?.into(),
+                    component: sc,
+                    variable: sv,
                 },
                 to: Endpoint {
-                    component: required(path, c, "endElement")?.into(),
-                    variable: required(path, c, "endConnector")?.into(),
+                    component: ec,
+                    variable: ev,
                 },
                 delayed,
                 ..ConnectionSpec::default()
             };
             conn.suppress_unit_conversion = match c.attr("suppressUnitConversion") {
                 None => false,
-                Some(v) => boolean(v).ok_or_else(|| SspError::BadNumber {
-                    path: path.to_owned(),
-                    element: format!("Connection {} -> {}", conn.from, conn.to),
-                    attribute: "suppressUnitConversion",
-                    value: v.into(),
-                })?,
+                Some(v) => {
+                    let b = boolean(v).ok_or_else(|| SspError::BadNumber {
+                        path: path.to_owned(),
+                        element: format!("Connection {} -> {}", conn.from, conn.to),
+                        attribute: "suppressUnitConversion",
+                        value: v.into(),
+                    });
+                    note(errs, b).unwrap_or(false)
+                }
             };
             let name = format!("{} -> {}", conn.from, conn.to);
-            conn.transformation = transformation(path, c, &name)?;
+            conn.transformation = note(errs, transformation(path, c, &name)).flatten();
             spec.connections.push(conn);
         }
     }
     if let Some(de) = root.child("DefaultExperiment") {
-        spec.start_time = number(path, de, "startTime")?;
-        spec.stop_time = number(path, de, "stopTime")?;
+        spec.start_time = note(errs, number(path, de, "startTime")).flatten();
+        spec.stop_time = note(errs, number(path, de, "stopTime")).flatten();
         for a in annotations(de) {
             if a.attr("type") == Some(OSP_ANNOTATION) {
                 let fixed = a
@@ -853,7 +920,7 @@ pub fn parse_ssd_all(path: &Path, text: &str, base_dir: &Path) -> Result<SystemS
                     .and_then(|al| al.child("FixedStepAlgorithm"))
                     .or_else(|| a.child("FixedStepAlgorithm"));
                 if let Some(f) = fixed {
-                    spec.base_step = number(path, f, "baseStepSize")?;
+                    spec.base_step = note(errs, number(path, f, "baseStepSize")).flatten();
                 }
             }
         }
@@ -1083,6 +1150,34 @@ fn choose_ssd(path: &Path, dir: &Path, files: &[String], name: &str) -> Result<S
 /// Opens a system file keeping every parameter set's parameters (for `drape inspect`, and
 /// before [`select_parameter_set`]).
 pub fn open_all(path: &Path, ssd: Option<&str>) -> Result<SystemFile, SspError> {
+    let mut errs = Vec::new();
+    let file = open_all_collecting(path, ssd, &mut errs)?;
+    first_or(file, errs)
+}
+
+/// For `drape check`: [`open_with`] that goes on after every problem it can leave behind
+/// and returns them all with what it could read (`Err` only when nothing can be read).
+pub fn open_for_check(
+    path: &Path,
+    options: &OpenOptions,
+) -> Result<(SystemFile, Vec<SspError>), SspError> {
+    let mut errs = Vec::new();
+    let mut file = open_all_collecting(path, options.ssd.as_deref(), &mut errs)?;
+    match select_parameter_set(path, &mut file.spec, options.parameter_set.as_deref()) {
+        // A --parameter-set that names no set is a bad argument, not a problem of the file.
+        Err(e @ SspError::UnknownParameterSet { .. }) => return Err(e),
+        r => {
+            note(&mut errs, r);
+        }
+    }
+    Ok((file, errs))
+}
+
+fn open_all_collecting(
+    path: &Path,
+    ssd: Option<&str>,
+    errs: &mut Vec<SspError>,
+) -> Result<SystemFile, SspError> {
     let io = |source| SspError::Io {
         path: path.to_owned(),
         source,
@@ -1136,7 +1231,7 @@ pub fn open_all(path: &Path, ssd: Option<&str>) -> Result<SystemFile, SspError> 
         } else {
             PathBuf::from(format!("{}:{chosen}", path.display()))
         };
-        let spec = parse_ssd_all(&shown, &text, dir.path())?;
+        let spec = parse_ssd_collecting(&shown, &text, dir.path(), errs)?;
         Ok(SystemFile {
             spec,
             path: path.to_owned(),
@@ -1158,7 +1253,7 @@ pub fn open_all(path: &Path, ssd: Option<&str>) -> Result<SystemFile, SspError> 
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."));
         Ok(SystemFile {
-            spec: parse_ssd_all(path, &text, &base_dir)?,
+            spec: parse_ssd_collecting(path, &text, &base_dir, errs)?,
             path: path.to_owned(),
             sha256,
             ssd_files: Vec::new(),

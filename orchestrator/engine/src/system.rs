@@ -1054,8 +1054,9 @@ pub fn check_file_for(
             })
         }
         "ssp" | "ssd" => {
-            let file = ssp::open_with(path, &opts.open_options())?;
-            let mut out = Vec::new();
+            // Every problem of the file itself, then of each component that could be read.
+            let (file, ssd_problems) = ssp::open_for_check(path, &opts.open_options())?;
+            let mut out: Vec<String> = ssd_problems.iter().map(|e| e.to_string()).collect();
             let mut warnings = Vec::new();
             for c in &file.spec.components {
                 match resolve_source(&file.spec.base_dir, &c.source, opts) {
