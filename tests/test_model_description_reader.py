@@ -369,3 +369,28 @@ def test_both_readers_reject_the_same_mistakes(tmp_path, edit, fmpy_says, drape_
     assert any(fmpy_says in p for p in e.value.problems), e.value.problems
     problems = drape_read(path)["problems"]
     assert any(drape_says in p for p in problems), problems
+
+
+def test_both_readers_refuse_elements_out_of_schema_order(tmp_path):
+    """TypeDefinitions before UnitDefinitions: fmpy's schema validation refuses it at the
+    UnitDefinitions line; drape reads both but reports the order (FMI 2.0 §2.2.1)."""
+    from fmpy.model_description import ValidationError
+    text = (FIXTURES / "many_types.xml").read_text()
+    a, b = text.index("  <UnitDefinitions>"), text.index("  <TypeDefinitions>")
+    c = text.index("</TypeDefinitions>\n") + len("</TypeDefinitions>\n")
+    path = tmp_path / "order.xml"
+    path.write_text(text[:a] + text[b:c] + text[a:b] + text[c:])
+    with pytest.raises(ValidationError) as e:
+        read_model_description(str(path), validate=True)
+    types_line = text[:a].count("\n") + 1  # where TypeDefinitions now starts
+    units_line = types_line + text[b:c].count("\n")
+    assert any(f"line {units_line}" in p and "'UnitDefinitions'" in p for p in e.value.problems), \
+        e.value.problems
+    ours = drape_read(path)
+    assert ours["problems"] == [
+        f"<UnitDefinitions> (line {units_line}) comes after <TypeDefinitions> (line {types_line}), "
+        "but the schema of fmiModelDescription orders its elements ModelExchange, CoSimulation, "
+        "UnitDefinitions, TypeDefinitions, LogCategories, DefaultExperiment, VendorAnnotations, "
+        "ModelVariables, ModelStructure (FMI 2.0 §2.2.1)"], ours["problems"]
+    # everything else is read as from the file in schema order
+    assert len(ours["modelDescription"]["unitDefinitions"]) == 7

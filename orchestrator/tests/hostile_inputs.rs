@@ -628,3 +628,55 @@ fn check_refuses_elements_out_of_schema_order_and_duplicate_item_names() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains(expect), "{}", text(&o));
 }
+
+#[test]
+fn check_lists_every_problem_of_a_system_file_not_only_the_first() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(common::fmu("Vehicle"), dir.path().join("Vehicle.fmu")).unwrap();
+    let ssd = dir.path().join("many.ssd");
+    std::fs::write(
+        &ssd,
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="many"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+  <ssd:System name="many">
+    <ssd:Elements>
+      <ssd:Component name="v" source="Vehicle.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="tau" kind="input"><ssc:Quaternion/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding source="missing.ssv"/></ssd:ParameterBindings>
+        <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">
+          <osp:StepSizeHint value="fast"/>
+        </ssc:Annotation></ssd:Annotations>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="v" startConnector="z" endElement="v"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="soon"/>
+</ssd:SystemStructureDescription>"#,
+    )
+    .unwrap();
+    let o = drape(dir.path(), &["check", s(&ssd)]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    for expect in [
+        "unsupported connector type <Quaternion> for \"tau\"",
+        "missing.ssv: cannot read",
+        "attribute value=\"fast\" is not a valid number",
+        "lacks the required attribute \"endConnector\"",
+        "attribute stopTime=\"soon\" is not a valid number",
+        ": 5 problem(s)",
+    ] {
+        assert!(t.contains(expect), "{expect}: {t}");
+    }
+    // run refuses the file with its first problem, before anything runs.
+    let o = drape(dir.path(), &["run", s(&ssd), "-o", "o.csv"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("Quaternion"), "{}", text(&o));
+    assert!(!dir.path().join("o.csv").exists());
+}
