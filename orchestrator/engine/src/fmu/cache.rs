@@ -591,10 +591,9 @@ fn save_manifest(dir: &Path, m: &Manifest) -> std::io::Result<()> {
         .truncate(true)
         .mode(0o644)
         .open(&tmp)
-        .and_then(|mut f| {
-            f.write_all(m.render().as_bytes())?;
-            f.sync_all()
-        })
+        // Not synced: like the files it describes, a manifest cut by a crash only has the
+        // entry repaired at the next open.
+        .and_then(|mut f| f.write_all(m.render().as_bytes()))
         .and_then(|()| std::fs::rename(&tmp, dir.join(MANIFEST)));
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
