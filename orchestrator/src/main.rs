@@ -305,9 +305,16 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
             time,
         }) => {
             // A component asked to end the simulation (fmi2Terminated): a clean end, exit 0.
+            // Where it got past the last completed step, its last row is at `time`.
+            let last_step_end = master.clock().time(ticks);
+            let partial = if time > last_step_end {
+                format!(", then the refused step up to t = {time} s")
+            } else {
+                String::new()
+            };
             eprintln!(
                 "drape: component {component:?} ended the simulation at t = {time} s \
-                 (fmi2Terminated); {ticks} steps of {} -> {}",
+                 (fmi2Terminated); {ticks} completed steps of {}{partial} -> {}",
                 system.name,
                 output.display()
             );
