@@ -94,35 +94,19 @@ fn sensor_suite_lever() -> Result<[f64; 3], String> {
     Ok([start("lever_x")?, start("lever_y")?, start("lever_z")?])
 }
 
-/// Handle `drape reduce`.
-pub fn reduce(a: &ReduceArgs) -> ExitCode {
-    // First: the file is a regular, bounded, completed run CSV (before anything reads it).
-    if let Err(e) = check_reduce_input(a) {
-        eprintln!("drape: error: {e}");
-        return ExitCode::from(1);
-    }
+/// The reduction `drape reduce` applies to `a.csv`: its options from the arguments, the
+/// parameters the run recorded and the SensorSuite's defaults (an explicit option wins, and
+/// one that differs from the recorded value is used with a warning on stderr). The input
+/// checks ([`reduce`]) are not repeated here.
+pub fn reduce_options(a: &ReduceArgs) -> Result<ReduceOptions, String> {
     let stencil = match a.stencil {
         3 => Stencil::ThreePoint,
         5 => Stencil::FivePoint,
-        s => {
-            eprintln!("drape: error: --stencil must be 3 or 5, got {s}");
-            return ExitCode::from(1);
-        }
+        s => return Err(format!("--stencil must be 3 or 5, got {s}")),
     };
-    let model: reduce::ResponseModel = match a.response.parse() {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("drape: error: --response: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    let recorded = match reduce::recorded_parameters(&a.csv) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("drape: error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    let model: reduce::ResponseModel =
+        a.response.parse().map_err(|e| format!("--response: {e}"))?;
+    let recorded = reduce::recorded_parameters(&a.csv).map_err(|e| e.to_string())?;
     // An explicit option wins; a recorded value is the default; else the SensorSuite's.
     let pick = |name: &str, given: Option<f64>, rec: Option<f64>, fallback: f64| -> f64 {
         match (given, rec) {
@@ -142,25 +126,16 @@ pub fn reduce(a: &ReduceArgs) -> ExitCode {
     let lever_given: [Option<f64>; 3] = match a.lever.as_deref() {
         None => [None; 3],
         Some([x, y, z]) => [Some(*x), Some(*y), Some(*z)],
-        Some(_) => {
-            eprintln!("drape: error: --lever needs three values x,y,z");
-            return ExitCode::from(1);
-        }
+        Some(_) => return Err("--lever needs three values x,y,z".into()),
     };
     let recorded_lever = [recorded.lever_x, recorded.lever_y, recorded.lever_z];
     let need_default = (0..3).any(|i| lever_given[i].is_none() && recorded_lever[i].is_none());
     let d = if need_default {
-        match sensor_suite_lever() {
-            Ok(d) => d,
-            Err(e) => {
-                eprintln!("drape: error: {e}");
-                return ExitCode::from(1);
-            }
-        }
+        sensor_suite_lever()?
     } else {
         [f64::NAN; 3]
     };
-    let opt = ReduceOptions {
+    Ok(ReduceOptions {
         stencil,
         lever: reduce::LeverArm {
             x: pick("lever", lever_given[0], recorded.lever_x, d[0]),
@@ -193,6 +168,22 @@ pub fn reduce(a: &ReduceArgs) -> ExitCode {
             ..reduce::ResponseOptions::default()
         },
         ..ReduceOptions::default()
+    })
+}
+
+/// Handle `drape reduce`.
+pub fn reduce(a: &ReduceArgs) -> ExitCode {
+    // First: the file is a regular, bounded, completed run CSV (before anything reads it).
+    if let Err(e) = check_reduce_input(a) {
+        eprintln!("drape: error: {e}");
+        return ExitCode::from(1);
+    }
+    let opt = match reduce_options(a) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("drape: error: {e}");
+            return ExitCode::from(1);
+        }
     };
     let r = match reduce::reduce_csv(&a.csv, &opt) {
         Ok(r) => r,
