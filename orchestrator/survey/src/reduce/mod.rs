@@ -106,8 +106,12 @@ pub enum ReduceError {
     InvalidResponseModel { text: String },
     #[error("`cal:delay` is the delay of a survey's calibration line and only a survey resolves it; to apply a calibrated delay here give it as `delay=SECONDS`")]
     UncalibratedResponse,
-    #[error("the evaluation window ({duration:.1} s) is too short to estimate the gravimeter's response with an interval: at least {needed:.1} s are needed (3 blocks of 8 frequency bins in the band; `--response none` reduces without it)")]
-    ResponseTooShort { duration: f64, needed: f64 },
+    #[error("the evaluation window ({duration:.1} s) is too short to estimate the gravimeter's response with an interval: at least {needed:.1} s are needed ({bins} frequency bins in the band; `--response none` reduces without it)")]
+    ResponseTooShort {
+        duration: f64,
+        needed: f64,
+        bins: usize,
+    },
     #[error("no in-band motion: the VIGA has no power in the response band, so the gravimeter's response cannot be estimated (use --response none)")]
     ResponseNoMotion,
     #[error("the response estimate {value} s sits at the edge of the search range ±{bound} s: no minimum of the criterion inside it")]

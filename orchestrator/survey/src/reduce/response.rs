@@ -23,9 +23,21 @@
 //! second moment), parametrised as the reduction's stencil plus third-difference kernels,
 //! fitted by linear least squares (nalgebra SVD). Its equivalent delay is `−Δt·Σ h_j j³/6`.
 //!
-//! **Interval.** The window is cut into `K` blocks (each holding at least 8 frequency bins
-//! of the band, at most `blocks`, at least 3), the model is fitted on each, and the
-//! interval is the estimate on the whole window ± `t_{K−1}·sd/√K` of the block estimates.
+//! **Interval.** The sandwich (misspecification-robust) variance of the estimate over the
+//! band's bins, from the criterion's Gauss–Newton curvature `A` and the residual: each bin's
+//! influence on the estimate `ψ_k = w_k Re(conj(∂r_k/∂p) r_k)` (through `A⁻¹`), summed as
+//! `Σ κ_l Σ_k ψ_k ψ_{k+l}` over bins up to 2 apart (the Hann taper correlates a white
+//! residual's bin with its two neighbours each side, −2/3 and 1/6; Bartlett weights
+//! `κ = 1, 2/3, 1/3` keep the sum positive), divided by `1 − H` (`H` the same sum of the bins'
+//! shares of the information: what the fit absorbs of its own residual), and the interval is
+//! the estimate ± `t_ν·√variance` with `ν = 1/H − p` the information-carrying bins (a line
+//! whose motion is a few strong lines has few). The residual holds the noise and whatever
+//! the model does not fit, so both widen it; blocks of the window were used before, but
+//! their spread measured how differently each stretch of the line is excited (a block
+//! without in-band motion gives any delay at all), not the estimate's scatter, and was up
+//! to thousands of times wider (docs/post-processing.md, "How good the interval is"). `fir:N`'s equivalent delay is
+//! linear in its corrections; a lag at its bound `τ = 0` has the delay's derivative, so
+//! `(τ, d)` are not separated there: τ gets `[0, ∞)` and the delay the interval for τ = 0.
 //!
 //! **Application.** Delay and lag are applied to the VIGA in the frequency domain
 //! (realfft, zero-padded so nothing wraps; mean removed and restored): exact for any
@@ -180,10 +192,9 @@ pub struct ResponseOptions {
     pub model: ResponseModel,
     /// Band edges as fractions of the cutoff (default 0.25, 1.5).
     pub band_fractions: [f64; 2],
-    /// Largest number of blocks for the interval (default 8).
-    pub max_blocks: usize,
-    /// Frequency bins of the band each block must hold (default 8).
-    pub bins_per_block: usize,
+    /// Frequency bins the band must hold on the evaluation window (default 24); a shorter
+    /// window is [`ReduceError::ResponseTooShort`].
+    pub min_bins: usize,
     /// Confidence level of the interval (default 0.95).
     pub level: f64,
     /// Warn when the delay's interval is wider than ± this (s, default 0.005).
@@ -195,22 +206,22 @@ impl Default for ResponseOptions {
         Self {
             model: ResponseModel::None,
             band_fractions: [0.25, 1.5],
-            max_blocks: 8,
-            bins_per_block: 8,
+            min_bins: 24,
             level: 0.95,
             warn_half_width: 0.005,
         }
     }
 }
 
-/// An estimated scalar with its interval (from the blocks).
+/// An estimated scalar with its interval (`value ± t·std_error`, module doc "Interval").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ParamEstimate {
     pub value: f64,
     pub low: f64,
     pub high: f64,
-    /// The estimate on each block.
-    pub blocks: Vec<f64>,
+    /// Standard error (same unit as `value`; 0 for a given value, infinite when the band
+    /// does not determine it).
+    pub std_error: f64,
 }
 
 impl ParamEstimate {
@@ -271,13 +282,8 @@ impl ResponseEstimate {
                 taps.join(", ")
             );
         }
-        if let Some(d) = &self.delay {
-            s += &format!(" ({} blocks", d.blocks.len());
-        } else {
-            s += " (";
-        }
         s += &format!(
-            "; band {:.4}–{:.4} Hz; band power {:.3e} → {:.3e} (m/s²)²)",
+            " (band {:.4}–{:.4} Hz; band power {:.3e} → {:.3e} (m/s²)²)",
             self.band_hz[0], self.band_hz[1], self.criterion_none, self.criterion_fitted
         );
         s
@@ -309,7 +315,7 @@ type SpanKey = (usize, usize, [u64; 2]);
 type RegressorSpectra = Rc<Vec<Vec<Complex64>>>;
 
 /// What the response models fitted on one series have in common, kept between their
-/// estimates: the spectra of the data and the VIGA on the window and on each block, the
+/// estimates: the spectra of the data and the VIGA on the window, the
 /// regressors' spectra per FIR length and the delay fit (the `lag` fit starts from the
 /// `delay` one). Each entry is what a fresh estimate would compute, so the results are the
 /// same bits with or without it; only a [`super::Reducer`] holds one, for one series.
@@ -535,6 +541,57 @@ impl BandSpectra {
         }
     }
 
+    /// The residual `r = D − H·V` of a fitted model in each bin and its derivatives
+    /// `∂r/∂p` (one vector per parameter: `δ`; `τ, d`; the FIR corrections).
+    fn residual_and_jacobian(
+        &self,
+        model: ResponseModel,
+        delay: f64,
+        tau: f64,
+        c: &[f64],
+    ) -> (Vec<Complex64>, Vec<Vec<Complex64>>) {
+        let c0 = &self.c;
+        let nb = c0.omega.len();
+        match model {
+            ResponseModel::Delay | ResponseModel::Lag => {
+                let lag = model == ResponseModel::Lag;
+                let mut r = Vec::with_capacity(nb);
+                let mut jac = vec![Vec::with_capacity(nb); if lag { 2 } else { 1 }];
+                for k in 0..nb {
+                    let w = c0.omega[k];
+                    let t = if lag { tau } else { 0.0 };
+                    let m = lag_response(w, t, delay) * c0.v[k];
+                    r.push(c0.d[k] - m);
+                    let iw = Complex64::new(0.0, w);
+                    if lag {
+                        jac[0].push(iw / Complex64::new(1.0, w * t) * m);
+                        jac[1].push(iw * m);
+                    } else {
+                        jac[0].push(iw * m);
+                    }
+                }
+                (r, jac)
+            }
+            _ => {
+                let r = (0..nb)
+                    .map(|k| {
+                        let mut r = c0.d[k] - c0.v[k];
+                        for (cm, u) in c.iter().zip(self.u.iter()) {
+                            r -= *cm * u[k];
+                        }
+                        r
+                    })
+                    .collect();
+                let jac = self
+                    .u
+                    .iter()
+                    .map(|u| u.iter().map(|x| -x).collect())
+                    .collect();
+                (r, jac)
+            }
+        }
+    }
+
     fn fir_criterion(&self, c: &[f64]) -> f64 {
         let mut j = 0.0;
         for k in 0..self.c.omega.len() {
@@ -545,6 +602,82 @@ impl BandSpectra {
             j += self.c.weight[k] * r.norm_sqr();
         }
         j
+    }
+}
+
+/// Fewest frequency bins the band may hold for an estimate with an interval, whatever
+/// [`ResponseOptions::min_bins`] says.
+const MIN_BINS: usize = 8;
+
+/// Bins either side over which the scores are taken as correlated: a Hann taper correlates
+/// each bin of a white residual with its two neighbours on each side (−2/3 and 1/6) and
+/// with no other.
+const SCORE_LAGS: usize = 2;
+
+/// The sandwich (misspecification-robust) variance of `φ = gᵀp` for parameters `p` fitted by
+/// minimising `Σ_k w_k |r_k(p)|²`, from the residual `r` at the optimum and its derivatives
+/// `jac[p][k] = ∂r_k/∂p` (module doc, "Interval"): with `A = Σ w Re(conj(∂r/∂p) ∂r/∂q)`
+/// (Gauss–Newton) and `y = A⁻¹g`, each bin's influence on `φ̂` is
+/// `ψ_k = w_k Re(conj(Σ_p y_p ∂r_k/∂p) r_k)`; the variance is `Σ_{|l|≤L} κ_l Σ_k ψ_k ψ_{k+l}`
+/// with Bartlett weights `κ_l = 1 − |l|/(L + 1)` up to `L` = [`SCORE_LAGS`] (never negative),
+/// divided by `1 − H` with `H = Σ_{|l|≤L} κ_l Σ_k h_k h_{k+l}` and `h_k` the bin's share of
+/// the information on `φ`, for the part of the scores the fit itself absorbs. Returns the
+/// variance and its degrees of freedom `1/H − (number of parameters)` (the bins that carry
+/// the information, counted with the taper's correlation: a few strong lines in the motion
+/// give few), at least 1; an infinite variance when the band does not determine `φ`.
+fn sandwich_variance(
+    weight: &[f64],
+    jac: &[Vec<Complex64>],
+    r: &[Complex64],
+    g: &[f64],
+) -> (f64, f64) {
+    const UNDETERMINED: (f64, f64) = (f64::INFINITY, 1.0);
+    let (np, nb) = (jac.len(), r.len());
+    let mut a = DMatrix::<f64>::zeros(np, np);
+    for k in 0..nb {
+        for p in 0..np {
+            for q in 0..np {
+                a[(p, q)] += weight[k] * (jac[p][k].conj() * jac[q][k]).re;
+            }
+        }
+    }
+    let svd = a.clone().svd(true, true);
+    let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max);
+    let determined = smax > 0.0 && svd.singular_values.iter().all(|&s| s > smax * 1e-12);
+    if !determined {
+        return UNDETERMINED;
+    }
+    let Ok(y) = svd.solve(&DVector::from_column_slice(g), 0.0) else {
+        return UNDETERMINED;
+    };
+    let information = (y.transpose() * &a * &y)[(0, 0)];
+    if information.is_nan() || information <= 0.0 {
+        return UNDETERMINED;
+    }
+    let mut psi = Vec::with_capacity(nb);
+    let mut share = Vec::with_capacity(nb);
+    for k in 0..nb {
+        let mut dk = Complex64::new(0.0, 0.0);
+        for p in 0..np {
+            dk += y[p] * jac[p][k];
+        }
+        psi.push(weight[k] * (dk.conj() * r[k]).re);
+        share.push(weight[k] * dk.norm_sqr() / information);
+    }
+    let lagged = |x: &[f64]| -> f64 {
+        let mut sum: f64 = x.iter().map(|v| v * v).sum();
+        for l in 1..=SCORE_LAGS.min(nb.saturating_sub(1)) {
+            let kappa = 1.0 - l as f64 / (SCORE_LAGS + 1) as f64;
+            sum += 2.0 * kappa * x.iter().zip(&x[l..]).map(|(u, v)| u * v).sum::<f64>();
+        }
+        sum
+    };
+    let h = lagged(&share);
+    let v = lagged(&psi) / (1.0 - h);
+    if h < 1.0 && v.is_finite() {
+        (v, (1.0 / h - np as f64).max(1.0))
+    } else {
+        UNDETERMINED
     }
 }
 
@@ -664,7 +797,7 @@ pub(crate) fn estimate(
             value: d,
             low: d,
             high: d,
-            blocks: Vec::new(),
+            std_error: 0.0,
         }),
         time_constant: None,
         fir_taps: None,
@@ -682,12 +815,14 @@ pub(crate) fn estimate(
     }
     let len = window.len();
     let duration = len as f64 * seg.dt;
-    let block_min = opt.bins_per_block as f64 / (band[1] - band[0]);
-    let k = ((duration / block_min).floor() as usize).min(opt.max_blocks);
-    if k < 3 {
+    // the band holds duration·(f_high − f_low) bins of the window's spectrum
+    let bins = opt.min_bins.max(MIN_BINS);
+    let needed = bins as f64 / (band[1] - band[0]);
+    if duration < needed {
         return Err(ReduceError::ResponseTooShort {
             duration,
-            needed: 3.0 * block_min,
+            needed,
+            bins,
         });
     }
     let n_fir = match model {
@@ -767,30 +902,48 @@ pub(crate) fn estimate(
         }
     };
     let (d_hat, t_hat, c_hat) = fit(&whole);
-    let block_len = len / k;
-    let mut bd = Vec::with_capacity(k);
-    let mut bt = Vec::with_capacity(k);
-    for b in 0..k {
-        let start = window.start + b * block_len;
-        let s = spectra(start..start + block_len)?;
-        let (d, t, _) = fit(&s);
-        bd.push(d);
-        bt.push(t);
-    }
-    let interval = |value: f64, blocks: Vec<f64>| {
-        let n = blocks.len() as f64;
-        let mean = blocks.iter().sum::<f64>() / n;
-        let sd = (blocks.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let t = crate::survey::student::t_quantile(0.5 + opt.level / 2.0, n - 1.0);
-        let hw = t * sd / n.sqrt();
+    // The interval: the sandwich variance over the band's bins, with Student's t.
+    let interval = |value: f64, (variance, dof): (f64, f64)| {
+        let se = if variance >= 0.0 {
+            variance.sqrt()
+        } else {
+            f64::INFINITY
+        };
+        let t = crate::survey::student::t_quantile(0.5 + opt.level / 2.0, dof);
         ParamEstimate {
             value,
-            low: value - hw,
-            high: value + hw,
-            blocks,
+            low: value - t * se,
+            high: value + t * se,
+            std_error: se,
         }
     };
-    let delay = interval(d_hat, bd);
+    let (residual, mut jacobian) = whole.residual_and_jacobian(model, d_hat, t_hat, &c_hat);
+    // A lag at its bound τ = 0 moves the phase as the delay does (∂r/∂τ = ∂r/∂d there): the
+    // band does not separate them, and the delay's interval is the one for τ held at 0 (at
+    // the bound: a phase lag ωτ under a microradian across the band).
+    let lag_at_bound =
+        model == ResponseModel::Lag && t_hat * 2.0 * std::f64::consts::PI * band[1] < 1e-6;
+    if lag_at_bound {
+        jacobian.remove(0);
+    }
+    let var = |g: &[f64]| sandwich_variance(&whole.c.weight, &jacobian, &residual, g);
+    let delay = match model {
+        ResponseModel::Delay => interval(d_hat, var(&[1.0])),
+        ResponseModel::Lag if lag_at_bound => interval(d_hat, var(&[1.0])),
+        ResponseModel::Lag => interval(d_hat, var(&[0.0, 1.0])),
+        _ => {
+            // the equivalent delay is linear in the corrections
+            let d0 = fir_delay(&vec![0.0; c_hat.len()], n_fir, base_stencil, seg.dt);
+            let g: Vec<f64> = (0..c_hat.len())
+                .map(|m| {
+                    let mut e = vec![0.0; c_hat.len()];
+                    e[m] = 1.0;
+                    fir_delay(&e, n_fir, base_stencil, seg.dt) - d0
+                })
+                .collect();
+            interval(d_hat, var(&g))
+        }
+    };
     let mut warnings = Vec::new();
     if model == ResponseModel::Delay && (max_delay - d_hat.abs()) < 2.0 * step {
         return Err(ReduceError::ResponseAtBound {
@@ -810,7 +963,27 @@ pub(crate) fn estimate(
         ));
     }
     let (time_constant, criterion_fitted) = match model {
-        ResponseModel::Lag => (Some(interval(t_hat, bt)), whole.lag_criterion(t_hat, d_hat)),
+        ResponseModel::Lag => {
+            let t = if lag_at_bound {
+                warnings.push(
+                    "the lag's time constant sits at its bound 0 (the band sees no lag): it is \
+                     not determined, and the delay's interval holds for τ = 0"
+                        .to_string(),
+                );
+                ParamEstimate {
+                    value: t_hat,
+                    low: 0.0,
+                    high: f64::INFINITY,
+                    std_error: f64::INFINITY,
+                }
+            } else {
+                // τ ≥ 0: the interval is cut at the model's bound
+                let mut t = interval(t_hat, var(&[1.0, 0.0]));
+                t.low = t.low.max(0.0);
+                t
+            };
+            (Some(t), whole.lag_criterion(t_hat, d_hat))
+        }
         ResponseModel::Delay => (None, whole.delay_criterion(d_hat)),
         _ => (None, whole.fir_criterion(&c_hat)),
     };
@@ -980,6 +1153,68 @@ mod tests {
         (t, depth, grav, truth)
     }
 
+    /// The same motion faded in from rest: none before 300 s, a raised-cosine ramp to full
+    /// amplitude at 500 s (like a line that starts with a descent at constant sink rate),
+    /// read by a gravimeter `delay` late (exact: `−z̈(t − δ)` of the faded motion); without
+    /// noise ([`with_noise`] adds it).
+    fn quiet_start_line(delay: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let comps = components();
+        let (t0, ramp) = (300.0, 200.0);
+        // fade and its first two derivatives
+        let env = |t: f64| -> [f64; 3] {
+            let u = (t - t0) / ramp;
+            if u <= 0.0 {
+                [0.0; 3]
+            } else if u >= 1.0 {
+                [1.0, 0.0, 0.0]
+            } else {
+                let k = std::f64::consts::PI / ramp;
+                let a = std::f64::consts::PI * u;
+                [
+                    0.5 * (1.0 - a.cos()),
+                    0.5 * k * a.sin(),
+                    0.5 * k * k * a.cos(),
+                ]
+            }
+        };
+        // z − 2000 and −z̈ at t
+        let motion = |t: f64| -> (f64, f64) {
+            let (mut s, mut s1, mut s2) = (0.0, 0.0, 0.0);
+            for &(w, a, p) in &comps {
+                s += a * (w * t + p).sin();
+                s1 += a * w * (w * t + p).cos();
+                s2 -= a * w * w * (w * t + p).sin();
+            }
+            let [e, e1, e2] = env(t);
+            (e * s, -(e2 * s + 2.0 * e1 * s1 + e * s2))
+        };
+        let t: Vec<f64> = (0..N).map(|i| i as f64 * DT).collect();
+        let (mut depth, mut grav, mut truth) = (vec![0.0; N], vec![0.0; N], vec![0.0; N]);
+        for (i, &ti) in t.iter().enumerate() {
+            depth[i] = 2000.0 + motion(ti).0;
+            let x = (ti - 1000.0) / 400.0;
+            truth[i] = -5.0 * MGAL * (-x * x).exp();
+            grav[i] = motion(ti - delay).1 + truth[i];
+        }
+        (t, depth, grav, truth)
+    }
+
+    /// A noise-free line with the sensors' noise of [`synthetic`] added (seeded).
+    fn with_noise(
+        line: &(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>),
+        seed: u64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let zn = Normal::new(0.0, 0.096e-3).unwrap();
+        let gn = Normal::new(0.0, 0.1 * MGAL).unwrap();
+        let (t, mut depth, mut grav, truth) = line.clone();
+        for (z, g) in depth.iter_mut().zip(grav.iter_mut()) {
+            *z += zn.sample(&mut rng);
+            *g += gn.sample(&mut rng);
+        }
+        (t, depth, grav, truth)
+    }
+
     fn options(model: ResponseModel) -> ReduceOptions {
         ReduceOptions {
             free_water: FreeWater::OFF,
@@ -998,7 +1233,22 @@ mod tests {
         scale: f64,
         seed: u64,
     ) -> reduce::Reduction {
-        let (t, depth, grav, truth) = synthetic(h, scale, seed);
+        run_with(h, &options(model), scale, seed)
+    }
+
+    fn run_with(
+        h: impl Fn(f64) -> Complex64,
+        opt: &ReduceOptions,
+        scale: f64,
+        seed: u64,
+    ) -> reduce::Reduction {
+        reduce_series(synthetic(h, scale, seed), opt)
+    }
+
+    fn reduce_series(
+        (t, depth, grav, truth): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>),
+        opt: &ReduceOptions,
+    ) -> reduce::Reduction {
         let ch = Channels {
             time: &t,
             gravimeter: &grav,
@@ -1008,7 +1258,7 @@ mod tests {
             true_anomaly: Some(&truth),
             x: None,
         };
-        reduce::reduce(&ch, &options(model)).unwrap()
+        reduce::reduce(&ch, opt).unwrap()
     }
 
     #[test]
@@ -1038,20 +1288,76 @@ mod tests {
 
     #[test]
     fn known_delay_is_recovered_within_its_interval() {
+        // A 95 % interval misses one run in twenty (the coverage over seeds is checked
+        // below); four runs are each held to their 99.9 % interval.
+        let mut opt = options(ResponseModel::Delay);
+        opt.response.level = 0.999;
         for (seed, delay) in [(1, 0.05), (2, 0.0237), (3, -0.031), (4, 0.2)] {
-            let r = run(
-                |w| Complex64::from_polar(1.0, -w * delay),
-                ResponseModel::Delay,
-                1.0,
-                seed,
-            );
+            let r = run_with(|w| Complex64::from_polar(1.0, -w * delay), &opt, 1.0, seed);
             let est = r.response.as_ref().unwrap();
             let d = est.delay.as_ref().unwrap();
             assert!(d.contains(delay), "δ = {delay}: {}", est.describe());
             assert!((d.value - delay).abs() < 1e-3, "{}", est.describe());
-            assert!(d.half_width() < 2e-3, "{}", est.describe());
+            assert!(d.half_width() < 1e-3, "{}", est.describe());
             assert!(est.warnings.is_empty(), "{:?}", est.warnings);
         }
+    }
+
+    /// Over `seeds` noise realisations of the synthetic line faded in from rest, with the
+    /// delay 23.7 ms: the estimate's bias and standard deviation, the coverage of the
+    /// interval and its mean half width over `1.96·sd`.
+    fn delay_interval_coverage(seeds: std::ops::Range<u64>) -> (f64, f64, f64, f64) {
+        let delay = 0.0237;
+        let opt = options(ResponseModel::Delay);
+        let line = quiet_start_line(delay);
+        let (mut errors, mut covered, mut half) = (Vec::new(), 0, 0.0);
+        for seed in seeds {
+            let r = reduce_series(with_noise(&line, seed), &opt);
+            let d = r.response.unwrap().delay.unwrap();
+            errors.push(d.value - delay);
+            covered += usize::from(d.contains(delay));
+            half += d.half_width();
+        }
+        let n = errors.len() as f64;
+        let bias = errors.iter().sum::<f64>() / n;
+        let sd = (errors.iter().map(|e| (e - bias).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        (bias, sd, covered as f64 / n, half / n / (1.96 * sd))
+    }
+
+    /// The interval measures the noise: over 30 noise realisations of the same motion it
+    /// holds the true delay about as often as it says, and its width is the estimate's
+    /// scatter. A line that starts at rest is excited unevenly: an interval from the spread
+    /// of estimates on stretches of it (the quiet stretch gives any delay) fails the second
+    /// check by orders of magnitude.
+    #[test]
+    fn delay_interval_covers_at_its_level_with_the_width_of_the_scatter() {
+        let (bias, sd, coverage, width) = delay_interval_coverage(1..31);
+        assert!(bias.abs() < 0.5 * sd, "bias {bias} s, sd {sd} s");
+        assert!(coverage >= 0.8, "coverage {coverage}");
+        assert!(
+            (0.7..1.4).contains(&width),
+            "half width / 1.96 sd = {width}"
+        );
+    }
+
+    /// The same over 300 realisations (docs/post-processing.md, "How good the interval is"):
+    /// `cargo test --release -p drape-survey delay_interval_coverage_study -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn delay_interval_coverage_study() {
+        let (bias, sd, coverage, width) = delay_interval_coverage(200..500);
+        eprintln!(
+            "300 seeds: bias {:.4} ms, sd {:.4} ms, coverage {:.1} %, mean half width / 1.96 sd {:.3}",
+            bias * 1e3,
+            sd * 1e3,
+            coverage * 100.0,
+            width
+        );
+        assert!((0.9..0.99).contains(&coverage), "coverage {coverage}");
+        assert!(
+            (0.8..1.25).contains(&width),
+            "half width / 1.96 sd = {width}"
+        );
     }
 
     #[test]
