@@ -1471,7 +1471,7 @@ fn response_tables(m: &mut String, ctx: &Context<'_>, summary: &Summary, cl: &st
     let _ = writeln!(
         m,
         "Estimated delay δ̂ (ms, positive = the gravimeter reads late; mean over seeds [95 % interval], \
-         min … max over seeds, mean half width of the per-run interval from 8 blocks) against the \
+         min … max over seeds, mean half width of the per-run interval from the criterion's curvature and the in-band residual) against the \
          sampling mode's documented delay (docs/sensor-suite.md, staircase column; \
          `first_order_lag`: T/2 + T/(e^(T/τ_L) − 1) with τ_L = {lag} s). \
          For `lag` the delay beside the lag and the time constant τ̂ (s).\n"
