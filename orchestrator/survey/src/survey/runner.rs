@@ -143,7 +143,8 @@ pub struct ResponseStats {
     pub stats: StencilStats,
     /// Estimated delay (s, positive = late) and its interval [value, low, high].
     pub delay: [f64; 3],
-    /// Estimated time constant (s) and its interval (lag only; NaN otherwise).
+    /// Estimated time constant (s) and its interval (lag only; NaN otherwise; an unbounded
+    /// bound is NaN).
     pub time_constant: [f64; 3],
     /// The estimate warned that it is poorly determined (or failed).
     pub poorly_determined: bool,
@@ -676,8 +677,13 @@ impl Survey {
                 }
             };
             let est = r.response.as_ref();
+            // A bound the data do not determine (a lag's τ at 0: [0, ∞)) is kept as NaN, a
+            // statistic that could not be computed: per-run files hold finite reals or NaN, and
+            // the summary skips both alike.
             let p = |e: Option<&reduce::ParamEstimate>| {
-                e.map_or([f64::NAN; 3], |p| [p.value, p.low, p.high])
+                e.map_or([f64::NAN; 3], |p| {
+                    [p.value, p.low, p.high].map(|x| if x.is_finite() { x } else { f64::NAN })
+                })
             };
             if spec.keep_series && *model == ResponseModel::Delay {
                 recovered_delay = r.recovered_in_window().to_vec();
