@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{drape, path_str as s, stderr};
+use common::{drape, path_str as s, stderr, Csv};
 use std::path::{Path, PathBuf};
 
 /// A foreign test FMU; panics with instructions if it has not been built.
@@ -20,44 +20,6 @@ fn foreign(name: &str) -> PathBuf {
         p.display()
     );
     p
-}
-
-/// A result CSV: its `#` lines, its column names and its rows.
-struct Csv {
-    comments: Vec<String>,
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn read(path: &Path) -> Csv {
-        let text = std::fs::read_to_string(path).unwrap();
-        let (comments, data): (Vec<&str>, Vec<&str>) =
-            text.lines().partition(|l| l.starts_with('#'));
-        let names = data[0].split(',').map(str::to_string).collect();
-        let rows = data[1..]
-            .iter()
-            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-            .collect();
-        Csv {
-            comments: comments.into_iter().map(str::to_string).collect(),
-            names,
-            rows,
-        }
-    }
-
-    fn column(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-
-    fn status(&self) -> &str {
-        self.comments.last().map_or("", String::as_str)
-    }
 }
 
 fn run_ok(args: &[&str]) -> std::process::Output {

@@ -14,7 +14,7 @@
 
 mod common;
 
-use common::{drape, path_str as s, stderr};
+use common::{drape, path_str as s, stderr, Csv};
 use std::path::{Path, PathBuf};
 
 const STEPS: usize = 20; // stop 2 s, base step 0.1 s (the file's DefaultExperiment)
@@ -32,38 +32,6 @@ fn foreign_dir() -> PathBuf {
         dir.join("Types.fmu").display()
     );
     dir
-}
-
-/// A result CSV: its `#` lines, column names and rows.
-struct Csv {
-    comments: Vec<String>,
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn read(path: &Path) -> Csv {
-        let text = std::fs::read_to_string(path).unwrap();
-        let (comments, data): (Vec<&str>, Vec<&str>) =
-            text.lines().partition(|l| l.starts_with('#'));
-        Csv {
-            comments: comments.into_iter().map(str::to_string).collect(),
-            names: data[0].split(',').map(str::to_string).collect(),
-            rows: data[1..]
-                .iter()
-                .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-                .collect(),
-        }
-    }
-
-    fn column(&self, name: &str) -> Vec<f64> {
-        let j = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
-        self.rows.iter().map(|r| r[j]).collect()
-    }
 }
 
 fn run(dir: &Path, jacobi: bool) -> Csv {

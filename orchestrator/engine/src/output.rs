@@ -275,8 +275,8 @@ pub fn read_bounded(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u
     read_user_file(path, limit, what)
 }
 
-/// What a file that is not a regular one is, for messages.
-fn file_kind(t: std::fs::FileType) -> &'static str {
+/// What a file that is not a regular one is, for messages ("a FIFO", "a directory", …).
+pub fn file_kind(t: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if t.is_dir() {
         "a directory"

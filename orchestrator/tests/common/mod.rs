@@ -75,3 +75,41 @@ pub fn edited_fmu(src: &Path, dst: &Path, edit: impl Fn(String) -> String) {
     }
     zout.finish().unwrap();
 }
+
+/// A result CSV as the tests read it: its `#` lines, its column names and its rows (every cell
+/// a number).
+pub struct Csv {
+    pub comments: Vec<String>,
+    pub names: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Csv {
+    pub fn read(path: &Path) -> Csv {
+        let text = std::fs::read_to_string(path).unwrap();
+        let (comments, data): (Vec<&str>, Vec<&str>) =
+            text.lines().partition(|l| l.starts_with('#'));
+        Csv {
+            comments: comments.into_iter().map(str::to_string).collect(),
+            names: data[0].split(',').map(str::to_string).collect(),
+            rows: data[1..]
+                .iter()
+                .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+                .collect(),
+        }
+    }
+
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let j = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
+        self.rows.iter().map(|r| r[j]).collect()
+    }
+
+    /// The last `#` line (drape's `# status: …`).
+    pub fn status(&self) -> &str {
+        self.comments.last().map_or("", String::as_str)
+    }
+}

@@ -384,30 +384,7 @@ fn read_input(path: &Path, limit: u64, what: &'static str) -> Result<Vec<u8>, Sc
         source,
     })?;
     if !m.is_file() {
-        let t = m.file_type();
-        #[cfg(unix)]
-        let kind = {
-            use std::os::unix::fs::FileTypeExt;
-            if t.is_fifo() {
-                "a FIFO"
-            } else if t.is_char_device() {
-                "a character device"
-            } else if t.is_block_device() {
-                "a block device"
-            } else if t.is_socket() {
-                "a socket"
-            } else if t.is_dir() {
-                "a directory"
-            } else {
-                "not a file"
-            }
-        };
-        #[cfg(not(unix))]
-        let kind = if t.is_dir() {
-            "a directory"
-        } else {
-            "not a file"
-        };
+        let kind = drape_engine::output::file_kind(m.file_type());
         return Err(ScaleoutError::NotRegularIn {
             path: path.to_path_buf(),
             kind,
