@@ -12,23 +12,7 @@ use std::time::{Duration, Instant};
 
 /// `drape` under a 60 s watchdog (a hang fails the test instead of blocking it).
 fn drape(dir: &Path, args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .current_dir(dir)
-        .env("DRAPE_FMU_DIR", common::fmu_dir())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            child.kill().unwrap();
-            panic!("drape {args:?} hung");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    common::drape_watched(dir, &[], args, 60)
 }
 
 fn text(o: &Output) -> String {

@@ -442,23 +442,7 @@ fn a_crashing_or_hanging_worker_costs_one_case() {
 
 /// `drape ARGS` in `dir` under a 60 s watchdog (a hang fails the test instead of blocking it).
 fn drape_watched(dir: &Path, args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .current_dir(dir)
-        .env("DRAPE_FMU_DIR", common::fmu_dir())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while child.try_wait().unwrap().is_none() {
-        if std::time::Instant::now() > deadline {
-            child.kill().unwrap();
-            panic!("drape {args:?} hung");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    common::drape_watched(dir, &[], args, 60)
 }
 
 fn read(p: &Path) -> String {

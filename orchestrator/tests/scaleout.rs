@@ -515,23 +515,7 @@ fn task_serve_runs_batches_and_answers_each() {
 
 /// `drape ARGS` that must end within `secs` (a FIFO must be refused, not waited on).
 fn drape_within(args: &[&str], secs: u64) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("drape starts");
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(secs);
-    while child.try_wait().expect("wait").is_none() {
-        if std::time::Instant::now() > until {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("drape {args:?} still running after {secs} s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
-    child.wait_with_output().expect("drape ends")
+    common::drape_watched(Path::new("."), &[], args, secs)
 }
 
 /// A two-run survey (constant depth, estimator on and off, one seed, 400 m, no Pareto

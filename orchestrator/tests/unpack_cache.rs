@@ -8,29 +8,11 @@ mod common;
 use common::path_str as s;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
 
 /// `drape ARGS` in `dir` with the unpack cache at `cache`, under a 60 s watchdog.
 fn drape(dir: &Path, cache: &Path, args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
-        .args(args)
-        .current_dir(dir)
-        .env("DRAPE_FMU_DIR", common::fmu_dir())
-        .env("DRAPE_FMU_CACHE", cache)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            child.kill().unwrap();
-            panic!("drape {args:?} hung");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    common::drape_watched(dir, &[("DRAPE_FMU_CACHE", cache.as_os_str())], args, 60)
 }
 
 fn text(o: &Output) -> String {

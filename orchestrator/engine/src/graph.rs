@@ -119,15 +119,8 @@ fn check_connectors(components: &[ComponentDecl<'_>], errors: &mut Vec<Connectio
                 connector: k.name.clone(),
                 detail,
             };
-            let causality = match k.kind.as_str() {
-                "input" => Some(Causality::Input),
-                "output" => Some(Causality::Output),
-                "parameter" => Some(Causality::Parameter),
-                "calculatedParameter" => Some(Causality::CalculatedParameter),
-                _ => None,
-            };
             // A connector may name any member of an alias set.
-            let found = match causality {
+            let found = match Causality::parse(&k.kind) {
                 Some(cz) => c.info.variable_as(&k.name, cz),
                 None => c.info.variable(&k.name),
             };

@@ -41,6 +41,15 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
+    /// How the connection checks treat a loop of undelayed connections: an algebraic loop
+    /// under Gauss-Seidel, no loop at all under Jacobi (every input reads the previous tick).
+    pub(crate) fn loops(self) -> graph::Loops {
+        match self {
+            Algorithm::GaussSeidel => graph::Loops::Refuse,
+            Algorithm::Jacobi => graph::Loops::Allow,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::GaussSeidel => "gauss-seidel",
@@ -179,7 +188,8 @@ pub enum DiscardPolicy {
     #[default]
     Stop,
     /// For components that can get and set their state (canGetAndSetFMUstate) and take steps
-    /// of any length (canHandleVariableCommunicationStepSize): save the state before every step; on Discard restore it and redo the step as two halves, each
+    /// of any length (canHandleVariableCommunicationStepSize): save the state before every
+    /// step; on Discard restore it and redo the step as two halves, each
     /// retried the same way, at most `max_halvings` levels deep (the inputs stay those set
     /// for the whole step). Components without state support stop the run as with `Stop`.
     Retry { max_halvings: u32 },
@@ -372,11 +382,8 @@ impl Master {
                     connectors: &s.connectors,
                 })
                 .collect();
-            let loops = match options.algorithm {
-                Algorithm::GaussSeidel => graph::Loops::Refuse,
-                Algorithm::Jacobi => graph::Loops::Allow,
-            };
-            graph::check_with(&decls, connections, loops).map_err(BuildError::Connections)?
+            graph::check_with(&decls, connections, options.algorithm.loops())
+                .map_err(BuildError::Connections)?
         };
 
         // Output buffers: every output of every component, in model order.

@@ -142,6 +142,18 @@ pub trait Observer {
     fn finish(&mut self, outcome: &Outcome) -> Result<(), ObserverError>;
 }
 
+/// The values of `values` that `selection` names, in the master's order.
+fn selected_fixed(
+    values: &[(String, crate::slave::Value)],
+    selection: &[String],
+) -> Vec<(String, crate::slave::Value)> {
+    values
+        .iter()
+        .filter(|(n, _)| selection.contains(n))
+        .cloned()
+        .collect()
+}
+
 /// Resolves a selection of column names (empty = every column not recorded on request only);
 /// names of `fixed` values are left to the header.
 fn select(
@@ -177,7 +189,7 @@ pub struct CsvObserver {
     header: Vec<(String, String)>,
     selection: Vec<String>,
     columns: Vec<Column>,
-    /// Values read once after initialization ([`Observer::fixed`]).
+    /// The selected values read once after initialization ([`Observer::fixed`]).
     fixed: Vec<(String, crate::slave::Value)>,
     flush_every: u64,
     /// Rows per batch handed to the writer.
@@ -394,7 +406,7 @@ fn one_line(s: &str) -> String {
 
 impl Observer for CsvObserver {
     fn fixed(&mut self, values: &[(String, crate::slave::Value)]) {
-        self.fixed = values.to_vec();
+        self.fixed = selected_fixed(values, &self.selection);
     }
 
     fn start(&mut self, columns: &[Column]) -> Result<(), ObserverError> {
@@ -404,11 +416,7 @@ impl Observer for CsvObserver {
             text.push_str(&format!("# {}: {}\n", one_line(k), one_line(v)));
         }
         // Selected values that cannot change: once, here, instead of a column.
-        for (name, value) in self
-            .fixed
-            .iter()
-            .filter(|(n, _)| self.selection.contains(n))
-        {
+        for (name, value) in &self.fixed {
             text.push_str(&format!("# value {}: {value}\n", one_line(name)));
         }
         text.push_str("time");
@@ -539,7 +547,7 @@ impl Observer for MemoryObserver {
     }
 
     fn fixed(&mut self, values: &[(String, crate::slave::Value)]) {
-        self.fixed = values.to_vec();
+        self.fixed = selected_fixed(values, &self.selection);
     }
 
     fn start(&mut self, columns: &[Column]) -> Result<(), ObserverError> {
@@ -554,12 +562,7 @@ impl Observer for MemoryObserver {
             values: (0..self.columns.len())
                 .map(|_| Vec::with_capacity(self.expect))
                 .collect(),
-            fixed: self
-                .fixed
-                .iter()
-                .filter(|(n, _)| self.selection.contains(n))
-                .cloned()
-                .collect(),
+            fixed: self.fixed.clone(),
             ..Recording::default()
         };
         Ok(())

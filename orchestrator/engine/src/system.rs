@@ -665,7 +665,8 @@ impl System {
             out.push(e.to_string());
         }
         let decls = self.component_decls();
-        if let Err(errors) = crate::graph::check_with(&decls, &self.connections, loops(algorithm)) {
+        if let Err(errors) = crate::graph::check_with(&decls, &self.connections, algorithm.loops())
+        {
             out.extend(errors.iter().map(|e| e.to_string()));
         }
         out
@@ -699,7 +700,7 @@ impl System {
         let (h, stop, ticks, mult) = self.timing(config)?;
         // A Gauss-Seidel run refuses a loop before any FMU is instantiated.
         let decls = self.component_decls();
-        crate::graph::check_with(&decls, &self.connections, loops(config.algorithm))
+        crate::graph::check_with(&decls, &self.connections, config.algorithm.loops())
             .map_err(|e| Error::Build(BuildError::Connections(e)))?;
         drop(decls);
         let bindings = self.bindings(config)?;
@@ -924,14 +925,6 @@ impl System {
     pub fn run_many(&self, configs: &[RunConfig]) -> Vec<Result<Recording, Error>> {
         use rayon::prelude::*;
         configs.par_iter().map(|c| self.run_in_memory(c)).collect()
-    }
-}
-
-/// How the connection checks treat a loop under `algorithm`.
-fn loops(algorithm: Algorithm) -> crate::graph::Loops {
-    match algorithm {
-        Algorithm::GaussSeidel => crate::graph::Loops::Refuse,
-        Algorithm::Jacobi => crate::graph::Loops::Allow,
     }
 }
 

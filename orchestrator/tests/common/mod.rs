@@ -113,3 +113,34 @@ impl Csv {
         self.comments.last().map_or("", String::as_str)
     }
 }
+
+/// `drape ARGS` in `dir`, with `envs` added to the packaged FMUs' `DRAPE_FMU_DIR`, standard
+/// input closed, under a watchdog of `secs` seconds: a hang (a FIFO waited on, a worker that
+/// never ends) fails the test instead of blocking it.
+pub fn drape_watched(
+    dir: &Path,
+    envs: &[(&str, &std::ffi::OsStr)],
+    args: &[&str],
+    secs: u64,
+) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_drape"))
+        .args(args)
+        .current_dir(dir)
+        .env("DRAPE_FMU_DIR", fmu_dir())
+        .envs(envs.iter().copied())
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("drape {args:?} still running after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
