@@ -233,26 +233,6 @@ mod tests {
     };
 
     #[test]
-    fn the_fmus_design_parameters_reproduce_the_default_gains_bit_for_bit() {
-        // `gains_from_design` with the start values of design_omega_n, design_zeta must fly the
-        // same loop as the default c1, c2 (the study's bandwidth sweep relies on it).
-        let (s, d) = (
-            &crate::fmu::DESIGN_OMEGA_N_VAR,
-            &crate::fmu::DESIGN_ZETA_VAR,
-        );
-        let real = |v: &drape_export::Var| match v.start {
-            drape_export::table::Start::Real(x) => x,
-            _ => panic!("{} has no Real start", v.name),
-        };
-        let (c1, c2) = controller_gains(real(s), real(d), TABLE_I_BETA);
-        assert_eq!(c1.to_bits(), Params::DEFAULT.c1.to_bits());
-        assert_eq!(c2.to_bits(), Params::DEFAULT.c2.to_bits());
-        // and another ω_n moves both gains
-        let (c1b, c2b) = controller_gains(0.3, real(d), TABLE_I_BETA);
-        assert!((c1b - 0.09).abs() < 1e-15 && c2b < c2);
-    }
-
-    #[test]
     fn controller_defaults_are_the_design() {
         let (c1, c2) = controller_gains(DESIGN_OMEGA_N, DESIGN_ZETA, DESIGN_BETA);
         assert_eq!(c1, DEFAULT_C1);

@@ -2,7 +2,7 @@
 //! with one typed error per unreadable attribute. Unknown elements (VendorAnnotations,
 //! Annotations, SourceFiles, ...) are skipped by serde whatever they contain.
 
-use crate::*;
+use crate::model::*;
 use serde::Deserialize;
 
 type S = Option<String>;

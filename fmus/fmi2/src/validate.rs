@@ -4,7 +4,8 @@
 //! display units, structured names) plus the ModelStructure checks fmi-rs made (indices,
 //! dependencies, derivatives, the set of InitialUnknowns) and declaredType and bounds checks.
 
-use crate::*;
+use crate::model::*;
+use crate::names::check_structured_name;
 use std::collections::{BTreeSet, HashMap};
 
 /// One rule of FMI 2.0 that a model description breaks.
@@ -610,7 +611,7 @@ fn expected_initial_unknowns(md: &ModelDescription) -> BTreeSet<u32> {
 
 #[cfg(test)]
 mod tests {
-    use crate::ModelDescription;
+    use crate::model::ModelDescription;
 
     const MD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="T" guid="{t}">

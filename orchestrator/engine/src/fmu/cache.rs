@@ -35,8 +35,9 @@
 //!   that rewrites a file in place, keeping its size, within the same tick of the kernel's
 //!   clock as the extraction that stamped it.
 
+use super::error::FmuError;
+use super::hash::file_sha256;
 use super::unzip::{self, UnzipLimits};
-use super::FmuError;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
 
@@ -427,7 +428,7 @@ pub fn verify(entry: &Path, sha256: &str) -> Result<(), EntryProblem> {
     }
     for rel in changed {
         let path = entry.join(&rel);
-        let sha = super::file_sha256(&path).map_err(io(&path))?;
+        let sha = file_sha256(&path).map_err(io(&path))?;
         let m = std::fs::symlink_metadata(&path).map_err(io(&path))?;
         match manifest.files.get_mut(&rel) {
             Some(f) if f.sha256 == sha => f.stamp = Stamp::of(&m),
@@ -562,7 +563,7 @@ fn write_manifest(dir: &Path, sha256: &str) -> std::io::Result<()> {
                 m.dirs.insert(rel.clone());
                 stack.push(rel);
             } else if t.is_file() {
-                let sha = super::file_sha256(&e.path())?;
+                let sha = file_sha256(&e.path())?;
                 let meta = e.metadata()?;
                 m.files.insert(
                     rel,
@@ -704,7 +705,7 @@ mod tests {
     }
 
     fn sha(p: &Path) -> String {
-        super::super::file_sha256(p).unwrap()
+        super::file_sha256(p).unwrap()
     }
 
     #[test]

@@ -7,10 +7,14 @@
 //! and shared (`Arc`) by all its instances, so it can be used from many threads.
 
 pub mod cache;
+mod error;
+mod hash;
 mod instance;
 pub mod unzip;
 
 pub use cache::UnpackCache;
+pub use error::{FmuError, FmuProblem};
+pub use hash::file_sha256;
 pub use instance::{FmuSlave, InstanceOptions};
 pub use unzip::{UnzipError, UnzipLimits};
 
@@ -24,104 +28,6 @@ use std::sync::Arc;
 
 /// The platform directory of the binaries drape loads.
 pub const PLATFORM: &str = "linux64";
-
-/// One structural problem of an FMU (all are listed by `drape check`).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FmuProblem {
-    #[error("fmiVersion is {0:?}; drape imports FMI 2.0 only")]
-    FmiVersion(String),
-    #[error("no <CoSimulation> element: drape imports Co-Simulation FMUs only")]
-    NotCoSimulation,
-    #[error("the guid attribute is empty")]
-    EmptyGuid,
-    #[error("binary {expected} is missing (found: {})", if found.is_empty() { "no binaries at all".to_string() } else { found.join(", ") })]
-    MissingBinary {
-        expected: String,
-        found: Vec<String>,
-    },
-    #[error("{space:?} value reference {vr} is used by {first:?} ({first_type}) and {second:?} ({second_type}); aliases must have the same base type (FMI 2.0 §2.2.7)")]
-    AliasBaseType {
-        space: Space,
-        vr: u32,
-        first: String,
-        first_type: VarType,
-        second: String,
-        second_type: VarType,
-    },
-    #[error("alias set {} ({ty} value reference {vr}) has {} variables a master may set ({}); FMI 2.0 §2.2.7 allows a start value on one variable of an alias set only", names.join(", "), settable.len(), settable.join(", "))]
-    AliasSettable {
-        ty: VarType,
-        vr: u32,
-        names: Vec<String>,
-        settable: Vec<String>,
-    },
-    #[error("alias set {} ({ty} value reference {vr}): {constant:?} is a constant but {other:?} is not, or has another start value; an alias of a constant is that constant (FMI 2.0 §2.2.7)", names.join(", "))]
-    AliasConstant {
-        ty: VarType,
-        vr: u32,
-        names: Vec<String>,
-        constant: String,
-        other: String,
-    },
-    #[error("variable {name:?}: start value {start:?} is not a valid {ty}")]
-    BadStart {
-        name: String,
-        start: String,
-        ty: VarType,
-    },
-    #[error(
-        "ModelStructure/Outputs lists {listed} variables but the model has {declared} outputs"
-    )]
-    OutputsCount { listed: usize, declared: usize },
-    #[error("ModelStructure/Outputs index {0} is not an output variable")]
-    OutputsIndex(u32),
-    #[error(transparent)]
-    Validation(md2::Problem),
-}
-
-/// Why an FMU could not be opened or instantiated.
-#[derive(Debug, thiserror::Error)]
-pub enum FmuError {
-    #[error(transparent)]
-    Unzip(#[from] UnzipError),
-    #[error("{path}: cannot create a temporary directory: {source}")]
-    TempDir {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{path}: modelDescription.xml is missing")]
-    MissingModelDescription { path: PathBuf },
-    #[error("{path}: modelDescription.xml: {detail}")]
-    ModelDescription { path: PathBuf, detail: String },
-    #[error("{path}: {} problem(s):\n  - {}", problems.len(), problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n  - "))]
-    Invalid {
-        path: PathBuf,
-        problems: Vec<FmuProblem>,
-    },
-    #[error("{path}: this FMU was exported by PythonFMU and needs libpython loaded first, but none could be loaded (tried {}); set DRAPE_LIBPYTHON to the path of libpython3.x.so", tried.join(", "))]
-    LibPython { path: PathBuf, tried: Vec<String> },
-    #[error("{path}: cannot load {binary}: {detail}")]
-    Load {
-        path: PathBuf,
-        binary: PathBuf,
-        detail: String,
-    },
-    #[error("{path}: binary {binary} lacks the FMI function {symbol}")]
-    MissingSymbol {
-        path: PathBuf,
-        binary: PathBuf,
-        symbol: &'static str,
-    },
-    #[error("{path}: fmi2Instantiate returned NULL for instance {instance:?} (does the guid in modelDescription.xml match the binary?){}", if messages.is_empty() { String::new() } else { format!("; FMU log: {}", messages.join(" | ")) })]
-    Instantiate {
-        path: PathBuf,
-        instance: String,
-        messages: Vec<String>,
-    },
-    #[error("{path}: instance name {instance:?} contains a NUL byte")]
-    BadInstanceName { path: PathBuf, instance: String },
-}
 
 /// An unzipped, checked FMU.
 #[derive(Debug)]
@@ -312,24 +218,6 @@ fn list_binaries(dir: &Path) -> Vec<String> {
     }
     found.sort();
     found
-}
-
-/// SHA-256 of a file, lower-case hex.
-pub fn file_sha256(path: &Path) -> std::io::Result<String> {
-    use sha2::Digest;
-    let mut hasher = sha2::Sha256::new();
-    let mut f = std::fs::File::open(path)?;
-    std::io::copy(&mut f, &mut hasher)?;
-    Ok(hex(&hasher.finalize()))
-}
-
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    use std::fmt::Write;
-    let mut s = String::with_capacity(bytes.len() * 2);
-    for b in bytes {
-        let _ = write!(s, "{b:02x}");
-    }
-    s
 }
 
 /// Parses a start value given as text in a model description.

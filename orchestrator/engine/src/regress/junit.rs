@@ -8,7 +8,8 @@ use std::path::Path;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
 use quick_xml::Writer;
 
-use super::{Outcome, RegressError, Status};
+use super::error::RegressError;
+use super::outcome::{Outcome, Status};
 
 /// XML 1.0 allows only `#x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] |
 /// [#x10000-#x10FFFF]`, even escaped: anything else (C0 controls but tab and newline,

@@ -31,7 +31,9 @@
 //! dies without cleaning up (`PR_SET_PDEATHSIG`).
 
 pub mod cli;
+mod error;
 pub mod junit;
+mod outcome;
 pub mod report;
 pub mod suite;
 
@@ -44,49 +46,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use crate::compare::{self, Comparison, Table};
+use crate::compare::{self, Table};
 use crate::output::Interrupt;
+pub use error::RegressError;
+pub use outcome::{CaseResult, Outcome, Status};
 pub use suite::{BinaryChange, Case, Suite};
 
 /// How long an interrupted worker may take to stop at its step boundary before its process
 /// group is killed.
 pub const GRACE: Duration = Duration::from_secs(5);
-
-#[derive(Debug, thiserror::Error)]
-pub enum RegressError {
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Refused by the bounded reader (FIFO, device, too large) or unreadable.
-    #[error(transparent)]
-    Input(#[from] crate::output::OutputError),
-    #[error("{}: {what}: {message}", path.display())]
-    Suite {
-        path: PathBuf,
-        what: String,
-        message: String,
-    },
-    /// An output path that would overwrite an input or cannot be written.
-    #[error("{option} {}: {message}", path.display())]
-    Output {
-        option: &'static str,
-        path: PathBuf,
-        message: String,
-    },
-    #[error("--filter {0:?} matches no case")]
-    NoCase(String),
-    #[error("cannot start the worker {}: {source}", exe.display())]
-    Spawn {
-        exe: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Compare(#[from] compare::CompareError),
-}
 
 /// How to run a suite.
 #[derive(Debug, Clone)]
@@ -193,88 +161,6 @@ pub fn provenance_diff(baseline: &[FmuStamp], new: &[FmuStamp]) -> (Vec<String>,
 
 fn short(h: &str) -> &str {
     h.get(..12).unwrap_or(h)
-}
-
-/// A case's verdict.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Status {
-    Pass,
-    /// Values out of tolerance.
-    Fail,
-    /// The baseline came from other FMUs (GUID, or binary with `binary_change = "fail"`).
-    Provenance,
-    /// The worker failed (FMU error, crash, timeout, bad case) or the baseline is unusable.
-    Error,
-    /// `--update` wrote the baseline.
-    Updated,
-}
-
-impl Status {
-    pub fn label(&self) -> &'static str {
-        match self {
-            Status::Pass => "pass",
-            Status::Fail => "FAIL",
-            Status::Provenance => "CHANGED-FMU",
-            Status::Error => "ERROR",
-            Status::Updated => "updated",
-        }
-    }
-    pub fn ok(&self) -> bool {
-        matches!(self, Status::Pass | Status::Updated)
-    }
-}
-
-/// Everything about one case's run.
-#[derive(Debug, Clone)]
-pub struct CaseResult {
-    pub name: String,
-    pub status: Status,
-    /// One line for the console.
-    pub summary: String,
-    /// Details: the comparison table, the worker's stderr, provenance differences.
-    pub details: String,
-    pub comparison: Option<Comparison>,
-    /// Binary changes tolerated by `binary_change = "warn"`.
-    pub warnings: Vec<String>,
-    pub seconds: f64,
-    /// The worker's CSV.
-    pub output: PathBuf,
-    pub plots: Vec<PathBuf>,
-}
-
-/// The whole run.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    pub suite: String,
-    pub results: Vec<CaseResult>,
-    pub seconds: f64,
-    pub report_dir: PathBuf,
-    /// The signal that stopped the run, if one did (its unfinished cases are errors).
-    pub interrupted: Option<&'static str>,
-}
-
-impl Outcome {
-    pub fn count(&self, s: &Status) -> usize {
-        self.results.iter().filter(|r| &r.status == s).count()
-    }
-
-    /// "N cases: … passed, … failed, … errors, … changed FMU, … updated (T s)", as the
-    /// console and the Markdown report both print it.
-    pub fn tally(&self) -> String {
-        format!(
-            "{} cases: {} passed, {} failed, {} errors, {} changed FMU, {} updated ({:.1} s)",
-            self.results.len(),
-            self.count(&Status::Pass),
-            self.count(&Status::Fail),
-            self.count(&Status::Error),
-            self.count(&Status::Provenance),
-            self.count(&Status::Updated),
-            self.seconds
-        )
-    }
-    pub fn passed(&self) -> bool {
-        self.interrupted.is_none() && self.results.iter().all(|r| r.status.ok())
-    }
 }
 
 /// How a worker ended.

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use super::{Outcome, RegressError, Status};
+use super::error::RegressError;
+use super::outcome::{Outcome, Status};
 
 fn rel(p: &Path, dir: &Path) -> String {
     p.strip_prefix(dir).unwrap_or(p).display().to_string()

@@ -14,7 +14,7 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::RegressError;
+use super::error::RegressError;
 use crate::compare::{Spec, Tolerance};
 
 /// What to do when the baseline was made by other FMU binaries (SHA-256 of the `.fmu`).
