@@ -12,6 +12,9 @@ that file (relative to the doc) whose title says which value:
   The column may be scaled, `value*1000` or `value/1e-3`, or aggregated over the matching rows,
   `min(value)`, `max(value)`, `mean(value)` (then one or more rows may match).
 * JSON: a JSON pointer, optionally scaled with `*k` (no `/k`: a pointer's segments use `/`).
+* Markdown (only for what no CSV or JSON holds, e.g. a run time in a summary.md's header):
+  `re:` and a regular expression with one group, which must match exactly once in the file:
+  `"re:Pareto sweep .* in ([0-9.]+) s on 2 threads"`.
 * The link text (a number: sign, `−` or `-`, decimals, optional exponent: `-1.985`, `1.11e-4`) must be
   the source value rounded to the digits the text gives (at an exact tie either way). Units stay
   outside the link; an interval is `[19.0](…) [[18.6](…), [19.3](…)]`.
@@ -172,14 +175,34 @@ def json_value(path, title):
     return scale(float(node), "*" if m.group("k") else None, m.group("k"))
 
 
+def markdown_value(path, title):
+    if not title.startswith("re:"):
+        raise DocNumberError(f"title {title!r}: a Markdown source needs 're:' and a regular expression")
+    try:
+        pattern = re.compile(title[3:])
+    except re.error as e:
+        raise DocNumberError(f"regular expression {title[3:]!r} does not compile: {e}")
+    if pattern.groups != 1:
+        raise DocNumberError(f"regular expression {title[3:]!r} needs exactly one group")
+    found = pattern.findall(path.read_text(encoding="utf-8"))
+    if len(found) != 1:
+        raise DocNumberError(f"regular expression {title[3:]!r} matches {len(found)} times in {path.name}, not once")
+    value = as_float(found[0].replace("\u2212", "-"))
+    if value is None:
+        raise DocNumberError(f"regular expression {title[3:]!r} captured {found[0]!r}, not a number")
+    return value
+
+
 def source_value(path, title):
     if not path.is_file():
         raise DocNumberError(f"no file {path}")
+    if path.suffix == ".md":
+        return markdown_value(path, title)
     if path.suffix == ".csv":
         return csv_value(path, title)
     if path.suffix == ".json":
         return json_value(path, title)
-    raise DocNumberError(f"{path.name}: only .csv and .json sources can be checked")
+    raise DocNumberError(f"{path.name}: only .csv, .json and .md sources can be checked")
 
 
 def check_link(doc, text, target, title):
@@ -302,7 +325,11 @@ def test_the_stale_quotes_are_gone_from_the_docs():
     ("0.214", MC, ON.format(t="table2") + " stencil=3-point metric=std_mgal : nosuch", "no column 'nosuch'"),
     ("0.214", MC, "nosuch=1 : value", "no column 'nosuch'"),
     ("0.214", "../results/nosuch.csv", "a=1 : value", "no file"),
-    ("0.214", "../results/seeds100/magma_chamber/summary.md", "a=1 : value", "only .csv and .json"),
+    ("0.214", "../results/seeds100/magma_chamber/fig5.png", "a=1 : value", "only .csv, .json and .md"),
+    ("0.214", "../results/seeds100/magma_chamber/summary.md", "a=1 : value", "needs 're:'"),
+    ("150.2", "../results/seeds100/magma_chamber/summary.md", r"re:nothing like ([0-9.]+) this", "matches 0 times"),
+    ("150.2", "../results/seeds100/magma_chamber/summary.md", r"re:([0-9.]+)", "not once"),
+    ("150.2", "../results/seeds100/magma_chamber/summary.md", r"re:sweep .* in [0-9.]+ s", "exactly one group"),
     ("about 0.2", MC, ON.format(t="table2") + " stencil=3-point metric=std_mgal : value", "not a number"),
     ("0.214", MC, None, "needs a title"),
     ("0.214", MC, "table=table2 sampling=interval_mean", "no ' : column'"),
@@ -329,6 +356,11 @@ def test_rounding_and_scales():
     check_link(CASE_STUDY, "0.00", TIMING, "planner=optimal : min(excess_mgal)")
     check_link(CASE_STUDY, "1.26", TIMING, "planner=optimal : max(excess_mgal)")
     check_link(CASE_STUDY, "1.96", "../bench/report.json", "/optimal_qp_solve_s/median*1000")
+    check_link(CASE_STUDY, "150.2", "../results/seeds100/magma_chamber/summary.md",
+               r"re:Pareto sweep .* in ([0-9.]+) s on 2 threads")
+    with pytest.raises(DocNumberError, match="quotes"):
+        check_link(CASE_STUDY, "232.5", "../results/seeds100/magma_chamber/summary.md",
+                   r"re:Pareto sweep .* in ([0-9.]+) s on 2 threads")
 
 
 def test_links_are_found_in_a_doc(tmp_path):
