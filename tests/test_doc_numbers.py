@@ -124,6 +124,20 @@ def read_csv(path):
     return _csv_cache[path]
 
 
+_select_cache = {}
+
+
+def select(path, rows, pairs):
+    """The rows matching every pair; string pairs first (cheap), then the numeric ones."""
+    key = (path, pairs)
+    if key not in _select_cache:
+        strings = [(k, v) for k, v in pairs if as_float(v) is None]
+        numbers = [(k, v) for k, v in pairs if as_float(v) is not None]
+        picked = [r for r in rows if all(r[k] == v for k, v in strings)]
+        _select_cache[key] = [r for r in picked if all(cell_matches(r[k], v) for k, v in numbers)]
+    return _select_cache[key]
+
+
 def csv_value(path, title):
     """The value `title` ('selector : column') selects in the CSV at `path`."""
     if " : " not in f" {title} ":
@@ -138,7 +152,7 @@ def csv_value(path, title):
     for k, _ in pairs + [(col, None)]:
         if k not in header:
             raise DocNumberError(f"no column {k!r} in {path.name} (columns: {', '.join(header)})")
-    picked = [r for r in rows if all(cell_matches(r[k], v) for k, v in pairs)]
+    picked = select(path, rows, tuple(pairs))
     agg = m.group("agg")
     if not picked or (agg is None and len(picked) != 1):
         raise DocNumberError(f"selector {selector!r} matches {len(picked)} rows, not exactly one")
