@@ -334,7 +334,9 @@ def test_the_stale_quotes_are_gone_from_the_docs():
 
 
 @pytest.mark.parametrize("text,target,title,why", [
-    ("0.214", MC, "table=table2 sampling=stencil_matched planner=constant_depth : value", "matches"),
+    ("0.214", MC, "table=table2 sampling=stencil_matched planner=constant_depth : value", "matches 6 rows"),
+    ("0.214", MC, "table=table2 sampling=stencil_matched planner=constant_depth metric=std_mgal : value",
+     "matches 2 rows"),
     ("0.214", MC, "table=nosuch : value", "matches 0 rows"),
     ("0.214", MC, ON.format(t="table2") + " stencil=3-point metric=std_mgal : nosuch", "no column 'nosuch'"),
     ("0.214", MC, "nosuch=1 : value", "no column 'nosuch'"),
