@@ -24,6 +24,10 @@ file or column, a selector matching no row or several, a title that does not par
 a number, or a value that does not round to the text fails, naming doc:line, the link and the value.
 Links in code spans and fenced blocks are examples and are not checked. Run it alone with
 `.venv/bin/python -m pytest -q tests/test_doc_numbers.py`.
+
+After regenerating results, `.venv/bin/python tests/test_doc_numbers.py --update` rewrites every linked number
+to its source's value at the digits it quoted and lists each change; the prose around a number that
+moved (a claim, a ratio worked out from it) is then yours to reread.
 """
 import csv
 import json
@@ -262,6 +266,58 @@ def links_of(doc, root=ROOT):
             yield n, text, target, title
 
 
+def format_like(text, value):
+    """`value` written with the digits, notation and sign style of `text`."""
+    t = text.strip()
+    mantissa, _, exponent = t.lower().partition("e")
+    decimals = len(mantissa.partition(".")[2])
+    if exponent:
+        m, _, e = f"{value:.{decimals}e}".partition("e")
+        out = f"{m}e{int(e)}"
+    else:
+        out = f"{value:.{decimals}f}"
+        if "." in mantissa and decimals == 0:
+            out += "."
+    if out.startswith("-") and "\u2212" in t:
+        out = "\u2212" + out[1:]
+    elif t.startswith("+") and not out.startswith("-"):
+        out = "+" + out
+    return out
+
+
+def update(doc, root=ROOT):
+    """Rewrite the stale linked numbers of `doc` in place; returns (line, old, new) per change."""
+    changes, out, fenced = [], [], False
+    for n, line in enumerate(doc.read_text(encoding="utf-8").split("\n"), 1):
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        if fenced or line.lstrip().startswith("```"):
+            out.append(line)
+            continue
+        pieces, last = [], 0
+        for m in LINK.finditer(strip_code(line)):
+            text, target, title = m.group(1), m.group(2), m.group(3)
+            if title is None or parse_number(text) is None or re.match(r"^[a-z]+:", target):
+                continue
+            try:
+                path = (doc.parent / target.split("#")[0]).resolve()
+                if path.relative_to(root).parts[0] not in SOURCE_DIRS:
+                    continue
+                value = source_value(path, title)
+            except (ValueError, IndexError, DocNumberError, OSError):
+                continue  # the test names what cannot be checked
+            if matches_rounded(parse_number(text), value):
+                continue
+            new = format_like(text, value)
+            changes.append((n, text, new))
+            pieces.append(line[last : m.start(1)] + new)
+            last = m.end(1)
+        out.append("".join(pieces) + line[last:])
+    if changes:
+        doc.write_text("\n".join(out), encoding="utf-8")
+    return changes
+
+
 def docs():
     return sorted((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]
 
@@ -390,3 +446,25 @@ def test_links_are_found_in_a_doc(tmp_path):
         encoding="utf-8")
     found = [(n, t) for n, t, _, _ in links_of(doc, root=tmp_path.resolve())]
     assert found == [(3, "19.0"), (3, "18.6"), (3, "19.3"), (4, "2.0")]
+
+
+def test_update_rewrites_a_stale_number_at_its_digits(tmp_path):
+    src = tmp_path / "results" / "r.csv"
+    src.parent.mkdir()
+    src.write_text("k,v\na,-0.16749\nb,0.000111\n")
+    doc = tmp_path / "docs" / "d.md"
+    doc.parent.mkdir()
+    doc.write_text('x [\u22120.198](../results/r.csv "k=a : v") y [1.04e-4](../results/r.csv "k=b : v") `[9](../results/r.csv "k=a : v")`\n')
+    assert update(doc, tmp_path) == [(1, "\u22120.198", "\u22120.167"), (1, "1.04e-4", "1.11e-4")]
+    assert doc.read_text() == 'x [\u22120.167](../results/r.csv "k=a : v") y [1.11e-4](../results/r.csv "k=b : v") `[9](../results/r.csv "k=a : v")`\n'
+    assert update(doc, tmp_path) == []
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] != ["--update"]:
+        sys.exit("usage: .venv/bin/python tests/test_doc_numbers.py --update")
+    for d in docs():
+        for n, old, new in update(d):
+            print(f"{d.relative_to(ROOT)}:{n}: {old} -> {new}")
