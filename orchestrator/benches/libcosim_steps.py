@@ -1,4 +1,4 @@
-"""Time libcosim (libcosimpy) stepping a system, for `cargo xtask bench` (benches/report.rs).
+"""Time libcosim (libcosimpy) stepping a system, for `cargo xtask bench` (benches/report/libcosim.rs).
 
     .venv/bin/python orchestrator/benches/libcosim_steps.py system.ssp STEPS
 

@@ -423,7 +423,7 @@ fn run_main_job(args: &[String]) -> Result<()> {
         .args(main_job_args(args)))
 }
 
-/// The performance report: bench/report.md and bench/report.json (orchestrator/benches/report.rs).
+/// The performance report: bench/report.md and bench/report.json (orchestrator/benches/report/).
 fn bench(args: &[String]) -> Result<()> {
     fmus()?;
     run(cargo().args(["build", "--release", "-p", "drape"]))?;
