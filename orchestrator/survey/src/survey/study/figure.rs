@@ -1,0 +1,89 @@
+//! A sweep's figure, `<sweep>.png`.
+
+use std::path::Path;
+
+use super::rows::{StudyRow, SweepResult};
+use crate::survey::plot::{self, Curve};
+
+/// Draw `s`'s figure into `dir`; returns the summary's line for it (the image, or why it
+/// was not drawn: a figure is not worth failing the study for).
+pub(super) fn draw(dir: &Path, s: &SweepResult) -> String {
+    let sw = s.sweep;
+    let curves = curves(s);
+    let (title, ylab) = labels(s);
+    let png = dir.join(format!("{}.png", sw.name));
+    match plot::staged(&png, |t| plot::lines(t, &title, sw.x_desc, ylab, &curves)) {
+        Ok(()) => format!("![{0}]({0}.png)", sw.name),
+        Err(e) => format!("(figure not drawn: {e})"),
+    }
+}
+
+/// The title and y label of `s`'s figure.
+fn labels(s: &SweepResult) -> (String, &'static str) {
+    let kind = s.sweep.kind;
+    if kind.estimates_delay() {
+        (
+            "Delay estimated from the data vs the gravimeter's delay".to_string(),
+            "δ̂ − (d + T/2) (ms); compensated std (mGal)",
+        )
+    } else if kind.predicts_excess() {
+        (
+            "Excess noise vs gravimeter timing offset (eq 8)".to_string(),
+            "excess noise √(std² − std(0)²) (mGal)",
+        )
+    } else {
+        (
+            format!("Std of the recovered anomaly vs {}", s.sweep.parameter),
+            "std(recovered − true) (mGal)",
+        )
+    }
+}
+
+/// The curves of `s`'s figure, planner by planner.
+fn curves(s: &SweepResult) -> Vec<Curve> {
+    let kind = s.sweep.kind;
+    let mut curves = Vec::new();
+    for p in s.planners {
+        let mine: Vec<&StudyRow> = s.rows.iter().filter(|r| &r.planner == p).collect();
+        let line = |label: String, reference: bool, y: fn(&StudyRow) -> (f64, f64)| Curve {
+            label,
+            points: mine
+                .iter()
+                .map(|r| {
+                    let (v, e) = y(r);
+                    (r.value, v, e)
+                })
+                .collect(),
+            reference,
+        };
+        if kind.estimates_delay() {
+            curves.push(line(
+                format!("{p}: estimated delay − (d + T/2), ms"),
+                false,
+                |r| {
+                    (
+                        r.delay_hat_ms - r.expected_delay_ms,
+                        0.5 * (r.delay_hat_ci_high_ms - r.delay_hat_ci_low_ms),
+                    )
+                },
+            ));
+            curves.push(line(format!("{p}: compensated std, mGal"), true, |r| {
+                (r.compensated_std_mgal, f64::NAN)
+            }));
+        } else if kind.predicts_excess() {
+            curves.push(line(format!("{p}: measured excess"), false, |r| {
+                (r.excess_mgal, f64::NAN)
+            }));
+            curves.push(line(
+                format!("{p}: eq 8, d·rms(in-band jerk)"),
+                true,
+                |r| (r.predicted_mgal, f64::NAN),
+            ));
+        } else {
+            curves.push(line(p.clone(), false, |r| {
+                (r.std_mgal, 0.5 * (r.std_ci_high - r.std_ci_low))
+            }));
+        }
+    }
+    curves
+}

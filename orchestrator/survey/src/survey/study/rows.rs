@@ -1,0 +1,204 @@
+//! The study's result: one row per sweep value and planner, aggregated over the seeds.
+
+use serde::Serialize;
+
+use super::kind::SweepKind;
+use super::plan::StudyPlan;
+use super::sweeps::Sweep;
+use crate::reduce::{ResponseModel, MGAL};
+use crate::survey::report::LEVEL;
+use crate::survey::runner::{ResponseStats, RunResult};
+use crate::survey::student::Interval;
+
+/// One row of a sweep's CSV.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyRow {
+    pub sweep: SweepKind,
+    pub parameter: String,
+    pub value: f64,
+    pub planner: String,
+    pub n: usize,
+    pub std_mgal: f64,
+    pub std_ci_low: f64,
+    pub std_ci_high: f64,
+    /// √(std² − reference²), reference = the sweep's first value (timing offset) or the floor.
+    pub excess_mgal: f64,
+    pub inband_jerk_rms: f64,
+    /// Eq 8's prediction of the excess (timing offset only; NaN otherwise).
+    pub predicted_mgal: f64,
+    pub min_altitude_m: f64,
+    /// Mean rms slope of the seafloor along the line over the seeds.
+    pub seafloor_rms_slope: f64,
+    /// Delay estimated from the data (`delay` response), ms: mean over seeds and interval,
+    /// min and max over seeds; the expected value d + T/2 (response_delay only).
+    pub delay_hat_ms: f64,
+    pub delay_hat_ci_low_ms: f64,
+    pub delay_hat_ci_high_ms: f64,
+    pub delay_hat_min_ms: f64,
+    pub delay_hat_max_ms: f64,
+    pub expected_delay_ms: f64,
+    /// Std with the estimated delay applied (mGal) and its interval.
+    pub compensated_std_mgal: f64,
+    pub compensated_ci_low: f64,
+    pub compensated_ci_high: f64,
+}
+
+/// One sweep's rows (planner by planner, value by value) and the planners it ran.
+pub(super) struct SweepResult<'a> {
+    pub(super) sweep: &'a Sweep,
+    pub(super) planners: &'a [String],
+    pub(super) rows: Vec<StudyRow>,
+}
+
+/// What a study's runs came to, sweep by sweep.
+pub(super) struct StudyResult<'a> {
+    /// Analytic noise floor of the 3-point stencil (m/s²).
+    pub(super) floor: f64,
+    /// Runs aggregated.
+    pub(super) runs: usize,
+    pub(super) sweeps: Vec<SweepResult<'a>>,
+}
+
+impl StudyResult<'_> {
+    /// Every row, sweep after sweep.
+    pub(super) fn into_rows(self) -> Vec<StudyRow> {
+        self.sweeps.into_iter().flat_map(|s| s.rows).collect()
+    }
+}
+
+/// Aggregate `results` (the runs of `plan`, in order) over the seeds. `floor` (m/s²) is the
+/// excess's reference where the sweep has no own; `sample_rate` (Hz) gives the T/2 of the
+/// expected delay.
+pub(super) fn aggregate<'a>(
+    plan: &'a StudyPlan,
+    results: &[RunResult],
+    floor: f64,
+    sample_rate: f64,
+) -> StudyResult<'a> {
+    let sweeps = plan
+        .list
+        .iter()
+        .enumerate()
+        .map(|(si, sw)| {
+            let planners = sw.planners(&plan.planners);
+            let mut rows = Vec::new();
+            for p in planners {
+                let mut reference = None;
+                for (vi, &v) in sw.values.iter().enumerate() {
+                    let runs: Vec<&RunResult> = plan
+                        .specs
+                        .iter()
+                        .zip(results)
+                        .filter(|((a, b, s), _)| *a == si && *b == vi && &s.planner == p)
+                        .map(|(_, r)| r)
+                        .collect();
+                    let std: Vec<f64> = runs.iter().map(|r| r.three_point.std).collect();
+                    let iv = Interval::of(&std, LEVEL);
+                    let base = match sw.kind {
+                        SweepKind::TimingOffset => *reference.get_or_insert(iv.mean),
+                        SweepKind::Roughness
+                        | SweepKind::Bandwidth
+                        | SweepKind::EstimatorGains
+                        | SweepKind::SmoothingTime
+                        | SweepKind::ResponseDelay => floor,
+                    };
+                    rows.push(row(sw, p, v, &runs, &iv, base, sample_rate));
+                }
+            }
+            SweepResult {
+                sweep: sw,
+                planners,
+                rows,
+            }
+        })
+        .collect();
+    StudyResult {
+        floor,
+        runs: results.len(),
+        sweeps,
+    }
+}
+
+/// The row of `sw` at `value` for planner `p` from its runs; `iv` is their std's interval,
+/// `base` the reference of the excess (both m/s²).
+fn row(
+    sw: &Sweep,
+    p: &str,
+    value: f64,
+    runs: &[&RunResult],
+    iv: &Interval,
+    base: f64,
+    sample_rate: f64,
+) -> StudyRow {
+    let mean = |f: fn(&RunResult) -> f64| {
+        runs.iter().map(|r| f(r)).sum::<f64>() / runs.len().max(1) as f64
+    };
+    let jerk = mean(|r| r.inband_jerk_rms);
+    let excess = (iv.mean.powi(2) - base.powi(2)).max(0.0).sqrt();
+    let predicted = if sw.kind.predicts_excess() {
+        value * jerk
+    } else {
+        f64::NAN
+    };
+    let expected_delay_ms = if sw.kind.estimates_delay() {
+        value * 1e3 + 0.5e3 / sample_rate
+    } else {
+        f64::NAN
+    };
+    let delay = DelayStats::of(runs);
+    StudyRow {
+        sweep: sw.kind,
+        parameter: sw.parameter.into(),
+        value,
+        planner: p.to_string(),
+        n: iv.n,
+        std_mgal: iv.mean / MGAL,
+        std_ci_low: iv.low() / MGAL,
+        std_ci_high: iv.high() / MGAL,
+        excess_mgal: excess / MGAL,
+        inband_jerk_rms: jerk,
+        predicted_mgal: predicted / MGAL,
+        min_altitude_m: runs
+            .iter()
+            .map(|r| r.min_altitude)
+            .fold(f64::INFINITY, f64::min),
+        seafloor_rms_slope: mean(|r| r.seafloor_rms_slope),
+        delay_hat_ms: delay.hat.mean,
+        delay_hat_ci_low_ms: delay.hat.low(),
+        delay_hat_ci_high_ms: delay.hat.high(),
+        delay_hat_min_ms: delay.min_ms,
+        delay_hat_max_ms: delay.max_ms,
+        expected_delay_ms,
+        compensated_std_mgal: delay.compensated.mean,
+        compensated_ci_low: delay.compensated.low(),
+        compensated_ci_high: delay.compensated.high(),
+    }
+}
+
+/// The delay estimated by the runs' `delay` responses.
+struct DelayStats {
+    /// Over the seeds, ms.
+    hat: Interval,
+    min_ms: f64,
+    max_ms: f64,
+    /// The std with the estimated delay applied, mGal.
+    compensated: Interval,
+}
+
+impl DelayStats {
+    fn of(runs: &[&RunResult]) -> DelayStats {
+        let label = ResponseModel::Delay.label();
+        let resp: Vec<&ResponseStats> = runs
+            .iter()
+            .filter_map(|r| r.responses.iter().find(|x| x.model == label))
+            .collect();
+        let dh: Vec<f64> = resp.iter().map(|x| x.delay[0] * 1e3).collect();
+        let cs: Vec<f64> = resp.iter().map(|x| x.stats.std / MGAL).collect();
+        DelayStats {
+            hat: Interval::of(&dh, LEVEL),
+            min_ms: dh.iter().cloned().fold(f64::INFINITY, f64::min),
+            max_ms: dh.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            compensated: Interval::of(&cs, LEVEL),
+        }
+    }
+}
