@@ -233,22 +233,20 @@ fn summarise(name: &str, truth: f64, est: &[&ParamEstimate], targets: &[f64], wa
     );
 }
 
-fn main() -> Result<(), String> {
-    let a = parse_args()?;
-    let system = System::load(&a.system, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
-    let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let dir = a.keep.clone().unwrap_or_else(|| tmp.path().to_path_buf());
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.jobs)
-        .build()
-        .map_err(|e| e.to_string())?;
+/// Every seed of `a` on `pool`, in seed order; the failed ones are named on stderr (the first
+/// three) and left out.
+fn run_seeds(
+    system: &System,
+    a: &Args,
+    dir: &Path,
+    pool: &rayon::ThreadPool,
+) -> Vec<(u64, Vec<Found>)> {
     let seeds: Vec<u64> = a.seeds.clone().collect();
     let failures = Mutex::new(Vec::new());
     let results: Vec<(u64, Vec<Found>)> = pool.install(|| {
         seeds
             .par_iter()
-            .filter_map(|&s| match one_seed(&system, &a, &dir, s) {
+            .filter_map(|&s| match one_seed(system, a, dir, s) {
                 Ok(f) => Some((s, f)),
                 Err(e) => {
                     failures.lock().unwrap_or_else(|p| p.into_inner()).push(e);
@@ -264,6 +262,77 @@ fn main() -> Result<(), String> {
     if failures.len() > 3 {
         eprintln!("… and {} more failed runs", failures.len() - 3);
     }
+    results
+}
+
+/// One line per seed of model `m` (the `i`-th): its estimates with intervals, and the
+/// noise-free ones.
+fn print_per_seed(m: &str, i: usize, results: &[(u64, Vec<Found>)]) {
+    let p = |p: &Option<ParamEstimate>| {
+        p.as_ref().map_or(String::new(), |p| {
+            format!(
+                " {:.4} [{:.4}, {:.4}]",
+                p.value * 1e3,
+                p.low * 1e3,
+                p.high * 1e3,
+            )
+        })
+    };
+    let ms = |v: &Option<f64>| v.map_or(String::new(), |v| format!("{:.4}", v * 1e3));
+    for (s, f) in results {
+        let (d, t, w, dt, tt) = &f[i];
+        println!(
+            "seed {s} {m}: delay{}{}{}; noise-free {} {}",
+            p(d),
+            t.as_ref().map_or(String::new(), |_| format!(", τ{}", p(t))),
+            if *w { " (warned)" } else { "" },
+            ms(dt),
+            ms(tt),
+        );
+    }
+}
+
+/// The summaries of model `m` (the `i`-th): its delay and, given a true time constant, its
+/// time constant.
+fn summarise_model(a: &Args, m: &str, i: usize, results: &[(u64, Vec<Found>)]) {
+    let warned = results.iter().filter(|(_, f)| f[i].2).count();
+    let pick = |p: fn(&Found) -> (Option<&ParamEstimate>, Option<f64>)| {
+        let (e, t): (Vec<&ParamEstimate>, Vec<f64>) = results
+            .iter()
+            .filter_map(|(_, f)| match p(&f[i]) {
+                (Some(e), Some(t)) => Some((e, t)),
+                _ => None,
+            })
+            .unzip();
+        (e, t)
+    };
+    let (delays, targets) = pick(|f| (f.0.as_ref(), f.3));
+    summarise(
+        &format!("{m} delay"),
+        a.true_delay,
+        &delays,
+        &targets,
+        warned,
+    );
+    if let Some(tau) = a.true_tau {
+        let (taus, targets) = pick(|f| (f.1.as_ref(), f.4));
+        if !taus.is_empty() {
+            summarise(&format!("{m} time constant"), tau, &taus, &targets, warned);
+        }
+    }
+}
+
+fn main() -> Result<(), String> {
+    let a = parse_args()?;
+    let system = System::load(&a.system, &LoadOptions::from_env()).map_err(|e| e.to_string())?;
+    let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let dir = a.keep.clone().unwrap_or_else(|| tmp.path().to_path_buf());
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let results = run_seeds(&system, &a, &dir, &pool);
     if results.is_empty() {
         return Err("no run completed".into());
     }
@@ -281,54 +350,9 @@ fn main() -> Result<(), String> {
     );
     for (i, m) in a.responses.iter().enumerate() {
         if a.per_seed {
-            for (s, f) in &results {
-                let (d, t, w, dt, tt) = &f[i];
-                let p = |p: &Option<ParamEstimate>| {
-                    p.as_ref().map_or(String::new(), |p| {
-                        format!(
-                            " {:.4} [{:.4}, {:.4}]",
-                            p.value * 1e3,
-                            p.low * 1e3,
-                            p.high * 1e3,
-                        )
-                    })
-                };
-                let ms = |v: &Option<f64>| v.map_or(String::new(), |v| format!("{:.4}", v * 1e3));
-                println!(
-                    "seed {s} {m}: delay{}{}{}; noise-free {} {}",
-                    p(d),
-                    t.as_ref().map_or(String::new(), |_| format!(", τ{}", p(t))),
-                    if *w { " (warned)" } else { "" },
-                    ms(dt),
-                    ms(tt),
-                );
-            }
+            print_per_seed(m, i, &results);
         }
-        let warned = results.iter().filter(|(_, f)| f[i].2).count();
-        let pick = |p: fn(&Found) -> (Option<&ParamEstimate>, Option<f64>)| {
-            let (e, t): (Vec<&ParamEstimate>, Vec<f64>) = results
-                .iter()
-                .filter_map(|(_, f)| match p(&f[i]) {
-                    (Some(e), Some(t)) => Some((e, t)),
-                    _ => None,
-                })
-                .unzip();
-            (e, t)
-        };
-        let (delays, targets) = pick(|f| (f.0.as_ref(), f.3));
-        summarise(
-            &format!("{m} delay"),
-            a.true_delay,
-            &delays,
-            &targets,
-            warned,
-        );
-        if let Some(tau) = a.true_tau {
-            let (taus, targets) = pick(|f| (f.1.as_ref(), f.4));
-            if !taus.is_empty() {
-                summarise(&format!("{m} time constant"), tau, &taus, &targets, warned);
-            }
-        }
+        summarise_model(&a, m, i, &results);
     }
     Ok(())
 }
