@@ -16,6 +16,10 @@
 //! (δ the sampling mode's documented timing offset), the analytic floor, and the paper's
 //! constants. Writes `fit_snr.md`, `fit_snr.csv` and `planner_snr.set` (docs/planner.md,
 //! "Fitting eq 21").
+//!
+//! Layout: `line` is the fit with intervals, `options` and `rows` the runs' settings and
+//! points, `fit` runs them into one typed result, and `set_file` and `markdown` print it; the
+//! submodules do not use this one, which only wires them ([`fit_snr`], [`main`]).
 
 mod fit;
 mod format;

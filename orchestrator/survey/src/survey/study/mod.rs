@@ -13,6 +13,10 @@
 //! * `response_delay`: gravimeter delay d with the default `interval_mean` sampling and the
 //!   delay estimated from the data (docs/post-processing.md): δ̂ against d + T/2, and the
 //!   compensated std.
+//!
+//! Layout: `kind` and `sweeps` say what each sweep varies, `plan` makes the runs, `rows`
+//! aggregates their results into one typed result, and `figure` and `markdown` print it; the
+//! submodules do not use this one, which only wires them ([`study`], [`write_outputs`]).
 
 mod figure;
 mod kind;
