@@ -28,7 +28,7 @@ use sci_rs::signal::filter::design::{
 };
 use sci_rs::signal::filter::sosfiltfilt_dyn;
 
-use super::ReduceError;
+use super::error::ReduceError;
 
 /// Default filter order (the paper's 5th order).
 pub const DEFAULT_ORDER: usize = 5;

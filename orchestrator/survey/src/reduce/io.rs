@@ -3,9 +3,11 @@
 
 use std::path::Path;
 
-use super::{AttitudeSeries, Channels, ColumnNames, ReduceError};
+use super::error::ReduceError;
+use super::input::{Channels, ColumnNames};
+use super::viga::AttitudeSeries;
 
-/// Owned columns read from a result CSV; [`Columns::channels`] borrows them for [`super::reduce`].
+/// Owned columns read from a result CSV; [`Columns::channels`] borrows them for the reduction.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Columns {
     pub time: Vec<f64>,
@@ -61,71 +63,141 @@ pub fn read_csv_from(
     names: &ColumnNames,
     need_attitude: bool,
 ) -> Result<Columns, ReduceError> {
-    let csv_err = |source| ReduceError::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
     let mut rdr = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
         .has_headers(true)
         .from_reader(reader);
-    let headers = rdr.headers().map_err(csv_err)?.clone();
-    let find = |name: &str| headers.iter().position(|h| h == name);
-    let missing = |name: &str| ReduceError::MissingColumn {
-        path: path.to_path_buf(),
-        column: name.to_string(),
-        available: headers.iter().collect::<Vec<_>>().join(", "),
-    };
-    let required = |name: &str| find(name).ok_or_else(|| missing(name));
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let found = Found::locate(&headers, path, names, need_attitude)?;
+    let data = read_rows(&mut rdr, path, &found.wanted(names))?;
+    let mut it = data.into_iter();
+    let mut next = || it.next().unwrap_or_default();
+    let time = next();
+    let gravimeter = next();
+    let depth = next();
+    let attitude = found.attitude.map(|_| [next(), next(), next(), next()]);
+    let gravimeter_time = found.gravimeter_time.map(|_| next());
+    let true_anomaly = found.true_anomaly.map(|_| next());
+    let x = found.x.map(|_| next());
+    Ok(Columns {
+        time,
+        gravimeter,
+        gravimeter_time,
+        depth,
+        attitude,
+        true_anomaly,
+        x,
+    })
+}
 
-    let time = required(&names.time)?;
-    let grav = required(&names.gravimeter)?;
-    let depth = required(&names.depth)?;
-    let att_names = [
+fn csv_error(path: &Path, source: csv::Error) -> ReduceError {
+    ReduceError::Csv {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The header positions of the columns a reduction reads (the optional ones if present).
+struct Found {
+    time: usize,
+    gravimeter: usize,
+    depth: usize,
+    /// `(pitch, pitch_rate, roll, roll_rate)`.
+    attitude: Option<[usize; 4]>,
+    gravimeter_time: Option<usize>,
+    true_anomaly: Option<usize>,
+    x: Option<usize>,
+}
+
+impl Found {
+    /// Find the columns of `names` in `headers`; a required one missing is an error naming
+    /// the columns there are.
+    fn locate(
+        headers: &csv::StringRecord,
+        path: &Path,
+        names: &ColumnNames,
+        need_attitude: bool,
+    ) -> Result<Self, ReduceError> {
+        let find = |name: &str| headers.iter().position(|h| h == name);
+        let missing = |name: &str| ReduceError::MissingColumn {
+            path: path.to_path_buf(),
+            column: name.to_string(),
+            available: headers.iter().collect::<Vec<_>>().join(", "),
+        };
+        let required = |name: &str| find(name).ok_or_else(|| missing(name));
+        let time = required(&names.time)?;
+        let gravimeter = required(&names.gravimeter)?;
+        let depth = required(&names.depth)?;
+        let attitude: Option<[usize; 4]> = if need_attitude {
+            let mut idx = [0; 4];
+            for (k, n) in attitude_names(names).iter().enumerate() {
+                idx[k] = required(n)?;
+            }
+            Some(idx)
+        } else {
+            match attitude_names(names).map(|n| find(n)) {
+                [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
+                _ => None,
+            }
+        };
+        Ok(Self {
+            time,
+            gravimeter,
+            depth,
+            attitude,
+            gravimeter_time: find(&names.gravimeter_time),
+            true_anomaly: find(&names.true_anomaly),
+            x: find(&names.x),
+        })
+    }
+
+    /// The columns to read, (position, name), in the order [`read_csv_from`] takes them.
+    fn wanted<'n>(&self, names: &'n ColumnNames) -> Vec<(usize, &'n str)> {
+        let mut wanted: Vec<(usize, &str)> = vec![
+            (self.time, &names.time),
+            (self.gravimeter, &names.gravimeter),
+            (self.depth, &names.depth),
+        ];
+        if let Some(a) = self.attitude {
+            for (k, n) in attitude_names(names).iter().enumerate() {
+                wanted.push((a[k], n));
+            }
+        }
+        if let Some(g) = self.gravimeter_time {
+            wanted.push((g, &names.gravimeter_time));
+        }
+        if let Some(t) = self.true_anomaly {
+            wanted.push((t, &names.true_anomaly));
+        }
+        if let Some(xi) = self.x {
+            wanted.push((xi, &names.x));
+        }
+        wanted
+    }
+}
+
+fn attitude_names(names: &ColumnNames) -> [&String; 4] {
+    [
         &names.pitch,
         &names.pitch_rate,
         &names.roll,
         &names.roll_rate,
-    ];
-    let att: Option<[usize; 4]> = if need_attitude {
-        let mut idx = [0; 4];
-        for (k, n) in att_names.iter().enumerate() {
-            idx[k] = required(n)?;
-        }
-        Some(idx)
-    } else {
-        match att_names.map(|n| find(n)) {
-            [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
-            _ => None,
-        }
-    };
-    let gtime = find(&names.gravimeter_time);
-    let truth = find(&names.true_anomaly);
-    let x = find(&names.x);
+    ]
+}
 
-    let mut wanted: Vec<(usize, &str)> = vec![
-        (time, &names.time),
-        (grav, &names.gravimeter),
-        (depth, &names.depth),
-    ];
-    if let Some(a) = att {
-        for (k, n) in att_names.iter().enumerate() {
-            wanted.push((a[k], n));
-        }
-    }
-    if let Some(g) = gtime {
-        wanted.push((g, &names.gravimeter_time));
-    }
-    if let Some(t) = truth {
-        wanted.push((t, &names.true_anomaly));
-    }
-    if let Some(xi) = x {
-        wanted.push((xi, &names.x));
-    }
+/// The values of the `wanted` columns, one vector per column, every one a finite number.
+fn read_rows(
+    rdr: &mut csv::Reader<impl std::io::Read>,
+    path: &Path,
+    wanted: &[(usize, &str)],
+) -> Result<Vec<Vec<f64>>, ReduceError> {
     let mut data: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
     let mut record = csv::StringRecord::new();
-    while rdr.read_record(&mut record).map_err(csv_err)? {
+    while rdr
+        .read_record(&mut record)
+        .map_err(|e| csv_error(path, e))?
+    {
         let line = record.position().map_or(0, |p| p.line());
         for (k, &(col, name)) in wanted.iter().enumerate() {
             let text = record.get(col).unwrap_or("");
@@ -146,24 +218,7 @@ pub fn read_csv_from(
             data[k].push(v);
         }
     }
-    let mut it = data.into_iter();
-    let mut next = || it.next().unwrap_or_default();
-    let time = next();
-    let gravimeter = next();
-    let depth = next();
-    let attitude = att.map(|_| [next(), next(), next(), next()]);
-    let gravimeter_time = gtime.map(|_| next());
-    let true_anomaly = truth.map(|_| next());
-    let x = x.map(|_| next());
-    Ok(Columns {
-        time,
-        gravimeter,
-        gravimeter_time,
-        depth,
-        attitude,
-        true_anomaly,
-        x,
-    })
+    Ok(data)
 }
 
 /// The SensorSuite and Vehicle parameters a `drape run` CSV records in its `#` header

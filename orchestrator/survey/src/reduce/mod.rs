@@ -21,6 +21,8 @@
 
 pub mod butter;
 pub mod cli;
+mod error;
+mod input;
 mod io;
 pub mod noise;
 pub mod response;
@@ -29,12 +31,14 @@ pub mod stencil;
 pub mod viga;
 
 use std::cell::RefCell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::rc::Rc;
 
 use serde::{Deserialize, Serialize};
 
 pub use butter::Butterworth;
+pub use error::ReduceError;
+pub use input::{Channels, ColumnNames};
 pub use io::{
     read_csv, read_csv_from, recorded_parameters, recorded_parameters_from, Columns,
     RecordedParameters,
@@ -44,142 +48,6 @@ pub use response::{ParamEstimate, ResponseEstimate, ResponseModel, ResponseOptio
 pub use stats::{Stats, Window};
 pub use stencil::Stencil;
 pub use viga::{AttitudeSeries, FreeWater, LeverArm};
-
-/// Everything that can go wrong in post-processing.
-#[derive(Debug, thiserror::Error)]
-pub enum ReduceError {
-    #[error("{what}: the signal has {len} samples but at least {min} are needed")]
-    TooShort {
-        what: &'static str,
-        len: usize,
-        min: usize,
-    },
-    #[error("column `{name}` has {len} samples, expected {expected}")]
-    LengthMismatch {
-        name: String,
-        len: usize,
-        expected: usize,
-    },
-    #[error("column `{column}`, sample {index}: non-finite value {value}")]
-    NonFinite {
-        column: String,
-        index: usize,
-        value: f64,
-    },
-    #[error("time does not increase: it runs from {first} s to {last} s over {rows} rows")]
-    TimeNotIncreasing { first: f64, last: f64, rows: usize },
-    #[error(
-        "time is not uniformly sampled: interval {index} is {interval} s, expected {expected} s"
-    )]
-    NonUniformTime {
-        index: usize,
-        interval: f64,
-        expected: f64,
-    },
-    #[error("invalid `{name}` = {value}: {reason}")]
-    InvalidParameter {
-        name: &'static str,
-        value: f64,
-        reason: &'static str,
-    },
-    #[error("filter cutoff {cutoff_hz} Hz is outside (0, {nyquist_hz}) Hz")]
-    CutoffOutOfRange { cutoff_hz: f64, nyquist_hz: f64 },
-    #[error("Butterworth design returned no usable second-order sections")]
-    FilterDesign,
-    #[error("the lever arm is non-zero but the attitude channels (pitch, pitch_rate, roll, roll_rate) are missing")]
-    MissingAttitude,
-    #[error("the cutoff is set from the along-track speed of the track, but there is no along-track position (x) channel")]
-    NoSpeed,
-    #[error("gravimeter time tags are not a constant whole number of samples behind `time`: row {index} is {lag_samples} samples behind")]
-    GravimeterMisaligned { index: usize, lag_samples: f64 },
-    #[error(
-        "the evaluation window is empty: {len} filtered samples, {discard} discarded at each end"
-    )]
-    EmptyWindow { len: usize, discard: usize },
-    #[error("{}: column `{column}` not found (columns: {available})", path.display())]
-    MissingColumn {
-        path: PathBuf,
-        column: String,
-        available: String,
-    },
-    #[error("unknown response model `{text}` (expected none, delay, delay=SECONDS, lag, fir:N with 4 ≤ N ≤ 31, or cal:delay in a survey)")]
-    InvalidResponseModel { text: String },
-    #[error("`cal:delay` is the delay of a survey's calibration line and only a survey resolves it; to apply a calibrated delay here give it as `delay=SECONDS`")]
-    UncalibratedResponse,
-    #[error("the evaluation window ({duration:.1} s) is too short to estimate the gravimeter's response with an interval: at least {needed:.1} s are needed ({bins} frequency bins in the band; `--response none` reduces without it)")]
-    ResponseTooShort {
-        duration: f64,
-        needed: f64,
-        bins: usize,
-    },
-    #[error("no in-band motion: the VIGA has no power in the response band, so the gravimeter's response cannot be estimated (use --response none)")]
-    ResponseNoMotion,
-    #[error("the response estimate {value} s sits at the edge of the search range ±{bound} s: no minimum of the criterion inside it")]
-    ResponseAtBound { value: f64, bound: f64 },
-    #[error("{}: line {line}, column `{column}`: cannot parse `{text}` as a number", path.display())]
-    Parse {
-        path: PathBuf,
-        line: u64,
-        column: String,
-        text: String,
-    },
-    #[error("{}: line {line}, column `{column}`: `{text}` is not a finite number (a result CSV holds only finite values)", path.display())]
-    NonFiniteValue {
-        path: PathBuf,
-        line: u64,
-        column: String,
-        text: String,
-    },
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{}: {source}", path.display())]
-    Csv {
-        path: PathBuf,
-        #[source]
-        source: csv::Error,
-    },
-}
-
-/// Column names in a result CSV (`<component>.<variable>`).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct ColumnNames {
-    pub time: String,
-    pub gravimeter: String,
-    /// Optional: the nominal time tag of the sample in the gravimeter column (the
-    /// SensorSuite's `gravimeter_time`); when present the gravimeter is realigned to it.
-    pub gravimeter_time: String,
-    pub depth: String,
-    pub pitch: String,
-    pub pitch_rate: String,
-    pub roll: String,
-    pub roll_rate: String,
-    /// Optional: statistics against the truth are computed when present.
-    pub true_anomaly: String,
-    /// Optional: needed only for [`Speed::FromTrack`] and for plotting against distance.
-    pub x: String,
-}
-
-impl Default for ColumnNames {
-    fn default() -> Self {
-        Self {
-            time: "time".into(),
-            gravimeter: "sensors.gravimeter".into(),
-            gravimeter_time: "sensors.gravimeter_time".into(),
-            depth: "sensors.depth".into(),
-            pitch: "sensors.pitch".into(),
-            pitch_rate: "sensors.pitch_rate".into(),
-            roll: "sensors.roll".into(),
-            roll_rate: "sensors.roll_rate".into(),
-            true_anomaly: "sensors.true_anomaly".into(),
-            x: "vehicle.x".into(),
-        }
-    }
-}
 
 /// Along-track speed used to turn the spatial resolution into a cutoff frequency.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -243,27 +111,6 @@ impl Default for ReduceOptions {
             response: ResponseOptions::default(),
         }
     }
-}
-
-/// In-memory input channels, one value per sample, all of equal length (SI units).
-#[derive(Clone, Copy, Debug)]
-pub struct Channels<'a> {
-    pub time: &'a [f64],
-    /// Gravimeter reading (m/s², relative to its reference value).
-    pub gravimeter: &'a [f64],
-    /// Nominal time tag of each gravimeter value (s), if the gravimeter reports its samples
-    /// late (SensorSuite `gravimeter_sampling` = after command / stencil matched output the
-    /// sample tagged τ one sample after τ). `None`: the gravimeter value in row i is the
-    /// sample at `time[i]`.
-    pub gravimeter_time: Option<&'a [f64]>,
-    /// Measured depth of the centre of motion (m, positive down).
-    pub depth: &'a [f64],
-    /// PHINS attitude; required when the lever arm is non-zero.
-    pub attitude: Option<AttitudeSeries<'a>>,
-    /// True anomaly at the gravimeter (m/s²), for the statistics.
-    pub true_anomaly: Option<&'a [f64]>,
-    /// Along-track position (m).
-    pub x: Option<&'a [f64]>,
 }
 
 /// The result of a reduction. Series are on the stencil interior: element `j` belongs to
@@ -670,67 +517,12 @@ impl<'a> Prepared<'a> {
         gravimeter_lag: usize,
         lead: usize,
     ) -> Result<Self, ReduceError> {
-        if !(opt.time_tolerance.is_finite()
-            && opt.time_tolerance >= 0.0
-            && opt.time_tolerance < 0.5)
-        {
-            return Err(ReduceError::InvalidParameter {
-                name: "time_tolerance",
-                value: opt.time_tolerance,
-                reason: "must be in [0, 0.5)",
-            });
-        }
-        for (name, v) in [
-            ("lever.x", opt.lever.x),
-            ("lever.y", opt.lever.y),
-            ("lever.z", opt.lever.z),
-            ("free_water.gradient", opt.free_water.gradient),
-            ("free_water.reference_depth", opt.free_water.reference_depth),
-        ] {
-            if !v.is_finite() {
-                return Err(ReduceError::InvalidParameter {
-                    name,
-                    value: v,
-                    reason: "must be finite",
-                });
-            }
-        }
+        check_options(opt)?;
+        let attitude = check_channels(&ch, opt)?;
         let n = ch.time.len();
-        check_series("time", ch.time, n)?;
-        check_series("gravimeter", ch.gravimeter, n)?;
-        check_series("depth", ch.depth, n)?;
-        if let Some(t) = ch.true_anomaly {
-            check_series("true_anomaly", t, n)?;
-        }
-        if let Some(x) = ch.x {
-            check_series("x", x, n)?;
-        }
-        let attitude = if opt.lever.is_zero() {
-            None
-        } else {
-            let a = ch.attitude.as_ref().ok_or(ReduceError::MissingAttitude)?;
-            check_series("pitch", a.pitch, n)?;
-            check_series("pitch_rate", a.pitch_rate, n)?;
-            check_series("roll", a.roll, n)?;
-            check_series("roll_rate", a.roll_rate, n)?;
-            Some(a)
-        };
         let dt = sample_interval(ch.time, opt.time_tolerance)?;
         let fs = 1.0 / dt;
-
-        let (cutoff_hz, speed) = match opt.cutoff {
-            Cutoff::Frequency(f) => (f, None),
-            Cutoff::Resolution { resolution, speed } => {
-                let u = match speed {
-                    Speed::Fixed(u) => u,
-                    Speed::FromTrack => {
-                        let x = ch.x.ok_or(ReduceError::NoSpeed)?;
-                        (x[n - 1] - x[0]) / (ch.time[n - 1] - ch.time[0])
-                    }
-                };
-                (butter::cutoff_from_resolution(u, resolution)?, Some(u))
-            }
-        };
+        let (cutoff_hz, speed) = cutoff(&ch, opt.cutoff)?;
         let filter = Butterworth::lowpass(opt.order, cutoff_hz, fs)?;
         let discard = filter.edge_samples(opt.edge_periods)?;
 
@@ -756,18 +548,7 @@ impl<'a> Prepared<'a> {
             .map(|(i, &offset)| opt.free_water.correction(ch.depth[i] + offset))
             .collect();
         // 6 (first, the estimate needs it): the evaluation window on the interior
-        let m = interior.len();
-        if m < filter.min_len() {
-            return Err(ReduceError::TooShort {
-                what: "forward-backward Butterworth (sosfiltfilt padding)",
-                len: m,
-                min: filter.min_len(),
-            });
-        }
-        if m < 2 * discard + 2 {
-            return Err(ReduceError::EmptyWindow { len: m, discard });
-        }
-        let (ws, we) = (discard, m - discard);
+        let (ws, we) = window(interior.len(), &filter, discard)?;
         let data: Vec<f64> = interior
             .clone()
             .zip(&free_water)
@@ -881,6 +662,95 @@ impl<'a> Prepared<'a> {
         }
         Ok(r)
     }
+}
+
+/// The options a reduction refuses: a time tolerance outside [0, 0.5), a non-finite lever
+/// arm or free-water correction.
+fn check_options(opt: &ReduceOptions) -> Result<(), ReduceError> {
+    if !(opt.time_tolerance.is_finite() && opt.time_tolerance >= 0.0 && opt.time_tolerance < 0.5) {
+        return Err(ReduceError::InvalidParameter {
+            name: "time_tolerance",
+            value: opt.time_tolerance,
+            reason: "must be in [0, 0.5)",
+        });
+    }
+    for (name, v) in [
+        ("lever.x", opt.lever.x),
+        ("lever.y", opt.lever.y),
+        ("lever.z", opt.lever.z),
+        ("free_water.gradient", opt.free_water.gradient),
+        ("free_water.reference_depth", opt.free_water.reference_depth),
+    ] {
+        if !v.is_finite() {
+            return Err(ReduceError::InvalidParameter {
+                name,
+                value: v,
+                reason: "must be finite",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Every channel the reduction uses has one finite value per row; the attitude, needed with
+/// a lever arm only, is returned then.
+fn check_channels<'c, 'a>(
+    ch: &'c Channels<'a>,
+    opt: &ReduceOptions,
+) -> Result<Option<&'c AttitudeSeries<'a>>, ReduceError> {
+    let n = ch.time.len();
+    check_series("time", ch.time, n)?;
+    check_series("gravimeter", ch.gravimeter, n)?;
+    check_series("depth", ch.depth, n)?;
+    if let Some(t) = ch.true_anomaly {
+        check_series("true_anomaly", t, n)?;
+    }
+    if let Some(x) = ch.x {
+        check_series("x", x, n)?;
+    }
+    if opt.lever.is_zero() {
+        return Ok(None);
+    }
+    let a = ch.attitude.as_ref().ok_or(ReduceError::MissingAttitude)?;
+    check_series("pitch", a.pitch, n)?;
+    check_series("pitch_rate", a.pitch_rate, n)?;
+    check_series("roll", a.roll, n)?;
+    check_series("roll_rate", a.roll_rate, n)?;
+    Ok(Some(a))
+}
+
+/// The low-pass cutoff (Hz) and the along-track speed it came from, if it did.
+fn cutoff(ch: &Channels<'_>, cutoff: Cutoff) -> Result<(f64, Option<f64>), ReduceError> {
+    match cutoff {
+        Cutoff::Frequency(f) => Ok((f, None)),
+        Cutoff::Resolution { resolution, speed } => {
+            let u = match speed {
+                Speed::Fixed(u) => u,
+                Speed::FromTrack => {
+                    let n = ch.time.len();
+                    let x = ch.x.ok_or(ReduceError::NoSpeed)?;
+                    (x[n - 1] - x[0]) / (ch.time[n - 1] - ch.time[0])
+                }
+            };
+            Ok((butter::cutoff_from_resolution(u, resolution)?, Some(u)))
+        }
+    }
+}
+
+/// The evaluation window `(start, end)` on an interior of `m` samples: `discard` filtered
+/// samples dropped at each end, the filter's padding fitting in.
+fn window(m: usize, filter: &Butterworth, discard: usize) -> Result<(usize, usize), ReduceError> {
+    if m < filter.min_len() {
+        return Err(ReduceError::TooShort {
+            what: "forward-backward Butterworth (sosfiltfilt padding)",
+            len: m,
+            min: filter.min_len(),
+        });
+    }
+    if m < 2 * discard + 2 {
+        return Err(ReduceError::EmptyWindow { len: m, discard });
+    }
+    Ok((discard, m - discard))
 }
 
 /// Read a result CSV (columns named by `options.columns`; `#` lines are comments) and reduce it.

@@ -19,9 +19,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::butter::Butterworth;
+use super::error::ReduceError;
 use super::stencil::Stencil;
 use super::viga::{LeverArm, DEFAULT_FREE_WATER_GRADIENT};
-use super::ReduceError;
 
 /// 1 mGal in m/s².
 pub const MGAL: f64 = 1e-5;

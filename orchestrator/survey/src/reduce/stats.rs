@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ReduceError;
+use super::error::ReduceError;
 
 /// Half-open sample range `[start, end)` of the evaluation window, as indices into the
 /// *input* series (the CSV rows), with the matching times.

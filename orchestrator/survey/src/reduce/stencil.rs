@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ReduceError;
+use super::error::ReduceError;
 
 /// Which finite-difference stencil to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -23,8 +23,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::error::ReduceError;
 use super::stencil::Stencil;
-use super::ReduceError;
 
 /// Free-water vertical gradient of normal gravity, 0.22246 mGal/m in SI (s⁻²): the free-air
 /// gradient 0.3086 mGal/m less 4πGρ_w (ρ_w = 1027 kg/m³; descending by dz moves a water slab

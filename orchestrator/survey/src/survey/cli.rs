@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::report::{survey as run_survey, SurveyOptions, DEFAULT_SEEDS};
+use super::scaleout::{self, ScaleoutError};
 use super::study::{study as run_study, StudyOptions};
 use super::SurveyError;
 use crate::reduce;
@@ -196,10 +197,10 @@ pub fn survey(a: &SurveyArgs) -> ExitCode {
     };
     let so = &a.scaleout;
     if let Some(dir) = &so.merge {
-        return super::scaleout::merge_main(&opt, dir, so.plan.as_deref(), so.partial);
+        return merge_main(&opt, dir, so.plan.as_deref(), so.partial);
     }
     if let Some(plan) = &so.plan {
-        return super::scaleout::plan_main(&opt, plan);
+        return plan_main(&opt, plan);
     }
     survey_done(&opt, run_survey(&opt))
 }
@@ -254,7 +255,7 @@ fn survey_options(
 }
 
 /// What `drape survey` prints and returns after a survey or a merge.
-pub(super) fn survey_done(
+fn survey_done(
     opt: &SurveyOptions,
     done: Result<super::report::SurveyOutput, SurveyError>,
 ) -> ExitCode {
@@ -305,12 +306,7 @@ pub fn study(a: &StudyArgs) -> ExitCode {
     }
     let so = &a.scaleout;
     if so.merge.is_some() || so.plan.is_some() {
-        return super::scaleout::study_main(
-            &opt,
-            so.merge.as_deref(),
-            so.plan.as_deref(),
-            so.partial,
-        );
+        return study_main(&opt, so.merge.as_deref(), so.plan.as_deref(), so.partial);
     }
     let started = std::time::Instant::now();
     match run_study(&opt) {
@@ -329,5 +325,88 @@ pub fn study(a: &StudyArgs) -> ExitCode {
             &opt.out_dir.join(&opt.scenario).join("study"),
             None,
         ),
+    }
+}
+
+/// `drape survey … --plan FILE`.
+fn plan_main(opt: &SurveyOptions, path: &Path) -> ExitCode {
+    match scaleout::write_plan(opt, path) {
+        Ok(n) => {
+            eprintln!(
+                "drape survey: planned {n} runs -> {} (run them with `drape task {} --index I -o DIR`)",
+                path.display(),
+                path.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("drape survey: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `drape survey … --merge DIR [--plan FILE] [--partial]`.
+fn merge_main(opt: &SurveyOptions, dir: &Path, plan: Option<&Path>, partial: bool) -> ExitCode {
+    match scaleout::merge(opt, dir, plan, partial) {
+        Ok(m) => {
+            if !m.missing.is_empty() {
+                eprintln!(
+                    "drape survey: warning: partial merge, {} runs missing (named in {})",
+                    m.missing.len(),
+                    m.output.summary_md.display()
+                );
+            }
+            survey_done(opt, Ok(m.output))
+        }
+        Err(ScaleoutError::Survey(e)) => survey_done(opt, Err(e)),
+        Err(e) => {
+            eprintln!("drape survey: error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `drape study … --plan FILE` and `drape study … --merge DIR [--plan FILE] [--partial]`.
+fn study_main(
+    opt: &StudyOptions,
+    merge_dir: Option<&Path>,
+    plan: Option<&Path>,
+    partial: bool,
+) -> ExitCode {
+    let fail = |e: &ScaleoutError| {
+        eprintln!("drape study: error: {e}");
+        ExitCode::from(1)
+    };
+    match (merge_dir, plan) {
+        (Some(dir), plan) => match scaleout::merge_study(opt, dir, plan, partial) {
+            Ok((rows, missing)) => {
+                if !missing.is_empty() {
+                    eprintln!(
+                        "drape study: warning: partial merge, {} runs missing (named in study/summary.md)",
+                        missing.len()
+                    );
+                }
+                eprintln!(
+                    "drape: study: {} rows merged -> {}",
+                    rows.len(),
+                    opt.out_dir.join(&opt.scenario).join("study").display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        },
+        (None, Some(path)) => match scaleout::write_study_plan(opt, path) {
+            Ok(n) => {
+                eprintln!("drape study: planned {n} runs -> {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        },
+        // The caller dispatches here only with one of them.
+        (None, None) => {
+            eprintln!("drape study: error: neither --plan nor --merge given");
+            ExitCode::from(2)
+        }
     }
 }

@@ -703,56 +703,13 @@ pub fn run_tasks_cached(
     opt: &TaskOptions,
     cache: &mut SurveyCache,
 ) -> Result<Vec<PathBuf>, ScaleoutError> {
-    let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
-    for t in tasks {
-        check_version(t)?;
-        check_id(t)?;
-        if let Some(&first) = seen.get(t.id.as_str()) {
-            return Err(ScaleoutError::DuplicateId {
-                id: t.id.clone(),
-                first,
-                second: t.index,
-            });
-        }
-        seen.insert(&t.id, t.index);
-    }
-    let mut groups: Vec<(_, Vec<&Task>)> = Vec::new();
-    for t in tasks {
-        let k = load_key(t);
-        match groups.iter_mut().find(|(g, _)| *g == k) {
-            Some((_, v)) => v.push(t),
-            None => groups.push((k, vec![t])),
-        }
-    }
+    check_tasks(tasks)?;
+    let groups = load_groups(tasks);
     // Every group's survey is loaded and every task checked against it before anything is
     // written or run.
     let mut slots = Vec::with_capacity(groups.len());
     for (key, group) in &groups {
-        let first = group[0];
-        let slot = match cache.0.iter().position(|(k, _)| k == key) {
-            Some(i) => i,
-            None => {
-                let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
-                let sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
-                cache.0.push((key.clone(), sv));
-                cache.0.len() - 1
-            }
-        };
-        let sv = &mut cache.0[slot].1;
-        sv.responses = first
-            .responses
-            .iter()
-            .map(|r| r.parse::<ResponseModel>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| ScaleoutError::BadTask {
-                path: PathBuf::from(&first.id),
-                line: first.index + 1,
-                message: e.to_string(),
-            })?;
-        for t in group {
-            check_fmus(t, sv)?;
-        }
-        slots.push(slot);
+        slots.push(cache.prepare(key, group, opt)?);
     }
     report::create_dir(&opt.out_dir)?;
     if let Some(d) = &opt.dump_runs {
@@ -766,43 +723,133 @@ pub fn run_tasks_cached(
             sv.dump_dir = Some(d.clone());
         }
         sv.interrupt = opt.interrupt.clone();
-        let sv = &*sv;
-        for t in group {
-            if let Some(d) = t.calibration {
-                sv.preset_calibration(&t.spec, d);
-            }
+        run_group(sv, group, opt, &mut written, &mut failures)?;
+    }
+    outcome(written, failures, tasks.len())
+}
+
+/// Every task's version and id are fine, and no id is there twice.
+fn check_tasks(tasks: &[Task]) -> Result<(), ScaleoutError> {
+    let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
+    for t in tasks {
+        check_version(t)?;
+        check_id(t)?;
+        if let Some(&first) = seen.get(t.id.as_str()) {
+            return Err(ScaleoutError::DuplicateId {
+                id: t.id.clone(),
+                first,
+                second: t.index,
+            });
         }
-        let specs: Vec<RunSpec> = group.iter().map(|t| t.spec.clone()).collect();
-        let bar = report::progress_bar(specs.len() as u64, opt.progress, "drape task");
-        let results = sv.run_all(&specs, &|| bar.inc(1));
-        bar.finish_and_clear();
-        for (t, r) in group.iter().zip(results) {
-            match r {
-                Ok(result) => {
-                    let file = RunFile {
-                        format: FORMAT,
-                        drape_version: VERSION.to_string(),
-                        task: (*t).clone(),
-                        result,
-                    };
-                    let text = json5::to_string(&file).map_err(|e| ScaleoutError::CorruptRun {
-                        path: run_file_path(&opt.out_dir, t),
-                        message: e.to_string(),
-                    })?;
-                    let path =
-                        write_run_file(&opt.out_dir, &format!("{}.json", t.id), &seal(&text))?;
-                    written.push(path);
-                }
-                Err(e) => failures.push(e),
-            }
+        seen.insert(&t.id, t.index);
+    }
+    Ok(())
+}
+
+/// The tasks grouped by what loads their survey, groups and tasks in their first order.
+fn load_groups(tasks: &[Task]) -> Vec<(LoadKey, Vec<&Task>)> {
+    let mut groups: Vec<(LoadKey, Vec<&Task>)> = Vec::new();
+    for t in tasks {
+        let k = load_key(t);
+        match groups.iter_mut().find(|(g, _)| *g == k) {
+            Some((_, v)) => v.push(t),
+            None => groups.push((k, vec![t])),
         }
     }
+    groups
+}
+
+impl SurveyCache {
+    /// The slot of the survey that `key` loads (loading it if it is not there yet), set to
+    /// the group's responses, with every task of `group` checked against its FMUs.
+    fn prepare(
+        &mut self,
+        key: &LoadKey,
+        group: &[&Task],
+        opt: &TaskOptions,
+    ) -> Result<usize, ScaleoutError> {
+        let first = group[0];
+        let slot = match self.0.iter().position(|(k, _)| k == key) {
+            Some(i) => i,
+            None => {
+                let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
+                let sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
+                self.0.push((key.clone(), sv));
+                self.0.len() - 1
+            }
+        };
+        let sv = &mut self.0[slot].1;
+        sv.responses = first
+            .responses
+            .iter()
+            .map(|r| r.parse::<ResponseModel>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| ScaleoutError::BadTask {
+                path: PathBuf::from(&first.id),
+                line: first.index + 1,
+                message: e.to_string(),
+            })?;
+        for t in group {
+            check_fmus(t, sv)?;
+        }
+        Ok(slot)
+    }
+}
+
+/// Run one group's tasks on its survey and write each result; the files written go to
+/// `written`, the runs that failed to `failures`.
+fn run_group(
+    sv: &Survey,
+    group: &[&Task],
+    opt: &TaskOptions,
+    written: &mut Vec<PathBuf>,
+    failures: &mut Vec<SurveyError>,
+) -> Result<(), ScaleoutError> {
+    for t in group {
+        if let Some(d) = t.calibration {
+            sv.preset_calibration(&t.spec, d);
+        }
+    }
+    let specs: Vec<RunSpec> = group.iter().map(|t| t.spec.clone()).collect();
+    let bar = report::progress_bar(specs.len() as u64, opt.progress, "drape task");
+    let results = sv.run_all(&specs, &|| bar.inc(1));
+    bar.finish_and_clear();
+    for (t, r) in group.iter().zip(results) {
+        match r {
+            Ok(result) => written.push(write_result(t, result, &opt.out_dir)?),
+            Err(e) => failures.push(e),
+        }
+    }
+    Ok(())
+}
+
+/// Write a task's per-run file into `dir`.
+fn write_result(t: &Task, result: RunResult, dir: &Path) -> Result<PathBuf, ScaleoutError> {
+    let file = RunFile {
+        format: FORMAT,
+        drape_version: VERSION.to_string(),
+        task: t.clone(),
+        result,
+    };
+    let text = json5::to_string(&file).map_err(|e| ScaleoutError::CorruptRun {
+        path: run_file_path(dir, t),
+        message: e.to_string(),
+    })?;
+    write_run_file(dir, &format!("{}.json", t.id), &seal(&text))
+}
+
+/// The files written, or what ended the runs of `total` tasks: a signal (counting the runs
+/// it stopped and those it kept from starting), else the failed runs.
+fn outcome(
+    written: Vec<PathBuf>,
+    failures: Vec<SurveyError>,
+    total: usize,
+) -> Result<Vec<PathBuf>, ScaleoutError> {
     if failures
         .iter()
         .any(|e| matches!(e, SurveyError::RunInterrupted { .. }))
     {
         let completed = written.len();
-        let total = tasks.len();
         let (mut stopped, mut not_started, mut signal) = (0, 0, "a signal");
         for e in &failures {
             if let SurveyError::RunInterrupted {
@@ -830,7 +877,7 @@ pub fn run_tasks_cached(
     if let Some(first) = failures.into_iter().next() {
         return Err(ScaleoutError::Failed {
             failed,
-            total: tasks.len(),
+            total,
             first: Box::new(first),
         });
     }
@@ -1488,89 +1535,6 @@ pub fn task_main(a: &TaskArgs) -> ExitCode {
             ExitCode::from(3)
         }
         Err(e) => fail(&e),
-    }
-}
-
-/// `drape survey … --plan FILE`.
-pub fn plan_main(opt: &SurveyOptions, path: &Path) -> ExitCode {
-    match write_plan(opt, path) {
-        Ok(n) => {
-            eprintln!(
-                "drape survey: planned {n} runs -> {} (run them with `drape task {} --index I -o DIR`)",
-                path.display(),
-                path.display()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("drape survey: error: {e}");
-            ExitCode::from(1)
-        }
-    }
-}
-
-/// `drape survey … --merge DIR [--plan FILE] [--partial]`.
-pub fn merge_main(opt: &SurveyOptions, dir: &Path, plan: Option<&Path>, partial: bool) -> ExitCode {
-    match merge(opt, dir, plan, partial) {
-        Ok(m) => {
-            if !m.missing.is_empty() {
-                eprintln!(
-                    "drape survey: warning: partial merge, {} runs missing (named in {})",
-                    m.missing.len(),
-                    m.output.summary_md.display()
-                );
-            }
-            super::cli::survey_done(opt, Ok(m.output))
-        }
-        Err(ScaleoutError::Survey(e)) => super::cli::survey_done(opt, Err(e)),
-        Err(e) => {
-            eprintln!("drape survey: error: {e}");
-            ExitCode::from(1)
-        }
-    }
-}
-
-/// `drape study … --plan FILE` and `drape study … --merge DIR [--plan FILE] [--partial]`.
-pub fn study_main(
-    opt: &StudyOptions,
-    merge_dir: Option<&Path>,
-    plan: Option<&Path>,
-    partial: bool,
-) -> ExitCode {
-    let fail = |e: &ScaleoutError| {
-        eprintln!("drape study: error: {e}");
-        ExitCode::from(1)
-    };
-    match (merge_dir, plan) {
-        (Some(dir), plan) => match merge_study(opt, dir, plan, partial) {
-            Ok((rows, missing)) => {
-                if !missing.is_empty() {
-                    eprintln!(
-                        "drape study: warning: partial merge, {} runs missing (named in study/summary.md)",
-                        missing.len()
-                    );
-                }
-                eprintln!(
-                    "drape: study: {} rows merged -> {}",
-                    rows.len(),
-                    opt.out_dir.join(&opt.scenario).join("study").display()
-                );
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
-        (None, Some(path)) => match write_study_plan(opt, path) {
-            Ok(n) => {
-                eprintln!("drape study: planned {n} runs -> {}", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
-        // The caller dispatches here only with one of them.
-        (None, None) => {
-            eprintln!("drape study: error: neither --plan nor --merge given");
-            ExitCode::from(2)
-        }
     }
 }
 
