@@ -12,9 +12,7 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
-import signal
 import stat
 import subprocess
 import sys
@@ -24,9 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
-
-class DrapeError(RuntimeError):
-    """A drape command failed; the message carries drape's own."""
+from ._common import _ID, DrapeError, _child_env, _die_with_parent, run_file_name
 
 
 def find_drape(path: str | os.PathLike | None = None) -> str:
@@ -76,10 +72,6 @@ def start_plan(drape: str, survey_args: Sequence[str], tasks: Path,
 #: Task files larger than this are refused (drape's own limit, 1 GiB).
 MAX_TASK_FILE = 1 << 30
 
-#: A task id: what drape accepts (ASCII letters, digits, `-`, `_`; at most 200 bytes), so
-#: that its per-run file `<id>.json` is a plain name inside the part directory.
-_ID = re.compile(r"[A-Za-z0-9_-]{1,200}")
-
 
 def read_tasks(tasks: Path) -> list[str]:
     """The non-blank lines of a task file (each one JSON task). What the path names must be a
@@ -109,45 +101,6 @@ def task_id(line: str) -> str:
                          "letters, digits, `-` and `_`, at most 200 bytes); its per-run file "
                          "would not be inside the part directory")
     return tid
-
-
-def run_file_name(name: str) -> str:
-    """A per-run file name drape answered with: `<id>.json` for a plain id, else refused (no
-    path from a worker is ever joined to a local directory as given)."""
-    if not (isinstance(name, str) and name.endswith(".json")
-            and _ID.fullmatch(name[:-len(".json")])):
-        raise DrapeError(f"drape task answered with a file name {name!r} that is not "
-                         "`<task id>.json`")
-    return name
-
-
-def _die_with_parent() -> None:
-    """In the drape child: SIGTERM when the worker process dies (Linux), so a killed worker
-    leaves no orphan run behind; drape stops at its next step boundary."""
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
-def _child_env() -> dict[str, str]:
-    """The drape child's environment: the worker's, without the glibc malloc trim threshold
-    that Dask's nanny sets for its Python workers (`distributed.nanny.pre-spawn-environ`,
-    65536). With it drape's allocator hands memory back and faults it in again all the time:
-    ~0.01 s more system time per run of the default survey, 10-20 % of the run's wall time."""
-    env = dict(os.environ)
-    try:
-        import dask
-
-        nanny = dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {}
-    except ImportError:
-        nanny = {}
-    key = "MALLOC_TRIM_THRESHOLD_"
-    if key in nanny and env.get(key) == str(nanny[key]):
-        del env[key]
-    return env
 
 
 def _task_cmd(drape: str, out: str, fmu_dirs: Sequence[str], system: str | None,

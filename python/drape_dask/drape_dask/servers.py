@@ -14,7 +14,7 @@ from typing import Sequence
 from distributed import get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .core import DrapeError, _child_env, _die_with_parent, run_file_name
+from ._common import DrapeError, _child_env, _die_with_parent, run_file_name
 
 
 class _Server:
