@@ -1,7 +1,9 @@
-//! The `drape survey` and `drape study` subcommands (argument structs and their handlers;
-//! `main.rs` only dispatches to them; `drape reduce` is `reduce::cli`). Exit codes as the rest of the CLI:
-//! 0 success, 1 bad input or a failed run, 3 a survey or study ended by SIGINT, SIGTERM or
-//! SIGHUP (running runs stop at their next step boundary, nothing is written).
+//! The `drape survey` and `drape study` subcommands (argument structs and their handlers,
+//! those of `--plan` and `--merge` on top of `scaleout`; `main.rs` only dispatches to them;
+//! `drape task` is `scaleout::task_main`, `drape reduce` is `reduce::cli`). Exit codes as the
+//! rest of the CLI: 0 success, 1 bad input or a failed run, 3 a survey or study ended by
+//! SIGINT, SIGTERM or SIGHUP (running runs stop at their next step boundary, nothing is
+//! written).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
