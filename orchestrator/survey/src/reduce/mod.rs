@@ -423,6 +423,25 @@ impl<'a> Reducer<'a> {
     }
 }
 
+/// The VIGA a reduction subtracts, with the response applied when there is one.
+struct Responded {
+    viga: Vec<f64>,
+    /// The VIGA before the response (only with a response).
+    viga_raw: Option<Vec<f64>>,
+    response: Option<ResponseEstimate>,
+}
+
+impl Responded {
+    /// No response: the VIGA as it is.
+    fn none(viga: &[f64]) -> Self {
+        Self {
+            viga: viga.to_vec(),
+            viga_raw: None,
+            response: None,
+        }
+    }
+}
+
 /// The steps of a reduction before the response: alignment, VIGA, free water, window.
 struct Prepared<'a> {
     /// The channels with the gravimeter realigned (rows trimmed).
@@ -581,42 +600,53 @@ impl<'a> Prepared<'a> {
         })
     }
 
+    /// The VIGA with the response of `opt` estimated (from the data in the window, no truth)
+    /// and applied.
+    fn respond(&self, opt: &ResponseOptions) -> Result<Responded, ReduceError> {
+        if opt.model == ResponseModel::None {
+            return Ok(Responded::none(&self.viga));
+        }
+        let zg: Vec<f64> = self
+            .interior
+            .clone()
+            .zip(&self.offsets)
+            .map(|(i, &offset)| self.ch.depth[i] + offset)
+            .collect();
+        let seg = response::Segment {
+            d: &self.data,
+            v: &self.viga,
+            zg: &zg,
+            dt: self.dt,
+        };
+        let est = response::estimate(
+            &seg,
+            self.ws..self.we,
+            &self.filter,
+            &self.stencil.taps(),
+            opt,
+            &self.shared,
+        )?;
+        Ok(match est {
+            Some(est) => Responded {
+                viga: response::apply(&est, &self.viga, &zg, self.dt),
+                viga_raw: Some(self.viga.clone()),
+                response: Some(est),
+            },
+            None => Responded::none(&self.viga),
+        })
+    }
+
     /// The response (estimated from the data in the window, no truth), the low-pass and
     /// the statistics.
     fn finish(&self, opt: &ReduceOptions) -> Result<Reduction, ReduceError> {
         let (ch, dt, stencil, filter) = (&self.ch, self.dt, self.stencil, &self.filter);
         let (interior, ws, we) = (self.interior.clone(), self.ws, self.we);
         let h = stencil.half_width();
-        let (viga, viga_raw, response) = if opt.response.model == ResponseModel::None {
-            (self.viga.clone(), None, None)
-        } else {
-            let zg: Vec<f64> = interior
-                .clone()
-                .zip(&self.offsets)
-                .map(|(i, &offset)| ch.depth[i] + offset)
-                .collect();
-            let seg = response::Segment {
-                d: &self.data,
-                v: &self.viga,
-                zg: &zg,
-                dt,
-            };
-            let est = response::estimate(
-                &seg,
-                ws..we,
-                filter,
-                &stencil.taps(),
-                &opt.response,
-                &self.shared,
-            )?;
-            match est {
-                Some(est) => {
-                    let applied = response::apply(&est, &self.viga, &zg, dt);
-                    (applied, Some(self.viga.clone()), Some(est))
-                }
-                None => (self.viga.clone(), None, None),
-            }
-        };
+        let Responded {
+            viga,
+            viga_raw,
+            response,
+        } = self.respond(&opt.response)?;
         let unfiltered: Vec<f64> = self.data.iter().zip(&viga).map(|(d, v)| d - v).collect();
 
         // 5: zero-phase low-pass
