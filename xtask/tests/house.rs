@@ -388,8 +388,10 @@ struct Lengths<'a> {
 }
 
 impl Lengths<'_> {
-    fn check(&mut self, name: &syn::Ident, span: proc_macro2::Span) {
-        let (start, end) = (span.start().line, span.end().line);
+    /// From the signature to the closing brace: doc comments and attributes do not count.
+    fn check(&mut self, sig: &syn::Signature, body: &syn::Block) {
+        let name = &sig.ident;
+        let (start, end) = (sig.span().start().line, body.span().end().line);
         let n = end + 1 - start;
         // The mark sits on the line above the function (or above its attributes).
         let marked = self.lines[..start.saturating_sub(1)]
@@ -408,16 +410,16 @@ impl Lengths<'_> {
 
 impl<'ast> Visit<'ast> for Lengths<'_> {
     fn visit_item_fn(&mut self, f: &'ast syn::ItemFn) {
-        self.check(&f.sig.ident, f.span());
+        self.check(&f.sig, &f.block);
         syn::visit::visit_item_fn(self, f);
     }
     fn visit_impl_item_fn(&mut self, f: &'ast syn::ImplItemFn) {
-        self.check(&f.sig.ident, f.span());
+        self.check(&f.sig, &f.block);
         syn::visit::visit_impl_item_fn(self, f);
     }
     fn visit_trait_item_fn(&mut self, f: &'ast syn::TraitItemFn) {
-        if f.default.is_some() {
-            self.check(&f.sig.ident, f.span());
+        if let Some(body) = &f.default {
+            self.check(&f.sig, body);
         }
         syn::visit::visit_trait_item_fn(self, f);
     }
