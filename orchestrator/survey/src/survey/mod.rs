@@ -5,17 +5,27 @@
 //! * [`runner`]: one configuration (case, planner, estimator, gravimeter sampling, seed)
 //!   through `systems/auv_survey.ssd` in memory, reduced by [`crate::reduce`].
 //! * [`student`]: Student-t confidence intervals over seeds.
-//! * [`report`]: `drape survey`: the configurations, `summary.md`, `summary.csv`.
+//! * [`report`]: `drape survey`: plan, run, compute, print. The survey is data first, then
+//!   printers: [`plan`] makes the runs, [`result`] (with [`aggregate`] and [`summary`])
+//!   computes one [`result::SurveyResult`] from them, and [`print`] writes `summary.csv`,
+//!   `summary.md` and the figures from it.
 //! * [`plot`]: Fig. 5 and Fig. 7 (and the study's line plots) with plotters.
 //! * [`scaleout`]: `drape survey --plan`, `drape task`, `drape survey --merge` (docs/scale-out.md).
 //! * [`study`]: `drape study`: sweeps of timing offset, roughness, controller bandwidth and
 //!   estimator gains.
 
+pub mod aggregate;
+pub mod batch;
 pub mod cli;
+mod error;
+pub mod files;
 mod finite;
+pub mod plan;
 pub mod plot;
+pub mod print;
 pub mod prior_map;
 pub mod report;
+pub mod result;
 pub mod runner;
 pub mod scaleout;
 pub mod scenario;
@@ -27,84 +37,9 @@ pub mod summary;
 #[cfg(test)]
 mod tests;
 
-use std::path::PathBuf;
-
+pub use error::SurveyError;
 pub use report::{survey, SurveyOptions, SurveyOutput};
 pub use runner::{RunResult, RunSpec, Survey};
 pub use scenario::Scenario;
 pub use sensors::SensorParams;
 pub use study::{study, StudyOptions};
-
-/// Everything that can go wrong in the case study.
-#[derive(Debug, thiserror::Error)]
-pub enum SurveyError {
-    #[error("scenario: {0}")]
-    Scenario(String),
-    #[error("unknown scenario `{name}` (known: {known})")]
-    UnknownScenario { name: String, known: String },
-    #[error(transparent)]
-    System(#[from] drape_engine::Error),
-    #[error("{}: no connection {from} -> {to}, which the SensorSuite needs to reconstruct the acceleration inside each step (docs/sensor-suite.md); add it to the system file", system.display())]
-    MissingConnection {
-        system: std::path::PathBuf,
-        from: String,
-        to: String,
-    },
-    #[error("the system's `{component}.{name}` {why}")]
-    MissingParameter {
-        component: String,
-        name: String,
-        why: String,
-    },
-    #[error("the system has no enumeration variable `{component}.{variable}`")]
-    NoEnumeration { component: String, variable: String },
-    #[error("{label}: {source}")]
-    Run {
-        label: String,
-        #[source]
-        source: Box<drape_engine::Error>,
-    },
-    #[error("{label}: the recording has no column `{column}`")]
-    MissingColumn { label: String, column: String },
-    #[error("{label}: reduction: {source}")]
-    Reduce {
-        label: String,
-        #[source]
-        source: crate::reduce::ReduceError,
-    },
-    #[error("world {}: {message}", file.display())]
-    World { file: PathBuf, message: String },
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("figure {}: {message}", path.display())]
-    Plot { path: PathBuf, message: String },
-    #[error("{0}")]
-    Options(String),
-    /// One run ended by a signal: stopped at a step boundary (`started`) or never begun.
-    #[error("{label}: interrupted by {signal}")]
-    RunInterrupted {
-        label: String,
-        signal: &'static str,
-        started: bool,
-    },
-    /// A signal ended the survey or study before all its runs were done; nothing was
-    /// written to its output directory.
-    #[error("interrupted by {signal}: {completed} of {total} runs completed, {stopped} stopped at a step boundary, {not_started} not started")]
-    Interrupted {
-        signal: &'static str,
-        completed: usize,
-        stopped: usize,
-        not_started: usize,
-        total: usize,
-    },
-    #[error("{failed} of {total} runs failed; first: {first}")]
-    Runs {
-        failed: usize,
-        total: usize,
-        first: Box<SurveyError>,
-    },
-}

@@ -20,9 +20,9 @@ use drape_world::world::World;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::error::SurveyError;
 use super::scenario::{ResolvedCase, Scenario, Seafloor};
 use super::sensors::SensorParams;
-use super::SurveyError;
 use crate::reduce::{
     self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, ReduceOptions, ResponseModel,
     Speed, Stencil,

@@ -1,14 +1,11 @@
 //! The survey's summary as typed rows: every number of `summary.csv` and `summary.md` is a
-//! [`Row`] keyed by a [`Key`] (table, group, stencil, metric), looked up by that key, and
-//! written out as CSV by [`Summary::write_csv`] (the Markdown is `report::markdown`).
+//! [`Row`] keyed by a [`Key`] (table, group, stencil, metric) and looked up by that key.
+//! The rows are computed by [`super::aggregate`] and written by the printers of
+//! [`super::print`].
 
 use std::fmt;
-use std::path::Path;
-
-use serde::Serialize;
 
 use super::student::Interval;
-use super::SurveyError;
 use crate::reduce::{ResponseModel, Stencil};
 
 /// The gravimeter response of the Pareto figure's compensated series: the calibrated delay,
@@ -193,6 +190,11 @@ impl fmt::Display for Planner {
     }
 }
 
+/// The `planner` column of a Pareto sweep row.
+pub fn pareto_label(lambda: f64) -> String {
+    Planner::Swept(lambda).to_string()
+}
+
 /// The runs a row summarises: case, gravimeter sampling, planner, estimator on/off.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Group {
@@ -259,23 +261,6 @@ pub struct Summary {
     pub rows: Vec<Row>,
 }
 
-/// One line of `summary.csv` (long format; values in mGal, m, m/s³ or % as the metric says).
-#[derive(Serialize)]
-struct CsvRecord {
-    table: String,
-    case: String,
-    sampling: String,
-    planner: String,
-    estimator: &'static str,
-    stencil: &'static str,
-    metric: String,
-    n: usize,
-    value: f64,
-    ci_low: f64,
-    ci_high: f64,
-    paper: f64,
-}
-
 impl Summary {
     /// The row with `key`.
     pub fn get(&self, key: &Key) -> Option<&Row> {
@@ -337,34 +322,11 @@ impl Summary {
         }
         (rows, planners)
     }
+}
 
-    /// Write `summary.csv`: one line per row, the key's fields as text (empty where absent).
-    pub fn write_csv(&self, path: &Path) -> Result<(), SurveyError> {
-        let records: Vec<CsvRecord> = self
-            .rows
-            .iter()
-            .map(|r| {
-                let g = r.key.group.as_ref();
-                CsvRecord {
-                    table: r.key.table.to_string(),
-                    case: g.map(|g| g.case.clone()).unwrap_or_default(),
-                    sampling: g.map(|g| g.sampling.clone()).unwrap_or_default(),
-                    planner: g.map(|g| g.planner.to_string()).unwrap_or_default(),
-                    estimator: match g {
-                        Some(g) if g.estimator => "on",
-                        Some(_) => "off",
-                        None => "",
-                    },
-                    stencil: r.key.stencil.map_or("", Stencil::label),
-                    metric: r.key.metric.to_string(),
-                    n: r.n,
-                    value: r.value,
-                    ci_low: r.ci_low,
-                    ci_high: r.ci_high,
-                    paper: r.paper,
-                }
-            })
-            .collect();
-        super::report::write_csv(path, &records)
-    }
+/// The row of `planner` with `metric` among one case's Pareto rows (see [`Summary::pareto`]).
+pub fn pareto_row<'a>(rows: &[&'a Row], planner: &Planner, metric: Metric) -> Option<&'a Row> {
+    rows.iter().copied().find(|r| {
+        r.key.metric == metric && r.key.group.as_ref().is_some_and(|g| g.planner == *planner)
+    })
 }
