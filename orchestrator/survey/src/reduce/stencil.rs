@@ -1,6 +1,7 @@
 //! Finite-difference derivatives on uniformly sampled data: the 3-point (eq 6) and
 //! 5-point (eq 7) second-derivative stencils, and first-derivative stencils of the
-//! matching order (used to get pitch and roll accelerations from the PHINS rates).
+//! matching order (used to get pitch and roll accelerations from the PHINS rates), and
+//! the central third difference (a vertical jerk: eq 8's cost of a timing offset).
 //!
 //! **Ends.** A stencil of half width `h` (1 for 3-point, 2 for 5-point) needs `h`
 //! samples on each side, so for an input of length `n` the output has `n − 2h`
@@ -63,7 +64,7 @@ impl Stencil {
     /// Second derivative of `z` sampled every `dt` seconds (eq 6 or eq 7).
     /// Returns `z.len() − 2·half_width()` values; value `j` belongs to input sample `j + half_width()`.
     pub fn second_derivative(self, z: &[f64], dt: f64) -> Result<Vec<f64>, ReduceError> {
-        check(self, z.len(), dt, "second-derivative stencil")?;
+        check(self.points(), z.len(), dt, "second-derivative stencil")?;
         let inv = 1.0 / (dt * dt);
         Ok(match self {
             Stencil::ThreePoint => z
@@ -80,7 +81,7 @@ impl Stencil {
     /// First derivative of `y` sampled every `dt` seconds, central stencil of the same
     /// half width (and so the same dropped ends) as [`Stencil::second_derivative`].
     pub fn first_derivative(self, y: &[f64], dt: f64) -> Result<Vec<f64>, ReduceError> {
-        check(self, y.len(), dt, "first-derivative stencil")?;
+        check(self.points(), y.len(), dt, "first-derivative stencil")?;
         Ok(match self {
             Stencil::ThreePoint => y.windows(3).map(|w| (w[2] - w[0]) / (2.0 * dt)).collect(),
             Stencil::FivePoint => y
@@ -112,7 +113,21 @@ impl Stencil {
     }
 }
 
-fn check(stencil: Stencil, len: usize, dt: f64, what: &'static str) -> Result<(), ReduceError> {
+/// Samples on each side of the centre the third difference needs (its dropped ends).
+pub const THIRD_DIFFERENCE_HALF_WIDTH: usize = 2;
+
+/// Third derivative of `z` sampled every `dt` seconds, by the central difference
+/// `(z₊₂ − 2z₊₁ + 2z₋₁ − z₋₂)/(2Δt³)` (error O(z⁽⁵⁾Δt²)). Returns `z.len() − 4` values; value
+/// `j` belongs to input sample `j + 2` ([`THIRD_DIFFERENCE_HALF_WIDTH`]).
+pub fn third_derivative(z: &[f64], dt: f64) -> Result<Vec<f64>, ReduceError> {
+    let points = 2 * THIRD_DIFFERENCE_HALF_WIDTH + 1;
+    check(points, z.len(), dt, "third-difference stencil")?;
+    Ok(z.windows(points)
+        .map(|w| (w[4] - 2.0 * w[3] + 2.0 * w[1] - w[0]) / (2.0 * dt.powi(3)))
+        .collect())
+}
+
+fn check(points: usize, len: usize, dt: f64, what: &'static str) -> Result<(), ReduceError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(ReduceError::InvalidParameter {
             name: "dt",
@@ -120,11 +135,11 @@ fn check(stencil: Stencil, len: usize, dt: f64, what: &'static str) -> Result<()
             reason: "the sample interval must be finite and positive",
         });
     }
-    if len < stencil.points() {
+    if len < points {
         return Err(ReduceError::TooShort {
             what,
             len,
-            min: stencil.points(),
+            min: points,
         });
     }
     Ok(())
@@ -250,6 +265,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn third_difference_exact_on_quartics_not_on_quintics() {
+        let dt = 0.1;
+        let t: Vec<f64> = (0..60).map(|i| -3.0 + dt * i as f64).collect();
+        // z⃛ of Σ c_k t^k.
+        let third = |c: &[f64], t: f64| -> f64 {
+            (3..c.len())
+                .map(|k| c[k] * (k * (k - 1) * (k - 2)) as f64 * t.powi(k as i32 - 3))
+                .sum()
+        };
+        let max_err = |c: &[f64]| {
+            let z: Vec<f64> = t.iter().map(|&t| poly(c, t).0).collect();
+            let d = third_derivative(&z, dt).unwrap();
+            assert_eq!(d.len(), z.len() - 2 * THIRD_DIFFERENCE_HALF_WIDTH);
+            d.iter()
+                .enumerate()
+                .map(|(j, v)| {
+                    let exact = third(c, t[j + THIRD_DIFFERENCE_HALF_WIDTH]);
+                    (v - exact).abs() / (1.0 + exact.abs())
+                })
+                .fold(0.0, f64::max)
+        };
+        let quartic = [0.7, -1.3, 2.1, 0.9, -0.4];
+        assert!(max_err(&quartic) < 1e-8, "{}", max_err(&quartic));
+        // degree 5: error is z⁽⁵⁾Δt²/4 = 120·c5·0.01/4 = 0.3·c5
+        let quintic = [0.7, -1.3, 2.1, 0.9, -0.4, 1.0];
+        assert!(max_err(&quintic) > 1e-3, "{}", max_err(&quintic));
+        assert!(matches!(
+            third_derivative(&[1.0; 4], dt),
+            Err(ReduceError::TooShort { len: 4, min: 5, .. })
+        ));
     }
 
     #[test]

@@ -21,8 +21,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::error::SurveyError;
-use super::scenario::{ResolvedCase, Scenario, Seafloor};
+use super::scenario::{ResolvedCase, Scenario, Seafloor, StartDepth};
 use super::sensors::SensorParams;
+use crate::reduce::stencil::{third_derivative, THIRD_DIFFERENCE_HALF_WIDTH};
 use crate::reduce::{
     self, AttitudeSeries, Butterworth, Channels, Cutoff, FreeWater, ReduceOptions, ResponseModel,
     Speed, Stencil,
@@ -41,8 +42,9 @@ pub const RESOLUTION: f64 = 10.0;
 /// The calibration line of `cal:delay`: the planner and seed of the run on which a
 /// gravimeter's delay is estimated once, then applied to every run with that gravimeter
 /// (docs/post-processing.md, "Calibrated delay"). Constant altitude over the rough seafloor
-/// moves the vehicle most inside the band, so its delay is the best determined (49.8–50.6 ms
-/// over 100 seeds with `interval_mean`, against 31–66 ms on the optimal planner's lines). Seed
+/// moves the vehicle most inside the band, so its delay is the best determined (50.0–50.4 ms
+/// over 100 seeds with `interval_mean`, against 49.8–50.6 ms on the smoothed planner's lines
+/// and 29–64 ms on the optimal planner's; results/seeds100/magma_chamber/summary.csv). Seed
 /// 0 is never a survey seed (they start at 1).
 pub const CALIBRATION_PLANNER: &str = "constant_altitude";
 pub const CALIBRATION_SEED: u32 = 0;
@@ -269,6 +271,17 @@ impl Survey {
         let system = System::load(system_path, load)?;
         let planner_modes = enum_items(&system, PLANNER, "mode")?;
         let sampling_modes = enum_items(&system, SENSORS, "gravimeter_sampling")?;
+        // A `[planner.<mode>]` table for a mode the FMU lacks is a typo, not a new planner.
+        if let Some(name) = scenario
+            .planners
+            .keys()
+            .find(|p| !planner_modes.contains(p))
+        {
+            return Err(SurveyError::Scenario(format!(
+                "[planner.{name}]: the Planner FMU has no mode `{name}` (it offers: {})",
+                planner_modes.join(", ")
+            )));
+        }
         let warnings = Vec::new();
         let connected = |sc: &str, sv: &str, ec: &str, ev: &str| {
             system.connections.iter().any(|c| {
@@ -384,7 +397,51 @@ impl Survey {
     ) -> Result<(RunConfig, f64), SurveyError> {
         let sc = &self.scenario;
         let case: ResolvedCase = sc.resolve_case(spec.case)?;
-        let (x0, x1) = sc.x_range();
+        let (x0, _) = sc.x_range();
+        let (map_file, shallowest) = self.prior_map(spec, world_file, world)?;
+        let altitude = sc.survey.altitude;
+        let constant_depth = shallowest - altitude;
+        // The vehicle starts on the planner's depth, as the scenario declares the mode starts.
+        let z0 = match sc.start_depth(&spec.planner) {
+            StartDepth::HeldDepth => constant_depth,
+            StartDepth::Altitude => {
+                world.seafloor_depth(x0).map_err(|e| SurveyError::World {
+                    file: world_file.to_path_buf(),
+                    message: e.to_string(),
+                })? - altitude
+            }
+        };
+        let mut c = RunConfig::default()
+            .stop_time(sc.duration())
+            .columns(COLUMNS.iter().map(|s| s.to_string()).collect());
+        let f = |v: f64| format!("{v:?}");
+        // Vehicle: start on the track's first point, on the planner's depth.
+        c.overrides.extend([
+            (format!("{VEHICLE}.x0"), f(x0)),
+            (format!("{VEHICLE}.u"), f(sc.track.speed)),
+            (format!("{VEHICLE}.z0"), f(z0)),
+        ]);
+        c.overrides.extend(self.sensor_overrides(spec, world_file));
+        c.overrides
+            .extend(self.planner_overrides(spec, &case, shallowest, &map_file));
+        // EstimatorController.
+        c.overrides.push((
+            format!("{CONTROLLER}.estimator_enabled"),
+            spec.estimator.to_string(),
+        ));
+        c.overrides.extend(spec.extra.iter().cloned());
+        Ok((c, constant_depth))
+    }
+
+    /// Write the prior map the Planner is given for `spec` beside its world file; returns the
+    /// map's file and its shallowest point over the track.
+    fn prior_map(
+        &self,
+        spec: &RunSpec,
+        world_file: &Path,
+        world: &World,
+    ) -> Result<(PathBuf, f64), SurveyError> {
+        let (x0, x1) = self.scenario.x_range();
         // The Planner sees only the prior map (smoothed truth + seeded error), never the truth.
         let map = super::prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, spec.seed);
         let map_file = world_file.with_extension("prior.csv");
@@ -407,76 +464,58 @@ impl Survey {
                 message: "the prior map does not cover the track".to_string(),
             });
         }
-        let sv = &sc.survey;
-        let constant_depth = shallowest - sv.altitude;
-        let z0 = if spec.planner == "constant_depth" {
-            constant_depth
-        } else {
-            world.seafloor_depth(x0).map_err(|e| SurveyError::World {
-                file: world_file.to_path_buf(),
-                message: e.to_string(),
-            })? - sv.altitude
-        };
+        Ok((map_file, shallowest))
+    }
+
+    /// SensorSuite: world, seed, sampling, and the quantities the reduction must share.
+    fn sensor_overrides(&self, spec: &RunSpec, world_file: &Path) -> Vec<(String, String)> {
         let f = |v: f64| format!("{v:?}");
-        let mut c = RunConfig::default()
-            .stop_time(sc.duration())
-            .columns(COLUMNS.iter().map(|s| s.to_string()).collect());
-        let mut set = |name: String, value: String| c.overrides.push((name, value));
-        // Vehicle: start on the track's first point, on the planner's depth.
-        set(format!("{VEHICLE}.x0"), f(x0));
-        set(format!("{VEHICLE}.u"), f(sc.track.speed));
-        set(format!("{VEHICLE}.z0"), f(z0));
-        // SensorSuite: world, seed, sampling, and the quantities the reduction must share.
-        set(
-            format!("{SENSORS}.scenario"),
-            world_file.display().to_string(),
-        );
-        set(format!("{SENSORS}.seed"), spec.seed.to_string());
-        set(
-            format!("{SENSORS}.gravimeter_sampling"),
-            spec.sampling.clone(),
-        );
         let sn = &self.sensors;
-        set(format!("{SENSORS}.lever_x"), f(sn.lever.x));
-        set(format!("{SENSORS}.lever_y"), f(sn.lever.y));
-        set(format!("{SENSORS}.lever_z"), f(sn.lever.z));
-        set(format!("{SENSORS}.normal_gradient_enabled"), "true".into());
-        set(
-            format!("{SENSORS}.normal_gradient"),
-            f(sn.free_water_gradient),
-        );
-        set(format!("{SENSORS}.reference_depth"), f(sn.reference_depth));
-        // Planner: mode, envelope, and constant depth by the planner's own prior-map rule.
-        set(format!("{PLANNER}.mode"), spec.planner.clone());
-        set(format!("{PLANNER}.altitude_target"), f(sv.altitude));
-        set(format!("{PLANNER}.altitude_min"), f(sv.altitude_min));
-        set(format!("{PLANNER}.altitude_max"), f(sv.altitude_max));
-        set(
-            format!("{PLANNER}.altitude_min_safe"),
-            f(sv.altitude_min_safe),
-        );
-        set(format!("{PLANNER}.use_depth_target"), "false".into());
-        set(
-            format!("{PLANNER}.prior_shallowest_seafloor_depth"),
-            f(shallowest),
-        );
-        set(
-            format!("{PLANNER}.prior_map_csv"),
-            map_file.display().to_string(),
-        );
-        set(format!("{PLANNER}.x_start"), f(x0));
-        set(format!("{PLANNER}.speed"), f(sc.track.speed));
-        set(format!("{PLANNER}.mbsf"), f(case.planner_mbsf));
-        set(format!("{PLANNER}.anomaly_gm"), f(case.planner_gm));
-        // EstimatorController.
-        set(
-            format!("{CONTROLLER}.estimator_enabled"),
-            spec.estimator.to_string(),
-        );
-        for (k, v) in &spec.extra {
-            set(k.clone(), v.clone());
-        }
-        Ok((c, constant_depth))
+        [
+            ("scenario", world_file.display().to_string()),
+            ("seed", spec.seed.to_string()),
+            ("gravimeter_sampling", spec.sampling.clone()),
+            ("lever_x", f(sn.lever.x)),
+            ("lever_y", f(sn.lever.y)),
+            ("lever_z", f(sn.lever.z)),
+            ("normal_gradient_enabled", "true".into()),
+            ("normal_gradient", f(sn.free_water_gradient)),
+            ("reference_depth", f(sn.reference_depth)),
+        ]
+        .into_iter()
+        .map(|(name, value)| (format!("{SENSORS}.{name}"), value))
+        .collect()
+    }
+
+    /// Planner: mode, envelope, and constant depth by the planner's own prior-map rule.
+    fn planner_overrides(
+        &self,
+        spec: &RunSpec,
+        case: &ResolvedCase,
+        shallowest: f64,
+        map_file: &Path,
+    ) -> Vec<(String, String)> {
+        let f = |v: f64| format!("{v:?}");
+        let sc = &self.scenario;
+        let sv = &sc.survey;
+        let (x0, _) = sc.x_range();
+        [
+            ("mode", spec.planner.clone()),
+            ("altitude_target", f(sv.altitude)),
+            ("altitude_min", f(sv.altitude_min)),
+            ("altitude_max", f(sv.altitude_max)),
+            ("altitude_min_safe", f(sv.altitude_min_safe)),
+            ("use_depth_target", "false".into()),
+            ("prior_shallowest_seafloor_depth", f(shallowest)),
+            ("prior_map_csv", map_file.display().to_string()),
+            ("x_start", f(x0)),
+            ("speed", f(sc.track.speed)),
+            ("mbsf", f(case.planner_mbsf)),
+            ("anomaly_gm", f(case.planner_gm)),
+        ]
+        .into_iter()
+        .map(|(name, value)| (format!("{PLANNER}.{name}"), value))
+        .collect()
     }
 
     /// The SensorSuite parameters of a run with overrides `extra` (its `RunSpec::extra`).
@@ -707,117 +746,35 @@ impl Survey {
     ) -> Result<RunResult, SurveyError> {
         let started = Instant::now();
         let label = spec.label();
-        let Simulated {
-            rec,
-            world,
-            constant_depth,
-            seafloor_rms_slope,
-            seafloor_std,
-        } = self.simulate(spec, &label)?;
+        let sim = self.simulate(spec, &label)?;
         let simulate_s = started.elapsed().as_secs_f64();
-        let col = |name: &str| -> Result<&[f64], SurveyError> {
-            rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
-                label: label.clone(),
-                column: name.to_string(),
-            })
-        };
-        let x = col("vehicle.x")?;
-        let z = col("vehicle.z")?;
-        let true_anomaly = col("sensors.true_anomaly")?;
-        let altitude = col("sensors.true_altitude")?;
-        // The gravimeter's own clock: `gravimeter_time` tags the sample in each row; `reduce`
-        // realigns late (tags behind) and delayed (tags ahead) gravimeters by whole rows. The
-        // delay itself stays for the response estimate (or uncompensated, eq 8).
-        let tags = col("sensors.gravimeter_time")?;
-        let depth = col("sensors.depth")?;
-        let channels = Channels {
-            time: &rec.time,
-            gravimeter: col("sensors.gravimeter")?,
-            gravimeter_time: Some(tags),
-            depth,
-            attitude: Some(AttitudeSeries {
-                pitch: col("sensors.pitch")?,
-                pitch_rate: col("sensors.pitch_rate")?,
-                roll: col("sensors.roll")?,
-                roll_rate: col("sensors.roll_rate")?,
-            }),
-            true_anomaly: Some(true_anomaly),
-            x: Some(x),
-        };
+        let rec = &sim.rec;
+        let col = |name: &str| column(rec, &label, name);
         // The reductions of one record (two stencils, one per response) share their steps.
-        let reducer = reduce::Reducer::new(channels);
-        let reduce_opt = |opt: &ReduceOptions| {
+        let reducer = reduce::Reducer::new(channels(rec, &label)?);
+        let reduce_with = |opt: &ReduceOptions| {
             reducer.reduce(opt).map_err(|source| SurveyError::Reduce {
                 label: label.clone(),
                 source,
             })
         };
         let sensors = self.sensor_params(&spec.extra)?;
-        let reduce_with = |stencil| reduce_opt(&self.reduce_options(&sensors, stencil));
-        let r3 = reduce_with(Stencil::ThreePoint)?;
-        let r5 = reduce_with(Stencil::FivePoint)?;
-        let stats = |r: &reduce::Reduction| stencil_stats(r, &label);
+        let r3 = reduce_with(&self.reduce_options(&sensors, Stencil::ThreePoint))?;
+        let r5 = reduce_with(&self.reduce_options(&sensors, Stencil::FivePoint))?;
         let (responses, recovered_delay) =
             self.responses(spec, &reducer, &sensors, response_models, &label)?;
-        let (peak_true, recovered_at_peak) = {
-            let range = r3.window_range();
-            let truth = r3.true_anomaly.as_deref().unwrap_or(&[]);
-            let mut best = (0.0_f64, 0.0_f64);
-            for j in range {
-                if let (Some(&t), Some(&r)) = (truth.get(j), r3.recovered.get(j)) {
-                    if t.abs() > best.0.abs() {
-                        best = (t, r);
-                    }
-                }
-            }
-            best
-        };
+        let (peak_true, recovered_at_peak) = peak(&r3);
+        let altitude = col("sensors.true_altitude")?;
         let w = r3.window;
         let win_alt = &altitude[w.start..w.end];
         let min_of = |s: &[f64]| s.iter().cloned().fold(f64::INFINITY, f64::min);
-        let dt = r3.sample_interval;
-        let inband_jerk_rms =
-            inband_jerk(z, dt, r3.cutoff_hz, w.start, w.end).map_err(|source| {
-                SurveyError::Reduce {
-                    label: label.clone(),
-                    source,
-                }
-            })?;
-        let z_goal = col("planner.z_goal")?;
-        let setpoint_inband_jerk_rms = inband_jerk(z_goal, dt, r3.cutoff_hz, w.start, w.end)
-            .map_err(|source| SurveyError::Reduce {
-                label: label.clone(),
-                source,
-            })?;
-        let setpoint_jerk_rms = raw_jerk(z_goal, dt, w.start, w.end);
+        let jerk = Jerk::of(col("vehicle.z")?, col("planner.z_goal")?, &r3, &label)?;
         let saturated = col("controller.saturated_commands")?
             .last()
             .copied()
             .unwrap_or(0.0);
         let series = if spec.keep_series {
-            let seafloor = col("sensors.true_seafloor_depth")?;
-            let seafloor_anomaly = x
-                .iter()
-                .zip(seafloor)
-                .map(|(&xi, &d)| world.field([xi, world.track_y, d]).anomaly)
-                .collect();
-            let range = r3.window_range();
-            Some(Series {
-                x: x.to_vec(),
-                z: z.to_vec(),
-                seafloor: seafloor.to_vec(),
-                true_anomaly: true_anomaly.to_vec(),
-                x_window: r3
-                    .x
-                    .as_ref()
-                    .map(|v| v[range.clone()].to_vec())
-                    .unwrap_or_default(),
-                recovered: r3.recovered[range].to_vec(),
-                recovered_delay,
-                seafloor_anomaly,
-                time: rec.time.clone(),
-                z_goal: z_goal.to_vec(),
-            })
+            Some(series(&sim, &r3, recovered_delay, &label)?)
         } else {
             None
         };
@@ -825,18 +782,18 @@ impl Survey {
             spec: spec.clone(),
             peak_true,
             recovered_at_peak,
-            three_point: stats(&r3)?,
-            five_point: stats(&r5)?,
+            three_point: stencil_stats(&r3, &label)?,
+            five_point: stencil_stats(&r5, &label)?,
             min_altitude: min_of(altitude),
             min_altitude_window: min_of(win_alt),
             mean_altitude_window: win_alt.iter().sum::<f64>() / win_alt.len().max(1) as f64,
-            inband_jerk_rms,
-            setpoint_inband_jerk_rms,
-            setpoint_jerk_rms,
+            inband_jerk_rms: jerk.inband,
+            setpoint_inband_jerk_rms: jerk.setpoint_inband,
+            setpoint_jerk_rms: jerk.setpoint_raw,
             saturated_commands: saturated,
-            constant_depth,
-            seafloor_rms_slope,
-            seafloor_std,
+            constant_depth: sim.constant_depth,
+            seafloor_rms_slope: sim.seafloor_rms_slope,
+            seafloor_std: sim.seafloor_std,
             responses,
             elapsed_s: started.elapsed().as_secs_f64(),
             simulate_s,
@@ -889,17 +846,10 @@ pub const PRIOR_MAP_MARGIN: f64 = 500.0;
 
 /// rms over rows [start, end) of the raw central third difference of `z` (all frequencies).
 pub fn raw_jerk(z: &[f64], dt: f64, start: usize, end: usize) -> f64 {
-    let lo = start.max(2);
-    let hi = end.min(z.len().saturating_sub(2));
-    if hi <= lo {
-        return f64::NAN;
-    }
-    let ss: f64 = (lo..hi)
-        .map(|i| {
-            ((z[i + 2] - 2.0 * z[i + 1] + 2.0 * z[i - 1] - z[i - 2]) / (2.0 * dt.powi(3))).powi(2)
-        })
-        .sum();
-    (ss / (hi - lo) as f64).sqrt()
+    rms_jerk(z, dt, start, end)
+        .ok()
+        .flatten()
+        .unwrap_or(f64::NAN)
 }
 
 /// rms over input rows [start, end) of the third derivative of `z` low-passed by the
@@ -913,22 +863,30 @@ pub fn inband_jerk(
 ) -> Result<f64, reduce::ReduceError> {
     let f = Butterworth::lowpass(reduce::butter::DEFAULT_ORDER, cutoff_hz, 1.0 / dt)?;
     let zf = f.filtfilt(z)?;
-    let n = zf.len();
-    let lo = start.max(2);
-    let hi = end.min(n.saturating_sub(2));
+    rms_jerk(&zf, dt, start, end)?.ok_or(reduce::ReduceError::TooShort {
+        what: "in-band jerk window",
+        len: 0,
+        min: 1,
+    })
+}
+
+/// rms of [`third_derivative`] of `z` over rows [start, end) that have two samples on each
+/// side; `None` when there are none.
+fn rms_jerk(
+    z: &[f64],
+    dt: f64,
+    start: usize,
+    end: usize,
+) -> Result<Option<f64>, reduce::ReduceError> {
+    let h = THIRD_DIFFERENCE_HALF_WIDTH;
+    let lo = start.max(h);
+    let hi = end.min(z.len().saturating_sub(h));
     if hi <= lo {
-        return Err(reduce::ReduceError::TooShort {
-            what: "in-band jerk window",
-            len: hi.saturating_sub(lo),
-            min: 1,
-        });
+        return Ok(None);
     }
-    let mut ss = 0.0;
-    for i in lo..hi {
-        let j = (zf[i + 2] - 2.0 * zf[i + 1] + 2.0 * zf[i - 1] - zf[i - 2]) / (2.0 * dt.powi(3));
-        ss += j * j;
-    }
-    Ok((ss / (hi - lo) as f64).sqrt())
+    let jerk = third_derivative(&z[lo - h..hi + h], dt)?;
+    let ss: f64 = jerk.iter().map(|j| j * j).sum();
+    Ok(Some((ss / (hi - lo) as f64).sqrt()))
 }
 
 /// What [`Survey::simulate`] hands to the reduction.
@@ -938,6 +896,124 @@ struct Simulated {
     constant_depth: f64,
     seafloor_rms_slope: f64,
     seafloor_std: f64,
+}
+
+/// Column `name` of a run's recording.
+fn column<'r>(
+    rec: &'r drape_engine::Recording,
+    label: &str,
+    name: &str,
+) -> Result<&'r [f64], SurveyError> {
+    rec.column(name).ok_or_else(|| SurveyError::MissingColumn {
+        label: label.to_string(),
+        column: name.to_string(),
+    })
+}
+
+/// The reduction's input channels from a run's recording.
+fn channels<'r>(
+    rec: &'r drape_engine::Recording,
+    label: &str,
+) -> Result<Channels<'r>, SurveyError> {
+    let col = |name: &str| column(rec, label, name);
+    Ok(Channels {
+        time: &rec.time,
+        gravimeter: col("sensors.gravimeter")?,
+        // The gravimeter's own clock: `gravimeter_time` tags the sample in each row; `reduce`
+        // realigns late (tags behind) and delayed (tags ahead) gravimeters by whole rows. The
+        // delay itself stays for the response estimate (or uncompensated, eq 8).
+        gravimeter_time: Some(col("sensors.gravimeter_time")?),
+        depth: col("sensors.depth")?,
+        attitude: Some(AttitudeSeries {
+            pitch: col("sensors.pitch")?,
+            pitch_rate: col("sensors.pitch_rate")?,
+            roll: col("sensors.roll")?,
+            roll_rate: col("sensors.roll_rate")?,
+        }),
+        true_anomaly: Some(col("sensors.true_anomaly")?),
+        x: Some(col("vehicle.x")?),
+    })
+}
+
+/// The true anomaly's extreme in the window (largest magnitude, signed) and the recovered
+/// anomaly at the same sample.
+fn peak(r3: &reduce::Reduction) -> (f64, f64) {
+    let truth = r3.true_anomaly.as_deref().unwrap_or(&[]);
+    let mut best = (0.0_f64, 0.0_f64);
+    for j in r3.window_range() {
+        if let (Some(&t), Some(&r)) = (truth.get(j), r3.recovered.get(j)) {
+            if t.abs() > best.0.abs() {
+                best = (t, r);
+            }
+        }
+    }
+    best
+}
+
+/// The jerks of one run over the reduction's window (m/s³, rms).
+struct Jerk {
+    /// The vehicle's depth, in the filter's pass band.
+    inband: f64,
+    /// The planner's setpoint `z_goal`, in band and at all frequencies.
+    setpoint_inband: f64,
+    setpoint_raw: f64,
+}
+
+impl Jerk {
+    fn of(
+        z: &[f64],
+        z_goal: &[f64],
+        r3: &reduce::Reduction,
+        label: &str,
+    ) -> Result<Jerk, SurveyError> {
+        let (dt, w) = (r3.sample_interval, r3.window);
+        let inband = |z: &[f64]| {
+            inband_jerk(z, dt, r3.cutoff_hz, w.start, w.end).map_err(|source| SurveyError::Reduce {
+                label: label.to_string(),
+                source,
+            })
+        };
+        Ok(Jerk {
+            inband: inband(z)?,
+            setpoint_inband: inband(z_goal)?,
+            setpoint_raw: raw_jerk(z_goal, dt, w.start, w.end),
+        })
+    }
+}
+
+/// The series of one run kept for the figures.
+fn series(
+    sim: &Simulated,
+    r3: &reduce::Reduction,
+    recovered_delay: Vec<f64>,
+    label: &str,
+) -> Result<Series, SurveyError> {
+    let (rec, world) = (&sim.rec, &sim.world);
+    let col = |name: &str| column(rec, label, name);
+    let x = col("vehicle.x")?;
+    let seafloor = col("sensors.true_seafloor_depth")?;
+    let seafloor_anomaly = x
+        .iter()
+        .zip(seafloor)
+        .map(|(&xi, &d)| world.field([xi, world.track_y, d]).anomaly)
+        .collect();
+    let range = r3.window_range();
+    Ok(Series {
+        x: x.to_vec(),
+        z: col("vehicle.z")?.to_vec(),
+        seafloor: seafloor.to_vec(),
+        true_anomaly: col("sensors.true_anomaly")?.to_vec(),
+        x_window: r3
+            .x
+            .as_ref()
+            .map(|v| v[range.clone()].to_vec())
+            .unwrap_or_default(),
+        recovered: r3.recovered[range].to_vec(),
+        recovered_delay,
+        seafloor_anomaly,
+        time: rec.time.clone(),
+        z_goal: col("planner.z_goal")?.to_vec(),
+    })
 }
 
 /// The residual statistics of one reduction (the truth column is required).

@@ -54,6 +54,27 @@ pub struct Survey {
     pub altitude_min_safe: f64,
 }
 
+/// What the survey needs to know of a planner mode (a `[planner.<mode>]` table; a mode
+/// without one has the defaults).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerSpec {
+    #[serde(default)]
+    pub start: StartDepth,
+}
+
+/// Where the vehicle starts on the track's first point.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartDepth {
+    /// `survey.altitude` over the seafloor there.
+    #[default]
+    Altitude,
+    /// On the one depth the planner holds over the line (the prior map's shallowest point
+    /// minus `survey.altitude`), so it does not start with a dive.
+    HeldDepth,
+}
+
 /// The synthetic von Kármán seafloor (SensorSuite `seafloor` synthetic type).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -117,6 +138,9 @@ pub struct Scenario {
     pub cases: Vec<Case>,
     #[serde(default)]
     pub paper: Paper,
+    /// Planner modes by name, for those that differ from [`PlannerSpec::default`].
+    #[serde(default, rename = "planner")]
+    pub planners: BTreeMap<String, PlannerSpec>,
 }
 
 /// A case with every derived quantity resolved.
@@ -200,6 +224,13 @@ impl Scenario {
     }
 
     /// Check ranges and that each case is fully specified.
+    /// Where planner mode `planner` starts the vehicle.
+    pub fn start_depth(&self, planner: &str) -> StartDepth {
+        self.planners
+            .get(planner)
+            .map_or_else(StartDepth::default, |p| p.start)
+    }
+
     pub fn validate(&self) -> Result<(), SurveyError> {
         positive("track.length", self.track.length)?;
         positive("track.speed", self.track.speed)?;
