@@ -74,15 +74,15 @@ struct Rows<'a> {
     rows: Vec<Row>,
 }
 
+/// Where a row goes: its table, stencil and metric.
+type At = (Table, Option<Stencil>, Metric);
+
 impl Rows<'_> {
     /// A row of group `k`: `iv` scaled by `scale` to the metric's unit.
-    #[allow(clippy::too_many_arguments)]
     fn push(
         &mut self,
-        table: Table,
         k: &Key,
-        stencil: Option<Stencil>,
-        metric: Metric,
+        (table, stencil, metric): At,
         iv: Interval,
         scale: f64,
         paper: f64,
@@ -97,37 +97,18 @@ impl Rows<'_> {
     }
 
     /// A row of the interval of `values` over seeds (no paper value).
-    fn of(
-        &mut self,
-        table: Table,
-        k: &Key,
-        stencil: Option<Stencil>,
-        metric: Metric,
-        values: &[f64],
-        scale: f64,
-    ) {
-        let iv = Interval::of(values, LEVEL);
-        self.push(table, k, stencil, metric, iv, scale, f64::NAN);
+    fn of(&mut self, k: &Key, at: At, values: &[f64], scale: f64) {
+        self.push(k, at, Interval::of(values, LEVEL), scale, f64::NAN);
     }
 
     /// A row whose value is `value` exactly (a count, an extreme), with the `n` of `base`.
-    #[allow(clippy::too_many_arguments)]
-    fn exact(
-        &mut self,
-        table: Table,
-        k: &Key,
-        stencil: Option<Stencil>,
-        metric: Metric,
-        value: f64,
-        base: Interval,
-        scale: f64,
-    ) {
+    fn exact(&mut self, k: &Key, at: At, value: f64, base: Interval, scale: f64) {
         let iv = Interval {
             mean: value,
             half_width: 0.0,
             ..base
         };
-        self.push(table, k, stencil, metric, iv, scale, f64::NAN);
+        self.push(k, at, iv, scale, f64::NAN);
     }
 }
 
@@ -177,9 +158,9 @@ fn stencil_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) {
         let st = Some(stencil);
         let mgal = 1.0 / MGAL;
         let iv = |v: &[f64]| Interval::of(v, LEVEL);
-        rows.push(table, k, st, Metric::StdMgal, iv(&std), mgal, p_std);
-        rows.push(table, k, st, Metric::MeanMgal, iv(&mean), mgal, p_mean);
-        rows.push(table, k, st, Metric::MeanTrueMgal, iv(&truth), mgal, nan);
+        rows.push(k, (table, st, Metric::StdMgal), iv(&std), mgal, p_std);
+        rows.push(k, (table, st, Metric::MeanMgal), iv(&mean), mgal, p_mean);
+        rows.push(k, (table, st, Metric::MeanTrueMgal), iv(&truth), mgal, nan);
     }
 }
 
@@ -223,13 +204,13 @@ fn response_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) -> Result<()
             if vals.is_empty() {
                 continue;
             }
-            rows.of(table, k, THREE, metric, &vals, scale);
+            rows.of(k, (table, THREE, metric), &vals, scale);
             if let Some((min, max)) = metric.spread() {
                 let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
                 let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
                 let base = Interval::of(&vals, LEVEL);
                 for (m, v) in [(min, lo), (max, hi)] {
-                    rows.exact(table, k, THREE, m, v, base, scale);
+                    rows.exact(k, (table, THREE, m), v, base, scale);
                 }
             }
         }
@@ -245,7 +226,7 @@ fn response_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) -> Result<()
         ] {
             let count = flags.iter().sum::<f64>();
             let base = Interval::of(&flags, LEVEL);
-            rows.exact(table, k, THREE, metric, count, base, 1.0);
+            rows.exact(k, (table, THREE, metric), count, base, 1.0);
         }
     }
     Ok(())
@@ -256,9 +237,9 @@ fn signal_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) {
     let peak: Vec<f64> = runs.iter().map(|r| r.peak_true).collect();
     let at: Vec<f64> = runs.iter().map(|r| r.recovered_at_peak).collect();
     let mgal = 1.0 / MGAL;
-    rows.of(Table::Signal, k, THREE, Metric::PeakTrueMgal, &peak, mgal);
+    rows.of(k, (Table::Signal, THREE, Metric::PeakTrueMgal), &peak, mgal);
     let metric = Metric::RecoveredAtPeakMgal;
-    rows.of(Table::Signal, k, THREE, metric, &at, mgal);
+    rows.of(k, (Table::Signal, THREE, metric), &at, mgal);
 }
 
 /// The lowest altitude of each run (mean and minimum over seeds), the runs below the safety
@@ -268,18 +249,19 @@ fn altitude_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) {
     let min_alt = alt.iter().cloned().fold(f64::INFINITY, f64::min);
     let iv = Interval::of(&alt, LEVEL);
     let t = Table::Altitude;
-    rows.push(t, k, None, Metric::MinAltitudeMeanM, iv, 1.0, f64::NAN);
-    rows.exact(t, k, None, Metric::MinAltitudeOverSeedsM, min_alt, iv, 1.0);
+    rows.push(k, (t, None, Metric::MinAltitudeMeanM), iv, 1.0, f64::NAN);
+    let over_seeds = (t, None, Metric::MinAltitudeOverSeedsM);
+    rows.exact(k, over_seeds, min_alt, iv, 1.0);
     let floor_m = rows.scenario.survey.altitude_min_safe;
     for (metric, limit) in [
         (Metric::RunsBelowSafetyFloor, floor_m),
         (Metric::RunsBelowSeafloor, 0.0),
     ] {
         let count = alt.iter().filter(|&&a| a < limit).count() as f64;
-        rows.exact(t, k, None, metric, count, iv, 1.0);
+        rows.exact(k, (t, None, metric), count, iv, 1.0);
     }
     let mean_alt: Vec<f64> = runs.iter().map(|r| r.mean_altitude_window).collect();
-    rows.of(t, k, None, Metric::MeanAltitudeM, &mean_alt, 1.0);
+    rows.of(k, (t, None, Metric::MeanAltitudeM), &mean_alt, 1.0);
 }
 
 /// The mechanism behind the noise: the vehicle's and the setpoint's jerk, saturated commands.
@@ -296,7 +278,7 @@ fn mechanism_rows(rows: &mut Rows<'_>, k: &Key, runs: &[&RunResult]) {
         (Metric::SaturatedCommands, |r| r.saturated_commands),
     ] {
         let v: Vec<f64> = runs.iter().map(|r| f(r)).collect();
-        rows.of(Table::Mechanism, k, None, metric, &v, 1.0);
+        rows.of(k, (Table::Mechanism, None, metric), &v, 1.0);
     }
 }
 
@@ -333,7 +315,7 @@ fn ablation_rows(rows: &mut Rows<'_>, g: &BTreeMap<Key, Vec<&RunResult>>) {
             };
             let iv = Interval::of(&red, LEVEL);
             let metric = Metric::NoiseReductionPct;
-            rows.push(Table::Ablation, k, Some(stencil), metric, iv, 1.0, p);
+            rows.push(k, (Table::Ablation, Some(stencil), metric), iv, 1.0, p);
         }
     }
 }
