@@ -175,3 +175,23 @@ fn gravimeter_tags_ahead_of_the_rows_are_detected() {
     bad[10] += 0.1;
     assert!(gravimeter_shift(&t, &bad, 0.1, 1e-6).is_err());
 }
+
+#[test]
+fn planners_start_as_their_scenario_declares() {
+    for name in NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        assert_eq!(
+            s.start_depth("constant_depth"),
+            StartDepth::HeldDepth,
+            "{name}"
+        );
+        for p in ["constant_altitude", "smoothed", "optimal", "not_a_mode"] {
+            assert_eq!(s.start_depth(p), StartDepth::Altitude, "{name} {p}");
+        }
+    }
+    // A misspelt start is refused, not read as the default.
+    let text = BUILTIN[0]
+        .1
+        .replace("start = \"held_depth\"", "start = \"held\"");
+    assert!(Scenario::from_toml(&text, "test.toml").is_err());
+}
