@@ -7,11 +7,11 @@
 //! * [`student`]: Student-t confidence intervals over seeds.
 //! * [`report`]: `drape survey`: plan, run, compute, print. The survey is data first, then
 //!   printers: [`plan`] makes the runs, [`result`] (with [`aggregate`] and [`summary`])
-//!   computes one [`result::SurveyResult`] from them, and [`print`] writes `summary.csv`,
+//!   computes one [`result::SurveyResult`] from them, and [`mod@print`] writes `summary.csv`,
 //!   `summary.md` and the figures from it.
 //! * [`plot`]: Fig. 5 and Fig. 7 (and the study's line plots) with plotters.
 //! * [`scaleout`]: `drape survey --plan`, `drape task`, `drape survey --merge` (docs/scale-out.md).
-//! * [`study`]: `drape study`: sweeps of timing offset, roughness, controller bandwidth and
+//! * [`mod@study`]: `drape study`: sweeps of timing offset, roughness, controller bandwidth and
 //!   estimator gains.
 
 pub mod aggregate;

@@ -184,7 +184,7 @@ pub struct RunResult {
     /// The seafloor along the line (1 m steps): rms of its slope and std of its depth (m).
     pub seafloor_rms_slope: f64,
     pub seafloor_std: f64,
-    /// The same run reduced with each estimated response ([`Survey::responses`]).
+    /// The same run reduced with each estimated response (each of [`Survey`]'s `responses`).
     pub responses: Vec<ResponseStats>,
     /// Wall-clock time of the simulation and reduction, s.
     pub elapsed_s: f64,

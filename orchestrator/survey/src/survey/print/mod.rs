@@ -1,6 +1,6 @@
 //! The survey's printers: each output written from one [`SurveyResult`] — the figures
 //! ([`figures`]), `summary.csv` ([`csv`]) and `summary.md` ([`markdown`]) — by the one
-//! write step [`write`].
+//! write step [`write()`].
 
 pub mod csv;
 pub mod figures;
@@ -12,7 +12,7 @@ use crate::survey::error::SurveyError;
 use crate::survey::files::{create_dir, write_text};
 use crate::survey::result::SurveyResult;
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug)]
 pub struct Written {
     pub summary_md: PathBuf,
