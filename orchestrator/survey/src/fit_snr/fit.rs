@@ -9,7 +9,7 @@ use super::rows::{rows_of, FitRow};
 use crate::reduce::{ResponseModel, Stencil};
 use crate::survey::report::{collect, floor, prepare, progress_bar, LEVEL};
 use crate::survey::runner::{RunSpec, Survey, PLANNER, SENSORS};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 
 /// The fit of one reduction.
 #[derive(Clone, Debug, Serialize)]

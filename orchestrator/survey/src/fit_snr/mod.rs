@@ -37,7 +37,7 @@ use clap::Args;
 
 use crate::reduce::ResponseModel;
 use crate::survey::report::{create_dir, write_csv, write_text, HEADLINE_SAMPLING};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 
 pub use fit::ReductionFit;
 pub use line::{fit_line, Estimate, FitError, LineFit};

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use crate::reduce::ResponseModel;
 use crate::survey::report::HEADLINE_SAMPLING;
 use crate::survey::runner::{default_system_path, PLANNER};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 use drape_engine::LoadOptions;
 
 /// The paper's constants of eq 21 (no units given; the Planner's defaults).

@@ -13,7 +13,7 @@ use clap::Args;
 use super::report::{survey as run_survey, SurveyOptions, DEFAULT_SEEDS};
 use super::scaleout::{self, ScaleoutError};
 use super::study::{study as run_study, StudyOptions};
-use super::SurveyError;
+use super::error::SurveyError;
 use crate::reduce;
 use drape_engine::LoadOptions;
 

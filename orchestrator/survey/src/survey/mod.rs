@@ -17,7 +17,7 @@
 pub mod aggregate;
 pub mod batch;
 pub mod cli;
-mod error;
+pub mod error;
 pub mod files;
 mod finite;
 pub mod plan;

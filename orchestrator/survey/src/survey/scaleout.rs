@@ -31,7 +31,7 @@ use super::finite;
 use super::report::{self, SurveyOptions, SurveyPlan};
 use super::runner::{RunResult, RunSpec, Survey};
 use super::study::{self, StudyOptions, StudyPlan};
-use super::SurveyError;
+use super::error::SurveyError;
 use crate::reduce::ResponseModel;
 
 /// The format of a task line and of a per-run file; bumped when either changes shape.

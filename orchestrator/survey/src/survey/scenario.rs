@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
-use super::SurveyError;
+use super::error::SurveyError;
 
 /// 1 mGal in m/s².
 pub use crate::reduce::MGAL;

@@ -5,7 +5,7 @@
 
 use drape_engine::{RunConfig, System, Value};
 
-use super::SurveyError;
+use super::error::SurveyError;
 use crate::reduce::{LeverArm, NoiseFloorSpec, Stencil};
 
 /// The SensorSuite parameters the survey reads (SI units, as in the model description).

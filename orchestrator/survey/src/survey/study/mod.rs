@@ -30,7 +30,7 @@ use std::time::Instant;
 
 use crate::survey::report::{collect, create_dir, progress_bar, write_csv, write_text};
 use crate::survey::runner::{RunResult, Survey};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 
 pub use kind::{SweepKind, SWEEPS};
 pub use options::StudyOptions;

@@ -4,7 +4,7 @@ use super::options::StudyOptions;
 use super::sweeps::{self, apply, ObserverGains, Sweep};
 use crate::survey::report::prepare;
 use crate::survey::runner::{RunSpec, Survey, CONTROLLER};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 
 /// The runs of a study and how they map onto its sweeps: made once by [`plan`], for the
 /// local run (`study`) and the scale-out plan (`survey::scaleout`) alike.

@@ -4,7 +4,7 @@ use super::kind::{SweepKind, SWEEPS};
 use super::options::StudyOptions;
 use crate::survey::report::{HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING};
 use crate::survey::runner::{RunSpec, CONTROLLER, PLANNER, SENSORS};
-use crate::survey::SurveyError;
+use crate::survey::error::SurveyError;
 
 pub(super) struct Sweep {
     pub(super) kind: SweepKind,
