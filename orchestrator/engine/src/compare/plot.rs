@@ -1,5 +1,8 @@
 //! One PNG per failing column: reference, NEW and the allowed band (tube or point-wise
 //! tolerance) on top, the deviation below (the survey's plotters set-up and helpers).
+//!
+//! Text is drawn with the embedded DejaVu Sans (`fonts/`, plotters' `ab_glyph` feature), so no
+//! figure needs a system font library or font file.
 
 use std::path::{Path, PathBuf};
 
@@ -8,6 +11,23 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{tube, ColumnReport, CompareError, Table};
+
+/// DejaVu Sans, embedded (licence in `fonts/LICENSE`).
+const SANS: &[u8] = include_bytes!("../../fonts/DejaVuSans.ttf");
+
+/// Registers the embedded font as plotters' `sans-serif` (the only family drape's figures
+/// ask for), once per process; every figure calls it before drawing text.
+pub fn register_font() -> Result<(), String> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, SANS).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded DejaVu Sans font did not parse".to_string())
+    }
+}
 
 /// A file name for a column (`vehicle.z` → `vehicle.z.png`; unsafe characters become `_`).
 pub fn file_name(column: &str) -> String {
@@ -63,6 +83,7 @@ pub fn column(
     let (y0, y1) = bounds(ry.iter().chain(ny.iter()));
     let (d0, d1) = bounds(dev.iter().chain([0.0].iter()));
 
+    register_font().map_err(e)?;
     let target = path.clone();
     let root = BitMapBackend::new(&target, (1100, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;

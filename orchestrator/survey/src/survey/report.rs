@@ -533,9 +533,7 @@ pub fn write_outputs(
                 c.label,
                 seeds.len()
             );
-            match plot::staged(&p, |t| {
-                plot::pareto(t, &title, &PARETO_RESPONSE.label(), &points)
-            }) {
+            match plot::staged(&p, |t| plot::pareto(t, &title, &PARETO_RESPONSE, &points)) {
                 Ok(()) => figures.push(p),
                 Err(e) => warnings.push(format!("figure not drawn: {e}")),
             }

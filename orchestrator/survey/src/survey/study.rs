@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::plot::{self, Curve};
+use super::plot::{self, Curve, CurveKind};
 use super::report::{
     collect, create_dir, prepare, progress_bar, write_csv, write_text, HEADLINE_SAMPLING, LEVEL,
     ZERO_OFFSET_SAMPLING,
@@ -530,15 +530,19 @@ pub fn write_outputs(
                             )
                         })
                         .collect(),
-                    reference: false,
+                    planner: p.clone(),
+                    kind: CurveKind::Measured,
+                    panel: 0,
                 });
                 curves.push(Curve {
-                    label: format!("{p}: compensated std, mGal"),
+                    label: format!("{p}: compensated std"),
                     points: mine
                         .iter()
                         .map(|r| (r.value, r.compensated_std_mgal, f64::NAN))
                         .collect(),
-                    reference: true,
+                    planner: p.clone(),
+                    kind: CurveKind::Compensated(crate::reduce::ResponseModel::Delay),
+                    panel: 1,
                 });
             } else if sw.kind.predicts_excess() {
                 curves.push(Curve {
@@ -547,7 +551,9 @@ pub fn write_outputs(
                         .iter()
                         .map(|r| (r.value, r.excess_mgal, f64::NAN))
                         .collect(),
-                    reference: false,
+                    planner: p.clone(),
+                    kind: CurveKind::Measured,
+                    panel: 0,
                 });
                 curves.push(Curve {
                     label: format!("{p}: eq 8, d·rms(in-band jerk)"),
@@ -555,7 +561,9 @@ pub fn write_outputs(
                         .iter()
                         .map(|r| (r.value, r.predicted_mgal, f64::NAN))
                         .collect(),
-                    reference: true,
+                    planner: p.clone(),
+                    kind: CurveKind::Prediction,
+                    panel: 0,
                 });
             } else {
                 curves.push(Curve {
@@ -564,24 +572,26 @@ pub fn write_outputs(
                         .iter()
                         .map(|r| (r.value, r.std_mgal, 0.5 * (r.std_ci_high - r.std_ci_low)))
                         .collect(),
-                    reference: false,
+                    planner: p.clone(),
+                    kind: CurveKind::Measured,
+                    panel: 0,
                 });
             }
         }
-        let (title, ylab) = if sw.kind.estimates_delay() {
+        let (title, ylab): (String, &[&str]) = if sw.kind.estimates_delay() {
             (
                 "Delay estimated from the data vs the gravimeter's delay".to_string(),
-                "δ̂ − (d + T/2) (ms); compensated std (mGal)",
+                &["δ̂ − (d + T/2) (ms)", "std compensated with δ̂ (mGal)"],
             )
         } else if sw.kind.predicts_excess() {
             (
                 "Excess noise vs gravimeter timing offset (eq 8)".to_string(),
-                "excess noise √(std² − std(0)²) (mGal)",
+                &["excess noise √(std² − std(0)²) (mGal)"],
             )
         } else {
             (
                 format!("Std of the recovered anomaly vs {}", sw.parameter),
-                "std(recovered − true) (mGal)",
+                &["std(recovered − true) (mGal)"],
             )
         };
         let png = dir.join(format!("{}.png", sw.name));
