@@ -495,8 +495,9 @@ fn panel(
             })
         })
         .collect();
+    // The range of the data (not from 0): a compensated std near the floor shows its spread.
     let (y0, y1) = bounds(ys.iter());
-    let mut chart = frame(area, x, y0.min(0.0)..y1)?;
+    let mut chart = frame(area, x, y0..y1)?;
     mesh(&mut chart, x_desc, y_desc, 16)?;
     let ex = |x: DrawingAreaErrorKind<_>| x.to_string();
     for c in curves {

@@ -519,7 +519,7 @@ pub fn write_outputs(
             let mine: Vec<&StudyRow> = rows.iter().filter(|r| &r.planner == p).collect();
             if sw.kind.estimates_delay() {
                 curves.push(Curve {
-                    label: format!("{p}: estimated delay − (d + T/2), ms"),
+                    label: format!("{p}: estimated delay − (d + T/2)"),
                     points: mine
                         .iter()
                         .map(|r| {
@@ -581,7 +581,10 @@ pub fn write_outputs(
         let (title, ylab): (String, &[&str]) = if sw.kind.estimates_delay() {
             (
                 "Delay estimated from the data vs the gravimeter's delay".to_string(),
-                &["δ̂ − (d + T/2) (ms)", "std compensated with δ̂ (mGal)"],
+                &[
+                    "estimated delay − (d + T/2) (ms)",
+                    "std compensated with the estimated delay (mGal)",
+                ],
             )
         } else if sw.kind.predicts_excess() {
             (
