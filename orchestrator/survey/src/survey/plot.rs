@@ -16,6 +16,8 @@ use std::path::Path;
 
 pub(crate) use drape_engine::compare::plot::{bounds, thin};
 use drape_engine::compare::plot::{mesh, register_font, Chart};
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -662,6 +664,35 @@ pub fn draw_pareto(
     Ok(drawn)
 }
 
+/// The chart of a Pareto panel: log x with 1-2-5 ticks, linear y.
+type LogChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<WithKeyPoints<LogCoord<f64>>, RangedCoordf64>>;
+
+/// A Pareto panel's frame (x `x0..x1`, y `y0..y1`) and what its points need to know of it.
+struct Frame {
+    x: (f64, f64),
+    y: (f64, f64),
+    /// Half height of a planner's square (y units).
+    half: f64,
+}
+
+impl Frame {
+    /// The 95 % bars of a point at (x[0], y[0]) on both axes, clipped at the frame (a lower
+    /// bound at or below zero, from few seeds, is drawn to the axis).
+    fn bars(&self, c: RGBColor, x: [f64; 3], y: [f64; 3]) -> Vec<PathElement<(f64, f64)>> {
+        let mut v = Vec::new();
+        if x[1].is_finite() && x[2].is_finite() {
+            let (a, b) = (x[1].max(self.x.0), x[2].min(self.x.1));
+            v.push(PathElement::new(vec![(a, y[0]), (b, y[0])], c));
+        }
+        if y[1].is_finite() && y[2].is_finite() {
+            let (a, b) = (y[1].max(self.y.0), y[2].min(self.y.1));
+            v.push(PathElement::new(vec![(x[0], a), (x[0], b)], c));
+        }
+        v
+    }
+}
+
 /// One panel of the Pareto figure (y = `pick`); returns its data area's pixel rectangle.
 fn pareto_panel(
     area: &Area,
@@ -671,21 +702,22 @@ fn pareto_panel(
     response: &ResponseModel,
     points: &[ParetoPoint],
 ) -> Result<(Range<i32>, Range<i32>), String> {
-    let ex = |x: DrawingAreaErrorKind<_>| x.to_string();
     // The y range follows the means (intervals of a few seeds can be far wider; they are
     // clipped at the frame).
     let ys: Vec<f64> = points.iter().map(|p| pick(p)[0]).collect();
     let (y0, y1) = bounds(ys.iter());
     let pad = 0.15 * (y1 - y0);
-    let (ylo, yhi) = (y0 - pad, y1 + pad);
-    let ticks = log_ticks(x0, x1);
-    let x_axis =
-        plotters::coord::combinators::LogCoord::from((x0..x1).log_scale()).with_key_points(ticks);
+    let frame = Frame {
+        x: (x0, x1),
+        y: (y0 - pad, y1 + pad),
+        half: 0.012 * (y1 - y0),
+    };
+    let x_axis = LogCoord::from((x0..x1).log_scale()).with_key_points(log_ticks(x0, x1));
     let mut chart = ChartBuilder::on(area)
         .margin(15)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(x_axis, ylo..yhi)
+        .build_cartesian_2d(x_axis, frame.y.0..frame.y.1)
         .map_err(|x| x.to_string())?;
     chart
         .configure_mesh()
@@ -694,26 +726,24 @@ fn pareto_panel(
         .y_desc(y_desc)
         .label_style(("sans-serif", 16))
         .draw()
-        .map_err(ex)?;
-    let bar = |c: RGBColor, x: [f64; 3], y: [f64; 3]| {
-        let mut v = Vec::new();
-        // A lower bound at or below zero (few seeds) is drawn to the axis.
-        if x[1].is_finite() && x[2].is_finite() {
-            v.push(PathElement::new(
-                vec![(x[1].max(x0), y[0]), (x[2].min(x1), y[0])],
-                c,
-            ));
-        }
-        if y[1].is_finite() && y[2].is_finite() {
-            v.push(PathElement::new(
-                vec![(x[0], y[1].max(ylo)), (x[0], y[2].min(yhi))],
-                c,
-            ));
-        }
-        v
-    };
-    // The λ sweep, raw and compensated, in the sweep's colour.
+        .map_err(|x| x.to_string())?;
     let swept: Vec<&ParetoPoint> = points.iter().filter(|p| p.swept).collect();
+    pareto_sweep(&mut chart, &frame, pick, response, &swept)?;
+    let planners: Vec<&ParetoPoint> = points.iter().filter(|p| !p.swept).collect();
+    pareto_planners(&mut chart, &frame, pick, &planners, &swept)?;
+    Ok(chart.plotting_area().get_pixel_range())
+}
+
+/// The λ sweep, raw (solid, filled, named) and compensated (the response's stroke, hollow),
+/// in the sweep's colour.
+fn pareto_sweep(
+    chart: &mut LogChart,
+    frame: &Frame,
+    pick: fn(&ParetoPoint) -> [f64; 3],
+    response: &ResponseModel,
+    swept: &[&ParetoPoint],
+) -> Result<(), String> {
+    let ex = |x: DrawingAreaErrorKind<_>| x.to_string();
     let c = OTHER_COLOUR;
     for comp in [false, true] {
         let sx = |p: &ParetoPoint| if comp { p.std_compensated } else { p.std };
@@ -731,7 +761,7 @@ fn pareto_panel(
             Stroke::Solid
         };
         let pts: Vec<(f64, f64)> = kept.iter().map(|(_, q)| *q).collect();
-        polyline(&mut chart, pts.clone(), c, 2, stroke)?;
+        polyline(chart, pts.clone(), c, 2, stroke)?;
         chart
             .draw_series(
                 pts.iter()
@@ -739,7 +769,9 @@ fn pareto_panel(
             )
             .map_err(ex)?;
         for (p, _) in &kept {
-            chart.draw_series(bar(c, sx(p), pick(p))).map_err(ex)?;
+            chart
+                .draw_series(frame.bars(c, sx(p), pick(p)))
+                .map_err(ex)?;
         }
         if !comp {
             chart
@@ -753,8 +785,21 @@ fn pareto_panel(
                 .map_err(ex)?;
         }
     }
-    // The planners at their defaults: filled square raw, hollow square compensated.
-    for p in points.iter().filter(|p| !p.swept) {
+    Ok(())
+}
+
+/// The planners at their defaults: filled square raw, hollow square compensated, in their
+/// colours, with their bars; raw ones named.
+fn pareto_planners(
+    chart: &mut LogChart,
+    frame: &Frame,
+    pick: fn(&ParetoPoint) -> [f64; 3],
+    planners: &[&ParetoPoint],
+    swept: &[&ParetoPoint],
+) -> Result<(), String> {
+    let ex = |x: DrawingAreaErrorKind<_>| x.to_string();
+    let (x0, x1) = frame.x;
+    for p in planners {
         let c = planner_colour(&p.label);
         for comp in [false, true] {
             let x = if comp { p.std_compensated } else { p.std };
@@ -762,15 +807,14 @@ fn pareto_panel(
             if !(x[0].is_finite() && x[0] > 0.0 && y[0].is_finite()) {
                 continue;
             }
-            let q = (x[0], y[0]);
-            let h = 0.012 * (y1 - y0);
+            let (q, h) = ((x[0], y[0]), frame.half);
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(q.0 / 1.04, q.1 - h), (q.0 * 1.04, q.1 + h)],
                     fill_or_ring(c, !comp),
                 )))
                 .map_err(ex)?;
-            chart.draw_series(bar(c, x, y)).map_err(ex)?;
+            chart.draw_series(frame.bars(c, x, y)).map_err(ex)?;
             // Raw points are named (unless a swept point is the same run, e.g. optimal at
             // its default λ); the hollow (compensated) twin has the same colour. Right of
             // the plot's middle a name goes left of its point, so it stays inside the frame.
@@ -788,7 +832,7 @@ fn pareto_panel(
             }
         }
     }
-    Ok(chart.plotting_area().get_pixel_range())
+    Ok(())
 }
 
 /// The style of a point's name: 14 px in `c`, vertically centred, left of its anchor when
