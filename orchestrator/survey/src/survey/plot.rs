@@ -542,16 +542,27 @@ pub struct ParetoPoint {
     pub mean_true: [f64; 3],
 }
 
-/// Ticks 1, 2, 5 × 10^k inside `lo..hi` (at least two: the ends when the range holds fewer).
+/// Ticks m × 10^k inside `lo..hi`: m = 1, 2, 3, 5, 7 over at most 2.5 decades, 1, 2, 5 over
+/// more (at least two ticks: the ends when the range holds fewer).
 pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let mut t = Vec::new();
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
         return t;
     }
+    let mantissas: &[f64] = if (hi / lo).log10() <= 2.5 {
+        &[1.0, 2.0, 3.0, 5.0, 7.0]
+    } else {
+        &[1.0, 2.0, 5.0]
+    };
     let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
     for k in k0..=k1 {
-        for m in [1.0, 2.0, 5.0] {
-            let v = m * 10f64.powi(k);
+        for &m in mantissas {
+            // Divided for k < 0, so that 0.3 is 0.3 (3 × 0.1 is not).
+            let v = if k >= 0 {
+                m * 10f64.powi(k)
+            } else {
+                m / 10f64.powi(-k)
+            };
             if v >= lo && v <= hi {
                 t.push(v);
             }
@@ -958,8 +969,11 @@ mod tests {
     }
 
     #[test]
-    fn log_ticks_are_one_two_five() {
-        assert_eq!(log_ticks(0.16, 14.0), vec![0.2, 0.5, 1.0, 2.0, 5.0, 10.0]);
+    fn log_ticks_are_one_two_three_five_seven_or_one_two_five() {
+        let fine = [0.2, 0.3, 0.5, 0.7, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0];
+        assert_eq!(log_ticks(0.16, 14.0), fine);
+        let coarse = [0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0];
+        assert_eq!(log_ticks(0.04, 140.0), coarse);
         assert_eq!(log_ticks(0.21, 0.24), vec![0.21, 0.24]);
         let labels: Vec<String> = [0.2, 0.05, 1.0, 20.0].map(tick_label).to_vec();
         assert_eq!(labels, ["0.2", "0.05", "1", "20"]);
