@@ -36,8 +36,8 @@ use std::time::Instant;
 use clap::Args;
 
 use crate::reduce::ResponseModel;
-use crate::survey::report::{create_dir, write_csv, write_text, HEADLINE_SAMPLING};
 use crate::survey::error::SurveyError;
+use crate::survey::report::{create_dir, write_csv, write_text, HEADLINE_SAMPLING};
 
 pub use fit::ReductionFit;
 pub use line::{fit_line, Estimate, FitError, LineFit};

@@ -10,10 +10,10 @@ use std::process::ExitCode;
 
 use clap::Args;
 
+use super::error::SurveyError;
 use super::report::{survey as run_survey, SurveyOptions, DEFAULT_SEEDS};
 use super::scaleout::{self, ScaleoutError};
 use super::study::{study as run_study, StudyOptions};
-use super::error::SurveyError;
 use crate::reduce;
 use drape_engine::LoadOptions;
 

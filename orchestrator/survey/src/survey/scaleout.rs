@@ -27,11 +27,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::error::SurveyError;
 use super::finite;
 use super::report::{self, SurveyOptions, SurveyPlan};
 use super::runner::{RunResult, RunSpec, Survey};
 use super::study::{self, StudyOptions, StudyPlan};
-use super::error::SurveyError;
 use crate::reduce::ResponseModel;
 
 /// The format of a task line and of a per-run file; bumped when either changes shape.

@@ -105,9 +105,7 @@ fn pareto_figure(result: &SurveyResult, dir: &Path, case: usize, drawn: &mut Dra
         result.headline,
         result.seeds.len()
     );
-    let done = plot::staged(&p, |t| {
-        plot::pareto(t, &title, &PARETO_RESPONSE.label(), &points)
-    });
+    let done = plot::staged(&p, |t| plot::pareto(t, &title, &PARETO_RESPONSE, &points));
     drawn.record(p, done);
 }
 

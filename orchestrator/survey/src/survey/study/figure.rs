@@ -3,7 +3,8 @@
 use std::path::Path;
 
 use super::rows::{StudyRow, SweepResult};
-use crate::survey::plot::{self, Curve};
+use crate::reduce::ResponseModel;
+use crate::survey::plot::{self, Curve, CurveKind};
 
 /// Draw `s`'s figure into `dir`; returns the summary's line for it (the image, or why it
 /// was not drawn: a figure is not worth failing the study for).
@@ -18,23 +19,26 @@ pub(super) fn draw(dir: &Path, s: &SweepResult) -> String {
     }
 }
 
-/// The title and y label of `s`'s figure.
-fn labels(s: &SweepResult) -> (String, &'static str) {
+/// The title and the y label of each panel of `s`'s figure (one unit per panel).
+fn labels(s: &SweepResult) -> (String, &'static [&'static str]) {
     let kind = s.sweep.kind;
     if kind.estimates_delay() {
         (
             "Delay estimated from the data vs the gravimeter's delay".to_string(),
-            "δ̂ − (d + T/2) (ms); compensated std (mGal)",
+            &[
+                "estimated delay − (d + T/2) (ms)",
+                "std compensated with the estimated delay (mGal)",
+            ],
         )
     } else if kind.predicts_excess() {
         (
             "Excess noise vs gravimeter timing offset (eq 8)".to_string(),
-            "excess noise √(std² − std(0)²) (mGal)",
+            &["excess noise √(std² − std(0)²) (mGal)"],
         )
     } else {
         (
             format!("Std of the recovered anomaly vs {}", s.sweep.parameter),
-            "std(recovered − true) (mGal)",
+            &["std(recovered − true) (mGal)"],
         )
     }
 }
@@ -45,21 +49,25 @@ fn curves(s: &SweepResult) -> Vec<Curve> {
     let mut curves = Vec::new();
     for p in s.planners {
         let mine: Vec<&StudyRow> = s.rows.iter().filter(|r| &r.planner == p).collect();
-        let line = |label: String, reference: bool, y: fn(&StudyRow) -> (f64, f64)| Curve {
-            label,
-            points: mine
-                .iter()
-                .map(|r| {
-                    let (v, e) = y(r);
-                    (r.value, v, e)
-                })
-                .collect(),
-            reference,
-        };
+        let line =
+            |label: String, kind: CurveKind, panel: usize, y: fn(&StudyRow) -> (f64, f64)| Curve {
+                label,
+                points: mine
+                    .iter()
+                    .map(|r| {
+                        let (v, e) = y(r);
+                        (r.value, v, e)
+                    })
+                    .collect(),
+                planner: p.clone(),
+                kind,
+                panel,
+            };
         if kind.estimates_delay() {
             curves.push(line(
-                format!("{p}: estimated delay − (d + T/2), ms"),
-                false,
+                format!("{p}: estimated delay − (d + T/2)"),
+                CurveKind::Measured,
+                0,
                 |r| {
                     (
                         r.delay_hat_ms - r.expected_delay_ms,
@@ -67,20 +75,25 @@ fn curves(s: &SweepResult) -> Vec<Curve> {
                     )
                 },
             ));
-            curves.push(line(format!("{p}: compensated std, mGal"), true, |r| {
+            let compensated = CurveKind::Compensated(ResponseModel::Delay);
+            curves.push(line(format!("{p}: compensated std"), compensated, 1, |r| {
                 (r.compensated_std_mgal, f64::NAN)
             }));
         } else if kind.predicts_excess() {
-            curves.push(line(format!("{p}: measured excess"), false, |r| {
-                (r.excess_mgal, f64::NAN)
-            }));
+            curves.push(line(
+                format!("{p}: measured excess"),
+                CurveKind::Measured,
+                0,
+                |r| (r.excess_mgal, f64::NAN),
+            ));
             curves.push(line(
                 format!("{p}: eq 8, d·rms(in-band jerk)"),
-                true,
+                CurveKind::Prediction,
+                0,
                 |r| (r.predicted_mgal, f64::NAN),
             ));
         } else {
-            curves.push(line(p.clone(), false, |r| {
+            curves.push(line(p.clone(), CurveKind::Measured, 0, |r| {
                 (r.std_mgal, 0.5 * (r.std_ci_high - r.std_ci_low))
             }));
         }

@@ -28,9 +28,9 @@ mod sweeps;
 
 use std::time::Instant;
 
+use crate::survey::error::SurveyError;
 use crate::survey::report::{collect, create_dir, progress_bar, write_csv, write_text};
 use crate::survey::runner::{RunResult, Survey};
-use crate::survey::error::SurveyError;
 
 pub use kind::{SweepKind, SWEEPS};
 pub use options::StudyOptions;

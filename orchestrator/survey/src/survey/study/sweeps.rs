@@ -2,9 +2,9 @@
 
 use super::kind::{SweepKind, SWEEPS};
 use super::options::StudyOptions;
+use crate::survey::error::SurveyError;
 use crate::survey::report::{HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING};
 use crate::survey::runner::{RunSpec, CONTROLLER, PLANNER, SENSORS};
-use crate::survey::error::SurveyError;
 
 pub(super) struct Sweep {
     pub(super) kind: SweepKind,
