@@ -6,11 +6,12 @@ input's edges (`-merge=1 -set_cover_merge=1 -use_counters=0 -merge_control_file=
 `corpus/<target>` and the git-ignored `corpus-local/<target>`, then pick greedily:
 
 1. every named input (`crash-*`, `timeout-*`, anything not named by its SHA-1): regressions;
-2. inputs until every reached edge of hand-written project code is covered (edges whose
-   inlining chain has a frame in this repository, outside serde-derived deserializers);
+2. inputs until every reached edge of hand-written project code is covered (edges with a frame
+   of their inlining chain in this repository, outside serde deserialization code and
+   hash-table probes, which vary with hash order);
 3. then inputs in order of new edges (any code), while each adds at least --min-gain.
 
-Hit counts and stack depth are not kept (libFuzzer's `ft:` falls, `cov:` barely moves);
+Hit counts and stack depth are not kept (libFuzzer's `ft:` falls more than `cov:`);
 serde-derived and dependency edges reached by one short input each are left for the fuzzer
 to find again. `corpus/<target>` is rewritten; commit with `git add -A <dir>`.
 
@@ -79,8 +80,10 @@ def hand_written_edges(binpath):
     for i, b in enumerate(blocks):
         lines = b.split("\n")
         funcs, files = lines[0::2], lines[1::2]
-        ours = any(str(ROOT) + "/" in f for f in files)
-        if ours and not any(GENERATED.search(fn) for fn in funcs):
+        # Code inlined into ours counts, except hash-table probes: they vary with hash order.
+        ours = any(f.startswith(str(ROOT) + "/") for f in files)
+        probe = any("/hashbrown-" in f for f in files)
+        if ours and not probe and not any(GENERATED.search(fn) for fn in funcs):
             hand.add(i)
     return hand
 
