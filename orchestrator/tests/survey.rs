@@ -3,9 +3,9 @@
 
 mod common;
 
-use drape::survey::report::{survey, SurveyOptions};
 use drape::survey::runner::Survey;
 use drape::survey::scenario::{Scenario, MGAL};
+use drape::survey::{survey, SurveyOptions};
 
 fn options(dir: &std::path::Path) -> SurveyOptions {
     SurveyOptions {
@@ -133,7 +133,7 @@ fn short_survey_writes_every_row_and_both_figures() {
         .chain(
             lambdas
                 .iter()
-                .map(|&l| drape::survey::report::pareto_label(l)),
+                .map(|&l| drape::survey::summary::pareto_label(l)),
         )
         .collect();
     for p in &pareto_planners {

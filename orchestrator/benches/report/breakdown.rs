@@ -8,7 +8,7 @@ use drape::LoadOptions;
 /// with every response the survey estimates). In process, one thread, default track; each
 /// planner's calibration flight is flown by a first, untimed run.
 pub fn run_breakdown(rep: &mut Report, quick: bool) -> Result<(), String> {
-    use drape::survey::report::prepare;
+    use drape::survey::plan::prepare;
     let sv = prepare(
         "magma_chamber",
         None,

@@ -7,8 +7,10 @@ use super::line::{fit_line, LineFit};
 use super::options::{check, extra_value, update_period, v_max_used, FitOptions};
 use super::rows::{rows_of, FitRow};
 use crate::reduce::{ResponseModel, Stencil};
+use crate::survey::aggregate::{floor, LEVEL};
+use crate::survey::batch::{collect, progress_bar};
 use crate::survey::error::SurveyError;
-use crate::survey::report::{collect, floor, prepare, progress_bar, LEVEL};
+use crate::survey::plan::prepare;
 use crate::survey::runner::{RunSpec, Survey, PLANNER, SENSORS};
 
 /// The fit of one reduction.

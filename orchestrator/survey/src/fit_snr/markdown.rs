@@ -7,7 +7,7 @@ use super::format::{fmt_e, fmt_est};
 use super::options::{FitOptions, PAPER_N_INDEP, PAPER_N_PATH_COEFF};
 use super::rows::FitRow;
 use crate::reduce::MGAL;
-use crate::survey::report::LEVEL;
+use crate::survey::aggregate::LEVEL;
 
 /// The report of `result`; `set_notes` say which parameter files were not written and why.
 pub(super) fn markdown(

@@ -37,7 +37,8 @@ use clap::Args;
 
 use crate::reduce::ResponseModel;
 use crate::survey::error::SurveyError;
-use crate::survey::report::{create_dir, write_csv, write_text, HEADLINE_SAMPLING};
+use crate::survey::files::{create_dir, write_csv, write_text};
+use crate::survey::plan::HEADLINE_SAMPLING;
 
 pub use fit::ReductionFit;
 pub use line::{fit_line, Estimate, FitError, LineFit};

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use crate::reduce::ResponseModel;
 use crate::survey::error::SurveyError;
-use crate::survey::report::HEADLINE_SAMPLING;
+use crate::survey::plan::HEADLINE_SAMPLING;
 use crate::survey::runner::{default_system_path, PLANNER};
 use drape_engine::LoadOptions;
 

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::options::extra_value;
 use crate::reduce::ResponseModel;
-use crate::survey::report::documented_delay;
+use crate::survey::result::documented_delay;
 use crate::survey::runner::{RunResult, PLANNER};
 
 /// One run and one reduction: a point of the fit (`fit_snr.csv`).

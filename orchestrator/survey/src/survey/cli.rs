@@ -11,7 +11,8 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::error::SurveyError;
-use super::report::{survey as run_survey, SurveyOptions, DEFAULT_SEEDS};
+use super::plan::{SurveyOptions, DEFAULT_SEEDS};
+use super::report::survey as run_survey;
 use super::scaleout::{self, ScaleoutError};
 use super::study::{study as run_study, StudyOptions};
 use crate::reduce;

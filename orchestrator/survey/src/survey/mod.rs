@@ -38,7 +38,8 @@ pub mod summary;
 mod tests;
 
 pub use error::SurveyError;
-pub use report::{survey, SurveyOptions, SurveyOutput};
+pub use plan::SurveyOptions;
+pub use report::{survey, SurveyOutput};
 pub use runner::{RunResult, RunSpec, Survey};
 pub use scenario::Scenario;
 pub use sensors::SensorParams;

@@ -1,28 +1,17 @@
 //! `drape survey`: plan the runs ([`super::plan`]), run them, compute one
 //! [`SurveyResult`] from them ([`super::result`]) and print it ([`super::print`]) as
 //! `summary.md`, `summary.csv`, `fig5.png`, `fig7.png`… into `<out>/<scenario>/`.
-//!
-//! The items of the survey's parts that the study, the scale-out, the command line and the
-//! tests use are re-exported here, at the paths they have always had.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
+use super::batch::{collect, progress_bar};
 use super::error::SurveyError;
+use super::plan::{plan, SurveyOptions, SurveyPlan};
 use super::print;
 use super::result::SurveyResult;
 use super::runner::{RunResult, Survey};
 use super::summary::Summary;
-
-pub use super::aggregate::{floor, LEVEL};
-pub use super::batch::{collect, progress_bar};
-pub use super::files::{create_dir, write_csv, write_text};
-pub use super::plan::{
-    plan, prepare, SurveyOptions, SurveyPlan, DEFAULT_PARETO_LAMBDAS, DEFAULT_SEEDS,
-    HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING,
-};
-pub use super::result::documented_delay;
-pub use super::summary::{pareto_label, PARETO_PLANNER, PARETO_RESPONSE};
 
 /// What [`survey`] produced.
 #[derive(Debug)]

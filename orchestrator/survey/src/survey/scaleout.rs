@@ -1,7 +1,7 @@
 //! Scale-out of `drape survey` (docs/scale-out.md): plan, task, merge.
 //!
 //! * `drape survey … --plan tasks.jsonl` writes every run of the survey as one self-contained
-//!   [`Task`] line, from the same [`report::plan`] the local survey runs; nothing is run.
+//!   [`Task`] line, from the same [`plan::plan`] the local survey runs; nothing is run.
 //! * `drape task tasks.jsonl --index i..j -o part/` runs those tasks and writes each run's
 //!   [`RunResult`] to `part/<task id>.json` (staged and renamed, so a retried or duplicated
 //!   task only rewrites the same bytes).
@@ -27,9 +27,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::batch::progress_bar;
 use super::error::SurveyError;
+use super::files::create_dir;
 use super::finite;
-use super::report::{self, SurveyOptions, SurveyPlan};
+use super::plan::{self, SurveyOptions, SurveyPlan};
+use super::report::{self, SurveyOutput};
 use super::runner::{RunResult, RunSpec, Survey};
 use super::study::{self, StudyOptions, StudyPlan};
 use crate::reduce::ResponseModel;
@@ -711,9 +714,9 @@ pub fn run_tasks_cached(
     for (key, group) in &groups {
         slots.push(cache.prepare(key, group, opt)?);
     }
-    report::create_dir(&opt.out_dir)?;
+    create_dir(&opt.out_dir)?;
     if let Some(d) = &opt.dump_runs {
-        report::create_dir(d)?;
+        create_dir(d)?;
     }
     let mut written = Vec::new();
     let mut failures = Vec::new();
@@ -773,7 +776,7 @@ impl SurveyCache {
             Some(i) => i,
             None => {
                 let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
-                let sv = report::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
+                let sv = plan::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
                 self.0.push((key.clone(), sv));
                 self.0.len() - 1
             }
@@ -811,7 +814,7 @@ fn run_group(
         }
     }
     let specs: Vec<RunSpec> = group.iter().map(|t| t.spec.clone()).collect();
-    let bar = report::progress_bar(specs.len() as u64, opt.progress, "drape task");
+    let bar = progress_bar(specs.len() as u64, opt.progress, "drape task");
     let results = sv.run_all(&specs, &|| bar.inc(1));
     bar.finish_and_clear();
     for (t, r) in group.iter().zip(results) {
@@ -886,7 +889,7 @@ fn outcome(
 
 /// `drape survey … --plan FILE`: write the survey's tasks; returns how many.
 pub fn write_plan(opt: &SurveyOptions, path: &Path) -> Result<usize, ScaleoutError> {
-    let (sv, plan) = report::plan(opt)?;
+    let (sv, plan) = plan::plan(opt)?;
     let tasks = tasks(opt, &sv, &plan)?;
     drape_engine::output::write_atomic(path, to_lines(&tasks)?.as_bytes())?;
     Ok(tasks.len())
@@ -1078,7 +1081,7 @@ fn check_plan(path: &Path, planned: &[Task], now: &[Task]) -> Result<(), Scaleou
 /// What [`merge`] found.
 #[derive(Debug)]
 pub struct Merged {
-    pub output: report::SurveyOutput,
+    pub output: SurveyOutput,
     /// Tasks without a result (only with `partial`).
     pub missing: Vec<Task>,
 }
@@ -1092,7 +1095,7 @@ pub fn merge(
     partial: bool,
 ) -> Result<Merged, ScaleoutError> {
     let started = Instant::now();
-    let (sv, plan) = report::plan(opt)?;
+    let (sv, plan) = plan::plan(opt)?;
     let planned = read_plan(&sv, plan_file)?;
     let tasks = tasks(opt, &sv, &plan)?;
     let (results, missing, notes) = gather(&tasks, dir, planned, partial)?;

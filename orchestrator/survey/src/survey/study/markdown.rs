@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use super::rows::{StudyResult, SweepResult};
 use crate::reduce::MGAL;
-use crate::survey::report::LEVEL;
+use crate::survey::aggregate::LEVEL;
 
 /// What the summary's header states beside the result.
 pub(super) struct Header<'a> {

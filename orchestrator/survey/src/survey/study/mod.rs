@@ -28,8 +28,9 @@ mod sweeps;
 
 use std::time::Instant;
 
+use crate::survey::batch::{collect, progress_bar};
 use crate::survey::error::SurveyError;
-use crate::survey::report::{collect, create_dir, progress_bar, write_csv, write_text};
+use crate::survey::files::{create_dir, write_csv, write_text};
 use crate::survey::runner::{RunResult, Survey};
 
 pub use kind::{SweepKind, SWEEPS};
@@ -61,7 +62,7 @@ pub fn write_outputs(
     let dir = opt.out_dir.join(&sv.scenario.name).join("study");
     create_dir(&dir)?;
     let sensors = sv.sensor_params(&opt.extra)?;
-    let floor = crate::survey::report::floor(
+    let floor = crate::survey::aggregate::floor(
         &sensors,
         crate::reduce::Stencil::ThreePoint,
         sv.scenario.track.speed,

@@ -3,7 +3,7 @@
 use super::options::StudyOptions;
 use super::sweeps::{self, apply, ObserverGains, Sweep};
 use crate::survey::error::SurveyError;
-use crate::survey::report::prepare;
+use crate::survey::plan::prepare;
 use crate::survey::runner::{RunSpec, Survey, CONTROLLER};
 
 /// The runs of a study and how they map onto its sweeps: made once by [`plan`], for the

@@ -6,7 +6,7 @@ use super::kind::SweepKind;
 use super::plan::StudyPlan;
 use super::sweeps::Sweep;
 use crate::reduce::{ResponseModel, MGAL};
-use crate::survey::report::LEVEL;
+use crate::survey::aggregate::LEVEL;
 use crate::survey::runner::{ResponseStats, RunResult};
 use crate::survey::student::Interval;
 

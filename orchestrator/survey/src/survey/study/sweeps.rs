@@ -3,7 +3,7 @@
 use super::kind::{SweepKind, SWEEPS};
 use super::options::StudyOptions;
 use crate::survey::error::SurveyError;
-use crate::survey::report::{HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING};
+use crate::survey::plan::{HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING};
 use crate::survey::runner::{RunSpec, CONTROLLER, PLANNER, SENSORS};
 
 pub(super) struct Sweep {
