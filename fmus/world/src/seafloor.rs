@@ -186,13 +186,42 @@ impl Profile {
         if !(x >= min && x <= max) {
             return Err(SeafloorError::OutOfRange { x, min, max });
         }
-        // First node strictly greater than x, clamped so [i-1, i] is a valid segment.
-        let i = self.first_above(x).clamp(1, self.xs.len() - 1);
+        Ok(self.interpolate(x, self.first_above(x)))
+    }
+
+    /// [`Profile::depth_at`] with a hint: `hint` holds the node found for the previous query
+    /// and is updated. A track moves little between queries, so the segment is usually the
+    /// hinted one or the next; the answer (and its arithmetic) is the same as without it.
+    pub fn depth_near(&self, x: f64, hint: &mut usize) -> Result<f64, SeafloorError> {
+        let (min, max) = self.range();
+        if !(x >= min && x <= max) {
+            return Err(SeafloorError::OutOfRange { x, min, max });
+        }
+        let xs = &self.xs;
+        let n = xs.len();
+        // partition_point = i  ⇔  xs[i-1] <= x < xs[i] (with the ends open).
+        let is = |i: usize| i <= n && (i == 0 || xs[i - 1] <= x) && (i == n || x < xs[i]);
+        let h = *hint;
+        let found = if is(h) {
+            h
+        } else if h < n && is(h + 1) {
+            h + 1
+        } else {
+            self.first_above(x)
+        };
+        *hint = found;
+        Ok(self.interpolate(x, found))
+    }
+
+    /// Linear interpolation at `x` on the segment ending at node `first_above` (the first
+    /// node strictly greater than x), clamped so [i-1, i] is a valid segment.
+    fn interpolate(&self, x: f64, first_above: usize) -> f64 {
+        let i = first_above.clamp(1, self.xs.len() - 1);
         let (x0, x1) = (self.xs[i - 1], self.xs[i]);
         let (d0, d1) = (self.depths[i - 1], self.depths[i]);
         // The fraction first: (d1 − d0)·(x − x0) overflows for spans near f64::MAX (found by
         // fuzzing).
-        Ok(d0 + (d1 - d0) * ((x - x0) / (x1 - x0)))
+        d0 + (d1 - d0) * ((x - x0) / (x1 - x0))
     }
 
     /// Read a CSV of `x, depth` rows (m). An optional header line, blank lines and lines
@@ -439,6 +468,40 @@ mod tests {
                 assert_eq!(p.first_above(x), xs.partition_point(|&v| v <= x), "x = {x}");
             }
         }
+    }
+
+    #[test]
+    fn hinted_depth_is_the_unhinted_one_bit_for_bit() {
+        // A varying profile; queries walking forward, backward, jumping, and on nodes, with
+        // the hint carried along and with stale or out-of-range hints.
+        let xs: Vec<f64> = (0..=600).map(|i| -300.0 + 1.3 * i as f64).collect();
+        let depths: Vec<f64> = xs
+            .iter()
+            .map(|x| 2000.0 + 40.0 * (x / 37.0).sin())
+            .collect();
+        let p = Profile::new(xs.clone(), depths).unwrap();
+        let (a, b) = p.range();
+        let mut walk: Vec<f64> = (0..4000).map(|k| a + (b - a) * k as f64 / 3999.0).collect();
+        walk.extend(walk.clone().iter().rev());
+        walk.extend(xs.iter().step_by(7));
+        walk.extend([b, a, 0.5 * (a + b), b]);
+        let mut hint = 0;
+        for &x in &walk {
+            let want = p.depth_at(x).unwrap();
+            assert_eq!(
+                p.depth_near(x, &mut hint).unwrap().to_bits(),
+                want.to_bits(),
+                "x = {x}"
+            );
+            for stale in [0, 5, 599, 600, 601, 10_000, usize::MAX] {
+                let mut h = stale;
+                assert_eq!(p.depth_near(x, &mut h).unwrap().to_bits(), want.to_bits());
+                assert_eq!(h, xs.partition_point(|&v| v <= x));
+            }
+        }
+        let mut h = 3;
+        assert!(p.depth_near(b + 1.0, &mut h).is_err());
+        assert!(p.depth_near(f64::NAN, &mut h).is_err());
     }
 
     /// |X_m|² of the forward DFT X_m = Σ_j x_j e^{−2πi mj/N}, m = 0..=N/2 (`realfft`).

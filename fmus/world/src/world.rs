@@ -105,6 +105,12 @@ impl World {
         self.seafloor.depth_at(x)
     }
 
+    /// [`World::seafloor_depth`] for a caller that keeps the last segment found in `hint`
+    /// ([`Profile::depth_near`]): the same value, found faster along a track.
+    pub fn seafloor_depth_near(&self, x: f64, hint: &mut usize) -> Result<f64, SeafloorError> {
+        self.seafloor.depth_near(x, hint)
+    }
+
     /// Gravity at `p = [x, y, z]`.
     pub fn field(&self, p: [f64; 3]) -> Field {
         let mut anomaly: f64 = self.sources.iter().map(|s| s.gz(p)).sum();

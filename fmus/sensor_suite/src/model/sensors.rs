@@ -241,6 +241,9 @@ struct Interval {
     th: Channel,
     field0: Field,
     field1: Field,
+    /// The gravimeter at the interval's end (s = 1), evaluated once when the interval is
+    /// made: every sample at a communication point reads it.
+    end: Point,
     /// Lag mode: (input u, lagged u, input VIGA, lagged VIGA) at LAG_NODES + 1 nodes.
     /// (A fixed array, not a Vec: no allocation per step.)
     lag: Option<[[f64; 4]; LAG_NODES + 1]>,
@@ -253,7 +256,7 @@ enum Side {
 }
 
 /// The gravimeter's kinematics and field at one instant.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 struct Point {
     x: f64,
     z: f64,
@@ -330,6 +333,8 @@ pub struct SensorSuite {
     lag_now: [f64; 2],
     streams: Streams,
     out: Outputs,
+    /// The seafloor segment of the last depth query ([`World::seafloor_depth_near`]).
+    sea_hint: usize,
 }
 
 impl SensorSuite {
@@ -377,8 +382,10 @@ impl SensorSuite {
             th,
             field0: field,
             field1: field,
+            end: Point::default(),
             lag: None,
         };
+        iv.end = end_point(&iv, &lever);
         if params.gravimeter_sampling == Sampling::FirstOrderLag {
             iv.lag = Some([[u, u, -zg_ddot, -zg_ddot]; LAG_NODES + 1]);
         }
@@ -394,6 +401,7 @@ impl SensorSuite {
             lag_now: [u, -zg_ddot],
             streams: Streams::new(seed),
             out: Outputs::default(),
+            sea_hint: 0,
         };
         suite.emit()?;
         if suite.n_grav == 0 {
@@ -439,9 +447,12 @@ impl SensorSuite {
         self.t_now += dt;
         self.last.t += dt;
         self.out.gravimeter_time += dt;
+        let lever = self.params.lever;
         for iv in self.history.iter_mut() {
             iv.t0 += dt;
             iv.t1 += dt;
+            // The end point's speed divides by the shifted t1 − t0: evaluate it again.
+            iv.end = point_with(iv, 1.0, |a| lever.terms(a));
         }
     }
 
@@ -509,8 +520,10 @@ impl SensorSuite {
             th,
             field0,
             field1,
+            end: Point::default(),
             lag: None,
         };
+        iv.end = end_point(&iv, &lever);
         if self.params.gravimeter_sampling == Sampling::FirstOrderLag {
             let tau = self.params.gravimeter_lag;
             let mut nodes = [[0.0; 4]; LAG_NODES + 1];
@@ -583,6 +596,15 @@ impl SensorSuite {
         eval_point(&self.params.lever, iv, s)
     }
 
+    /// [`Self::point`], or `known` when it is the left-side point at this very `t` (the
+    /// history has not changed since it was evaluated).
+    fn point_or(&self, t: f64, side: Side, known: Option<(f64, Point)>) -> Point {
+        match (side, known) {
+            (Side::Left, Some((kt, p))) if kt.to_bits() == t.to_bits() => p,
+            _ => self.point(t, side),
+        }
+    }
+
     /// ∫ w(t)·field(t) dt over [a, b], field linear inside each interval (8-point
     /// Gauss-Legendre per piece: exact for the linear weights used here).
     fn field_integral(&self, a: f64, b: f64, w: &dyn Fn(f64) -> f64) -> Field {
@@ -641,8 +663,9 @@ impl SensorSuite {
         }
     }
 
-    /// Noise-free gravimeter sample tagged `tau`: (reading, VIGA).
-    fn grav_sample(&self, tau: f64) -> (f64, f64) {
+    /// Noise-free gravimeter sample tagged `tau`: (reading, VIGA). `known`: a left-side
+    /// point already evaluated in this emission (time, point).
+    fn grav_sample(&self, tau: f64, known: Option<(f64, Point)>) -> (f64, f64) {
         let tp = tau - self.params.gravimeter_delay;
         let big_t = self.params.period();
         match self.params.gravimeter_sampling {
@@ -652,20 +675,20 @@ impl SensorSuite {
                 } else {
                     Side::Right
                 };
-                let p = self.point(tp, side);
+                let p = self.point_or(tp, side, known);
                 (p.field.total() - p.zg_ddot, -p.zg_ddot)
             }
             Sampling::IntervalMean => {
-                let a = self.point(tp - big_t, Side::Left);
-                let b = self.point(tp, Side::Left);
+                let a = self.point_or(tp - big_t, Side::Left, known);
+                let b = self.point_or(tp, Side::Left, known);
                 let acc = (b.zg_dot - a.zg_dot) / big_t;
                 let f = self.field_integral(tp - big_t, tp, &|_| 1.0 / big_t);
                 (f.total() - acc, -acc)
             }
             Sampling::StencilMatched => {
-                let a = self.point(tp - big_t, Side::Left);
-                let b = self.point(tp, Side::Left);
-                let c = self.point(tp + big_t, Side::Left);
+                let a = self.point_or(tp - big_t, Side::Left, known);
+                let b = self.point_or(tp, Side::Left, known);
+                let c = self.point_or(tp + big_t, Side::Left, known);
                 let acc = (c.zg - 2.0 * b.zg + a.zg) / (big_t * big_t);
                 let hat = |t: f64| (1.0 - ((t - tp) / big_t).abs()).max(0.0) / big_t;
                 let f1 = self.field_integral(tp - big_t, tp, &hat);
@@ -680,13 +703,17 @@ impl SensorSuite {
     fn emit(&mut self) -> Result<(), SensorError> {
         let period = self.params.period();
         let eps = self.eps();
+        // The last point read here, for the gravimeter's samples below (the same instant
+        // when the gravimeter has no delay).
+        let mut known = None;
         loop {
             let tau = self.t_start + self.n_other as f64 * period;
             if tau > self.t_now + eps {
                 break;
             }
             let p = self.point(tau, Side::Left);
-            let sea = self.world.seafloor_depth(p.x)?;
+            known = Some((tau, p));
+            let sea = self.world.seafloor_depth_near(p.x, &mut self.sea_hint)?;
             let sp = &self.params;
             let st = &mut self.streams;
             self.out.depth = p.z + st.depth.normal(sp.depth_sigma);
@@ -710,7 +737,7 @@ impl SensorSuite {
             if !self.grav_available(tau) {
                 break;
             }
-            let (f, viga) = self.grav_sample(tau);
+            let (f, viga) = self.grav_sample(tau, known);
             let noise = self.streams.gravimeter.normal(self.params.gravimeter_sigma);
             self.out.gravimeter = f + noise;
             self.out.gravimeter_viga = viga;
@@ -731,7 +758,7 @@ impl SensorSuite {
     /// for the same sample, so they are not evaluated twice).
     fn truth(&mut self, lever: &LeverTerms, f: Field) -> Result<(), SensorError> {
         let s = self.last;
-        let sea = self.world.seafloor_depth(s.x)?;
+        let sea = self.world.seafloor_depth_near(s.x, &mut self.sea_hint)?;
         self.out.true_anomaly = f.anomaly;
         self.out.true_seafloor_depth = sea;
         self.out.true_altitude = sea - s.z;
@@ -775,11 +802,27 @@ fn gravimeter_position(world: &World, x: f64, z: f64, lever: &LeverTerms) -> [f6
     ]
 }
 
+/// The gravimeter at fraction `s` of `iv`: the stored end point at s = 1 (the same bits as
+/// evaluating it, [`end_point`]).
 fn eval_point(lever: &LeverArm, iv: &Interval, s: f64) -> Point {
+    if s >= 1.0 {
+        return iv.end;
+    }
+    point_with(iv, s, |a| lever.terms(a))
+}
+
+/// The end point of `iv` (s = 1) from the lever terms of its end attitude, already known to
+/// the caller: at s = 1 the channels return their stored end values, whose lever terms
+/// these are.
+fn end_point(iv: &Interval, lever: &LeverTerms) -> Point {
+    point_with(iv, 1.0, |_| *lever)
+}
+
+fn point_with(iv: &Interval, s: f64, terms: impl FnOnce(&Attitude) -> LeverTerms) -> Point {
     let h = iv.t1 - iv.t0;
     let (z, z_dot, z_ddot) = iv.z.eval(h, s);
     let (th, th_dot, th_ddot) = iv.th.eval(h, s);
-    let lt = lever.terms(&attitude(th, th_dot, th_ddot));
+    let lt = terms(&attitude(th, th_dot, th_ddot));
     let x = lerp(iv.x0, iv.x1, s);
     Point {
         x,
@@ -792,5 +835,66 @@ fn eval_point(lever: &LeverArm, iv: &Interval, s: f64) -> Point {
         theta_dot: th_dot,
         field: lerp_field(&iv.field0, &iv.field1, s),
         speed: (iv.x1 - iv.x0) / h,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_world::seafloor::Profile;
+
+    /// The premise of [`eval_point`]'s shortcut: every interval's stored end point has the
+    /// bits of evaluating the interval at s = 1, also after `shift_time`, in every mode.
+    #[test]
+    fn stored_end_points_are_the_evaluated_ones() {
+        let world = World {
+            seafloor: Profile::new(vec![-1e4, 1e4], vec![2000.0, 2100.0]).unwrap(),
+            sources: vec![],
+            track_y: 0.0,
+            normal: None,
+            relief: None,
+        };
+        let sample = |k: u32| {
+            let t = 0.1 * k as f64;
+            VehicleSample {
+                t,
+                x: 1.3 * t,
+                z: 1900.0 + (0.3 * t).sin(),
+                z_dot: 0.3 * (0.3 * t).cos(),
+                z_ddot: -0.09 * (0.3 * t).sin(),
+                theta: -0.1 + 0.02 * (0.7 * t).sin(),
+                theta_dot: 0.014 * (0.7 * t).cos(),
+                theta_ddot: -0.0098 * (0.7 * t).sin(),
+            }
+        };
+        for i in 1..=5 {
+            let mut params = SensorParams::DEFAULT;
+            params.gravimeter_sampling = Sampling::from_index(i).unwrap();
+            params.lever = LeverArm {
+                x: 0.5,
+                y: 0.1,
+                z: 0.2,
+            };
+            let lever = params.lever;
+            let mut suite = SensorSuite::new(params, world.clone(), 4, sample(0)).unwrap();
+            let check = |s: &SensorSuite| {
+                for iv in &s.history {
+                    assert_eq!(iv.end, point_with(iv, 1.0, |a| lever.terms(a)));
+                }
+            };
+            check(&suite);
+            suite.shift_time(3.7);
+            check(&suite);
+            for k in 1..40 {
+                let mut end = sample(k);
+                end.t += 3.7;
+                let start = StepStart {
+                    z_ddot: end.z_ddot + 0.01,
+                    theta_ddot: (k % 2 == 0).then_some(end.theta_ddot),
+                };
+                suite.step(end, start).unwrap();
+                check(&suite);
+            }
+        }
     }
 }
