@@ -152,7 +152,17 @@ pub(crate) const MAGIC: u64 = 0x4452_4150_455f_464d; // "DRAPE_FM"
 
 /// The error for Real variables the model left NaN or infinite (`None` when all are finite):
 /// names each one and what it means, so no host receives a non-finite value under fmi2OK.
+#[inline]
 fn non_finite_error(values: &Values, when: &str, step: Option<(f64, f64)>) -> Option<ModelError> {
+    if values.reals_finite() {
+        return None;
+    }
+    non_finite_report(values, when, step)
+}
+
+#[cold]
+#[inline(never)]
+fn non_finite_report(values: &Values, when: &str, step: Option<(f64, f64)>) -> Option<ModelError> {
     let bad = values.non_finite_reals();
     if bad.is_empty() {
         return None;
@@ -231,17 +241,24 @@ impl<M: Model> Instance<M> {
     }
 
     /// Check the state table; log and return false when `func` is not allowed now.
+    #[inline]
     pub(crate) fn allowed(&self, func: &str, a: Allowed) -> bool {
         if a.0 & (1 << self.s.state as u8) != 0 {
             self.log.call(func);
             true
         } else {
-            self.log.error(&format!(
-                "{func} is not allowed in state {:?} (FMI 2.0.4 §4.2.4)",
-                self.s.state
-            ));
-            false
+            self.refuse(func)
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse(&self, func: &str) -> bool {
+        self.log.error(&format!(
+            "{func} is not allowed in state {:?} (FMI 2.0.4 §4.2.4)",
+            self.s.state
+        ));
+        false
     }
 
     /// Record a model failure: log it and move to Error/Fatal.
@@ -460,10 +477,17 @@ impl<M: Model> Instance<M> {
             crate::values::SET_BEFORE_STEP
         };
         let mut any_param = false;
+        // The slots found while checking, written from below without a second lookup (for
+        // calls of up to SLOTS values: every input set of our models; u32 like the index).
+        const SLOTS: usize = 16;
+        let mut slots = [0u32; SLOTS];
         {
             let idx = self.s.values.index();
-            for (&vr, &x) in vrs.iter().zip(vals) {
+            for (i, (&vr, &x)) in vrs.iter().zip(vals).enumerate() {
                 let ok = idx.slot(Space::Real, vr).is_some_and(|slot| {
+                    if i < SLOTS {
+                        slots[i] = slot as u32;
+                    }
                     let f = idx.flags(Space::Real, slot);
                     any_param |= f & crate::values::IS_PARAM != 0;
                     f & need != 0
@@ -478,9 +502,17 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        for (&vr, &x) in vrs.iter().zip(vals) {
-            if let Some(s) = self.s.values.index().slot(Space::Real, vr) {
-                self.s.values.reals[s] = x;
+        let n = vrs.len().min(vals.len());
+        if n <= SLOTS {
+            let reals = &mut self.s.values.reals;
+            for (&s, &x) in slots[..n].iter().zip(vals) {
+                reals[s as usize] = x;
+            }
+        } else {
+            for (&vr, &x) in vrs.iter().zip(vals) {
+                if let Some(s) = self.s.values.index().slot(Space::Real, vr) {
+                    self.s.values.reals[s] = x;
+                }
             }
         }
         self.after_set(func, any_param)
@@ -583,7 +615,8 @@ impl<M: Model> Instance<M> {
         if !self.allowed(func, ONLY_STEP_COMPLETE) {
             return Status::Error;
         }
-        if !h.is_finite() || h <= 0.0 {
+        // Positive and finite (NaN fails both comparisons): two compares on the hot path.
+        if !(h > 0.0 && h < f64::INFINITY) {
             self.log.error(&format!(
                 "{func}: communicationStepSize {} must be positive and finite",
                 num(h)
@@ -607,31 +640,7 @@ impl<M: Model> Instance<M> {
         self.do_step_calls += 1;
         if let Some(f) = self.s.fault {
             if f.at_step == call {
-                let msg = format!("fault_injection: {:?} at step {}", f.kind, f.at_step);
-                match f.kind {
-                    FaultKind::Error => {
-                        return self.fail(func, &ModelError::Other(msg.into()));
-                    }
-                    FaultKind::Fatal => {
-                        return self.fail(func, &ModelError::Fatal(msg.into()));
-                    }
-                    FaultKind::Discard => {
-                        self.s.state = StepFailed;
-                        self.log.log(Status::Discard, "logStatusDiscard", &msg);
-                        return Status::Discard;
-                    }
-                    FaultKind::Terminate => {
-                        self.s.state = StepFailed;
-                        self.s.terminated = true;
-                        self.log.log(
-                            Status::Ok,
-                            "logEvents",
-                            &format!("{msg}: the model asks to end the simulation at t = {t} (fmi2Terminated)"),
-                        );
-                        return Status::Discard;
-                    }
-                    FaultKind::Panic => panic!("{msg}"),
-                }
+                return self.inject(func, f, t);
             }
         }
         // Borrow the model and the values disjointly: no move of the model per step.
@@ -651,8 +660,10 @@ impl<M: Model> Instance<M> {
         let worst = ctx.worst;
         if matches!(res, Ok(StepOutcome::Continue | StepOutcome::Terminate(_))) {
             m.calculate_outputs(values);
-            if let Some(e) = non_finite_error(values, "fmi2DoStep", Some((t, h))) {
-                return self.fail(func, &e);
+            if !values.reals_finite() {
+                if let Some(e) = non_finite_error(values, "fmi2DoStep", Some((t, h))) {
+                    return self.fail(func, &e);
+                }
             }
         }
         match res {
@@ -679,6 +690,34 @@ impl<M: Model> Instance<M> {
                 Status::Discard
             }
             Err(e) => self.fail(func, &e),
+        }
+    }
+
+    /// The injected fault `f` of the step from `t`, in place of the step.
+    #[cold]
+    fn inject(&mut self, func: &str, f: Fault, t: f64) -> Status {
+        let msg = format!("fault_injection: {:?} at step {}", f.kind, f.at_step);
+        match f.kind {
+            FaultKind::Error => self.fail(func, &ModelError::Other(msg.into())),
+            FaultKind::Fatal => self.fail(func, &ModelError::Fatal(msg.into())),
+            FaultKind::Discard => {
+                self.s.state = StepFailed;
+                self.log.log(Status::Discard, "logStatusDiscard", &msg);
+                Status::Discard
+            }
+            FaultKind::Terminate => {
+                self.s.state = StepFailed;
+                self.s.terminated = true;
+                self.log.log(
+                    Status::Ok,
+                    "logEvents",
+                    &format!(
+                        "{msg}: the model asks to end the simulation at t = {t} (fmi2Terminated)"
+                    ),
+                );
+                Status::Discard
+            }
+            FaultKind::Panic => panic!("{msg}"),
         }
     }
 

@@ -115,6 +115,7 @@ impl Logger {
 
     /// Log an FMI call (category logCalls). Checked first with one branch: it runs on
     /// every call.
+    #[inline]
     pub fn call(&self, msg: &str) {
         if self.debug {
             self.log(Status::Ok, "logCalls", msg);

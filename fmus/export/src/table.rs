@@ -19,6 +19,7 @@ pub enum VarType {
 
 impl VarType {
     /// The FMI base type (the element name in the XML).
+    #[inline]
     pub fn base(&self) -> BaseType {
         match self {
             VarType::Real => BaseType::Real,
@@ -29,6 +30,7 @@ impl VarType {
         }
     }
     /// The value-reference space this type lives in (Enumerations share the Integer space).
+    #[inline]
     pub fn space(&self) -> Space {
         self.base().space()
     }
@@ -282,6 +284,7 @@ impl Var {
         self
     }
 
+    #[inline]
     pub fn space(&self) -> Space {
         self.ty.space()
     }

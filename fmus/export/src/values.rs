@@ -44,6 +44,7 @@ pub(crate) struct Index {
     flags: [Vec<u8>; 4],
 }
 
+#[inline]
 fn space_idx(s: Space) -> usize {
     match s {
         Space::Real => 0,
@@ -54,6 +55,7 @@ fn space_idx(s: Space) -> usize {
 }
 
 impl Index {
+    #[inline]
     fn map(&self, s: Space) -> &Vec<u32> {
         match s {
             Space::Real => &self.real,
@@ -64,6 +66,7 @@ impl Index {
     }
 
     /// Slot of `vr` in space `s`, if the table declares it.
+    #[inline]
     pub(crate) fn slot(&self, s: Space, vr: u32) -> Option<usize> {
         match self.map(s).get(vr as usize) {
             Some(&i) if i != NONE => Some(i as usize),
@@ -71,10 +74,12 @@ impl Index {
         }
     }
 
+    #[inline]
     pub(crate) fn flags(&self, s: Space, slot: usize) -> u8 {
         self.flags[space_idx(s)][slot]
     }
 
+    #[inline]
     pub(crate) fn var_at(&self, s: Space, slot: usize) -> &'static Var {
         self.vars[space_idx(s)][slot]
     }
@@ -156,11 +161,12 @@ impl Values {
         v
     }
 
+    #[inline]
     pub(crate) fn index(&self) -> &Index {
         // Always set by from_table; restored by `restore_index` after deserialization.
         match &self.index {
             Some(i) => i,
-            None => panic!("drape-export: Values used without an index (internal error)"),
+            None => no_index(),
         }
     }
 
@@ -172,21 +178,24 @@ impl Values {
         self.index = i;
     }
 
+    #[inline]
     fn slot(&self, v: &Var, s: Space) -> usize {
         match self.index().slot(s, v.vr) {
             Some(i) if v.space() == s => i,
-            _ => panic!(
-                "drape-export: variable `{}` (vr {}) is not a {} of this table (model bug)",
-                v.name,
-                v.vr,
-                s.name()
-            ),
+            _ => not_in_table(v, s),
         }
+    }
+
+    /// Whether every Real value is finite: one pass without early exit, which the compiler
+    /// vectorizes (it runs after every step).
+    #[inline]
+    pub(crate) fn reals_finite(&self) -> bool {
+        !self.reals.iter().fold(false, |bad, x| bad | !x.is_finite())
     }
 
     /// Every Real variable whose value is NaN or infinite (empty on the fast path: one scan).
     pub(crate) fn non_finite_reals(&self) -> Vec<(&'static Var, f64)> {
-        if self.reals.iter().all(|x| x.is_finite()) {
+        if self.reals_finite() {
             return Vec::new();
         }
         let vars = &self.index().vars[0];
@@ -199,21 +208,26 @@ impl Values {
     }
 
     /// Value of a Real variable.
+    #[inline]
     pub fn real(&self, v: &Var) -> f64 {
         self.reals[self.slot(v, Space::Real)]
     }
+    #[inline]
     pub fn set_real(&mut self, v: &Var, x: f64) {
         let i = self.slot(v, Space::Real);
         self.reals[i] = x;
     }
     /// Value of an Integer or Enumeration variable.
+    #[inline]
     pub fn integer(&self, v: &Var) -> i32 {
         self.integers[self.slot(v, Space::Integer)]
     }
+    #[inline]
     pub fn set_integer(&mut self, v: &Var, x: i32) {
         let i = self.slot(v, Space::Integer);
         self.integers[i] = x;
     }
+    #[inline]
     pub fn boolean(&self, v: &Var) -> bool {
         self.booleans[self.slot(v, Space::Boolean)]
     }
@@ -228,4 +242,21 @@ impl Values {
         let i = self.slot(v, Space::String);
         self.strings[i] = x.to_string();
     }
+}
+
+#[cold]
+#[inline(never)]
+fn no_index() -> ! {
+    panic!("drape-export: Values used without an index (internal error)")
+}
+
+#[cold]
+#[inline(never)]
+fn not_in_table(v: &Var, s: Space) -> ! {
+    panic!(
+        "drape-export: variable `{}` (vr {}) is not a {} of this table (model bug)",
+        v.name,
+        v.vr,
+        s.name()
+    )
 }

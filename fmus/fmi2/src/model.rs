@@ -157,6 +157,7 @@ impl Space {
 
 impl BaseType {
     /// The value-reference space of this type (Enumerations use the Integer functions).
+    #[inline]
     pub fn space(self) -> Space {
         match self {
             BaseType::Real => Space::Real,

@@ -66,8 +66,9 @@ pub const DEFAULT_STEP: f64 = 0.1;
 pub struct Clock {
     pub start: f64,
     pub step: f64,
-    /// `step = mantissa / 10^exponent` exactly in decimal, when that is short.
-    decimal: Option<(u64, i32)>,
+    /// `step = mantissa / 10^exponent` exactly in decimal, when that is short; with
+    /// `10f64.powi(exponent)`, computed once (span runs for every component-step).
+    decimal: Option<(u64, i32, f64)>,
 }
 
 impl Clock {
@@ -82,7 +83,7 @@ impl Clock {
             let mant: u64 = digits.parse().ok()?;
             let exp = frac.len() as i32 - e;
             if (0..=22).contains(&exp) && mant < (1 << 20) {
-                Some((mant, exp))
+                Some((mant, exp, 10f64.powi(exp)))
             } else {
                 None
             }
@@ -102,8 +103,8 @@ impl Clock {
     /// The length of `k` base steps.
     pub fn span(&self, k: u64) -> f64 {
         match self.decimal {
-            Some((m, e)) if k.checked_mul(m).is_some_and(|x| x < (1 << 53)) => {
-                (k * m) as f64 / 10f64.powi(e)
+            Some((m, _, pow10)) if k.checked_mul(m).is_some_and(|x| x < (1 << 53)) => {
+                (k * m) as f64 / pow10
             }
             _ => k as f64 * self.step,
         }

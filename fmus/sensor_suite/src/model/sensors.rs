@@ -525,25 +525,7 @@ impl SensorSuite {
         };
         iv.end = end_point(&iv, &lever);
         if self.params.gravimeter_sampling == Sampling::FirstOrderLag {
-            let tau = self.params.gravimeter_lag;
-            let mut nodes = [[0.0; 4]; LAG_NODES + 1];
-            let (mut y, mut yv) = (self.lag_now[0], self.lag_now[1]);
-            let mut prev_u: Option<(f64, f64)> = None;
-            for (j, node) in nodes.iter_mut().enumerate() {
-                let s = j as f64 / LAG_NODES as f64;
-                let p = eval_point(&self.params.lever, &iv, s);
-                let u = p.field.total() - p.zg_ddot;
-                let v = -p.zg_ddot;
-                if let Some((u0, v0)) = prev_u {
-                    let delta = h / LAG_NODES as f64;
-                    y = lag_update(y, u0, u, delta, tau);
-                    yv = lag_update(yv, v0, v, delta, tau);
-                }
-                *node = [u, y, v, yv];
-                prev_u = Some((u, v));
-            }
-            self.lag_now = [y, yv];
-            iv.lag = Some(nodes);
+            iv.lag = Some(self.lag_nodes(&iv, h));
         }
         self.history.push_back(iv);
         self.t_now = t1;
@@ -552,6 +534,30 @@ impl SensorSuite {
         self.prune();
         // `end` is now `self.last`: its lever terms and field are the ones just computed.
         self.truth(&lever, field1)
+    }
+
+    /// Lag mode: the nodes of the new interval `iv` (of length `h`), advancing the lagged
+    /// state `lag_now` to its end.
+    fn lag_nodes(&mut self, iv: &Interval, h: f64) -> [[f64; 4]; LAG_NODES + 1] {
+        let tau = self.params.gravimeter_lag;
+        let mut nodes = [[0.0; 4]; LAG_NODES + 1];
+        let (mut y, mut yv) = (self.lag_now[0], self.lag_now[1]);
+        let mut prev_u: Option<(f64, f64)> = None;
+        for (j, node) in nodes.iter_mut().enumerate() {
+            let s = j as f64 / LAG_NODES as f64;
+            let p = eval_point(&self.params.lever, iv, s);
+            let u = p.field.total() - p.zg_ddot;
+            let v = -p.zg_ddot;
+            if let Some((u0, v0)) = prev_u {
+                let delta = h / LAG_NODES as f64;
+                y = lag_update(y, u0, u, delta, tau);
+                yv = lag_update(yv, v0, v, delta, tau);
+            }
+            *node = [u, y, v, yv];
+            prev_u = Some((u, v));
+        }
+        self.lag_now = [y, yv];
+        nodes
     }
 
     fn eps(&self) -> f64 {
@@ -563,8 +569,16 @@ impl SensorSuite {
     fn locate(&self, t: f64, side: Side) -> (&Interval, f64) {
         let eps = self.eps();
         let n = self.history.len();
+        // An interval that ends more than eps before t holds neither side of t and starts
+        // before it: the scan below passes it. Ends increase along the history, so those are
+        // a prefix, found from the back (samples are read near the newest intervals).
+        let mut first = n;
+        while first > 0 && t <= self.history[first - 1].t1 + eps {
+            first -= 1;
+        }
         let mut idx = n - 1;
-        for (i, iv) in self.history.iter().enumerate() {
+        for (i, iv) in self.history.range(first..).enumerate() {
+            let i = first + i;
             let inside = match side {
                 Side::Left => t > iv.t0 + eps && t <= iv.t1 + eps,
                 Side::Right => t >= iv.t0 - eps && t < iv.t1 - eps,
@@ -842,6 +856,67 @@ fn point_with(iv: &Interval, s: f64, terms: impl FnOnce(&Attitude) -> LeverTerms
 mod tests {
     use super::*;
     use drape_world::seafloor::Profile;
+
+    /// The scan `locate` replaced: from the first interval, no skipped prefix.
+    fn locate_by_full_scan(suite: &SensorSuite, t: f64, side: Side) -> usize {
+        let eps = suite.eps();
+        let mut idx = suite.history.len() - 1;
+        for (i, iv) in suite.history.iter().enumerate() {
+            let inside = match side {
+                Side::Left => t > iv.t0 + eps && t <= iv.t1 + eps,
+                Side::Right => t >= iv.t0 - eps && t < iv.t1 - eps,
+            };
+            if inside || t <= iv.t0 {
+                idx = i;
+                break;
+            }
+        }
+        idx
+    }
+
+    #[test]
+    fn locate_finds_the_interval_of_a_full_scan() {
+        let world = World {
+            seafloor: Profile::new(vec![-1e4, 1e4], vec![2000.0, 2000.0]).unwrap(),
+            sources: vec![],
+            track_y: 0.0,
+            normal: None,
+            relief: None,
+        };
+        let mut params = SensorParams::DEFAULT;
+        params.gravimeter_delay = 0.23;
+        let mut suite = SensorSuite::new(params, world, 1, VehicleSample::default()).unwrap();
+        for k in 1..30 {
+            let end = VehicleSample {
+                t: 0.1 * k as f64,
+                x: 0.1 * k as f64,
+                ..VehicleSample::default()
+            };
+            suite.step(end, StepStart::default()).unwrap();
+            let (lo, hi) = (suite.history[0].t0 - 0.05, suite.t_now + 0.05);
+            let mut probes: Vec<f64> = (0..=400)
+                .map(|j| lo + (hi - lo) * j as f64 / 400.0)
+                .collect();
+            for iv in &suite.history {
+                let e = suite.eps();
+                probes.extend([
+                    iv.t0,
+                    iv.t1,
+                    iv.t1 + e,
+                    iv.t1 - e,
+                    iv.t1 + 2.0 * e,
+                    iv.t1 - 2.0 * e,
+                ]);
+            }
+            for &t in &probes {
+                for side in [Side::Left, Side::Right] {
+                    let want = locate_by_full_scan(&suite, t, side);
+                    let (iv, _) = suite.locate(t, side);
+                    assert!(std::ptr::eq(iv, &suite.history[want]), "t = {t}");
+                }
+            }
+        }
+    }
 
     /// The premise of [`eval_point`]'s shortcut: every interval's stored end point has the
     /// bits of evaluating the interval at s = 1, also after `shift_time`, in every mode.
