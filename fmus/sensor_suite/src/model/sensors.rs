@@ -621,7 +621,9 @@ impl SensorSuite {
 
     /// ∫ w(t)·field(t) dt over [a, b], field linear inside each interval (8-point
     /// Gauss-Legendre per piece: exact for the linear weights used here).
-    fn field_integral(&self, a: f64, b: f64, w: &dyn Fn(f64) -> f64) -> Field {
+    /// (Generic over `w`, not `&dyn Fn`: the weight inlines, and a constant one is
+    /// computed once, with the same bits.)
+    fn field_integral(&self, a: f64, b: f64, w: impl Fn(f64) -> f64) -> Field {
         let mut acc = Field::default();
         use drape_world::gravity::{GL8_W as W, GL8_X as X};
         for iv in &self.history {
@@ -696,7 +698,7 @@ impl SensorSuite {
                 let a = self.point_or(tp - big_t, Side::Left, known);
                 let b = self.point_or(tp, Side::Left, known);
                 let acc = (b.zg_dot - a.zg_dot) / big_t;
-                let f = self.field_integral(tp - big_t, tp, &|_| 1.0 / big_t);
+                let f = self.field_integral(tp - big_t, tp, |_| 1.0 / big_t);
                 (f.total() - acc, -acc)
             }
             Sampling::StencilMatched => {
@@ -705,8 +707,8 @@ impl SensorSuite {
                 let c = self.point_or(tp + big_t, Side::Left, known);
                 let acc = (c.zg - 2.0 * b.zg + a.zg) / (big_t * big_t);
                 let hat = |t: f64| (1.0 - ((t - tp) / big_t).abs()).max(0.0) / big_t;
-                let f1 = self.field_integral(tp - big_t, tp, &hat);
-                let f2 = self.field_integral(tp, tp + big_t, &hat);
+                let f1 = self.field_integral(tp - big_t, tp, hat);
+                let f2 = self.field_integral(tp, tp + big_t, hat);
                 ((f1.total() + f2.total()) - acc, -acc)
             }
             Sampling::FirstOrderLag => self.lag_at(tp),
