@@ -335,6 +335,9 @@ pub struct SensorSuite {
     out: Outputs,
     /// The seafloor segment of the last depth query ([`World::seafloor_depth_near`]).
     sea_hint: usize,
+    /// The last depth query that succeeded, (x, depth): the depth and the truth outputs ask
+    /// for the same x in most steps.
+    sea_last: Option<(f64, f64)>,
 }
 
 impl SensorSuite {
@@ -402,6 +405,7 @@ impl SensorSuite {
             streams: Streams::new(seed),
             out: Outputs::default(),
             sea_hint: 0,
+            sea_last: None,
         };
         suite.emit()?;
         if suite.n_grav == 0 {
@@ -560,6 +564,19 @@ impl SensorSuite {
         nodes
     }
 
+    /// The seafloor depth at `x`: the last answer again for the same x (same bits), else
+    /// from the hinted segment.
+    fn seafloor_depth(&mut self, x: f64) -> Result<f64, SensorError> {
+        if let Some((lx, d)) = self.sea_last {
+            if lx.to_bits() == x.to_bits() {
+                return Ok(d);
+            }
+        }
+        let d = self.world.seafloor_depth_near(x, &mut self.sea_hint)?;
+        self.sea_last = Some((x, d));
+        Ok(d)
+    }
+
     fn eps(&self) -> f64 {
         1e-6 * self.params.period()
     }
@@ -577,8 +594,8 @@ impl SensorSuite {
             first -= 1;
         }
         let mut idx = n - 1;
-        for (i, iv) in self.history.range(first..).enumerate() {
-            let i = first + i;
+        for i in first..n {
+            let iv = &self.history[i];
             let inside = match side {
                 Side::Left => t > iv.t0 + eps && t <= iv.t1 + eps,
                 Side::Right => t >= iv.t0 - eps && t < iv.t1 - eps,
@@ -729,7 +746,7 @@ impl SensorSuite {
             }
             let p = self.point(tau, Side::Left);
             known = Some((tau, p));
-            let sea = self.world.seafloor_depth_near(p.x, &mut self.sea_hint)?;
+            let sea = self.seafloor_depth(p.x)?;
             let sp = &self.params;
             let st = &mut self.streams;
             self.out.depth = p.z + st.depth.normal(sp.depth_sigma);
@@ -774,7 +791,7 @@ impl SensorSuite {
     /// for the same sample, so they are not evaluated twice).
     fn truth(&mut self, lever: &LeverTerms, f: Field) -> Result<(), SensorError> {
         let s = self.last;
-        let sea = self.world.seafloor_depth_near(s.x, &mut self.sea_hint)?;
+        let sea = self.seafloor_depth(s.x)?;
         self.out.true_anomaly = f.anomaly;
         self.out.true_seafloor_depth = sea;
         self.out.true_altitude = sea - s.z;
@@ -917,6 +934,30 @@ mod tests {
                     assert!(std::ptr::eq(iv, &suite.history[want]), "t = {t}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn remembered_seafloor_depths_are_the_world_ones() {
+        let xs: Vec<f64> = (0..200).map(|i| -50.0 + 0.7 * i as f64).collect();
+        let depths: Vec<f64> = xs.iter().map(|x| 2000.0 + 3.0 * (x / 5.0).sin()).collect();
+        let world = World {
+            seafloor: Profile::new(xs, depths).unwrap(),
+            sources: vec![],
+            track_y: 0.0,
+            normal: None,
+            relief: None,
+        };
+        let mut suite = SensorSuite::new(
+            SensorParams::DEFAULT,
+            world.clone(),
+            2,
+            VehicleSample::default(),
+        )
+        .unwrap();
+        for x in [0.0, 0.0, 3.3, 3.3, -7.1, 60.0, 60.0, 0.0, 1e6, 1e6, 60.0] {
+            let want = world.seafloor_depth(x).map_err(SensorError::from);
+            assert_eq!(suite.seafloor_depth(x), want, "x = {x}");
         }
     }
 
