@@ -1,6 +1,7 @@
 //! The FMI 2.0 Co-Simulation C ABI, declared once: the C types of fmi2TypesPlatform.h
-//! ("default" platform) and fmi2FunctionTypes.h, and [`fmi2_cs_functions!`], the one list of
-//! the Co-Simulation functions (name, arguments, return type).
+//! ("default" platform) and fmi2FunctionTypes.h, and
+//! [`fmi2_cs_functions!`](crate::fmi2_cs_functions!), the one list of the Co-Simulation
+//! functions (name, arguments, return type).
 //!
 //! Everything that has to agree with that list is generated from it: the trait [`Fmi2Api`]
 //! the export kit implements, the kit's exported `#[no_mangle]` symbols, the function-pointer

@@ -10,7 +10,7 @@
 //! `1e-16`), plus an absolute floor `atol` on `dy`; `dx` may be given in seconds instead.
 //!
 //! Non-finite reference values (NaN, ±inf) take no part in the band: they neither widen it
-//! nor size it; [`super::compare_column`] requires NEW to hold the same value at their
+//! nor size it; [`super::compare`] requires NEW to hold the same value at their
 //! times. The band's bounds are finite: sizing that would overflow is reported
 //! ([`TubeSize::overflow`]) and each bound is kept within ±`f64::MAX`.
 

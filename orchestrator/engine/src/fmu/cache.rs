@@ -6,8 +6,8 @@
 //! * Where: `DRAPE_FMU_CACHE` (a directory, or `off`), else `$XDG_CACHE_HOME/drape/fmu`,
 //!   else `$HOME/.cache/drape/fmu`; with none of them, no cache.
 //! * Safe to share between processes: an archive is extracted (with every check of
-//!   [`unzip::extract`](super::unzip::extract)) into a private staging directory, which is
-//!   then renamed into place, so a cache directory is complete or absent. Two processes
+//!   [`unzip::extract`]) into a private staging directory, which is then renamed into
+//!   place, so a cache directory is complete or absent. Two processes
 //!   extracting at once both succeed; one rename wins, the other uses the winner's copy.
 //! * Verified before every use ([`verify`]): an entry holds a manifest ([`MANIFEST`]) written
 //!   at extraction, naming the archive's SHA-256 and every file and directory with its size,

@@ -97,7 +97,7 @@ fn sensor_suite_lever() -> Result<[f64; 3], String> {
 /// The reduction `drape reduce` applies to `a.csv`: its options from the arguments, the
 /// parameters the run recorded and the SensorSuite's defaults (an explicit option wins, and
 /// one that differs from the recorded value is used with a warning on stderr). The input
-/// checks ([`reduce`]) are not repeated here.
+/// checks ([`reduce()`]) are not repeated here.
 pub fn reduce_options(a: &ReduceArgs) -> Result<ReduceOptions, String> {
     let stencil = match a.stencil {
         3 => Stencil::ThreePoint,

@@ -742,7 +742,7 @@ pub fn fir_layout(n: usize, base: &[f64]) -> (i64, Vec<f64>, Vec<[f64; 4]>) {
     (first, h0, q)
 }
 
-/// Inputs of [`estimate`] on the evaluation window: `d = g_m − free water`, `v` the VIGA,
+/// Inputs of `estimate` on the evaluation window: `d = g_m − free water`, `v` the VIGA,
 /// `zg` the gravimeter's depth (for `fir:N`), all on the same samples.
 pub struct Segment<'a> {
     pub d: &'a [f64],

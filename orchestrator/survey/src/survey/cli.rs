@@ -25,6 +25,8 @@ pub struct SurveyArgs {
     #[arg(long, default_value_t = DEFAULT_SEEDS)]
     pub seeds: u32,
     /// Output directory; results go to <DIR>/<scenario>/.
+    // The doc line is the --help text, so `<DIR>` stays as the user reads it (not HTML).
+    #[allow(rustdoc::invalid_html_tags)]
     #[arg(short, long, default_value = "results")]
     pub output: PathBuf,
     /// Scenario: magma_chamber (default), magma_chamber_700m, mef_cylinder.

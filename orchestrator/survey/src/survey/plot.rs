@@ -688,7 +688,7 @@ struct Frame {
 }
 
 impl Frame {
-    /// The 95 % bars of a point at (x[0], y[0]) on both axes, clipped at the frame (a lower
+    /// The 95 % bars of a point at `(x[0], y[0])` on both axes, clipped at the frame (a lower
     /// bound at or below zero, from few seeds, is drawn to the axis).
     fn bars(&self, c: RGBColor, x: [f64; 3], y: [f64; 3]) -> Vec<PathElement<(f64, f64)>> {
         let mut v = Vec::new();

@@ -414,7 +414,7 @@ fn utf8_text(bytes: Vec<u8>) -> Result<String, (usize, String)> {
 }
 
 /// Read tasks from a file, or from stdin for `-`. Blank lines are skipped. A file goes
-/// through [`read_input`] (a FIFO, a device or a directory is refused before it is opened,
+/// through `read_input` (a FIFO, a device or a directory is refused before it is opened,
 /// and anything over [`MAX_TASK_FILE`]).
 pub fn read_tasks(path: &Path) -> Result<Vec<Task>, ScaleoutError> {
     let bytes = if path == Path::new("-") {
