@@ -427,7 +427,6 @@ def test_rounding_and_scales():
                + " metric=inband_jerk_rms_m_per_s3 : value/1e-6")
     check_link(CASE_STUDY, "0.00", TIMING, "planner=optimal : min(excess_mgal)")
     check_link(CASE_STUDY, "1.26", TIMING, "planner=optimal : max(excess_mgal)")
-    check_link(CASE_STUDY, "1.96", "../bench/report.json", "/optimal_qp_solve_s/median*1000")
     check_link(CASE_STUDY, "150.2", "../results/seeds100/magma_chamber/summary.md",
                r"re:Pareto sweep .* in ([0-9.]+) s on 2 threads")
     with pytest.raises(DocNumberError, match="quotes"):
@@ -458,6 +457,18 @@ def test_update_rewrites_a_stale_number_at_its_digits(tmp_path):
     assert update(doc, tmp_path) == [(1, "\u22120.198", "\u22120.167"), (1, "1.04e-4", "1.11e-4")]
     assert doc.read_text() == 'x [\u22120.167](../results/r.csv "k=a : v") y [1.11e-4](../results/r.csv "k=b : v") `[9](../results/r.csv "k=a : v")`\n'
     assert update(doc, tmp_path) == []
+
+
+
+def test_a_json_pointer_with_a_scale(tmp_path):
+    # A synthetic report: the committed bench/report.json moves with every bench run.
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "report.json").write_text('{"qp": {"median": 0.001033941}, "runs": [3, 4]}')
+    doc = tmp_path / "docs" / "d.md"
+    check_link(doc, "1.03", "../bench/report.json", "/qp/median*1000")
+    check_link(doc, "4", "../bench/report.json", "/runs/1")
+    with pytest.raises(DocNumberError, match="quotes"):
+        check_link(doc, "1.96", "../bench/report.json", "/qp/median*1000")
 
 
 if __name__ == "__main__":
