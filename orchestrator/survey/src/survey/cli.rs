@@ -12,6 +12,7 @@ use clap::Args;
 
 use super::error::SurveyError;
 use super::plan::{SurveyOptions, DEFAULT_SEEDS};
+use super::prior_map::PriorMapOverrides;
 use super::report::survey as run_survey;
 use super::scaleout::{self, ScaleoutError};
 use super::study::{study as run_study, StudyOptions};
@@ -73,7 +74,7 @@ pub struct StudyArgs {
     #[arg(long, default_value = "magma_chamber")]
     pub scenario: String,
     /// Only these sweeps: timing_offset, roughness, bandwidth, estimator_gains, smoothing_time,
-    /// response_delay.
+    /// response_delay, prior_map_rms, prior_map_footprint.
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Vec<String>,
     /// Only the first N values of each sweep (a quick check).
@@ -101,6 +102,18 @@ pub struct RunArgs {
     /// Track length in m (default: the scenario's).
     #[arg(long)]
     pub track_length: Option<f64>,
+    /// Prior map's multibeam footprint, FWHM in m (default: the scenario's `[prior_map]`
+    /// table, else 50).
+    #[arg(long, value_name = "M")]
+    pub map_footprint: Option<f64>,
+    /// Prior map's depth error rms in m, of the offset and of the correlated error each
+    /// (default: the scenario's, else 1.5).
+    #[arg(long, value_name = "M")]
+    pub map_error_rms: Option<f64>,
+    /// Prior map's correlation length of the correlated error in m (default: the
+    /// scenario's, else 200).
+    #[arg(long, value_name = "M")]
+    pub map_error_correlation: Option<f64>,
     /// System file (default systems/auv_survey.ssd).
     #[arg(long)]
     pub system: Option<PathBuf>,
@@ -119,6 +132,15 @@ impl RunArgs {
             out.push(drape_engine::RunConfig::parse_set(s).map_err(|e| e.to_string())?);
         }
         Ok(out)
+    }
+
+    /// The `--map-*` overrides of the prior map's quality.
+    pub fn prior_map(&self) -> PriorMapOverrides {
+        PriorMapOverrides {
+            footprint_fwhm_m: self.map_footprint,
+            depth_error_rms_m: self.map_error_rms,
+            error_correlation_m: self.map_error_correlation,
+        }
     }
 
     /// Where the FMUs are looked for.
@@ -236,6 +258,7 @@ fn survey_options(
         planners: nonempty(&a.planners),
         extra,
         track_length: a.run.track_length,
+        prior_map: a.run.prior_map(),
         progress: !a.quiet,
         figures: !a.no_figures,
         dump_runs: a.dump_runs.clone(),
@@ -299,6 +322,7 @@ pub fn study(a: &StudyArgs) -> ExitCode {
         out_dir: a.output.clone(),
         load: a.run.load(),
         track_length: a.run.track_length,
+        prior_map: a.run.prior_map(),
         sweeps: nonempty(&a.sweeps),
         max_values: a.max_values,
         progress: !a.quiet,

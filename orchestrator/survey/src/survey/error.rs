@@ -1,5 +1,5 @@
 //! The case study's error type, in a leaf module: every part of the survey uses it and
-//! it uses none of them.
+//! it uses none of them (but the prior map's own error, from another leaf).
 
 use std::path::PathBuf;
 
@@ -8,6 +8,9 @@ use std::path::PathBuf;
 pub enum SurveyError {
     #[error("scenario: {0}")]
     Scenario(String),
+    /// A prior-map quality parameter out of range (the error names it).
+    #[error(transparent)]
+    PriorMap(#[from] super::prior_map::PriorMapError),
     #[error("unknown scenario `{name}` (known: {known})")]
     UnknownScenario { name: String, known: String },
     #[error(transparent)]

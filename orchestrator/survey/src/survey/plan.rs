@@ -8,6 +8,7 @@ use drape_engine::LoadOptions;
 
 use super::error::SurveyError;
 use super::files::create_dir;
+use super::prior_map::PriorMapOverrides;
 use super::runner::{default_system_path, RunResult, RunSpec, Survey, PLANNER};
 use super::scenario::Scenario;
 use super::summary::PARETO_PLANNER;
@@ -58,6 +59,8 @@ pub struct SurveyOptions {
     /// their next step boundary; the survey then returns [`SurveyError::Interrupted`]
     /// without writing its outputs.
     pub interrupt: Option<drape_engine::output::Interrupt>,
+    /// Overrides of the scenario's prior-map quality (`--map-*`).
+    pub prior_map: PriorMapOverrides,
 }
 
 impl Default for SurveyOptions {
@@ -79,6 +82,7 @@ impl Default for SurveyOptions {
             responses: None,
             pareto_lambdas: DEFAULT_PARETO_LAMBDAS.to_vec(),
             interrupt: None,
+            prior_map: PriorMapOverrides::default(),
         }
     }
 }
@@ -190,6 +194,7 @@ pub fn plan(opt: &SurveyOptions) -> Result<(Survey, SurveyPlan), SurveyError> {
 /// The survey's system with the options that apply to every run (dumps, responses, signals).
 fn load(opt: &SurveyOptions) -> Result<Survey, SurveyError> {
     let mut sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    sv.scenario.prior_map = opt.prior_map.apply(sv.scenario.prior_map)?;
     if let Some(d) = &opt.dump_runs {
         create_dir(d)?;
         sv.dump_dir = Some(d.clone());

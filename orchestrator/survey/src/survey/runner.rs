@@ -21,6 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::error::SurveyError;
+use super::prior_map::PriorMapQuality;
 use super::scenario::{ResolvedCase, Scenario, Seafloor, StartDepth};
 use super::sensors::SensorParams;
 use crate::reduce::stencil::{third_derivative, THIRD_DIFFERENCE_HALF_WIDTH};
@@ -85,6 +86,10 @@ pub struct RunSpec {
     pub seed: u32,
     /// The seafloor statistics (the scenario's unless a study varies them).
     pub seafloor: Seafloor,
+    /// The prior map's quality (the scenario's unless a study varies it); left out of the
+    /// task line when default, so that default plans keep their identity.
+    #[serde(default, skip_serializing_if = "PriorMapQuality::is_default")]
+    pub prior_map: PriorMapQuality,
     /// Further `component.variable` overrides (studies), applied last.
     pub extra: Vec<(String, String)>,
     /// Keep the series for figures.
@@ -351,6 +356,7 @@ impl Survey {
             sampling: sampling.to_string(),
             seed,
             seafloor: self.scenario.seafloor.clone(),
+            prior_map: self.scenario.prior_map,
             extra: Vec::new(),
             keep_series: false,
         }
@@ -443,7 +449,15 @@ impl Survey {
     ) -> Result<(PathBuf, f64), SurveyError> {
         let (x0, x1) = self.scenario.x_range();
         // The Planner sees only the prior map (smoothed truth + seeded error), never the truth.
-        let map = super::prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, spec.seed);
+        spec.prior_map.validate()?;
+        let map = super::prior_map::make(
+            &world.seafloor,
+            x0,
+            x1,
+            PRIOR_MAP_MARGIN,
+            spec.seed,
+            &spec.prior_map,
+        );
         let map_file = world_file.with_extension("prior.csv");
         std::fs::write(&map_file, super::prior_map::to_csv(&map)).map_err(|source| {
             SurveyError::Io {
@@ -557,6 +571,8 @@ impl Survey {
             sampling: spec.sampling.clone(),
             seed: CALIBRATION_SEED,
             seafloor: spec.seafloor.clone(),
+            // Constant altitude does not fly on the map: one calibration for every quality.
+            prior_map: PriorMapQuality::default(),
             extra: spec
                 .extra
                 .iter()

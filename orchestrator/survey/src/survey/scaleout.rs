@@ -1594,6 +1594,7 @@ mod tests {
                 hurst: 0.8,
                 slope: 0.0,
             },
+            prior_map: Default::default(),
             extra: Vec::new(),
             keep_series: false,
         };

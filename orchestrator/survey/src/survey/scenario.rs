@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use super::error::SurveyError;
+use super::prior_map::PriorMapQuality;
 
 /// 1 mGal in m/s².
 pub use crate::reduce::MGAL;
@@ -141,6 +142,9 @@ pub struct Scenario {
     /// Planner modes by name, for those that differ from [`PlannerSpec::default`].
     #[serde(default, rename = "planner")]
     pub planners: BTreeMap<String, PlannerSpec>,
+    /// The prior map's quality (a `[prior_map]` table; absent: the defaults).
+    #[serde(default, skip_serializing_if = "PriorMapQuality::is_default")]
+    pub prior_map: PriorMapQuality,
 }
 
 /// A case with every derived quantity resolved.
@@ -253,6 +257,7 @@ impl Scenario {
                 "seafloor.rms_height: must be >= 0".into(),
             ));
         }
+        self.prior_map.validate()?;
         if self.cases.is_empty() {
             return Err(SurveyError::Scenario("no [[case]]".into()));
         }

@@ -153,6 +153,10 @@ fn setup(m: &mut String, r: &SurveyResult) {
         "| seafloor | von Kármán: mean depth {} m, rms height {} m, length {} m, Hurst {}, regional slope {}; measured along the line (mean over runs): rms slope {slope:.3}, depth std {relief:.1} m |",
         sf.mean_depth, sf.rms_height, sf.length, sf.hurst, sf.slope
     );
+    // Only a non-default map gets a row, so that default summaries stay as they were.
+    if !sc.prior_map.is_default() {
+        let _ = writeln!(m, "| prior map | {} |", sc.prior_map.describe());
+    }
     for c in &r.cases {
         let _ = writeln!(
             m,

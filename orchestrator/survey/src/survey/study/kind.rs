@@ -18,17 +18,23 @@ pub enum SweepKind {
     SmoothingTime,
     /// `sensors.gravimeter_delay` with the default gravimeter, the delay estimated.
     ResponseDelay,
+    /// The prior map's depth-error rms (the planners that fly on the map only).
+    PriorMapRms,
+    /// The prior map's multibeam footprint (the planners that fly on the map only).
+    PriorMapFootprint,
 }
 
 impl SweepKind {
     /// Every sweep, in the study's order.
-    pub const ALL: [SweepKind; 6] = [
+    pub const ALL: [SweepKind; 8] = [
         SweepKind::TimingOffset,
         SweepKind::Roughness,
         SweepKind::Bandwidth,
         SweepKind::EstimatorGains,
         SweepKind::SmoothingTime,
         SweepKind::ResponseDelay,
+        SweepKind::PriorMapRms,
+        SweepKind::PriorMapFootprint,
     ];
 
     /// The name on the command line and in file names.
@@ -40,6 +46,8 @@ impl SweepKind {
             SweepKind::EstimatorGains => "estimator_gains",
             SweepKind::SmoothingTime => "smoothing_time",
             SweepKind::ResponseDelay => "response_delay",
+            SweepKind::PriorMapRms => "prior_map_rms",
+            SweepKind::PriorMapFootprint => "prior_map_footprint",
         }
     }
 
@@ -52,7 +60,9 @@ impl SweepKind {
             | SweepKind::Bandwidth
             | SweepKind::EstimatorGains
             | SweepKind::SmoothingTime
-            | SweepKind::ResponseDelay => false,
+            | SweepKind::ResponseDelay
+            | SweepKind::PriorMapRms
+            | SweepKind::PriorMapFootprint => false,
         }
     }
 
@@ -64,7 +74,22 @@ impl SweepKind {
             | SweepKind::Roughness
             | SweepKind::Bandwidth
             | SweepKind::EstimatorGains
-            | SweepKind::SmoothingTime => false,
+            | SweepKind::SmoothingTime
+            | SweepKind::PriorMapRms
+            | SweepKind::PriorMapFootprint => false,
+        }
+    }
+
+    /// The sweep varies the prior map: its rows count the runs below the safety floor.
+    pub const fn varies_prior_map(self) -> bool {
+        match self {
+            SweepKind::PriorMapRms | SweepKind::PriorMapFootprint => true,
+            SweepKind::TimingOffset
+            | SweepKind::Roughness
+            | SweepKind::Bandwidth
+            | SweepKind::EstimatorGains
+            | SweepKind::SmoothingTime
+            | SweepKind::ResponseDelay => false,
         }
     }
 
@@ -75,13 +100,15 @@ impl SweepKind {
 }
 
 /// The sweeps' names, in order.
-pub const SWEEPS: [&str; 6] = [
+pub const SWEEPS: [&str; 8] = [
     SweepKind::TimingOffset.name(),
     SweepKind::Roughness.name(),
     SweepKind::Bandwidth.name(),
     SweepKind::EstimatorGains.name(),
     SweepKind::SmoothingTime.name(),
     SweepKind::ResponseDelay.name(),
+    SweepKind::PriorMapRms.name(),
+    SweepKind::PriorMapFootprint.name(),
 ];
 
 impl Serialize for SweepKind {
@@ -107,5 +134,6 @@ mod sweep_kind_tests {
         let count = |f: fn(SweepKind) -> bool| SweepKind::ALL.into_iter().filter(|&k| f(k)).count();
         assert_eq!(count(SweepKind::predicts_excess), 1);
         assert_eq!(count(SweepKind::estimates_delay), 1);
+        assert_eq!(count(SweepKind::varies_prior_map), 2);
     }
 }

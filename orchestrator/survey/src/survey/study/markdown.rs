@@ -70,6 +70,27 @@ fn sweep_section(md: &mut String, s: &SweepResult) {
     if sw.kind.estimates_delay() {
         delay_table(md, s);
     }
+    if sw.kind.varies_prior_map() {
+        floor_table(md, s);
+    }
+}
+
+/// The prior-map sweeps' clearance: lowest altitude and runs below the safety floor.
+fn floor_table(md: &mut String, s: &SweepResult) {
+    let _ = writeln!(md, "\nClearance on the prior map (lowest true altitude over the runs; runs whose lowest altitude went below the safety floor `altitude_min_safe`):\n");
+    let _ = writeln!(md, "| value | planner | std (mGal) | min altitude (m) | runs below the floor |\n|---|---|---|---|---|");
+    for r in &s.rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.1} | {} of {} |",
+            r.value,
+            r.planner,
+            r.std_mgal,
+            r.min_altitude_m,
+            r.below_floor.unwrap_or(0),
+            r.n
+        );
+    }
 }
 
 /// The delay sweep's estimated delays against d + T/2.

@@ -13,6 +13,9 @@
 //! * `response_delay`: gravimeter delay d with the default `interval_mean` sampling and the
 //!   delay estimated from the data (docs/post-processing.md): δ̂ against d + T/2, and the
 //!   compensated std.
+//! * `prior_map_rms`, `prior_map_footprint`: the prior map's depth-error rms and beam
+//!   footprint, for the planners that fly on the map (constant depth, optimal): std, lowest
+//!   altitude and the runs below the safety floor (`below_floor`, these sweeps' own column).
 //!
 //! Layout: `kind` and `sweeps` say what each sweep varies, `plan` makes the runs, `rows`
 //! aggregates their results into one typed result, and `figure` and `markdown` print it; the

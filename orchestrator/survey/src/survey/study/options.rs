@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use crate::survey::prior_map::PriorMapOverrides;
 use crate::survey::runner::default_system_path;
 use drape_engine::LoadOptions;
 
@@ -23,6 +24,8 @@ pub struct StudyOptions {
     pub interrupt: Option<drape_engine::output::Interrupt>,
     /// Overrides for every run (`--set`, `--set-file`), applied before each sweep's own.
     pub extra: Vec<(String, String)>,
+    /// Overrides of the scenario's prior-map quality (`--map-*`), before the sweeps' own.
+    pub prior_map: PriorMapOverrides,
 }
 
 impl Default for StudyOptions {
@@ -39,6 +42,7 @@ impl Default for StudyOptions {
             progress: true,
             interrupt: None,
             extra: Vec::new(),
+            prior_map: PriorMapOverrides::default(),
         }
     }
 }

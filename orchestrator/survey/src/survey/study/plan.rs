@@ -11,6 +11,9 @@ use crate::survey::runner::{RunSpec, Survey, CONTROLLER};
 pub struct StudyPlan {
     pub(super) list: Vec<Sweep>,
     pub(super) planners: Vec<String>,
+    /// The scenario's safety floor `altitude_min_safe` (m), which the prior-map sweeps count
+    /// the runs below.
+    pub(super) safety_floor: f64,
     /// (sweep index, value index, run) of every run.
     pub(super) specs: Vec<(usize, usize, RunSpec)>,
 }
@@ -29,6 +32,7 @@ pub fn plan(opt: &StudyOptions) -> Result<(Survey, StudyPlan), SurveyError> {
         return Err(SurveyError::Options("--seeds must be at least 1".into()));
     }
     let mut sv = prepare(&opt.scenario, opt.track_length, &opt.system, &opt.load)?;
+    sv.scenario.prior_map = opt.prior_map.apply(sv.scenario.prior_map)?;
     sv.interrupt = opt.interrupt.clone();
     let list = sweeps::selected(opt)?;
     let planners = sv.default_planners();
@@ -54,11 +58,13 @@ pub fn plan(opt: &StudyOptions) -> Result<(Survey, StudyPlan), SurveyError> {
             }
         }
     }
+    let safety_floor = sv.scenario.survey.altitude_min_safe;
     Ok((
         sv,
         StudyPlan {
             list,
             planners,
+            safety_floor,
             specs,
         },
     ))

@@ -41,6 +41,10 @@ pub struct StudyRow {
     pub compensated_std_mgal: f64,
     pub compensated_ci_low: f64,
     pub compensated_ci_high: f64,
+    /// Runs whose lowest true altitude went below the safety floor (`altitude_min_safe`);
+    /// only the prior-map sweeps have this column, the others' CSVs stay as they were.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub below_floor: Option<usize>,
 }
 
 /// One sweep's rows (planner by planner, value by value) and the planners it ran.
@@ -100,9 +104,16 @@ pub(super) fn aggregate<'a>(
                         | SweepKind::Bandwidth
                         | SweepKind::EstimatorGains
                         | SweepKind::SmoothingTime
-                        | SweepKind::ResponseDelay => floor,
+                        | SweepKind::ResponseDelay
+                        | SweepKind::PriorMapRms
+                        | SweepKind::PriorMapFootprint => floor,
                     };
-                    rows.push(row(sw, p, v, &runs, &iv, base, sample_rate));
+                    let mut r = row(sw, p, v, &runs, &iv, base, sample_rate);
+                    if sw.kind.varies_prior_map() {
+                        let floor = plan.safety_floor;
+                        r.below_floor = Some(runs.iter().filter(|r| r.min_altitude < floor).count());
+                    }
+                    rows.push(r);
                 }
             }
             SweepResult {
@@ -172,6 +183,7 @@ fn row(
         compensated_std_mgal: delay.compensated.mean,
         compensated_ci_low: delay.compensated.low(),
         compensated_ci_high: delay.compensated.high(),
+        below_floor: None,
     }
 }
 

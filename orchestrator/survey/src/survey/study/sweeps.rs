@@ -4,7 +4,12 @@ use super::kind::{SweepKind, SWEEPS};
 use super::options::StudyOptions;
 use crate::survey::error::SurveyError;
 use crate::survey::plan::{HEADLINE_SAMPLING, ZERO_OFFSET_SAMPLING};
+use crate::survey::prior_map::{DEPTH_ERROR_RMS, FOOTPRINT_FWHM};
 use crate::survey::runner::{RunSpec, CONTROLLER, PLANNER, SENSORS};
+
+/// The planners that fly on the prior map (constant depth holds its shallowest point, the
+/// optimal planner optimises over it); the others follow the measured altitude.
+const MAP_PLANNERS: [&str; 2] = ["constant_depth", "optimal"];
 
 pub(super) struct Sweep {
     pub(super) kind: SweepKind,
@@ -84,6 +89,24 @@ fn table() -> Vec<Sweep> {
             sampling: HEADLINE_SAMPLING.into(),
             planners: None,
         },
+        Sweep {
+            kind: SweepKind::PriorMapRms,
+            name: SweepKind::PriorMapRms.name(),
+            parameter: "prior map depth error rms (m), offset and correlated each",
+            x_desc: "prior map depth error rms (m)",
+            values: vec![DEPTH_ERROR_RMS, 3.0, 5.0, 10.0],
+            sampling: HEADLINE_SAMPLING.into(),
+            planners: Some(MAP_PLANNERS.iter().map(|p| p.to_string()).collect()),
+        },
+        Sweep {
+            kind: SweepKind::PriorMapFootprint,
+            name: SweepKind::PriorMapFootprint.name(),
+            parameter: "prior map multibeam footprint FWHM (m)",
+            x_desc: "prior map footprint FWHM (m)",
+            values: vec![FOOTPRINT_FWHM, 100.0, 200.0],
+            sampling: HEADLINE_SAMPLING.into(),
+            planners: Some(MAP_PLANNERS.iter().map(|p| p.to_string()).collect()),
+        },
     ]
 }
 
@@ -144,6 +167,8 @@ pub(super) fn apply(sweep: &Sweep, value: f64, gains: ObserverGains, spec: &mut 
             spec.extra
                 .push((format!("{PLANNER}.t_predict"), f(value.max(60.0))));
         }
+        SweepKind::PriorMapRms => spec.prior_map.depth_error_rms_m = value,
+        SweepKind::PriorMapFootprint => spec.prior_map.footprint_fwhm_m = value,
         SweepKind::EstimatorGains => {
             let k = 10f64.powf(value);
             spec.extra
