@@ -1091,3 +1091,73 @@ fn fit_snr_reports_the_v_max_its_runs_used() {
         &["planner.v_max=fast", "not a finite positive velocity"],
     );
 }
+
+/// The prior map's quality is part of the plan: a plan on a worse map carries it in every
+/// task, its per-run files merge under the same `--map-*` arguments (the summary records the
+/// quality), and a merge under the default map refuses them.
+#[test]
+fn a_merge_refuses_per_run_files_of_another_prior_map_quality() {
+    let Setup {
+        tmp,
+        fmu_dir,
+        system,
+        plan,
+        part,
+        merged,
+        ..
+    } = Setup::new();
+    let p = |s: &str| tmp.path().join(s).display().to_string();
+    let base = small_args(&fmu_dir, &system);
+    let worse = with(&base, &["--map-error-rms", "5"]);
+    ok(&drape(&with(&worse, &["--plan", &plan]), None));
+    let lines = std::fs::read_to_string(&plan).unwrap();
+    assert_eq!(lines.lines().count(), 2);
+    for l in lines.lines() {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        assert_eq!(v["spec"]["prior_map"]["depth_error_rms_m"], 5.0, "{l}");
+    }
+    // The default plan has no prior_map field (default plans keep their identity) and
+    // another identity than the worse map's.
+    let dflt_plan = p("default.jsonl");
+    ok(&drape(&with(&base, &["--plan", &dflt_plan]), None));
+    let dflt = std::fs::read_to_string(&dflt_plan).unwrap();
+    assert!(!dflt.contains("prior_map"), "{dflt}");
+    let identity = |text: &str| -> String {
+        let v: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+        v["plan"].as_str().unwrap().to_string()
+    };
+    assert_ne!(identity(&lines), identity(&dflt));
+    ok(&drape(
+        &["task", &plan, "-o", &part, "--fmu-dir", &fmu_dir, "--quiet"],
+        None,
+    ));
+    ok(&drape(
+        &with(&worse, &["--merge", &part, "-o", &merged]),
+        None,
+    ));
+    let md = std::fs::read_to_string(Path::new(&merged).join("magma_chamber/summary.md")).unwrap();
+    assert!(
+        md.contains("| prior map | footprint 50.0 m FWHM, depth error 5.0 m rms"),
+        "{md}"
+    );
+    // The same per-run files under the default map, with or without its plan: refused.
+    refused(
+        &drape(&with(&base, &["--merge", &part, "-o", &merged]), None),
+        &["prior_map"],
+    );
+    refused(
+        &drape(
+            &with(&base, &["--merge", &part, "--plan", &plan, "-o", &merged]),
+            None,
+        ),
+        &["does not match"],
+    );
+    // A quality out of range is refused before planning, naming the parameter.
+    refused(
+        &drape(
+            &with(&base, &["--map-footprint", "0", "--plan", &p("bad.jsonl")]),
+            None,
+        ),
+        &["prior_map.footprint_fwhm_m", "> 0"],
+    );
+}

@@ -273,7 +273,14 @@ fn constant_depth_holds_the_prior_maps_shallowest_point() {
         let world = sv.world(&desc, &wf, seed).unwrap();
         let spec = sv.spec(0, "constant_depth", true, "interval_mean", seed);
         let (config, held) = sv.config(&spec, &wf, &world).unwrap();
-        let map = prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, seed);
+        let map = prior_map::make(
+            &world.seafloor,
+            x0,
+            x1,
+            PRIOR_MAP_MARGIN,
+            seed,
+            &spec.prior_map,
+        );
         let want = prior_map::shallowest(&map, x0, x1) - sv.scenario.survey.altitude;
         assert!((held - want).abs() < 1e-9, "seed {seed}: {held} vs {want}");
         let truth = (0..=(x1 - x0) as usize)
@@ -293,7 +300,14 @@ fn constant_depth_holds_the_prior_maps_shallowest_point() {
             .unwrap();
         assert!((given - prior_map::shallowest(&map, x0, x1)).abs() < 1e-9);
         // Another map of the same truth gives another depth.
-        let other = prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, seed + 100);
+        let other = prior_map::make(
+            &world.seafloor,
+            x0,
+            x1,
+            PRIOR_MAP_MARGIN,
+            seed + 100,
+            &spec.prior_map,
+        );
         assert!(
             (prior_map::shallowest(&other, x0, x1) - sv.scenario.survey.altitude - held).abs()
                 > 1e-6
@@ -306,7 +320,14 @@ fn constant_depth_holds_the_prior_maps_shallowest_point() {
     spec.keep_series = true;
     let r = sv.run(&spec).unwrap();
     let world = sv.world(&desc, &wf, 3).unwrap();
-    let map = prior_map::make(&world.seafloor, x0, x1, PRIOR_MAP_MARGIN, 3);
+    let map = prior_map::make(
+        &world.seafloor,
+        x0,
+        x1,
+        PRIOR_MAP_MARGIN,
+        3,
+        &spec.prior_map,
+    );
     let want = prior_map::shallowest(&map, x0, x1) - sv.scenario.survey.altitude;
     assert!((r.constant_depth - want).abs() < 1e-9);
     let z = &r.series.as_ref().unwrap().z;
@@ -393,7 +414,12 @@ fn tiny_study_writes_each_sweep() {
         assert!(dir.join(format!("{s}.csv")).is_file(), "{s}.csv");
         assert!(dir.join(format!("{s}.png")).is_file(), "{s}.png");
         // The default planners (constant_depth, constant_altitude, smoothed, optimal).
-        let planners = if s == "smoothing_time" { 1 } else { 4 };
+        // smoothing_time the smoothed planner only, the prior-map sweeps the two on the map.
+        let planners = match s {
+            "smoothing_time" => 1,
+            "prior_map_rms" | "prior_map_footprint" => 2,
+            _ => 4,
+        };
         assert_eq!(
             rows.iter().filter(|r| r.sweep.name() == s).count(),
             2 * planners,
@@ -423,6 +449,34 @@ fn tiny_study_writes_each_sweep() {
     assert!(std::fs::read_to_string(dir.join("summary.md"))
         .unwrap()
         .contains("## roughness"));
+    // The prior-map sweeps: constant depth and optimal, each run on its value's map, the
+    // runs below the safety floor counted in their own column, which no other sweep has.
+    let m: Vec<_> = rows
+        .iter()
+        .filter(|r| r.sweep == SweepKind::PriorMapRms)
+        .collect();
+    assert!(m
+        .iter()
+        .all(|r| r.planner == "constant_depth" || r.planner == "optimal"));
+    assert!(m.iter().all(|r| r.below_floor.is_some_and(|b| b <= r.n)));
+    assert!(rows
+        .iter()
+        .filter(|r| !r.sweep.varies_prior_map())
+        .all(|r| r.below_floor.is_none()));
+    let header = |name: &str| {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap();
+        text.lines().next().unwrap().to_string()
+    };
+    assert!(header("prior_map_rms").ends_with(",below_floor"));
+    assert!(!header("roughness").contains("below_floor"));
+    // Constant depth holds the map's shallowest point: a worse map moves its clearance.
+    let cd: Vec<f64> = m
+        .iter()
+        .filter(|r| r.planner == "constant_depth")
+        .map(|r| r.min_altitude_m)
+        .collect();
+    assert_eq!(cd.len(), 2);
+    assert!((cd[0] - cd[1]).abs() > 1e-6, "{cd:?}");
 }
 
 /// `drape reduce` on a CSV written by a run of the shipped system, and its bad-input exit.
@@ -773,4 +827,77 @@ fn a_system_without_the_acceleration_connection_is_refused() {
         msg.contains("vehicle.z_ddot_start -> sensors.z_ddot_start"),
         "{msg}"
     );
+}
+
+/// A worse prior map (the `--map-*` overrides): the survey runs on it, every run carries its
+/// quality, the summary records it, and a quality out of range is refused naming the
+/// parameter.
+#[test]
+fn a_survey_on_a_worse_prior_map_runs_and_records_its_quality() {
+    use drape::survey::error::SurveyError;
+    use drape::survey::prior_map::{PriorMapOverrides, PriorMapQuality};
+    let tmp = tempfile::tempdir().unwrap();
+    let worse = PriorMapOverrides {
+        depth_error_rms_m: Some(10.0),
+        footprint_fwhm_m: Some(200.0),
+        error_correlation_m: None,
+    };
+    let opt = SurveyOptions {
+        seeds: 1,
+        planners: Some(vec!["constant_depth".into(), "optimal".into()]),
+        samplings: Some(vec!["interval_mean".into()]),
+        pareto_lambdas: Vec::new(),
+        figures: false,
+        prior_map: worse,
+        ..options(tmp.path())
+    };
+    let out = survey(&opt).expect("survey on a worse map runs");
+    let want = PriorMapQuality {
+        depth_error_rms_m: 10.0,
+        footprint_fwhm_m: 200.0,
+        ..PriorMapQuality::default()
+    };
+    assert!(!out.results.is_empty());
+    assert!(out.results.iter().all(|r| r.spec.prior_map == want));
+    let md = std::fs::read_to_string(tmp.path().join("magma_chamber/summary.md")).unwrap();
+    assert!(
+        md.contains(&format!("| prior map | {} |", want.describe())),
+        "{md}"
+    );
+    // Another map, another held depth: constant depth's differs from the default map's.
+    let dflt_dir = tempfile::tempdir().unwrap();
+    let dflt = survey(&SurveyOptions {
+        prior_map: PriorMapOverrides::default(),
+        out_dir: dflt_dir.path().to_path_buf(),
+        ..opt.clone()
+    })
+    .unwrap();
+    let held = |o: &drape::survey::report::SurveyOutput| {
+        o.results
+            .iter()
+            .find(|r| r.spec.planner == "constant_depth")
+            .map(|r| r.constant_depth)
+            .unwrap()
+    };
+    assert!((held(&out) - held(&dflt)).abs() > 1e-6);
+    let md = std::fs::read_to_string(dflt_dir.path().join("magma_chamber/summary.md")).unwrap();
+    assert!(!md.contains("| prior map |"), "default map: no row");
+    // Out of range: refused before anything runs, naming the parameter.
+    let bad = SurveyOptions {
+        prior_map: PriorMapOverrides {
+            error_correlation_m: Some(0.0),
+            ..PriorMapOverrides::default()
+        },
+        ..opt.clone()
+    };
+    match survey(&bad) {
+        Err(SurveyError::PriorMap(e)) => {
+            assert_eq!(e.name, "error_correlation_m");
+            assert!(
+                e.to_string().contains("prior_map.error_correlation_m"),
+                "{e}"
+            );
+        }
+        other => panic!("expected a prior-map error, got {:?}", other.map(|_| ())),
+    }
 }

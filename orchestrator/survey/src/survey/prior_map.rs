@@ -5,9 +5,9 @@
 
 use drape_world::seafloor::Profile;
 use rand::SeedableRng;
-use serde::{Deserialize, Serialize};
 use rand_distr::{Distribution, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
 
 /// Default multibeam footprint at 2000 m depth (full width at half maximum of the Gaussian beam), m:
 /// the middle of the 35–70 m a ship multibeam resolves there.
@@ -207,8 +207,7 @@ mod tests {
             .map(|&x| {
                 let smooth = kernel.iter().map(|(dx, w)| w * at(x + dx)).sum::<f64>() / wsum;
                 let row = (x, smooth + offset + e);
-                e = rho * e
-                    + DEPTH_ERROR_RMS * (1.0 - rho * rho).sqrt() * normal.sample(&mut rng);
+                e = rho * e + DEPTH_ERROR_RMS * (1.0 - rho * rho).sqrt() * normal.sample(&mut rng);
                 row
             })
             .collect()
@@ -224,7 +223,10 @@ mod tests {
             let old = make_with_constants(&truth, -1500.0, 1200.0, 300.0, seed);
             assert_eq!(new.len(), old.len());
             for (a, b) in new.iter().zip(&old) {
-                assert_eq!((a.0.to_bits(), a.1.to_bits()), (b.0.to_bits(), b.1.to_bits()));
+                assert_eq!(
+                    (a.0.to_bits(), a.1.to_bits()),
+                    (b.0.to_bits(), b.1.to_bits())
+                );
             }
         }
         // Another quality makes another map; rms 0 leaves the smoothed truth only.
@@ -232,7 +234,10 @@ mod tests {
             depth_error_rms_m: 5.0,
             ..Q
         };
-        assert_ne!(make(&truth, -1000.0, 1000.0, 0.0, 1, &worse), make(&truth, -1000.0, 1000.0, 0.0, 1, &Q));
+        assert_ne!(
+            make(&truth, -1000.0, 1000.0, 0.0, 1, &worse),
+            make(&truth, -1000.0, 1000.0, 0.0, 1, &Q)
+        );
         let exact = PriorMapQuality {
             depth_error_rms_m: 0.0,
             ..Q
@@ -252,12 +257,48 @@ mod tests {
         };
         assert_eq!(rms0.validate(), Ok(()));
         let bad = [
-            ("footprint_fwhm_m", PriorMapQuality { footprint_fwhm_m: 0.0, ..Q }),
-            ("footprint_fwhm_m", PriorMapQuality { footprint_fwhm_m: f64::NAN, ..Q }),
-            ("depth_error_rms_m", PriorMapQuality { depth_error_rms_m: -1.0, ..Q }),
-            ("depth_error_rms_m", PriorMapQuality { depth_error_rms_m: f64::INFINITY, ..Q }),
-            ("error_correlation_m", PriorMapQuality { error_correlation_m: 0.0, ..Q }),
-            ("error_correlation_m", PriorMapQuality { error_correlation_m: -5.0, ..Q }),
+            (
+                "footprint_fwhm_m",
+                PriorMapQuality {
+                    footprint_fwhm_m: 0.0,
+                    ..Q
+                },
+            ),
+            (
+                "footprint_fwhm_m",
+                PriorMapQuality {
+                    footprint_fwhm_m: f64::NAN,
+                    ..Q
+                },
+            ),
+            (
+                "depth_error_rms_m",
+                PriorMapQuality {
+                    depth_error_rms_m: -1.0,
+                    ..Q
+                },
+            ),
+            (
+                "depth_error_rms_m",
+                PriorMapQuality {
+                    depth_error_rms_m: f64::INFINITY,
+                    ..Q
+                },
+            ),
+            (
+                "error_correlation_m",
+                PriorMapQuality {
+                    error_correlation_m: 0.0,
+                    ..Q
+                },
+            ),
+            (
+                "error_correlation_m",
+                PriorMapQuality {
+                    error_correlation_m: -5.0,
+                    ..Q
+                },
+            ),
         ];
         for (name, q) in bad {
             let e = q.validate().unwrap_err();
@@ -266,7 +307,13 @@ mod tests {
         }
         // A scenario table: missing fields take the defaults, unknown ones are refused.
         let t: PriorMapQuality = toml::from_str("depth_error_rms_m = 3.0").unwrap();
-        assert_eq!(t, PriorMapQuality { depth_error_rms_m: 3.0, ..Q });
+        assert_eq!(
+            t,
+            PriorMapQuality {
+                depth_error_rms_m: 3.0,
+                ..Q
+            }
+        );
         assert!(toml::from_str::<PriorMapQuality>("depth_error_rms = 3.0").is_err());
     }
 

@@ -111,7 +111,8 @@ pub(super) fn aggregate<'a>(
                     let mut r = row(sw, p, v, &runs, &iv, base, sample_rate);
                     if sw.kind.varies_prior_map() {
                         let floor = plan.safety_floor;
-                        r.below_floor = Some(runs.iter().filter(|r| r.min_altitude < floor).count());
+                        r.below_floor =
+                            Some(runs.iter().filter(|r| r.min_altitude < floor).count());
                     }
                     rows.push(r);
                 }
