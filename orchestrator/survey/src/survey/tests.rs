@@ -195,3 +195,35 @@ fn planners_start_as_their_scenario_declares() {
         .replace("start = \"held_depth\"", "start = \"held\"");
     assert!(Scenario::from_toml(&text, "test.toml").is_err());
 }
+
+#[test]
+fn a_scenario_prior_map_table_sets_the_quality_and_is_checked() {
+    use super::error::SurveyError;
+    use super::prior_map::PriorMapQuality;
+    // The shipped scenarios have no table: the default quality, left out of their JSON.
+    for name in NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        assert!(s.prior_map.is_default(), "{name}");
+        assert!(!serde_json::to_string(&s).unwrap().contains("prior_map"));
+    }
+    let text = format!(
+        "{}\n[prior_map]\ndepth_error_rms_m = 5.0\nerror_correlation_m = 400.0\n",
+        BUILTIN[0].1
+    );
+    let s = Scenario::from_toml(&text, "test.toml").unwrap();
+    assert_eq!(
+        s.prior_map,
+        PriorMapQuality {
+            depth_error_rms_m: 5.0,
+            error_correlation_m: 400.0,
+            ..PriorMapQuality::default()
+        }
+    );
+    let bad = format!("{}\n[prior_map]\nfootprint_fwhm_m = -50.0\n", BUILTIN[0].1);
+    match Scenario::from_toml(&bad, "test.toml") {
+        Err(SurveyError::PriorMap(e)) => assert_eq!(e.name, "footprint_fwhm_m"),
+        other => panic!("expected a prior-map error, got {other:?}"),
+    }
+    let typo = format!("{}\n[prior_map]\nfootprint = 50.0\n", BUILTIN[0].1);
+    assert!(Scenario::from_toml(&typo, "test.toml").is_err());
+}
