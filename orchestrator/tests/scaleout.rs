@@ -1135,6 +1135,14 @@ fn a_merge_refuses_per_run_files_of_another_prior_map_quality() {
         &with(&worse, &["--merge", &part, "-o", &merged]),
         None,
     ));
+    // The workers flew the worse map: the merge equals the local survey on it, not the
+    // default map's.
+    let local = p("local");
+    ok(&drape(&with(&worse, &["-o", &local]), None));
+    assert!(summary_csv(Path::new(&merged)) == summary_csv(Path::new(&local)));
+    let local_default = p("local_default");
+    ok(&drape(&with(&base, &["-o", &local_default]), None));
+    assert!(summary_csv(Path::new(&merged)) != summary_csv(Path::new(&local_default)));
     let md = std::fs::read_to_string(Path::new(&merged).join("magma_chamber/summary.md")).unwrap();
     assert!(
         md.contains("| prior map | footprint 50.0 m FWHM, depth error 5.0 m rms"),
