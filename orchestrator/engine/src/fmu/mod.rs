@@ -14,7 +14,7 @@ pub mod unzip;
 
 pub use cache::UnpackCache;
 pub use error::{FmuError, FmuProblem};
-pub use hash::file_sha256;
+pub use hash::{file_sha256, sha256_hex};
 pub use instance::{FmuSlave, InstanceOptions};
 pub use unzip::{UnzipError, UnzipLimits};
 

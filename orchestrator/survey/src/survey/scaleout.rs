@@ -36,6 +36,7 @@ use super::report::{self, SurveyOutput};
 use super::runner::{RunResult, RunSpec, Survey};
 use super::study::{self, StudyOptions, StudyPlan};
 use crate::reduce::ResponseModel;
+use drape_engine::fmu::sha256_hex;
 
 /// The format of a task line and of a per-run file; bumped when either changes shape.
 pub const FORMAT: u32 = 3;
@@ -219,15 +220,6 @@ pub enum ScaleoutError {
 fn file_stem(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
-}
-
-/// SHA-256 of `bytes`, lower-case hex.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
         .collect()
 }
 
