@@ -182,21 +182,25 @@ impl Profile {
 
     /// Seafloor depth at `x` (linear interpolation), error outside the range.
     pub fn depth_at(&self, x: f64) -> Result<f64, SeafloorError> {
-        let (min, max) = self.range();
-        if !(x >= min && x <= max) {
-            return Err(SeafloorError::OutOfRange { x, min, max });
-        }
+        self.check_in_range(x)?;
         Ok(self.interpolate(x, self.first_above(x)))
+    }
+
+    /// `x` within the profile's range (NaN is not).
+    fn check_in_range(&self, x: f64) -> Result<(), SeafloorError> {
+        let (min, max) = self.range();
+        if x >= min && x <= max {
+            Ok(())
+        } else {
+            Err(SeafloorError::OutOfRange { x, min, max })
+        }
     }
 
     /// [`Profile::depth_at`] with a hint: `hint` holds the node found for the previous query
     /// and is updated. A track moves little between queries, so the segment is usually the
     /// hinted one or the next; the answer (and its arithmetic) is the same as without it.
     pub fn depth_near(&self, x: f64, hint: &mut usize) -> Result<f64, SeafloorError> {
-        let (min, max) = self.range();
-        if !(x >= min && x <= max) {
-            return Err(SeafloorError::OutOfRange { x, min, max });
-        }
+        self.check_in_range(x)?;
         let xs = &self.xs;
         let n = xs.len();
         // partition_point = i  ⇔  xs[i-1] <= x < xs[i] (with the ends open).
