@@ -29,21 +29,35 @@ fn repo_root() -> PathBuf {
         .to_path_buf()
 }
 
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+/// Every directory under `dir` (itself included) that can hold sources: build output, hidden
+/// directories and fuzz corpora are skipped.
+fn source_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
+    out.push(dir.to_path_buf());
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
-        let p = e.path();
         let name = e.file_name();
         let name = name.to_string_lossy();
-        if p.is_dir() {
-            if name != "target" && !name.starts_with('.') && name != "corpus" {
-                rust_files(&p, out);
-            }
-        } else if name.ends_with(".rs") {
-            out.push(p);
+        if e.path().is_dir() && name != "target" && !name.starts_with('.') && name != "corpus" {
+            source_dirs(&e.path(), out);
         }
+    }
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut dirs = Vec::new();
+    source_dirs(dir, &mut dirs);
+    for d in dirs {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        out.extend(
+            entries
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "rs")),
+        );
     }
 }
 
@@ -63,10 +77,10 @@ struct Crate {
 /// roots, each its own crate root), roots lib.rs, main.rs and the files directly in tests/, benches/,
 /// examples/ (and their `name/main.rs`).
 fn crate_roots(root: &Path) -> Vec<PathBuf> {
-    let mut manifests = Vec::new();
-    find_manifests(root, &mut manifests);
+    let mut dirs = Vec::new();
+    source_dirs(root, &mut dirs);
     let mut roots = Vec::new();
-    for dir in manifests {
+    for dir in dirs.into_iter().filter(|d| d.join("Cargo.toml").is_file()) {
         for f in ["src/lib.rs", "src/main.rs"] {
             if dir.join(f).is_file() {
                 roots.push(dir.join(f));
@@ -94,22 +108,6 @@ fn crate_roots(root: &Path) -> Vec<PathBuf> {
         }
     }
     roots
-}
-
-fn find_manifests(dir: &Path, out: &mut Vec<PathBuf>) {
-    if dir.join("Cargo.toml").is_file() {
-        out.push(dir.to_path_buf());
-    }
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let name = e.file_name();
-        let name = name.to_string_lossy();
-        if e.path().is_dir() && name != "target" && !name.starts_with('.') && name != "corpus" {
-            find_manifests(&e.path(), out);
-        }
-    }
 }
 
 /// Walks `mod x;` declarations from a crate root, mapping each module path to its file.
