@@ -241,10 +241,10 @@ def strip_code(line):
     return re.sub(r"`[^`]*`", lambda m: " " * len(m.group(0)), line)
 
 
-def links_of(doc, root=ROOT):
-    """(line number, text, target, title) of every result link in `doc` (outside code)."""
+def result_links(lines, doc, root=ROOT):
+    """(line index, match) of every result link among a doc's `lines` (outside code)."""
     fenced = False
-    for n, line in enumerate(doc.read_text(encoding="utf-8").splitlines(), 1):
+    for i, line in enumerate(lines):
         if line.lstrip().startswith("```"):
             fenced = not fenced
             continue
@@ -263,7 +263,13 @@ def links_of(doc, root=ROOT):
                 continue
             if title is None and parse_number(text) is None:
                 continue  # a plain link to a file (a figure, a summary), not a quoted number
-            yield n, text, target, title
+            yield i, m
+
+
+def links_of(doc, root=ROOT):
+    """(line number, text, target, title) of every result link in `doc` (outside code)."""
+    for i, m in result_links(doc.read_text(encoding="utf-8").splitlines(), doc, root):
+        yield i + 1, m.group(1), m.group(2), m.group(3)
 
 
 def format_like(text, value):
@@ -287,34 +293,24 @@ def format_like(text, value):
 
 def update(doc, root=ROOT):
     """Rewrite the stale linked numbers of `doc` in place; returns (line, old, new) per change."""
-    changes, out, fenced = [], [], False
-    for n, line in enumerate(doc.read_text(encoding="utf-8").split("\n"), 1):
-        if line.lstrip().startswith("```"):
-            fenced = not fenced
-        if fenced or line.lstrip().startswith("```"):
-            out.append(line)
+    lines = doc.read_text(encoding="utf-8").split("\n")
+    changes, edits = [], []
+    for i, m in result_links(lines, doc, root):
+        text, target, title = m.group(1), m.group(2), m.group(3)
+        if title is None or parse_number(text) is None:
+            continue  # the test names what cannot be checked
+        try:
+            value = source_value((doc.parent / target.split("#")[0]).resolve(), title)
+        except (DocNumberError, OSError):
             continue
-        pieces, last = [], 0
-        for m in LINK.finditer(strip_code(line)):
-            text, target, title = m.group(1), m.group(2), m.group(3)
-            if title is None or parse_number(text) is None or re.match(r"^[a-z]+:", target):
-                continue
-            try:
-                path = (doc.parent / target.split("#")[0]).resolve()
-                if path.relative_to(root).parts[0] not in SOURCE_DIRS:
-                    continue
-                value = source_value(path, title)
-            except (ValueError, IndexError, DocNumberError, OSError):
-                continue  # the test names what cannot be checked
-            if matches_rounded(parse_number(text), value):
-                continue
+        if not matches_rounded(parse_number(text), value):
             new = format_like(text, value)
-            changes.append((n, text, new))
-            pieces.append(line[last : m.start(1)] + new)
-            last = m.end(1)
-        out.append("".join(pieces) + line[last:])
+            changes.append((i + 1, text, new))
+            edits.append((i, m.start(1), m.end(1), new))
+    for i, start, end, new in reversed(edits):  # right to left keeps earlier offsets valid
+        lines[i] = lines[i][:start] + new + lines[i][end:]
     if changes:
-        doc.write_text("\n".join(out), encoding="utf-8")
+        doc.write_text("\n".join(lines), encoding="utf-8")
     return changes
 
 
