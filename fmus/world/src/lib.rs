@@ -6,6 +6,8 @@
 //! the prior bathymetry map and the seafloor anomaly of its figures) and hands it to the FMU
 //! as a world-description file written by this crate, so one format and one parser serve both.
 //!
+//! * [`bathymetry`]: bathymetry maps (GeoTIFF, ESRI ASCII, XYZ soundings) and the depth
+//!   profile under a straight line, for `drape plan`.
 //! * [`seafloor`]: a piecewise-linear [`seafloor::Profile`], from CSV or a seeded von Kármán
 //!   synthesis ([`seafloor::VonKarman`], Goff & Jordan 1988).
 //! * [`gravity`]: the vertical attraction of a sphere (the paper's eqs 4-5), a vertical
@@ -53,6 +55,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bathymetry;
 pub mod description;
 pub mod gravity;
 pub mod params;
