@@ -5,6 +5,8 @@
 use drape_world::bathymetry::{BathyError, BathymetryMap, Line, VerticalSense};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use tiff::encoder::{colortype, TiffEncoder, TiffValue};
+use tiff::tags::Tag;
 
 /// A synthetic grid: node (col, row) at (x0 + col·cell, y_top − row·cell), rows north first.
 struct Synth {
@@ -55,6 +57,55 @@ impl Synth {
             writeln!(s, "{}", toks.join(" ")).unwrap();
         }
         std::fs::write(path, s).unwrap();
+    }
+}
+
+/// Geo tags of a synthetic GeoTIFF.
+#[derive(Default)]
+struct Geo {
+    /// PixelIsPoint (tie point on the first node) instead of PixelIsArea (on its cell corner).
+    point: bool,
+    /// GDAL_NODATA text.
+    nodata: Option<&'static str>,
+    /// A ModelTransformation instead of scale + tie point; `None` writes scale + tie point.
+    matrix: Option<[f64; 16]>,
+    /// Extra GeoKeys [key, 0, 1, value].
+    keys: Vec<[u16; 4]>,
+}
+
+impl Synth {
+    /// A GeoTIFF of `data` (rows north first) with the geo tags of `geo`.
+    fn write_tif<C>(&self, path: &Path, data: &[C::Inner], geo: &Geo)
+    where
+        C: colortype::ColorType,
+        [C::Inner]: TiffValue,
+    {
+        let file = std::fs::File::create(path).unwrap();
+        let mut enc = TiffEncoder::new(file).unwrap();
+        let mut img = enc.new_image::<C>(self.nx as u32, self.ny as u32).unwrap();
+        img.rows_per_strip(4).unwrap(); // several strips
+        let half = if geo.point { 0.0 } else { self.cell / 2.0 };
+        let e = img.encoder();
+        match geo.matrix {
+            Some(m) => e.write_tag(Tag::ModelTransformationTag, &m[..]).unwrap(),
+            None => {
+                e.write_tag(Tag::ModelPixelScaleTag, &[self.cell, self.cell, 0.0][..])
+                    .unwrap();
+                let tie = [0.0, 0.0, 0.0, self.x0 - half, self.y_top + half, 0.0];
+                e.write_tag(Tag::ModelTiepointTag, &tie[..]).unwrap();
+            }
+        }
+        // GeoKeyDirectory: version 1.1.0; GTModelType projected, GTRasterType area or point.
+        let mut keys: Vec<[u16; 4]> =
+            vec![[1024, 0, 1, 1], [1025, 0, 1, if geo.point { 2 } else { 1 }]];
+        keys.extend(&geo.keys);
+        let mut dir = vec![1, 1, 0, keys.len() as u16];
+        dir.extend(keys.iter().flatten());
+        e.write_tag(Tag::GeoKeyDirectoryTag, &dir[..]).unwrap();
+        if let Some(nd) = geo.nodata {
+            e.write_tag(Tag::GdalNodata, nd).unwrap();
+        }
+        img.write_data(data).unwrap();
     }
 }
 
@@ -139,4 +190,345 @@ fn asc_line_outside_is_refused_naming_the_end() {
         "{e}"
     );
     assert!(e.to_string().contains("x 1000..3000"), "{e}");
+}
+
+fn f64s(v: &[Option<f64>], nodata: f64) -> Vec<f64> {
+    v.iter().map(|z| z.unwrap_or(nodata)).collect()
+}
+
+/// Samples `line` and checks every depth against `f` within `tol`; returns the largest error.
+fn check_profile(
+    map: &BathymetryMap,
+    line: &Line,
+    step: f64,
+    f: impl Fn([f64; 2]) -> f64,
+    tol: f64,
+) -> f64 {
+    let prof = map.sample_line(line, step).unwrap();
+    assert_eq!(prof.distance.len(), prof.depth.len());
+    let mut worst: f64 = 0.0;
+    for (d, z) in prof.distance.iter().zip(&prof.depth) {
+        let p = line.point_at(d / line.length());
+        let err = (z - f(p)).abs();
+        assert!(err <= tol, "{d} m: {z} vs {}", f(p));
+        worst = worst.max(err);
+    }
+    worst
+}
+
+#[test]
+fn tif_plane_is_exact_for_pixel_is_area_and_point() {
+    let line: Line = "1010,3510:2980,4990".parse().unwrap();
+    for point in [false, true] {
+        let (_d, path) = tmp("slope.tif");
+        let data = f64s(&SLOPE.values(|p| Some(plane(p))), 0.0);
+        SLOPE.write_tif::<colortype::Gray64Float>(
+            &path,
+            &data,
+            &Geo {
+                point,
+                ..Geo::default()
+            },
+        );
+        let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+        let d = map.describe();
+        assert!(
+            d.contains(if point { "PixelIsPoint" } else { "PixelIsArea" }),
+            "{d}"
+        );
+        assert!(d.contains("x 1000..3000 y 3500..5000"), "{d}");
+        check_profile(&map, &line, 7.0, plane, 1e-9);
+    }
+}
+
+#[test]
+fn tif_model_transformation_and_i16_samples() {
+    // An integer plane in i16, georeferenced by a ModelTransformation (PixelIsArea).
+    let int_plane =
+        |p: [f64; 2]| 1000.0 + 3.0 * (p[0] - 1000.0) / 50.0 - 2.0 * (5000.0 - p[1]) / 50.0;
+    let data: Vec<i16> = SLOPE
+        .values(|p| Some(int_plane(p)))
+        .iter()
+        .map(|z| z.unwrap() as i16)
+        .collect();
+    let c = SLOPE.cell;
+    let m = [
+        c,
+        0.0,
+        0.0,
+        1000.0 - c / 2.0,
+        0.0,
+        -c,
+        0.0,
+        5000.0 + c / 2.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ];
+    let (_d, path) = tmp("int.tiff");
+    SLOPE.write_tif::<colortype::GrayI16>(
+        &path,
+        &data,
+        &Geo {
+            matrix: Some(m),
+            ..Geo::default()
+        },
+    );
+    let map = BathymetryMap::load(&path, VerticalSense::Auto).unwrap();
+    assert!(map.describe().contains("i16"), "{}", map.describe());
+    check_profile(
+        &map,
+        &"1000,5000:3000,3500".parse().unwrap(),
+        10.0,
+        int_plane,
+        1e-9,
+    );
+    // The same with a shear term is refused.
+    let mut sheared = m;
+    sheared[1] = 0.5;
+    SLOPE.write_tif::<colortype::GrayI16>(
+        &path,
+        &data,
+        &Geo {
+            matrix: Some(sheared),
+            ..Geo::default()
+        },
+    );
+    let e = BathymetryMap::load(&path, VerticalSense::Auto).unwrap_err();
+    assert!(e.to_string().contains("rotates or shears"), "{e}");
+}
+
+/// A Gaussian seamount: 2000 m deep plain, 500 m high, sigma 400 m, centred at (2000, 4200).
+fn seamount(p: [f64; 2]) -> f64 {
+    let r2 = (p[0] - 2000.0).powi(2) + (p[1] - 4200.0).powi(2);
+    2000.0 - 500.0 * (-r2 / (2.0 * 400.0f64.powi(2))).exp()
+}
+
+#[test]
+fn tif_seamount_matches_the_analytic_profile_within_the_bilinear_bound() {
+    // Bilinear error <= h²/8 (max|f_xx| + max|f_yy|) = h²/4 · A/σ² for the Gaussian (A = 500 m,
+    // σ = 400 m), plus f32 rounding (< 2e-4 m at 2000 m).
+    let line: Line = "1050,3550:2950,4950".parse().unwrap();
+    let mut worst = Vec::new();
+    for cell in [25.0, 50.0] {
+        let n = (2000.0 / cell) as usize + 1;
+        let s = Synth {
+            nx: n,
+            ny: n,
+            x0: 1000.0,
+            y_top: 5000.0,
+            cell,
+        };
+        let data: Vec<f32> = s
+            .values(|p| Some(seamount(p)))
+            .iter()
+            .map(|z| z.unwrap() as f32)
+            .collect();
+        let (_d, path) = tmp("mount.tif");
+        s.write_tif::<colortype::Gray32Float>(&path, &data, &Geo::default());
+        let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+        let tol = cell * cell / 4.0 * 500.0 / 400.0f64.powi(2) + 2e-4;
+        worst.push(check_profile(&map, &line, 5.0, seamount, tol));
+    }
+    // The error is the interpolation's, not zero: it grows with the cell.
+    assert!(worst[0] > 1e-3 && worst[1] > 2.0 * worst[0], "{worst:?}");
+}
+
+#[test]
+fn tif_gdal_nodata_and_nan_are_refused_where_crossed() {
+    for (nodata, fill) in [(Some("-9999"), -9999.0f32), (None, f32::NAN)] {
+        let values = SLOPE.values(|p| (p != [2000.0, 4000.0]).then(|| plane(p)));
+        let data: Vec<f32> = values
+            .iter()
+            .map(|z| z.map_or(fill, |v| v as f32))
+            .collect();
+        let (_d, path) = tmp("nd.tif");
+        SLOPE.write_tif::<colortype::Gray32Float>(
+            &path,
+            &data,
+            &Geo {
+                nodata,
+                ..Geo::default()
+            },
+        );
+        let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+        // A diagonal line through the nodata node: first refused sample inside its cells.
+        let e = map
+            .sample_line(&"1500,3500:2500,4500".parse().unwrap(), 10.0)
+            .unwrap_err();
+        let BathyError::NoData { distance, x, y, .. } = e else {
+            panic!("{e}")
+        };
+        assert!(
+            x > 1950.0 && x < 2000.0 && y > 3950.0 && y < 4000.0,
+            "{x} {y}"
+        );
+        assert!(
+            (distance - ((x - 1500.0) * 2f64.sqrt())).abs() < 1e-6,
+            "{distance}"
+        );
+    }
+}
+
+#[test]
+fn tif_refusals_name_the_problem() {
+    let (_d, path) = tmp("bad.tif");
+    let rgb = vec![1.0f32; SLOPE.nx * SLOPE.ny * 3];
+    SLOPE.write_tif::<colortype::RGB32Float>(&path, &rgb, &Geo::default());
+    let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+    assert!(e.to_string().contains("RGB"), "{e}");
+    let bytes = vec![7u8; SLOPE.nx * SLOPE.ny];
+    SLOPE.write_tif::<colortype::Gray8>(&path, &bytes, &Geo::default());
+    let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+    assert!(e.to_string().contains("sample format u8"), "{e}");
+    let data = vec![1.0f32; SLOPE.nx * SLOPE.ny];
+    SLOPE.write_tif::<colortype::Gray32Float>(
+        &path,
+        &data,
+        &Geo {
+            keys: vec![[1024, 0, 1, 2]],
+            ..Geo::default()
+        },
+    );
+    let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+    assert!(e.to_string().contains("geographic"), "{e}");
+    SLOPE.write_tif::<colortype::Gray32Float>(
+        &path,
+        &data,
+        &Geo {
+            nodata: Some("none"),
+            ..Geo::default()
+        },
+    );
+    let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+    assert!(e.to_string().contains("GDAL_NODATA"), "{e}");
+    // Truncated: the header and tags survive, the strips do not.
+    SLOPE.write_tif::<colortype::Gray32Float>(&path, &data, &Geo::default());
+    let full = std::fs::read(&path).unwrap();
+    for cut in [full.len() / 2, 10, 3] {
+        std::fs::write(&path, &full[..cut]).unwrap();
+        let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                BathyError::Tiff { .. } | BathyError::Io { .. } | BathyError::Unsupported { .. }
+            ),
+            "{cut}: {e}"
+        );
+    }
+}
+
+#[test]
+fn elevation_and_depth_senses() {
+    let (_d, path) = tmp("elev.asc");
+    SLOPE.write_asc(&path, &SLOPE.values(|p| Some(-plane(p))));
+    let line: Line = "1100,3600:2900,4900".parse().unwrap();
+    for sense in [VerticalSense::Auto, VerticalSense::Elevation] {
+        let map = BathymetryMap::load(&path, sense).unwrap();
+        assert!(
+            map.describe().contains("elevations negated"),
+            "{}",
+            map.describe()
+        );
+        check_profile(&map, &line, 20.0, plane, 1e-9);
+    }
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    check_profile(&map, &line, 20.0, |p| -plane(p), 1e-9);
+    // Mixed signs: Auto refuses, an explicit sense reads.
+    SLOPE.write_asc(&path, &SLOPE.values(|p| Some(plane(p) - 2050.0)));
+    let e = BathymetryMap::load(&path, VerticalSense::Auto).unwrap_err();
+    assert!(matches!(e, BathyError::MixedSense { .. }), "{e}");
+    BathymetryMap::load(&path, VerticalSense::Elevation).unwrap();
+    // All nodata: refused whatever the sense.
+    SLOPE.write_asc(&path, &SLOPE.values(|_| None));
+    let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+    assert!(matches!(e, BathyError::NoValidDepth { .. }), "{e}");
+}
+
+#[test]
+fn step_is_refused_outside_zero_to_length() {
+    let (_d, path) = tmp("slope.asc");
+    SLOPE.write_asc(&path, &SLOPE.values(|p| Some(plane(p))));
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    let line: Line = "1100,4000:1400,4400".parse().unwrap(); // 500 m
+    for step in [0.0, -1.0, 500.5, f64::NAN] {
+        let e = map.sample_line(&line, step).unwrap_err();
+        assert!(matches!(e, BathyError::BadStep { .. }), "{step}: {e}");
+    }
+    let prof = map.sample_line(&line, 500.0).unwrap();
+    assert_eq!(prof.distance, vec![0.0, 500.0]);
+    let prof = map.sample_line(&line, 30.0).unwrap(); // 17 intervals of 29.41 m
+    assert_eq!(prof.distance.len(), 18);
+    assert!((prof.step - 500.0 / 17.0).abs() < 1e-12, "{}", prof.step);
+}
+
+#[test]
+fn asc_malformed_headers_and_bodies_are_refused_naming_the_line() {
+    let (_d, path) = tmp("bad.asc");
+    let head = "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\n";
+    let cases = [
+        (format!("{head}1 2 3\n4 5\n"), "truncated"),
+        (format!("{head}1 2 3\n4 5 6 7\n"), "more than"),
+        (format!("{head}1 2 x\n4 5 6\n"), "line 6"),
+        (
+            "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\n1 2 3\n4 5 6\n".to_string(),
+            "no cellsize",
+        ),
+        (
+            "ncols 3.5\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4 5 6\n".to_string(),
+            "ncols 3.5",
+        ),
+        (
+            "ncols 100000000\nnrows 100000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n"
+                .to_string(),
+            "exceed the limit",
+        ),
+        (
+            "ncols 1\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n2\n".to_string(),
+            "2 x 2",
+        ),
+        (
+            "ncols 3\nnrows 2\nxllcorner nan\nyllcorner 0\ncellsize 1\n1 2 3\n4 5 6\n".to_string(),
+            "finite",
+        ),
+        (
+            "ncols 3\nnrows 2\nxllcenter 0\nyllcorner 0\ncellsize 1\n1 2 3\n4 5 6\n".to_string(),
+            "registration",
+        ),
+        (String::new(), "no ncols"),
+    ];
+    for (text, want) in cases {
+        std::fs::write(&path, &text).unwrap();
+        let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+        assert!(e.to_string().contains(want), "{want}: {e}");
+    }
+    let e = BathymetryMap::load(Path::new("map.nc"), VerticalSense::Depth).unwrap_err();
+    assert!(matches!(e, BathyError::UnknownFormat { .. }), "{e}");
+    let e =
+        BathymetryMap::load(Path::new("/nonexistent/map.asc"), VerticalSense::Depth).unwrap_err();
+    assert!(matches!(e, BathyError::Io { .. }), "{e}");
+}
+
+#[test]
+fn asc_centre_registration_puts_nodes_on_the_origin() {
+    let (_d, path) = tmp("c.asc");
+    // Nodes at x 0, 10, 20 and y 0, 10; values x + y.
+    std::fs::write(
+        &path,
+        "ncols 3\nnrows 2\nxllcenter 0\nyllcenter 0\ncellsize 10\n10 20 30\n0 10 20\n",
+    )
+    .unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    check_profile(
+        &map,
+        &"0,0:20,10".parse().unwrap(),
+        1.0,
+        |p| p[0] + p[1],
+        1e-12,
+    );
 }

@@ -160,7 +160,16 @@ impl Header {
         }
         let (dx, dy) = match keys.get("cellsize") {
             Some(&(c, _)) => (c, c),
-            None => (need("dx")?.0, need("dy")?.0),
+            None => match (keys.get("dx"), keys.get("dy")) {
+                (Some(&(dx, _)), Some(&(dy, _))) => (dx, dy),
+                _ => {
+                    return Err(malformed(
+                        path,
+                        1,
+                        "header has no cellsize (nor dx and dy)".into(),
+                    ))
+                }
+            },
         };
         if !(dx > 0.0
             && dy > 0.0
