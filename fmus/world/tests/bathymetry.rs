@@ -500,7 +500,7 @@ fn asc_malformed_headers_and_bodies_are_refused_naming_the_line() {
             "ncols 3\nnrows 2\nxllcenter 0\nyllcorner 0\ncellsize 1\n1 2 3\n4 5 6\n".to_string(),
             "registration",
         ),
-        (String::new(), "no ncols"),
+        (String::new(), "header needs"),
     ];
     for (text, want) in cases {
         std::fs::write(&path, &text).unwrap();
