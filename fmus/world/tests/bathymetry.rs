@@ -532,3 +532,188 @@ fn asc_centre_registration_puts_nodes_on_the_origin() {
         1e-12,
     );
 }
+
+/// A deterministic jitter in [-1, 1) (splitmix64 of `k`).
+fn jitter(k: u64) -> f64 {
+    let mut z = k.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// Soundings on a `cell` lattice over x 1000..3000, y 3500..5000, jittered by up to
+/// `jit`·cell, where `keep` says so; as `x,y,z` lines.
+fn soundings(
+    cell: f64,
+    jit: f64,
+    f: impl Fn([f64; 2]) -> f64,
+    keep: impl Fn([f64; 2]) -> bool,
+) -> String {
+    let mut s = String::from("# synthetic soundings\nx,y,z\n");
+    let (nx, ny) = ((2000.0 / cell) as u64 + 1, (1500.0 / cell) as u64 + 1);
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = j * nx + i;
+            let p = [
+                1000.0 + i as f64 * cell + jit * cell * jitter(2 * k),
+                3500.0 + j as f64 * cell + jit * cell * jitter(2 * k + 1),
+            ];
+            if keep(p) {
+                writeln!(s, "{},{},{}", p[0], p[1], f(p)).unwrap();
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn xyz_on_a_lattice_is_a_grid_even_partly_filled() {
+    let (_d, path) = tmp("grid.csv");
+    std::fs::write(&path, soundings(50.0, 0.0, plane, |_| true)).unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    assert!(
+        map.describe()
+            .contains("regular lattice (1271 of 1271 nodes)"),
+        "{}",
+        map.describe()
+    );
+    assert_eq!(map.resolution(), 50.0);
+    check_profile(
+        &map,
+        &"1010,3510:2980,4990".parse().unwrap(),
+        7.0,
+        plane,
+        1e-9,
+    );
+    // Whitespace-separated, without the node at (2000, 4000): a grid with one nodata node.
+    let text = soundings(50.0, 0.0, plane, |p| p != [2000.0, 4000.0]).replace(',', " ");
+    let path = path.with_extension("xyz");
+    std::fs::write(&path, text).unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    assert!(
+        map.describe().contains("1270 of 1271 nodes"),
+        "{}",
+        map.describe()
+    );
+    let e = map
+        .sample_line(&"1500,4000:2500,4000".parse().unwrap(), 10.0)
+        .unwrap_err();
+    assert!(
+        matches!(e, BathyError::NoData { distance, .. } if distance == 460.0),
+        "{e}"
+    );
+}
+
+#[test]
+fn xyz_scattered_plane_is_exact_and_seamount_within_the_linear_bound() {
+    let (_d, path) = tmp("scatter.txt");
+    std::fs::write(&path, soundings(25.0, 0.3, plane, |_| true)).unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    assert!(map.describe().contains("scattered"), "{}", map.describe());
+    let s = map.resolution();
+    assert!(s > 10.0 && s < 25.0, "{s}");
+    let line: Line = "1100,3600:2900,4900".parse().unwrap();
+    check_profile(&map, &line, 3.0, plane, 1e-9);
+    // Linear interpolation on a triangle of diameter h errs by <= h²/2 · max|f''|, with h at
+    // most the hole limit 3s and max|f''| = A/σ² for the Gaussian.
+    let mut worst = Vec::new();
+    for cell in [25.0, 50.0] {
+        std::fs::write(&path, soundings(cell, 0.3, seamount, |_| true)).unwrap();
+        let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+        let h = 3.0 * map.resolution();
+        worst.push(check_profile(
+            &map,
+            &line,
+            5.0,
+            seamount,
+            h * h / 2.0 * 500.0 / 400.0f64.powi(2),
+        ));
+    }
+    assert!(worst[0] > 1e-3 && worst[1] > 2.0 * worst[0], "{worst:?}");
+}
+
+#[test]
+fn xyz_holes_and_hull_are_refused() {
+    let (_d, path) = tmp("hole.xyz");
+    // A 60 m radius gap centred on the line 1000 m along it.
+    let gap = |p: [f64; 2]| (p[0] - 2000.0).hypot(p[1] - 4200.0) > 60.0;
+    std::fs::write(&path, soundings(25.0, 0.3, seamount, gap)).unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    // (Starting inside: the hull's edge triangles are slivers with long edges, holes too.)
+    let line: Line = "1100,4200:2900,4200".parse().unwrap();
+    // A step longer than the gap: the samples alone could step over it; the walk does not.
+    for step in [5.0, 150.0] {
+        let e = map.sample_line(&line, step).unwrap_err();
+        let BathyError::Hole {
+            distance,
+            edge,
+            limit,
+            ..
+        } = e
+        else {
+            panic!("{e}")
+        };
+        assert!(
+            distance > 800.0 && distance < 845.0 && edge > limit,
+            "{step}: {distance} {edge} {limit}"
+        );
+    }
+    // A line beside the gap is fine.
+    map.sample_line(&"1000,4400:2900,4400".parse().unwrap(), 5.0)
+        .unwrap();
+    // Outside the hull: the start, the end.
+    let e = map
+        .sample_line(&"900,4400:2900,4400".parse().unwrap(), 5.0)
+        .unwrap_err();
+    assert!(
+        matches!(&e, BathyError::OutsideExtent { which, .. } if which == "start"),
+        "{e}"
+    );
+    let e = map
+        .sample_line(&"1100,4400:1100,5100".parse().unwrap(), 5.0)
+        .unwrap_err();
+    assert!(
+        matches!(&e, BathyError::OutsideExtent { which, .. } if which == "end"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("convex hull"), "{e}");
+}
+
+#[test]
+fn xyz_malformed_files_are_refused_naming_the_line() {
+    let (_d, path) = tmp("bad.xyz");
+    let cases = [
+        ("x y z\n0 0 1\n1 0 1\nnan 1 1\n", "line 4"),
+        ("0 0 1\n1 0 1\n0 1 1\n1 1\n", "line 4"),
+        ("0 0 1\n1 0 1\nx y z\n", "line 3"),
+        ("0 0 1\n1 0 1\n2 0 1\n", "span no area"),
+        ("0 0 1\n1 0 1\n0.5 3 1\n1 0 2\n", "lines 2 and 4"),
+        ("# only a comment\n", "span no area"),
+        ("0 0 nan\n1 0 nan\n0 1 nan\n1 1 nan\n", "no valid depth"),
+    ];
+    for (text, want) in cases {
+        std::fs::write(&path, text).unwrap();
+        let e = BathymetryMap::load(&path, VerticalSense::Depth).unwrap_err();
+        assert!(e.to_string().contains(want), "{want}: {e}");
+    }
+    // Comments, blank lines and a header are fine.
+    std::fs::write(
+        &path,
+        "# a\neasting northing depth\n\n0 0 1 # first\n10 0 2\n3 10 3\n",
+    )
+    .unwrap();
+    let map = BathymetryMap::load(&path, VerticalSense::Depth).unwrap();
+    let prof = map.sample_line(&"1,1:5,3".parse().unwrap(), 1.0).unwrap();
+    // The plane through the three: z = 1 + x/10 + (2 - 0.3)·y/10 ... checked at both ends.
+    let z = |x: f64, y: f64| 1.0 + 0.1 * x + 0.17 * y;
+    assert!(
+        (prof.depth[0] - z(1.0, 1.0)).abs() < 1e-12,
+        "{:?}",
+        prof.depth
+    );
+    assert!(
+        (prof.depth.last().unwrap() - z(5.0, 3.0)).abs() < 1e-12,
+        "{:?}",
+        prof.depth
+    );
+}

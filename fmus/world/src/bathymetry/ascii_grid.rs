@@ -81,7 +81,7 @@ fn malformed(path: &Path, line: usize, what: String) -> BathyError {
 
 /// The header's `key value` pairs (keys lower-cased, with their line numbers) and the index of
 /// the first data line.
-fn header(path: &Path, text: &str) -> Result<(HashMap<String, (f64, usize)>, usize), BathyError> {
+fn header(path: &Path, text: &str) -> Result<(Keys, usize), BathyError> {
     let mut keys = HashMap::new();
     for (k, line) in text.lines().enumerate() {
         let mut toks = line.split_whitespace();
@@ -109,6 +109,9 @@ fn header(path: &Path, text: &str) -> Result<(HashMap<String, (f64, usize)>, usi
     Ok((keys, text.lines().count()))
 }
 
+/// Header keys (lower case) to (value, 1-based line).
+type Keys = HashMap<String, (f64, usize)>;
+
 /// The parsed header.
 struct Header {
     ncols: u64,
@@ -122,7 +125,7 @@ struct Header {
 }
 
 impl Header {
-    fn from_keys(path: &Path, keys: &HashMap<String, (f64, usize)>) -> Result<Self, BathyError> {
+    fn from_keys(path: &Path, keys: &Keys) -> Result<Self, BathyError> {
         let need = |k: &str| {
             keys.get(k)
                 .copied()

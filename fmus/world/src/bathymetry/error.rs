@@ -68,6 +68,14 @@ pub enum BathyError {
         /// Rows.
         ny: u64,
     },
+    /// Soundings that span no area (fewer than three, or all on one line) or repeat a position.
+    #[error("{path}: {what}")]
+    Degenerate {
+        /// The map file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
     /// The map holds no valid value at all.
     #[error("{path}: no valid depth in the map (every value is nodata or NaN)")]
     NoValidDepth {

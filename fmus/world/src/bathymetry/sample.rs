@@ -19,6 +19,10 @@ pub(crate) fn sample_line(
     let intervals = (length / step - 1e-9).ceil().max(1.0) as usize;
     let path = map.path();
     check_ends(map, line)?;
+    if let Data::Scattered(s) = map.data() {
+        // First: the walk finds holes between samples, and in order along the line.
+        s.check_crossing(path, line)?;
+    }
     let mut distance = Vec::with_capacity(intervals + 1);
     let mut depth = Vec::with_capacity(intervals + 1);
     for i in 0..=intervals {
@@ -31,9 +35,6 @@ pub(crate) fn sample_line(
         };
         distance.push(d);
         depth.push(z);
-    }
-    if let Data::Scattered(s) = map.data() {
-        s.check_crossing(path, line)?;
     }
     Ok(LineProfile {
         distance,
