@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{1c92896f-e276-3850-3105-e98ae45abd89}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{4ee703b2-c620-d1cb-8ceb-d4b2741cf92c}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -41,7 +41,7 @@
         <Item name="constant_depth" value="1" description="Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"/>
         <Item name="constant_altitude" value="2" description="Follow the measured altitude to altitude_target at the sensor rate"/>
         <Item name="smoothed" value="3" description="Smoothed predictive planner of §V (eqs 16-21)"/>
-        <Item name="optimal" value="4" description="Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv)"/>
+        <Item name="optimal" value="4" description="Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv or prior_map_file)"/>
       </Enumeration>
     </SimpleType>
     <SimpleType name="EnvelopeSource" description="Seafloor extrapolation in eq 20">
@@ -148,6 +148,18 @@
     </ScalarVariable>
     <ScalarVariable name="prior_map_csv" valueReference="1" description="optimal: prior bathymetric map, CSV of x (m), depth (m, positive down); relative paths resolve against the FMU resources; empty = none (required by optimal)" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="prior_map_file" valueReference="2" description="optimal: prior map as a grid or soundings (.tif/.tiff GeoTIFF, .asc ESRI ASCII, .xyz/.csv/.txt x y z), sampled along prior_map_line; relative paths resolve against the FMU resources; empty = none; not with prior_map_csv" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="prior_map_line" valueReference="3" description="optimal: the survey line on prior_map_file, &quot;X0,Y0:X1,Y1&quot; in the map&apos;s projected metres; the plan&apos;s x is the distance along it from X0,Y0" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="prior_map_values" valueReference="4" description="optimal: prior_map_file holds depth (positive down), elevation (positive up, negated) or auto (from the values&apos; sign; mixed signs refused)" causality="parameter" variability="fixed" initial="exact">
+      <String start="auto"/>
+    </ScalarVariable>
+    <ScalarVariable name="prior_map_step" valueReference="133" description="optimal: spacing of the samples of prior_map_file along prior_map_line (the line is split evenly, at most this); 0 = the map&apos;s cell size" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="jerk_weight" valueReference="120" description="optimal: λ, weight of the in-band jerk energy (eq 8&apos;s path noise) against the mean altitude above the floor" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s5/m" start="10000000"/>

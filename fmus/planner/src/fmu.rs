@@ -7,8 +7,9 @@ use drape_export::units::*;
 use drape_export::{
     Ctx, DefaultExperiment, Dep, FmiEnum, Model, ModelError, StepOutcome, Table, Values, Var,
 };
+use drape_world::bathymetry::{BathyError, BathymetryMap, Line, VerticalSense};
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// GM of the anomaly, m³/s².
 pub const M3_PER_S2: Unit = Unit::new("m3/s2").m(3).s(-2);
@@ -21,7 +22,7 @@ drape_export::fmi_enum! {
         ConstantDepth => ("constant_depth", "Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"),
         ConstantAltitude => ("constant_altitude", "Follow the measured altitude to altitude_target at the sensor rate"),
         Smoothed => ("smoothed", "Smoothed predictive planner of §V (eqs 16-21)"),
-        Optimal => ("optimal", "Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv)"),
+        Optimal => ("optimal", "Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv or prior_map_file)"),
     }
 }
 
@@ -181,6 +182,23 @@ pub const PRIOR_MAP_CSV: Var = Var::string(1, "prior_map_csv")
     .parameter()
     .start_str("")
     .describe("optimal: prior bathymetric map, CSV of x (m), depth (m, positive down); relative paths resolve against the FMU resources; empty = none (required by optimal)");
+pub const PRIOR_MAP_FILE: Var = Var::string(2, "prior_map_file")
+    .parameter()
+    .start_str("")
+    .describe("optimal: prior map as a grid or soundings (.tif/.tiff GeoTIFF, .asc ESRI ASCII, .xyz/.csv/.txt x y z), sampled along prior_map_line; relative paths resolve against the FMU resources; empty = none; not with prior_map_csv");
+pub const PRIOR_MAP_LINE: Var = Var::string(3, "prior_map_line")
+    .parameter()
+    .start_str("")
+    .describe("optimal: the survey line on prior_map_file, \"X0,Y0:X1,Y1\" in the map's projected metres; the plan's x is the distance along it from X0,Y0");
+pub const PRIOR_MAP_VALUES: Var = Var::string(4, "prior_map_values")
+    .parameter()
+    .start_str("auto")
+    .describe("optimal: prior_map_file holds depth (positive down), elevation (positive up, negated) or auto (from the values' sign; mixed signs refused)");
+pub const PRIOR_MAP_STEP: Var = Var::real(133, "prior_map_step")
+    .parameter()
+    .start(0.0)
+    .unit(&M)
+    .describe("optimal: spacing of the samples of prior_map_file along prior_map_line (the line is split evenly, at most this); 0 = the map's cell size");
 pub const JERK_WEIGHT: Var = Var::real(120, "jerk_weight")
     .parameter()
     .start(Params::DEFAULT.jerk_weight)
@@ -284,6 +302,10 @@ pub const TABLE: Table = Table {
         V_RECOVER,
         SAFETY_T_F,
         PRIOR_MAP_CSV,
+        PRIOR_MAP_FILE,
+        PRIOR_MAP_LINE,
+        PRIOR_MAP_VALUES,
+        PRIOR_MAP_STEP,
         JERK_WEIGHT,
         JERK_REGULARIZATION,
         PASSBAND_HZ,
@@ -422,23 +444,68 @@ fn log_events(ctx: &mut Ctx, t0: f64, events: &[PlannerEvent]) {
     }
 }
 
-/// Read `prior_map_csv` (empty: none); a relative path resolves against the resources.
-fn load_map(
-    file: &str,
-    resource_dir: Option<&std::path::Path>,
-) -> Result<Option<PriorMap>, ModelError> {
-    let file = file.trim();
-    if file.is_empty() {
-        return Ok(None);
-    }
+/// A map parameter's path; a relative one resolves against the resources.
+fn resolve(file: &str, resource_dir: Option<&Path>) -> PathBuf {
     let path = PathBuf::from(file);
-    let path = match resource_dir {
+    match resource_dir {
         Some(b) if path.is_relative() => b.join(path),
         _ => path,
+    }
+}
+
+/// The prior map from `prior_map_csv` or `prior_map_file` (at most one; neither: none).
+fn load_map(values: &Values, resource_dir: Option<&Path>) -> Result<Option<PriorMap>, ModelError> {
+    let csv = values.string(&PRIOR_MAP_CSV).trim();
+    let file = values.string(&PRIOR_MAP_FILE).trim();
+    match (csv.is_empty(), file.is_empty()) {
+        (true, true) => Ok(None),
+        (false, false) => Err(ModelError::parameter(
+            PRIOR_MAP_FILE.name,
+            "set either prior_map_csv (a profile) or prior_map_file (a map and prior_map_line), not both".to_string(),
+        )),
+        (false, true) => PriorMap::from_csv_path(&resolve(csv, resource_dir))
+            .map(Some)
+            .map_err(|e| ModelError::parameter(PRIOR_MAP_CSV.name, e.to_string())),
+        (true, false) => sample_map(values, &resolve(file, resource_dir)).map(Some),
+    }
+}
+
+/// `prior_map_file` sampled along `prior_map_line`: x is the distance along the line.
+fn sample_map(values: &Values, path: &Path) -> Result<PriorMap, ModelError> {
+    let err = |var: &Var, e: &dyn std::fmt::Display| ModelError::parameter(var.name, e.to_string());
+    let line_text = values.string(&PRIOR_MAP_LINE);
+    if line_text.trim().is_empty() {
+        return Err(err(
+            &PRIOR_MAP_LINE,
+            &"prior_map_file needs prior_map_line \"X0,Y0:X1,Y1\"",
+        ));
+    }
+    let line: Line = line_text.parse().map_err(|e| err(&PRIOR_MAP_LINE, &e))?;
+    let sense: VerticalSense = values
+        .string(&PRIOR_MAP_VALUES)
+        .parse()
+        .map_err(|e| err(&PRIOR_MAP_VALUES, &e))?;
+    let map = BathymetryMap::load(path, sense).map_err(|e| err(&PRIOR_MAP_FILE, &e))?;
+    let step = values.real(&PRIOR_MAP_STEP);
+    let step = if step == 0.0 {
+        map.resolution().min(line.length())
+    } else {
+        step
     };
-    PriorMap::from_csv_path(&path)
-        .map(Some)
-        .map_err(|e| ModelError::parameter(PRIOR_MAP_CSV.name, e.to_string()))
+    let profile = map.sample_line(&line, step).map_err(|e| match e {
+        BathyError::BadStep { .. } => err(&PRIOR_MAP_STEP, &e),
+        _ => err(&PRIOR_MAP_LINE, &e),
+    })?;
+    if let Some(k) = profile.depth.iter().position(|&z| z < 0.0) {
+        let what = format!(
+            "{}: depth {} m at {} m along the line is above the sea surface (are the values elevations?)",
+            path.display(),
+            profile.depth[k],
+            profile.distance[k]
+        );
+        return Err(err(&PRIOR_MAP_VALUES, &what));
+    }
+    PriorMap::new(profile.distance, profile.depth, path).map_err(|e| err(&PRIOR_MAP_FILE, &e))
 }
 
 impl Model for PlannerFmu {
@@ -446,7 +513,7 @@ impl Model for PlannerFmu {
 
     fn initialize(values: &Values, ctx: &mut Ctx) -> Result<Self, ModelError> {
         let p = params(values)?;
-        let map = load_map(values.string(&PRIOR_MAP_CSV), ctx.resource_dir())?;
+        let map = load_map(values, ctx.resource_dir())?;
         let (planner, out) =
             Planner::with_map(p, map, 0.0, values.real(&DEPTH), values.real(&ALTITUDE))
                 .map_err(to_model_error)?;
