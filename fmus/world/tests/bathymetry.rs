@@ -460,6 +460,16 @@ fn step_is_refused_outside_zero_to_length() {
         let e = map.sample_line(&line, step).unwrap_err();
         assert!(matches!(e, BathyError::BadStep { .. }), "{step}: {e}");
     }
+    let e = map.sample_line(&line, 1e-6).unwrap_err();
+    assert!(matches!(e, BathyError::TooManySamples { .. }), "{e}");
+    let nan = Line {
+        start: [f64::NAN, 4000.0],
+        end: [1400.0, 4400.0],
+    };
+    assert!(matches!(
+        map.sample_line(&nan, 10.0),
+        Err(BathyError::BadLine { .. })
+    ));
     let prof = map.sample_line(&line, 500.0).unwrap();
     assert_eq!(prof.distance, vec![0.0, 500.0]);
     let prof = map.sample_line(&line, 30.0).unwrap(); // 17 intervals of 29.41 m

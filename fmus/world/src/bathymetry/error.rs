@@ -111,6 +111,16 @@ pub enum BathyError {
         /// The line's length, m.
         length: f64,
     },
+    /// The step would give more samples than [`super::MAX_CELLS`].
+    #[error("sampling step {step} m over {length} m: more than {max} samples")]
+    TooManySamples {
+        /// The step asked for, m.
+        step: f64,
+        /// The line's length, m.
+        length: f64,
+        /// The most samples taken.
+        max: u64,
+    },
     /// The line leaves the map's data extent.
     #[error("{path}: the line's {which} ({x}, {y}) is outside the map's {extent}")]
     OutsideExtent {

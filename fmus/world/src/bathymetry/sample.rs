@@ -1,6 +1,6 @@
 //! Sampling a map along a line: bilinear on grids, linear on Delaunay triangles for soundings.
 
-use super::{BathyError, BathymetryMap, Data, Grid, Line, LineProfile};
+use super::{BathyError, BathymetryMap, Data, Grid, Line, LineProfile, MAX_CELLS};
 use std::path::Path;
 
 /// Relative slack, in cells, for points on the grid's edge (rounding of the line's ends).
@@ -12,11 +12,29 @@ pub(crate) fn sample_line(
     line: &Line,
     step: f64,
 ) -> Result<LineProfile, BathyError> {
+    if !line.start.iter().chain(&line.end).all(|v| v.is_finite()) {
+        let text = format!(
+            "{},{}:{},{}",
+            line.start[0], line.start[1], line.end[0], line.end[1]
+        );
+        return Err(BathyError::BadLine {
+            text,
+            what: "coordinates must be finite".into(),
+        });
+    }
     let length = line.length();
     if !(step > 0.0 && step <= length) {
         return Err(BathyError::BadStep { step, length });
     }
-    let intervals = (length / step - 1e-9).ceil().max(1.0) as usize;
+    let intervals = (length / step - 1e-9).ceil().max(1.0);
+    if intervals >= MAX_CELLS as f64 {
+        return Err(BathyError::TooManySamples {
+            step,
+            length,
+            max: MAX_CELLS,
+        });
+    }
+    let intervals = intervals as usize;
     let path = map.path();
     check_ends(map, line)?;
     if let Data::Scattered(s) = map.data() {
