@@ -5,12 +5,13 @@
 //! Corner registration puts node centres half a cell in from the corner; centre registration
 //! puts the lower-left node on the given point. NaN, infinities and NODATA_value are nodata.
 
-use super::{BathyError, Data, Grid};
+use super::error::BathyError;
+use super::grid::Grid;
 use std::collections::HashMap;
 use std::path::Path;
 
 /// Reads an ESRI ASCII grid.
-pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
+pub(crate) fn read(path: &Path) -> Result<(String, Grid), BathyError> {
     let text = std::fs::read_to_string(path).map_err(|source| BathyError::Io {
         path: path.to_path_buf(),
         source,
@@ -68,7 +69,7 @@ pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
     } else {
         "centre-registered"
     };
-    Ok((format!("ESRI ASCII grid ({reg})"), Data::Grid(grid)))
+    Ok((format!("ESRI ASCII grid ({reg})"), grid))
 }
 
 fn malformed(path: &Path, line: usize, what: String) -> BathyError {

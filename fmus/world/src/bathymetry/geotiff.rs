@@ -8,7 +8,8 @@
 //! maps raster (0, 0) to the first node itself. Geographic (degree) models are refused: the
 //! sampler works in projected metres. GDAL_NODATA (42113, ASCII) and NaN are nodata.
 
-use super::{BathyError, Data, Grid, MAX_CELLS};
+use super::error::BathyError;
+use super::grid::{Grid, MAX_CELLS};
 use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
@@ -28,7 +29,7 @@ const LINEAR_METRE: u16 = 9001;
 type Dec = Decoder<BufReader<File>>;
 
 /// Reads a single-band GeoTIFF grid.
-pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
+pub(crate) fn read(path: &Path) -> Result<(String, Grid), BathyError> {
     let file = File::open(path).map_err(|source| BathyError::Io {
         path: path.to_path_buf(),
         source,
@@ -67,7 +68,7 @@ pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
     let format = format!("GeoTIFF {kind} {layout} ({reg})");
     Ok((
         format,
-        Data::Grid(Grid {
+        Grid {
             nx,
             ny,
             x0,
@@ -75,7 +76,7 @@ pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
             dx,
             dy,
             values,
-        }),
+        },
     ))
 }
 

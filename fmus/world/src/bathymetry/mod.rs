@@ -13,74 +13,18 @@
 pub mod ascii_grid;
 mod error;
 pub mod geotiff;
+mod grid;
+mod line;
 pub mod sample;
 pub mod xyz;
 
 pub use error::BathyError;
+pub use grid::MAX_CELLS;
+pub use line::Line;
 
+use grid::Grid;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-
-/// The largest grid read, cells (400 MB of f64): larger maps are refused, not swapped.
-pub const MAX_CELLS: u64 = 50_000_000;
-
-/// A straight survey line from `start` to `end`, projected metres (x east, y north).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Line {
-    /// Start point [x, y], m.
-    pub start: [f64; 2],
-    /// End point [x, y], m.
-    pub end: [f64; 2],
-}
-
-impl Line {
-    /// Length of the line, m.
-    pub fn length(&self) -> f64 {
-        (self.end[0] - self.start[0]).hypot(self.end[1] - self.start[1])
-    }
-
-    /// The map point at fraction `t` (0 = start, 1 = end) of the line.
-    pub fn point_at(&self, t: f64) -> [f64; 2] {
-        [
-            self.start[0] + (self.end[0] - self.start[0]) * t,
-            self.start[1] + (self.end[1] - self.start[1]) * t,
-        ]
-    }
-}
-
-impl FromStr for Line {
-    type Err = BathyError;
-
-    /// "X0,Y0:X1,Y1" (spaces allowed around the numbers).
-    fn from_str(text: &str) -> Result<Self, BathyError> {
-        let bad = |what: &str| BathyError::BadLine {
-            text: text.to_string(),
-            what: what.to_string(),
-        };
-        let (a, b) = text
-            .split_once(':')
-            .ok_or_else(|| bad("no ':' between the two points"))?;
-        let point = |p: &str| -> Result<[f64; 2], BathyError> {
-            let (x, y) = p
-                .split_once(',')
-                .ok_or_else(|| bad("a point without ','"))?;
-            let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
-            match (num(x), num(y)) {
-                (Some(x), Some(y)) => Ok([x, y]),
-                _ => Err(bad(&format!("{:?} is not two finite numbers", p.trim()))),
-            }
-        };
-        let line = Line {
-            start: point(a)?,
-            end: point(b)?,
-        };
-        if line.length() > 0.0 {
-            Ok(line)
-        } else {
-            Err(bad("start and end are the same point"))
-        }
-    }
-}
 
 /// What the map's values are.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -121,19 +65,6 @@ pub struct LineProfile {
     pub step: f64,
 }
 
-/// A regular grid of node values: node (col, row) is at (x0 + col·dx, y0 + row·dy); values are
-/// row-major, NaN where there is no data. dx and dy are signed (a north-up raster has dy < 0).
-#[derive(Clone, Debug)]
-pub(crate) struct Grid {
-    pub nx: usize,
-    pub ny: usize,
-    pub x0: f64,
-    pub y0: f64,
-    pub dx: f64,
-    pub dy: f64,
-    pub values: Vec<f64>,
-}
-
 /// The map's data.
 #[derive(Debug)]
 pub(crate) enum Data {
@@ -162,9 +93,12 @@ impl BathymetryMap {
             .unwrap_or("")
             .to_ascii_lowercase();
         let (format, mut data) = match ext.as_str() {
-            "tif" | "tiff" => geotiff::read(path)?,
-            "asc" => ascii_grid::read(path)?,
-            "xyz" | "csv" | "txt" => xyz::read(path)?,
+            "tif" | "tiff" => geotiff::read(path).map(|(f, g)| (f, Data::Grid(g)))?,
+            "asc" => ascii_grid::read(path).map(|(f, g)| (f, Data::Grid(g)))?,
+            "xyz" | "csv" | "txt" => match xyz::read(path)? {
+                (f, xyz::Soundings::Lattice(g)) => (f, Data::Grid(g)),
+                (f, xyz::Soundings::Scattered(s)) => (f, Data::Scattered(s)),
+            },
             _ => {
                 return Err(BathyError::UnknownFormat {
                     path: path.to_path_buf(),
@@ -223,11 +157,43 @@ impl BathymetryMap {
     /// length is split into whole intervals). Refuses a step <= 0 or beyond the line length, a
     /// line leaving the data, crossing nodata or a hole in the soundings.
     pub fn sample_line(&self, line: &Line, step: f64) -> Result<LineProfile, BathyError> {
-        sample::sample_line(self, line, step)
+        let n = sample::intervals(line, step)?;
+        let length = line.length();
+        self.check_ends(line)?;
+        if let Data::Scattered(s) = &self.data {
+            // First: the walk finds holes between samples, and in order along the line.
+            s.check_crossing(&self.path, line)?;
+        }
+        let (mut distance, mut depth) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            let d = if i == n { length } else { length * t };
+            let p = line.point_at(t);
+            depth.push(match &self.data {
+                Data::Grid(g) => sample::grid_depth(&self.path, g, p, d)?,
+                Data::Scattered(s) => s.depth(&self.path, p, d)?,
+            });
+            distance.push(d);
+        }
+        Ok(LineProfile {
+            distance,
+            depth,
+            step: length / n as f64,
+        })
     }
 
-    pub(crate) fn data(&self) -> &Data {
-        &self.data
+    /// Refuses a line whose start or end is outside the data, naming which.
+    fn check_ends(&self, line: &Line) -> Result<(), BathyError> {
+        for (which, p) in [("start", line.start), ("end", line.end)] {
+            let (inside, extent) = match &self.data {
+                Data::Grid(g) => (g.fraction(p).is_some(), g.extent_words()),
+                Data::Scattered(s) => (s.inside(p), "convex hull of the soundings".to_string()),
+            };
+            if !inside {
+                return Err(sample::outside(&self.path, extent, which.to_string(), p));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -266,37 +232,6 @@ fn orient(path: &Path, data: &mut Data, sense: VerticalSense) -> Result<bool, Ba
         values.iter_mut().for_each(|v| *v = 0.0 - *v);
     }
     Ok(negate)
-}
-
-impl Grid {
-    /// Node extent (x min, x max, y min, y max), m.
-    pub fn extent(&self) -> (f64, f64, f64, f64) {
-        let xa = self.x0;
-        let xb = self.x0 + (self.nx - 1) as f64 * self.dx;
-        let ya = self.y0;
-        let yb = self.y0 + (self.ny - 1) as f64 * self.dy;
-        (xa.min(xb), xa.max(xb), ya.min(yb), ya.max(yb))
-    }
-
-    /// Checks the size against [`MAX_CELLS`] and that bilinear sampling has 2 x 2 nodes.
-    pub fn check_size(path: &Path, nx: u64, ny: u64) -> Result<(), BathyError> {
-        let cells = nx.saturating_mul(ny);
-        if cells > MAX_CELLS {
-            return Err(BathyError::TooLarge {
-                path: path.to_path_buf(),
-                cells,
-                max: MAX_CELLS,
-            });
-        }
-        if nx < 2 || ny < 2 {
-            return Err(BathyError::TooSmall {
-                path: path.to_path_buf(),
-                nx,
-                ny,
-            });
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]

@@ -9,8 +9,10 @@
 //! crosses). A line outside the convex hull, or crossing a triangle with an edge longer than
 //! 3x the median nearest-neighbour spacing (a hole in the coverage), is refused.
 
+use super::error::BathyError;
+use super::grid::{Grid, MAX_CELLS};
+use super::line::Line;
 use super::sample::outside;
-use super::{BathyError, Data, Grid, Line, MAX_CELLS};
 use spade::{DelaunayTriangulation, HasPosition, Intersection, LineIntersectionIterator, Point2};
 use spade::{PositionInTriangulation, Triangulation};
 use std::io::BufRead;
@@ -46,8 +48,15 @@ pub(crate) struct Scattered {
     values: Vec<f64>,
 }
 
+/// Soundings read: on a lattice (a grid) or scattered.
+#[derive(Debug)]
+pub(crate) enum Soundings {
+    Lattice(Grid),
+    Scattered(Scattered),
+}
+
 /// Reads soundings: a grid if they sit on a lattice, else scattered.
-pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
+pub(crate) fn read(path: &Path) -> Result<(String, Soundings), BathyError> {
     let points = parse(path)?;
     check_duplicates(path, &points)?;
     if let Some((grid, filled)) = lattice(path, &points)? {
@@ -55,12 +64,12 @@ pub(crate) fn read(path: &Path) -> Result<(String, Data), BathyError> {
             "XYZ soundings on a regular lattice ({filled} of {} nodes)",
             grid.nx * grid.ny
         );
-        return Ok((what, Data::Grid(grid)));
+        return Ok((what, Soundings::Lattice(grid)));
     }
     let s = Scattered::new(path, &points)?;
     Ok((
         "XYZ scattered soundings (Delaunay, linear)".into(),
-        Data::Scattered(s),
+        Soundings::Scattered(s),
     ))
 }
 
