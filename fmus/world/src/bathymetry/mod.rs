@@ -8,7 +8,9 @@
 //! the data, crosses nodata or a hole.
 //!
 //! Coordinates are projected metres (x east, y north). Depth is positive down: a map of
-//! elevations (positive up) is negated on load, per [`VerticalSense`].
+//! elevations (positive up) is negated on load, per [`VerticalSense`]. A grid is sampled within
+//! its node extent (the outermost cell centres): a line reaching into a raster's outer half
+//! cell is refused, not extrapolated.
 
 pub mod ascii_grid;
 mod error;
