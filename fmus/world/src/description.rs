@@ -12,7 +12,7 @@
 //!
 //! ```toml
 //! [seafloor]
-//! type = "synthetic"          # or "csv" (file = "profile.csv") or "flat" (depth, x_min, x_max)
+//! type = "synthetic"          # or "csv" (file = "profile.csv", detail?) or "flat" (depth, x_min, x_max)
 //! mean_depth = 2000.0
 //! rms_height = 100.0
 //! length = 1000.0
@@ -22,6 +22,9 @@
 //! x_max = 5000.0
 //! dx = 1.0                    # optional, default 1 m
 //! seed = 42                   # optional, default: derived from the FMU's `seed`
+//! # csv only, optional: seeded von Kármán detail added to the file's profile (the truth under
+//! # a map), drawn from the reader's `seafloor` stream on the grid x_min + i·dx of the file:
+//! # detail = { rms_height = 2.0, length = 500.0, hurst = 1.0, dx = 1.0 }   # dx optional, 1 m
 //!
 //! [[source]]
 //! type = "sphere"             # or "cylinder" (radius, top, bottom?) or "prism" (x_min..y_max, top, bottom)
@@ -141,6 +144,9 @@ pub enum SeafloorSpec {
     Csv {
         /// File name.
         file: String,
+        /// Seeded relief added to the file's profile (omitted: the profile as it is).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        detail: Option<SeafloorDetail>,
     },
     /// A flat seafloor at `depth` over [`x_min`, `x_max`].
     Flat {
@@ -151,6 +157,56 @@ pub enum SeafloorSpec {
         /// End of the profile (> `x_min`).
         x_max: f64,
     },
+}
+
+/// Seeded von Kármán relief added to a CSV profile (`detail = { .. }`): what a map of that
+/// profile does not hold. Drawn from the reader's `seafloor` stream (a new realisation per
+/// seed) on the grid `x_min + i·dx` over the file's x-range; zero mean over the synthesis
+/// period, like [`SeafloorSpec::Synthetic`]'s relief.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeafloorDetail {
+    /// rms height of the relief (≥ 0).
+    pub rms_height: f64,
+    /// Characteristic length λ = 1/k₀ (> 0).
+    pub length: f64,
+    /// Hurst number ν in (0, 1].
+    pub hurst: f64,
+    /// Grid spacing of the result (default 1 m).
+    #[serde(default = "one")]
+    pub dx: f64,
+}
+
+impl SeafloorDetail {
+    /// `base` plus this relief, drawn from `stream`, on the grid `x_min + i·dx` of `base`'s
+    /// range. Errors name the field (`seafloor.detail.<name>`).
+    pub fn apply(
+        &self,
+        base: &Profile,
+        stream: &mut NoiseStream,
+    ) -> Result<Profile, SeafloorError> {
+        let (x_min, x_max) = base.range();
+        let vk = VonKarman {
+            mean_depth: 0.0,
+            rms_height: self.rms_height,
+            length: self.length,
+            hurst: self.hurst,
+            slope: 0.0,
+            x_min,
+            x_max,
+            dx: self.dx,
+        };
+        vk.validate("seafloor.detail.")?;
+        let relief = vk.synthesize(stream)?;
+        let mut hint = 0;
+        let depths = relief
+            .xs()
+            .iter()
+            .zip(relief.depths())
+            .map(|(&x, &h)| Ok(base.depth_near(x, &mut hint)? + h))
+            .collect::<Result<Vec<f64>, SeafloorError>>()?;
+        Profile::new(relief.xs().to_vec(), depths)
+    }
 }
 
 /// One buried source of a world description (`[[source]]`, chosen by `type`). Lengths in m,
@@ -421,8 +477,19 @@ impl WorldDescription {
                 };
                 vk.synthesize(stream).map_err(sf_err)?
             }
-            SeafloorSpec::Csv { file } => {
-                Profile::from_csv_path(&resolve_path(file, base)).map_err(sf_err)?
+            SeafloorSpec::Csv { file, detail } => {
+                let profile = Profile::from_csv_path(&resolve_path(file, base)).map_err(sf_err)?;
+                match detail {
+                    None => profile,
+                    Some(d) => d.apply(&profile, seafloor_stream).map_err(|e| match e {
+                        SeafloorError::Invalid { field, reason }
+                            if field.starts_with("seafloor.detail.") =>
+                        {
+                            invalid(field, &reason)
+                        }
+                        other => sf_err(other),
+                    })?,
+                }
             }
             SeafloorSpec::Flat {
                 depth,
@@ -706,6 +773,82 @@ x_max = 100.0
         assert!(e.to_string().contains("prof.csv"), "{e}");
     }
 
+    /// A CSV profile with `detail`: resolved from `dir`, seafloor stream of `seed`.
+    fn with_detail(dir: &Path, detail: &str, seed: u64) -> Result<Resolved, DescriptionError> {
+        let text = format!("[seafloor]\ntype = \"csv\"\nfile = \"prof.csv\"\n{detail}");
+        let p = Path::new("s.toml");
+        WorldDescription::parse(&text, p)?.resolve(
+            p,
+            Some(dir),
+            &mut NoiseStream::new(seed, "seafloor"),
+            0.0,
+        )
+    }
+
+    #[test]
+    fn csv_detail_adds_seeded_relief_to_the_profile() {
+        let dir = tempfile::tempdir().unwrap();
+        // A slope from 2000 m to 2100 m over 4 km, every 50 m.
+        let rows: String = (0..=80)
+            .map(|i| format!("{},{}\n", 50 * i, 2000.0 + 1.25 * i as f64))
+            .collect();
+        std::fs::write(dir.path().join("prof.csv"), format!("x,depth\n{rows}")).unwrap();
+        let detail = "detail = { rms_height = 3.0, length = 500.0, hurst = 1.0 }\n";
+        let a = with_detail(dir.path(), detail, 7).unwrap().seafloor;
+        // Same seed, same truth bit for bit; another seed, another one.
+        assert_eq!(a, with_detail(dir.path(), detail, 7).unwrap().seafloor);
+        assert_ne!(a, with_detail(dir.path(), detail, 8).unwrap().seafloor);
+        // On the 1 m default grid over the file's range, the relief around the profile.
+        assert_eq!(a.range(), (0.0, 4000.0));
+        assert_eq!(a.xs().len(), 4001);
+        let resid: Vec<f64> = a
+            .xs()
+            .iter()
+            .zip(a.depths())
+            .map(|(x, d)| d - (2000.0 + 0.025 * x))
+            .collect();
+        let rms = (resid.iter().map(|r| r * r).sum::<f64>() / resid.len() as f64).sqrt();
+        assert!(rms > 0.5 && rms < 8.0, "rms {rms}");
+        // rms 0: the profile itself at the grid nodes; no detail: the file's own nodes.
+        let zero = "detail = { rms_height = 0.0, length = 500.0, hurst = 1.0, dx = 10.0 }\n";
+        let z = with_detail(dir.path(), zero, 7).unwrap().seafloor;
+        assert_eq!(z.xs().len(), 401);
+        for (x, d) in z.xs().iter().zip(z.depths()) {
+            assert!((d - (2000.0 + 0.025 * x)).abs() < 1e-9, "{x} {d}");
+        }
+        assert_eq!(
+            with_detail(dir.path(), "", 7).unwrap().seafloor.xs().len(),
+            81
+        );
+        // Bad detail: the field is named; unknown keys are refused.
+        for (bad, field) in [
+            (
+                "rms_height = -1.0, length = 500.0, hurst = 1.0",
+                "seafloor.detail.rms_height",
+            ),
+            (
+                "rms_height = 1.0, length = 0.0, hurst = 1.0",
+                "seafloor.detail.length",
+            ),
+            (
+                "rms_height = 1.0, length = 500.0, hurst = 1.5",
+                "seafloor.detail.hurst",
+            ),
+            (
+                "rms_height = 1.0, length = 500.0, hurst = 1.0, dx = 0.0",
+                "seafloor.detail.dx",
+            ),
+        ] {
+            let e = with_detail(dir.path(), &format!("detail = {{ {bad} }}\n"), 1)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        let typo = "detail = { rms = 1.0, length = 500.0, hurst = 1.0 }\n";
+        let e = with_detail(dir.path(), typo, 1).unwrap_err().to_string();
+        assert!(e.contains("rms"), "{e}");
+    }
+
     /// Every variant, optional keys present and absent, and floats whose shortest decimal
     /// form is long (0.1 + 0.2, 776.226…, subnormals, −0.0, 1e300).
     fn awkward() -> Vec<WorldDescription> {
@@ -770,6 +913,19 @@ x_max = 100.0
             WorldDescription {
                 seafloor: SeafloorSpec::Csv {
                     file: "dir/prof \"1\".csv".into(),
+                    detail: None,
+                },
+                sources: sources[..1].to_vec(),
+            },
+            WorldDescription {
+                seafloor: SeafloorSpec::Csv {
+                    file: "p.csv".into(),
+                    detail: Some(SeafloorDetail {
+                        rms_height: 0.1 + 0.2,
+                        length: 1.0 / 3.0,
+                        hurst: 1.0,
+                        dx: 5e-324,
+                    }),
                 },
                 sources: sources[..1].to_vec(),
             },
