@@ -1,5 +1,6 @@
 //! The case study's error type, in a leaf module: every part of the survey uses it and
-//! it uses none of them (but the prior map's own error, from another leaf).
+//! it uses none of them (but the prior map's and the flight spec's own errors, from other
+//! leaves).
 
 use std::path::PathBuf;
 
@@ -11,6 +12,9 @@ pub enum SurveyError {
     /// A prior-map quality parameter out of range (the error names it).
     #[error(transparent)]
     PriorMap(#[from] super::prior_map::PriorMapError),
+    /// A closed-loop flight's spec refused (the error names the field).
+    #[error(transparent)]
+    Flight(#[from] crate::flight::error::FlightError),
     #[error("unknown scenario `{name}` (known: {known})")]
     UnknownScenario { name: String, known: String },
     #[error(transparent)]

@@ -11,6 +11,8 @@
 //!   `summary.md` and the figures from it.
 //! * [`plot`]: Fig. 5 and Fig. 7 (and the study's line plots) with plotters.
 //! * [`scaleout`]: `drape survey --plan`, `drape task`, `drape survey --merge` (docs/scale-out.md).
+//! * [`site`]: a surveyed line's map as the prior map, the map plus seeded detail as the
+//!   truth (the closed-loop check of a planned line, [`crate::flight`]).
 //! * [`mod@study`]: `drape study`: sweeps of timing offset, roughness, controller bandwidth and
 //!   estimator gains.
 
@@ -30,6 +32,7 @@ pub mod runner;
 pub mod scaleout;
 pub mod scenario;
 pub mod sensors;
+pub mod site;
 pub mod student;
 pub mod study;
 pub mod summary;

@@ -364,9 +364,22 @@ impl Survey {
 
     /// Write the world description of a spec into the work directory (one file per call).
     fn write_world(&self, spec: &RunSpec) -> Result<(PathBuf, WorldDescription), SurveyError> {
-        let desc = self.scenario.world_description(spec.case, &spec.seafloor)?;
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
         let path = self.work.path().join(format!("world_{n}.toml"));
+        let desc = match &self.scenario.site {
+            None => self.scenario.world_description(spec.case, &spec.seafloor)?,
+            // A site's truth: its map (written beside the world file) plus seeded detail.
+            Some(site) => {
+                let truth = path.with_extension("truth.csv");
+                let (lo, hi) = self.scenario.seafloor_range();
+                let csv = super::prior_map::to_csv(&site.rows(lo, hi));
+                std::fs::write(&truth, csv).map_err(|source| SurveyError::Io {
+                    path: truth.clone(),
+                    source,
+                })?;
+                site.world(&truth, spec.seafloor.length, spec.seafloor.hurst)
+            }
+        };
         desc.write(&path).map_err(|e| SurveyError::World {
             file: path.clone(),
             message: e.to_string(),
@@ -408,9 +421,11 @@ impl Survey {
         let altitude = sc.survey.altitude;
         let constant_depth = shallowest - altitude;
         // The vehicle starts on the planner's depth, as the scenario declares the mode starts.
-        let z0 = match sc.start_depth(&spec.planner) {
-            StartDepth::HeldDepth => constant_depth,
-            StartDepth::Altitude => {
+        let z0 = match (sc.start_depth(&spec.planner), &sc.site) {
+            (StartDepth::HeldDepth, _) => constant_depth,
+            // On a site the start is planned on its map (the truth is not known before).
+            (StartDepth::Altitude, Some(site)) => site.depth_at(x0) - altitude,
+            (StartDepth::Altitude, None) => {
                 world.seafloor_depth(x0).map_err(|e| SurveyError::World {
                     file: world_file.to_path_buf(),
                     message: e.to_string(),
@@ -448,16 +463,20 @@ impl Survey {
         world: &World,
     ) -> Result<(PathBuf, f64), SurveyError> {
         let (x0, x1) = self.scenario.x_range();
-        // The Planner sees only the prior map (smoothed truth + seeded error), never the truth.
+        // The Planner sees only the prior map (smoothed truth + seeded error, or a site's
+        // own map), never the truth.
         spec.prior_map.validate()?;
-        let map = super::prior_map::make(
-            &world.seafloor,
-            x0,
-            x1,
-            PRIOR_MAP_MARGIN,
-            spec.seed,
-            &spec.prior_map,
-        );
+        let map = match &self.scenario.site {
+            Some(site) => site.rows(x0 - PRIOR_MAP_MARGIN, x1 + PRIOR_MAP_MARGIN),
+            None => super::prior_map::make(
+                &world.seafloor,
+                x0,
+                x1,
+                PRIOR_MAP_MARGIN,
+                spec.seed,
+                &spec.prior_map,
+            ),
+        };
         let map_file = world_file.with_extension("prior.csv");
         std::fs::write(&map_file, super::prior_map::to_csv(&map)).map_err(|source| {
             SurveyError::Io {
@@ -664,6 +683,7 @@ impl Survey {
         }
         let rec = memory.into_recording();
         let _ = std::fs::remove_file(&world_file);
+        let _ = std::fs::remove_file(world_file.with_extension("truth.csv"));
         let map_file = world_file.with_extension("prior.csv");
         if let Some(dir) = &self.dump_dir {
             let name: String = label

@@ -13,6 +13,7 @@ use std::f64::consts::PI;
 
 use super::error::SurveyError;
 use super::prior_map::PriorMapQuality;
+use super::site::Site;
 
 /// 1 mGal in m/s².
 pub use crate::reduce::MGAL;
@@ -145,6 +146,10 @@ pub struct Scenario {
     /// The prior map's quality (a `[prior_map]` table; absent: the defaults).
     #[serde(default, skip_serializing_if = "PriorMapQuality::is_default")]
     pub prior_map: PriorMapQuality,
+    /// A surveyed line's map instead of the synthetic seafloor (absent: synthetic, as the
+    /// built-in scenarios): the line runs from 0 to `track.length`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<Site>,
 }
 
 /// A case with every derived quantity resolved.
@@ -258,6 +263,9 @@ impl Scenario {
             ));
         }
         self.prior_map.validate()?;
+        if let Some(site) = &self.site {
+            site.validate(self.track.length)?;
+        }
         if self.cases.is_empty() {
             return Err(SurveyError::Scenario("no [[case]]".into()));
         }
@@ -267,9 +275,13 @@ impl Scenario {
         Ok(())
     }
 
-    /// First and last along-track position of the line.
+    /// First and last along-track position of the line: centred on the anomaly, or from 0
+    /// on a site's line.
     pub fn x_range(&self) -> (f64, f64) {
-        (-0.5 * self.track.length, 0.5 * self.track.length)
+        match self.site {
+            Some(_) => (0.0, self.track.length),
+            None => (-0.5 * self.track.length, 0.5 * self.track.length),
+        }
     }
 
     /// Duration of the line, s.
