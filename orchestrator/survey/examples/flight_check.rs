@@ -139,5 +139,20 @@ fn main() -> Result<(), String> {
             flown.seeds.len()
         );
     }
+    // The optimal planner per seed, flown and on its own map (sorted by flown std).
+    let mut per: Vec<_> = flown
+        .rows
+        .iter()
+        .zip(&on_map.rows)
+        .filter(|(w, _)| w.planner == "optimal")
+        .collect();
+    per.sort_by(|a, b| a.0.std_mgal.total_cmp(&b.0.std_mgal));
+    println!("optimal per seed (sorted): seed std_sim std_map jerk_flown min_clear");
+    for (w, m) in per {
+        println!(
+            "  {:3} {:.4} {:.4} {:.3e} {:.2}",
+            w.seed, w.std_mgal, m.std_mgal, w.inband_jerk, w.min_clearance_m
+        );
+    }
     Ok(())
 }
