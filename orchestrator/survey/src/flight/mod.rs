@@ -8,6 +8,14 @@
 //! with the survey's headline setup (`interval_mean` sampling unless `sensor_sets` say
 //! otherwise, estimator on) and each row is the survey's statistics of that run: std of the
 //! raw 3-point reduction's error, lowest true altitude, the safety floor, in-band jerk.
+//!
+//! Measured with `examples/flight_check.rs` (3.5 km over a 150 m seamount at 2000 m, map every
+//! 25 m, 20 seeds, defaults): every run's std is eq 8 on its own flown jerk within 1–3 %. On
+//! its own map (detail 0) the optimal planner's std is 0.251 mGal against 0.253 predicted from
+//! that jerk; with detail (rms 0.5, 1, 2 m) it rises to 0.50, 1.03, 1.45 mGal: the Planner's
+//! online offset (seafloor − map, `map_bias_window` 600 s) follows the detail and replans
+//! (7 of 20 seeds near 1.9 mGal at 1 m). With the offset frozen (`map_bias_window` = 1e7) it
+//! stays 0.251 up to rms 2 m (lowest clearance 7.6 m), 0.60 at 4 m (6.1 m, the safety layer).
 
 pub mod error;
 #[cfg(test)]
