@@ -356,7 +356,7 @@ fn read_for_inspect(
     path: &std::path::Path,
 ) -> Result<
     (
-        drape_fmi2::ModelDescription,
+        drape::fmu::Description,
         drape::slave::ModelInfo,
         Vec<drape::fmu::FmuProblem>,
     ),
@@ -385,6 +385,49 @@ fn read_for_inspect(
             fmu.info().clone(),
             problems,
         ))
+    }
+}
+
+/// Each variable's attributes with its declared type applied, for `inspect --json`: FMI 2.0's
+/// from drape-fmi2, FMI 3.0's as the engine sees them (and what it cannot use, with why).
+fn effective_json(
+    md: &drape::fmu::Description,
+    info: &drape::slave::ModelInfo,
+) -> Vec<serde_json::Value> {
+    match md {
+        drape::fmu::Description::Fmi2(md) => md
+            .model_variables
+            .iter()
+            .map(|v| {
+                let mut e = serde_json::to_value(md.effective(v)).unwrap_or_default();
+                if let Some(o) = e.as_object_mut() {
+                    o.insert("name".into(), v.name.clone().into());
+                    o.insert(
+                        "initial".into(),
+                        v.initial_or_default().map(|i| i.name()).into(),
+                    );
+                }
+                e
+            })
+            .collect(),
+        drape::fmu::Description::Fmi3(_) => info
+            .variables
+            .iter()
+            .map(|v| {
+                serde_json::json!({
+                    "name": v.name,
+                    "type": v.fmi3_type.map(|t| t.name()),
+                    "unit": v.unit,
+                    "displayUnit": v.display_unit,
+                    "min": v.min,
+                    "max": v.max,
+                    "initial": v.initial.map(|i| i.name()),
+                })
+            })
+            .chain(info.unsupported.iter().map(|u| {
+                serde_json::json!({ "name": u.name, "unsupported": u.why })
+            }))
+            .collect(),
     }
 }
 
@@ -513,21 +556,7 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     }
     let (md, info, problems) = read_for_inspect(&args.fmu)?;
     if args.json {
-        let effective: Vec<_> = md
-            .model_variables
-            .iter()
-            .map(|v| {
-                let mut e = serde_json::to_value(md.effective(v)).unwrap_or_default();
-                if let Some(o) = e.as_object_mut() {
-                    o.insert("name".into(), v.name.clone().into());
-                    o.insert(
-                        "initial".into(),
-                        v.initial_or_default().map(|i| i.name()).into(),
-                    );
-                }
-                e
-            })
-            .collect();
+        let effective = effective_json(&md, &info);
         let doc = serde_json::json!({
             "modelDescription": md,
             "effective": effective,
@@ -545,7 +574,10 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         info.model_name,
         info.model_identifier
     );
-    out!("guid:       {}", info.guid);
+    match info.fmi_version {
+        drape::slave::FmiVersion::V2 => out!("guid:       {}", info.guid),
+        drape::slave::FmiVersion::V3 => out!("token:      {} (FMI 3.0)", info.guid),
+    }
     if let Some(t) = &info.generation_tool {
         out!("tool:       {t}");
     }
@@ -590,9 +622,13 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
             [
                 v.name.clone(),
                 v.vr.to_string(),
-                v.causality.name().to_string(),
+                if v.structural {
+                    "structuralParameter".to_string()
+                } else {
+                    v.causality.name().to_string()
+                },
                 v.variability.name().to_string(),
-                v.ty.name().to_string(),
+                v.fmi3_type.map_or(v.ty.name(), |t| t.name()).to_string(),
                 v.declared_type.clone().unwrap_or_default(),
                 plain_start(&info, v),
                 v.unit.clone().unwrap_or_default(),
@@ -629,6 +665,13 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         out!("alias sets (one value each; a master sets them through the settable one):");
         for (key, names) in &sets {
             out!("  {key}: {}", names.join(", "));
+        }
+    }
+    if !info.unsupported.is_empty() {
+        out!();
+        out!("read but not usable yet (refused where named):");
+        for u in &info.unsupported {
+            out!("  {}: {}", u.name, u.why);
         }
     }
     if !problems.is_empty() {

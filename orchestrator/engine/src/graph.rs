@@ -32,11 +32,13 @@ pub enum ConnectionError {
         connection: String,
         component: String,
     },
-    #[error("connection {connection}: component {component:?} has no variable {variable:?}")]
+    #[error("connection {connection}: component {component:?} has no variable {variable:?}{note}")]
     UnknownVariable {
         connection: String,
         component: String,
         variable: String,
+        /// Why, when the model has the name but drape cannot use it (an FMI 3.0 array, …).
+        note: String,
     },
     #[error("connection {connection}: {endpoint} has causality {causality}; a connection must start at an output")]
     StartNotOutput {
@@ -209,6 +211,7 @@ pub fn check_with(
                         connection: cname.clone(),
                         component: ep.component.clone(),
                         variable: ep.variable.clone(),
+                        note: components[ci].info.missing_note(&ep.variable),
                     });
                     None
                 }

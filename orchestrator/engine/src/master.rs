@@ -251,8 +251,13 @@ pub enum BuildError {
     Step(f64),
     #[error("component name {0:?} is used twice")]
     DuplicateName(String),
-    #[error("component {component:?} has no variable {variable:?} to record")]
-    UnknownVariable { component: String, variable: String },
+    #[error("component {component:?} has no variable {variable:?} to record{note}")]
+    UnknownVariable {
+        component: String,
+        variable: String,
+        /// Why, when the model has the name but drape cannot record it (an FMI 3.0 array, …).
+        note: String,
+    },
 }
 
 /// A failure during initialization or stepping. Names the component, the call and the time.
@@ -408,6 +413,7 @@ impl Master {
                     return Err(BuildError::UnknownVariable {
                         component: s.name.clone(),
                         variable: name.clone(),
+                        note: info.missing_note(name),
                     });
                 };
                 let slot = b.push(v.ty.space(), v.vr, v.start.as_ref());
@@ -422,6 +428,7 @@ impl Master {
                     return Err(BuildError::UnknownVariable {
                         component: s.name.clone(),
                         variable: name.clone(),
+                        note: s.slave.info().missing_note(name),
                     });
                 };
                 fixed.push((ci, format!("{}.{name}", s.name), v.clone()));

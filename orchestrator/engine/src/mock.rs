@@ -153,6 +153,8 @@ impl MockBuilder {
             declared_type: None,
             min: None,
             max: None,
+            fmi3_type: None,
+            structural: false,
         });
         self.start.push(start);
         self

@@ -126,6 +126,9 @@ pub enum ObserverError {
     Interrupted(&'static str),
     #[error("unknown column {0:?} selected (columns are <component>.<variable> of outputs)")]
     UnknownColumn(String),
+    /// A column the model has but drape cannot record yet (an FMI 3.0 array, Binary, Clock).
+    #[error("column {name:?} cannot be recorded: {why}")]
+    UnsupportedColumn { name: String, why: String },
 }
 
 /// Receives the columns once, then one sample per recorded tick, then the outcome.

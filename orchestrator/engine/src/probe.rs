@@ -5,7 +5,8 @@
 //! and `drape run` first load each distinct FMU in a child process (`drape __probe-fmu
 //! <fmu>`, with its own temporary directory, removed by the parent whatever happens): it
 //! loads the binary, resolves every FMI 2.0 Co-Simulation function and instantiates with the
-//! modelDescription's GUID. A child killed by a signal, or one that reports a problem, makes
+//! modelDescription's GUID (FMI 3.0: loads the binary and instantiates with the
+//! instantiationToken, which resolves the functions drape calls). A child killed by a signal, or one that reports a problem, makes
 //! the parent refuse the FMU with a message naming the binary and what failed. Code that
 //! crashes later, inside a step, still ends the run: that is not caught.
 
@@ -29,14 +30,23 @@ pub fn probe_here(path: &Path) -> Vec<String> {
         Err(e) => return vec![e.to_string()],
     };
     let info = fmu.info();
-    let rel = format!("binaries/linux64/{}.so", info.model_identifier);
+    let v3 = info.fmi_version == crate::slave::FmiVersion::V3;
+    let rel = format!(
+        "binaries/{}/{}.so",
+        crate::fmu::platform(info.fmi_version),
+        info.model_identifier
+    );
     let instantiate = || {
         let options = InstanceOptions {
             logging_on: false,
             echo_warnings: false,
         };
-        match fmu.instantiate("drape-probe", &options) {
+        match fmu.instantiate_slave("drape-probe", &options) {
             Ok(_) => Vec::new(),
+            Err(e) if v3 => vec![format!(
+                "{rel}: fmi3InstantiateCoSimulation with the instantiationToken {} failed: {e}",
+                info.guid
+            )],
             Err(e) => vec![format!(
                 "{rel}: fmi2Instantiate with the GUID {} failed: {e}",
                 info.guid
@@ -56,6 +66,11 @@ pub fn probe_here(path: &Path) -> Vec<String> {
         Ok(l) => l,
         Err(e) => return vec![format!("{rel} cannot be loaded: {e}")],
     };
+    if v3 {
+        // The functions drape calls are checked by instantiating (Fmu3Slave's load).
+        drop(lib);
+        return instantiate();
+    }
     // Every function an FMI 2.0 Co-Simulation binary must export (FMI 2.0.4 §2.1, §4.2):
     // drape-fmi2's list. SAFETY: the symbols are only looked up here, never called.
     let found = unsafe { Fmi2Symbols::load(&lib) };

@@ -88,12 +88,22 @@ pub struct Variable {
     /// integers, exact in f64). Values set by the master must lie within them.
     pub min: Option<f64>,
     pub max: Option<f64>,
+    /// The FMI 3.0 type of the variable (`Float32`, `UInt8`, …); `None` for FMI 2.0, whose
+    /// base type is [`Variable::ty`]. The engine sees every FMI 3.0 number as one of its four
+    /// spaces; the FMI 3.0 slave converts at its calls.
+    pub fmi3_type: Option<drape_fmi3::VariableType>,
+    /// An FMI 3.0 structural parameter: set only in Configuration Mode, which drape does not
+    /// enter, so never settable here.
+    pub structural: bool,
 }
 
 impl Variable {
     /// Can the master set this variable before or during initialization (parameters,
     /// inputs and start values of non-constant, non-calculated variables)?
     pub fn is_settable(&self) -> bool {
+        if self.structural {
+            return false;
+        }
         match self.causality {
             Causality::Input => true,
             Causality::Parameter => self.variability != Variability::Constant,
@@ -115,9 +125,26 @@ pub struct DefaultExperiment {
     pub tolerance: Option<f64>,
 }
 
+/// The FMI version of a model (the master never branches on it; import and inspection do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FmiVersion {
+    #[default]
+    V2,
+    V3,
+}
+
+/// A variable drape reads and shows but cannot set, connect or record yet (an FMI 3.0
+/// array, Binary or Clock): naming it is refused with `why`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unsupported {
+    pub name: String,
+    pub why: String,
+}
+
 /// Everything the master needs to know about a model, independent of how it is implemented.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ModelInfo {
+    pub fmi_version: FmiVersion,
     pub model_name: String,
     pub model_identifier: String,
     pub guid: String,
@@ -131,11 +158,22 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
     pub can_get_and_set_state: bool,
     pub can_handle_variable_step: bool,
+    /// Variables left out of [`ModelInfo::variables`] (FMI 3.0 arrays, Binary, Clock).
+    pub unsupported: Vec<Unsupported>,
 }
 
 impl ModelInfo {
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// Why `name` is not among the variables though the model has it (" (…)" for a
+    /// message), or "" for a name the model does not have.
+    pub fn missing_note(&self, name: &str) -> String {
+        self.unsupported
+            .iter()
+            .find(|u| u.name == name)
+            .map_or(String::new(), |u| format!(" ({})", u.why))
     }
 
     /// The alias set of `v`: every variable with its value reference and base type (FMI 2.0
@@ -234,6 +272,14 @@ pub enum SlaveError {
     /// A String value contained a NUL byte and cannot cross the C interface.
     #[error("{function}: string value contains a NUL byte")]
     NulInString { function: &'static str },
+    /// An FMI 3.0 integer that drape's 32-bit Integer values cannot hold, or a value the
+    /// variable's type cannot (a negative number for a UInt).
+    #[error("{function}: value reference {vr} holds {value}, beyond what drape's 32-bit Integers and the variable's type both hold")]
+    OutOfRange {
+        function: &'static str,
+        vr: ValueRef,
+        value: String,
+    },
     /// A call made in the wrong state (a bug in the caller, reported instead of panicking).
     #[error("{function} called in state {state}")]
     WrongState {

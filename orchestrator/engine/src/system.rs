@@ -75,11 +75,13 @@ pub enum ConfigError {
         component: String,
         known: Vec<String>,
     },
-    #[error("{origin}: component {component:?} has no variable {variable:?}")]
+    #[error("{origin}: component {component:?} has no variable {variable:?}{note}")]
     UnknownVariable {
         origin: String,
         component: String,
         variable: String,
+        /// Why, when the model has the name but drape cannot set it (an FMI 3.0 array, …).
+        note: String,
     },
     #[error("{origin}: {component}.{variable} ({causality}, {variability}) cannot be set; only parameters, inputs and exact/approx start values can")]
     NotSettable {
@@ -494,6 +496,7 @@ impl System {
                 origin: origin.into(),
                 component: component.into(),
                 variable: variable.into(),
+                note: info.missing_note(variable),
             })?;
         if !var.is_settable() {
             return Err(ConfigError::NotSettable {
@@ -710,8 +713,8 @@ impl System {
         };
         let mut setups = Vec::with_capacity(self.components.len());
         for (ci, c) in self.components.iter().enumerate() {
-            let slave = c.fmu.instantiate(&c.name, &options)?;
-            let mut s = ComponentSetup::new(&c.name, Box::new(slave)).multiplier(mult[ci]);
+            let slave = c.fmu.instantiate_slave(&c.name, &options)?;
+            let mut s = ComponentSetup::new(&c.name, slave).multiplier(mult[ci]);
             s.connectors = c.connectors.clone();
             for (cj, name, fixed) in self.requested(&config.columns) {
                 if cj == ci {
@@ -748,6 +751,23 @@ impl System {
     /// constant variables, by any of their alias names) are `fixed`, read once after
     /// initialization; the others (aliases of outputs, locals, inputs) are recorded each step.
     /// Names that match no variable are left out (the observers refuse them by name).
+    /// Why `name` is no column: the model's reason if it has the variable (an FMI 3.0
+    /// array, …), else unknown.
+    fn unknown_column(&self, name: &str) -> ObserverError {
+        let why = self.components.iter().find_map(|c| {
+            let var = name.strip_prefix(c.name.as_str())?.strip_prefix('.')?;
+            let info = c.fmu.info();
+            info.unsupported.iter().find(|u| u.name == var).map(|u| u.why.clone())
+        });
+        match why {
+            Some(why) => ObserverError::UnsupportedColumn {
+                name: name.into(),
+                why,
+            },
+            None => ObserverError::UnknownColumn(name.into()),
+        }
+    }
+
     fn requested(&self, columns: &[String]) -> Vec<(usize, String, bool)> {
         let mut out = Vec::new();
         for name in columns {
@@ -896,7 +916,7 @@ impl System {
             if !master.columns().iter().any(|c| &c.name == name)
                 && !master.fixed_names().any(|n| n == name)
             {
-                return Err(ObserverError::UnknownColumn(name.clone()).into());
+                return Err(self.unknown_column(name).into());
             }
         }
         let (staged, file) = crate::output::Staged::create(path)?;
@@ -940,12 +960,7 @@ fn open_shared(
         return Ok(Arc::clone(f));
     }
     let fmu = Fmu::open(path)?;
-    let once = fmu
-        .model_description()
-        .co_simulation
-        .as_ref()
-        .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process);
-    if !once {
+    if !fmu.once_per_process() {
         opened.insert(key, Arc::clone(&fmu));
     }
     Ok(fmu)

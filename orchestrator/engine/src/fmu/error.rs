@@ -9,7 +9,7 @@ use drape_fmi2 as md2;
 /// One structural problem of an FMU (all are listed by `drape check`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FmuProblem {
-    #[error("fmiVersion is {0:?}; drape imports FMI 2.0 only")]
+    #[error("fmiVersion is {0:?}; drape imports FMI 2.0 and 3.0 only")]
     FmiVersion(String),
     #[error("no <CoSimulation> element: drape imports Co-Simulation FMUs only")]
     NotCoSimulation,
@@ -58,6 +58,8 @@ pub enum FmuProblem {
     OutputsIndex(u32),
     #[error(transparent)]
     Validation(md2::Problem),
+    #[error(transparent)]
+    Validation3(drape_fmi3::Problem),
 }
 
 /// Why an FMU could not be opened or instantiated.
@@ -94,8 +96,9 @@ pub enum FmuError {
         binary: PathBuf,
         symbol: &'static str,
     },
-    #[error("{path}: fmi2Instantiate returned NULL for instance {instance:?} (does the guid in modelDescription.xml match the binary?){}", if messages.is_empty() { String::new() } else { format!("; FMU log: {}", messages.join(" | ")) })]
+    #[error("{path}: {function} returned NULL for instance {instance:?} (does the {} in modelDescription.xml match the binary?){}", if *function == "fmi2Instantiate" { "guid" } else { "instantiationToken" }, if messages.is_empty() { String::new() } else { format!("; FMU log: {}", messages.join(" | ")) })]
     Instantiate {
+        function: &'static str,
         path: PathBuf,
         instance: String,
         messages: Vec<String>,

@@ -61,7 +61,19 @@ pub(crate) struct LogState {
 const RECENT_MESSAGES: usize = 16;
 
 impl LogState {
-    fn push(&self, status: c_int, category: &str, message: &str) {
+    pub(super) fn new(instance: &str, echo: bool) -> LogState {
+        LogState {
+            instance: instance.into(),
+            echo,
+            recent: Mutex::new(VecDeque::with_capacity(RECENT_MESSAGES)),
+        }
+    }
+
+    pub(super) fn instance(&self) -> &str {
+        &self.instance
+    }
+
+    pub(super) fn push(&self, status: c_int, category: &str, message: &str) {
         let status = map_status(status);
         let line = format!("[{status} {category}] {message}");
         if self.echo && status >= FmiStatus::Warning {
@@ -75,12 +87,12 @@ impl LogState {
     }
 
     /// Takes the messages logged since the last call.
-    fn take(&self) -> Vec<String> {
+    pub(super) fn take(&self) -> Vec<String> {
         let mut q = self.recent.lock().unwrap_or_else(|e| e.into_inner());
         q.drain(..).collect()
     }
 
-    fn clear(&self) {
+    pub(super) fn clear(&self) {
         self.recent
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -114,7 +126,7 @@ unsafe extern "C" fn log_sink(
 }
 
 /// A status as the FMU returned it; a value FMI 2.0 does not define counts as Fatal.
-fn map_status(s: fmi2Status) -> FmiStatus {
+pub(super) fn map_status(s: fmi2Status) -> FmiStatus {
     FmiStatus::from_raw(s).unwrap_or(FmiStatus::Fatal)
 }
 
@@ -162,12 +174,12 @@ fn load_api(lib: &Library, fmu: &Fmu) -> Result<Fmi2Symbols, FmuError> {
 }
 
 /// Function `f` of the table; `None` is an FMU without it ([`load_api`] checked the required).
-fn function<F>(f: Option<F>, function: &'static str) -> Result<F, SlaveError> {
+pub(super) fn function<F>(f: Option<F>, function: &'static str) -> Result<F, SlaveError> {
     f.ok_or(SlaveError::Unsupported { function })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Health {
+pub(super) enum Health {
     Alive,
     /// fmi2Error seen: only fmi2FreeInstance may follow.
     Failed,
@@ -235,7 +247,7 @@ fn load_libpython(fmu: &Path) -> Result<libloading::os::unix::Library, FmuError>
 }
 
 /// `file://` URL of a directory, percent-encoding everything but unreserved characters and `/`.
-fn file_url(dir: &Path) -> String {
+pub(super) fn file_url(dir: &Path) -> String {
     let mut s = String::from("file://");
     for b in dir.to_string_lossy().bytes() {
         if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
@@ -283,11 +295,7 @@ impl FmuSlave {
         } else {
             None
         };
-        let log = Box::new(LogState {
-            instance: instance_name.into(),
-            echo: options.echo_warnings,
-            recent: Mutex::new(VecDeque::with_capacity(RECENT_MESSAGES)),
-        });
+        let log = Box::new(LogState::new(instance_name, options.echo_warnings));
         let log_env = Box::new(LogEnv {
             sink: log_sink,
             data: &*log as *const LogState,
@@ -321,6 +329,7 @@ impl FmuSlave {
         };
         if component.is_null() {
             return Err(FmuError::Instantiate {
+                function: "fmi2Instantiate",
                 path,
                 instance: instance_name.into(),
                 messages: log.take(),

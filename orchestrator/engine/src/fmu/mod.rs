@@ -7,34 +7,58 @@
 //! and shared (`Arc`) by all its instances, so it can be used from many threads.
 
 pub mod cache;
+mod describe3;
 mod error;
 mod hash;
 mod instance;
+mod instance3;
 pub mod unzip;
 
 pub use cache::UnpackCache;
 pub use error::{FmuError, FmuProblem};
 pub use hash::{file_sha256, sha256_hex};
+pub(crate) use describe3::model_info3;
 pub use instance::{FmuSlave, InstanceOptions};
+pub use instance3::Fmu3Slave;
 pub use unzip::{UnzipError, UnzipLimits};
 
 use crate::slave::{
-    Causality, DefaultExperiment, EnumItem, ModelInfo, Space, Value, VarType, Variable,
+    Causality, DefaultExperiment, EnumItem, FmiVersion, ModelInfo, Slave, Space, Value, VarType,
+    Variable,
 };
 use drape_fmi2 as md2;
+use drape_fmi3 as md3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// The platform directory of the binaries drape loads.
+/// The platform directory of the FMI 2.0 binaries drape loads.
 pub const PLATFORM: &str = "linux64";
+/// The platform directory of FMI 3.0 binaries (FMI 3.0 §2.5.1.1: `<arch>-<sys>`).
+pub const PLATFORM3: &str = "x86_64-linux";
+
+/// The platform directory of the binaries of an FMU of this version.
+pub fn platform(version: FmiVersion) -> &'static str {
+    match version {
+        FmiVersion::V2 => PLATFORM,
+        FmiVersion::V3 => PLATFORM3,
+    }
+}
+
+/// A model description as read, of either version (`drape inspect --json` writes it as read).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum Description {
+    Fmi2(md2::ModelDescription),
+    Fmi3(md3::ModelDescription),
+}
 
 /// An unzipped, checked FMU.
 #[derive(Debug)]
 pub struct Fmu {
     path: PathBuf,
     info: ModelInfo,
-    model_description: md2::ModelDescription,
+    model_description: Description,
     binary: PathBuf,
     resources: PathBuf,
     sha256: String,
@@ -115,31 +139,28 @@ impl Fmu {
                 path: path.to_owned(),
                 detail,
             })?;
-        let once = model_description
-            .co_simulation
-            .as_ref()
-            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process);
+        let once = once_per_process(&model_description);
         // Such an FMU gets a copy of its own (its library's globals are per copy).
         let dir = match dir {
             cache::Unpacked::Cached(_) if once => private()?,
             d => d,
         };
+        let platform = platform(info.fmi_version);
         let binary = dir
             .path()
             .join("binaries")
-            .join(PLATFORM)
+            .join(platform)
             .join(format!("{}.so", info.model_identifier));
         if !binary.is_file() && !info.model_identifier.is_empty() {
             problems.push(FmuProblem::MissingBinary {
-                expected: format!("binaries/{PLATFORM}/{}.so", info.model_identifier),
+                expected: format!("binaries/{platform}/{}.so", info.model_identifier),
                 found: list_binaries(dir.path()),
             });
         }
         let resources = dir.path().join("resources");
-        let warnings = if model_description.fmi_version.is_empty() {
-            Vec::new()
-        } else {
-            model_description.warnings()
+        let warnings = match &model_description {
+            Description::Fmi2(md) if !md.fmi_version.is_empty() => md.warnings(),
+            _ => Vec::new(),
         };
         Ok((
             Fmu {
@@ -167,8 +188,16 @@ impl Fmu {
         &self.warnings
     }
     /// Everything modelDescription.xml says, as read.
-    pub fn model_description(&self) -> &md2::ModelDescription {
+    pub fn model_description(&self) -> &Description {
         &self.model_description
+    }
+    /// Does the FMU declare `canBeInstantiatedOnlyOncePerProcess`?
+    pub fn once_per_process(&self) -> bool {
+        once_per_process(&self.model_description)
+    }
+    /// The binary this FMU's instances load.
+    pub fn binary(&self) -> &Path {
+        &self.binary
     }
     pub fn path(&self) -> &Path {
         &self.path
@@ -198,6 +227,32 @@ impl Fmu {
         options: &InstanceOptions,
     ) -> Result<FmuSlave, FmuError> {
         FmuSlave::new(Arc::clone(self), instance_name, options)
+    }
+
+    /// Loads the binary and instantiates it as its version says (fmi2Instantiate, or
+    /// fmi3InstantiateCoSimulation): the master sees both through [`Slave`].
+    pub fn instantiate_slave(
+        self: &Arc<Self>,
+        instance_name: &str,
+        options: &InstanceOptions,
+    ) -> Result<Box<dyn Slave>, FmuError> {
+        Ok(match self.info.fmi_version {
+            FmiVersion::V2 => Box::new(FmuSlave::new(Arc::clone(self), instance_name, options)?),
+            FmiVersion::V3 => Box::new(Fmu3Slave::new(Arc::clone(self), instance_name, options)?),
+        })
+    }
+}
+
+fn once_per_process(md: &Description) -> bool {
+    match md {
+        Description::Fmi2(md) => md
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process),
+        Description::Fmi3(md) => md
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process),
     }
 }
 
@@ -242,19 +297,29 @@ pub fn parse_model_description(text: &str) -> Result<(ModelInfo, Vec<FmuProblem>
 }
 
 /// [`parse_model_description`], also returning the whole model description as read.
+/// FMI 2.0 and 3.0 are read (each by its crate); another `fmiVersion` is a problem.
 pub fn read_model_description(
     text: &str,
-) -> Result<(md2::ModelDescription, ModelInfo, Vec<FmuProblem>), String> {
+) -> Result<(Description, ModelInfo, Vec<FmuProblem>), String> {
     let mut problems = Vec::new();
     let version = peek_fmi_version(text).ok_or("no fmiVersion attribute on the root element")?;
+    if version == "3.0" {
+        let md = md3::ModelDescription::from_text(text).map_err(|e| e.to_string())?;
+        let info = model_info3(&md, &mut problems);
+        return Ok((Description::Fmi3(md), info, problems));
+    }
     if version != "2.0" {
         problems.push(FmuProblem::FmiVersion(version));
-        return Ok((empty_description(), ModelInfo::default(), problems));
+        return Ok((
+            Description::Fmi2(empty_description()),
+            ModelInfo::default(),
+            problems,
+        ));
     }
     let md = md2::ModelDescription::from_text(text).map_err(|e| e.to_string())?;
     problems.extend(md.validate().into_iter().map(FmuProblem::Validation));
     let info = model_info(&md, &mut problems);
-    Ok((md, info, problems))
+    Ok((Description::Fmi2(md), info, problems))
 }
 
 fn empty_description() -> md2::ModelDescription {
@@ -342,6 +407,8 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
             declared_type: v.attributes.declared_type.clone(),
             min: eff.min,
             max: eff.max,
+            fmi3_type: None,
+            structural: false,
         });
     }
     alias_problems(&variables, problems);
@@ -387,6 +454,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
         .collect();
     let de = md.default_experiment.unwrap_or_default();
     ModelInfo {
+        fmi_version: FmiVersion::V2,
         model_name: md.model_name.clone(),
         model_identifier: cs.model_identifier.clone(),
         guid: md.guid.clone(),
@@ -403,6 +471,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
         },
         can_get_and_set_state: cs.can_get_and_set_fmu_state,
         can_handle_variable_step: cs.can_handle_variable_communication_step_size,
+        unsupported: Vec::new(),
     }
 }
 
@@ -574,9 +643,9 @@ mod tests {
 
     #[test]
     fn reports_wrong_version_and_missing_cosimulation() {
-        let md = MD.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#);
+        let md = MD.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="1.0""#);
         let (_, problems) = parse_model_description(&md).unwrap();
-        assert_eq!(problems, vec![FmuProblem::FmiVersion("3.0".into())]);
+        assert_eq!(problems, vec![FmuProblem::FmiVersion("1.0".into())]);
         let md = MD.replace(
             r#"<CoSimulation modelIdentifier="T" canGetAndSetFMUstate="true"/>"#,
             r#"<ModelExchange modelIdentifier="T"/>"#,

@@ -1,0 +1,659 @@
+//! [`Fmu3Slave`]: one FMI 3.0 Co-Simulation instance called through `libloading`, behind the
+//! same [`Slave`] trait as FMI 2.0's [`FmuSlave`](super::FmuSlave), so the master never asks
+//! which version it steps.
+//!
+//! The engine's four spaces are mapped onto FMI 3.0's typed functions here: a batched
+//! `get_real` over Float64 and Float32 variables becomes one fmi3GetFloat64 and one
+//! fmi3GetFloat32 call per run of equal types (value references are unique in FMI 3.0, so
+//! each one's type is known from the model description); Int8 … UInt64 and Enumerations
+//! (Int64) are carried as 32-bit Integers, a value beyond that is an error naming it, never
+//! wrapped. Instantiated with `eventModeUsed = false` and `earlyReturnAllowed = false`: the
+//! FMU handles its events inside fmi3DoStep, and a step always reaches its end or reports
+//! why. `terminateSimulation` becomes the termination request the master already honours
+//! (the step reported as Discard, [`Slave::terminated`] true, `lastSuccessfulTime` kept).
+//! The safety rules of FMI 2.0's instance hold here too (checked lengths, statuses read as
+//! `int`, nothing after fmi3Fatal, boxed logger state owned by the instance).
+
+use super::instance::{function, map_status, Health, LogState};
+use super::{Description, Fmu, FmuError};
+use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, ValueRef};
+use drape_fmi3::abi::{
+    fmi3Boolean, fmi3FMUState, fmi3Instance, fmi3InstanceEnvironment, fmi3Status, fmi3String,
+    fmi3ValueReference, Fmi3Symbols,
+};
+use drape_fmi3::VariableType as T;
+use libloading::Library;
+use std::collections::HashMap;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::sync::Arc;
+
+type Getter<V> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *mut V,
+    usize,
+) -> fmi3Status;
+type Setter<V> = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const V,
+    usize,
+) -> fmi3Status;
+
+/// Receives the FMU's messages: FMI 3.0 passes plain text (no printf format), so no C proxy.
+unsafe extern "C" fn log_message(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: the FMU passes NUL-terminated strings (or NULL, handled above).
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the `LogState` boxed in the Fmu3Slave that registered this callback;
+    // it lives until after fmi3FreeInstance.
+    let state = unsafe { &*(env as *const LogState) };
+    state.push(status, &text(category), &text(message));
+}
+
+/// The FMU's functions, loaded by name; the ones every run calls are present.
+fn load_api(lib: &Library, fmu: &Fmu) -> Result<Fmi3Symbols, FmuError> {
+    // SAFETY: an FMI 3.0 binary: each symbol of an FMI function's name has its signature.
+    let mut api = unsafe { Fmi3Symbols::load(lib) };
+    // The functions an FMI 3.0 Co-Simulation FMU must export to be run by drape; the
+    // other integer types and the state functions are looked up when used.
+    let required = [
+        ("fmi3InstantiateCoSimulation", api.fmi3InstantiateCoSimulation.is_some()),
+        ("fmi3FreeInstance", api.fmi3FreeInstance.is_some()),
+        ("fmi3EnterInitializationMode", api.fmi3EnterInitializationMode.is_some()),
+        ("fmi3ExitInitializationMode", api.fmi3ExitInitializationMode.is_some()),
+        ("fmi3Terminate", api.fmi3Terminate.is_some()),
+        ("fmi3DoStep", api.fmi3DoStep.is_some()),
+        ("fmi3GetFloat64", api.fmi3GetFloat64.is_some()),
+        ("fmi3SetFloat64", api.fmi3SetFloat64.is_some()),
+    ];
+    if let Some((missing, _)) = required.into_iter().find(|(_, present)| !present) {
+        return Err(FmuError::MissingSymbol {
+            path: fmu.path().to_owned(),
+            binary: fmu.binary.clone(),
+            symbol: missing,
+        });
+    }
+    let state = api.fmi3GetFMUState.is_some()
+        && api.fmi3SetFMUState.is_some()
+        && api.fmi3FreeFMUState.is_some();
+    if !(fmu.info().can_get_and_set_state && state) {
+        api.fmi3GetFMUState = None;
+        api.fmi3SetFMUState = None;
+        api.fmi3FreeFMUState = None;
+    }
+    Ok(api)
+}
+
+/// What the last fmi3DoStep said besides its status.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepReport {
+    terminate: bool,
+    last_successful_time: Option<f64>,
+}
+
+/// One FMI 3.0 instance. Not `Send`: create it on the thread that runs it.
+pub struct Fmu3Slave {
+    api: Fmi3Symbols,
+    instance: fmi3Instance,
+    saved_state: fmi3FMUState,
+    health: Health,
+    /// Each value reference's FMI 3.0 type (unique across types in FMI 3.0).
+    types: HashMap<ValueRef, T>,
+    /// Start and stop of setup_experiment, passed to fmi3EnterInitializationMode.
+    experiment: (f64, Option<f64>),
+    report: StepReport,
+    /// Reused buffers (8-byte cells hold any FMI 3.0 number), so calls do not allocate.
+    scratch: Vec<u64>,
+    cstr_buf: Vec<CString>,
+    ptr_buf: Vec<*const c_char>,
+    log: Box<LogState>,
+    library: Option<Library>,
+    fmu: Arc<Fmu>,
+}
+
+impl std::fmt::Debug for Fmu3Slave {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu3Slave")
+            .field("fmu", &self.fmu.path())
+            .field("instance", &self.log.instance())
+            .field("health", &self.health)
+            .finish()
+    }
+}
+
+fn value_types(fmu: &Fmu) -> HashMap<ValueRef, T> {
+    match fmu.model_description() {
+        Description::Fmi3(md) => md
+            .model_variables
+            .iter()
+            .map(|v| (v.value_reference, v.ty))
+            .collect(),
+        Description::Fmi2(_) => HashMap::new(),
+    }
+}
+
+/// The resource path FMI 3.0 passes: an absolute directory path with a trailing separator.
+fn resource_path(fmu: &Fmu) -> Option<CString> {
+    let dir = fmu.resources.is_dir().then(|| fmu.resources.to_string_lossy())?;
+    CString::new(format!("{dir}/")).ok()
+}
+
+impl Fmu3Slave {
+    pub(super) fn new(
+        fmu: Arc<Fmu>,
+        instance_name: &str,
+        options: &super::InstanceOptions,
+    ) -> Result<Fmu3Slave, FmuError> {
+        let path = fmu.path().to_owned();
+        // SAFETY: loading an FMU binary runs its constructors; that is what importing means.
+        let library = unsafe { Library::new(&fmu.binary) }.map_err(|e| FmuError::Load {
+            path: path.clone(),
+            binary: fmu.binary.clone(),
+            detail: e.to_string(),
+        })?;
+        // SAFETY: as above; the binary is loaded already, so this only counts a reference.
+        fmu.keep_loaded
+            .get_or_init(|| unsafe { Library::new(&fmu.binary) }.ok());
+        let api = load_api(&library, &fmu)?;
+        let c_name = CString::new(instance_name).map_err(|_| FmuError::BadInstanceName {
+            path: path.clone(),
+            instance: instance_name.into(),
+        })?;
+        let c_token =
+            CString::new(fmu.info().guid.as_str()).map_err(|_| FmuError::ModelDescription {
+                path: path.clone(),
+                detail: "instantiationToken contains a NUL byte".into(),
+            })?;
+        let resources = resource_path(&fmu);
+        let log = Box::new(LogState::new(instance_name, options.echo_warnings));
+        let instantiate = api
+            .fmi3InstantiateCoSimulation
+            .ok_or(FmuError::MissingSymbol {
+                path: path.clone(),
+                binary: fmu.binary.clone(),
+                symbol: "fmi3InstantiateCoSimulation",
+            })?;
+        // SAFETY: all strings are NUL-terminated and outlive the call; the environment is the
+        // boxed LogState owned by the returned Fmu3Slave; no intermediate variables.
+        let instance = unsafe {
+            instantiate(
+                c_name.as_ptr(),
+                c_token.as_ptr(),
+                resources.as_ref().map_or(std::ptr::null(), |r| r.as_ptr()),
+                0,
+                options.logging_on as fmi3Boolean,
+                0, // eventModeUsed
+                0, // earlyReturnAllowed
+                std::ptr::null(),
+                0,
+                &*log as *const LogState as *mut c_void,
+                Some(log_message),
+                None,
+            )
+        };
+        if instance.is_null() {
+            return Err(FmuError::Instantiate {
+                function: "fmi3InstantiateCoSimulation",
+                path,
+                instance: instance_name.into(),
+                messages: log.take(),
+            });
+        }
+        Ok(Fmu3Slave {
+            api,
+            instance,
+            saved_state: std::ptr::null_mut(),
+            health: Health::Alive,
+            types: value_types(&fmu),
+            experiment: (0.0, None),
+            report: StepReport::default(),
+            scratch: Vec::new(),
+            cstr_buf: Vec::new(),
+            ptr_buf: Vec::new(),
+            log,
+            library: Some(library),
+            fmu,
+        })
+    }
+
+    pub fn fmu(&self) -> &Arc<Fmu> {
+        &self.fmu
+    }
+
+    fn alive(&self, function: &'static str) -> Result<(), SlaveError> {
+        match self.health {
+            Health::Alive => Ok(()),
+            Health::Failed => Err(SlaveError::WrongState {
+                function,
+                state: "failed (after fmi3Error)",
+            }),
+            Health::Dead => Err(SlaveError::WrongState {
+                function,
+                state: "dead (after fmi3Fatal)",
+            }),
+        }
+    }
+
+    /// Maps a returned status; Warning is success (its message was logged).
+    fn check(&mut self, function: &'static str, status: fmi3Status) -> Result<(), SlaveError> {
+        let status = map_status(status);
+        match status {
+            FmiStatus::Ok | FmiStatus::Warning => Ok(()),
+            _ => {
+                match status {
+                    FmiStatus::Error => self.health = Health::Failed,
+                    FmiStatus::Fatal => self.health = Health::Dead,
+                    _ => {}
+                }
+                Err(SlaveError::Status {
+                    function,
+                    status,
+                    messages: self.log.take(),
+                })
+            }
+        }
+    }
+
+    fn type_of(&self, function: &'static str, vr: ValueRef) -> Result<T, SlaveError> {
+        self.types
+            .get(&vr)
+            .copied()
+            .ok_or(SlaveError::UnknownValueRef {
+                function,
+                space: crate::slave::Space::Real,
+                vr,
+            })
+    }
+
+    /// The end of the run of value references of one type starting at `from`.
+    fn run_end(&self, function: &'static str, vrs: &[ValueRef], from: usize) -> Result<(T, usize), SlaveError> {
+        let ty = self.type_of(function, vrs[from])?;
+        let mut end = from + 1;
+        while end < vrs.len() && self.types.get(&vrs[end]) == Some(&ty) {
+            end += 1;
+        }
+        Ok((ty, end))
+    }
+
+    /// One typed get of `vrs` through the scratch cells, converted into `out`.
+    fn get_typed<V: Copy, O>(
+        &mut self,
+        name: &'static str,
+        f: Option<Getter<V>>,
+        vrs: &[ValueRef],
+        out: &mut [O],
+        convert: impl Fn(V) -> Option<O>,
+    ) -> Result<(), SlaveError> {
+        const { assert!(std::mem::size_of::<V>() <= 8 && std::mem::align_of::<V>() <= 8) };
+        let call = function(f, name)?;
+        self.scratch.clear();
+        self.scratch.resize(vrs.len(), 0);
+        let cells = self.scratch.as_mut_ptr() as *mut V;
+        // SAFETY: `cells` has room for vrs.len() values of V (each fits an 8-byte cell).
+        let s = unsafe { call(self.instance, vrs.as_ptr(), vrs.len(), cells, vrs.len()) };
+        self.check(name, s)?;
+        for (i, (o, vr)) in out.iter_mut().zip(vrs).enumerate() {
+            // SAFETY: the FMU wrote vrs.len() values of V; i is below that.
+            let v = unsafe { *cells.add(i) };
+            *o = convert(v).ok_or_else(|| SlaveError::OutOfRange {
+                function: name,
+                vr: *vr,
+                value: "a value".into(),
+            })?;
+        }
+        Ok(())
+    }
+
+    /// One typed set of `values`, each converted into the FMU's type first.
+    fn set_typed<V: Copy, I: Copy + std::fmt::Display>(
+        &mut self,
+        name: &'static str,
+        f: Option<Setter<V>>,
+        vrs: &[ValueRef],
+        values: &[I],
+        convert: impl Fn(I) -> Option<V>,
+    ) -> Result<(), SlaveError> {
+        const { assert!(std::mem::size_of::<V>() <= 8 && std::mem::align_of::<V>() <= 8) };
+        let call = function(f, name)?;
+        self.scratch.clear();
+        self.scratch.resize(vrs.len(), 0);
+        let cells = self.scratch.as_mut_ptr() as *mut V;
+        for (i, (x, vr)) in values.iter().zip(vrs).enumerate() {
+            let v = convert(*x).ok_or_else(|| SlaveError::OutOfRange {
+                function: name,
+                vr: *vr,
+                value: x.to_string(),
+            })?;
+            // SAFETY: `cells` has room for vrs.len() values of V; i is below that.
+            unsafe { cells.add(i).write(v) };
+        }
+        // SAFETY: vrs.len() values of V were written above.
+        let s = unsafe { call(self.instance, vrs.as_ptr(), vrs.len(), cells, vrs.len()) };
+        self.check(name, s)
+    }
+}
+
+/// Dispatches one run of integer-space value references on its FMI 3.0 type.
+macro_rules! integer_run {
+    ($self:ident, $ty:expr, $vrs:expr, $data:expr, $how:ident) => {{
+        let api = $self.api;
+        match $ty {
+            T::Int8 => integer_run!(@$how $self, "Int8", api.fmi3GetInt8, api.fmi3SetInt8, $vrs, $data, i8),
+            T::UInt8 => integer_run!(@$how $self, "UInt8", api.fmi3GetUInt8, api.fmi3SetUInt8, $vrs, $data, u8),
+            T::Int16 => integer_run!(@$how $self, "Int16", api.fmi3GetInt16, api.fmi3SetInt16, $vrs, $data, i16),
+            T::UInt16 => integer_run!(@$how $self, "UInt16", api.fmi3GetUInt16, api.fmi3SetUInt16, $vrs, $data, u16),
+            T::Int32 => integer_run!(@$how $self, "Int32", api.fmi3GetInt32, api.fmi3SetInt32, $vrs, $data, i32),
+            T::UInt32 => integer_run!(@$how $self, "UInt32", api.fmi3GetUInt32, api.fmi3SetUInt32, $vrs, $data, u32),
+            T::UInt64 => integer_run!(@$how $self, "UInt64", api.fmi3GetUInt64, api.fmi3SetUInt64, $vrs, $data, u64),
+            _ => integer_run!(@$how $self, "Int64", api.fmi3GetInt64, api.fmi3SetInt64, $vrs, $data, i64),
+        }
+    }};
+    (@get $self:ident, $name:literal, $get:expr, $set:expr, $vrs:expr, $data:expr, $t:ty) => {
+        $self.get_typed(concat!("fmi3Get", $name), $get, $vrs, $data, |v: $t| i32::try_from(v).ok())
+    };
+    (@set $self:ident, $name:literal, $get:expr, $set:expr, $vrs:expr, $data:expr, $t:ty) => {
+        $self.set_typed(concat!("fmi3Set", $name), $set, $vrs, $data, |v: i32| <$t>::try_from(v).ok())
+    };
+}
+
+impl Slave for Fmu3Slave {
+    fn info(&self) -> &ModelInfo {
+        self.fmu.info()
+    }
+
+    /// FMI 3.0 has no fmi2SetupExperiment: start and stop go to fmi3EnterInitializationMode.
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), SlaveError> {
+        self.alive("fmi3EnterInitializationMode")?;
+        self.experiment = (start_time, stop_time);
+        Ok(())
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi3EnterInitializationMode")?;
+        let call = function(
+            self.api.fmi3EnterInitializationMode,
+            "fmi3EnterInitializationMode",
+        )?;
+        let (start, stop) = self.experiment;
+        // SAFETY: instance is live; no tolerance (a fixed-step master).
+        let s = unsafe {
+            call(
+                self.instance,
+                0,
+                0.0,
+                start,
+                stop.is_some() as fmi3Boolean,
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi3EnterInitializationMode", s)
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi3ExitInitializationMode")?;
+        let call = function(
+            self.api.fmi3ExitInitializationMode,
+            "fmi3ExitInitializationMode",
+        )?;
+        // SAFETY: instance is live.
+        let s = unsafe { call(self.instance) };
+        self.check("fmi3ExitInitializationMode", s)
+    }
+
+    fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError> {
+        check_len("fmi3SetFloat64", vrs.len(), values.len())?;
+        self.alive("fmi3SetFloat64")?;
+        let mut i = 0;
+        while i < vrs.len() {
+            let (ty, end) = self.run_end("fmi3SetFloat64", vrs, i)?;
+            let (r, v) = (&vrs[i..end], &values[i..end]);
+            if ty == T::Float32 {
+                let f = self.api.fmi3SetFloat32;
+                self.set_typed("fmi3SetFloat32", f, r, v, |x: f64| Some(x as f32))?;
+            } else {
+                let f = self.api.fmi3SetFloat64;
+                self.set_typed("fmi3SetFloat64", f, r, v, Some)?;
+            }
+            i = end;
+        }
+        Ok(())
+    }
+
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
+        check_len("fmi3SetInt32", vrs.len(), values.len())?;
+        self.alive("fmi3SetInt32")?;
+        let mut i = 0;
+        while i < vrs.len() {
+            let (ty, end) = self.run_end("fmi3SetInt32", vrs, i)?;
+            integer_run!(self, ty, &vrs[i..end], &values[i..end], set)?;
+            i = end;
+        }
+        Ok(())
+    }
+
+    fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError> {
+        check_len("fmi3SetBoolean", vrs.len(), values.len())?;
+        self.alive("fmi3SetBoolean")?;
+        let f = self.api.fmi3SetBoolean;
+        self.set_typed("fmi3SetBoolean", f, vrs, values, |b: bool| Some(b as fmi3Boolean))
+    }
+
+    fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {
+        check_len("fmi3SetString", vrs.len(), values.len())?;
+        self.alive("fmi3SetString")?;
+        let call = function(self.api.fmi3SetString, "fmi3SetString")?;
+        self.cstr_buf.clear();
+        for v in values {
+            self.cstr_buf.push(
+                CString::new(v.as_str()).map_err(|_| SlaveError::NulInString {
+                    function: "fmi3SetString",
+                })?,
+            );
+        }
+        self.ptr_buf.clear();
+        self.ptr_buf
+            .extend(self.cstr_buf.iter().map(|c| c.as_ptr()));
+        // SAFETY: equal lengths checked above; the CStrings live until after the call.
+        let s = unsafe {
+            call(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.ptr_buf.as_ptr(),
+                vrs.len(),
+            )
+        };
+        self.check("fmi3SetString", s)
+    }
+
+    fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), SlaveError> {
+        check_len("fmi3GetFloat64", vrs.len(), out.len())?;
+        self.alive("fmi3GetFloat64")?;
+        let mut i = 0;
+        while i < vrs.len() {
+            let (ty, end) = self.run_end("fmi3GetFloat64", vrs, i)?;
+            let (r, o) = (&vrs[i..end], &mut out[i..end]);
+            if ty == T::Float32 {
+                let f = self.api.fmi3GetFloat32;
+                self.get_typed("fmi3GetFloat32", f, r, o, |x: f32| Some(f64::from(x)))?;
+            } else {
+                let f = self.api.fmi3GetFloat64;
+                self.get_typed("fmi3GetFloat64", f, r, o, Some)?;
+            }
+            i = end;
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
+        check_len("fmi3GetInt32", vrs.len(), out.len())?;
+        self.alive("fmi3GetInt32")?;
+        let mut i = 0;
+        while i < vrs.len() {
+            let (ty, end) = self.run_end("fmi3GetInt32", vrs, i)?;
+            integer_run!(self, ty, &vrs[i..end], &mut out[i..end], get)?;
+            i = end;
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError> {
+        check_len("fmi3GetBoolean", vrs.len(), out.len())?;
+        self.alive("fmi3GetBoolean")?;
+        let f = self.api.fmi3GetBoolean;
+        self.get_typed("fmi3GetBoolean", f, vrs, out, |b: fmi3Boolean| Some(b != 0))
+    }
+
+    fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError> {
+        check_len("fmi3GetString", vrs.len(), out.len())?;
+        self.alive("fmi3GetString")?;
+        let call = function(self.api.fmi3GetString, "fmi3GetString")?;
+        self.ptr_buf.clear();
+        self.ptr_buf.resize(vrs.len(), std::ptr::null());
+        // SAFETY: equal lengths checked above.
+        let s = unsafe {
+            call(
+                self.instance,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.ptr_buf.as_mut_ptr(),
+                vrs.len(),
+            )
+        };
+        self.check("fmi3GetString", s)?;
+        for (o, p) in out.iter_mut().zip(&self.ptr_buf) {
+            o.clear();
+            if !p.is_null() {
+                // SAFETY: the FMU returns NUL-terminated strings valid until its next call.
+                o.push_str(&unsafe { CStr::from_ptr(*p) }.to_string_lossy());
+            }
+        }
+        Ok(())
+    }
+
+    /// fmi3DoStep; `terminateSimulation` (with fmi3OK or fmi3Discard) is reported as a
+    /// Discard the master asks [`Slave::terminated`] about, as FMI 2.0's request is.
+    fn do_step(&mut self, time: f64, step: f64, no_set_prior: bool) -> Result<(), SlaveError> {
+        self.alive("fmi3DoStep")?;
+        let call = function(self.api.fmi3DoStep, "fmi3DoStep")?;
+        let (mut event, mut terminate, mut early, mut last) = (0u8, 0u8, 0u8, f64::NAN);
+        // SAFETY: instance is live; the out-arguments outlive the call.
+        let s = unsafe {
+            call(
+                self.instance,
+                time,
+                step,
+                no_set_prior as fmi3Boolean,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            )
+        };
+        self.report = StepReport {
+            terminate: terminate != 0,
+            last_successful_time: last.is_finite().then_some(last),
+        };
+        self.check("fmi3DoStep", s)?;
+        if early != 0 {
+            return Err(SlaveError::WrongState {
+                function: "fmi3DoStep",
+                state: "returned early though instantiated with earlyReturnAllowed = false",
+            });
+        }
+        if self.report.terminate {
+            return Err(SlaveError::Status {
+                function: "fmi3DoStep",
+                status: FmiStatus::Discard,
+                messages: std::iter::once("terminateSimulation = true".to_string())
+                    .chain(self.log.take())
+                    .collect(),
+            });
+        }
+        Ok(())
+    }
+
+    fn save_state(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi3GetFMUState")?;
+        let get = function(self.api.fmi3GetFMUState, "fmi3GetFMUState")?;
+        // SAFETY: passing our previous state pointer (or NULL) lets the FMU reuse it.
+        let s = unsafe { get(self.instance, &mut self.saved_state) };
+        self.check("fmi3GetFMUState", s)
+    }
+
+    fn restore_state(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi3SetFMUState")?;
+        let set = function(self.api.fmi3SetFMUState, "fmi3SetFMUState")?;
+        if self.saved_state.is_null() {
+            return Err(SlaveError::WrongState {
+                function: "fmi3SetFMUState",
+                state: "no saved state",
+            });
+        }
+        // SAFETY: saved_state came from fmi3GetFMUState of this instance.
+        let s = unsafe { set(self.instance, self.saved_state) };
+        self.check("fmi3SetFMUState", s)
+    }
+
+    /// The last fmi3DoStep's `terminateSimulation` (not after fmi3Fatal).
+    fn terminated(&mut self) -> bool {
+        self.health != Health::Dead && self.report.terminate
+    }
+
+    /// The last fmi3DoStep's `lastSuccessfulTime`, if finite.
+    fn last_successful_time(&mut self) -> Option<f64> {
+        (self.health != Health::Dead)
+            .then_some(self.report.last_successful_time)
+            .flatten()
+    }
+
+    fn terminate(&mut self) -> Result<(), SlaveError> {
+        self.alive("fmi3Terminate")?;
+        let call = function(self.api.fmi3Terminate, "fmi3Terminate")?;
+        // SAFETY: instance is live.
+        let s = unsafe { call(self.instance) };
+        self.check("fmi3Terminate", s)
+    }
+}
+
+impl Drop for Fmu3Slave {
+    fn drop(&mut self) {
+        if self.health == Health::Dead {
+            // After fmi3Fatal no function may be called; unloading a live instance's code
+            // would be worse than leaking it.
+            std::mem::forget(self.library.take());
+            return;
+        }
+        if !self.saved_state.is_null() {
+            if let Some(free_state) = self.api.fmi3FreeFMUState {
+                // SAFETY: state from this instance, freed once.
+                unsafe { free_state(self.instance, &mut self.saved_state) };
+            }
+        }
+        if let Some(free_instance) = self.api.fmi3FreeInstance {
+            // SAFETY: the instance is freed exactly once, before its library is unloaded.
+            unsafe { free_instance(self.instance) };
+        }
+        self.log.clear();
+    }
+}
