@@ -1,0 +1,240 @@
+//! FMI 3.0 import with a real binary: `tests/foreign3/counter3.c` (our own small FMI 3.0
+//! Co-Simulation FMU) is compiled with `cc` (or `$CC`) and packed here, then inspected,
+//! checked and run alone, stepped by the master beside a mock under both algorithms, and
+//! run in an SSP system with drape's FMI 2.0 PassThrough.
+
+mod common;
+
+use drape::fmu::{Fmu, InstanceOptions};
+use drape::mock::MockBuilder;
+use drape::observer::MemoryObserver;
+use drape::ssp::{ConnectionSpec, Endpoint};
+use drape::{Algorithm, ComponentSetup, Master, MasterOptions};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const TOKEN: &str = "{c0a7e3-counter3-1}";
+
+fn source_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/foreign3")
+}
+
+/// Builds Counter3.fmu once per test binary (in a directory kept until the process ends).
+fn counter3() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let so = dir.join("Counter3.so");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let ok = std::process::Command::new(cc)
+            .args(["-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Werror"])
+            .args(["-fvisibility=hidden", &format!("-DMODEL_TOKEN=\"{TOKEN}\"")])
+            .arg(source_dir().join("counter3.c"))
+            .arg("-o")
+            .arg(&so)
+            .status()
+            .unwrap();
+        assert!(ok.success(), "compiling counter3.c failed");
+        let fmu = dir.join("Counter3.fmu");
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
+        let opts = zip::write::SimpleFileOptions::default();
+        let files = [
+            ("modelDescription.xml", source_dir().join("Counter3/modelDescription.xml")),
+            ("binaries/x86_64-linux/Counter3.so", so),
+        ];
+        for (name, path) in files {
+            z.start_file(name, opts).unwrap();
+            std::io::Write::write_all(&mut z, &std::fs::read(path).unwrap()).unwrap();
+        }
+        z.finish().unwrap();
+        fmu
+    })
+}
+
+fn ep(c: &str, v: &str) -> Endpoint {
+    Endpoint {
+        component: c.into(),
+        variable: v.into(),
+    }
+}
+
+#[test]
+fn inspect_and_check_read_an_fmi3_fmu() {
+    let fmu = common::path_str(counter3());
+    let o = common::drape(&["inspect", fmu]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(out.contains(&format!("token:      {TOKEN} (FMI 3.0)")), "{out}");
+    for row in ["y32 ", "Float32", "UInt8", "Int64", "mode ", "1 (slow)"] {
+        assert!(out.contains(row), "{row}: {out}");
+    }
+    let o = common::drape(&["check", fmu]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let o = common::drape(&["inspect", "--json", fmu]);
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["modelDescription"]["instantiationToken"], TOKEN);
+    assert_eq!(doc["modelDescription"]["modelVariables"][5]["type"], "Float32");
+}
+
+/// Every type crosses: y = Σ k·u·h, counts in Int32, Int64, UInt8, Boolean, the String and
+/// Enumeration echoed; a String parameter and an Enumeration input set by name.
+#[test]
+fn run_of_an_fmi3_fmu_sets_and_reads_every_scalar_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.csv");
+    let o = common::drape(&[
+        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&out),
+        "--set", "Counter3.u=2", "--set", "Counter3.k=0.5", "--set", "Counter3.name=hello",
+        "--set", "Counter3.mode=fast", "--columns",
+        "Counter3.y,Counter3.y32,Counter3.count,Counter3.big,Counter3.small,Counter3.odd,Counter3.mode_out",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let csv = common::Csv::read(&out);
+    assert_eq!(csv.rows.len(), 11);
+    let mut y = 0.0f64;
+    for (k, row) in csv.rows.iter().enumerate().skip(1) {
+        y += 0.5 * 2.0 * 0.1;
+        let n = k as f64;
+        let want = [y, f64::from(y as f32), n, 3e6 * n, n, (k % 2) as f64, 2.0];
+        assert_eq!(row[1..], want, "row {k}");
+    }
+    // Not selected as a column, the String output is in the full run's header-free CSV.
+    let all = dir.path().join("all.csv");
+    let o = common::drape(&[
+        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&all),
+        "--set", "Counter3.name=hello",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = std::fs::read_to_string(&all).unwrap();
+    assert!(text.contains("\"hello\""), "{text}");
+}
+
+#[test]
+fn terminate_simulation_ends_the_run_cleanly_at_the_last_successful_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.csv");
+    let o = common::drape(&[
+        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&out),
+        "--set", "Counter3.u=1", "--set", "Counter3.stop_at=0.45", "--columns", "Counter3.count",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let csv = common::Csv::read(&out);
+    assert_eq!(csv.status(), "# status: terminated by Counter3 at t = 0.45");
+    let last = csv.rows.last().unwrap();
+    assert_eq!(last[..], [0.45, 5.0]);
+    assert_eq!(csv.rows.len(), 6, "t = 0 … 0.4, then the row at 0.45");
+}
+
+#[test]
+fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.csv");
+    // big = 3e6 · count passes 2^31 at step 716.
+    let o = common::drape(&[
+        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&out),
+        "--stop-time", "100",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
+    let err = common::stderr(&o);
+    assert!(err.contains("fmi3GetInt64") && err.contains("32-bit"), "{err}");
+    let o = common::drape(&["run", common::path_str(counter3()), "--set", "Counter3.nope=1"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+fn counter_and_source(algorithm: Algorithm) -> Vec<(f64, f64)> {
+    let fmu = Fmu::open(counter3()).unwrap();
+    let c = fmu.instantiate_slave("c", &InstanceOptions::default()).unwrap();
+    let src = MockBuilder::new("Src").output("u", 0.0).build(|io, t, h| {
+        io.set_real("u", 0.5 * (t + h));
+        Ok(())
+    });
+    let mut master = Master::new(
+        vec![ComponentSetup::new("c", c), ComponentSetup::new("src", Box::new(src))],
+        &[ConnectionSpec {
+            from: ep("src", "u"),
+            to: ep("c", "u"),
+            delayed: false,
+            ..ConnectionSpec::default()
+        }],
+        MasterOptions {
+            algorithm,
+            ..MasterOptions::default()
+        },
+    )
+    .unwrap();
+    let mut obs = MemoryObserver::new();
+    master.run(30, &mut [&mut obs]).unwrap();
+    let rec = obs.into_recording();
+    let (y, u) = (rec.column("c.y").unwrap(), rec.column("src.u").unwrap());
+    y.iter().copied().zip(u.iter().copied()).collect()
+}
+
+/// The master steps an FMI 3.0 slave as any other: under Gauss-Seidel it sees the source's
+/// output of the same tick, under Jacobi the one before.
+#[test]
+fn the_master_steps_an_fmi3_slave_under_both_algorithms() {
+    for (algorithm, lag) in [(Algorithm::GaussSeidel, 0), (Algorithm::Jacobi, 1)] {
+        let rows = counter_and_source(algorithm);
+        let mut y = 0.0f64;
+        for k in 1..rows.len() {
+            let seen = if k > lag { rows[k - lag].1 } else { 0.0 };
+            y += seen * 0.1;
+            assert_eq!(rows[k].0, y, "{algorithm:?} tick {k}");
+        }
+    }
+}
+
+/// An SSP system of an FMI 2.0 and an FMI 3.0 component: PassThrough (FMI 2.0) feeds the
+/// counter (FMI 3.0); the counter's output feeds PassThrough back through a delayed
+/// connection. Under Gauss-Seidel u_c at tick k is PassThrough's y of tick k, which is the
+/// counter's y at the end of tick k−1.
+#[test]
+fn a_system_of_fmi2_and_fmi3_components_runs_with_both_algorithms() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(counter3(), dir.path().join("Counter3.fmu")).unwrap();
+    std::fs::copy(common::fmu("PassThrough"), dir.path().join("PassThrough.fmu")).unwrap();
+    let ssd = dir.path().join("mixed.ssd");
+    std::fs::write(&ssd, MIXED).unwrap();
+    for jacobi in [false, true] {
+        let out = dir.path().join(format!("m{jacobi}.csv"));
+        let mut args = vec!["run", common::path_str(&ssd), "-q", "-o", common::path_str(&out)];
+        args.extend(["--set", "c.k=1", "--set", "p.u=1", "--columns", "c.y,p.y"]);
+        if jacobi {
+            args.push("--jacobi");
+        }
+        let o = common::drape(&args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let csv = common::Csv::read(&out);
+        let (cy, py) = (csv.column("c.y"), csv.column("p.y"));
+        assert_eq!(csv.rows.len(), 11);
+        for k in 1..csv.rows.len() {
+            // The counter integrates what PassThrough passed on in this tick (GS) or the
+            // tick before (Jacobi); PassThrough's y is its input of its last step.
+            let u = if jacobi { py[k - 1] } else { py[k] };
+            assert_eq!(cy[k], cy[k - 1] + u * 0.1, "jacobi={jacobi} tick {k}");
+        }
+        // The loop closes: PassThrough passes the counter's delayed output on.
+        assert_eq!(py[3], cy[2], "jacobi={jacobi}");
+    }
+}
+
+const MIXED: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0" name="mixed">
+  <ssd:System name="mixed">
+    <ssd:Elements>
+      <ssd:Component name="p" source="PassThrough.fmu"/>
+      <ssd:Component name="c" source="Counter3.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="p" startConnector="y" endElement="c" endConnector="u"/>
+      <ssd:Connection startElement="c" startConnector="y" endElement="p" endConnector="u">
+        <ssd:Annotations><ssc:Annotation type="com.drape.delay"/></ssd:Annotations>
+      </ssd:Connection>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:FixedStepAlgorithm xmlns:osp="https://opensimulationplatform.com/SSP/OSPAnnotations" baseStepSize="0.1"/></ssc:Annotation></ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"#;
