@@ -238,3 +238,18 @@ const MIXED: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
   </ssd:DefaultExperiment>
 </ssd:SystemStructureDescription>
 "#;
+
+/// The instantiationToken of the XML is what fmi3InstantiateCoSimulation gets: a binary that
+/// refuses it is refused by `drape check`, with the FMU's (plain-text) log message.
+#[test]
+fn a_wrong_instantiation_token_is_refused_with_the_fmu_s_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("Counter3.fmu");
+    common::edited_fmu(counter3(), &bad, |md| md.replace(TOKEN, "{another}"));
+    let o = common::drape(&["check", common::path_str(&bad)]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = format!("{}{}", String::from_utf8_lossy(&o.stdout), common::stderr(&o));
+    assert!(out.contains("fmi3InstantiateCoSimulation returned NULL"), "{out}");
+    assert!(out.contains("instantiationToken"), "{out}");
+    assert!(out.contains("wrong instantiationToken, or event mode"), "{out}");
+}
