@@ -424,9 +424,11 @@ fn effective_json(
                     "initial": v.initial.map(|i| i.name()),
                 })
             })
-            .chain(info.unsupported.iter().map(|u| {
-                serde_json::json!({ "name": u.name, "unsupported": u.why })
-            }))
+            .chain(
+                info.unsupported
+                    .iter()
+                    .map(|u| serde_json::json!({ "name": u.name, "unsupported": u.why })),
+            )
             .collect(),
     }
 }

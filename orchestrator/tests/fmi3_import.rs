@@ -39,7 +39,10 @@ fn counter3() -> &'static Path {
         let mut z = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
         let opts = zip::write::SimpleFileOptions::default();
         let files = [
-            ("modelDescription.xml", source_dir().join("Counter3/modelDescription.xml")),
+            (
+                "modelDescription.xml",
+                source_dir().join("Counter3/modelDescription.xml"),
+            ),
             ("binaries/x86_64-linux/Counter3.so", so),
         ];
         for (name, path) in files {
@@ -64,7 +67,10 @@ fn inspect_and_check_read_an_fmi3_fmu() {
     let o = common::drape(&["inspect", fmu]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert!(out.contains(&format!("token:      {TOKEN} (FMI 3.0)")), "{out}");
+    assert!(
+        out.contains(&format!("token:      {TOKEN} (FMI 3.0)")),
+        "{out}"
+    );
     for row in ["y32 ", "Float32", "UInt8", "Int64", "mode ", "1 (slow)"] {
         assert!(out.contains(row), "{row}: {out}");
     }
@@ -73,7 +79,10 @@ fn inspect_and_check_read_an_fmi3_fmu() {
     let o = common::drape(&["inspect", "--json", fmu]);
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc["modelDescription"]["instantiationToken"], TOKEN);
-    assert_eq!(doc["modelDescription"]["modelVariables"][5]["type"], "Float32");
+    assert_eq!(
+        doc["modelDescription"]["modelVariables"][5]["type"],
+        "Float32"
+    );
 }
 
 /// Every type crosses: y = Σ k·u·h, counts in Int32, Int64, UInt8, Boolean, the String and
@@ -101,8 +110,13 @@ fn run_of_an_fmi3_fmu_sets_and_reads_every_scalar_type() {
     // Not selected as a column, the String output is in the full run's header-free CSV.
     let all = dir.path().join("all.csv");
     let o = common::drape(&[
-        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&all),
-        "--set", "Counter3.name=hello",
+        "run",
+        common::path_str(counter3()),
+        "-q",
+        "-o",
+        common::path_str(&all),
+        "--set",
+        "Counter3.name=hello",
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let text = std::fs::read_to_string(&all).unwrap();
@@ -114,8 +128,17 @@ fn terminate_simulation_ends_the_run_cleanly_at_the_last_successful_time() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.csv");
     let o = common::drape(&[
-        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&out),
-        "--set", "Counter3.u=1", "--set", "Counter3.stop_at=0.45", "--columns", "Counter3.count",
+        "run",
+        common::path_str(counter3()),
+        "-q",
+        "-o",
+        common::path_str(&out),
+        "--set",
+        "Counter3.u=1",
+        "--set",
+        "Counter3.stop_at=0.45",
+        "--columns",
+        "Counter3.count",
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let csv = common::Csv::read(&out);
@@ -131,25 +154,43 @@ fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
     let out = dir.path().join("big.csv");
     // big = 3e6 · count passes 2^31 at step 716.
     let o = common::drape(&[
-        "run", common::path_str(counter3()), "-q", "-o", common::path_str(&out),
-        "--stop-time", "100",
+        "run",
+        common::path_str(counter3()),
+        "-q",
+        "-o",
+        common::path_str(&out),
+        "--stop-time",
+        "100",
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
     let err = common::stderr(&o);
-    assert!(err.contains("fmi3GetInt64") && err.contains("32-bit"), "{err}");
-    let o = common::drape(&["run", common::path_str(counter3()), "--set", "Counter3.nope=1"]);
+    assert!(
+        err.contains("fmi3GetInt64") && err.contains("32-bit"),
+        "{err}"
+    );
+    let o = common::drape(&[
+        "run",
+        common::path_str(counter3()),
+        "--set",
+        "Counter3.nope=1",
+    ]);
     assert_eq!(o.status.code(), Some(1));
 }
 
 fn counter_and_source(algorithm: Algorithm) -> Vec<(f64, f64)> {
     let fmu = Fmu::open(counter3()).unwrap();
-    let c = fmu.instantiate_slave("c", &InstanceOptions::default()).unwrap();
+    let c = fmu
+        .instantiate_slave("c", &InstanceOptions::default())
+        .unwrap();
     let src = MockBuilder::new("Src").output("u", 0.0).build(|io, t, h| {
         io.set_real("u", 0.5 * (t + h));
         Ok(())
     });
     let mut master = Master::new(
-        vec![ComponentSetup::new("c", c), ComponentSetup::new("src", Box::new(src))],
+        vec![
+            ComponentSetup::new("c", c),
+            ComponentSetup::new("src", Box::new(src)),
+        ],
         &[ConnectionSpec {
             from: ep("src", "u"),
             to: ep("c", "u"),
@@ -192,12 +233,22 @@ fn the_master_steps_an_fmi3_slave_under_both_algorithms() {
 fn a_system_of_fmi2_and_fmi3_components_runs_with_both_algorithms() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(counter3(), dir.path().join("Counter3.fmu")).unwrap();
-    std::fs::copy(common::fmu("PassThrough"), dir.path().join("PassThrough.fmu")).unwrap();
+    std::fs::copy(
+        common::fmu("PassThrough"),
+        dir.path().join("PassThrough.fmu"),
+    )
+    .unwrap();
     let ssd = dir.path().join("mixed.ssd");
     std::fs::write(&ssd, MIXED).unwrap();
     for jacobi in [false, true] {
         let out = dir.path().join(format!("m{jacobi}.csv"));
-        let mut args = vec!["run", common::path_str(&ssd), "-q", "-o", common::path_str(&out)];
+        let mut args = vec![
+            "run",
+            common::path_str(&ssd),
+            "-q",
+            "-o",
+            common::path_str(&out),
+        ];
         args.extend(["--set", "c.k=1", "--set", "p.u=1", "--columns", "c.y,p.y"]);
         if jacobi {
             args.push("--jacobi");
@@ -248,8 +299,18 @@ fn a_wrong_instantiation_token_is_refused_with_the_fmu_s_log() {
     common::edited_fmu(counter3(), &bad, |md| md.replace(TOKEN, "{another}"));
     let o = common::drape(&["check", common::path_str(&bad)]);
     assert_eq!(o.status.code(), Some(1));
-    let out = format!("{}{}", String::from_utf8_lossy(&o.stdout), common::stderr(&o));
-    assert!(out.contains("fmi3InstantiateCoSimulation returned NULL"), "{out}");
+    let out = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        common::stderr(&o)
+    );
+    assert!(
+        out.contains("fmi3InstantiateCoSimulation returned NULL"),
+        "{out}"
+    );
     assert!(out.contains("instantiationToken"), "{out}");
-    assert!(out.contains("wrong instantiationToken, or event mode"), "{out}");
+    assert!(
+        out.contains("wrong instantiationToken, or event mode"),
+        "{out}"
+    );
 }

@@ -2,8 +2,8 @@
 //! (`drape_fmi2::Unit`: FMI 3.0 keeps the same BaseUnit exponents, factor and offset), and so
 //! are variability, initial and the dependency kinds; what FMI 3.0 changed has its own type.
 
-use drape_fmi2::{Category, DefaultExperiment, DependencyKind, Initial, NamingConvention, Unit};
 use drape_fmi2::Variability;
+use drape_fmi2::{Category, DefaultExperiment, DependencyKind, Initial, NamingConvention, Unit};
 use serde::Serialize;
 use std::fmt;
 

@@ -5,8 +5,8 @@
 
 use crate::model::*;
 use drape_fmi2::{
-    BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Initial,
-    NamingConvention, Unit, Variability,
+    BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Initial, NamingConvention,
+    Unit, Variability,
 };
 use quick_xml::events::{BytesStart, Event};
 
@@ -196,7 +196,10 @@ pub fn read(text: &str) -> Result<ModelDescription, ReadError> {
         )?,
         model_exchange: root.child("ModelExchange").map(interface).transpose()?,
         co_simulation: root.child("CoSimulation").map(co_simulation).transpose()?,
-        scheduled_execution: root.child("ScheduledExecution").map(interface).transpose()?,
+        scheduled_execution: root
+            .child("ScheduledExecution")
+            .map(interface)
+            .transpose()?,
         unit_definitions: root
             .child("UnitDefinitions")
             .map_or(Ok(Vec::new()), units)?,
@@ -227,8 +230,7 @@ fn co_simulation(e: &Element) -> Result<CoSimulation, ReadError> {
     Ok(CoSimulation {
         model_identifier: e.required("modelIdentifier")?,
         needs_execution_tool: e.flag("needsExecutionTool")?,
-        can_be_instantiated_only_once_per_process: e
-            .flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
         can_get_and_set_fmu_state: e.flag("canGetAndSetFMUState")?,
         can_serialize_fmu_state: e.flag("canSerializeFMUState")?,
         provides_directional_derivatives: e.flag("providesDirectionalDerivatives")?,
@@ -241,7 +243,10 @@ fn co_simulation(e: &Element) -> Result<CoSimulation, ReadError> {
             .parsed("maxOutputDerivativeOrder", "expected an unsigned integer")?
             .unwrap_or(0),
         recommended_intermediate_input_smoothness: e
-            .parsed("recommendedIntermediateInputSmoothness", "expected an integer")?
+            .parsed(
+                "recommendedIntermediateInputSmoothness",
+                "expected an integer",
+            )?
             .unwrap_or(0),
         provides_intermediate_update: e.flag("providesIntermediateUpdate")?,
         might_return_early_from_do_step: e.flag("mightReturnEarlyFromDoStep")?,
@@ -297,11 +302,7 @@ fn unit(e: &Element) -> Result<Unit, ReadError> {
 fn types(e: &Element) -> Result<Vec<TypeDefinition>, ReadError> {
     let mut out = Vec::new();
     for t in &e.children {
-        let Some(ty) = t
-            .name
-            .strip_suffix("Type")
-            .and_then(VariableType::parse)
-        else {
+        let Some(ty) = t.name.strip_suffix("Type").and_then(VariableType::parse) else {
             continue;
         };
         let items = t
@@ -309,13 +310,13 @@ fn types(e: &Element) -> Result<Vec<TypeDefinition>, ReadError> {
             .map(|i| {
                 Ok(Item {
                     name: i.required("name")?,
-                    value: i
-                        .parsed("value", "expected an Int64")?
-                        .ok_or_else(|| ReadError::Missing {
+                    value: i.parsed("value", "expected an Int64")?.ok_or_else(|| {
+                        ReadError::Missing {
                             element: "Item".into(),
                             attribute: "value",
                             line: i.line,
-                        })?,
+                        }
+                    })?,
                     description: i.string("description"),
                 })
             })
@@ -414,7 +415,11 @@ fn variable(v: &Element, ty: VariableType) -> Result<Variable, ReadError> {
             .keyword("causality", Causality3::parse, "not an FMI 3.0 causality")?
             .unwrap_or(Causality3::Local),
         variability: v.keyword("variability", Variability::parse, "not a variability")?,
-        initial: v.keyword("initial", Initial::parse, "expected exact, approx or calculated")?,
+        initial: v.keyword(
+            "initial",
+            Initial::parse,
+            "expected exact, approx or calculated",
+        )?,
         can_handle_multiple_set_per_time_instant: v
             .boolean("canHandleMultipleSetPerTimeInstant")?,
         intermediate_update: v.boolean("intermediateUpdate")?,

@@ -37,7 +37,9 @@ pub enum Problem {
     },
     #[error("variable {name:?} (line {line}) has no start value, which initial=exact/approx and inputs require (FMI 3.0 §2.4.7.5)")]
     MissingStart { name: String, line: usize },
-    #[error("variable {name:?} (line {line}) is {why} but provides a start value (FMI 3.0 §2.4.7.5)")]
+    #[error(
+        "variable {name:?} (line {line}) is {why} but provides a start value (FMI 3.0 §2.4.7.5)"
+    )]
     ForbiddenStart {
         name: String,
         line: usize,
@@ -371,7 +373,10 @@ fn structure(md: &ModelDescription, out: &mut Vec<Problem>) {
     let ms = &md.model_structure;
     let lists = [
         ("Output", &ms.outputs),
-        ("ContinuousStateDerivative", &ms.continuous_state_derivatives),
+        (
+            "ContinuousStateDerivative",
+            &ms.continuous_state_derivatives,
+        ),
         ("ClockedState", &ms.clocked_states),
         ("InitialUnknown", &ms.initial_unknowns),
         ("EventIndicator", &ms.event_indicators),
@@ -396,7 +401,10 @@ fn unknown(md: &ModelDescription, element: &str, u: &Unknown, out: &mut Vec<Prob
     let mut bad = |detail: String| {
         out.push(Problem::Structure {
             line: u.line,
-            detail: format!("<{element} valueReference=\"{}\">: {detail}", u.value_reference),
+            detail: format!(
+                "<{element} valueReference=\"{}\">: {detail}",
+                u.value_reference
+            ),
         })
     };
     match md.variable_by_vr(u.value_reference) {
@@ -408,7 +416,9 @@ fn unknown(md: &ModelDescription, element: &str, u: &Unknown, out: &mut Vec<Prob
     }
     for d in u.dependencies.iter().flatten() {
         if md.variable_by_vr(*d).is_none() {
-            bad(format!("depends on value reference {d}, which no variable has"));
+            bad(format!(
+                "depends on value reference {d}, which no variable has"
+            ));
         }
     }
     match (&u.dependencies, &u.dependencies_kind) {

@@ -49,21 +49,50 @@ fn reads_every_variable_type_dimension_alias_and_the_co_simulation_attributes() 
     use VariableType as T;
     assert_eq!(
         types,
-        [T::Float64, T::Float64, T::Float32, T::Int8, T::UInt64, T::Float64, T::String, T::Enumeration, T::Binary, T::Boolean]
+        [
+            T::Float64,
+            T::Float64,
+            T::Float32,
+            T::Int8,
+            T::UInt64,
+            T::Float64,
+            T::String,
+            T::Enumeration,
+            T::Binary,
+            T::Boolean
+        ]
     );
     let h = &md.model_variables[1];
     assert_eq!(h.aliases[0].name, "h_ft");
     assert_eq!(h.aliases[0].display_unit.as_deref(), Some("ft"));
-    assert_eq!(md.effective(h, |v| &v.unit, |t| &t.unit).as_deref(), Some("m"));
+    assert_eq!(
+        md.effective(h, |v| &v.unit, |t| &t.unit).as_deref(),
+        Some("m")
+    );
     let a = &md.model_variables[5];
     assert!(a.is_array());
     assert_eq!(a.dimensions[0].value_reference, Some(4));
-    assert_eq!(a.start.as_deref(), Some(&["1".to_string(), "2".into(), "3".into()][..]));
-    assert_eq!(md.model_variables[4].causality, Causality3::StructuralParameter);
-    assert_eq!(md.model_variables[6].start.as_deref(), Some(&["hi there".to_string()][..]));
+    assert_eq!(
+        a.start.as_deref(),
+        Some(&["1".to_string(), "2".into(), "3".into()][..])
+    );
+    assert_eq!(
+        md.model_variables[4].causality,
+        Causality3::StructuralParameter
+    );
+    assert_eq!(
+        md.model_variables[6].start.as_deref(),
+        Some(&["hi there".to_string()][..])
+    );
     // Default variability: continuous for floats, discrete for the others (FMI 3.0 §2.4.7.4).
-    assert_eq!(md.model_variables[2].variability_or_default().name(), "continuous");
-    assert_eq!(md.model_variables[9].variability_or_default().name(), "discrete");
+    assert_eq!(
+        md.model_variables[2].variability_or_default().name(),
+        "continuous"
+    );
+    assert_eq!(
+        md.model_variables[9].variability_or_default().name(),
+        "discrete"
+    );
     assert_eq!(md.items(&md.model_variables[7]).len(), 2);
     let out = &md.model_structure.outputs[1];
     assert_eq!(out.dependencies.as_deref(), Some(&[2, 7][..]));
@@ -77,32 +106,89 @@ fn problems(edit: impl Fn(&str) -> String) -> Vec<Problem> {
 #[test]
 fn problems_name_the_rule_of_fmi_3() {
     let cases: [(&str, &str, &str); 9] = [
-        (r#"valueReference="9" causality="output""#, r#"valueReference="3" causality="output""#, "value references are unique"),
+        (
+            r#"valueReference="9" causality="output""#,
+            r#"valueReference="3" causality="output""#,
+            "value references are unique",
+        ),
         (r#"start="-7""#, r#"start="300""#, "not a valid Int8"),
-        (r#"<Int8 name="i8" valueReference="3" causality="parameter" variability="fixed""#, r#"<Int8 name="i8" valueReference="3" causality="local" variability="continuous""#, "cannot be continuous"),
-        (r#"causality="input" start="0.5""#, r#"causality="input""#, "has no start value"),
-        (r#"<Dimension valueReference="4"/>"#, r#"<Dimension valueReference="1"/>"#, "not a UInt64 scalar structural parameter"),
-        (r#"<Output valueReference="1" dependencies="" dependenciesKind=""/>"#, "", "is not listed as an <Output>"),
-        (r#"dependenciesKind="dependent constant""#, r#"dependenciesKind="dependent""#, "2 dependencies but 1 dependenciesKind"),
-        (r#"instantiationToken="{tok}""#, r#"instantiationToken="""#, "instantiationToken is empty"),
-        (r#"declaredType="Mode" start="1""#, r#"start="1""#, "has no declaredType"),
+        (
+            r#"<Int8 name="i8" valueReference="3" causality="parameter" variability="fixed""#,
+            r#"<Int8 name="i8" valueReference="3" causality="local" variability="continuous""#,
+            "cannot be continuous",
+        ),
+        (
+            r#"causality="input" start="0.5""#,
+            r#"causality="input""#,
+            "has no start value",
+        ),
+        (
+            r#"<Dimension valueReference="4"/>"#,
+            r#"<Dimension valueReference="1"/>"#,
+            "not a UInt64 scalar structural parameter",
+        ),
+        (
+            r#"<Output valueReference="1" dependencies="" dependenciesKind=""/>"#,
+            "",
+            "is not listed as an <Output>",
+        ),
+        (
+            r#"dependenciesKind="dependent constant""#,
+            r#"dependenciesKind="dependent""#,
+            "2 dependencies but 1 dependenciesKind",
+        ),
+        (
+            r#"instantiationToken="{tok}""#,
+            r#"instantiationToken="""#,
+            "instantiationToken is empty",
+        ),
+        (
+            r#"declaredType="Mode" start="1""#,
+            r#"start="1""#,
+            "has no declaredType",
+        ),
     ];
     for (from, to, want) in cases {
         assert!(MD.contains(from), "{from}");
         let p = problems(|md| md.replace(from, to));
         let text: Vec<String> = p.iter().map(|p| p.to_string()).collect();
-        assert!(text.iter().any(|t| t.contains(want) && t.contains("(FMI 3.0 §")), "{want}: {text:?}");
+        assert!(
+            text.iter()
+                .any(|t| t.contains(want) && t.contains("(FMI 3.0 §")),
+            "{want}: {text:?}"
+        );
     }
     // An array's start values must fill its fixed dimensions.
-    let p = problems(|md| md.replace(r#"<Dimension valueReference="4"/>"#, r#"<Dimension start="2"/>"#));
-    assert!(matches!(p[..], [Problem::StartCount { given: 3, expected: 2, .. }]), "{p:?}");
+    let p = problems(|md| {
+        md.replace(
+            r#"<Dimension valueReference="4"/>"#,
+            r#"<Dimension start="2"/>"#,
+        )
+    });
+    assert!(
+        matches!(
+            p[..],
+            [Problem::StartCount {
+                given: 3,
+                expected: 2,
+                ..
+            }]
+        ),
+        "{p:?}"
+    );
 }
 
 #[test]
 fn other_versions_and_broken_xml_are_read_errors() {
     let v2 = MD.replace(r#"fmiVersion="3.0""#, r#"fmiVersion="2.0""#);
-    assert_eq!(ModelDescription::from_text(&v2), Err(ReadError::Version("2.0".into())));
-    assert!(matches!(ModelDescription::from_text("<fmiModelDescription fmiVersion=\"3.0\""), Err(ReadError::Xml(_))));
+    assert_eq!(
+        ModelDescription::from_text(&v2),
+        Err(ReadError::Version("2.0".into()))
+    );
+    assert!(matches!(
+        ModelDescription::from_text("<fmiModelDescription fmiVersion=\"3.0\""),
+        Err(ReadError::Xml(_))
+    ));
     let bad = MD.replace(r#"valueReference="2""#, r#"valueReference="two""#);
     let e = ModelDescription::from_text(&bad).unwrap_err();
     assert!(e.to_string().contains("valueReference=\"two\""), "{e}");
@@ -115,5 +201,8 @@ fn deep_nesting_is_refused_without_recursion() {
         "<x>".repeat(10_000),
         "</x>".repeat(10_000)
     );
-    assert!(matches!(ModelDescription::from_text(&deep), Err(ReadError::TooDeep(_))));
+    assert!(matches!(
+        ModelDescription::from_text(&deep),
+        Err(ReadError::TooDeep(_))
+    ));
 }

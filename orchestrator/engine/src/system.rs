@@ -757,7 +757,10 @@ impl System {
         let why = self.components.iter().find_map(|c| {
             let var = name.strip_prefix(c.name.as_str())?.strip_prefix('.')?;
             let info = c.fmu.info();
-            info.unsupported.iter().find(|u| u.name == var).map(|u| u.why.clone())
+            info.unsupported
+                .iter()
+                .find(|u| u.name == var)
+                .map(|u| u.why.clone())
         });
         match why {
             Some(why) => ObserverError::UnsupportedColumn {

@@ -243,27 +243,49 @@ mod tests {
         assert_eq!((y2.name.as_str(), y2.vr), ("y", 1));
         // A UInt8's bounds are its type's, so --set k=300 is refused before the run.
         let k = info.variable("k").unwrap();
-        assert_eq!((k.min, k.max, k.start.clone()), (Some(0.0), Some(255.0), Some(Value::Integer(200))));
+        assert_eq!(
+            (k.min, k.max, k.start.clone()),
+            (Some(0.0), Some(255.0), Some(Value::Integer(200)))
+        );
         assert!(k.is_settable());
         // Structural parameters are set in Configuration Mode only, which drape does not enter.
         assert!(!info.variable("n").unwrap().is_settable());
         // A Float32 start is the f32 the FMU holds.
-        assert_eq!(info.variable("u").unwrap().start, Some(Value::Real(f64::from(0.1f32))));
+        assert_eq!(
+            info.variable("u").unwrap().start,
+            Some(Value::Real(f64::from(0.1f32)))
+        );
         assert!(info.variable("a").is_none());
-        assert!(info.missing_note("a").contains("array"), "{}", info.missing_note("a"));
-        assert!(info.missing_note("big").contains("32-bit"), "{}", info.missing_note("big"));
+        assert!(
+            info.missing_note("a").contains("array"),
+            "{}",
+            info.missing_note("a")
+        );
+        assert!(
+            info.missing_note("big").contains("32-bit"),
+            "{}",
+            info.missing_note("big")
+        );
         assert_eq!(info.missing_note("nope"), "");
     }
 
     #[test]
     fn fmi3_problems_and_model_exchange_only_are_reported() {
-        let md = MD.replace(r#"<CoSimulation modelIdentifier="T" canGetAndSetFMUState="true"/>"#, r#"<ModelExchange modelIdentifier="T"/>"#);
+        let md = MD.replace(
+            r#"<CoSimulation modelIdentifier="T" canGetAndSetFMUState="true"/>"#,
+            r#"<ModelExchange modelIdentifier="T"/>"#,
+        );
         let (_, problems) = parse_model_description(&md).unwrap();
-        assert!(problems.contains(&FmuProblem::NotCoSimulation), "{problems:?}");
+        assert!(
+            problems.contains(&FmuProblem::NotCoSimulation),
+            "{problems:?}"
+        );
         let md = MD.replace(r#"<Output valueReference="1"/>"#, "");
         let (_, problems) = parse_model_description(&md).unwrap();
         assert!(
-            problems.iter().any(|p| matches!(p, FmuProblem::Validation3(md3::Problem::Structure { .. }))),
+            problems
+                .iter()
+                .any(|p| matches!(p, FmuProblem::Validation3(md3::Problem::Structure { .. }))),
             "{problems:?}"
         );
     }

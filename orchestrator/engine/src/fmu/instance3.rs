@@ -73,10 +73,19 @@ fn load_api(lib: &Library, fmu: &Fmu) -> Result<Fmi3Symbols, FmuError> {
     // The functions an FMI 3.0 Co-Simulation FMU must export to be run by drape; the
     // other integer types and the state functions are looked up when used.
     let required = [
-        ("fmi3InstantiateCoSimulation", api.fmi3InstantiateCoSimulation.is_some()),
+        (
+            "fmi3InstantiateCoSimulation",
+            api.fmi3InstantiateCoSimulation.is_some(),
+        ),
         ("fmi3FreeInstance", api.fmi3FreeInstance.is_some()),
-        ("fmi3EnterInitializationMode", api.fmi3EnterInitializationMode.is_some()),
-        ("fmi3ExitInitializationMode", api.fmi3ExitInitializationMode.is_some()),
+        (
+            "fmi3EnterInitializationMode",
+            api.fmi3EnterInitializationMode.is_some(),
+        ),
+        (
+            "fmi3ExitInitializationMode",
+            api.fmi3ExitInitializationMode.is_some(),
+        ),
         ("fmi3Terminate", api.fmi3Terminate.is_some()),
         ("fmi3DoStep", api.fmi3DoStep.is_some()),
         ("fmi3GetFloat64", api.fmi3GetFloat64.is_some()),
@@ -150,7 +159,10 @@ fn value_types(fmu: &Fmu) -> HashMap<ValueRef, T> {
 
 /// The resource path FMI 3.0 passes: an absolute directory path with a trailing separator.
 fn resource_path(fmu: &Fmu) -> Option<CString> {
-    let dir = fmu.resources.is_dir().then(|| fmu.resources.to_string_lossy())?;
+    let dir = fmu
+        .resources
+        .is_dir()
+        .then(|| fmu.resources.to_string_lossy())?;
     CString::new(format!("{dir}/")).ok()
 }
 
@@ -282,7 +294,12 @@ impl Fmu3Slave {
     }
 
     /// The end of the run of value references of one type starting at `from`.
-    fn run_end(&self, function: &'static str, vrs: &[ValueRef], from: usize) -> Result<(T, usize), SlaveError> {
+    fn run_end(
+        &self,
+        function: &'static str,
+        vrs: &[ValueRef],
+        from: usize,
+    ) -> Result<(T, usize), SlaveError> {
         let ty = self.type_of(function, vrs[from])?;
         let mut end = from + 1;
         while end < vrs.len() && self.types.get(&vrs[end]) == Some(&ty) {
@@ -455,7 +472,9 @@ impl Slave for Fmu3Slave {
         check_len("fmi3SetBoolean", vrs.len(), values.len())?;
         self.alive("fmi3SetBoolean")?;
         let f = self.api.fmi3SetBoolean;
-        self.set_typed("fmi3SetBoolean", f, vrs, values, |b: bool| Some(b as fmi3Boolean))
+        self.set_typed("fmi3SetBoolean", f, vrs, values, |b: bool| {
+            Some(b as fmi3Boolean)
+        })
     }
 
     fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {

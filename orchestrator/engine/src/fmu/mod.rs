@@ -15,9 +15,9 @@ mod instance3;
 pub mod unzip;
 
 pub use cache::UnpackCache;
+pub(crate) use describe3::model_info3;
 pub use error::{FmuError, FmuProblem};
 pub use hash::{file_sha256, sha256_hex};
-pub(crate) use describe3::model_info3;
 pub use instance::{FmuSlave, InstanceOptions};
 pub use instance3::Fmu3Slave;
 pub use unzip::{UnzipError, UnzipLimits};
