@@ -312,9 +312,14 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
             } else {
                 String::new()
             };
+            // FMI 2.0 asks through fmi2Terminated, FMI 3.0 through fmi3DoStep's out-argument.
+            let v3 = system.components.iter().any(|c| {
+                c.name == component && c.fmu.info().fmi_version == drape::slave::FmiVersion::V3
+            });
+            let how = if v3 { "terminateSimulation" } else { "fmi2Terminated" };
             eprintln!(
                 "drape: component {component:?} ended the simulation at t = {time} s \
-                 (fmi2Terminated); {ticks} completed steps of {}{partial} -> {}",
+                 ({how}); {ticks} completed steps of {}{partial} -> {}",
                 system.name,
                 output.display()
             );

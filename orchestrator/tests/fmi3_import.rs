@@ -143,6 +143,11 @@ fn terminate_simulation_ends_the_run_cleanly_at_the_last_successful_time() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let csv = common::Csv::read(&out);
     assert_eq!(csv.status(), "# status: terminated by Counter3 at t = 0.45");
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("ended the simulation at t = 0.45 s (terminateSimulation)"),
+        "{err}"
+    );
     let last = csv.rows.last().unwrap();
     assert_eq!(last[..], [0.45, 5.0]);
     assert_eq!(csv.rows.len(), 6, "t = 0 … 0.4, then the row at 0.45");
@@ -165,7 +170,7 @@ fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
     assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
     let err = common::stderr(&o);
     assert!(
-        err.contains("fmi3GetInt64") && err.contains("32-bit"),
+        err.contains("fmi3GetInt64: value reference 7 holds 2148000000"),
         "{err}"
     );
     let o = common::drape(&[
@@ -313,4 +318,46 @@ fn a_wrong_instantiation_token_is_refused_with_the_fmu_s_log() {
         out.contains("wrong instantiationToken, or event mode"),
         "{out}"
     );
+}
+
+/// drape's own Vehicle built as FMI 3.0 (`target/fmus/fmi3/Vehicle.fmu`, from the export
+/// kit's FMI 3.0 build) in the shipped system beside the three FMI 2.0 FMUs gives the FMI 2.0
+/// system's CSV bit for bit: every row and every parameter line; only the Vehicle's FMU
+/// line (path, token, hash) and the system's path and hash differ.
+#[test]
+#[ignore = "needs target/fmus/fmi3/Vehicle.fmu, which `cargo xtask fmus` builds once the FMI 3.0 export is merged"]
+fn the_auv_system_with_an_fmi3_vehicle_equals_the_fmi2_system_bit_for_bit() {
+    let vehicle3 = common::fmu_dir().join("fmi3/Vehicle.fmu");
+    assert!(vehicle3.is_file(), "{} is missing", vehicle3.display());
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::auv_system()).unwrap();
+    let moved = text.replace("../target/fmus/", &format!("{}/", common::fmu_dir().display()));
+    let ssd2 = dir.path().join("auv.ssd");
+    std::fs::write(&ssd2, &moved).unwrap();
+    let ssd3 = dir.path().join("auv_fmi3_vehicle.ssd");
+    std::fs::write(&ssd3, moved.replace("/Vehicle.fmu", "/fmi3/Vehicle.fmu")).unwrap();
+    let run = |ssd: &Path, out: &Path| {
+        let o = common::drape(&[
+            "run", common::path_str(ssd), "-q", "--stop-time", "200", "-o", common::path_str(out),
+        ]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let a = run(&ssd2, &dir.path().join("fmi2.csv"));
+    let b = run(&ssd3, &dir.path().join("fmi3.csv"));
+    let kept = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .filter(|l| {
+                !l.starts_with("# system")
+                    && !l.starts_with("# component vehicle:")
+                    && !l.starts_with("# drape_version")
+            })
+            .map(str::to_string)
+            .collect()
+    };
+    let (a, b) = (kept(&a), kept(&b));
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "line {i}");
+    }
 }

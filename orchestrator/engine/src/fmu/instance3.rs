@@ -309,7 +309,7 @@ impl Fmu3Slave {
     }
 
     /// One typed get of `vrs` through the scratch cells, converted into `out`.
-    fn get_typed<V: Copy, O>(
+    fn get_typed<V: Copy + std::fmt::Display, O>(
         &mut self,
         name: &'static str,
         f: Option<Getter<V>>,
@@ -331,7 +331,7 @@ impl Fmu3Slave {
             *o = convert(v).ok_or_else(|| SlaveError::OutOfRange {
                 function: name,
                 vr: *vr,
-                value: "a value".into(),
+                value: v.to_string(),
             })?;
         }
         Ok(())
