@@ -26,6 +26,7 @@ pub mod table;
 pub mod units;
 pub mod values;
 pub mod xml;
+pub mod xml3;
 
 pub use enums::FmiEnum;
 pub use instance::{parse_fault, Fault, FaultKind, FmuState};

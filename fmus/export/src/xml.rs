@@ -30,12 +30,12 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logCalls", "Every FMI function call (verbose)"),
 ];
 
-fn fmt_real(x: f64) -> String {
+pub(crate) fn fmt_real(x: f64) -> String {
     // Rust's Display is the shortest string that round-trips.
     format!("{x}")
 }
 
-fn units_used(table: &Table) -> Vec<&'static Unit> {
+pub(crate) fn units_used(table: &Table) -> Vec<&'static Unit> {
     let mut out: Vec<&'static Unit> = Vec::new();
     for v in table.all_variables() {
         if let Some(u) = v.unit {
@@ -48,9 +48,9 @@ fn units_used(table: &Table) -> Vec<&'static Unit> {
     out
 }
 
-type W = Writer<Vec<u8>>;
+pub(crate) type W = Writer<Vec<u8>>;
 
-fn start(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+pub(crate) fn start(w: &mut W, name: &str, attrs: &[(&str, String)]) {
     let mut e = BytesStart::new(name);
     for (k, v) in attrs {
         e.push_attribute((*k, v.as_str()));
@@ -59,7 +59,7 @@ fn start(w: &mut W, name: &str, attrs: &[(&str, String)]) {
     let _ = w.write_event(Event::Start(e));
 }
 
-fn empty(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+pub(crate) fn empty(w: &mut W, name: &str, attrs: &[(&str, String)]) {
     let mut e = BytesStart::new(name);
     for (k, v) in attrs {
         e.push_attribute((*k, v.as_str()));
@@ -67,7 +67,7 @@ fn empty(w: &mut W, name: &str, attrs: &[(&str, String)]) {
     let _ = w.write_event(Event::Empty(e));
 }
 
-fn end(w: &mut W, name: &str) {
+pub(crate) fn end(w: &mut W, name: &str) {
     let _ = w.write_event(Event::End(BytesEnd::new(name)));
 }
 
@@ -119,6 +119,33 @@ fn type_attrs(v: &Var) -> Vec<(&'static str, String)> {
 
 fn type_element(v: &Var) -> &'static str {
     v.ty.base().name()
+}
+
+/// `<UnitDefinitions>` of the units `table` uses (the same element in FMI 2.0 and 3.0).
+pub(crate) fn unit_definitions(w: &mut W, table: &Table) {
+    let units = units_used(table);
+    if !units.is_empty() {
+        start(w, "UnitDefinitions", &[]);
+        for u in units {
+            start(w, "Unit", &[("name", u.name.into())]);
+            let mut base = Vec::new();
+            for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+                if e != 0 {
+                    base.push((k, e.to_string()));
+                }
+            }
+            empty(w, "BaseUnit", &base);
+            for d in u.display {
+                let mut a = vec![("name", d.name.to_string()), ("factor", fmt_real(d.factor))];
+                if d.offset != 0.0 {
+                    a.push(("offset", fmt_real(d.offset)));
+                }
+                empty(w, "DisplayUnit", &a);
+            }
+            end(w, "Unit");
+        }
+        end(w, "UnitDefinitions");
+    }
 }
 
 /// `index`, `dependencies` (ascending indices) and `dependenciesKind` of one Unknown. Both
@@ -177,29 +204,7 @@ fn generate_with_guid(table: &Table, guid: &str) -> String {
             ("providesDirectionalDerivative", "false".into()),
         ],
     );
-    let units = units_used(table);
-    if !units.is_empty() {
-        start(&mut w, "UnitDefinitions", &[]);
-        for u in units {
-            start(&mut w, "Unit", &[("name", u.name.into())]);
-            let mut base = Vec::new();
-            for (k, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
-                if e != 0 {
-                    base.push((k, e.to_string()));
-                }
-            }
-            empty(&mut w, "BaseUnit", &base);
-            for d in u.display {
-                let mut a = vec![("name", d.name.to_string()), ("factor", fmt_real(d.factor))];
-                if d.offset != 0.0 {
-                    a.push(("offset", fmt_real(d.offset)));
-                }
-                empty(&mut w, "DisplayUnit", &a);
-            }
-            end(&mut w, "Unit");
-        }
-        end(&mut w, "UnitDefinitions");
-    }
+    unit_definitions(&mut w, table);
     if !table.enum_types.is_empty() {
         start(&mut w, "TypeDefinitions", &[]);
         for e in table.enum_types {
@@ -288,7 +293,11 @@ fn generate_with_guid(table: &Table, guid: &str) -> String {
 
 /// The GUID of a table: SHA-256 of its XML (generated with an empty guid), as `{8-4-4-4-12}`.
 pub fn guid(table: &Table) -> String {
-    let xml = generate_with_guid(table, "");
+    guid_format(&generate_with_guid(table, ""))
+}
+
+/// The first 16 bytes of the SHA-256 of `xml` as `{8-4-4-4-12}` hex.
+pub(crate) fn guid_format(xml: &str) -> String {
     let h = Sha256::digest(xml.as_bytes());
     let x: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!(

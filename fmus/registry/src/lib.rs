@@ -55,26 +55,50 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    /// The committed modelDescriptions/<Id>.xml must equal what its table generates.
+    /// The committed modelDescriptions/<Id>.xml (FMI 2.0) and modelDescriptions/fmi3/<Id>.xml
+    /// (FMI 3.0) must equal what its table generates.
     #[test]
     fn committed_model_descriptions_match_their_tables() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let mut problems = Vec::new();
         for f in fmus() {
             f.table.validate().expect("table is valid");
-            let path = root
-                .join("modelDescriptions")
-                .join(format!("{}.xml", f.table.model_identifier));
-            let want = drape_export::xml::model_description(f.table);
-            match std::fs::read_to_string(&path) {
-                Ok(have) if have == want => {}
-                Ok(_) => problems.push(format!(
-                    "{} differs from its variable table: run `cargo xtask xml`",
-                    path.display()
-                )),
-                Err(e) => problems.push(format!("{}: {e}: run `cargo xtask xml`", path.display())),
+            drape_export::xml3::check(f.table).expect("table numbers for FMI 3.0");
+            let id = f.table.model_identifier;
+            let dir = root.join("modelDescriptions");
+            for (path, want) in [
+                (
+                    dir.join(format!("{id}.xml")),
+                    drape_export::xml::model_description(f.table),
+                ),
+                (
+                    dir.join("fmi3").join(format!("{id}.xml")),
+                    drape_export::xml3::model_description(f.table),
+                ),
+            ] {
+                match std::fs::read_to_string(&path) {
+                    Ok(have) if have == want => {}
+                    Ok(_) => problems.push(format!(
+                        "{} differs from its variable table: run `cargo xtask xml`",
+                        path.display()
+                    )),
+                    Err(e) => {
+                        problems.push(format!("{}: {e}: run `cargo xtask xml`", path.display()))
+                    }
+                }
             }
         }
         assert!(problems.is_empty(), "{}", problems.join("\n"));
+    }
+
+    /// The FMI 3.0 token is the table's too, and not its FMI 2.0 GUID.
+    #[test]
+    fn instantiation_tokens_differ_from_the_guids() {
+        for f in fmus() {
+            let token = drape_export::xml3::instantiation_token(f.table);
+            assert_ne!(token, drape_export::xml::guid(f.table));
+            assert!(drape_export::xml3::model_description(f.table)
+                .contains(&format!("instantiationToken=\"{token}\"")));
+        }
     }
 }

@@ -1,29 +1,49 @@
 //! `drape-fmus`: what `cargo xtask` needs from the FMU crates' variable tables.
 //!
 //! * `drape-fmus list` — one line per FMU: `package lib_file crate_dir model_identifier`
-//! * `drape-fmus xml DIR [--check]` — write `DIR/<Id>.xml` from each table (with `--check`,
-//!   only compare and exit 1 naming the files that drift)
-//! * `drape-fmus generate DIR` — write `DIR/<Id>/modelDescription.xml` and
-//!   `DIR/<Id>/documentation/index.html` (what `cargo xtask fmus` packages)
+//! * `drape-fmus xml DIR [--check]` — write `DIR/<Id>.xml` (FMI 2.0) and `DIR/fmi3/<Id>.xml`
+//!   (FMI 3.0) from each table (with `--check`, only compare and exit 1 naming the files that
+//!   drift)
+//! * `drape-fmus generate DIR` — write `DIR/<Id>/modelDescription.xml`,
+//!   `DIR/<Id>/documentation/index.html` and `DIR/fmi3/<Id>/modelDescription.xml` (what
+//!   `cargo xtask fmus` packages)
 
 use std::path::Path;
 use std::process::ExitCode;
 
+/// The committed model descriptions of one FMU: `(path under DIR, XML)` for FMI 2.0
+/// (`<Id>.xml`) and FMI 3.0 (`fmi3/<Id>.xml`), both from the one table.
+fn descriptions(f: &drape_fmus::FmuCrate) -> Result<[(String, String); 2], String> {
+    let id = f.table.model_identifier;
+    f.table.validate().map_err(|e| format!("{id}: {e}"))?;
+    drape_export::xml3::check(f.table).map_err(|e| format!("{id}: {e}"))?;
+    Ok([
+        (
+            format!("{id}.xml"),
+            drape_export::xml::model_description(f.table),
+        ),
+        (
+            format!("fmi3/{id}.xml"),
+            drape_export::xml3::model_description(f.table),
+        ),
+    ])
+}
+
 fn xml(dir: &Path, check: bool) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let fmi3 = dir.join("fmi3");
+    std::fs::create_dir_all(&fmi3).map_err(|e| format!("{}: {e}", fmi3.display()))?;
     let mut drift = Vec::new();
     for f in drape_fmus::fmus() {
-        let id = f.table.model_identifier;
-        f.table.validate().map_err(|e| format!("{id}: {e}"))?;
-        let path = dir.join(format!("{id}.xml"));
-        let xml = drape_export::xml::model_description(f.table);
-        let old = std::fs::read_to_string(&path).unwrap_or_default();
-        if old != xml {
-            if check {
-                drift.push(path.display().to_string());
-            } else {
-                std::fs::write(&path, &xml).map_err(|e| format!("{}: {e}", path.display()))?;
-                eprintln!("drape-fmus: wrote {}", path.display());
+        for (rel, xml) in descriptions(&f)? {
+            let path = dir.join(rel);
+            let old = std::fs::read_to_string(&path).unwrap_or_default();
+            if old != xml {
+                if check {
+                    drift.push(path.display().to_string());
+                } else {
+                    std::fs::write(&path, &xml).map_err(|e| format!("{}: {e}", path.display()))?;
+                    eprintln!("drape-fmus: wrote {}", path.display());
+                }
             }
         }
     }
@@ -40,12 +60,15 @@ fn xml(dir: &Path, check: bool) -> Result<(), String> {
 fn generate(dir: &Path) -> Result<(), String> {
     for f in drape_fmus::fmus() {
         let id = f.table.model_identifier;
-        f.table.validate().map_err(|e| format!("{id}: {e}"))?;
+        let [(_, xml2), (_, xml3)] = descriptions(&f)?;
         let docs = dir.join(id).join("documentation");
         std::fs::create_dir_all(&docs).map_err(|e| format!("{}: {e}", docs.display()))?;
         let md = dir.join(id).join("modelDescription.xml");
-        std::fs::write(&md, drape_export::xml::model_description(f.table))
-            .map_err(|e| format!("{}: {e}", md.display()))?;
+        std::fs::write(&md, xml2).map_err(|e| format!("{}: {e}", md.display()))?;
+        let md3_dir = dir.join("fmi3").join(id);
+        std::fs::create_dir_all(&md3_dir).map_err(|e| format!("{}: {e}", md3_dir.display()))?;
+        let md3 = md3_dir.join("modelDescription.xml");
+        std::fs::write(&md3, xml3).map_err(|e| format!("{}: {e}", md3.display()))?;
         let html = docs.join("index.html");
         std::fs::write(&html, drape_export::docs::index_html(f.table))
             .map_err(|e| format!("{}: {e}", html.display()))?;
