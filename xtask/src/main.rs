@@ -1,6 +1,7 @@
 //! `cargo xtask <task>`: the one entry point for project tasks.
 //!
 //! * `fmus`  — build the FMU crates (release), regenerate modelDescriptions/, package target/fmus/<Id>.fmu
+//!   (FMI 2.0) and target/fmus/fmi3/<Id>.fmu (FMI 3.0, the same library)
 //! * `xml`   — regenerate modelDescriptions/ only; `xml --check` fails on drift
 //! * `test`  — `fmus`, then every Rust test, then the Python tests (pytest in .venv)
 //! * `run`   — `fmus`, then the main job (`drape` with the given arguments or the default)
@@ -155,6 +156,56 @@ fn stripped(so: &Path, debug: &Path) -> Result<Vec<u8>> {
     Ok(bin)
 }
 
+/// One FMU's files: `modelDescription.xml`, `binaries/<platform>/<id>.so`,
+/// `documentation/index.html` and the crate's `resources/`.
+struct Package<'a> {
+    id: &'a str,
+    xml: &'a str,
+    doc: &'a str,
+    bin: &'a [u8],
+    platform: &'a str,
+}
+
+impl Package<'_> {
+    /// Write the zip `fmu_path` and the unpacked `tree` beside it (what hosts see after
+    /// unzipping, used by the FFI tests); an existing tree's `.debug` is kept.
+    fn write(&self, tree: &Path, fmu_path: &Path, res: &Path) -> Result<()> {
+        let err = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+        let bin_dir = tree.join("binaries").join(self.platform);
+        let so_name = format!("binaries/{}/{}.so", self.platform, self.id);
+        std::fs::create_dir_all(&bin_dir).map_err(|e| err(&bin_dir, e))?;
+        std::fs::create_dir_all(tree.join("documentation")).map_err(|e| err(tree, e))?;
+        let mut files: Vec<(String, Vec<u8>)> = vec![
+            ("modelDescription.xml".into(), self.xml.as_bytes().to_vec()),
+            (so_name, self.bin.to_vec()),
+            (
+                "documentation/index.html".into(),
+                self.doc.as_bytes().to_vec(),
+            ),
+        ];
+        if res.is_dir() {
+            let mut found = Vec::new();
+            collect_files(res, res, &mut found)?;
+            for (rel, p) in found {
+                let data = std::fs::read(&p).map_err(|e| err(&p, e))?;
+                files.push((format!("resources/{rel}"), data));
+            }
+        }
+        let file = std::fs::File::create(fmu_path).map_err(|e| err(fmu_path, e))?;
+        let mut zip = zip::ZipWriter::new(file);
+        for (name, data) in &files {
+            add_file(&mut zip, name, data)?;
+            let dst = tree.join(name);
+            if let Some(parent) = dst.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| err(parent, e))?;
+            }
+            std::fs::write(&dst, data).map_err(|e| err(&dst, e))?;
+        }
+        zip.finish().map_err(|e| e.to_string())?;
+        Ok(())
+    }
+}
+
 /// Build every FMU crate in release mode and package it.
 fn fmus() -> Result<()> {
     xml(false)?;
@@ -171,49 +222,52 @@ fn fmus() -> Result<()> {
     c.args(["--features", &features.join(",")]);
     run(&mut c)?;
     let out_dir = target_dir().join("fmus");
-    std::fs::create_dir_all(&out_dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out_dir.join("fmi3")).map_err(|e| e.to_string())?;
     for f in &list {
         let id = f.id.as_str();
         let so = target_dir().join("release").join(&f.lib_file);
         let read =
             |p: PathBuf| std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()));
-        let xml = read(generated.join(id).join("modelDescription.xml"))?;
         let doc = read(generated.join(id).join("documentation").join("index.html"))?;
-        // Unpacked tree (what hosts see after unzipping), used by the FFI tests.
+        // FMI 2.0 first: its tree keeps the library's debug info (one copy is enough).
         let tree = out_dir.join(id);
         let _ = std::fs::remove_dir_all(&tree);
-        let bin_dir = tree.join("binaries").join("linux64");
-        std::fs::create_dir_all(&bin_dir).map_err(|e| e.to_string())?;
-        // Debug info only beside the unpacked tree's library, never inside the .fmu.
-        let bin = stripped(&so, &bin_dir.join(".debug").join(format!("{id}.so.debug")))?;
-        std::fs::create_dir_all(tree.join("documentation")).map_err(|e| e.to_string())?;
-        std::fs::write(bin_dir.join(format!("{id}.so")), &bin).map_err(|e| e.to_string())?;
-        std::fs::write(tree.join("modelDescription.xml"), &xml).map_err(|e| e.to_string())?;
-        std::fs::write(tree.join("documentation").join("index.html"), &doc)
-            .map_err(|e| e.to_string())?;
-        let fmu_path = out_dir.join(format!("{id}.fmu"));
-        let file = std::fs::File::create(&fmu_path).map_err(|e| e.to_string())?;
-        let mut zip = zip::ZipWriter::new(file);
-        add_file(&mut zip, "modelDescription.xml", xml.as_bytes())?;
-        add_file(&mut zip, &format!("binaries/linux64/{id}.so"), &bin)?;
-        add_file(&mut zip, "documentation/index.html", doc.as_bytes())?;
-        let res = root().join(&f.dir).join("resources");
-        if res.is_dir() {
-            let mut files = Vec::new();
-            collect_files(&res, &res, &mut files)?;
-            let tree_res = tree.join("resources");
-            for (rel, p) in files {
-                let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-                add_file(&mut zip, &format!("resources/{rel}"), &data)?;
-                let dst = tree_res.join(&rel);
-                if let Some(parent) = dst.parent() {
-                    std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
-                }
-                std::fs::write(dst, &data).map_err(|e| e.to_string())?;
-            }
+        let debug = tree
+            .join("binaries/linux64/.debug")
+            .join(format!("{id}.so.debug"));
+        let bin = stripped(&so, &debug)?;
+        let _ = std::fs::remove_dir_all(out_dir.join("fmi3").join(id));
+        // One binary, two FMUs: the .so exports the fmi2* and the fmi3* functions.
+        for (md, platform, tree) in [
+            (generated.join(id), "linux64", tree),
+            (
+                generated.join("fmi3").join(id),
+                "x86_64-linux",
+                out_dir.join("fmi3").join(id),
+            ),
+        ] {
+            let xml = read(md.join("modelDescription.xml"))?;
+            let fmu_path = tree.with_extension("fmu");
+            let pkg = Package {
+                id,
+                xml: &xml,
+                doc: &doc,
+                bin: &bin,
+                platform,
+            };
+            pkg.write(&tree, &fmu_path, &root().join(&f.dir).join("resources"))?;
+            eprintln!("xtask: packaged {}", fmu_path.display());
         }
-        zip.finish().map_err(|e| e.to_string())?;
-        eprintln!("xtask: packaged {}", fmu_path.display());
+        // The FMI 3.0 tree's library finds its debug info through .gnu_debuglink too.
+        let debug3 = out_dir
+            .join("fmi3")
+            .join(id)
+            .join("binaries/x86_64-linux/.debug");
+        std::fs::create_dir_all(&debug3).map_err(|e| e.to_string())?;
+        let _ = std::fs::remove_file(debug3.join(format!("{id}.so.debug")));
+        std::fs::hard_link(&debug, debug3.join(format!("{id}.so.debug")))
+            .or_else(|_| std::fs::copy(&debug, debug3.join(format!("{id}.so.debug"))).map(|_| ()))
+            .map_err(|e| e.to_string())?;
     }
     foreign_fmus()
 }

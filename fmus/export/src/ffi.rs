@@ -12,7 +12,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::instance::{FmuState, ANY_BUT_FATAL, NONE};
-use crate::instance::{Instance, Snapshot, MAGIC, STATUS};
+use crate::instance::{Instance, Snapshot, Version, MAGIC, STATUS};
 use crate::logger::Logger;
 use crate::model::Model;
 use crate::table::Space;
@@ -62,7 +62,7 @@ fn payload_message(p: &(dyn std::any::Any + Send)) -> String {
 
 /// Run `f` inside the panic boundary. `Err` carries the panic message. Cheap on the
 /// happy path (a bare `catch_unwind`): it runs around every FMI call.
-fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+pub(crate) fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
         LAST_PANIC
             .with(|l| l.borrow_mut().take())
@@ -73,14 +73,14 @@ fn boundary<R>(f: impl FnOnce() -> R) -> Result<R, String> {
 /// What an fmi2Component points to. fmi2FreeInstance drops the instance but keeps this
 /// 16-byte header (a deliberate, bounded leak), so a second free or a call after free finds
 /// `instance == NULL` and returns fmi2Error instead of touching freed memory.
-struct Handle<M: Model> {
-    magic: u64,
-    instance: *mut Instance<M>,
+pub(crate) struct Handle<M: Model> {
+    pub(crate) magic: u64,
+    pub(crate) instance: *mut Instance<M>,
 }
 
-const HANDLE_MAGIC: u64 = 0x4452_4150_455f_484e; // "DRAPE_HN"
+pub(crate) const HANDLE_MAGIC: u64 = 0x4452_4150_455f_484e; // "DRAPE_HN"
 
-unsafe fn handle<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Handle<M>> {
+pub(crate) unsafe fn handle<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Handle<M>> {
     let h = c as *mut Handle<M>;
     if h.is_null() || (*h).magic != HANDLE_MAGIC {
         return None;
@@ -88,7 +88,7 @@ unsafe fn handle<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Handle<M>> {
     Some(&mut *h)
 }
 
-unsafe fn instance_ptr<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
+pub(crate) unsafe fn instance_ptr<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
     let p = handle::<M>(c)?.instance;
     if p.is_null() || (*p).magic != MAGIC {
         return None;
@@ -97,7 +97,7 @@ unsafe fn instance_ptr<M: Model>(c: fmi2Component) -> Option<*mut Instance<M>> {
 }
 
 /// Run `f` on the instance behind `c` inside the panic boundary.
-unsafe fn with<M: Model>(
+pub(crate) unsafe fn with<M: Model>(
     c: fmi2Component,
     func: &'static str,
     f: impl FnOnce(&mut Instance<M>) -> Status,
@@ -105,6 +105,9 @@ unsafe fn with<M: Model>(
     let Some(p) = instance_ptr::<M>(c) else {
         return Status::Error as c_int;
     };
+    if (*p).version != Version::of(func) {
+        return wrong_version(&*p, func);
+    }
     match boundary(|| f(&mut *p)) {
         Ok(s) => s as c_int,
         Err(msg) => {
@@ -116,7 +119,21 @@ unsafe fn with<M: Model>(
     }
 }
 
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+#[cold]
+fn wrong_version<M: Model>(inst: &Instance<M>, func: &str) -> c_int {
+    let made_by = match inst.version {
+        Version::Fmi2 => "fmi2Instantiate",
+        Version::Fmi3 => "fmi3InstantiateCoSimulation",
+    };
+    let _ = boundary(|| {
+        inst.log.error(&format!(
+            "{func}: this instance was made by {made_by}; call the functions of that FMI version"
+        ))
+    });
+    Status::Error as c_int
+}
+
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -126,7 +143,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -136,12 +153,12 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_arg<M: Model>(inst: &Instance<M>, func: &str, arg: &str) -> Status {
+pub(crate) fn null_arg<M: Model>(inst: &Instance<M>, func: &str, arg: &str) -> Status {
     inst.log.error(&format!("{func}: argument `{arg}` is NULL"));
     Status::Error
 }
 
-unsafe fn cstr(p: fmi2String) -> Option<String> {
+pub(crate) unsafe fn cstr(p: fmi2String) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -191,6 +208,8 @@ pub trait Linkage {
     /// Runs `f` with the cache of the table's check and GUID: one `static` per binary for a
     /// packaged FMU (Rust has no generic statics, so the export macro declares it).
     fn with_checked<R>(f: impl FnOnce(&CheckedTable) -> R) -> R;
+    /// The same for the FMI 3.0 instantiation token.
+    fn with_checked3<R>(f: impl FnOnce(&CheckedTable) -> R) -> R;
 }
 
 /// A model linked into the host's process: no panic hook (the host keeps its own), the
@@ -202,6 +221,9 @@ impl Linkage for InProcess {
     fn with_checked<R>(f: impl FnOnce(&CheckedTable) -> R) -> R {
         f(&CheckedTable::new())
     }
+    fn with_checked3<R>(f: impl FnOnce(&CheckedTable) -> R) -> R {
+        f(&CheckedTable::new())
+    }
 }
 
 /// The FMI 2.0 functions of model `M`: `<Kit<M> as Fmi2Api>::fmi2DoStep` is a C function.
@@ -210,7 +232,7 @@ impl Linkage for InProcess {
 /// the unmangled symbols of several FMUs in one binary would collide.
 pub struct Kit<M, L = InProcess>(PhantomData<fn() -> (M, L)>);
 
-fn checked_table<M: Model>(cell: &CheckedTable) -> &Result<String, String> {
+pub(crate) fn checked_table<M: Model>(cell: &CheckedTable) -> &Result<String, String> {
     cell.get_or_init(|| {
         M::TABLE
             .validate()
@@ -262,7 +284,7 @@ macro_rules! setter {
                 let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
                     return null_arg(inst, $cname, "vr/value");
                 };
-                inst.$method(vrs, vals)
+                inst.$method($cname, vrs, vals)
             })
         }
     };
@@ -339,7 +361,274 @@ unsafe fn serialized_state<M: Model>(
     })
 }
 
-fn unsupported<M: Model>(inst: &Instance<M>, func: &str, what: &str) -> Status {
+pub(crate) unsafe fn get_fmu_state<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    s: *mut fmi2FMUstate,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() {
+            return null_arg(inst, func, "FMUstate");
+        }
+        let snap = inst.snapshot();
+        store_state(s, snap);
+        Status::Ok
+    })
+}
+
+pub(crate) unsafe fn set_fmu_state<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    s: fmi2FMUstate,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        match state_ref::<M>(s) {
+            Some(b) => {
+                inst.restore(&b.snap);
+                Status::Ok
+            }
+            None => {
+                inst.log.error(&format!(
+                    "{func}: FMUstate is NULL or was not made by this FMU"
+                ));
+                Status::Error
+            }
+        }
+    })
+}
+
+pub(crate) unsafe fn free_fmu_state<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    s: *mut fmi2FMUstate,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() || (*s).is_null() {
+            return Status::Ok;
+        }
+        match state_ref::<M>(*s) {
+            Some(b) => {
+                b.magic = 0;
+                drop(Box::from_raw(b as *mut StateBox<M>));
+                *s = std::ptr::null_mut();
+                Status::Ok
+            }
+            None => {
+                inst.log.error(&format!(
+                    "{func}: FMUstate was not made by this FMU (or freed twice)"
+                ));
+                Status::Error
+            }
+        }
+    })
+}
+
+pub(crate) unsafe fn serialized_size<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    s: fmi2FMUstate,
+    size: *mut usize,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if size.is_null() {
+            return null_arg(inst, func, "size");
+        }
+        match serialized_state(inst, func, s) {
+            Ok(v) => {
+                *size = v.len();
+                Status::Ok
+            }
+            Err(st) => st,
+        }
+    })
+}
+
+pub(crate) unsafe fn serialize_state<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    s: fmi2FMUstate,
+    buf: *mut fmi2Byte,
+    size: usize,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        let v = match serialized_state(inst, func, s) {
+            Ok(v) => v,
+            Err(st) => return st,
+        };
+        if v.len() != size {
+            inst.log.error(&format!(
+                "{func}: buffer size {size} differs from SerializedFMUstateSize = {}",
+                v.len()
+            ));
+            return Status::Error;
+        }
+        let Some(out) = slice_mut(buf as *mut u8, size) else {
+            return null_arg(inst, func, "serializedState");
+        };
+        out.copy_from_slice(&v);
+        Status::Ok
+    })
+}
+
+pub(crate) unsafe fn deserialize_state<M: Model>(
+    func: &'static str,
+    c: fmi2Component,
+    buf: *const fmi2Byte,
+    size: usize,
+    s: *mut fmi2FMUstate,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        if s.is_null() {
+            return null_arg(inst, func, "FMUstate");
+        }
+        let Some(bytes) = slice(buf as *const u8, size) else {
+            return null_arg(inst, func, "serializedState");
+        };
+        if bytes.len() < 40 || &bytes[..8] != SER_MAGIC {
+            inst.log
+                .error(&format!("{func}: not a drape FMU state (bad header)"));
+            return Status::Error;
+        }
+        {
+            use sha2::{Digest, Sha256};
+            if Sha256::digest(&bytes[40..]).as_slice() != &bytes[8..40] {
+                inst.log.error(&format!(
+                    "{func}: corrupt serialized state (checksum mismatch)"
+                ));
+                return Status::Error;
+            }
+        }
+        let (guid, mut snap): (String, Snapshot<M>) = match postcard::from_bytes(&bytes[40..]) {
+            Ok(x) => x,
+            Err(e) => {
+                inst.log
+                    .error(&format!("{func}: corrupt serialized state: {e}"));
+                return Status::Error;
+            }
+        };
+        if guid != inst.guid {
+            inst.log.error(&format!(
+                "{func}: state was serialized by an FMU with GUID {guid}, this one is {}",
+                inst.guid
+            ));
+            return Status::Error;
+        }
+        if snap.values.reals.len() != inst.s.values.reals.len()
+            || snap.values.integers.len() != inst.s.values.integers.len()
+            || snap.values.booleans.len() != inst.s.values.booleans.len()
+            || snap.values.strings.len() != inst.s.values.strings.len()
+        {
+            inst.log.error(&format!(
+                "{func}: serialized state has the wrong number of variables"
+            ));
+            return Status::Error;
+        }
+        snap.values.set_index(inst.s.values.index_arc());
+        store_state(s, snap);
+        Status::Ok
+    })
+}
+
+/// Free the instance behind `c` (a second free finds no instance and does nothing).
+pub(crate) unsafe fn free_instance<M: Model>(c: fmi2Component, func: &'static str) {
+    let Some(p) = instance_ptr::<M>(c) else {
+        return;
+    };
+    if let Some(h) = handle::<M>(c) {
+        h.instance = std::ptr::null_mut();
+    }
+    let _ = boundary(|| {
+        (*p).log.call(func);
+        (*p).magic = 0;
+        drop(Box::from_raw(p));
+    });
+}
+
+/// fmi2SetDebugLogging / fmi3SetDebugLogging.
+pub(crate) unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    func: &'static str,
+    on: bool,
+    n: usize,
+    cats: *const fmi2String,
+) -> c_int {
+    with::<M>(c, func, |inst| {
+        if !inst.allowed(func, ANY_BUT_FATAL) {
+            return Status::Error;
+        }
+        let Some(cs) = slice(cats, n) else {
+            return null_arg(inst, func, "categories");
+        };
+        let mut names = Vec::with_capacity(n);
+        for &p in cs {
+            match cstr(p) {
+                Some(s) => names.push(s),
+                None => return null_arg(inst, func, "categories[i]"),
+            }
+        }
+        let unknown = inst.log.set_debug(on, names);
+        if unknown.is_empty() {
+            Status::Ok
+        } else {
+            inst.log.error(&format!(
+                "{func}: unknown log categories {unknown:?} (see LogCategories in modelDescription.xml)"
+            ));
+            Status::Error
+        }
+    })
+}
+
+/// The strings of a set call (`vrs` in the String space), or the logged error.
+pub(crate) unsafe fn c_strings<M: Model>(
+    inst: &Instance<M>,
+    func: &str,
+    vrs: &[u32],
+    vals: &[fmi2String],
+) -> Result<Vec<String>, Status> {
+    let mut strs = Vec::with_capacity(vals.len());
+    for (&p, &r) in vals.iter().zip(vrs) {
+        if p.is_null() {
+            return Err(null_arg(inst, func, "value[i]"));
+        }
+        match CStr::from_ptr(p).to_str() {
+            Ok(s) => strs.push(s.to_string()),
+            Err(_) => {
+                let name = inst
+                    .s
+                    .values
+                    .index()
+                    .var(Space::String, r)
+                    .map(|v| v.name)
+                    .unwrap_or("?");
+                inst.log.error(&format!(
+                    "{func}: variable `{name}`: value is not valid UTF-8"
+                ));
+                return Err(Status::Error);
+            }
+        }
+    }
+    Ok(strs)
+}
+
+pub(crate) fn unsupported<M: Model>(inst: &Instance<M>, func: &str, what: &str) -> Status {
     if !inst.allowed(func, ANY_BUT_FATAL) {
         return Status::Error;
     }
@@ -409,7 +698,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
         let r = boundary(|| {
             let name = cstr(instance_name);
             let log = Logger::new(
-                funcs.logger,
+                crate::logger::Callback::fmi2(funcs.logger),
                 funcs.component_environment,
                 name.as_deref().unwrap_or("?"),
                 logging_on != FMI2_FALSE,
@@ -458,7 +747,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
                 }
                 p
             });
-            let inst: Box<Instance<M>> = Box::new(Instance::new(log, expected, res));
+            let inst: Box<Instance<M>> = Box::new(Instance::new(log, expected, res, Version::Fmi2));
             Box::into_raw(Box::new(Handle {
                 magic: HANDLE_MAGIC,
                 instance: Box::into_raw(inst),
@@ -468,17 +757,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
     }
 
     unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-        let Some(p) = instance_ptr::<M>(c) else {
-            return;
-        };
-        if let Some(h) = handle::<M>(c) {
-            h.instance = std::ptr::null_mut();
-        }
-        let _ = boundary(|| {
-            (*p).log.call("fmi2FreeInstance");
-            (*p).magic = 0;
-            drop(Box::from_raw(p));
-        });
+        free_instance::<M>(c, "fmi2FreeInstance")
     }
 
     unsafe extern "C" fn fmi2SetDebugLogging(
@@ -487,30 +766,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
         n: usize,
         cats: *const fmi2String,
     ) -> fmi2Status {
-        with::<M>(c, "fmi2SetDebugLogging", |inst| {
-            if !inst.allowed("fmi2SetDebugLogging", ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            let Some(cs) = slice(cats, n) else {
-                return null_arg(inst, "fmi2SetDebugLogging", "categories");
-            };
-            let mut names = Vec::with_capacity(n);
-            for &p in cs {
-                match cstr(p) {
-                    Some(s) => names.push(s),
-                    None => return null_arg(inst, "fmi2SetDebugLogging", "categories[i]"),
-                }
-            }
-            let unknown = inst.log.set_debug(on != FMI2_FALSE, names);
-            if unknown.is_empty() {
-                Status::Ok
-            } else {
-                inst.log.error(&format!(
-                    "fmi2SetDebugLogging: unknown log categories {unknown:?} (see LogCategories in modelDescription.xml)"
-                ));
-                Status::Error
-            }
-        })
+        set_debug_logging::<M>(c, "fmi2SetDebugLogging", on != FMI2_FALSE, n, cats)
     }
 
     unsafe extern "C" fn fmi2SetupExperiment(
@@ -628,91 +884,23 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(v, n)) else {
                 return null_arg(inst, F, "vr/value");
             };
-            let mut strs = Vec::with_capacity(n);
-            for (&p, &r) in vals.iter().zip(vrs) {
-                if p.is_null() {
-                    return null_arg(inst, F, "value[i]");
-                }
-                match CStr::from_ptr(p).to_str() {
-                    Ok(s) => strs.push(s.to_string()),
-                    Err(_) => {
-                        let name = inst
-                            .s
-                            .values
-                            .index()
-                            .var(Space::String, r)
-                            .map(|v| v.name)
-                            .unwrap_or("?");
-                        inst.log
-                            .error(&format!("{F}: variable `{name}`: value is not valid UTF-8"));
-                        return Status::Error;
-                    }
-                }
+            match c_strings(inst, F, vrs, vals) {
+                Ok(strs) => inst.set_strings(F, vrs, &strs),
+                Err(st) => st,
             }
-            inst.set_strings(vrs, &strs)
         })
     }
 
     unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-        const F: &str = "fmi2GetFMUstate";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            if s.is_null() {
-                return null_arg(inst, F, "FMUstate");
-            }
-            let snap = inst.snapshot();
-            store_state(s, snap);
-            Status::Ok
-        })
+        get_fmu_state::<M>("fmi2GetFMUstate", c, s)
     }
 
     unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
-        const F: &str = "fmi2SetFMUstate";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            match state_ref::<M>(s) {
-                Some(b) => {
-                    inst.restore(&b.snap);
-                    Status::Ok
-                }
-                None => {
-                    inst.log.error(&format!(
-                        "{F}: fmi2FMUstate is NULL or was not made by this FMU"
-                    ));
-                    Status::Error
-                }
-            }
-        })
+        set_fmu_state::<M>("fmi2SetFMUstate", c, s)
     }
 
     unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-        const F: &str = "fmi2FreeFMUstate";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            if s.is_null() || (*s).is_null() {
-                return Status::Ok;
-            }
-            match state_ref::<M>(*s) {
-                Some(b) => {
-                    b.magic = 0;
-                    drop(Box::from_raw(b as *mut StateBox<M>));
-                    *s = std::ptr::null_mut();
-                    Status::Ok
-                }
-                None => {
-                    inst.log.error(&format!(
-                        "{F}: fmi2FMUstate was not made by this FMU (or freed twice)"
-                    ));
-                    Status::Error
-                }
-            }
-        })
+        free_fmu_state::<M>("fmi2FreeFMUstate", c, s)
     }
 
     unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -720,22 +908,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
         s: fmi2FMUstate,
         size: *mut usize,
     ) -> fmi2Status {
-        const F: &str = "fmi2SerializedFMUstateSize";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            if size.is_null() {
-                return null_arg(inst, F, "size");
-            }
-            match serialized_state(inst, F, s) {
-                Ok(v) => {
-                    *size = v.len();
-                    Status::Ok
-                }
-                Err(st) => st,
-            }
-        })
+        serialized_size::<M>("fmi2SerializedFMUstateSize", c, s, size)
     }
 
     unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -744,28 +917,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
         buf: *mut fmi2Byte,
         size: usize,
     ) -> fmi2Status {
-        const F: &str = "fmi2SerializeFMUstate";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            let v = match serialized_state(inst, F, s) {
-                Ok(v) => v,
-                Err(st) => return st,
-            };
-            if v.len() != size {
-                inst.log.error(&format!(
-                    "{F}: buffer size {size} differs from fmi2SerializedFMUstateSize = {}",
-                    v.len()
-                ));
-                return Status::Error;
-            }
-            let Some(out) = slice_mut(buf as *mut u8, size) else {
-                return null_arg(inst, F, "serializedState");
-            };
-            out.copy_from_slice(&v);
-            Status::Ok
-        })
+        serialize_state::<M>("fmi2SerializeFMUstate", c, s, buf, size)
     }
 
     unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -774,60 +926,7 @@ impl<M: Model, L: Linkage> Fmi2Api for Kit<M, L> {
         size: usize,
         s: *mut fmi2FMUstate,
     ) -> fmi2Status {
-        const F: &str = "fmi2DeSerializeFMUstate";
-        with::<M>(c, F, |inst| {
-            if !inst.allowed(F, ANY_BUT_FATAL) {
-                return Status::Error;
-            }
-            if s.is_null() {
-                return null_arg(inst, F, "FMUstate");
-            }
-            let Some(bytes) = slice(buf as *const u8, size) else {
-                return null_arg(inst, F, "serializedState");
-            };
-            if bytes.len() < 40 || &bytes[..8] != SER_MAGIC {
-                inst.log
-                    .error(&format!("{F}: not a drape FMU state (bad header)"));
-                return Status::Error;
-            }
-            {
-                use sha2::{Digest, Sha256};
-                if Sha256::digest(&bytes[40..]).as_slice() != &bytes[8..40] {
-                    inst.log.error(&format!(
-                        "{F}: corrupt serialized state (checksum mismatch)"
-                    ));
-                    return Status::Error;
-                }
-            }
-            let (guid, mut snap): (String, Snapshot<M>) = match postcard::from_bytes(&bytes[40..]) {
-                Ok(x) => x,
-                Err(e) => {
-                    inst.log
-                        .error(&format!("{F}: corrupt serialized state: {e}"));
-                    return Status::Error;
-                }
-            };
-            if guid != inst.guid {
-                inst.log.error(&format!(
-                    "{F}: state was serialized by an FMU with GUID {guid}, this one is {}",
-                    inst.guid
-                ));
-                return Status::Error;
-            }
-            if snap.values.reals.len() != inst.s.values.reals.len()
-                || snap.values.integers.len() != inst.s.values.integers.len()
-                || snap.values.booleans.len() != inst.s.values.booleans.len()
-                || snap.values.strings.len() != inst.s.values.strings.len()
-            {
-                inst.log.error(&format!(
-                    "{F}: serialized state has the wrong number of variables"
-                ));
-                return Status::Error;
-            }
-            snap.values.set_index(inst.s.values.index_arc());
-            store_state(s, snap);
-            Status::Ok
-        })
+        deserialize_state::<M>("fmi2DeSerializeFMUstate", c, buf, size, s)
     }
 
     unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -957,7 +1056,22 @@ macro_rules! __export_symbols {
     };
 }
 
-/// Generate every `extern "C"` FMI 2.0 Co-Simulation function for one model type.
+/// Expands drape-fmi3's function list to the exported symbols of kit `$k` (used by
+/// [`export_fmu!`]).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_symbols3 {
+    ([$k:ty] $(fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty;)*) => {
+        $(
+            #[no_mangle]
+            pub unsafe extern "C" fn $name($($arg: $ty),*) -> $ret {
+                <$k as $crate::ffi3::Fmi3Api>::$name($($arg),*)
+            }
+        )*
+    };
+}
+
+/// Generate every `extern "C"` FMI 2.0 Co-Simulation and FMI 3.0 function for one model type.
 /// Use once per FMU crate: `drape_export::export_fmu!(MyModel);`
 ///
 /// The unmangled symbols exist only with the FMU crate's `export` feature, which
@@ -967,7 +1081,7 @@ macro_rules! __export_symbols {
 #[macro_export]
 macro_rules! export_fmu {
     ($m:ty) => {
-        /// The exported FMI 2.0 functions (generated by `drape_export::export_fmu!`).
+        /// The exported FMI 2.0 and FMI 3.0 functions (generated by `drape_export::export_fmu!`).
         #[cfg(feature = "export")]
         #[allow(non_snake_case, clippy::missing_safety_doc, clippy::unused_unit)]
         #[doc(hidden)]
@@ -983,11 +1097,17 @@ macro_rules! export_fmu {
                     static CHECKED: $crate::ffi::CheckedTable = $crate::ffi::CheckedTable::new();
                     f(&CHECKED)
                 }
+                fn with_checked3<R>(f: impl FnOnce(&$crate::ffi::CheckedTable) -> R) -> R {
+                    static CHECKED3: $crate::ffi::CheckedTable = $crate::ffi::CheckedTable::new();
+                    f(&CHECKED3)
+                }
             }
 
             type Exported = $crate::ffi::Kit<$m, Packaged>;
 
             $crate::drape_fmi2::fmi2_cs_functions! { [$crate::__export_symbols] Exported }
+            // FMI 3.0's names do not collide with FMI 2.0's: one binary serves both FMUs.
+            $crate::drape_fmi3::fmi3_functions! { [$crate::__export_symbols3] Exported }
         }
     };
 }

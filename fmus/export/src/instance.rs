@@ -146,9 +146,30 @@ pub struct Instance<M: Model> {
     /// fmi2DoStep calls since initialization, rolled-back ones included (not part of the
     /// FMU state), so an injected fault is transient: a retry after rollback passes.
     pub(crate) do_step_calls: u64,
+    pub(crate) version: Version,
 }
 
 pub(crate) const MAGIC: u64 = 0x4452_4150_455f_464d; // "DRAPE_FM"
+
+/// The FMI version an instance was made with: its functions are that version's only (an
+/// FMI 3.0 instance passed to an fmi2 function is refused), and its messages name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+impl Version {
+    /// The version of the C function `func` (by its prefix).
+    #[inline]
+    pub(crate) fn of(func: &str) -> Version {
+        if func.as_bytes().get(3) == Some(&b'3') {
+            Version::Fmi3
+        } else {
+            Version::Fmi2
+        }
+    }
+}
 
 /// The error for Real variables the model left NaN or infinite (`None` when all are finite):
 /// names each one and what it means, so no host receives a non-finite value under fmi2OK.
@@ -209,8 +230,14 @@ fn bad_value(name: &str, why: &str) -> String {
 }
 
 impl<M: Model> Instance<M> {
-    pub(crate) fn new(log: Logger, guid: String, resource_dir: Option<PathBuf>) -> Self {
+    pub(crate) fn new(
+        log: Logger,
+        guid: String,
+        resource_dir: Option<PathBuf>,
+        version: Version,
+    ) -> Self {
         Instance {
+            version,
             magic: MAGIC,
             log,
             guid,
@@ -240,6 +267,21 @@ impl<M: Model> Instance<M> {
         self.s.state
     }
 
+    /// The name, in this instance's FMI version, of the FMI 2.0 function `f2`.
+    pub(crate) fn fname(&self, f2: &'static str) -> &'static str {
+        if self.version == Version::Fmi2 {
+            return f2;
+        }
+        match f2 {
+            "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => "fmi3EnterInitializationMode",
+            "fmi2ExitInitializationMode" => "fmi3ExitInitializationMode",
+            "fmi2Terminate" => "fmi3Terminate",
+            "fmi2Reset" => "fmi3Reset",
+            "fmi2DoStep" => "fmi3DoStep",
+            other => other,
+        }
+    }
+
     /// Check the state table; log and return false when `func` is not allowed now.
     #[inline]
     pub(crate) fn allowed(&self, func: &str, a: Allowed) -> bool {
@@ -254,8 +296,12 @@ impl<M: Model> Instance<M> {
     #[cold]
     #[inline(never)]
     fn refuse(&self, func: &str) -> bool {
+        let rule = match self.version {
+            Version::Fmi2 => "FMI 2.0.4 §4.2.4",
+            Version::Fmi3 => "FMI 3.0 Co-Simulation state machine",
+        };
         self.log.error(&format!(
-            "{func} is not allowed in state {:?} (FMI 2.0.4 §4.2.4)",
+            "{func} is not allowed in state {:?} ({rule})",
             self.s.state
         ));
         false
@@ -312,12 +358,13 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
-        if !self.allowed("fmi2SetupExperiment", ONLY_INSTANTIATED) {
+        if !self.allowed(self.fname("fmi2SetupExperiment"), ONLY_INSTANTIATED) {
             return Status::Error;
         }
         if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
             self.log.error(&format!(
-                "fmi2SetupExperiment: invalid startTime {start} / stopTime {stop:?}"
+                "{}: invalid startTime {start} / stopTime {stop:?}",
+                self.fname("fmi2SetupExperiment")
             ));
             return Status::Error;
         }
@@ -328,7 +375,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn enter_initialization_mode(&mut self) -> Status {
-        if !self.allowed("fmi2EnterInitializationMode", ONLY_INSTANTIATED) {
+        if !self.allowed(self.fname("fmi2EnterInitializationMode"), ONLY_INSTANTIATED) {
             return Status::Error;
         }
         self.s.state = InitializationMode;
@@ -337,10 +384,10 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn exit_initialization_mode(&mut self) -> Status {
-        if !self.allowed("fmi2ExitInitializationMode", ONLY_INIT) {
+        if !self.allowed(self.fname("fmi2ExitInitializationMode"), ONLY_INIT) {
             return Status::Error;
         }
-        let st = self.ensure_model("fmi2ExitInitializationMode");
+        let st = self.ensure_model(self.fname("fmi2ExitInitializationMode"));
         if st <= Status::Warning {
             self.s.state = StepComplete;
             self.log.log(
@@ -353,7 +400,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn terminate(&mut self) -> Status {
-        if !self.allowed("fmi2Terminate", TERMINATE) {
+        if !self.allowed(self.fname("fmi2Terminate"), TERMINATE) {
             return Status::Error;
         }
         self.s.state = Terminated;
@@ -361,7 +408,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn reset(&mut self) -> Status {
-        if !self.allowed("fmi2Reset", ANY_BUT_FATAL) {
+        if !self.allowed(self.fname("fmi2Reset"), ANY_BUT_FATAL) {
             return Status::Error;
         }
         self.s = Self::fresh();
@@ -465,8 +512,7 @@ impl<M: Model> Instance<M> {
         self.check_settable(func, space, vrs)
     }
 
-    pub(crate) fn set_reals(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
-        let func = "fmi2SetReal";
+    pub(crate) fn set_reals(&mut self, func: &str, vrs: &[u32], vals: &[f64]) -> Status {
         if !self.allowed(func, SETTERS) {
             return Status::Error;
         }
@@ -549,8 +595,7 @@ impl<M: Model> Instance<M> {
         Status::Error
     }
 
-    pub(crate) fn set_integers(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
-        let func = "fmi2SetInteger";
+    pub(crate) fn set_integers(&mut self, func: &str, vrs: &[u32], vals: &[i32]) -> Status {
         let Some(any_param) = self.begin_set(func, Space::Integer, vrs) else {
             return Status::Error;
         };
@@ -584,8 +629,7 @@ impl<M: Model> Instance<M> {
         self.after_set(func, any_param)
     }
 
-    pub(crate) fn set_booleans(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
-        let func = "fmi2SetBoolean";
+    pub(crate) fn set_booleans(&mut self, func: &str, vrs: &[u32], vals: &[i32]) -> Status {
         let Some(any_param) = self.begin_set(func, Space::Boolean, vrs) else {
             return Status::Error;
         };
@@ -597,8 +641,7 @@ impl<M: Model> Instance<M> {
         self.after_set(func, any_param)
     }
 
-    pub(crate) fn set_strings(&mut self, vrs: &[u32], vals: &[String]) -> Status {
-        let func = "fmi2SetString";
+    pub(crate) fn set_strings(&mut self, func: &str, vrs: &[u32], vals: &[String]) -> Status {
         let Some(any_param) = self.begin_set(func, Space::String, vrs) else {
             return Status::Error;
         };
@@ -611,7 +654,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Status {
-        let func = "fmi2DoStep";
+        let func = self.fname("fmi2DoStep");
         if !self.allowed(func, ONLY_STEP_COMPLETE) {
             return Status::Error;
         }

@@ -19,6 +19,7 @@
 pub mod docs;
 pub mod enums;
 pub mod ffi;
+pub mod ffi3;
 pub mod instance;
 pub mod logger;
 pub mod model;
@@ -44,3 +45,7 @@ pub use drape_fmi2::Status;
 /// The FMI 2.0 data model and C ABI, for the code [`export_fmu!`] generates in FMU crates.
 #[doc(hidden)]
 pub use drape_fmi2;
+
+/// The FMI 3.0 C ABI, for the code [`export_fmu!`] generates in FMU crates.
+#[doc(hidden)]
+pub use drape_fmi3;

@@ -1,13 +1,34 @@
-//! Logging through the host's fmi2CallbackLogger only (never stdout/stderr).
+//! Logging through the host's callback only (never stdout/stderr): FMI 2.0's
+//! fmi2CallbackLogger or FMI 3.0's fmi3LogMessageCallback.
 
 use crate::xml::LOG_CATEGORIES;
 use crate::Status;
 use drape_fmi2::abi::{fmi2CallbackLogger, fmi2ComponentEnvironment};
+use drape_fmi3::abi::{fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3Status, fmi3String};
 use std::ffi::CString;
+
+/// The host's logging callback, of the FMI version the instance was made with.
+#[derive(Clone, Copy)]
+pub(crate) enum Callback {
+    None,
+    /// Instance name passed, message a printf format (`%` escaped).
+    Fmi2(fmi2CallbackLogger),
+    /// No instance name, message plain text.
+    Fmi3(unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)),
+}
+
+impl Callback {
+    pub(crate) fn fmi2(cb: Option<fmi2CallbackLogger>) -> Callback {
+        cb.map_or(Callback::None, Callback::Fmi2)
+    }
+    pub(crate) fn fmi3(cb: fmi3LogMessageCallback) -> Callback {
+        cb.map_or(Callback::None, Callback::Fmi3)
+    }
+}
 
 /// Per-instance logger: the host's callback plus the debug-logging switches.
 pub struct Logger {
-    callback: Option<fmi2CallbackLogger>,
+    callback: Callback,
     env: fmi2ComponentEnvironment,
     name: CString,
     name_str: String,
@@ -27,7 +48,7 @@ fn cstring_lossy(s: &str) -> CString {
 
 impl Logger {
     pub(crate) fn new(
-        callback: Option<fmi2CallbackLogger>,
+        callback: Callback,
         env: fmi2ComponentEnvironment,
         name: &str,
         debug: bool,
@@ -44,7 +65,7 @@ impl Logger {
 
     /// A logger with no host callback (in-process use of a model, e.g. benchmarks).
     pub fn silent(name: &str) -> Logger {
-        Logger::new(None, std::ptr::null_mut(), name, false)
+        Logger::new(Callback::None, std::ptr::null_mut(), name, false)
     }
 
     pub fn instance_name(&self) -> &str {
@@ -88,20 +109,30 @@ impl Logger {
         if !self.enabled(status, category) {
             return;
         }
-        if let Some(cb) = self.callback {
-            let cat = cstring_lossy(category);
-            let m = cstring_lossy(&escape_percent(msg));
-            // SAFETY: the host promised a valid logger for the instance's lifetime; all
-            // pointers are valid NUL-terminated strings for the duration of the call.
-            unsafe {
-                cb(
-                    self.env,
-                    self.name.as_ptr(),
-                    status as i32,
-                    cat.as_ptr(),
-                    m.as_ptr(),
-                )
-            };
+        if matches!(self.callback, Callback::None) {
+            return;
+        }
+        let cat = cstring_lossy(category);
+        // SAFETY: the host promised a valid logger for the instance's lifetime; all
+        // pointers are valid NUL-terminated strings for the duration of the call.
+        match self.callback {
+            Callback::None => {}
+            Callback::Fmi2(cb) => {
+                let m = cstring_lossy(&escape_percent(msg));
+                unsafe {
+                    cb(
+                        self.env,
+                        self.name.as_ptr(),
+                        status as i32,
+                        cat.as_ptr(),
+                        m.as_ptr(),
+                    )
+                };
+            }
+            Callback::Fmi3(cb) => {
+                let m = cstring_lossy(msg);
+                unsafe { cb(self.env, status as i32, cat.as_ptr(), m.as_ptr()) };
+            }
         }
     }
 
