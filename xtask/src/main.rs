@@ -376,6 +376,7 @@ const FFI_TESTS: &[(&str, &str)] = &[
     ("estimator-controller", "fmu"),
     ("planner", "fmu"),
     ("drape-fmus", "ffi_misuse"),
+    ("drape-fmus", "ffi3_misuse"),
 ];
 
 /// Paths of the test executables cargo built for (package, test target).

@@ -340,6 +340,7 @@ impl Drop for Instance<'_> {
     }
 }
 
+pub mod fmi3;
 pub mod interface;
 pub mod sequence;
 
