@@ -316,7 +316,11 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
             let v3 = system.components.iter().any(|c| {
                 c.name == component && c.fmu.info().fmi_version == drape::slave::FmiVersion::V3
             });
-            let how = if v3 { "terminateSimulation" } else { "fmi2Terminated" };
+            let how = if v3 {
+                "terminateSimulation"
+            } else {
+                "fmi2Terminated"
+            };
             eprintln!(
                 "drape: component {component:?} ended the simulation at t = {time} s \
                  ({how}); {ticks} completed steps of {}{partial} -> {}",

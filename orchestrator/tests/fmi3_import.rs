@@ -331,14 +331,23 @@ fn the_auv_system_with_an_fmi3_vehicle_equals_the_fmi2_system_bit_for_bit() {
     assert!(vehicle3.is_file(), "{} is missing", vehicle3.display());
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(common::auv_system()).unwrap();
-    let moved = text.replace("../target/fmus/", &format!("{}/", common::fmu_dir().display()));
+    let moved = text.replace(
+        "../target/fmus/",
+        &format!("{}/", common::fmu_dir().display()),
+    );
     let ssd2 = dir.path().join("auv.ssd");
     std::fs::write(&ssd2, &moved).unwrap();
     let ssd3 = dir.path().join("auv_fmi3_vehicle.ssd");
     std::fs::write(&ssd3, moved.replace("/Vehicle.fmu", "/fmi3/Vehicle.fmu")).unwrap();
     let run = |ssd: &Path, out: &Path| {
         let o = common::drape(&[
-            "run", common::path_str(ssd), "-q", "--stop-time", "200", "-o", common::path_str(out),
+            "run",
+            common::path_str(ssd),
+            "-q",
+            "--stop-time",
+            "200",
+            "-o",
+            common::path_str(out),
         ]);
         assert!(o.status.success(), "{}", common::stderr(&o));
         std::fs::read_to_string(out).unwrap()

@@ -96,16 +96,26 @@ fn legal(c: Causality3, v: Variability, i: Option<Initial>) -> bool {
     use Causality3 as C;
     use Initial as I;
     use Variability as V;
-    match (c, v, i) {
-        (C::Parameter | C::StructuralParameter, V::Fixed | V::Tunable, Some(I::Exact)) => true,
-        (C::CalculatedParameter, V::Fixed | V::Tunable, Some(I::Calculated | I::Approx)) => true,
-        (C::Input, V::Discrete | V::Continuous, Some(I::Exact)) => true,
-        (C::Output | C::Local, V::Constant, Some(I::Exact)) => true,
-        (C::Local, V::Fixed | V::Tunable, Some(I::Calculated | I::Approx)) => true,
-        (C::Output | C::Local, V::Discrete | V::Continuous, Some(_)) => true,
-        (C::Independent, V::Continuous, None) => true,
-        _ => false,
-    }
+    matches!(
+        (c, v, i),
+        (
+            C::Parameter | C::StructuralParameter,
+            V::Fixed | V::Tunable,
+            Some(I::Exact)
+        ) | (
+            C::CalculatedParameter,
+            V::Fixed | V::Tunable,
+            Some(I::Calculated | I::Approx)
+        ) | (C::Input, V::Discrete | V::Continuous, Some(I::Exact))
+            | (C::Output | C::Local, V::Constant, Some(I::Exact))
+            | (
+                C::Local,
+                V::Fixed | V::Tunable,
+                Some(I::Calculated | I::Approx)
+            )
+            | (C::Output | C::Local, V::Discrete | V::Continuous, Some(_))
+            | (C::Independent, V::Continuous, None)
+    )
 }
 
 pub fn validate(md: &ModelDescription) -> Vec<Problem> {
@@ -283,7 +293,9 @@ pub fn parses_as(ty: VariableType, text: &str) -> bool {
             t.parse::<f64>().is_ok() || matches!(t, "INF" | "-INF" | "NaN")
         }
         VariableType::Boolean => matches!(t, "true" | "false" | "1" | "0"),
-        VariableType::Binary => t.len() % 2 == 0 && t.bytes().all(|b| b.is_ascii_hexdigit()),
+        VariableType::Binary => {
+            t.len().is_multiple_of(2) && t.bytes().all(|b| b.is_ascii_hexdigit())
+        }
         _ => true,
     }
 }
@@ -294,17 +306,15 @@ fn declared_type(md: &ModelDescription, v: &Variable, out: &mut Vec<Problem>) {
             name: v.name.clone(),
             line: v.line,
         }),
-        None => {}
-        Some(d) => {
-            if md.type_definition(d).is_none_or(|t| t.ty != v.ty) {
-                out.push(Problem::DeclaredType {
-                    name: v.name.clone(),
-                    line: v.line,
-                    declared: d.clone(),
-                    ty: v.ty,
-                });
-            }
+        Some(d) if md.type_definition(d).is_none_or(|t| t.ty != v.ty) => {
+            out.push(Problem::DeclaredType {
+                name: v.name.clone(),
+                line: v.line,
+                declared: d.clone(),
+                ty: v.ty,
+            })
         }
+        _ => {}
     }
 }
 

@@ -206,3 +206,26 @@ fn deep_nesting_is_refused_without_recursion() {
         Err(ReadError::TooDeep(_))
     ));
 }
+
+/// drape's own FMUs' FMI 3.0 model descriptions (written by the export kit) read without a
+/// problem, every variable a scalar with a value reference of its own.
+#[test]
+fn drape_s_own_fmi3_model_descriptions_read_without_problems() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescriptions/fmi3");
+    let mut n = 0;
+    for name in [
+        "Vehicle",
+        "SensorSuite",
+        "EstimatorController",
+        "Planner",
+        "PassThrough",
+    ] {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.xml"))).unwrap();
+        let md = ModelDescription::from_text(&text).unwrap();
+        assert_eq!(md.validate(), vec![], "{name}");
+        assert_eq!(md.co_simulation.as_ref().unwrap().model_identifier, name);
+        assert!(md.model_variables.iter().all(|v| !v.is_array()), "{name}");
+        n += md.model_variables.len();
+    }
+    assert!(n > 100, "{n} variables");
+}
