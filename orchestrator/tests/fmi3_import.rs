@@ -320,15 +320,13 @@ fn a_wrong_instantiation_token_is_refused_with_the_fmu_s_log() {
     );
 }
 
-/// drape's own Vehicle built as FMI 3.0 (`target/fmus/fmi3/Vehicle.fmu`, from the export
-/// kit's FMI 3.0 build) in the shipped system beside the three FMI 2.0 FMUs gives the FMI 2.0
+/// drape's own Vehicle built as FMI 3.0 (`target/fmus/fmi3/Vehicle.fmu`, which `cargo xtask
+/// fmus` packages from the same cdylib) in the shipped system beside the three FMI 2.0 FMUs gives the FMI 2.0
 /// system's CSV bit for bit: every row and every parameter line; only the Vehicle's FMU
 /// line (path, token, hash) and the system's path and hash differ.
 #[test]
-#[ignore = "needs target/fmus/fmi3/Vehicle.fmu, which `cargo xtask fmus` builds once the FMI 3.0 export is merged"]
 fn the_auv_system_with_an_fmi3_vehicle_equals_the_fmi2_system_bit_for_bit() {
-    let vehicle3 = common::fmu_dir().join("fmi3/Vehicle.fmu");
-    assert!(vehicle3.is_file(), "{} is missing", vehicle3.display());
+    common::fmu("fmi3/Vehicle");
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(common::auv_system()).unwrap();
     let moved = text.replace(
