@@ -383,6 +383,47 @@ fn params(v: &Values) -> Result<Params, ModelError> {
     })
 }
 
+/// The parameters the FMU initialises with when a host sets `sets` (variable name, value as
+/// text: a number, `true`/`false`, or an Enumeration item's name or index) on its start
+/// values, before [`Params::validate`]: off-line tools (`drape plan`) read the FMU's own
+/// parameters this way. The error names the variable and says what is wrong.
+pub fn params_with(sets: &[(String, String)]) -> Result<Params, String> {
+    let mut v = Values::from_table(&TABLE);
+    for (name, text) in sets {
+        let var = TABLE
+            .by_name(name)
+            .ok_or_else(|| format!("`{name}`: the Planner FMU has no such variable"))?;
+        if var.causality != drape_export::Causality::Parameter {
+            return Err(format!("`{name}`: not a parameter of the Planner FMU"));
+        }
+        let t = text.trim();
+        let bad = |what: &str| format!("`{name}` = `{text}`: not {what}");
+        match var.ty {
+            drape_export::VarType::Real => v.set_real(var, t.parse().map_err(|_| bad("a number"))?),
+            drape_export::VarType::Integer => {
+                v.set_integer(var, t.parse().map_err(|_| bad("an integer"))?)
+            }
+            drape_export::VarType::Boolean => match t {
+                "true" | "1" => v.set_boolean(var, true),
+                "false" | "0" => v.set_boolean(var, false),
+                _ => return Err(bad("true or false")),
+            },
+            drape_export::VarType::Enumeration(e) => {
+                let i = e
+                    .value_of(t)
+                    .or_else(|| t.parse().ok().filter(|i| e.name_of(*i).is_some()));
+                let items: Vec<&str> = e.items.iter().map(|(n, _)| *n).collect();
+                v.set_integer(
+                    var,
+                    i.ok_or_else(|| bad(&format!("one of {}", items.join(", "))))?,
+                )
+            }
+            drape_export::VarType::String => v.set_string(var, t),
+        }
+    }
+    params(&v).map_err(|e| e.to_string())
+}
+
 fn to_model_error(e: PlannerError) -> ModelError {
     match e {
         PlannerError::InvalidParameter { name, .. } => ModelError::parameter(name, e.to_string()),

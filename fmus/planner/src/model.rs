@@ -517,14 +517,27 @@ impl Planner {
         depth: f64,
         altitude: f64,
     ) -> Result<(Self, Output), PlannerError> {
+        let mut p = Self::unstarted(params, map, t_start, depth)?;
+        finite("time", t_start)?;
+        finite("depth", depth)?;
+        finite("altitude", altitude)?;
+        let out = p.advance(t_start, depth, altitude);
+        Ok((p, out))
+    }
+
+    /// A planner that has not taken its first measurement: validated, no plan yet. Off-line
+    /// tools (`drape plan`) ask it for [`Planner::qp_problem`] to plan with the FMU's own QP.
+    pub fn unstarted(
+        params: Params,
+        map: Option<PriorMap>,
+        t_start: f64,
+        depth: f64,
+    ) -> Result<Self, PlannerError> {
         params.validate()?;
         if params.mode == Mode::Optimal && map.is_none() {
             return Err(PlannerError::MissingPriorMap);
         }
-        finite("time", t_start)?;
-        finite("depth", depth)?;
-        finite("altitude", altitude)?;
-        let mut p = Planner {
+        Ok(Planner {
             params,
             segment: Segment::cruise(t_start, depth, 0.0, params.t_f),
             next_update: t_start,
@@ -543,9 +556,7 @@ impl Planner {
             qp_solves: 0,
             qp_failures: 0,
             qp: QpSolver::default(),
-        };
-        let out = p.advance(t_start, depth, altitude);
-        Ok((p, out))
+        })
     }
 
     /// The communication point `t` (end of a step) with the measurements sampled there.
