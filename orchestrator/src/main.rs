@@ -42,6 +42,9 @@ enum Command {
     Task(drape::survey::scaleout::TaskArgs),
     /// Reduce a result CSV: recovered anomaly and its statistics (docs/post-processing.md).
     Reduce(drape::reduce::cli::ReduceArgs),
+    /// Plan one line of a bathymetry map: the depth profile to upload, its clearance and
+    /// predicted noise beside constant depth and constant altitude (docs/plan.md).
+    Plan(drape::line_plan::cli::PlanArgs),
     /// Fit eq 21's noise model (n_indep, n_path_coeff) from smoothed-planner runs (docs/planner.md).
     #[command(name = "fit-snr")]
     FitSnr(drape::fit_snr::FitSnrArgs),
@@ -714,6 +717,7 @@ fn main() -> ExitCode {
         Command::Task(a) => return drape::survey::scaleout::task_main(a),
         Command::Reduce(a) => return drape::reduce::cli::reduce(a),
         Command::FitSnr(a) => return drape::fit_snr::main(a),
+        Command::Plan(a) => return drape::line_plan::cli::main(a),
         Command::Compare(a) => return drape::compare::cli::main(a),
         Command::Regress(a) => return drape::regress::cli::main(a),
         Command::ProbeFmu { fmu } => {

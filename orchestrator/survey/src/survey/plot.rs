@@ -401,6 +401,8 @@ pub enum CurveKind {
     Measured,
     /// [`PREDICTION`] stroke, no markers (e.g. eq 8).
     Prediction,
+    /// Solid, no markers: a densely sampled profile (`drape plan`'s trajectories).
+    Profile,
     /// Compensated with a response model: its [`response_stroke`], hollow markers, error bars.
     Compensated(ResponseModel),
 }
@@ -421,6 +423,7 @@ impl Curve {
         let (stroke, marker) = match self.kind {
             CurveKind::Measured => (Stroke::Solid, Marker::Dot { filled: true }),
             CurveKind::Prediction => (PREDICTION, Marker::None),
+            CurveKind::Profile => (Stroke::Solid, Marker::None),
             CurveKind::Compensated(m) => (response_stroke(&m), Marker::Dot { filled: false }),
         };
         Entry {

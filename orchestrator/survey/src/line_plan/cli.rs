@@ -1,0 +1,178 @@
+//! `drape plan MAP --line X0,Y0:X1,Y1 … -o DIR` (docs/plan.md): arguments, the gravimeter
+//! read from the shipped system's SensorSuite, compute, print.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use drape_engine::{LoadOptions, System, Value};
+
+use super::map::{self, Sense};
+use super::{compute, print, Gravimeter, PlanError, PlanRequest, Provenance};
+use crate::survey::runner::{default_system_path, SENSORS};
+use crate::survey::sensors::real_parameters;
+use crate::survey::{SensorParams, SurveyError};
+
+/// `drape plan`'s arguments.
+#[derive(Args, Debug, Clone)]
+pub struct PlanArgs {
+    /// Bathymetry map, or a profile CSV of `x, depth` rows (m).
+    #[arg(value_name = "MAP")]
+    pub map: PathBuf,
+    /// The line, projected metres: start and end (a profile: its x range, y = 0; default the
+    /// whole profile).
+    #[arg(long, value_name = "X0,Y0:X1,Y1")]
+    pub line: Option<String>,
+    /// Along-track speed, m/s (default: the Planner's `speed`).
+    #[arg(long, value_name = "M/S")]
+    pub speed: Option<f64>,
+    /// A Planner parameter: planner.NAME=VALUE (repeatable), as `drape survey --set` takes.
+    #[arg(long = "set", value_name = "planner.NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Gravimeter white noise σ_g, mGal (default: the SensorSuite's).
+    #[arg(long = "gravimeter-sigma", value_name = "MGAL")]
+    pub gravimeter_sigma: Option<f64>,
+    /// Timing uncertainty left after compensating the gravimeter's delay, s (the compensated
+    /// prediction; default: none).
+    #[arg(long = "timing-uncertainty", value_name = "SECONDS")]
+    pub timing_uncertainty: Option<f64>,
+    /// How the map's values are read.
+    #[arg(long = "map-values", value_enum, default_value = "auto")]
+    pub map_values: Sense,
+    /// Sampling step along the line and between trajectory.csv's rows, m (default: the map's
+    /// resolution).
+    #[arg(long, value_name = "M")]
+    pub step: Option<f64>,
+    /// A λ sweep (planner.jerk_weight values): pareto.csv and pareto.png.
+    #[arg(long, value_delimiter = ',', value_name = "L1,L2,...")]
+    pub lambdas: Vec<f64>,
+    /// Fly the plan in closed loop through the FMUs (seeded sub-grid detail on the map).
+    #[arg(long)]
+    pub check: bool,
+    /// Seeds of the check.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub seeds: u64,
+    /// rms of the check's sub-grid detail, m.
+    #[arg(long = "detail-rms", value_name = "M")]
+    pub detail_rms: Option<f64>,
+    /// Run the check's flights on a Dask scheduler at ADDR.
+    #[arg(long, value_name = "ADDR")]
+    pub dask: Option<String>,
+    /// System file whose SensorSuite the prediction reads (default systems/auv_survey.ssd).
+    #[arg(long)]
+    pub system: Option<PathBuf>,
+    /// Extra directories to look for FMUs in (before DRAPE_FMU_DIR and target/fmus).
+    #[arg(long = "fmu-dir")]
+    pub fmu_dirs: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+/// `--set planner.NAME=VALUE` as (NAME, VALUE); anything else refused.
+pub fn planner_sets(sets: &[String]) -> Result<Vec<(String, String)>, PlanError> {
+    sets.iter()
+        .map(|s| {
+            let (k, v) = drape_engine::RunConfig::parse_set(s)
+                .map_err(|e| PlanError::Set(format!("`{s}`: {e}")))?;
+            match k.strip_prefix("planner.") {
+                Some(name) => Ok((name.to_string(), v)),
+                None => Err(PlanError::Set(format!(
+                    "`{s}`: drape plan takes planner.NAME=VALUE only (the gravimeter: --gravimeter-sigma, --timing-uncertainty)"
+                ))),
+            }
+        })
+        .collect()
+}
+
+/// The SensorSuite's parameters, sampling mode and delay as the shipped system sets them.
+pub fn gravimeter(system: &System) -> Result<Gravimeter, SurveyError> {
+    let sensors = SensorParams::read(system, SENSORS, &[])?;
+    let [delay] = real_parameters(system, SENSORS, &[], ["gravimeter_delay"])?;
+    let missing = |why: &str| SurveyError::MissingParameter {
+        component: SENSORS.into(),
+        name: "gravimeter_sampling".into(),
+        why: why.into(),
+    };
+    let c = system
+        .components
+        .iter()
+        .find(|c| c.name == SENSORS)
+        .ok_or_else(|| missing("(no such component)"))?;
+    let info = c.fmu.info();
+    let var = info
+        .variable("gravimeter_sampling")
+        .ok_or_else(|| missing("is not in the model"))?;
+    let items = var
+        .declared_type
+        .as_deref()
+        .and_then(|t| info.enumeration(t))
+        .ok_or_else(|| missing("is not an Enumeration"))?;
+    let sampling = match &var.start {
+        Some(Value::Integer(i)) => items
+            .iter()
+            .find(|it| it.value == *i)
+            .map(|it| it.name.clone()),
+        _ => None,
+    }
+    .ok_or_else(|| missing("has no start item"))?;
+    Ok(Gravimeter {
+        sensors,
+        sampling,
+        delay,
+    })
+}
+
+/// The command line as run, for the provenance.
+fn command_line() -> String {
+    std::env::args()
+        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Read, compute and print; the files written.
+pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
+    let planner_sets = planner_sets(&a.set)?;
+    if a.check {
+        return Err(PlanError::Options(
+            "--check: the closed-loop check is not built into this drape yet".into(),
+        ));
+    }
+    let map = map::load(&a.map, a.map_values, a.line.as_deref(), a.step)?;
+    let system_path = a.system.clone().unwrap_or_else(default_system_path);
+    let system = System::load(&system_path, &LoadOptions::from_env_with(&a.fmu_dirs))
+        .map_err(SurveyError::from)?;
+    let req = PlanRequest {
+        map,
+        speed: a.speed,
+        planner_sets,
+        gravimeter: gravimeter(&system)?,
+        gravimeter_sigma_mgal: a.gravimeter_sigma,
+        timing_uncertainty: a.timing_uncertainty,
+        lambdas: a.lambdas.clone(),
+    };
+    let plan = compute::plan(&req)?;
+    let prov = Provenance {
+        command: command_line(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        seeds: None,
+    };
+    print::write_all(&plan, &prov, &a.output)
+}
+
+/// Handle `drape plan`: exit 0 with the files written, 1 with the refusal.
+pub fn main(a: &PlanArgs) -> ExitCode {
+    match run(a) {
+        Ok(files) => {
+            for f in &files {
+                eprintln!("drape plan: wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("drape plan: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,156 @@
+//! trajectory.csv (the profile to upload) and pareto.csv (the λ sweep), each after a `#`
+//! provenance header.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use crate::line_plan::{LinePlan, PlanError, Prediction, Provenance};
+use crate::survey::files::write_text;
+
+/// trajectory.csv's columns, in order.
+pub const TRAJECTORY_COLUMNS: [&str; 7] = [
+    "distance_m",
+    "time_s",
+    "depth_setpoint_m",
+    "velocity_m_per_s",
+    "map_depth_m",
+    "clearance_m",
+    "inband_jerk_m_per_s3",
+];
+
+/// pareto.csv's columns, in order.
+pub const PARETO_COLUMNS: [&str; 8] = [
+    "jerk_weight",
+    "min_clearance_m",
+    "mean_clearance_m",
+    "inband_jerk_rms_m_per_s3",
+    "excess_raw_mgal",
+    "std_raw_mgal",
+    "excess_compensated_mgal",
+    "std_compensated_mgal",
+];
+
+/// The `#` lines every CSV of a plan starts with.
+pub fn header(plan: &LinePlan, prov: &Provenance) -> String {
+    let mut h = String::new();
+    let _ = writeln!(h, "# drape plan: {}", prov.command);
+    let _ = writeln!(h, "# drape version: {}", prov.version);
+    let _ = writeln!(h, "# map: {}", plan.map.describe);
+    let _ = writeln!(
+        h,
+        "# line: {} (length {} m, sampled every {} m), speed {} m/s",
+        plan.map.line, plan.length, plan.map.step, plan.speed
+    );
+    let sets: Vec<String> = plan
+        .planner_sets
+        .iter()
+        .map(|(n, v)| format!("planner.{n}={v}"))
+        .collect();
+    let _ = writeln!(
+        h,
+        "# planner overrides: {}",
+        if sets.is_empty() {
+            "none".into()
+        } else {
+            sets.join(" ")
+        }
+    );
+    let _ = writeln!(
+        h,
+        "# planner parameters (the whole line as horizon): {:?}",
+        plan.params
+    );
+    let _ = writeln!(
+        h,
+        "# gravimeter: sigma {} mGal, sampling {}, raw timing offset {} s, compensated {}, low-pass cut-off {} Hz, noise floor {} mGal",
+        plan.gravimeter_sigma_mgal,
+        plan.sampling,
+        plan.timing_raw,
+        plan.timing_compensated.map_or("not given".into(), |t| format!("{t} s")),
+        plan.cutoff_hz,
+        plan.floor_mgal
+    );
+    let seeds = prov
+        .seeds
+        .as_ref()
+        .map_or("none".into(), |s| format!("{}..{}", s.start, s.end));
+    let _ = writeln!(h, "# seeds: {seeds}");
+    h
+}
+
+/// A number as CSV writes it: shortest round-trip; NaN as an empty field.
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The rows of the optimal trajectory, every map step (the trajectory's own grid thinned).
+pub fn trajectory_text(plan: &LinePlan, prov: &Provenance) -> String {
+    let t = &plan.optimal;
+    let mut s = header(plan, prov);
+    s.push_str(&TRAJECTORY_COLUMNS.join(","));
+    s.push('\n');
+    let every = ((plan.map.step / (plan.speed * plan.sample_interval)).round() as usize).max(1);
+    let n = t.time.len();
+    let rows = (0..n)
+        .step_by(every)
+        .chain((!(n - 1).is_multiple_of(every)).then_some(n - 1));
+    for i in rows {
+        let fields = [
+            t.distance[i],
+            t.time[i],
+            t.depth[i],
+            t.velocity[i],
+            t.map_depth[i],
+            t.map_depth[i] - t.depth[i],
+            t.inband_jerk[i],
+        ];
+        let f: Vec<String> = fields.iter().map(|v| num(*v)).collect();
+        s.push_str(&f.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Write trajectory.csv.
+pub fn trajectory(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf, PlanError> {
+    write_text(path, &trajectory_text(plan, prov))?;
+    Ok(path.to_path_buf())
+}
+
+/// One row of pareto.csv's numbers.
+fn prediction_fields(lambda: f64, p: &Prediction) -> String {
+    let opt = |v: Option<f64>| v.map_or(String::new(), num);
+    [
+        num(lambda),
+        num(p.min_clearance),
+        num(p.mean_clearance),
+        num(p.inband_jerk_rms),
+        num(p.excess_raw_mgal),
+        num(p.std_raw_mgal),
+        opt(p.excess_compensated_mgal),
+        opt(p.std_compensated_mgal),
+    ]
+    .join(",")
+}
+
+/// pareto.csv's text: one row per λ of the sweep.
+pub fn pareto_text(plan: &LinePlan, prov: &Provenance) -> String {
+    let mut s = header(plan, prov);
+    s.push_str(&PARETO_COLUMNS.join(","));
+    s.push('\n');
+    for p in &plan.sweep {
+        s.push_str(&prediction_fields(p.lambda, &p.stats));
+        s.push('\n');
+    }
+    s
+}
+
+/// Write pareto.csv.
+pub fn pareto(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf, PlanError> {
+    write_text(path, &pareto_text(plan, prov))?;
+    Ok(path.to_path_buf())
+}

@@ -1,0 +1,258 @@
+//! `drape plan`: the plan of a synthetic profile, the whole-line QP against the Planner's
+//! own receding-horizon run, every refusal, the CSV's columns and provenance, and the
+//! binary end to end.
+
+mod common;
+
+use std::path::Path;
+
+use drape::line_plan::cli::{gravimeter, planner_sets};
+use drape::line_plan::compute::{self, start_depth};
+use drape::line_plan::map::{self, Sense};
+use drape::line_plan::print::csv::{header, trajectory_text, TRAJECTORY_COLUMNS};
+use drape::line_plan::{Gravimeter, LinePlan, PlanError, PlanRequest, Provenance};
+use planner::model::Planner;
+
+/// A ridge: 2000 m ± 30 m, wavelength 600 m, over `length` m every 5 m.
+fn ridge_csv(dir: &Path, length: f64) -> std::path::PathBuf {
+    let mut s = String::from("x,depth\n");
+    let n = (length / 5.0) as usize;
+    for k in 0..=n {
+        let x = k as f64 * 5.0;
+        let d = 2000.0 + 30.0 * (2.0 * std::f64::consts::PI * x / 600.0).sin();
+        s.push_str(&format!("{x},{d}\n"));
+    }
+    let p = dir.join("ridge.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+fn shipped_gravimeter() -> Gravimeter {
+    let system = drape::System::load(&common::auv_system(), &common::load_options()).unwrap();
+    gravimeter(&system).unwrap()
+}
+
+fn request(path: &Path, sets: &[&str]) -> Result<PlanRequest, PlanError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Ok(PlanRequest {
+        map: map::load(path, Sense::Auto, None, None)?,
+        speed: None,
+        planner_sets: planner_sets(&sets)?,
+        gravimeter: shipped_gravimeter(),
+        gravimeter_sigma_mgal: None,
+        timing_uncertainty: Some(0.001),
+        lambdas: Vec::new(),
+    })
+}
+
+fn ridge_plan(dir: &Path) -> LinePlan {
+    let p = ridge_csv(dir, 2000.0);
+    compute::plan(&request(&p, &[]).unwrap()).unwrap()
+}
+
+#[test]
+fn plan_of_a_ridge_keeps_the_floor_and_trades_clearance_for_jerk() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = ridge_plan(dir.path());
+    let (o, cd, ca) = (
+        &plan.optimal.stats,
+        &plan.constant_depth_plan.stats,
+        &plan.constant_altitude.stats,
+    );
+    let reserve = plan.params.map_error + plan.params.map_clearance;
+    // The QP keeps its floor (to its 1 cm back-off) everywhere on the line.
+    assert!(o.min_clearance >= reserve - 1e-6, "{o:?}");
+    // Constant depth holds the shallowest point − altitude_target: its lowest clearance is
+    // altitude_target at the ridge crest, and it has no jerk.
+    assert!((plan.constant_depth - (1970.0 - plan.params.altitude_target)).abs() < 1e-9);
+    assert!(
+        (cd.min_clearance - plan.params.altitude_target).abs() < 1e-6,
+        "{cd:?}"
+    );
+    // (rounding of a constant ~2 km through the filter and a 1/(2Δt³) stencil: ~1e-10)
+    assert!(cd.inband_jerk_rms < 1e-8, "{cd:?}");
+    // The optimal plan flies closer than constant depth and with less in-band jerk than
+    // constant altitude.
+    assert!(o.mean_clearance < cd.mean_clearance - 5.0, "{o:?} {cd:?}");
+    assert!(o.inband_jerk_rms < ca.inband_jerk_rms, "{o:?} {ca:?}");
+    // Predicted std = √(floor² + excess²) with excess = timing · jerk.
+    for s in [o, cd, ca] {
+        let e = plan.timing_raw.abs() * s.inband_jerk_rms / drape::reduce::MGAL;
+        assert!((s.excess_raw_mgal - e).abs() <= 1e-12 * e.max(1.0));
+        let std = (plan.floor_mgal.powi(2) + e * e).sqrt();
+        assert!((s.std_raw_mgal - std).abs() <= 1e-12 * std);
+        assert!(s.std_compensated_mgal.unwrap() <= s.std_raw_mgal);
+    }
+    assert!(plan.floor_mgal > 0.0 && plan.timing_raw > 0.0);
+}
+
+/// The fair comparison: the Planner model (the FMU's code) in mode optimal with the whole
+/// line as horizon, tracked perfectly (depth = its setpoint, altitude = map − depth: map
+/// offset 0), plans at t = 0 the same QP from the same start; until its first replan
+/// (replan_period) its setpoint is the whole-line plan.
+#[test]
+fn whole_line_plan_equals_the_planner_models_first_replan_period() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = ridge_plan(dir.path());
+    let p = plan.params;
+    let prior = compute::prior_map(&plan.map).unwrap();
+    let z0 = start_depth(&p, prior.depth_at(0.0));
+    let (mut fmu, out) =
+        Planner::with_map(p, Some(prior.clone()), 0.0, z0, prior.depth_at(0.0) - z0).unwrap();
+    assert_eq!(out.z_goal, plan.optimal.depth[0]);
+    let dt = plan.sample_interval;
+    let mut z = out.z_goal;
+    let mut compared = 0;
+    for (k, &t) in plan.optimal.time.iter().enumerate().skip(1) {
+        if t >= p.replan_period - 1e-9 {
+            break;
+        }
+        let x = p.speed * t;
+        let out = fmu.step(k as f64 * dt, z, prior.depth_at(x) - z).unwrap();
+        assert!(
+            (out.z_goal - plan.optimal.depth[k]).abs() < 1e-9,
+            "t = {t}: {} vs {}",
+            out.z_goal,
+            plan.optimal.depth[k]
+        );
+        z = out.z_goal;
+        compared += 1;
+    }
+    assert!(compared > 500, "{compared}");
+    assert_eq!(fmu.qp_solves, 1);
+}
+
+fn refusal(path: &Path, sets: &[&str]) -> String {
+    match request(path, sets).and_then(|r| compute::plan(&r)) {
+        Ok(_) => panic!("planned {sets:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn every_refusal_says_which() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = ridge_csv(dir.path(), 300.0);
+    assert!(refusal(&short, &[])
+        .contains("shorter than the planner's horizon (planner.horizon_distance = 360 m)"));
+    let ridge = ridge_csv(dir.path(), 2000.0);
+    let e = refusal(&ridge, &["planner.nope=1"]);
+    assert!(
+        e.contains("`nope`: the Planner FMU has no such variable"),
+        "{e}"
+    );
+    let e = refusal(&ridge, &["planner.jerk_weight=abc"]);
+    assert!(e.contains("`jerk_weight` = `abc`: not a number"), "{e}");
+    let e = refusal(&ridge, &["sensors.gravimeter_sigma=1"]);
+    assert!(e.contains("planner.NAME=VALUE only"), "{e}");
+    let e = refusal(&ridge, &["planner.v_max=-1"]);
+    assert!(e.contains("`v_max` = -1 is invalid"), "{e}");
+    // A wall the vehicle cannot climb: 200 m, 100 m after the start (v_max gives 30 m).
+    let wall = dir.path().join("wall.csv");
+    std::fs::write(&wall, "x,depth\n0,2000\n100,2000\n110,1800\n2000,1800\n").unwrap();
+    let e = refusal(&wall, &[]);
+    assert!(
+        e.contains("QP over the whole line") && e.contains("infeasible"),
+        "{e}"
+    );
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "x,depth\n").unwrap();
+    let e = refusal(&empty, &[]);
+    assert!(e.contains("no valid depth along the line"), "{e}");
+    let mixed = dir.path().join("mixed.csv");
+    std::fs::write(&mixed, "0,10\n1000,-10\n").unwrap();
+    assert!(refusal(&mixed, &[]).contains("values of both signs"));
+}
+
+#[test]
+fn trajectory_csv_has_its_columns_and_provenance() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = ridge_plan(dir.path());
+    let prov = Provenance {
+        command: "drape plan ridge.csv -o out".into(),
+        version: "9.9.9".into(),
+        seeds: None,
+    };
+    let text = trajectory_text(&plan, &prov);
+    let h = header(&plan, &prov);
+    assert!(text.starts_with(&h));
+    for want in [
+        "# drape plan: drape plan ridge.csv -o out\n",
+        "# drape version: 9.9.9\n",
+        &format!("# map: {}\n", plan.map.describe),
+        "# line: 0,0:2000,0 (length 2000 m, sampled every 5 m), speed 1 m/s\n",
+        "# planner overrides: none\n",
+        "# seeds: none\n",
+    ] {
+        assert!(h.contains(want), "{want:?} not in\n{h}");
+    }
+    assert!(h.contains("# planner parameters (the whole line as horizon): Params { mode: Optimal"));
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    assert_eq!(lines.next().unwrap(), TRAJECTORY_COLUMNS.join(","));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|f| f.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    // Every map step (5 m at 1 m/s) from 0 to the line's end.
+    assert_eq!(rows.len(), 401);
+    assert_eq!(rows[400][0], 2000.0);
+    for r in &rows {
+        assert_eq!(r.len(), TRAJECTORY_COLUMNS.len());
+        assert!((r[5] - (r[4] - r[2])).abs() < 1e-9);
+        assert!((r[1] - r[0]).abs() < 1e-9);
+    }
+    assert!(rows[1..400].iter().all(|r| r[6].is_finite()));
+}
+
+#[test]
+fn the_binary_plans_a_profile_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = ridge_csv(dir.path(), 1200.0);
+    let out = dir.path().join("out");
+    let o = common::drape(&[
+        "plan",
+        common::path_str(&map),
+        "--lambdas",
+        "1e6,1e7",
+        "--timing-uncertainty",
+        "0.002",
+        "-o",
+        common::path_str(&out),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    for f in [
+        "trajectory.csv",
+        "plan.md",
+        "plan.png",
+        "pareto.csv",
+        "pareto.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("plan.md")).unwrap();
+    for p in [
+        "| optimal |",
+        "| constant_depth |",
+        "| constant_altitude |",
+        "Predicted std",
+    ] {
+        assert!(md.contains(p), "{p}");
+    }
+    let pareto = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
+    assert_eq!(pareto.lines().filter(|l| !l.starts_with('#')).count(), 3);
+    let png = std::fs::read(out.join("plan.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
+    let o = common::drape(&[
+        "plan",
+        common::path_str(&map),
+        "--set",
+        "planner.nope=1",
+        "-o",
+        common::path_str(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("no such variable"));
+}
