@@ -256,3 +256,79 @@ fn the_binary_plans_a_profile_end_to_end() {
     assert_eq!(o.status.code(), Some(1));
     assert!(common::stderr(&o).contains("no such variable"));
 }
+
+/// The example site of docs/plan.md: a ridge across a 3 km × 1 km grid (25 m cells), as
+/// elevations (negative down), in a projected GeoTIFF (scale + tie point, PixelIsArea).
+fn site_tif() -> Vec<u8> {
+    use tiff::encoder::{colortype, TiffEncoder};
+    use tiff::tags::Tag;
+    let (nx, ny, cell, x0, y_top) = (121u32, 41u32, 25.0, 0.0, 1000.0);
+    let mut data = Vec::new();
+    for row in 0..ny {
+        for col in 0..nx {
+            let (x, y) = (x0 + col as f64 * cell, y_top - row as f64 * cell);
+            let ridge = 80.0 * (-((x - 1500.0) / 350.0).powi(2)).exp();
+            let ripple = 6.0 * (2.0 * std::f64::consts::PI * x / 240.0).sin() * (y / 1000.0);
+            data.push(-(2000.0 - ridge + ripple) as f32);
+        }
+    }
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let mut enc = TiffEncoder::new(&mut buf).unwrap();
+    let mut img = enc.new_image::<colortype::Gray32Float>(nx, ny).unwrap();
+    let e = img.encoder();
+    e.write_tag(Tag::ModelPixelScaleTag, &[cell, cell, 0.0][..]).unwrap();
+    let tie = [0.0, 0.0, 0.0, x0 - cell / 2.0, y_top + cell / 2.0, 0.0];
+    e.write_tag(Tag::ModelTiepointTag, &tie[..]).unwrap();
+    // GeoKeyDirectory 1.1.0: GTModelType projected, GTRasterType PixelIsArea.
+    let dir: [u16; 12] = [1, 1, 0, 2, 1024, 0, 1, 1, 1025, 0, 1, 1];
+    e.write_tag(Tag::GeoKeyDirectoryTag, &dir[..]).unwrap();
+    img.write_data(&data).unwrap();
+    buf.into_inner()
+}
+
+fn site_path() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sites/ridge.tif")
+}
+
+/// The committed site is what [`site_tif`] writes (DRAPE_WRITE_SITE=1 rewrites it).
+#[test]
+fn example_site_is_what_its_generator_writes() {
+    let bytes = site_tif();
+    if std::env::var_os("DRAPE_WRITE_SITE").is_some() {
+        std::fs::create_dir_all(site_path().parent().unwrap()).unwrap();
+        std::fs::write(site_path(), &bytes).unwrap();
+    }
+    assert_eq!(std::fs::read(site_path()).unwrap(), bytes, "regenerate with DRAPE_WRITE_SITE=1");
+}
+
+#[test]
+fn plan_on_the_example_site_and_its_refusals() {
+    let line = "200,500:2800,500";
+    let map = map::load(&site_path(), Sense::Auto, Some(line), None).unwrap();
+    assert!(map.describe.contains("elevations negated"), "{}", map.describe);
+    assert_eq!(map.step, 25.0);
+    assert_eq!(*map.distance.last().unwrap(), 2600.0);
+    let req = PlanRequest {
+        map,
+        speed: None,
+        planner_sets: Vec::new(),
+        gravimeter: shipped_gravimeter(),
+        gravimeter_sigma_mgal: Some(0.05),
+        timing_uncertainty: None,
+        lambdas: vec![1e6],
+    };
+    let plan = compute::plan(&req).unwrap();
+    let reserve = plan.params.map_error + plan.params.map_clearance;
+    // The QP holds its floor at its nodes (every plan_dt); between them, over the crest's
+    // 25 m cells, the plan may cut the map's corners by a little.
+    let s = plan.optimal.stats;
+    assert!(s.min_clearance >= reserve - 1.0, "{s:?}");
+    assert!(s.mean_clearance < plan.constant_depth_plan.stats.mean_clearance, "{s:?}");
+    assert_eq!(plan.gravimeter_sigma_mgal, 0.05);
+    assert_eq!(plan.sweep.len(), 1);
+    assert!(plan.optimal.stats.std_compensated_mgal.is_none());
+    let leaves = map::load(&site_path(), Sense::Auto, Some("200,500:3500,500"), None).unwrap_err();
+    assert!(leaves.to_string().contains("ridge.tif"), "{leaves}");
+    let no_line = map::load(&site_path(), Sense::Auto, None, None).unwrap_err();
+    assert!(no_line.to_string().contains("needs --line"), "{no_line}");
+}

@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use drape_world::bathymetry::{BathyError, BathymetryMap, Line, VerticalSense};
+
 use super::error::PlanError;
 use super::MapProfile;
 
@@ -19,7 +21,8 @@ pub enum Sense {
 }
 
 /// The map of `path` along `line` (`X0,Y0:X1,Y1`; a profile: its x range when None),
-/// sampled every `step` m (None: the map's own spacing).
+/// sampled every `step` m (None: the map's own resolution). A .csv or .txt of two columns is
+/// a profile; anything else goes to `drape_world::bathymetry`.
 pub fn load(
     path: &Path,
     sense: Sense,
@@ -30,10 +33,44 @@ pub fn load(
         path: path.to_path_buf(),
         message,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| map_err(e.to_string()))?;
-    let (xs, values) = drape_world::seafloor::parse_x_depth_csv(&text)
-        .map_err(|(l, m)| map_err(format!("line {l}: {m}")))?;
-    profile(path, xs, values, sense, line, step)
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if matches!(ext.as_str(), "csv" | "txt") {
+        let text = std::fs::read_to_string(path).map_err(|e| map_err(e.to_string()))?;
+        match drape_world::seafloor::parse_x_depth_csv(&text) {
+            Ok((xs, values)) => return profile(path, xs, values, sense, line, step),
+            // Three columns: soundings, for the bathymetry reader.
+            Err((_, m)) if m.starts_with("expected 2 columns") => {}
+            Err((l, m)) => return Err(map_err(format!("line {l}: {m}"))),
+        }
+    }
+    grid(path, sense, line, step)
+}
+
+/// A grid or soundings along `line` through `drape_world::bathymetry`.
+fn grid(path: &Path, sense: Sense, line: Option<&str>, step: Option<f64>) -> Result<MapProfile, PlanError> {
+    let bathy = |e: BathyError| PlanError::Map {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let line_text = line.ok_or_else(|| {
+        PlanError::Options(format!("{}: a map needs --line X0,Y0:X1,Y1", path.display()))
+    })?;
+    let l: Line = line_text.parse().map_err(|e: BathyError| PlanError::Options(format!("--line: {e}")))?;
+    let vs = match sense {
+        Sense::Auto => VerticalSense::Auto,
+        Sense::Depth => VerticalSense::Depth,
+        Sense::Elevation => VerticalSense::Elevation,
+    };
+    let m = BathymetryMap::load(path, vs).map_err(bathy)?;
+    let step = step.unwrap_or_else(|| m.resolution());
+    let p = m.sample_line(&l, step).map_err(bathy)?;
+    Ok(MapProfile {
+        distance: p.distance,
+        depth: p.depth,
+        step: p.step,
+        describe: m.describe(),
+        line: line_text.to_string(),
+    })
 }
 
 /// Depth from values read in `sense`.
