@@ -8,7 +8,9 @@ use clap::Args;
 use drape_engine::{LoadOptions, System, Value};
 
 use super::map::{self, Sense};
-use super::{compute, print, Gravimeter, PlanError, PlanRequest, Provenance};
+use super::{compute, print, Gravimeter, LinePlan, PlanError, PlanRequest, Provenance};
+use crate::flight::{self, FlightSpec};
+use crate::reduce::MGAL;
 use crate::survey::runner::{default_system_path, SENSORS};
 use crate::survey::sensors::real_parameters;
 use crate::survey::{SensorParams, SurveyError};
@@ -123,6 +125,45 @@ pub fn gravimeter(system: &System) -> Result<Gravimeter, SurveyError> {
     })
 }
 
+/// The check's flight of `plan`: the map as the Planner's prior map, the same `planner.*`
+/// settings and speed, the gravimeter σ_g asked for.
+fn flight_spec(
+    plan: &LinePlan,
+    req: &PlanRequest,
+    detail_rms: f64,
+    seeds: std::ops::Range<u64>,
+    dask: Option<String>,
+) -> FlightSpec {
+    let m = &plan.map;
+    let sensor_sets = req
+        .gravimeter_sigma_mgal
+        .map(|s| {
+            vec![(
+                format!("{SENSORS}.gravimeter_sigma"),
+                format!("{:?}", s * MGAL),
+            )]
+        })
+        .unwrap_or_default();
+    FlightSpec {
+        profile: m
+            .distance
+            .iter()
+            .copied()
+            .zip(m.depth.iter().copied())
+            .collect(),
+        detail_rms,
+        speed: plan.speed,
+        planner_sets: req
+            .planner_sets
+            .iter()
+            .map(|(n, v)| (format!("planner.{n}"), v.clone()))
+            .collect(),
+        sensor_sets,
+        seeds,
+        dask,
+    }
+}
+
 /// The command line as run, for the provenance.
 fn command_line() -> String {
     std::env::args()
@@ -134,9 +175,9 @@ fn command_line() -> String {
 /// Read, compute and print; the files written.
 pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
     let planner_sets = planner_sets(&a.set)?;
-    if a.check {
+    if a.check && a.detail_rms.is_none() {
         return Err(PlanError::Options(
-            "--check: the closed-loop check is not built into this drape yet".into(),
+            "--check needs --detail-rms M (the rms of the truth's sub-grid detail)".into(),
         ));
     }
     let map = map::load(&a.map, a.map_values, a.line.as_deref(), a.step)?;
@@ -152,11 +193,21 @@ pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
         timing_uncertainty: a.timing_uncertainty,
         lambdas: a.lambdas.clone(),
     };
-    let plan = compute::plan(&req)?;
+    let mut plan = compute::plan(&req)?;
+    let seeds = 1..a.seeds + 1;
+    if let (true, Some(detail_rms)) = (a.check, a.detail_rms) {
+        plan.check = Some(flight::fly(&flight_spec(
+            &plan,
+            &req,
+            detail_rms,
+            seeds.clone(),
+            a.dask.clone(),
+        ))?);
+    }
     let prov = Provenance {
         command: command_line(),
         version: env!("CARGO_PKG_VERSION").to_string(),
-        seeds: None,
+        seeds: a.check.then_some(seeds),
     };
     print::write_all(&plan, &prov, &a.output)
 }

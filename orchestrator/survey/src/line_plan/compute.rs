@@ -83,7 +83,8 @@ pub fn plan(req: &PlanRequest) -> Result<LinePlan, PlanError> {
         sample_interval: dt,
         cutoff_hz: pred.cutoff_hz,
         window: pred.window.clone(),
-        gravimeter_sigma_mgal: sensors.gravimeter_sigma / MGAL,
+        // Rounded to 12 digits: 1e-6 m/s² is 0.1 mGal, not 0.09999999999999999.
+        gravimeter_sigma_mgal: (sensors.gravimeter_sigma / MGAL * 1e12).round() / 1e12,
         floor_mgal: pred.floor_mgal,
         timing_raw,
         sampling: req.gravimeter.sampling.clone(),
@@ -94,6 +95,7 @@ pub fn plan(req: &PlanRequest) -> Result<LinePlan, PlanError> {
         constant_depth_plan,
         constant_altitude,
         sweep,
+        check: None,
     })
 }
 

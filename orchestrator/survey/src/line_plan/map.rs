@@ -33,7 +33,11 @@ pub fn load(
         path: path.to_path_buf(),
         message,
     };
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     if matches!(ext.as_str(), "csv" | "txt") {
         let text = std::fs::read_to_string(path).map_err(|e| map_err(e.to_string()))?;
         match drape_world::seafloor::parse_x_depth_csv(&text) {
@@ -47,15 +51,25 @@ pub fn load(
 }
 
 /// A grid or soundings along `line` through `drape_world::bathymetry`.
-fn grid(path: &Path, sense: Sense, line: Option<&str>, step: Option<f64>) -> Result<MapProfile, PlanError> {
+fn grid(
+    path: &Path,
+    sense: Sense,
+    line: Option<&str>,
+    step: Option<f64>,
+) -> Result<MapProfile, PlanError> {
     let bathy = |e: BathyError| PlanError::Map {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
     let line_text = line.ok_or_else(|| {
-        PlanError::Options(format!("{}: a map needs --line X0,Y0:X1,Y1", path.display()))
+        PlanError::Options(format!(
+            "{}: a map needs --line X0,Y0:X1,Y1",
+            path.display()
+        ))
     })?;
-    let l: Line = line_text.parse().map_err(|e: BathyError| PlanError::Options(format!("--line: {e}")))?;
+    let l: Line = line_text
+        .parse()
+        .map_err(|e: BathyError| PlanError::Options(format!("--line: {e}")))?;
     let vs = match sense {
         Sense::Auto => VerticalSense::Auto,
         Sense::Depth => VerticalSense::Depth,

@@ -3,7 +3,8 @@
 //! whole line (the Planner FMU's own `qp_problem` and solver), constant depth and constant
 //! altitude on the same map, and each one's eq 8 prediction (in-band jerk through the
 //! reduction's own low-pass and stencil, the noise floor of the survey); then separate
-//! printers ([`mod@print`]) write trajectory.csv, plan.md, plan.png and the λ sweep.
+//! printers ([`mod@print`]) write trajectory.csv, plan.md, plan.png, the λ sweep and, with
+//! `--check`, the closed-loop check ([`crate::flight::fly`]) beside the prediction.
 //!
 //! * [`map`]: the map along the line (a profile CSV `x, depth`, or a grid through
 //!   `drape_world::bathymetry`).
@@ -131,6 +132,8 @@ pub struct LinePlan {
     pub constant_depth_plan: Trajectory,
     pub constant_altitude: Trajectory,
     pub sweep: Vec<SweepPoint>,
+    /// The closed-loop check (`--check`): the three planners flown through the FMUs.
+    pub check: Option<crate::flight::FlightResult>,
 }
 
 impl LinePlan {

@@ -154,3 +154,52 @@ pub fn pareto(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf
     write_text(path, &pareto_text(plan, prov))?;
     Ok(path.to_path_buf())
 }
+
+/// check.csv's columns, in order.
+pub const CHECK_COLUMNS: [&str; 8] = [
+    "planner",
+    "seed",
+    "std_mgal",
+    "min_clearance_m",
+    "below_floor",
+    "inband_jerk_m_per_s3",
+    "predicted_std_raw_mgal",
+    "predicted_min_clearance_m",
+];
+
+/// check.csv's text: one row per planner and seed of the closed-loop check, beside the
+/// planner's prediction.
+pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
+    let mut s = header(plan, prov);
+    s.push_str(&CHECK_COLUMNS.join(","));
+    s.push('\n');
+    let Some(c) = &plan.check else { return s };
+    for r in &c.rows {
+        let pred = plan
+            .trajectories()
+            .into_iter()
+            .find(|t| t.planner == r.planner);
+        let (ps, pc) = pred.map_or((f64::NAN, f64::NAN), |t| {
+            (t.stats.std_raw_mgal, t.stats.min_clearance)
+        });
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{}",
+            r.planner,
+            r.seed,
+            num(r.std_mgal),
+            num(r.min_clearance_m),
+            r.below_floor,
+            num(r.inband_jerk),
+            num(ps),
+            num(pc)
+        );
+    }
+    s
+}
+
+/// Write check.csv.
+pub fn check(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf, PlanError> {
+    write_text(path, &check_text(plan, prov))?;
+    Ok(path.to_path_buf())
+}

@@ -77,6 +77,40 @@ fn sweep(m: &mut String, plan: &LinePlan) {
     }
 }
 
+/// The closed-loop check beside the prediction, per planner.
+fn check(m: &mut String, plan: &LinePlan) {
+    let Some(c) = &plan.check else { return };
+    let _ = writeln!(m, "\n## Closed-loop check (check.csv)\n");
+    let _ = writeln!(m, "Each planner flown through the four FMUs on seeds {:?} ({} sampling; truth = map + {}; safety floor {} m); simulated std = std(recovered − true) of the raw 3-point reduction.\n", c.seeds, c.sampling, c.detail, c.safety_floor_m);
+    let _ = writeln!(m, "| planner | predicted std, raw (mGal) | simulated std, mean (min … max) (mGal) | predicted min clearance (m) | simulated min clearance, lowest (m) | runs below the safety floor |\n|---|---|---|---|---|---|");
+    for t in plan.trajectories() {
+        let rows: Vec<_> = c.rows.iter().filter(|r| r.planner == t.planner).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let std: Vec<f64> = rows.iter().map(|r| r.std_mgal).collect();
+        let mean = std.iter().sum::<f64>() / std.len() as f64;
+        let (lo, hi) = std
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let clear = rows
+            .iter()
+            .map(|r| r.min_clearance_m)
+            .fold(f64::INFINITY, f64::min);
+        let below = rows.iter().filter(|r| r.below_floor).count();
+        let _ = writeln!(
+            m,
+            "| {} | {:.4} | {mean:.4} ({lo:.4} … {hi:.4}) | {:.2} | {clear:.2} | {below} of {} |",
+            t.planner,
+            t.stats.std_raw_mgal,
+            t.stats.min_clearance,
+            rows.len()
+        );
+    }
+}
+
 /// plan.md's text.
 pub fn text(plan: &LinePlan, prov: &Provenance) -> String {
     let mut m = String::new();
@@ -117,6 +151,7 @@ pub fn text(plan: &LinePlan, prov: &Provenance) -> String {
         "constant altitude",
     );
     sweep(&mut m, plan);
+    check(&mut m, plan);
     formulas(&mut m, plan);
     m
 }

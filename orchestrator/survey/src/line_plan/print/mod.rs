@@ -1,6 +1,6 @@
 //! `drape plan`'s printers: each turns one [`super::LinePlan`] into files.
 //!
-//! * [`mod@csv`]: trajectory.csv (with its provenance header) and pareto.csv.
+//! * [`mod@csv`]: trajectory.csv (with its provenance header), pareto.csv and check.csv.
 //! * [`markdown`]: plan.md.
 //! * [`figure`]: plan.png and pareto.png (through the survey's `plot` helpers).
 
@@ -27,6 +27,9 @@ pub fn write_all(
     if !plan.sweep.is_empty() {
         out.push(csv::pareto(plan, prov, &dir.join("pareto.csv"))?);
         out.push(figure::pareto(plan, &dir.join("pareto.png"))?);
+    }
+    if plan.check.is_some() {
+        out.push(csv::check(plan, prov, &dir.join("check.csv"))?);
     }
     Ok(out)
 }
