@@ -276,7 +276,8 @@ fn site_tif() -> Vec<u8> {
     let mut enc = TiffEncoder::new(&mut buf).unwrap();
     let mut img = enc.new_image::<colortype::Gray32Float>(nx, ny).unwrap();
     let e = img.encoder();
-    e.write_tag(Tag::ModelPixelScaleTag, &[cell, cell, 0.0][..]).unwrap();
+    e.write_tag(Tag::ModelPixelScaleTag, &[cell, cell, 0.0][..])
+        .unwrap();
     let tie = [0.0, 0.0, 0.0, x0 - cell / 2.0, y_top + cell / 2.0, 0.0];
     e.write_tag(Tag::ModelTiepointTag, &tie[..]).unwrap();
     // GeoKeyDirectory 1.1.0: GTModelType projected, GTRasterType PixelIsArea.
@@ -298,14 +299,22 @@ fn example_site_is_what_its_generator_writes() {
         std::fs::create_dir_all(site_path().parent().unwrap()).unwrap();
         std::fs::write(site_path(), &bytes).unwrap();
     }
-    assert_eq!(std::fs::read(site_path()).unwrap(), bytes, "regenerate with DRAPE_WRITE_SITE=1");
+    assert_eq!(
+        std::fs::read(site_path()).unwrap(),
+        bytes,
+        "regenerate with DRAPE_WRITE_SITE=1"
+    );
 }
 
 #[test]
 fn plan_on_the_example_site_and_its_refusals() {
     let line = "200,500:2800,500";
     let map = map::load(&site_path(), Sense::Auto, Some(line), None).unwrap();
-    assert!(map.describe.contains("elevations negated"), "{}", map.describe);
+    assert!(
+        map.describe.contains("elevations negated"),
+        "{}",
+        map.describe
+    );
     assert_eq!(map.step, 25.0);
     assert_eq!(*map.distance.last().unwrap(), 2600.0);
     let req = PlanRequest {
@@ -323,7 +332,10 @@ fn plan_on_the_example_site_and_its_refusals() {
     // 25 m cells, the plan may cut the map's corners by a little.
     let s = plan.optimal.stats;
     assert!(s.min_clearance >= reserve - 1.0, "{s:?}");
-    assert!(s.mean_clearance < plan.constant_depth_plan.stats.mean_clearance, "{s:?}");
+    assert!(
+        s.mean_clearance < plan.constant_depth_plan.stats.mean_clearance,
+        "{s:?}"
+    );
     assert_eq!(plan.gravimeter_sigma_mgal, 0.05);
     assert_eq!(plan.sweep.len(), 1);
     assert!(plan.optimal.stats.std_compensated_mgal.is_none());
