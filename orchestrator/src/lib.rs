@@ -13,4 +13,4 @@
 //! # Ok::<(), drape::Error>(())
 //! ```
 pub use drape_engine::*;
-pub use drape_survey::{fit_snr, line_plan, reduce, survey};
+pub use drape_survey::{fit_snr, flight, line_plan, reduce, survey};

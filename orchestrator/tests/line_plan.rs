@@ -344,3 +344,53 @@ fn plan_on_the_example_site_and_its_refusals() {
     let no_line = map::load(&site_path(), Sense::Auto, None, None).unwrap_err();
     assert!(no_line.to_string().contains("needs --line"), "{no_line}");
 }
+
+/// check.csv and plan.md's check section from a flight's rows, beside the prediction.
+#[test]
+fn check_rows_are_printed_beside_the_prediction() {
+    use drape::flight::{FlightResult, FlightRow};
+    use drape::line_plan::print::csv::{check_text, CHECK_COLUMNS};
+    let dir = tempfile::tempdir().unwrap();
+    let mut plan = ridge_plan(dir.path());
+    let row = |planner: &str, seed, std_mgal, below_floor| FlightRow {
+        planner: planner.into(),
+        seed,
+        std_mgal,
+        min_clearance_m: 12.5,
+        below_floor,
+        inband_jerk: 1e-6,
+    };
+    plan.check = Some(FlightResult {
+        rows: vec![
+            row("optimal", 1, 0.25, false),
+            row("optimal", 2, 0.35, true),
+        ],
+        seeds: vec![1, 2],
+        planners: vec!["optimal".into()],
+        sampling: "interval_mean".into(),
+        detail: "rms 2 m".into(),
+        safety_floor_m: 5.0,
+        noise_floor_mgal: 0.2,
+        overrides: Vec::new(),
+    });
+    let prov = Provenance {
+        command: "drape plan".into(),
+        version: "0".into(),
+        seeds: Some(1..3),
+    };
+    let csv = check_text(&plan, &prov);
+    assert!(csv.contains("# seeds: 1..3\n"));
+    let body: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(body[0], CHECK_COLUMNS.join(","));
+    let predicted = plan.optimal.stats.std_raw_mgal;
+    assert!(
+        body[2].starts_with("optimal,2,0.35,12.5,true,0.000001,"),
+        "{}",
+        body[2]
+    );
+    assert!(body[2].contains(&format!(",{predicted},")));
+    let md = drape::line_plan::print::markdown::text(&plan, &prov);
+    assert!(md.contains("| optimal | "), "{md}");
+    assert!(md.contains("0.3000 (0.2500 … 0.3500) | "), "{md}");
+    assert!(md.contains("| 12.50 | 1 of 2 |"), "{md}");
+}

@@ -161,12 +161,10 @@ pub fn solve_line(p: &Params, map: &PriorMap, map_depth_0: f64) -> Result<Plan, 
         v: 0.0,
         a: 0.0,
     };
+    // `qp_problem` is None only without a map, and this planner has one.
     let qp = planner
         .qp_problem(0.0, start)
-        .ok_or_else(|| PlanError::Map {
-            path: map_depth_0.to_string().into(),
-            message: "no prior map".into(),
-        })?;
+        .ok_or_else(|| PlanError::Options("the planner has no prior map".into()))?;
     optimal::solve(&qp, 0.0).map_err(|source| PlanError::Qp {
         lambda: p.jerk_weight,
         source,
