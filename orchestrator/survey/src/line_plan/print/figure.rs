@@ -63,7 +63,7 @@ pub fn plan(plan: &LinePlan, path: &Path) -> Result<PathBuf, PlanError> {
 /// A one-point curve of a planner in both Pareto panels.
 fn points(label: &str, planner: &str, s: &Prediction) -> [Curve; 2] {
     let c = |panel, y| Curve {
-        label: label.to_string(),
+        label: format!("{label}: {}", ["in-band jerk", "std"][panel]),
         planner: planner.to_string(),
         kind: CurveKind::Measured,
         panel,
@@ -88,16 +88,19 @@ pub fn pareto(plan: &LinePlan, path: &Path) -> Result<PathBuf, PlanError> {
         points: pts(f),
     };
     let mut curves = vec![
-        sweep("optimal, λ sweep", CurveKind::Measured, 0, |s| {
-            Some(s.inband_jerk_rms)
-        }),
-        sweep("optimal, λ sweep, raw", CurveKind::Measured, 1, |s| {
+        sweep(
+            "optimal, λ sweep: in-band jerk",
+            CurveKind::Measured,
+            0,
+            |s| Some(s.inband_jerk_rms),
+        ),
+        sweep("optimal, λ sweep: std, raw", CurveKind::Measured, 1, |s| {
             Some(s.std_raw_mgal)
         }),
     ];
     if plan.timing_compensated.is_some() {
         curves.push(sweep(
-            "optimal, λ sweep, compensated",
+            "optimal, λ sweep: std, compensated",
             CurveKind::Prediction,
             1,
             |s| s.std_compensated_mgal,

@@ -1,8 +1,8 @@
 //! `drape plan`'s printers: each turns one [`super::LinePlan`] into files.
 //!
-//! * [`mod@csv`]: trajectory.csv (with its provenance header), pareto.csv and check.csv.
-//! * [`markdown`]: plan.md.
-//! * [`figure`]: plan.png and pareto.png (through the survey's `plot` helpers).
+//! * [`mod@csv`] writes trajectory.csv (with its provenance header), pareto.csv and check.csv.
+//! * [`markdown`] writes plan.md.
+//! * [`figure`] draws plan.png and pareto.png (through the survey's `plot` helpers).
 
 pub mod csv;
 pub mod figure;
