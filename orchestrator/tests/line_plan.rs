@@ -394,3 +394,44 @@ fn check_rows_are_printed_beside_the_prediction() {
     assert!(md.contains("0.3000 (0.2500 … 0.3500) | "), "{md}");
     assert!(md.contains("| 12.50 | 1 of 2 |"), "{md}");
 }
+
+/// `--check` flies the plan through the FMUs and prints check.csv; without `--detail-rms`
+/// it is refused before anything runs.
+#[test]
+fn the_binary_checks_a_plan_in_closed_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = ridge_csv(dir.path(), 1200.0);
+    let out = dir.path().join("out");
+    let (m, o) = (common::path_str(&map), common::path_str(&out));
+    let refused = common::drape(&["plan", m, "--check", "-o", o]);
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(common::stderr(&refused).contains("--check needs --detail-rms"));
+    let run = common::drape(&[
+        "plan",
+        m,
+        "--check",
+        "--seeds",
+        "1",
+        "--detail-rms",
+        "1",
+        "-o",
+        o,
+    ]);
+    assert!(run.status.success(), "{}", common::stderr(&run));
+    let csv = std::fs::read_to_string(out.join("check.csv")).unwrap();
+    assert!(csv.contains("# seeds: 1..2\n"), "{csv}");
+    let rows: Vec<&str> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    for (row, planner) in rows
+        .iter()
+        .zip(["optimal", "constant_depth", "constant_altitude"])
+    {
+        assert!(row.starts_with(&format!("{planner},1,")), "{row}");
+    }
+    let md = std::fs::read_to_string(out.join("plan.md")).unwrap();
+    assert!(md.contains("## Closed-loop check"));
+}
