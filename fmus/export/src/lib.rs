@@ -1,4 +1,4 @@
-//! # drape-export: the FMI 2.0 Co-Simulation shell shared by every drape FMU
+//! # drape-export: the FMI 2.0 and FMI 3.0 Co-Simulation shell shared by every drape FMU
 //!
 //! An FMU crate provides a variable [`Table`] and a [`Model`] (pure physics behind
 //! three methods) and calls [`export_fmu!`] once. The kit supplies the rest:
@@ -10,7 +10,10 @@
 //! * the FMI 2.0.4 instance state machine (`instance`), typed checks of every argument,
 //!   FMU state get/set/serialize for rollback;
 //! * modelDescription.xml and the GUID generated from the table (`xml`), and
-//!   documentation/index.html (`docs`).
+//!   documentation/index.html (`docs`);
+//! * the same model as FMI 3.0 from the same table and binary: the fmi3 functions (`ffi3`,
+//!   drape-fmi3's list) on the same instances, and the FMI 3.0 modelDescription.xml and
+//!   instantiation token (`xml3`).
 //!
 //! There is no global mutable state besides a once-installed panic hook that keeps
 //! panic messages off stderr; instances are independent and may run on any thread.
