@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="Planner" instantiationToken="{4a3fd6e6-86c1-bdf0-8936-0b518a823cd1}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="Planner" instantiationToken="{85d85080-be30-c360-c2e1-bcdd912ea11a}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -40,7 +40,7 @@
       <Item name="constant_depth" value="1" description="Hold depth_target, or (use_depth_target = false) prior_shallowest_seafloor_depth − altitude_target"/>
       <Item name="constant_altitude" value="2" description="Follow the measured altitude to altitude_target at the sensor rate"/>
       <Item name="smoothed" value="3" description="Smoothed predictive planner of §V (eqs 16-21)"/>
-      <Item name="optimal" value="4" description="Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv)"/>
+      <Item name="optimal" value="4" description="Receding-horizon QP on the prior map: in-band jerk energy against mean altitude (needs prior_map_csv or prior_map_file)"/>
     </EnumerationType>
     <EnumerationType name="EnvelopeSource" description="Seafloor extrapolation in eq 20">
       <Item name="seafloor_depth" value="1" description="Extrapolate the measured seafloor depth (depth + altitude)"/>
@@ -90,6 +90,16 @@
     <String name="prior_map_csv" valueReference="3000001" description="optimal: prior bathymetric map, CSV of x (m), depth (m, positive down); relative paths resolve against the FMU resources; empty = none (required by optimal)" causality="parameter" variability="fixed" initial="exact">
       <Start value=""/>
     </String>
+    <String name="prior_map_file" valueReference="3000002" description="optimal: prior map as a grid or soundings (.tif/.tiff GeoTIFF, .asc ESRI ASCII, .xyz/.csv/.txt x y z), sampled along prior_map_line; relative paths resolve against the FMU resources; empty = none; not with prior_map_csv" causality="parameter" variability="fixed" initial="exact">
+      <Start value=""/>
+    </String>
+    <String name="prior_map_line" valueReference="3000003" description="optimal: the survey line on prior_map_file, &quot;X0,Y0:X1,Y1&quot; in the map&apos;s projected metres; the plan&apos;s x is the distance along it from X0,Y0" causality="parameter" variability="fixed" initial="exact">
+      <Start value=""/>
+    </String>
+    <String name="prior_map_values" valueReference="3000004" description="optimal: prior_map_file holds depth (positive down), elevation (positive up, negated) or auto (from the values&apos; sign; mixed signs refused)" causality="parameter" variability="fixed" initial="exact">
+      <Start value="auto"/>
+    </String>
+    <Float64 name="prior_map_step" valueReference="133" description="optimal: spacing of the samples of prior_map_file along prior_map_line (the line is split evenly, at most this); 0 = the map&apos;s cell size" causality="parameter" variability="fixed" initial="exact" unit="m" start="0"/>
     <Float64 name="jerk_weight" valueReference="120" description="optimal: λ, weight of the in-band jerk energy (eq 8&apos;s path noise) against the mean altitude above the floor" causality="parameter" variability="fixed" initial="exact" unit="s5/m" start="10000000"/>
     <Float64 name="jerk_regularization" valueReference="121" description="optimal: ε, weight of the full-band jerk energy (keeps the plan smooth out of band)" causality="parameter" variability="fixed" initial="exact" unit="s5/m" start="100000"/>
     <Float64 name="passband_hz" valueReference="122" description="optimal: cut-off of the reduction&apos;s low-pass; the jerk penalty&apos;s FIR pass band" causality="parameter" variability="fixed" initial="exact" unit="Hz" start="0.1"/>
