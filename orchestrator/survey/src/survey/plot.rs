@@ -403,6 +403,25 @@ pub enum CurveKind {
     Prediction,
     /// Compensated with a response model: its [`response_stroke`], hollow markers, error bars.
     Compensated(ResponseModel),
+    /// The k-th of several measured curves of one planner (e.g. one per prior map): its
+    /// [`series_stroke`], filled markers, error bars.
+    Series(usize),
+}
+
+/// The strokes of [`CurveKind::Series`], in turn: the planner keeps its colour, each series
+/// its own dash (none dashed like [`PREDICTION`]).
+const SERIES_STROKES: [Stroke; 6] = [
+    Stroke::Solid,
+    Stroke::Dashed(12, 6),
+    Stroke::Dashed(7, 4),
+    Stroke::Dashed(20, 5),
+    Stroke::Dashed(16, 3),
+    Stroke::Dashed(4, 3),
+];
+
+/// The stroke of the k-th series of one planner (the strokes repeat after six).
+pub fn series_stroke(k: usize) -> Stroke {
+    SERIES_STROKES[k % SERIES_STROKES.len()]
 }
 
 /// One curve of [`lines`]: label, the planner whose colour it takes, what it is, the panel it
@@ -422,6 +441,7 @@ impl Curve {
             CurveKind::Measured => (Stroke::Solid, Marker::Dot { filled: true }),
             CurveKind::Prediction => (PREDICTION, Marker::None),
             CurveKind::Compensated(m) => (response_stroke(&m), Marker::Dot { filled: false }),
+            CurveKind::Series(k) => (series_stroke(k), Marker::Dot { filled: true }),
         };
         Entry {
             label: self.label.clone(),
@@ -461,7 +481,13 @@ pub fn draw_lines(
         .flat_map(|c| c.points.iter().map(|p| p.0))
         .collect();
     let (x0, x1) = bounds(xs.iter());
-    let legend: Vec<Entry> = curves.iter().map(Curve::entry).collect();
+    // A series drawn in several panels (the same label and style) is one legend entry.
+    let mut legend: Vec<Entry> = Vec::new();
+    for en in curves.iter().map(Curve::entry) {
+        if !legend.contains(&en) {
+            legend.push(en);
+        }
+    }
     let height = 700 + 300 * (y_descs.len() as u32 - 1);
     let (root, data, side) = canvas(path, (1000, height), title, 22, &legend).map_err(&e)?;
     let panels = data.split_evenly((y_descs.len(), 1));
@@ -1042,6 +1068,23 @@ mod tests {
                 Some((2, PREDICTION))
             ]
         );
+        // The series of one planner take their own strokes; one drawn in two panels is one
+        // legend entry.
+        let series = |k: usize, panel: usize| Curve {
+            label: format!("map {k}"),
+            planner: "optimal".into(),
+            kind: CurveKind::Series(k),
+            panel,
+            points: vec![(0.0, 1.0, f64::NAN), (1.0, 2.0, f64::NAN)],
+        };
+        let two = [series(0, 0), series(1, 0), series(0, 1), series(1, 1)];
+        let d = draw_lines(&path, "t", "x", &["m", "runs"], &two).unwrap();
+        let strokes: Vec<Option<(u32, Stroke)>> = d.legend.iter().map(|e| e.line).collect();
+        assert_eq!(
+            strokes,
+            [Some((2, series_stroke(0))), Some((2, series_stroke(1)))]
+        );
+        assert_ne!(series_stroke(0), series_stroke(1));
         // A curve in a panel the figure does not have is an error, not a silent drop.
         let bad = [Curve {
             label: "x".into(),

@@ -22,11 +22,13 @@ pub enum SweepKind {
     PriorMapRms,
     /// The prior map's multibeam footprint (the planners that fly on the map only).
     PriorMapFootprint,
+    /// The optimal planner's `map_clearance`, on each of several prior maps.
+    MapClearance,
 }
 
 impl SweepKind {
     /// Every sweep, in the study's order.
-    pub const ALL: [SweepKind; 8] = [
+    pub const ALL: [SweepKind; 9] = [
         SweepKind::TimingOffset,
         SweepKind::Roughness,
         SweepKind::Bandwidth,
@@ -35,6 +37,7 @@ impl SweepKind {
         SweepKind::ResponseDelay,
         SweepKind::PriorMapRms,
         SweepKind::PriorMapFootprint,
+        SweepKind::MapClearance,
     ];
 
     /// The name on the command line and in file names.
@@ -48,6 +51,7 @@ impl SweepKind {
             SweepKind::ResponseDelay => "response_delay",
             SweepKind::PriorMapRms => "prior_map_rms",
             SweepKind::PriorMapFootprint => "prior_map_footprint",
+            SweepKind::MapClearance => "map_clearance",
         }
     }
 
@@ -62,7 +66,8 @@ impl SweepKind {
             | SweepKind::SmoothingTime
             | SweepKind::ResponseDelay
             | SweepKind::PriorMapRms
-            | SweepKind::PriorMapFootprint => false,
+            | SweepKind::PriorMapFootprint
+            | SweepKind::MapClearance => false,
         }
     }
 
@@ -76,20 +81,37 @@ impl SweepKind {
             | SweepKind::EstimatorGains
             | SweepKind::SmoothingTime
             | SweepKind::PriorMapRms
-            | SweepKind::PriorMapFootprint => false,
+            | SweepKind::PriorMapFootprint
+            | SweepKind::MapClearance => false,
         }
     }
 
     /// The sweep varies the prior map: its rows count the runs below the safety floor.
     pub const fn varies_prior_map(self) -> bool {
         match self {
-            SweepKind::PriorMapRms | SweepKind::PriorMapFootprint => true,
+            SweepKind::PriorMapRms | SweepKind::PriorMapFootprint | SweepKind::MapClearance => true,
             SweepKind::TimingOffset
             | SweepKind::Roughness
             | SweepKind::Bandwidth
             | SweepKind::EstimatorGains
             | SweepKind::SmoothingTime
             | SweepKind::ResponseDelay => false,
+        }
+    }
+
+    /// The sweep runs each value on several prior maps: its rows carry the map's quality, and
+    /// a derived table the smallest value that kept every run above the floor, map by map.
+    pub const fn crosses_maps(self) -> bool {
+        match self {
+            SweepKind::MapClearance => true,
+            SweepKind::TimingOffset
+            | SweepKind::Roughness
+            | SweepKind::Bandwidth
+            | SweepKind::EstimatorGains
+            | SweepKind::SmoothingTime
+            | SweepKind::ResponseDelay
+            | SweepKind::PriorMapRms
+            | SweepKind::PriorMapFootprint => false,
         }
     }
 
@@ -100,7 +122,7 @@ impl SweepKind {
 }
 
 /// The sweeps' names, in order.
-pub const SWEEPS: [&str; 8] = [
+pub const SWEEPS: [&str; 9] = [
     SweepKind::TimingOffset.name(),
     SweepKind::Roughness.name(),
     SweepKind::Bandwidth.name(),
@@ -109,6 +131,7 @@ pub const SWEEPS: [&str; 8] = [
     SweepKind::ResponseDelay.name(),
     SweepKind::PriorMapRms.name(),
     SweepKind::PriorMapFootprint.name(),
+    SweepKind::MapClearance.name(),
 ];
 
 impl Serialize for SweepKind {
@@ -134,6 +157,11 @@ mod sweep_kind_tests {
         let count = |f: fn(SweepKind) -> bool| SweepKind::ALL.into_iter().filter(|&k| f(k)).count();
         assert_eq!(count(SweepKind::predicts_excess), 1);
         assert_eq!(count(SweepKind::estimates_delay), 1);
-        assert_eq!(count(SweepKind::varies_prior_map), 2);
+        assert_eq!(count(SweepKind::varies_prior_map), 3);
+        assert_eq!(count(SweepKind::crosses_maps), 1);
+        assert!(SweepKind::ALL
+            .into_iter()
+            .filter(|&k| k.crosses_maps())
+            .all(SweepKind::varies_prior_map));
     }
 }

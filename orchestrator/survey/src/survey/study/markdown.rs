@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use super::clearance::{SafeBound, SafeClearance};
 use super::rows::{StudyResult, SweepResult};
 use crate::reduce::MGAL;
 use crate::survey::aggregate::LEVEL;
@@ -46,6 +47,11 @@ fn sweep_section(md: &mut String, s: &SweepResult) {
         "## {} — {}\n\nSampling `{}`.\n",
         sw.name, sw.parameter, sw.sampling
     );
+    if sw.kind.crosses_maps() {
+        map_table(md, s);
+        safe_table(md, &s.safe);
+        return;
+    }
     let _ = writeln!(md, "| value | planner | std (mGal) | excess (mGal) | in-band jerk (m/s³) | eq 8 prediction (mGal) | min altitude (m) | seafloor rms slope |\n|---|---|---|---|---|---|---|---|");
     for r in &s.rows {
         let _ = writeln!(
@@ -89,6 +95,49 @@ fn floor_table(md: &mut String, s: &SweepResult) {
             r.min_altitude_m,
             r.below_floor.unwrap_or(0),
             r.n
+        );
+    }
+}
+
+/// A sweep that crosses maps: each value on each map, with its clearance.
+fn map_table(md: &mut String, s: &SweepResult) {
+    let _ = writeln!(md, "Each value on each prior map (lowest true altitude over the runs; runs below the safety floor `altitude_min_safe`):\n");
+    let _ = writeln!(md, "| map rms (m) | map footprint (m) | value | planner | std (mGal) | min altitude (m) | runs below the floor |\n|---|---|---|---|---|---|---|");
+    for r in &s.rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.1} | {} of {} |",
+            r.map_rms_m.unwrap_or(f64::NAN),
+            r.map_footprint_m.unwrap_or(f64::NAN),
+            r.value,
+            r.planner,
+            r.std_mgal,
+            r.std_ci_low,
+            r.std_ci_high,
+            r.min_altitude_m,
+            r.below_floor.unwrap_or(0),
+            r.n
+        );
+    }
+}
+
+/// The derived table: map by map, the smallest value from which on no run went below the floor.
+fn safe_table(md: &mut String, safe: &[SafeClearance]) {
+    let _ = writeln!(md, "\nThe smallest value on the grid from which on (it and every larger one) no run went below the floor, map by map (`map_clearance_safe.csv`):\n");
+    let _ = writeln!(md, "| map rms (m) | map footprint (m) | planner | smallest safe value (m) | min altitude there (m) | std there (mGal) |\n|---|---|---|---|---|---|");
+    for e in safe {
+        let value = match (e.bound, e.map_clearance_m) {
+            (SafeBound::GridLowest, Some(v)) => format!("≤ {v} (the grid's lowest)"),
+            (SafeBound::Above, Some(v)) => format!("{v} (a run below at {})", e.unsafe_below_m),
+            _ => format!(
+                "none on the grid ({} of {} below at {})",
+                e.below_floor_at_grid_high, e.n, e.grid_high_m
+            ),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.1} | {:.3} |",
+            e.map_rms_m, e.map_footprint_m, e.planner, value, e.min_altitude_m, e.std_mgal
         );
     }
 }

@@ -16,11 +16,17 @@
 //! * `prior_map_rms`, `prior_map_footprint`: the prior map's depth-error rms and beam
 //!   footprint, for the planners that fly on the map (constant depth, optimal): std, lowest
 //!   altitude and the runs below the safety floor (`below_floor`, these sweeps' own column).
+//! * `map_clearance`: the optimal planner's `map_clearance` on each map of those two sweeps
+//!   (rms at the default footprint, the wider footprints at the default rms), with the map's
+//!   columns; `map_clearance_safe.csv` derives, map by map, the smallest swept value from which
+//!   on no run went below the floor (`clearance`).
 //!
 //! Layout: `kind` and `sweeps` say what each sweep varies, `plan` makes the runs, `rows`
-//! aggregates their results into one typed result, and `figure` and `markdown` print it; the
+//! aggregates their results into one typed result (`clearance` its derived table), and
+//! `figure` and `markdown` print it; the
 //! submodules do not use this one, which only wires them ([`study`], [`write_outputs`]).
 
+mod clearance;
 mod figure;
 mod kind;
 mod markdown;
@@ -36,6 +42,7 @@ use crate::survey::error::SurveyError;
 use crate::survey::files::{create_dir, write_csv, write_text};
 use crate::survey::runner::{RunResult, Survey};
 
+pub use clearance::{SafeBound, SafeClearance};
 pub use kind::{SweepKind, SWEEPS};
 pub use options::StudyOptions;
 pub use plan::{plan, StudyPlan};
@@ -80,7 +87,10 @@ pub fn write_outputs(
     let mut figures = Vec::new();
     for s in &result.sweeps {
         write_csv(&dir.join(format!("{}.csv", s.sweep.name)), &s.rows)?;
-        figures.push(figure::draw(&dir, s));
+        if s.sweep.kind.crosses_maps() {
+            write_csv(&dir.join(format!("{}_safe.csv", s.sweep.name)), &s.safe)?;
+        }
+        figures.push(figure::draw(&dir, s, result.safety_floor));
     }
     write_text(
         &dir.join("summary.md"),

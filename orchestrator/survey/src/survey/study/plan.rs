@@ -14,7 +14,7 @@ pub struct StudyPlan {
     /// The scenario's safety floor `altitude_min_safe` (m), which the prior-map sweeps count
     /// the runs below.
     pub(super) safety_floor: f64,
-    /// (sweep index, value index, run) of every run.
+    /// (sweep index, point index into the sweep's `points()`, run) of every run.
     pub(super) specs: Vec<(usize, usize, RunSpec)>,
 }
 
@@ -47,12 +47,12 @@ pub fn plan(opt: &StudyOptions) -> Result<(Survey, StudyPlan), SurveyError> {
                 sw.name, sw.sampling
             )));
         }
-        for (vi, &v) in sw.values.iter().enumerate() {
+        for (vi, &pt) in sw.points().iter().enumerate() {
             for p in sw.planners(&planners) {
                 for seed in 1..=opt.seeds {
                     let mut s = sv.spec(0, p, true, &sw.sampling, seed);
                     s.extra.extend(opt.extra.iter().cloned());
-                    apply(sw, v, gains, &mut s);
+                    apply(sw, pt, gains, &mut s);
                     specs.push((si, vi, s));
                 }
             }

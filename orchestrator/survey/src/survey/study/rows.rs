@@ -2,9 +2,10 @@
 
 use serde::Serialize;
 
+use super::clearance::{safe_clearances, SafeClearance};
 use super::kind::SweepKind;
 use super::plan::StudyPlan;
-use super::sweeps::Sweep;
+use super::sweeps::{Point, Sweep};
 use crate::reduce::{ResponseModel, MGAL};
 use crate::survey::aggregate::LEVEL;
 use crate::survey::runner::{ResponseStats, RunResult};
@@ -45,6 +46,12 @@ pub struct StudyRow {
     /// only the prior-map sweeps have this column, the others' CSVs stay as they were.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub below_floor: Option<usize>,
+    /// The prior map's depth-error rms and footprint (m) the row flew on; only the sweep that
+    /// crosses maps (`map_clearance`) has these columns.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map_rms_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map_footprint_m: Option<f64>,
 }
 
 /// One sweep's rows (planner by planner, value by value) and the planners it ran.
@@ -52,12 +59,16 @@ pub(super) struct SweepResult<'a> {
     pub(super) sweep: &'a Sweep,
     pub(super) planners: &'a [String],
     pub(super) rows: Vec<StudyRow>,
+    /// A sweep that crosses maps: the smallest safe value, map by map (else empty).
+    pub(super) safe: Vec<SafeClearance>,
 }
 
 /// What a study's runs came to, sweep by sweep.
 pub(super) struct StudyResult<'a> {
     /// Analytic noise floor of the 3-point stencil (m/s²).
     pub(super) floor: f64,
+    /// The scenario's safety floor `altitude_min_safe` (m).
+    pub(super) safety_floor: f64,
     /// Runs aggregated.
     pub(super) runs: usize,
     pub(super) sweeps: Vec<SweepResult<'a>>,
@@ -79,69 +90,84 @@ pub(super) fn aggregate<'a>(
     floor: f64,
     sample_rate: f64,
 ) -> StudyResult<'a> {
-    let sweeps = plan
-        .list
-        .iter()
-        .enumerate()
-        .map(|(si, sw)| {
-            let planners = sw.planners(&plan.planners);
-            let mut rows = Vec::new();
-            for p in planners {
-                let mut reference = None;
-                for (vi, &v) in sw.values.iter().enumerate() {
-                    let runs: Vec<&RunResult> = plan
-                        .specs
-                        .iter()
-                        .zip(results)
-                        .filter(|((a, b, s), _)| *a == si && *b == vi && &s.planner == p)
-                        .map(|(_, r)| r)
-                        .collect();
-                    let std: Vec<f64> = runs.iter().map(|r| r.three_point.std).collect();
-                    let iv = Interval::of(&std, LEVEL);
-                    let base = match sw.kind {
-                        SweepKind::TimingOffset => *reference.get_or_insert(iv.mean),
-                        SweepKind::Roughness
-                        | SweepKind::Bandwidth
-                        | SweepKind::EstimatorGains
-                        | SweepKind::SmoothingTime
-                        | SweepKind::ResponseDelay
-                        | SweepKind::PriorMapRms
-                        | SweepKind::PriorMapFootprint => floor,
-                    };
-                    let mut r = row(sw, p, v, &runs, &iv, base, sample_rate);
-                    if sw.kind.varies_prior_map() {
-                        let floor = plan.safety_floor;
-                        r.below_floor =
-                            Some(runs.iter().filter(|r| r.min_altitude < floor).count());
-                    }
-                    rows.push(r);
-                }
-            }
-            SweepResult {
-                sweep: sw,
-                planners,
-                rows,
-            }
-        })
+    let sweeps = (0..plan.list.len())
+        .map(|si| sweep_result(plan, si, results, floor, sample_rate))
         .collect();
     StudyResult {
         floor,
+        safety_floor: plan.safety_floor,
         runs: results.len(),
         sweeps,
     }
 }
 
-/// The row of `sw` at `value` for planner `p` from its runs; `iv` is their std's interval,
+/// The rows of the plan's sweep `si`, planner by planner, point by point.
+fn sweep_result<'a>(
+    plan: &'a StudyPlan,
+    si: usize,
+    results: &[RunResult],
+    floor: f64,
+    sample_rate: f64,
+) -> SweepResult<'a> {
+    let sw = &plan.list[si];
+    let planners = sw.planners(&plan.planners);
+    let mut rows = Vec::new();
+    for p in planners {
+        let mut reference = None;
+        for (vi, pt) in sw.points().into_iter().enumerate() {
+            let runs: Vec<&RunResult> = plan
+                .specs
+                .iter()
+                .zip(results)
+                .filter(|((a, b, s), _)| *a == si && *b == vi && &s.planner == p)
+                .map(|(_, r)| r)
+                .collect();
+            let std: Vec<f64> = runs.iter().map(|r| r.three_point.std).collect();
+            let iv = Interval::of(&std, LEVEL);
+            let base = match sw.kind {
+                SweepKind::TimingOffset => *reference.get_or_insert(iv.mean),
+                SweepKind::Roughness
+                | SweepKind::Bandwidth
+                | SweepKind::EstimatorGains
+                | SweepKind::SmoothingTime
+                | SweepKind::ResponseDelay
+                | SweepKind::PriorMapRms
+                | SweepKind::PriorMapFootprint
+                | SweepKind::MapClearance => floor,
+            };
+            let mut r = row(sw, p, pt, &runs, &iv, base, sample_rate);
+            if sw.kind.varies_prior_map() {
+                let floor = plan.safety_floor;
+                r.below_floor = Some(runs.iter().filter(|r| r.min_altitude < floor).count());
+            }
+            rows.push(r);
+        }
+    }
+    let safe = if sw.kind.crosses_maps() {
+        safe_clearances(&rows)
+    } else {
+        Vec::new()
+    };
+    SweepResult {
+        sweep: sw,
+        planners,
+        rows,
+        safe,
+    }
+}
+
+/// The row of `sw` at `pt` for planner `p` from its runs; `iv` is their std's interval,
 /// `base` the reference of the excess (both m/s²).
 fn row(
     sw: &Sweep,
     p: &str,
-    value: f64,
+    pt: Point,
     runs: &[&RunResult],
     iv: &Interval,
     base: f64,
     sample_rate: f64,
 ) -> StudyRow {
+    let value = pt.value;
     let mean = |f: fn(&RunResult) -> f64| {
         runs.iter().map(|r| f(r)).sum::<f64>() / runs.len().max(1) as f64
     };
@@ -185,6 +211,8 @@ fn row(
         compensated_ci_low: delay.compensated.low(),
         compensated_ci_high: delay.compensated.high(),
         below_floor: None,
+        map_rms_m: pt.map.map(|m| m.rms_m),
+        map_footprint_m: pt.map.map(|m| m.footprint_m),
     }
 }
 

@@ -11,6 +11,42 @@ use crate::survey::runner::{RunSpec, CONTROLLER, PLANNER, SENSORS};
 /// optimal planner optimises over it); the others follow the measured altitude.
 const MAP_PLANNERS: [&str; 2] = ["constant_depth", "optimal"];
 
+/// The prior map's depth-error rms (m) the map sweeps fly, the default first.
+const MAP_RMS: [f64; 4] = [DEPTH_ERROR_RMS, 3.0, 5.0, 10.0];
+
+/// The prior map's footprints (m) the map sweeps fly, the default first.
+const MAP_FOOTPRINTS: [f64; 3] = [FOOTPRINT_FWHM, 100.0, 200.0];
+
+/// The optimal planner's `map_clearance` grid (m): from 9 m, the lowest whole metre it accepts
+/// with its default `safety_margin` (3 m) over the scenario's 5 m floor (map_clearance −
+/// safety_margin > altitude_min_safe), past its default 10 m, to 40 m.
+const MAP_CLEARANCES: [f64; 8] = [9.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0];
+
+/// A prior map's quality as a sweep sets it (the error correlation stays the scenario's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct MapQuality {
+    pub(super) rms_m: f64,
+    pub(super) footprint_m: f64,
+}
+
+/// The maps the clearance sweep flies on: the rms sweep's at the default footprint, then the
+/// footprint sweep's wider ones at the default rms.
+fn clearance_maps() -> Vec<MapQuality> {
+    let at = |rms_m, footprint_m| MapQuality { rms_m, footprint_m };
+    MAP_RMS
+        .iter()
+        .map(|&r| at(r, FOOTPRINT_FWHM))
+        .chain(MAP_FOOTPRINTS[1..].iter().map(|&f| at(DEPTH_ERROR_RMS, f)))
+        .collect()
+}
+
+/// One point of a sweep: its value and, for a sweep that crosses maps, the map it flies on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Point {
+    pub(super) map: Option<MapQuality>,
+    pub(super) value: f64,
+}
+
 pub(super) struct Sweep {
     pub(super) kind: SweepKind,
     pub(super) name: &'static str,
@@ -20,6 +56,8 @@ pub(super) struct Sweep {
     pub(super) sampling: String,
     /// Only these planners (None: all).
     pub(super) planners: Option<Vec<String>>,
+    /// The prior maps each value is flown on, map by map (empty: the scenario's own map).
+    pub(super) maps: Vec<MapQuality>,
 }
 
 impl Sweep {
@@ -28,6 +66,17 @@ impl Sweep {
         match &self.planners {
             Some(p) => p,
             None => all,
+        }
+    }
+
+    /// The sweep's points in order: each value, or each value on each of its maps, map by map.
+    pub(super) fn points(&self) -> Vec<Point> {
+        let on =
+            |map: Option<MapQuality>| self.values.iter().map(move |&value| Point { map, value });
+        if self.maps.is_empty() {
+            on(None).collect()
+        } else {
+            self.maps.iter().flat_map(|&m| on(Some(m))).collect()
         }
     }
 }
@@ -43,6 +92,7 @@ fn table() -> Vec<Sweep> {
             values: vec![0.0, 0.025, 0.05, 0.1, 0.2],
             sampling: ZERO_OFFSET_SAMPLING.into(),
             planners: None,
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::Roughness,
@@ -52,6 +102,7 @@ fn table() -> Vec<Sweep> {
             values: vec![0.0, 10.0, 30.0, 60.0, 100.0],
             sampling: HEADLINE_SAMPLING.into(),
             planners: None,
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::Bandwidth,
@@ -61,6 +112,7 @@ fn table() -> Vec<Sweep> {
             values: vec![0.1, 0.15, 0.2, 0.3, 0.4],
             sampling: HEADLINE_SAMPLING.into(),
             planners: None,
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::EstimatorGains,
@@ -70,6 +122,7 @@ fn table() -> Vec<Sweep> {
             values: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
             sampling: HEADLINE_SAMPLING.into(),
             planners: None,
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::SmoothingTime,
@@ -79,6 +132,7 @@ fn table() -> Vec<Sweep> {
             values: vec![10.0, 20.0, 40.0, 80.0],
             sampling: HEADLINE_SAMPLING.into(),
             planners: Some(vec!["smoothed".into()]),
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::ResponseDelay,
@@ -88,24 +142,37 @@ fn table() -> Vec<Sweep> {
             values: vec![0.025, 0.05, 0.1, 0.2],
             sampling: HEADLINE_SAMPLING.into(),
             planners: None,
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::PriorMapRms,
             name: SweepKind::PriorMapRms.name(),
             parameter: "prior map depth error rms (m), offset and correlated each",
             x_desc: "prior map depth error rms (m)",
-            values: vec![DEPTH_ERROR_RMS, 3.0, 5.0, 10.0],
+            values: MAP_RMS.to_vec(),
             sampling: HEADLINE_SAMPLING.into(),
             planners: Some(MAP_PLANNERS.iter().map(|p| p.to_string()).collect()),
+            maps: Vec::new(),
         },
         Sweep {
             kind: SweepKind::PriorMapFootprint,
             name: SweepKind::PriorMapFootprint.name(),
             parameter: "prior map multibeam footprint FWHM (m)",
             x_desc: "prior map footprint FWHM (m)",
-            values: vec![FOOTPRINT_FWHM, 100.0, 200.0],
+            values: MAP_FOOTPRINTS.to_vec(),
             sampling: HEADLINE_SAMPLING.into(),
             planners: Some(MAP_PLANNERS.iter().map(|p| p.to_string()).collect()),
+            maps: Vec::new(),
+        },
+        Sweep {
+            kind: SweepKind::MapClearance,
+            name: SweepKind::MapClearance.name(),
+            parameter: "optimal planner map_clearance (m), on each prior map",
+            x_desc: "optimal planner map_clearance (m)",
+            values: MAP_CLEARANCES.to_vec(),
+            sampling: HEADLINE_SAMPLING.into(),
+            planners: Some(vec!["optimal".into()]),
+            maps: clearance_maps(),
         },
     ]
 }
@@ -130,6 +197,7 @@ pub(super) fn selected(opt: &StudyOptions) -> Result<Vec<Sweep>, SurveyError> {
         .map(|mut s| {
             if let Some(n) = opt.max_values {
                 s.values.truncate(n.max(1));
+                s.maps.truncate(n.max(1));
             }
             s
         })
@@ -144,9 +212,14 @@ pub(super) struct ObserverGains {
     pub(super) l2: f64,
 }
 
-/// Set `sweep`'s parameter to `value` in `spec`.
-pub(super) fn apply(sweep: &Sweep, value: f64, gains: ObserverGains, spec: &mut RunSpec) {
+/// Set `sweep`'s parameter (and map) to `point`'s in `spec`.
+pub(super) fn apply(sweep: &Sweep, point: Point, gains: ObserverGains, spec: &mut RunSpec) {
     let f = |v: f64| format!("{v:?}");
+    if let Some(m) = point.map {
+        spec.prior_map.depth_error_rms_m = m.rms_m;
+        spec.prior_map.footprint_fwhm_m = m.footprint_m;
+    }
+    let value = point.value;
     match sweep.kind {
         SweepKind::TimingOffset | SweepKind::ResponseDelay => {
             spec.extra
@@ -169,6 +242,10 @@ pub(super) fn apply(sweep: &Sweep, value: f64, gains: ObserverGains, spec: &mut 
         }
         SweepKind::PriorMapRms => spec.prior_map.depth_error_rms_m = value,
         SweepKind::PriorMapFootprint => spec.prior_map.footprint_fwhm_m = value,
+        SweepKind::MapClearance => {
+            spec.extra
+                .push((format!("{PLANNER}.map_clearance"), f(value)));
+        }
         SweepKind::EstimatorGains => {
             let k = 10f64.powf(value);
             spec.extra
