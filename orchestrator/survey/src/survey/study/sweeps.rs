@@ -19,8 +19,11 @@ const MAP_FOOTPRINTS: [f64; 3] = [FOOTPRINT_FWHM, 100.0, 200.0];
 
 /// The optimal planner's `map_clearance` grid (m): from 9 m, the lowest whole metre it accepts
 /// with its default `safety_margin` (3 m) over the scenario's 5 m floor (map_clearance −
-/// safety_margin > altitude_min_safe), past its default 10 m, to 40 m.
-const MAP_CLEARANCES: [f64; 8] = [9.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0];
+/// safety_margin > altitude_min_safe), past its default 10 m, to 40 m; metre steps up to 15 m,
+/// where the worse maps' need lies (a first 5 m grid put it between 10 and 15 m).
+const MAP_CLEARANCES: [f64; 12] = [
+    9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0,
+];
 
 /// A prior map's quality as a sweep sets it (the error correlation stays the scenario's).
 #[derive(Clone, Copy, Debug, PartialEq)]
