@@ -414,15 +414,17 @@ fn tiny_study_writes_each_sweep() {
         assert!(dir.join(format!("{s}.csv")).is_file(), "{s}.csv");
         assert!(dir.join(format!("{s}.png")).is_file(), "{s}.png");
         // The default planners (constant_depth, constant_altitude, smoothed, optimal).
-        // smoothing_time the smoothed planner only, the prior-map sweeps the two on the map.
-        let planners = match s {
+        // smoothing_time the smoothed planner only, the prior-map sweeps the two on the map,
+        // map_clearance the optimal planner on two maps.
+        let points = match s {
             "smoothing_time" => 1,
             "prior_map_rms" | "prior_map_footprint" => 2,
+            "map_clearance" => 2,
             _ => 4,
         };
         assert_eq!(
             rows.iter().filter(|r| r.sweep.name() == s).count(),
-            2 * planners,
+            2 * points,
             "{s}"
         );
     }
@@ -469,6 +471,40 @@ fn tiny_study_writes_each_sweep() {
     };
     assert!(header("prior_map_rms").ends_with(",below_floor"));
     assert!(!header("roughness").contains("below_floor"));
+    // map_clearance: the optimal planner at 9 and 10 m on the rms sweep's first two maps (at
+    // the default footprint), the map in its own columns, which no other sweep has. At the
+    // default 10 m each row is the rms sweep's optimal row on the same map, run for run.
+    let c: Vec<_> = rows
+        .iter()
+        .filter(|r| r.sweep == SweepKind::MapClearance)
+        .collect();
+    let grid: Vec<(Option<f64>, Option<f64>, f64)> = c
+        .iter()
+        .map(|r| (r.map_rms_m, r.map_footprint_m, r.value))
+        .collect();
+    let at = |rms: f64, v: f64| (Some(rms), Some(50.0), v);
+    assert_eq!(
+        grid,
+        [at(1.5, 9.0), at(1.5, 10.0), at(3.0, 9.0), at(3.0, 10.0)]
+    );
+    assert!(c.iter().all(|r| r.planner == "optimal"));
+    for r in c.iter().filter(|r| r.value == 10.0) {
+        let twin = m
+            .iter()
+            .find(|x| x.planner == "optimal" && Some(x.value) == r.map_rms_m)
+            .unwrap();
+        assert_eq!(
+            (r.std_mgal, r.min_altitude_m, r.below_floor),
+            (twin.std_mgal, twin.min_altitude_m, twin.below_floor)
+        );
+    }
+    // 1 m less clearance flies another path.
+    assert!(c[0].min_altitude_m != c[1].min_altitude_m, "{c:?}");
+    assert!(header("map_clearance").ends_with(",below_floor,map_rms_m,map_footprint_m"));
+    assert!(!header("prior_map_rms").contains("map_rms_m"));
+    let safe = std::fs::read_to_string(dir.join("map_clearance_safe.csv")).unwrap();
+    assert_eq!(safe.lines().count(), 3, "{safe}");
+    assert!(safe.starts_with("map_rms_m,map_footprint_m,planner,n,map_clearance_m,bound,"));
     // Constant depth holds the map's shallowest point: a worse map moves its clearance.
     let cd: Vec<f64> = m
         .iter()

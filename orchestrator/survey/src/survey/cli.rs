@@ -74,10 +74,10 @@ pub struct StudyArgs {
     #[arg(long, default_value = "magma_chamber")]
     pub scenario: String,
     /// Only these sweeps: timing_offset, roughness, bandwidth, estimator_gains, smoothing_time,
-    /// response_delay, prior_map_rms, prior_map_footprint.
+    /// response_delay, prior_map_rms, prior_map_footprint, map_clearance.
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Vec<String>,
-    /// Only the first N values of each sweep (a quick check).
+    /// Only the first N values of each sweep (and N maps of map_clearance; a quick check).
     #[arg(long)]
     pub max_values: Option<usize>,
     #[command(flatten)]
