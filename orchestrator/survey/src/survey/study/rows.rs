@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::clearance::{safe_clearances, SafeClearance};
+use super::clearance::{safe_clearances, GridPoint, SafeClearance};
 use super::kind::SweepKind;
 use super::plan::StudyPlan;
 use super::sweeps::{Point, Sweep};
@@ -144,7 +144,7 @@ fn sweep_result<'a>(
         }
     }
     let safe = if sw.kind.crosses_maps() {
-        safe_clearances(&rows)
+        safe_clearances(&grid_points(&rows))
     } else {
         Vec::new()
     };
@@ -154,6 +154,25 @@ fn sweep_result<'a>(
         rows,
         safe,
     }
+}
+
+/// The rows of a sweep that crosses maps as the derived table reads them (rows without a map
+/// or a below-floor count are left out).
+fn grid_points(rows: &[StudyRow]) -> Vec<GridPoint<'_>> {
+    rows.iter()
+        .filter_map(|r| {
+            Some(GridPoint {
+                map_rms_m: r.map_rms_m?,
+                map_footprint_m: r.map_footprint_m?,
+                planner: &r.planner,
+                value: r.value,
+                n: r.n,
+                below_floor: r.below_floor?,
+                min_altitude_m: r.min_altitude_m,
+                std_mgal: r.std_mgal,
+            })
+        })
+        .collect()
 }
 
 /// The row of `sw` at `pt` for planner `p` from its runs; `iv` is their std's interval,

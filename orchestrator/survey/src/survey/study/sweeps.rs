@@ -85,6 +85,7 @@ impl Sweep {
 }
 
 /// Every sweep with all its values, in the study's order.
+// house: data table
 fn table() -> Vec<Sweep> {
     vec![
         Sweep {
