@@ -368,3 +368,73 @@ fn the_auv_system_with_an_fmi3_vehicle_equals_the_fmi2_system_bit_for_bit() {
         assert_eq!(x, y, "line {i}");
     }
 }
+
+/// The committed FMI 3.0 system (`systems/auv_survey_fmi3.ssd`, all four FMUs in FMI 3.0) and
+/// the mixed one (`systems/auv_survey_mixed.ssd`, an FMI 3.0 Vehicle beside three FMI 2.0
+/// FMUs) are `auv_survey.ssd` with only their `source` paths and header comment changed, and
+/// `drape run` of each, at the system's own stop time, gives the FMI 2.0 system's CSV bit for
+/// bit under Gauss–Seidel and Jacobi: every row and every parameter line (only the system and
+/// component lines, which name the files, differ).
+#[test]
+fn the_committed_fmi3_and_mixed_systems_reproduce_the_fmi2_csv_bit_for_bit() {
+    common::fmu("fmi3/Vehicle");
+    let base = common::auv_system();
+    let systems = base.parent().unwrap();
+    let fmi2 = std::fs::read_to_string(&base).unwrap();
+    let without_comment = |text: &str| -> String {
+        let (head, rest) = text.split_once('\n').unwrap();
+        let rest = rest.strip_prefix("<!--").expect("a header comment");
+        let (_, body) = rest.split_once("-->\n").unwrap();
+        format!("{head}\n{body}")
+    };
+    let fmi3_text = std::fs::read_to_string(systems.join("auv_survey_fmi3.ssd")).unwrap();
+    let mixed_text = std::fs::read_to_string(systems.join("auv_survey_mixed.ssd")).unwrap();
+    assert_eq!(
+        without_comment(&fmi3_text),
+        fmi2.replace("source=\"../target/fmus/", "source=\"../target/fmus/fmi3/")
+    );
+    assert_eq!(
+        without_comment(&mixed_text),
+        fmi2.replace(
+            "source=\"../target/fmus/Vehicle.fmu\"",
+            "source=\"../target/fmus/fmi3/Vehicle.fmu\""
+        )
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, jacobi: bool| -> Vec<String> {
+        let ssd = systems.join(name);
+        let out = dir.path().join(format!("{name}-{jacobi}.csv"));
+        let mut args = vec![
+            "run",
+            common::path_str(&ssd),
+            "-q",
+            "-o",
+            common::path_str(&out),
+        ];
+        if jacobi {
+            args.push("--jacobi");
+        }
+        let o = common::drape(&args);
+        assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        assert!(
+            name == "auv_survey.ssd" || csv.contains("/fmi3/Vehicle.fmu"),
+            "{name} must run the FMI 3.0 Vehicle"
+        );
+        csv.lines()
+            .filter(|l| !l.starts_with("# system") && !l.starts_with("# component "))
+            .map(str::to_string)
+            .collect()
+    };
+    for jacobi in [false, true] {
+        let a = run("auv_survey.ssd", jacobi);
+        assert!(a.len() > 10_000, "the whole default run: {} lines", a.len());
+        for name in ["auv_survey_fmi3.ssd", "auv_survey_mixed.ssd"] {
+            let b = run(name, jacobi);
+            assert_eq!(a.len(), b.len(), "{name}");
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x, y, "{name} (jacobi: {jacobi}) line {i}");
+            }
+        }
+    }
+}
