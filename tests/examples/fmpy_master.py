@@ -1,5 +1,7 @@
-"""Copy me: a co-simulation master in Python (fmpy's FMU2Slave) that steps an SSP 1.0 system
-exactly like drape does (docs/orchestrator.md), and writes the same columns to a CSV.
+"""Copy me: a co-simulation master in Python (fmpy's FMU2Slave and FMU3Slave) that steps an SSP 1.0
+system exactly like drape does (docs/orchestrator.md), and writes the same columns to a CSV.
+Components may be FMI 2.0 or FMI 3.0 Co-Simulation FMUs, in any mix (systems/auv_survey_fmi3.ssd,
+systems/auv_survey_mixed.ssd).
 
     .venv/bin/python tests/examples/fmpy_master.py systems/auv_survey.ssd out.csv \
         [--stop-time 300] [--jacobi] [--set planner.mode=smoothed] [--fmu-dir target/fmus]
@@ -10,16 +12,21 @@ Semantics reproduced (independently of drape's code, from its documentation):
   has a short decimal form (t_3 = 0.3), never accumulated;
 * stepping order: a topological order of the connections that are not delayed
   (annotation ``com.drape.delay``), ties broken by declaration order;
-* initialization: fmi2SetupExperiment(start, stop) on every component (declaration order),
-  then one component at a time in stepping order: system-file parameter bindings and
-  overrides, fmi2EnterInitializationMode, the connected inputs whose source is already
-  initialized, fmi2ExitInitializationMode, read the outputs; the t_0 row is that state;
+* initialization: fmi2SetupExperiment(start, stop) on every FMI 2.0 component (declaration
+  order), then one component at a time in stepping order: system-file parameter bindings and
+  overrides, EnterInitializationMode (FMI 3.0: with start and stop), the connected inputs whose
+  source is already initialized, ExitInitializationMode, read the outputs; the t_0 row is that
+  state;
 * Gauss-Seidel tick k: snapshot the sources of the delayed connections, then for each
   component in order: set all its connected inputs (delayed ones from the snapshot, the
   others from the source's latest outputs), fmi2DoStep(t_k, h), read all its outputs;
 * Jacobi tick k: every component gets the outputs of the end of tick k-1, then all step;
 * one row per tick with every output of every component (model order), Integer and Boolean
   as numbers.
+
+FMI 3.0 components are addressed by their own value references (read from their
+modelDescription.xml; they differ from FMI 2.0's) and types: Float64, Int32, Enumeration as
+Int64, Boolean, String.
 
 Only what the AUV system uses is supported: one level of components, no decimation
 (osp:StepSizeHint is refused), no system-level connectors, inline parameter sets.
@@ -35,6 +42,7 @@ from decimal import Decimal
 
 import fmpy
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -83,8 +91,11 @@ class SystemFile:
         p = self.path.parent / source
         if p.exists():
             return p
+        src = pathlib.PurePosixPath(source)
+        # An FMI 3.0 build (fmi3/<Id>.fmu) must not fall back to the FMI 2.0 FMU of the same name.
+        tail = pathlib.Path(src.parent.name, src.name) if src.parent.name == "fmi3" else src.name
         for d in fmu_dirs:
-            q = pathlib.Path(d) / pathlib.PurePosixPath(source).name
+            q = pathlib.Path(d) / tail
             if q.exists():
                 return q
         raise FileNotFoundError(f"{source} (relative to {self.path}) not found")
@@ -126,19 +137,58 @@ class Clock:
         return self.start + self.span(k)
 
 
+# Per FMI version: variable type -> (fmpy setter, fmpy getter, conversion of a value to set).
+ACCESS = {
+    "2.0": {"Real": ("setReal", "getReal", float), "Integer": ("setInteger", "getInteger", int),
+            "Enumeration": ("setInteger", "getInteger", int),
+            "Boolean": ("setBoolean", "getBoolean", bool), "String": ("setString", None, str)},
+    "3.0": {"Float64": ("setFloat64", "getFloat64", float), "Int32": ("setInt32", "getInt32", int),
+            "Int64": ("setInt64", "getInt64", int), "Enumeration": ("setInt64", "getInt64", int),
+            "Boolean": ("setBoolean", "getBoolean", bool), "String": ("setString", None, str)},
+}
+REAL = ("Real", "Float64")
+INTEGER = ("Integer", "Int32", "Int64")
+
+
 class Component:
     def __init__(self, name, fmu_path, workdir):
         self.name = name
         self.md = fmpy.read_model_description(str(fmu_path))
+        self.fmi3 = self.md.fmiVersion.startswith("3.")
+        self.access = ACCESS["3.0" if self.fmi3 else "2.0"]
         unzip = fmpy.extract(str(fmu_path), unzipdir=str(pathlib.Path(workdir) / name))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
+        ident = self.md.coSimulation.modelIdentifier
+        if self.fmi3:
+            self.fmu = FMU3Slave(guid=self.md.instantiationToken, unzipDirectory=unzip,
+                                 modelIdentifier=ident, instanceName=name)
+        else:
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
+                                 modelIdentifier=ident, instanceName=name)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
         self.values = {v.name: 0.0 for v in self.outputs}
         self.inputs = []  # (input var name, source component, source var, delayed)
         self.initialized = False
+
+    def _accessor(self, ty):
+        if ty not in self.access:
+            raise ValueError(f"{self.name}: variables of type {ty} are not supported")
+        return self.access[ty]
+
+    def setup_experiment(self, start, stop):
+        if not self.fmi3:  # FMI 3.0 takes them in enterInitializationMode
+            self.fmu.setupExperiment(tolerance=None, startTime=start, stopTime=stop)
+
+    def enter_initialization_mode(self, start, stop):
+        if self.fmi3:
+            self.fmu.enterInitializationMode(tolerance=None, startTime=start, stopTime=stop)
+        else:
+            self.fmu.enterInitializationMode()
+
+    def do_step(self, t, h):
+        # FMI 3.0's doStep returns (eventHandlingNeeded, terminate, earlyReturn, lastTime):
+        # none can happen without Event Mode and early return, which are not requested.
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
     def set(self, pairs):
         """Set (name, value) pairs, one call per FMI type (as drape batches them)."""
@@ -149,38 +199,29 @@ class Component:
             by_type[v.type][0].append(v.valueReference)
             by_type[v.type][1].append(value)
         for ty, (vrs, vals) in by_type.items():
-            if ty == "Real":
-                self.fmu.setReal(vrs, [float(x) for x in vals])
-            elif ty in ("Integer", "Enumeration"):
-                self.fmu.setInteger(vrs, [int(x) for x in vals])
-            elif ty == "Boolean":
-                self.fmu.setBoolean(vrs, [bool(x) for x in vals])
-            else:
-                self.fmu.setString(vrs, [str(x) for x in vals])
+            setter, _, conv = self._accessor(ty)
+            getattr(self.fmu, setter)(vrs, [conv(x) for x in vals])
 
     def read_outputs(self):
         by_type = {}
         for v in self.outputs:
             by_type.setdefault(v.type, []).append(v)
         for ty, vs in by_type.items():
-            vrs = [v.valueReference for v in vs]
-            if ty == "Real":
-                got = self.fmu.getReal(vrs)
-            elif ty in ("Integer", "Enumeration"):
-                got = self.fmu.getInteger(vrs)
-            elif ty == "Boolean":
-                got = [int(b) for b in self.fmu.getBoolean(vrs)]
-            else:
+            _, getter, _ = self._accessor(ty)
+            if getter is None:
                 raise ValueError(f"{self.name}: String outputs are not recorded")
+            got = getattr(self.fmu, getter)([v.valueReference for v in vs])
+            if ty == "Boolean":
+                got = [int(b) for b in got]
             for v, x in zip(vs, got):
                 self.values[v.name] = x
 
     def parse(self, name, text):
         """A parameter value given as text (enumerations by item name or number)."""
         v = self.vars[name]
-        if v.type == "Real":
+        if v.type in REAL:
             return float(text)
-        if v.type == "Integer":
+        if v.type in INTEGER:
             return int(text)
         if v.type == "Enumeration":
             for item in v.declaredType.items:
@@ -195,7 +236,7 @@ class Component:
 def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes="exact"):
     """Runs the system; returns (column names, rows) with rows[k] = [t_k, outputs...].
 
-    step_sizes="exact" passes h to every fmi2DoStep (drape); "difference" passes
+    step_sizes="exact" passes h to every DoStep (drape); "difference" passes
     t_k+1 - t_k in double precision (what libcosim does, e.g. 0.10000000000000003 at t_2).
     """
     system = SystemFile(ssd, fmu_dirs)
@@ -223,7 +264,7 @@ def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes
         for c in declared:
             c.fmu.instantiate(visible=False, loggingOn=False)
         for c in declared:
-            c.fmu.setupExperiment(tolerance=None, startTime=system.start, stopTime=stop)
+            c.setup_experiment(system.start, stop)
         for c in order:
             params = {}
             for name, _, text in system.bindings[c.name]:
@@ -231,7 +272,7 @@ def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes
             for name, text in values[c.name]:
                 params[name] = c.parse(name, text)
             c.set(params.items())
-            c.fmu.enterInitializationMode()
+            c.enter_initialization_mode(system.start, stop)
             c.set([(iv, comps[src].values[sv]) for iv, src, sv, _ in c.inputs
                    if comps[src].initialized])
             c.fmu.exitInitializationMode()
@@ -248,7 +289,7 @@ def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes
                           for c in order}
                 for c in order:
                     c.set(frozen[c.name])
-                    c.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                    c.do_step(t, h)
                 for c in order:
                     c.read_outputs()
             else:
@@ -257,7 +298,7 @@ def run(ssd, stop_time=None, overrides=(), jacobi=False, fmu_dirs=(), step_sizes
                 for c in order:
                     c.set([(iv, snapshot[(src, sv)] if d else comps[src].values[sv])
                            for iv, src, sv, d in c.inputs])
-                    c.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                    c.do_step(t, h)
                     c.read_outputs()
             rows.append(row(k + 1))
         for c in declared:
