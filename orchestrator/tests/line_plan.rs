@@ -155,6 +155,14 @@ fn every_refusal_says_which() {
         e.contains("QP over the whole line") && e.contains("infeasible"),
         "{e}"
     );
+    // A jerk bound so small the vehicle cannot leave its start depth: the solver can still
+    // report "solved" for the badly scaled problem, with the plan tens of metres below its
+    // floor; the plan is checked against its own floor and refused.
+    let e = refusal(&ridge, &["planner.j_max=1e-12"]);
+    assert!(
+        e.contains("QP over the whole line") && e.contains("below its floor"),
+        "{e}"
+    );
     let empty = dir.path().join("empty.csv");
     std::fs::write(&empty, "x,depth\n").unwrap();
     let e = refusal(&empty, &[]);

@@ -165,10 +165,38 @@ pub fn solve_line(p: &Params, map: &PriorMap, map_depth_0: f64) -> Result<Plan, 
     let qp = planner
         .qp_problem(0.0, start)
         .ok_or_else(|| PlanError::Options("the planner has no prior map".into()))?;
-    optimal::solve(&qp, 0.0).map_err(|source| PlanError::Qp {
+    let qp_error = |source| PlanError::Qp {
         lambda: p.jerk_weight,
         source,
-    })
+    };
+    let plan = optimal::solve(&qp, 0.0).map_err(qp_error)?;
+    floor_kept(&qp, &plan).map_err(qp_error)?;
+    Ok(plan)
+}
+
+/// Depth by which a plan may pass its QP floor at a node before it is refused, m: far above
+/// the interior-point solver's tolerance, far below any clearance that matters.
+pub const FLOOR_TOLERANCE: f64 = 0.01;
+
+/// The solver's status is not the verdict: a badly scaled problem (e.g. a tiny `j_max`) can come
+/// back "solved" with the plan far below its floor. Refuse a plan that passes the QP's own floor
+/// by more than [`FLOOR_TOLERANCE`] at any node.
+fn floor_kept(qp: &optimal::QpProblem, plan: &Plan) -> Result<(), optimal::QpError> {
+    let worst = qp
+        .z_floor
+        .iter()
+        .enumerate()
+        .map(|(k, floor)| (k + 1, plan.eval((k + 1) as f64 * qp.h).z - floor))
+        .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+    if worst.1 > FLOOR_TOLERANCE || worst.1.is_nan() {
+        return Err(optimal::QpError::Infeasible(format!(
+            "the solver's plan is {:.2} m below its floor at t = {} s (node {}): the parameters make the floor unreachable",
+            worst.1,
+            worst.0 as f64 * qp.h,
+            worst.0
+        )));
+    }
+    Ok(())
 }
 
 /// The λ sweep: the optimal plan at each `jerk_weight`.
