@@ -71,10 +71,12 @@ pub(crate) fn end(w: &mut W, name: &str) {
     let _ = w.write_event(Event::End(BytesEnd::new(name)));
 }
 
-fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
+/// The variable's own attributes (name … initial), with value reference `vr` (FMI 2.0's per
+/// type, FMI 3.0's unique across types).
+pub(crate) fn var_attrs(v: &Var, vr: u32) -> Vec<(&'static str, String)> {
     let mut a = vec![
         ("name", v.name.to_string()),
-        ("valueReference", v.vr.to_string()),
+        ("valueReference", vr.to_string()),
     ];
     if !v.description.is_empty() {
         a.push(("description", v.description.to_string()));
@@ -90,7 +92,8 @@ fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
     a
 }
 
-fn type_attrs(v: &Var) -> Vec<(&'static str, String)> {
+/// The type's attributes (declaredType, unit, displayUnit, min, max, start).
+pub(crate) fn type_attrs(v: &Var) -> Vec<(&'static str, String)> {
     let mut a = Vec::new();
     if let VarType::Enumeration(e) = v.ty {
         a.push(("declaredType", e.name.to_string()));
@@ -247,7 +250,7 @@ fn generate_with_guid(table: &Table, guid: &str) -> String {
     );
     start(&mut w, "ModelVariables", &[]);
     for v in table.all_variables() {
-        start(&mut w, "ScalarVariable", &var_attrs(v));
+        start(&mut w, "ScalarVariable", &var_attrs(v, v.vr));
         empty(&mut w, type_element(v), &type_attrs(v));
         end(&mut w, "ScalarVariable");
     }

@@ -15,7 +15,7 @@
 //! FMI 2.0 GUID; the two XMLs differ, so token and GUID differ.
 
 use crate::table::{Causality, Dep, Initial, Space, Start, Table, Var, VarType};
-use crate::xml::{empty, end, fmt_real, start, unit_definitions, W};
+use crate::xml::{self, empty, end, fmt_real, start, unit_definitions, W};
 use crate::xml::{guid_format, LOG_CATEGORIES};
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
@@ -81,43 +81,16 @@ fn element(v: &Var) -> &'static str {
     }
 }
 
+/// FMI 2.0's variable and type attributes on one element, with the FMI 3.0 value reference;
+/// a String's start is a child element here (`variable`), not an attribute.
 fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
-    let mut a = vec![
-        ("name", v.name.to_string()),
-        ("valueReference", vr3(v).to_string()),
-    ];
-    if !v.description.is_empty() {
-        a.push(("description", v.description.to_string()));
-    }
-    a.push(("causality", v.causality.name().to_string()));
-    a.push(("variability", v.variability.name().to_string()));
-    if let Some(i) = v.initial {
-        if v.causality != Causality::Input {
-            a.push(("initial", i.name().to_string()));
-        }
-    }
-    if let VarType::Enumeration(e) = v.ty {
-        a.push(("declaredType", e.name.to_string()));
-    }
-    if let Some(u) = v.unit {
-        a.push(("unit", u.name.to_string()));
-        if let Some(d) = v.display_unit.or_else(|| u.default_display()) {
-            a.push(("displayUnit", d.to_string()));
-        }
-    }
-    if let Some(m) = v.min {
-        a.push(("min", fmt_real(m)));
-    }
-    if let Some(m) = v.max {
-        a.push(("max", fmt_real(m)));
-    }
-    match v.start {
-        Start::Real(x) => a.push(("start", fmt_real(x))),
-        Start::Integer(i) => a.push(("start", i.to_string())),
-        Start::Boolean(b) => a.push(("start", b.to_string())),
-        // FMI 3.0 writes a String's start as a child element.
-        Start::String(_) | Start::None => {}
-    }
+    let mut a = xml::var_attrs(v, vr3(v));
+    let string_start = matches!(v.start, Start::String(_));
+    a.extend(
+        xml::type_attrs(v)
+            .into_iter()
+            .filter(|(k, _)| !(string_start && *k == "start")),
+    );
     a
 }
 

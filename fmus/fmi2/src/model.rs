@@ -53,6 +53,10 @@ pub enum ReadError {
     SimpleType { name: String, detail: String },
 }
 
+/// An FMI attribute enumeration with its XML names (also used by drape-fmi3, whose schema shares
+/// the pattern); the caller's scope needs `Serialize` and `fmt`.
+#[doc(hidden)]
+#[macro_export]
 macro_rules! fmi_enum {
     ($(#[$m:meta])* $name:ident { $($variant:ident = $text:literal),+ $(,)? }) => {
         $(#[$m])*

@@ -33,32 +33,9 @@ pub enum ReadError {
     TooDeep(usize),
 }
 
-macro_rules! fmi3_enum {
-    ($(#[$m:meta])* $name:ident { $($variant:ident = $text:literal),+ $(,)? }) => {
-        $(#[$m])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-        pub enum $name {
-            $(#[serde(rename = $text)] $variant),+
-        }
-        impl $name {
-            /// The name as written in the XML.
-            pub fn name(self) -> &'static str {
-                match self { $($name::$variant => $text),+ }
-            }
-            /// Parses the name (case-sensitive, as the XSD).
-            pub fn parse(text: &str) -> Option<$name> {
-                match text { $($text => Some($name::$variant),)+ _ => None }
-            }
-        }
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.name())
-            }
-        }
-    };
-}
+use drape_fmi2::fmi_enum;
 
-fmi3_enum!(
+fmi_enum!(
     /// `causality` of an FMI 3.0 variable (default `local`); FMI 3.0 adds `structuralParameter`.
     Causality3 {
         StructuralParameter = "structuralParameter",
@@ -70,7 +47,7 @@ fmi3_enum!(
         Independent = "independent",
     }
 );
-fmi3_enum!(
+fmi_enum!(
     /// The element of an FMI 3.0 variable: its type (FMI 3.0 §2.4.7.5).
     VariableType {
         Float32 = "Float32",
