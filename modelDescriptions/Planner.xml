@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{4ee703b2-c620-d1cb-8ceb-d4b2741cf92c}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planner" guid="{709c43a0-3d1f-d408-238d-434043528897}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -191,7 +191,7 @@
     <ScalarVariable name="map_error" valueReference="129" description="optimal: error bound of the prior map; the planned floor is map − map_error − map_clearance (after the online offset)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="5"/>
     </ScalarVariable>
-    <ScalarVariable name="map_bias_window" valueReference="130" description="optimal: time constant of the online offset measured seafloor − map (clamped to ±map_error)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="map_bias_window" valueReference="130" description="optimal: time constant of the online offset measured seafloor − map (clamped to ±map_error); 0 = no offset, the map as given" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="600"/>
     </ScalarVariable>
     <ScalarVariable name="replan_period" valueReference="131" description="optimal: period of the QP updates; &gt;= plan_dt, horizon_distance &gt;= 2 speed replan_period" causality="parameter" variability="fixed" initial="exact">

@@ -7,9 +7,10 @@ mod common;
 use std::path::Path;
 
 use drape::line_plan::cli::{gravimeter, planner_sets};
+use drape::line_plan::closed_loop::ClosedLoop;
 use drape::line_plan::compute::{self, start_depth};
 use drape::line_plan::map::{self, Sense};
-use drape::line_plan::print::csv::{header, trajectory_text, TRAJECTORY_COLUMNS};
+use drape::line_plan::print::csv::{header, trajectory_text, CHECK_COLUMNS, TRAJECTORY_COLUMNS};
 use drape::line_plan::{Gravimeter, LinePlan, PlanError, PlanRequest, Provenance};
 use planner::model::Planner;
 
@@ -27,18 +28,22 @@ fn ridge_csv(dir: &Path, length: f64) -> std::path::PathBuf {
     p
 }
 
-fn shipped_gravimeter() -> Gravimeter {
+fn shipped_gravimeter() -> (Gravimeter, ClosedLoop) {
     let system = drape::System::load(&common::auv_system(), &common::load_options()).unwrap();
-    gravimeter(&system).unwrap()
+    let g = gravimeter(&system).unwrap();
+    let lp = ClosedLoop::read(&system, &g.sensors).unwrap();
+    (g, lp)
 }
 
 fn request(path: &Path, sets: &[&str]) -> Result<PlanRequest, PlanError> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let (gravimeter, closed_loop) = shipped_gravimeter();
     Ok(PlanRequest {
         map: map::load(path, Sense::Auto, None, None)?,
         speed: None,
         planner_sets: planner_sets(&sets)?,
-        gravimeter: shipped_gravimeter(),
+        gravimeter,
+        closed_loop,
         gravimeter_sigma_mgal: None,
         timing_uncertainty: Some(0.001),
         lambdas: Vec::new(),
@@ -75,9 +80,18 @@ fn plan_of_a_ridge_keeps_the_floor_and_trades_clearance_for_jerk() {
     // constant altitude.
     assert!(o.mean_clearance < cd.mean_clearance - 5.0, "{o:?} {cd:?}");
     assert!(o.inband_jerk_rms < ca.inband_jerk_rms, "{o:?} {ca:?}");
-    // Predicted std = √(floor² + excess²) with excess = timing · jerk.
+    // The loop's noise flies a jerk of its own (the shipped sensors: ~3e-5 m/s³): constant
+    // depth's flown jerk is that alone; every flown jerk holds it in quadrature.
+    assert!(
+        plan.noise_jerk > 1e-5 && plan.noise_jerk < 1e-4,
+        "{}",
+        plan.noise_jerk
+    );
+    assert!((cd.flown_jerk_rms - plan.noise_jerk).abs() < 1e-3 * plan.noise_jerk);
+    // Predicted std = √(floor² + excess²) with excess = timing · flown jerk.
     for s in [o, cd, ca] {
-        let e = plan.timing_raw.abs() * s.inband_jerk_rms / drape::reduce::MGAL;
+        assert!(s.flown_jerk_rms >= plan.noise_jerk, "{s:?}");
+        let e = plan.timing_raw.abs() * s.flown_jerk_rms / drape::reduce::MGAL;
         assert!((s.excess_raw_mgal - e).abs() <= 1e-12 * e.max(1.0));
         let std = (plan.floor_mgal.powi(2) + e * e).sqrt();
         assert!((s.std_raw_mgal - std).abs() <= 1e-12 * std);
@@ -325,11 +339,13 @@ fn plan_on_the_example_site_and_its_refusals() {
     );
     assert_eq!(map.step, 25.0);
     assert_eq!(*map.distance.last().unwrap(), 2600.0);
+    let (gravimeter, closed_loop) = shipped_gravimeter();
     let req = PlanRequest {
         map,
         speed: None,
         planner_sets: Vec::new(),
-        gravimeter: shipped_gravimeter(),
+        gravimeter,
+        closed_loop,
         gravimeter_sigma_mgal: Some(0.05),
         timing_uncertainty: None,
         lambdas: vec![1e6],
@@ -357,7 +373,7 @@ fn plan_on_the_example_site_and_its_refusals() {
 #[test]
 fn check_rows_are_printed_beside_the_prediction() {
     use drape::flight::{FlightResult, FlightRow};
-    use drape::line_plan::print::csv::{check_text, CHECK_COLUMNS};
+    use drape::line_plan::print::csv::check_text;
     let dir = tempfile::tempdir().unwrap();
     let mut plan = ridge_plan(dir.path());
     let row = |planner: &str, seed, std_mgal, below_floor| FlightRow {
@@ -442,4 +458,55 @@ fn the_binary_checks_a_plan_in_closed_loop() {
     }
     let md = std::fs::read_to_string(out.join("plan.md")).unwrap();
     assert!(md.contains("## Closed-loop check"));
+}
+
+/// The promise of `drape plan --check` on the committed example site: over 20 seeds each
+/// planner's simulated mean std is within 10 % of its prediction, and no run passes the
+/// safety floor. Without the closed loop in the prediction the optimal plan was 20 % off
+/// (0.2170 predicted against 0.2596 flown).
+#[test]
+fn the_example_site_s_check_flies_the_predicted_std_within_ten_percent() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let site = site_path();
+    let run = common::drape(&[
+        "plan",
+        common::path_str(&site),
+        "--line",
+        "200,500:2800,500",
+        "--check",
+        "--seeds",
+        "20",
+        "--detail-rms",
+        "2",
+        "-o",
+        common::path_str(&out),
+    ]);
+    assert!(run.status.success(), "{}", common::stderr(&run));
+    let csv = std::fs::read_to_string(out.join("check.csv")).unwrap();
+    assert!(csv.contains("planner.map_bias_window=0"), "{csv}");
+    let col = |name: &str| CHECK_COLUMNS.iter().position(|c| *c == name).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 60);
+    for planner in ["optimal", "constant_depth", "constant_altitude"] {
+        let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == planner).collect();
+        assert_eq!(mine.len(), 20);
+        let num = |r: &Vec<&str>, c: &str| r[col(c)].parse::<f64>().unwrap();
+        let sim = mine.iter().map(|r| num(r, "std_mgal")).sum::<f64>() / 20.0;
+        let pred = num(mine[0], "predicted_std_raw_mgal");
+        let rel = sim / pred - 1.0;
+        assert!(
+            rel.abs() < 0.10,
+            "{planner}: simulated {sim} vs predicted {pred} ({rel:+.3})"
+        );
+        assert!(
+            mine.iter().all(|r| r[col("below_floor")] == "false"),
+            "{planner}"
+        );
+    }
 }

@@ -267,7 +267,7 @@ pub const MAP_BIAS_WINDOW: Var = Var::real(130, "map_bias_window")
     .parameter()
     .start(Params::DEFAULT.map_bias_window)
     .unit(&S)
-    .describe("optimal: time constant of the online offset measured seafloor − map (clamped to ±map_error)");
+    .describe("optimal: time constant of the online offset measured seafloor − map (clamped to ±map_error); 0 = no offset, the map as given");
 
 pub const TABLE: Table = Table {
     model_identifier: "Planner",

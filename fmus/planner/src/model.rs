@@ -132,7 +132,8 @@ pub struct Params {
     /// Optimal: lowest planned altitude above the map's lower bound (map − map_error), m; its
     /// safety layer engages at `map_clearance − safety_margin` (in place of `altitude_min`).
     pub map_clearance: f64,
-    /// Optimal: time constant of the online map-offset estimate from the measured seafloor, s.
+    /// Optimal: time constant of the online map-offset estimate from the measured seafloor, s;
+    /// 0 = no offset (the map as given).
     pub map_bias_window: f64,
 }
 
@@ -345,7 +346,12 @@ impl Params {
             self.map_error >= 0.0,
             "must be >= 0",
         )?;
-        pos("map_bias_window", self.map_bias_window)?;
+        check(
+            "map_bias_window",
+            self.map_bias_window,
+            self.map_bias_window >= 0.0,
+            "must be >= 0 (0 = no online offset)",
+        )?;
         Ok(())
     }
 
@@ -763,7 +769,8 @@ impl Planner {
         events: &mut Vec<PlannerEvent>,
     ) -> (f64, f64) {
         let p = self.params;
-        if let Some(map) = &self.map {
+        // map_bias_window = 0: no online offset, the map as given (as `drape plan` plans it).
+        if let Some(map) = self.map.as_ref().filter(|_| p.map_bias_window > 0.0) {
             let r = depth + altitude - map.depth_at(self.x_at(t));
             let w = (dt / p.map_bias_window).clamp(0.0, 1.0);
             self.map_bias = Some(match self.map_bias {

@@ -450,3 +450,36 @@ fn kept_solver_equals_fresh_solver_to_the_bit() {
     }
     assert_eq!(checked, 6);
 }
+
+/// The online offset follows a seafloor 3 m deeper than the map; `map_bias_window = 0` keeps
+/// the map as given (offset 0, the plan `drape plan` makes).
+#[test]
+fn map_bias_window_zero_turns_the_online_offset_off() {
+    let map = map_of(|_| 2000.0);
+    let offset_after = |window: f64| {
+        let p = Params {
+            map_bias_window: window,
+            ..params()
+        };
+        let z0 = 1970.0;
+        let (mut pl, out) = Planner::with_map(p, Some(map.clone()), 0.0, z0, 33.0).unwrap();
+        let mut depth = out.z_goal;
+        for k in 1..=600 {
+            let o = pl.step(k as f64 * 0.1, depth, 2003.0 - depth).unwrap();
+            depth = o.z_goal;
+        }
+        pl.map_offset()
+    };
+    assert_eq!(offset_after(0.0), 0.0);
+    let on = offset_after(600.0);
+    assert!((on - 3.0).abs() < 1e-9, "{on}");
+    let bad = Params {
+        map_bias_window: -1.0,
+        ..params()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("map_bias_window"));
+}

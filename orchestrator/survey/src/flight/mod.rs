@@ -16,6 +16,8 @@
 //! online offset (seafloor − map, `map_bias_window` 600 s) follows the detail and replans
 //! (7 of 20 seeds near 1.9 mGal at 1 m). With the offset frozen (`map_bias_window` = 1e7) it
 //! stays 0.251 up to rms 2 m (lowest clearance 7.6 m), 0.60 at 4 m (6.1 m, the safety layer).
+//! So a flight flies the map as given ([`AS_PLANNED`]: `map_bias_window` = 0, no offset), as
+//! `drape plan` computed the plan; `--set planner.map_bias_window=600` flies the online offset.
 
 pub mod error;
 #[cfg(test)]
@@ -48,6 +50,10 @@ const RESERVED: [&str; 8] = [
     "sensors.scenario",
     "sensors.seed",
 ];
+
+/// The Planner flies the map as given, as the plan was computed (no online offset), unless
+/// the flight's `planner_sets` say otherwise.
+pub const AS_PLANNED: (&str, &str) = ("planner.map_bias_window", "0");
 
 /// What to fly.
 #[derive(Clone, Debug, PartialEq)]
@@ -218,6 +224,9 @@ fn survey(spec: &FlightSpec) -> Result<(Survey, Vec<(String, String)>), SurveyEr
         detail_rms: spec.detail_rms,
     });
     let mut extra = Vec::new();
+    if !spec.planner_sets.iter().any(|(n, _)| n == AS_PLANNED.0) {
+        extra.push((AS_PLANNED.0.to_string(), AS_PLANNED.1.to_string()));
+    }
     for (name, value) in &spec.planner_sets {
         let field = match name.strip_prefix("planner.") {
             Some("altitude_target") => &mut sc.survey.altitude,

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 use drape_engine::{LoadOptions, System, Value};
 
+use super::closed_loop::ClosedLoop;
 use super::map::{self, Sense};
 use super::{compute, print, Gravimeter, LinePlan, PlanError, PlanRequest, Provenance};
 use crate::flight::{self, FlightSpec};
@@ -184,11 +185,13 @@ pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
     let system_path = a.system.clone().unwrap_or_else(default_system_path);
     let system = System::load(&system_path, &LoadOptions::from_env_with(&a.fmu_dirs))
         .map_err(SurveyError::from)?;
+    let gravimeter = gravimeter(&system)?;
     let req = PlanRequest {
         map,
         speed: a.speed,
         planner_sets,
-        gravimeter: gravimeter(&system)?,
+        closed_loop: ClosedLoop::read(&system, &gravimeter.sensors)?,
+        gravimeter,
         gravimeter_sigma_mgal: a.gravimeter_sigma,
         timing_uncertainty: a.timing_uncertainty,
         lambdas: a.lambdas.clone(),

@@ -9,6 +9,7 @@ use planner::model::{Mode, Params, Planner};
 use planner::optimal::{self, Plan, PriorMap};
 use planner::smooth::Kinematics;
 
+use super::closed_loop::ClosedLoop;
 use super::error::PlanError;
 use super::{LinePlan, MapProfile, PlanRequest, Prediction, SweepPoint, Trajectory};
 use crate::reduce::butter::{cutoff_from_resolution, DEFAULT_EDGE_PERIODS, DEFAULT_ORDER};
@@ -47,7 +48,7 @@ pub fn plan(req: &PlanRequest) -> Result<LinePlan, PlanError> {
         + req.gravimeter.delay;
     let floor_mgal = floor(&sensors, Stencil::ThreePoint, speed)? / MGAL;
     let timing = (timing_raw, req.timing_uncertainty);
-    let pred = Predictor::new(dt, speed, time.len(), floor_mgal, timing)?;
+    let pred = Predictor::new(dt, speed, time.len(), floor_mgal, timing, &req.closed_loop)?;
     let grid = Grid {
         time: &time,
         distance: &distance,
@@ -86,6 +87,8 @@ pub fn plan(req: &PlanRequest) -> Result<LinePlan, PlanError> {
         // Rounded to 12 digits: 1e-6 m/s² is 0.1 mGal, not 0.09999999999999999.
         gravimeter_sigma_mgal: (sensors.gravimeter_sigma / MGAL * 1e12).round() / 1e12,
         floor_mgal: pred.floor_mgal,
+        closed_loop: req.closed_loop,
+        noise_jerk: pred.noise_jerk,
         timing_raw,
         sampling: req.gravimeter.sampling.clone(),
         timing_compensated: req.timing_uncertainty,
@@ -241,16 +244,20 @@ struct Predictor {
     floor_mgal: f64,
     timing_raw: f64,
     timing_compensated: Option<f64>,
+    closed_loop: ClosedLoop,
+    noise_jerk: f64,
 }
 
 impl Predictor {
-    /// The reduction's cut-off (u/λ) and window (5 cut-off periods dropped at each end).
+    /// The reduction's cut-off (u/λ) and window (5 cut-off periods dropped at each end), and
+    /// the closed loop's noise jerk at `speed`.
     fn new(
         dt: f64,
         speed: f64,
         n: usize,
         floor_mgal: f64,
         (timing_raw, timing_compensated): (f64, Option<f64>),
+        closed_loop: &ClosedLoop,
     ) -> Result<Predictor, PlanError> {
         if let Some(t) = timing_compensated.filter(|t| !(t.is_finite() && *t >= 0.0)) {
             return Err(PlanError::Options(format!(
@@ -273,6 +280,8 @@ impl Predictor {
             floor_mgal,
             timing_raw,
             timing_compensated,
+            closed_loop: *closed_loop,
+            noise_jerk: closed_loop.noise_jerk(&f, speed),
         })
     }
 
@@ -292,6 +301,9 @@ impl Predictor {
         let series: Vec<f64> = pad.iter().chain(&j).chain(&pad).copied().collect();
         let w = &self.window;
         let rms = inband_jerk(&depth, self.dt, self.cutoff_hz, w.start, w.end)?;
+        let tracked = self.closed_loop.track(&depth);
+        let tracked_rms = inband_jerk(&tracked, self.dt, self.cutoff_hz, w.start, w.end)?;
+        let flown = tracked_rms.hypot(self.noise_jerk);
         let clearance: Vec<f64> = grid
             .map_depth
             .iter()
@@ -300,8 +312,8 @@ impl Predictor {
             .collect();
         let n = clearance.len() as f64;
         let std = |excess: f64| (self.floor_mgal.powi(2) + excess.powi(2)).sqrt();
-        let excess_raw = self.timing_raw.abs() * rms / MGAL;
-        let excess_c = self.timing_compensated.map(|t| t * rms / MGAL);
+        let excess_raw = self.timing_raw.abs() * flown / MGAL;
+        let excess_c = self.timing_compensated.map(|t| t * flown / MGAL);
         Ok(Trajectory {
             planner: planner.to_string(),
             time: grid.time.to_vec(),
@@ -314,6 +326,7 @@ impl Predictor {
                 min_clearance: clearance.iter().copied().fold(f64::INFINITY, f64::min),
                 mean_clearance: clearance.iter().sum::<f64>() / n,
                 inband_jerk_rms: rms,
+                flown_jerk_rms: flown,
                 excess_raw_mgal: excess_raw,
                 std_raw_mgal: std(excess_raw),
                 excess_compensated_mgal: excess_c,

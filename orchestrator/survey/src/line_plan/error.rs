@@ -37,6 +37,9 @@ pub enum PlanError {
     /// The survey's machinery (system, reduction filters, files, figures) failed.
     #[error(transparent)]
     Survey(#[from] crate::survey::SurveyError),
+    /// The closed loop the prediction linearises could not be read or is not modelled.
+    #[error("closed-loop prediction: {0}")]
+    ClosedLoop(#[from] super::closed_loop::ClosedLoopError),
     /// The reduction's filters refused the trajectory (e.g. too short a line).
     #[error("in-band jerk: {0}")]
     Reduce(#[from] crate::reduce::ReduceError),

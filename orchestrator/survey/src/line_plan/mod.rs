@@ -12,6 +12,7 @@
 //! * [`cli`]: `drape plan`'s arguments and driver.
 
 pub mod cli;
+pub mod closed_loop;
 pub mod compute;
 pub mod error;
 pub mod map;
@@ -53,6 +54,8 @@ pub struct PlanRequest {
     /// `planner.*` overrides without the component: (name, value).
     pub planner_sets: Vec<(String, String)>,
     pub gravimeter: Gravimeter,
+    /// The vehicle, estimator and controller as the prediction linearises them.
+    pub closed_loop: closed_loop::ClosedLoop,
     /// Gravimeter white noise σ_g, mGal (None: the SensorSuite's).
     pub gravimeter_sigma_mgal: Option<f64>,
     /// Timing uncertainty left after compensation, s (None: not predicted).
@@ -84,9 +87,13 @@ pub struct Prediction {
     /// Clearance over the map (map depth − depth), m: lowest and mean over the line.
     pub min_clearance: f64,
     pub mean_clearance: f64,
-    /// rms of the in-band jerk over the reduction's window, m/s³.
+    /// rms of the setpoint's in-band jerk over the reduction's window, m/s³.
     pub inband_jerk_rms: f64,
-    /// Eq 8 excess (mGal) with the raw timing offset, and predicted std √(floor² + excess²).
+    /// rms of the in-band jerk the vehicle is predicted to fly: the closed loop's response to
+    /// the setpoint and to the sensors' noise ([`closed_loop`]), m/s³.
+    pub flown_jerk_rms: f64,
+    /// Eq 8 excess (mGal) on the flown jerk with the raw timing offset, and predicted std
+    /// √(floor² + excess²).
     pub excess_raw_mgal: f64,
     pub std_raw_mgal: f64,
     /// The same with `--timing-uncertainty` (None when not given).
@@ -120,6 +127,10 @@ pub struct LinePlan {
     /// Gravimeter σ_g (mGal), the noise floor after the reduction (mGal).
     pub gravimeter_sigma_mgal: f64,
     pub floor_mgal: f64,
+    /// The linearised closed loop and the in-band jerk rms its sensors' noise alone flies at
+    /// the line's speed, m/s³ (in every trajectory's flown jerk).
+    pub closed_loop: closed_loop::ClosedLoop,
+    pub noise_jerk: f64,
     /// Raw timing offset (sampling mode's documented delay + gravimeter_delay), s; the mode.
     pub timing_raw: f64,
     pub sampling: String,

@@ -123,7 +123,7 @@ pub fn noise_floor(spec: &NoiseFloorSpec) -> Result<NoiseFloor, ReduceError> {
 
 /// `(1/π) ∫₀^π g(w) dw` by composite Simpson on 2^16 intervals (the integrands are smooth;
 /// the pass band 0 … 2π fc/fs holds ~1300 nodes at fc/fs = 0.01).
-fn simpson(g: impl Fn(f64) -> f64) -> f64 {
+pub(crate) fn simpson(g: impl Fn(f64) -> f64) -> f64 {
     let n = 1 << 16;
     let h = std::f64::consts::PI / n as f64;
     let mut s = g(0.0) + g(std::f64::consts::PI);

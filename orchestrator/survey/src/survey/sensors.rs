@@ -53,16 +53,51 @@ pub fn real_parameters<const N: usize>(
     overrides: &[(String, String)],
     names: [&str; N],
 ) -> Result<[f64; N], SurveyError> {
-    let missing = |name: &str, why: &str| SurveyError::MissingParameter {
+    let values = parameters(system, component, overrides, names)?;
+    let mut out = [0.0; N];
+    for ((o, v), name) in out.iter_mut().zip(values).zip(names) {
+        *o = match v {
+            Value::Real(x) => x,
+            _ => return Err(missing(component, name, "is not a Real")),
+        };
+    }
+    Ok(out)
+}
+
+/// The Boolean parameter `name` of `component` as [`real_parameters`] reads Reals.
+pub fn boolean_parameter(
+    system: &System,
+    component: &str,
+    overrides: &[(String, String)],
+    name: &str,
+) -> Result<bool, SurveyError> {
+    match parameters(system, component, overrides, [name])? {
+        [Value::Boolean(b)] => Ok(b),
+        _ => Err(missing(component, name, "is not a Boolean")),
+    }
+}
+
+fn missing(component: &str, name: &str, why: &str) -> SurveyError {
+    SurveyError::MissingParameter {
         component: component.to_string(),
         name: name.to_string(),
         why: why.to_string(),
-    };
+    }
+}
+
+/// The values of parameters `names` of `component`: the override, else the system file's
+/// binding, else the model description's start value.
+fn parameters<const N: usize>(
+    system: &System,
+    component: &str,
+    overrides: &[(String, String)],
+    names: [&str; N],
+) -> Result<[Value; N], SurveyError> {
     let ci = system
         .components
         .iter()
         .position(|c| c.name == component)
-        .ok_or_else(|| missing("(component)", "is not in the system"))?;
+        .ok_or_else(|| missing(component, "(component)", "is not in the system"))?;
     let config = RunConfig {
         overrides: overrides.to_vec(),
         ..RunConfig::default()
@@ -71,20 +106,21 @@ pub fn real_parameters<const N: usize>(
         .bindings(&config)
         .map_err(|e| SurveyError::System(e.into()))?;
     let info = system.components[ci].fmu.info();
-    let mut out = [0.0; N];
-    for (o, name) in out.iter_mut().zip(names) {
+    let mut out: Vec<Value> = Vec::with_capacity(N);
+    for name in names {
         let bound = bindings
             .iter()
             .find(|b| b.0 == ci && b.1.name == name)
             .map(|b| b.2.clone());
         let start = || info.variable(name).and_then(|v| v.start.clone());
-        *o = match bound.or_else(start) {
-            Some(Value::Real(x)) => x,
-            Some(_) => return Err(missing(name, "is not a Real")),
-            None => return Err(missing(name, "has no start value")),
-        };
+        out.push(
+            bound
+                .or_else(start)
+                .ok_or_else(|| missing(component, name, "has no start value"))?,
+        );
     }
-    Ok(out)
+    out.try_into()
+        .map_err(|_| missing(component, "(parameters)", "count mismatch"))
 }
 
 impl SensorParams {

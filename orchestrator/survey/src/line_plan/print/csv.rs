@@ -19,11 +19,12 @@ pub const TRAJECTORY_COLUMNS: [&str; 7] = [
 ];
 
 /// pareto.csv's columns, in order.
-pub const PARETO_COLUMNS: [&str; 8] = [
+pub const PARETO_COLUMNS: [&str; 9] = [
     "jerk_weight",
     "min_clearance_m",
     "mean_clearance_m",
     "inband_jerk_rms_m_per_s3",
+    "flown_jerk_rms_m_per_s3",
     "excess_raw_mgal",
     "std_raw_mgal",
     "excess_compensated_mgal",
@@ -69,6 +70,12 @@ pub fn header(plan: &LinePlan, prov: &Provenance) -> String {
         plan.timing_compensated.map_or("not given".into(), |t| format!("{t} s")),
         plan.cutoff_hz,
         plan.floor_mgal
+    );
+    let c = &plan.closed_loop;
+    let _ = writeln!(
+        h,
+        "# closed loop (linearised): beta {} beta_p {} c1 {} c2 {} l1 {} l2 {}, depth sigma {} m, dvl sigma {} + {} speed m/s, noise in-band jerk {} m/s3",
+        c.beta, c.beta_p, c.c1, c.c2, c.l1, c.l2, c.depth_sigma, c.dvl_sigma, c.dvl_per_speed, plan.noise_jerk
     );
     let seeds = prov
         .seeds
@@ -129,6 +136,7 @@ fn prediction_fields(lambda: f64, p: &Prediction) -> String {
         num(p.min_clearance),
         num(p.mean_clearance),
         num(p.inband_jerk_rms),
+        num(p.flown_jerk_rms),
         num(p.excess_raw_mgal),
         num(p.std_raw_mgal),
         opt(p.excess_compensated_mgal),
@@ -156,7 +164,7 @@ pub fn pareto(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf
 }
 
 /// check.csv's columns, in order.
-pub const CHECK_COLUMNS: [&str; 8] = [
+pub const CHECK_COLUMNS: [&str; 9] = [
     "planner",
     "seed",
     "std_mgal",
@@ -165,12 +173,21 @@ pub const CHECK_COLUMNS: [&str; 8] = [
     "inband_jerk_m_per_s3",
     "predicted_std_raw_mgal",
     "predicted_min_clearance_m",
+    "predicted_flown_jerk_m_per_s3",
 ];
 
 /// check.csv's text: one row per planner and seed of the closed-loop check, beside the
 /// planner's prediction.
 pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
     let mut s = header(plan, prov);
+    if let Some(c) = &plan.check {
+        let sets: Vec<String> = c
+            .overrides
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        let _ = writeln!(s, "# flight overrides: {}", sets.join(" "));
+    }
     s.push_str(&CHECK_COLUMNS.join(","));
     s.push('\n');
     let Some(c) = &plan.check else { return s };
@@ -179,12 +196,16 @@ pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
             .trajectories()
             .into_iter()
             .find(|t| t.planner == r.planner);
-        let (ps, pc) = pred.map_or((f64::NAN, f64::NAN), |t| {
-            (t.stats.std_raw_mgal, t.stats.min_clearance)
+        let (ps, pc, pj) = pred.map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+            (
+                t.stats.std_raw_mgal,
+                t.stats.min_clearance,
+                t.stats.flown_jerk_rms,
+            )
         });
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{}",
             r.planner,
             r.seed,
             num(r.std_mgal),
@@ -192,7 +213,8 @@ pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
             r.below_floor,
             num(r.inband_jerk),
             num(ps),
-            num(pc)
+            num(pc),
+            num(pj)
         );
     }
     s

@@ -15,10 +15,11 @@ fn opt(v: Option<f64>, d: usize) -> String {
 /// One table row of a planner's prediction.
 fn row(name: &str, p: &Prediction) -> String {
     format!(
-        "| {name} | {:.2} | {:.2} | {:.3e} | {:.4} | {:.4} | {} | {} |",
+        "| {name} | {:.2} | {:.2} | {:.3e} | {:.3e} | {:.4} | {:.4} | {} | {} |",
         p.min_clearance,
         p.mean_clearance,
         p.inband_jerk_rms,
+        p.flown_jerk_rms,
         p.excess_raw_mgal,
         p.std_raw_mgal,
         opt(p.excess_compensated_mgal, 4),
@@ -26,7 +27,7 @@ fn row(name: &str, p: &Prediction) -> String {
     )
 }
 
-const TABLE_HEAD: &str = "| planner | min clearance (m) | mean clearance (m) | in-band jerk rms (m/s³) | eq 8 excess, raw (mGal) | predicted std, raw (mGal) | eq 8 excess, compensated (mGal) | predicted std, compensated (mGal) |\n|---|---|---|---|---|---|---|---|";
+const TABLE_HEAD: &str = "| planner | min clearance (m) | mean clearance (m) | setpoint in-band jerk rms (m/s³) | flown in-band jerk rms, predicted (m/s³) | eq 8 excess, raw (mGal) | predicted std, raw (mGal) | eq 8 excess, compensated (mGal) | predicted std, compensated (mGal) |\n|---|---|---|---|---|---|---|---|---|";
 
 /// What the optimal plan gives up or gains against `other`.
 fn versus(m: &mut String, plan: &LinePlan, other: &Prediction, name: &str) {
@@ -56,7 +57,9 @@ fn formulas(m: &mut String, plan: &LinePlan) {
         "- **Clearance** = map depth − depth setpoint, over the whole line."
     );
     let _ = writeln!(m, "- **In-band jerk**: the depth setpoint at the gravimeter's rate (Δt = {} s) low-passed by the reduction's zero-phase 5th-order Butterworth at f_c = u/{} m = {} Hz, then the central third difference `(z₊₂ − 2z₊₁ + 2z₋₁ − z₋₂)/(2Δt³)`; its rms over the reduction's window (5 cut-off periods dropped at each end).", plan.sample_interval, plan.speed / plan.cutoff_hz, plan.cutoff_hz);
-    let _ = writeln!(m, "- **Eq 8 excess** = |δ| · rms(in-band jerk); raw: δ = the `{}` sampling's documented offset + gravimeter_delay = {} s, uncompensated; compensated: δ = --timing-uncertainty ({}).", plan.sampling, plan.timing_raw, plan.timing_compensated.map_or("not given".into(), |t| format!("{t} s")));
+    let c = &plan.closed_loop;
+    let _ = writeln!(m, "- **Flown in-band jerk** (predicted): the vehicle flies the closed loop's response, not the setpoint. The loop (eq 9's PD on the estimate of eqs 13–15, driving eq 10's heave) linearised about ż = 0 (β = {}, β′ = {}, C1 = {}, C2 = {}, L1 = {}, L2 = {}) tracks the setpoint held over each sample, from rest; the same in-band jerk of that depth, added in quadrature to the loop's response to the depth sensor's and the DVL's white noise (σ_z = {:.3e} m, σ_v = {} + {} · speed m/s) through the same filter and stencil, computed as a spectral integral = {:.3e} m/s³ on every trajectory.", c.beta, c.beta_p, c.c1, c.c2, c.l1, c.l2, c.depth_sigma, c.dvl_sigma, c.dvl_per_speed, plan.noise_jerk);
+    let _ = writeln!(m, "- **Eq 8 excess** = |δ| · rms(flown in-band jerk); raw: δ = the `{}` sampling's documented offset + gravimeter_delay = {} s, uncompensated; compensated: δ = --timing-uncertainty ({}).", plan.sampling, plan.timing_raw, plan.timing_compensated.map_or("not given".into(), |t| format!("{t} s")));
     let _ = writeln!(m, "- **Noise floor** = the reduction's analytic floor for a stationary vehicle (depth, gravimeter σ_g = {} mGal and attitude-rate noise through the 3-point stencil and the same filter) = {:.4} mGal.", plan.gravimeter_sigma_mgal, plan.floor_mgal);
     let _ = writeln!(m, "- **Predicted std** = √(floor² + excess²).");
 }
@@ -81,8 +84,13 @@ fn sweep(m: &mut String, plan: &LinePlan) {
 fn check(m: &mut String, plan: &LinePlan) {
     let Some(c) = &plan.check else { return };
     let _ = writeln!(m, "\n## Closed-loop check (check.csv)\n");
-    let _ = writeln!(m, "Each planner flown through the four FMUs on seeds {:?} ({} sampling; truth = map + {}; safety floor {} m); simulated std = std(recovered − true) of the raw 3-point reduction.\n", c.seeds, c.sampling, c.detail, c.safety_floor_m);
-    let _ = writeln!(m, "| planner | predicted std, raw (mGal) | simulated std, mean (min … max) (mGal) | predicted min clearance (m) | simulated min clearance, lowest (m) | runs below the safety floor |\n|---|---|---|---|---|---|");
+    let sets: Vec<String> = c
+        .overrides
+        .iter()
+        .map(|(k, v)| format!("`{k}={v}`"))
+        .collect();
+    let _ = writeln!(m, "Each planner flown through the four FMUs on seeds {:?} ({} sampling; truth = map + {}; safety floor {} m; {}); simulated std = std(recovered − true) of the raw 3-point reduction.\n", c.seeds, c.sampling, c.detail, c.safety_floor_m, sets.join(", "));
+    let _ = writeln!(m, "| planner | predicted std, raw (mGal) | simulated std, mean (min … max) (mGal) | simulated − predicted | predicted min clearance (m) | simulated min clearance, lowest (m) | runs below the safety floor |\n|---|---|---|---|---|---|---|");
     for t in plan.trajectories() {
         let rows: Vec<_> = c.rows.iter().filter(|r| r.planner == t.planner).collect();
         if rows.is_empty() {
@@ -102,9 +110,10 @@ fn check(m: &mut String, plan: &LinePlan) {
         let below = rows.iter().filter(|r| r.below_floor).count();
         let _ = writeln!(
             m,
-            "| {} | {:.4} | {mean:.4} ({lo:.4} … {hi:.4}) | {:.2} | {clear:.2} | {below} of {} |",
+            "| {} | {:.4} | {mean:.4} ({lo:.4} … {hi:.4}) | {:+.1} % | {:.2} | {clear:.2} | {below} of {} |",
             t.planner,
             t.stats.std_raw_mgal,
+            100.0 * (mean / t.stats.std_raw_mgal - 1.0),
             t.stats.min_clearance,
             rows.len()
         );
