@@ -57,6 +57,20 @@ fn a_flight_has_a_row_per_planner_and_seed_and_repeats_bit_for_bit() {
     assert!(a
         .overrides
         .contains(&("sensors.gravimeter_sigma".into(), "1e-6".into())));
+    // The map as planned: no online offset, unless the spec asks for one.
+    let offset = |extra: &[(String, String)]| {
+        extra
+            .iter()
+            .filter(|(k, _)| k == AS_PLANNED.0)
+            .map(|(_, v)| v.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(offset(&a.overrides), vec!["0".to_string()]);
+    let mut online = spec(0.0, 1..2);
+    online
+        .planner_sets
+        .push((AS_PLANNED.0.into(), "600".into()));
+    assert_eq!(offset(&survey(&online).unwrap().1), vec!["600".to_string()]);
     // The seed changes the truth's detail and the noise; the same spec, the same rows.
     assert_ne!(a.rows[0].std_mgal, a.rows[1].std_mgal);
     assert_eq!(bits(&a), bits(&fly(&s).unwrap()));
