@@ -1,6 +1,6 @@
 //! The bathymetry readers and line sampler on synthetic maps written here in each format:
 //! a plane (bilinear is exact), a Gaussian seamount (against the analytic profile), nodata,
-//! holes, a diagonal line, elevation vs depth, and each refusal.
+//! holes, a diagonal line, elevation vs depth, a tiled GeoTIFF, and each refusal.
 
 use drape_world::bathymetry::{BathyError, BathymetryMap, Line, VerticalSense};
 use std::fmt::Write as _;
@@ -726,4 +726,117 @@ fn xyz_malformed_files_are_refused_naming_the_line() {
         "{:?}",
         prof.depth
     );
+}
+
+/// A tiled, single-band f32 GeoTIFF (16 × 16 tiles, little-endian, uncompressed), written by
+/// hand: the `tiff` encoder writes strips only, and GDAL's default for large grids (and every
+/// Cloud-Optimised GeoTIFF) is tiles. The padding of the edge tiles holds `pad`, which a
+/// reader must crop away.
+fn write_tiled_tif(s: &Synth, path: &Path, data: &[f32], pad: f32) {
+    const T: usize = 16;
+    let (tx, ty) = (s.nx.div_ceil(T), s.ny.div_ceil(T));
+    let tiles = tx * ty;
+    let half = s.cell / 2.0;
+    let scale = [s.cell, s.cell, 0.0];
+    let tie = [0.0, 0.0, 0.0, s.x0 - half, s.y_top + half, 0.0];
+    let keys: [u16; 12] = [1, 1, 0, 2, 1024, 0, 1, 1, 1025, 0, 1, 1];
+    let n_entries = 15u16;
+    let ifd_len = 2 + 12 * n_entries as usize + 4;
+    let offsets_at = 8 + ifd_len;
+    let counts_at = offsets_at + 4 * tiles;
+    let scale_at = counts_at + 4 * tiles;
+    let tie_at = scale_at + 24;
+    let keys_at = tie_at + 48;
+    let data_at = keys_at + 24;
+    let tile_bytes = T * T * 4;
+    let mut b: Vec<u8> = b"II*\0".to_vec();
+    b.extend(8u32.to_le_bytes());
+    b.extend(n_entries.to_le_bytes());
+    // (tag, type, count, value or offset): SHORT = 3, LONG = 4, DOUBLE = 12.
+    let short = |v: u16| u32::from(v);
+    let entries: [(u16, u16, u32, u32); 15] = [
+        (256, 4, 1, s.nx as u32),
+        (257, 4, 1, s.ny as u32),
+        (258, 3, 1, short(32)),
+        (259, 3, 1, short(1)),
+        (262, 3, 1, short(1)),
+        (277, 3, 1, short(1)),
+        (284, 3, 1, short(1)),
+        (322, 3, 1, short(T as u16)),
+        (323, 3, 1, short(T as u16)),
+        (324, 4, tiles as u32, offsets_at as u32),
+        (325, 4, tiles as u32, counts_at as u32),
+        (339, 3, 1, short(3)),
+        (33550, 12, 3, scale_at as u32),
+        (33922, 12, 6, tie_at as u32),
+        (34735, 3, 12, keys_at as u32),
+    ];
+    for (tag, ty, count, value) in entries {
+        b.extend(tag.to_le_bytes());
+        b.extend(ty.to_le_bytes());
+        b.extend(count.to_le_bytes());
+        b.extend(value.to_le_bytes());
+    }
+    b.extend(0u32.to_le_bytes());
+    for k in 0..tiles {
+        b.extend(((data_at + k * tile_bytes) as u32).to_le_bytes());
+    }
+    for _ in 0..tiles {
+        b.extend((tile_bytes as u32).to_le_bytes());
+    }
+    scale
+        .iter()
+        .chain(&tie)
+        .for_each(|v| b.extend(v.to_le_bytes()));
+    keys.iter().for_each(|v| b.extend(v.to_le_bytes()));
+    assert_eq!(b.len(), data_at);
+    for trow in 0..ty {
+        for tcol in 0..tx {
+            for r in 0..T {
+                for c in 0..T {
+                    let (row, col) = (trow * T + r, tcol * T + c);
+                    let v = if row < s.ny && col < s.nx {
+                        data[row * s.nx + col]
+                    } else {
+                        pad
+                    };
+                    b.extend(v.to_le_bytes());
+                }
+            }
+        }
+    }
+    std::fs::write(path, b).unwrap();
+}
+
+#[test]
+fn tif_tiled_grid_reads_as_its_stripped_twin_with_the_edge_tiles_cropped() {
+    // 41 × 31 nodes in 16 × 16 tiles: 3 × 2 tiles, the last column and row of tiles mostly
+    // padding. The padding is a huge depth, so a reader that did not crop would show it.
+    let data: Vec<f32> = SLOPE
+        .values(|p| Some(plane(p)))
+        .iter()
+        .map(|v| v.unwrap_or(0.0) as f32)
+        .collect();
+    let (_d, tiled) = tmp("tiled.tif");
+    write_tiled_tif(&SLOPE, &tiled, &data, 9.0e6);
+    let (_e, stripped) = tmp("stripped.tif");
+    SLOPE.write_tif::<colortype::Gray32Float>(&stripped, &data, &Geo::default());
+    let a = BathymetryMap::load(&tiled, VerticalSense::Depth).unwrap();
+    let b = BathymetryMap::load(&stripped, VerticalSense::Depth).unwrap();
+    assert!(a.describe().contains("tiled"), "{}", a.describe());
+    assert!(a.describe().contains("41 x 31 nodes"), "{}", a.describe());
+    assert!(
+        a.describe().contains("x 1000..3000 y 3500..5000"),
+        "{}",
+        a.describe()
+    );
+    // Corner to corner through the last tile column and row.
+    let line: Line = "1000,3500:3000,5000".parse().unwrap();
+    let (pa, pb) = (
+        a.sample_line(&line, 5.0).unwrap(),
+        b.sample_line(&line, 5.0).unwrap(),
+    );
+    assert_eq!(pa.depth, pb.depth);
+    // f32 samples of ~2000 m: bilinear of the plane within their rounding.
+    check_profile(&a, &line, 5.0, plane, 1e-3);
 }
