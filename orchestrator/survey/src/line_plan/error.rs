@@ -39,8 +39,14 @@ pub enum PlanError {
     Survey(#[from] crate::survey::SurveyError),
     /// The closed loop the prediction linearises could not be read or is not modelled.
     #[error("closed-loop prediction: {0}")]
-    ClosedLoop(#[from] super::closed_loop::ClosedLoopError),
+    ClosedLoop(Box<super::closed_loop::ClosedLoopError>),
     /// The reduction's filters refused the trajectory (e.g. too short a line).
     #[error("in-band jerk: {0}")]
     Reduce(#[from] crate::reduce::ReduceError),
+}
+
+impl From<super::closed_loop::ClosedLoopError> for PlanError {
+    fn from(e: super::closed_loop::ClosedLoopError) -> Self {
+        PlanError::ClosedLoop(Box::new(e))
+    }
 }
