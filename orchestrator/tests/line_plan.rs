@@ -227,6 +227,15 @@ fn trajectory_csv_has_its_columns_and_provenance() {
         assert!((r[1] - r[0]).abs() < 1e-9);
     }
     assert!(rows[1..400].iter().all(|r| r[6].is_finite()));
+    // The flown depth (the loop's response, from rest on the first setpoint) lags the
+    // setpoint by about the loop's ramp constant, (−β − C2)/C1 = 7 s, times the plan's rate.
+    assert_eq!(rows[0][7], rows[0][2]);
+    let lag = rows.iter().map(|r| (r[7] - r[2]).abs()).fold(0.0, f64::max);
+    let rate = rows.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
+    assert!(
+        lag > 5.0 * rate && lag < 8.0 * rate,
+        "{lag} m at {rate} m/s"
+    );
 }
 
 #[test]

@@ -304,6 +304,12 @@ impl Predictor {
         let tracked = self.closed_loop.track(&depth);
         let tracked_rms = inband_jerk(&tracked, self.dt, self.cutoff_hz, w.start, w.end)?;
         let flown = tracked_rms.hypot(self.noise_jerk);
+        let flown_min_clearance = grid
+            .map_depth
+            .iter()
+            .zip(&tracked)
+            .map(|(m, z)| m - z)
+            .fold(f64::INFINITY, f64::min);
         let clearance: Vec<f64> = grid
             .map_depth
             .iter()
@@ -322,8 +328,10 @@ impl Predictor {
             velocity,
             map_depth: grid.map_depth.to_vec(),
             inband_jerk: series,
+            flown_depth: tracked,
             stats: Prediction {
                 min_clearance: clearance.iter().copied().fold(f64::INFINITY, f64::min),
+                flown_min_clearance,
                 mean_clearance: clearance.iter().sum::<f64>() / n,
                 inband_jerk_rms: rms,
                 flown_jerk_rms: flown,

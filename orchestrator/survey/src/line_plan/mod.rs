@@ -78,6 +78,9 @@ pub struct Trajectory {
     /// The depth low-passed by the reduction's Butterworth, then its third difference, m/s³
     /// (NaN at the two samples each end the stencil lacks).
     pub inband_jerk: Vec<f64>,
+    /// The depth the linearised closed loop flies for this setpoint, noise-free
+    /// ([`closed_loop::ClosedLoop::track`]), m.
+    pub flown_depth: Vec<f64>,
     pub stats: Prediction,
 }
 
@@ -87,6 +90,8 @@ pub struct Prediction {
     /// Clearance over the map (map depth − depth), m: lowest and mean over the line.
     pub min_clearance: f64,
     pub mean_clearance: f64,
+    /// Lowest clearance of the flown depth (the loop's response to the setpoint), m.
+    pub flown_min_clearance: f64,
     /// rms of the setpoint's in-band jerk over the reduction's window, m/s³.
     pub inband_jerk_rms: f64,
     /// rms of the in-band jerk the vehicle is predicted to fly: the closed loop's response to

@@ -8,7 +8,7 @@ use crate::line_plan::{LinePlan, PlanError, Prediction, Provenance};
 use crate::survey::files::write_text;
 
 /// trajectory.csv's columns, in order.
-pub const TRAJECTORY_COLUMNS: [&str; 7] = [
+pub const TRAJECTORY_COLUMNS: [&str; 8] = [
     "distance_m",
     "time_s",
     "depth_setpoint_m",
@@ -16,13 +16,15 @@ pub const TRAJECTORY_COLUMNS: [&str; 7] = [
     "map_depth_m",
     "clearance_m",
     "inband_jerk_m_per_s3",
+    "flown_depth_predicted_m",
 ];
 
 /// pareto.csv's columns, in order.
-pub const PARETO_COLUMNS: [&str; 9] = [
+pub const PARETO_COLUMNS: [&str; 10] = [
     "jerk_weight",
     "min_clearance_m",
     "mean_clearance_m",
+    "flown_min_clearance_m",
     "inband_jerk_rms_m_per_s3",
     "flown_jerk_rms_m_per_s3",
     "excess_raw_mgal",
@@ -114,6 +116,7 @@ pub fn trajectory_text(plan: &LinePlan, prov: &Provenance) -> String {
             t.map_depth[i],
             t.map_depth[i] - t.depth[i],
             t.inband_jerk[i],
+            t.flown_depth[i],
         ];
         let f: Vec<String> = fields.iter().map(|v| num(*v)).collect();
         s.push_str(&f.join(","));
@@ -135,6 +138,7 @@ fn prediction_fields(lambda: f64, p: &Prediction) -> String {
         num(lambda),
         num(p.min_clearance),
         num(p.mean_clearance),
+        num(p.flown_min_clearance),
         num(p.inband_jerk_rms),
         num(p.flown_jerk_rms),
         num(p.excess_raw_mgal),
@@ -164,7 +168,7 @@ pub fn pareto(plan: &LinePlan, prov: &Provenance, path: &Path) -> Result<PathBuf
 }
 
 /// check.csv's columns, in order.
-pub const CHECK_COLUMNS: [&str; 9] = [
+pub const CHECK_COLUMNS: [&str; 10] = [
     "planner",
     "seed",
     "std_mgal",
@@ -174,6 +178,7 @@ pub const CHECK_COLUMNS: [&str; 9] = [
     "predicted_std_raw_mgal",
     "predicted_min_clearance_m",
     "predicted_flown_jerk_m_per_s3",
+    "predicted_flown_min_clearance_m",
 ];
 
 /// check.csv's text: one row per planner and seed of the closed-loop check, beside the
@@ -196,16 +201,17 @@ pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
             .trajectories()
             .into_iter()
             .find(|t| t.planner == r.planner);
-        let (ps, pc, pj) = pred.map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+        let (ps, pc, pj, pf) = pred.map_or((f64::NAN, f64::NAN, f64::NAN, f64::NAN), |t| {
             (
                 t.stats.std_raw_mgal,
                 t.stats.min_clearance,
                 t.stats.flown_jerk_rms,
+                t.stats.flown_min_clearance,
             )
         });
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             r.planner,
             r.seed,
             num(r.std_mgal),
@@ -214,7 +220,8 @@ pub fn check_text(plan: &LinePlan, prov: &Provenance) -> String {
             num(r.inband_jerk),
             num(ps),
             num(pc),
-            num(pj)
+            num(pj),
+            num(pf)
         );
     }
     s

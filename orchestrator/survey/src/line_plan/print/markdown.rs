@@ -15,9 +15,10 @@ fn opt(v: Option<f64>, d: usize) -> String {
 /// One table row of a planner's prediction.
 fn row(name: &str, p: &Prediction) -> String {
     format!(
-        "| {name} | {:.2} | {:.2} | {:.3e} | {:.3e} | {:.4} | {:.4} | {} | {} |",
+        "| {name} | {:.2} | {:.2} | {:.2} | {:.3e} | {:.3e} | {:.4} | {:.4} | {} | {} |",
         p.min_clearance,
         p.mean_clearance,
+        p.flown_min_clearance,
         p.inband_jerk_rms,
         p.flown_jerk_rms,
         p.excess_raw_mgal,
@@ -27,7 +28,7 @@ fn row(name: &str, p: &Prediction) -> String {
     )
 }
 
-const TABLE_HEAD: &str = "| planner | min clearance (m) | mean clearance (m) | setpoint in-band jerk rms (m/s³) | flown in-band jerk rms, predicted (m/s³) | eq 8 excess, raw (mGal) | predicted std, raw (mGal) | eq 8 excess, compensated (mGal) | predicted std, compensated (mGal) |\n|---|---|---|---|---|---|---|---|---|";
+const TABLE_HEAD: &str = "| planner | min clearance (m) | mean clearance (m) | flown min clearance, predicted (m) | setpoint in-band jerk rms (m/s³) | flown in-band jerk rms, predicted (m/s³) | eq 8 excess, raw (mGal) | predicted std, raw (mGal) | eq 8 excess, compensated (mGal) | predicted std, compensated (mGal) |\n|---|---|---|---|---|---|---|---|---|---|";
 
 /// What the optimal plan gives up or gains against `other`.
 fn versus(m: &mut String, plan: &LinePlan, other: &Prediction, name: &str) {
@@ -54,7 +55,7 @@ fn formulas(m: &mut String, plan: &LinePlan) {
     let _ = writeln!(m, "- **Constant altitude**: map − altitude_target (altitude_target = {} m), its rate the map's slope × speed.", p.altitude_target);
     let _ = writeln!(
         m,
-        "- **Clearance** = map depth − depth setpoint, over the whole line."
+        "- **Clearance** = map depth − depth setpoint, over the whole line; **flown** clearance = map depth − the depth the linearised loop flies for that setpoint (below), noise-free."
     );
     let _ = writeln!(m, "- **In-band jerk**: the depth setpoint at the gravimeter's rate (Δt = {} s) low-passed by the reduction's zero-phase 5th-order Butterworth at f_c = u/{} m = {} Hz, then the central third difference `(z₊₂ − 2z₊₁ + 2z₋₁ − z₋₂)/(2Δt³)`; its rms over the reduction's window (5 cut-off periods dropped at each end).", plan.sample_interval, plan.speed / plan.cutoff_hz, plan.cutoff_hz);
     let c = &plan.closed_loop;
@@ -90,7 +91,7 @@ fn check(m: &mut String, plan: &LinePlan) {
         .map(|(k, v)| format!("`{k}={v}`"))
         .collect();
     let _ = writeln!(m, "Each planner flown through the four FMUs on seeds {:?} ({} sampling; truth = map + {}; safety floor {} m; {}); simulated std = std(recovered − true) of the raw 3-point reduction.\n", c.seeds, c.sampling, c.detail, c.safety_floor_m, sets.join(", "));
-    let _ = writeln!(m, "| planner | predicted std, raw (mGal) | simulated std, mean (min … max) (mGal) | simulated − predicted | predicted min clearance (m) | simulated min clearance, lowest (m) | runs below the safety floor |\n|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "| planner | predicted std, raw (mGal) | simulated std, mean (min … max) (mGal) | simulated − predicted | predicted min clearance, setpoint / flown (m) | simulated min clearance, lowest (m) | runs below the safety floor |\n|---|---|---|---|---|---|---|");
     for t in plan.trajectories() {
         let rows: Vec<_> = c.rows.iter().filter(|r| r.planner == t.planner).collect();
         if rows.is_empty() {
@@ -110,11 +111,12 @@ fn check(m: &mut String, plan: &LinePlan) {
         let below = rows.iter().filter(|r| r.below_floor).count();
         let _ = writeln!(
             m,
-            "| {} | {:.4} | {mean:.4} ({lo:.4} … {hi:.4}) | {:+.1} % | {:.2} | {clear:.2} | {below} of {} |",
+            "| {} | {:.4} | {mean:.4} ({lo:.4} … {hi:.4}) | {:+.1} % | {:.2} / {:.2} | {clear:.2} | {below} of {} |",
             t.planner,
             t.stats.std_raw_mgal,
             100.0 * (mean / t.stats.std_raw_mgal - 1.0),
             t.stats.min_clearance,
+            t.stats.flown_min_clearance,
             rows.len()
         );
     }
