@@ -249,6 +249,8 @@ fn run(args: &RunArgs) -> Result<ExitCode, drape::Error> {
         Some(o) => o.clone(),
         None => default_output(&system.name),
     };
+    // An FMI 3.0 array named in --columns is its elements.
+    config.columns = system.columns(&config)?;
     let header = system.header(&config)?;
     let (mut master, ticks) = system.build(&config)?;
     // An unknown column is bad input: refused before any file exists.
@@ -425,6 +427,7 @@ fn effective_json(
         drape::fmu::Description::Fmi3(_) => info
             .variables
             .iter()
+            .filter(|v| info.element(v.vr).is_none())
             .map(|v| {
                 serde_json::json!({
                     "name": v.name,
@@ -436,6 +439,7 @@ fn effective_json(
                     "initial": v.initial.map(|i| i.name()),
                 })
             })
+            .chain(info.arrays.iter().map(|a| array_json(info, a)))
             .chain(
                 info.unsupported
                     .iter()
@@ -553,6 +557,91 @@ fn inspect_system(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// An FMI 3.0 array for `inspect --json`: its dimensions (each a size, or the structural
+/// parameter that sizes it and its value) and its elements' names.
+fn array_json(
+    info: &drape::slave::ModelInfo,
+    a: &drape::arrays::ArrayVariable,
+) -> serde_json::Value {
+    let dims: Vec<serde_json::Value> = a
+        .dims
+        .iter()
+        .zip(&a.shape)
+        .map(|(d, size)| match d {
+            drape::arrays::Extent::Fixed(_) => serde_json::json!({ "size": size }),
+            drape::arrays::Extent::Variable(vr) => serde_json::json!({
+                "size": size,
+                "valueReference": vr,
+                "variable": info.variables.iter().find(|v| v.vr == *vr).map(|v| v.name.clone()),
+            }),
+        })
+        .collect();
+    serde_json::json!({
+        "name": a.var.name,
+        "type": a.var.fmi3_type.map(|t| t.name()),
+        "causality": a.var.causality.name(),
+        "dimensions": dims,
+        "elements": (0..a.len()).map(|k| a.element_name(k)).collect::<Vec<_>>(),
+        "unit": a.var.unit,
+        "min": a.var.min,
+        "max": a.var.max,
+    })
+}
+
+/// The rows of `inspect`'s table: the scalars, and each FMI 3.0 array once at its place in
+/// the model (its type with its dimensions, its start values), not its elements.
+fn inspect_rows(info: &drape::slave::ModelInfo) -> Vec<[String; 10]> {
+    let scalars: Vec<&drape::slave::Variable> = info
+        .variables
+        .iter()
+        .filter(|v| info.element(v.vr).is_none())
+        .collect();
+    let mut rows = Vec::new();
+    let mut arrays = info.arrays.iter().peekable();
+    for (i, v) in scalars.iter().enumerate() {
+        while let Some(a) = arrays.next_if(|a| a.at <= i) {
+            rows.push(array_row(info, a));
+        }
+        rows.push(scalar_row(info, v));
+    }
+    rows.extend(arrays.map(|a| array_row(info, a)));
+    rows
+}
+
+fn array_row(info: &drape::slave::ModelInfo, a: &drape::arrays::ArrayVariable) -> [String; 10] {
+    let mut row = scalar_row(info, &a.var);
+    row[4] = format!("{}{}", row[4], a.shape_text(info));
+    row[6] = a
+        .start
+        .iter()
+        .map(|x| match x {
+            drape::Value::Real(x) => drape::observer::fmt_real(*x),
+            other => other.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
+    row
+}
+
+fn scalar_row(info: &drape::slave::ModelInfo, v: &drape::slave::Variable) -> [String; 10] {
+    [
+        v.name.clone(),
+        v.vr.to_string(),
+        if v.structural {
+            "structuralParameter".to_string()
+        } else {
+            v.causality.name().to_string()
+        },
+        v.variability.name().to_string(),
+        v.fmi3_type.map_or(v.ty.name(), |t| t.name()).to_string(),
+        v.declared_type.clone().unwrap_or_default(),
+        plain_start(info, v),
+        v.unit.clone().unwrap_or_default(),
+        v.display_unit.clone().unwrap_or_default(),
+        v.description.clone().unwrap_or_default(),
+    ]
+}
+
 fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
     let ext = args
         .fmu
@@ -629,28 +718,7 @@ fn inspect(args: &InspectArgs) -> Result<ExitCode, drape::Error> {
         "display unit",
         "description",
     ];
-    let rows: Vec<[String; 10]> = info
-        .variables
-        .iter()
-        .map(|v| {
-            [
-                v.name.clone(),
-                v.vr.to_string(),
-                if v.structural {
-                    "structuralParameter".to_string()
-                } else {
-                    v.causality.name().to_string()
-                },
-                v.variability.name().to_string(),
-                v.fmi3_type.map_or(v.ty.name(), |t| t.name()).to_string(),
-                v.declared_type.clone().unwrap_or_default(),
-                plain_start(&info, v),
-                v.unit.clone().unwrap_or_default(),
-                v.display_unit.clone().unwrap_or_default(),
-                v.description.clone().unwrap_or_default(),
-            ]
-        })
-        .collect();
+    let rows = inspect_rows(&info);
     let mut width = header.map(|h| h.chars().count());
     for r in &rows {
         for (w, c) in width.iter_mut().zip(r) {

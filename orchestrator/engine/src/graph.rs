@@ -40,6 +40,12 @@ pub enum ConnectionError {
         /// Why, when the model has the name but drape cannot use it (an FMI 3.0 array, …).
         note: String,
     },
+    #[error("connection {connection}: {endpoint} is {what}; drape does not connect FMI 3.0 arrays or their elements (set them with --set, record them with --columns)")]
+    ArrayEndpoint {
+        connection: String,
+        endpoint: String,
+        what: String,
+    },
     #[error("connection {connection}: {endpoint} has causality {causality}; a connection must start at an output")]
     StartNotOutput {
         connection: String,
@@ -204,7 +210,23 @@ pub fn check_with(
                 });
                 return None;
             };
-            match components[ci].info.variable_as(&ep.variable, want) {
+            let info = components[ci].info;
+            // Connections carry scalars: an FMI 3.0 array and its elements are refused.
+            let array = info.array(&ep.variable).map(|a| (a, "an FMI 3.0 array"));
+            let array = array.or_else(|| {
+                let v = info.variable_as(&ep.variable, want)?;
+                info.element(v.vr)
+                    .map(|(a, _)| (a, "an element of the FMI 3.0 array"))
+            });
+            if let Some((a, what)) = array {
+                errors.push(ConnectionError::ArrayEndpoint {
+                    connection: cname.clone(),
+                    endpoint: ep.to_string(),
+                    what: format!("{what} {}{}", a.var.name, a.dims_text(info)),
+                });
+                return None;
+            }
+            match info.variable_as(&ep.variable, want) {
                 Some(v) => Some((ci, v)),
                 None => {
                     errors.push(ConnectionError::UnknownVariable {

@@ -14,6 +14,7 @@
 //! ```
 //! See `docs/orchestrator.md` for the stepping semantics and `docs/architecture.md` for what
 //! each module may import (slave ← buffers ← master/observers ← system; no cycles).
+pub mod arrays;
 mod buffers;
 pub mod compare;
 pub mod fmu;

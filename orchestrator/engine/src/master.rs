@@ -587,10 +587,12 @@ impl Master {
         let retried = matches!(self.options.discard, DiscardPolicy::Retry { max_halvings } if max_halvings > 0)
             && retryable(self.components[ci].slave.info())
             && e.status() == FmiStatus::Discard;
-        if retried {
-            "fmi2DoStep (still discarded after halving the step)"
-        } else {
-            "fmi2DoStep"
+        // Named as the component's FMI version names the call (the error's function says).
+        match (retried, e.function().starts_with("fmi3")) {
+            (true, false) => "fmi2DoStep (still discarded after halving the step)",
+            (true, true) => "fmi3DoStep (still discarded after halving the step)",
+            (false, false) => "fmi2DoStep",
+            (false, true) => "fmi3DoStep",
         }
     }
 

@@ -40,6 +40,7 @@ pub fn probe_here(path: &Path) -> Vec<String> {
         let options = InstanceOptions {
             logging_on: false,
             echo_warnings: false,
+            structural: Vec::new(),
         };
         match fmu.instantiate_slave("drape-probe", &options) {
             Ok(_) => Vec::new(),

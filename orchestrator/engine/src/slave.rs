@@ -92,8 +92,9 @@ pub struct Variable {
     /// base type is [`Variable::ty`]. The engine sees every FMI 3.0 number as one of its four
     /// spaces; the FMI 3.0 slave converts at its calls.
     pub fmi3_type: Option<drape_fmi3::VariableType>,
-    /// An FMI 3.0 structural parameter: set only in Configuration Mode, which drape does not
-    /// enter, so never settable here.
+    /// An FMI 3.0 structural parameter: set in Configuration Mode, right after instantiation
+    /// (the run's value, or the one an array's length implies), never with the other
+    /// parameters.
     pub structural: bool,
 }
 
@@ -101,9 +102,6 @@ impl Variable {
     /// Can the master set this variable before or during initialization (parameters,
     /// inputs and start values of non-constant, non-calculated variables)?
     pub fn is_settable(&self) -> bool {
-        if self.structural {
-            return false;
-        }
         match self.causality {
             Causality::Input => true,
             Causality::Parameter => self.variability != Variability::Constant,
@@ -158,8 +156,11 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
     pub can_get_and_set_state: bool,
     pub can_handle_variable_step: bool,
-    /// Variables left out of [`ModelInfo::variables`] (FMI 3.0 arrays, Binary, Clock).
+    /// Variables left out of [`ModelInfo::variables`] (FMI 3.0 Binary, Clock, arrays of
+    /// types drape does not carry as arrays).
     pub unsupported: Vec<Unsupported>,
+    /// FMI 3.0 arrays: their elements are among [`ModelInfo::variables`] ([`crate::arrays`]).
+    pub arrays: Vec<crate::arrays::ArrayVariable>,
 }
 
 impl ModelInfo {
@@ -170,6 +171,25 @@ impl ModelInfo {
     /// Why `name` is not among the variables though the model has it (" (…)" for a
     /// message), or "" for a name the model does not have.
     pub fn missing_note(&self, name: &str) -> String {
+        if let Some(a) = self.array(name) {
+            return format!(
+                " (an FMI 3.0 {} array {}{}: name its elements, {})",
+                a.var.fmi3_type.map_or("", |t| t.name()),
+                name,
+                a.dims_text(self),
+                a.element_name(0)
+            );
+        }
+        if let Some(a) = name.split_once('[').and_then(|(base, _)| self.array(base)) {
+            return format!(
+                " (the FMI 3.0 array {}{} has {} element(s) in this run, {} … {})",
+                a.var.name,
+                a.dims_text(self),
+                a.len(),
+                a.element_name(0),
+                a.element_name(a.len().saturating_sub(1))
+            );
+        }
         self.unsupported
             .iter()
             .find(|u| u.name == name)
@@ -231,6 +251,16 @@ impl ModelInfo {
     }
 }
 
+/// A status as the FMI version of the call that returned it names it (`fmi2Error`,
+/// `fmi3Error`): the engine has one status type for both.
+pub fn status_name(status: FmiStatus, fmi3: bool) -> String {
+    let name = status.to_string();
+    match name.strip_prefix("fmi2") {
+        Some(rest) if fmi3 => format!("fmi3{rest}"),
+        _ => name,
+    }
+}
+
 /// Joins the FMU's last log messages for an error message.
 fn fmt_messages(messages: &[String]) -> String {
     if messages.is_empty() {
@@ -244,7 +274,7 @@ fn fmt_messages(messages: &[String]) -> String {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SlaveError {
     /// The FMU returned a status other than fmi2OK / fmi2Warning.
-    #[error("{function} returned {status}{}", fmt_messages(messages))]
+    #[error("{function} returned {}{}", status_name(*status, function.starts_with("fmi3")), fmt_messages(messages))]
     Status {
         function: &'static str,
         status: FmiStatus,
@@ -289,6 +319,19 @@ pub enum SlaveError {
 }
 
 impl SlaveError {
+    /// The function that failed.
+    pub fn function(&self) -> &'static str {
+        match self {
+            SlaveError::Status { function, .. }
+            | SlaveError::LengthMismatch { function, .. }
+            | SlaveError::UnknownValueRef { function, .. }
+            | SlaveError::Unsupported { function }
+            | SlaveError::NulInString { function }
+            | SlaveError::OutOfRange { function, .. }
+            | SlaveError::WrongState { function, .. } => function,
+        }
+    }
+
     /// The FMI status this error corresponds to (Error for errors found on our side).
     pub fn status(&self) -> FmiStatus {
         match self {

@@ -16,6 +16,8 @@ use crate::transform::UnitRef;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod arrays;
+
 /// Everything that can go wrong in drape's public API.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -145,6 +147,19 @@ pub enum ConfigError {
     },
     #[error("--ssd and --parameter-set choose inside a system file; {path} is an FMU")]
     SystemOptionsOnFmu { path: PathBuf },
+    /// An FMI 3.0 array set with as many values as it does not have.
+    #[error("{origin}: {array} takes {expected} value(s) ({why}) but {given} were given")]
+    ArrayLength {
+        origin: String,
+        /// `component.array`.
+        array: String,
+        given: usize,
+        expected: String,
+        /// What sizes it (its dimensions, or the structural parameter and who set it).
+        why: String,
+    },
+    #[error("component {component:?}: {detail}")]
+    ArraySize { component: String, detail: String },
 }
 
 /// Where FMUs named by a system file are looked for, besides the path relative to the file.
@@ -446,20 +461,10 @@ impl System {
             })
     }
 
-    /// Resolves a value for `component.variable` given as text.
-    fn resolve_value(
-        &self,
-        component: &str,
-        variable: &str,
-        text: &str,
-        origin: &str,
-    ) -> Result<(usize, Variable, Value), ConfigError> {
-        self.resolve_value_in(component, variable, text, origin, None)
-    }
-
     /// A parameter binding's value, converted from the `unit` of its `ssv:Real` (if any).
     fn binding_value(
         &self,
+        info: &ModelInfo,
         c: &SystemComponent,
         p: &ParameterSpec,
     ) -> Result<(usize, Variable, Value, String), ConfigError> {
@@ -468,14 +473,17 @@ impl System {
             name,
             base: p.unit_base.as_ref(),
         });
-        let (ci, var, value) = self.resolve_value_in(&c.name, &p.name, &p.text, &origin, unit)?;
+        let (ci, var, value) =
+            self.resolve_value_in(info, &c.name, &p.name, &p.text, &origin, unit)?;
         Ok((ci, var, value, origin))
     }
 
-    /// [`System::resolve_value`] for a value given in `unit`: converted into the variable's
-    /// unit (the FMU's, else the one its connector declares) before the bounds are checked.
+    /// Resolves a value for `component.variable` given as text, in `info` (the component's
+    /// model as the run sizes it), in `unit` if given: converted into the variable's unit
+    /// (the FMU's, else the one its connector declares) before the bounds are checked.
     fn resolve_value_in(
         &self,
+        info: &ModelInfo,
         component: &str,
         variable: &str,
         text: &str,
@@ -488,7 +496,6 @@ impl System {
             .iter()
             .position(|x| x.name == component)
             .unwrap_or(0);
-        let info = c.fmu.info();
         // Any name of an alias set sets the set's one settable member.
         let var = info
             .settable(variable)
@@ -575,10 +582,14 @@ impl System {
 
     /// All parameter values per component for a config: system-file bindings, then overrides.
     /// Returns (component index, variable, value, origin).
+    /// FMI 3.0 structural parameters are among them (set in Configuration Mode), the one
+    /// an array's `--set` implies too; an array's `--set` gives one binding per element.
     pub fn bindings(
         &self,
         config: &RunConfig,
     ) -> Result<Vec<(usize, Variable, Value, String)>, ConfigError> {
+        let structural = self.structural_bindings(config)?;
+        let infos = self.sized_infos(&structural)?;
         let mut out: Vec<(usize, Variable, Value, String)> = Vec::new();
         let mut put = |entry: (usize, Variable, Value, String)| match out.iter_mut().find(|e| {
             e.0 == entry.0 && e.1.vr == entry.1.vr && e.1.ty.space() == entry.1.ty.space()
@@ -586,17 +597,34 @@ impl System {
             Some(e) => *e = entry,
             None => out.push(entry),
         };
-        for c in &self.components {
+        for (ci, c) in self.components.iter().enumerate() {
             for p in &c.parameters {
-                put(self.binding_value(c, p)?);
+                put(self.binding_value(&infos[ci], c, p)?);
             }
+        }
+        // What only an array's length sets, then every --set in order.
+        for b in structural.iter().filter(|b| b.3.starts_with("inferred")) {
+            put(b.clone());
         }
         for (name, text) in &config.overrides {
             let origin = format!("--set {name}={text}");
             let (comp, var) = name
                 .split_once('.')
                 .ok_or_else(|| ConfigError::SetSyntax(name.clone()))?;
-            let (ci, var, value) = self.resolve_value(comp, var, text, &origin)?;
+            let (ci, var) = self.split_name(name).unwrap_or((usize::MAX, var));
+            let Some(info) = infos.get(ci) else {
+                // An unknown component: refused naming the known ones.
+                self.component(comp, &origin)?;
+                continue;
+            };
+            if info.array(var).is_some() {
+                for b in self.array_bindings(info, ci, var, text)? {
+                    put(b);
+                }
+                continue;
+            }
+            let comp = &self.components[ci].name;
+            let (ci, var, value) = self.resolve_value_in(info, comp, var, text, &origin, None)?;
             put((ci, var, value, "--set".into()));
         }
         Ok(out)
@@ -659,7 +687,7 @@ impl System {
         let mut out = Vec::new();
         for c in &self.components {
             for p in &c.parameters {
-                if let Err(e) = self.binding_value(c, p) {
+                if let Err(e) = self.binding_value(c.fmu.info(), c, p) {
                     out.push(e.to_string());
                 }
             }
@@ -707,16 +735,21 @@ impl System {
             .map_err(|e| Error::Build(BuildError::Connections(e)))?;
         drop(decls);
         let bindings = self.bindings(config)?;
-        let options = InstanceOptions {
-            logging_on: false,
-            echo_warnings: config.echo_fmu_log,
-        };
+        let infos = self.sized_infos(&bindings)?;
+        let columns = self.expand_columns(&config.columns, &infos);
+        let requested = self.requested(&columns, &infos);
         let mut setups = Vec::with_capacity(self.components.len());
         for (ci, c) in self.components.iter().enumerate() {
+            // Structural parameters go to Configuration Mode, right after instantiation.
+            let options = InstanceOptions {
+                logging_on: false,
+                echo_warnings: config.echo_fmu_log,
+                structural: arrays::structural_of(&bindings, ci),
+            };
             let slave = c.fmu.instantiate_slave(&c.name, &options)?;
             let mut s = ComponentSetup::new(&c.name, slave).multiplier(mult[ci]);
             s.connectors = c.connectors.clone();
-            for (cj, name, fixed) in self.requested(&config.columns) {
+            for (cj, name, fixed) in requested.iter().cloned() {
                 if cj == ci {
                     if fixed {
                         s.fixed.push(name);
@@ -727,7 +760,7 @@ impl System {
             }
             s.parameters = bindings
                 .iter()
-                .filter(|b| b.0 == ci)
+                .filter(|b| b.0 == ci && !b.1.structural)
                 .map(|b| (b.1.ty.space(), b.1.vr, b.2.clone()))
                 .collect();
             setups.push(s);
@@ -771,23 +804,17 @@ impl System {
         }
     }
 
-    fn requested(&self, columns: &[String]) -> Vec<(usize, String, bool)> {
+    fn requested(
+        &self,
+        columns: &[String],
+        infos: &[std::borrow::Cow<'_, ModelInfo>],
+    ) -> Vec<(usize, String, bool)> {
         let mut out = Vec::new();
         for name in columns {
-            // The longest component name that prefixes `name` (variable names contain dots).
-            let Some((ci, var)) = self
-                .components
-                .iter()
-                .enumerate()
-                .filter_map(|(ci, c)| {
-                    let rest = name.strip_prefix(c.name.as_str())?.strip_prefix('.')?;
-                    Some((ci, rest))
-                })
-                .min_by_key(|(_, rest)| rest.len())
-            else {
+            let Some((ci, var)) = self.split_name(name) else {
                 continue;
             };
-            let Some(v) = self.components[ci].fmu.info().variable(var) else {
+            let Some(v) = infos[ci].variable(var) else {
                 continue;
             };
             if v.causality == Causality::Output {
@@ -814,6 +841,7 @@ impl System {
     pub fn header(&self, config: &RunConfig) -> Result<Vec<(String, String)>, Error> {
         let (h, stop, ticks, mult) = self.timing(config)?;
         let bindings = self.bindings(config)?;
+        let infos = self.sized_infos(&bindings)?;
         let mut hd = vec![
             (
                 "drape_version".to_string(),
@@ -832,7 +860,7 @@ impl System {
         ]);
         let mut seeds = Vec::new();
         for (ci, c) in self.components.iter().enumerate() {
-            let info = c.fmu.info();
+            let info = &*infos[ci];
             hd.push((
                 format!("component {}", c.name),
                 format!(
@@ -901,7 +929,7 @@ impl System {
 
     /// Runs and keeps all (or the configured) columns in memory.
     pub fn run_in_memory(&self, config: &RunConfig) -> Result<Recording, Error> {
-        let mut obs = MemoryObserver::new().select(config.columns.clone());
+        let mut obs = MemoryObserver::new().select(self.columns(config)?);
         self.run(config, &mut [&mut obs])?;
         Ok(obs.into_recording())
     }
@@ -915,7 +943,8 @@ impl System {
     pub fn run_to_csv(&self, config: &RunConfig, path: &Path) -> Result<Outcome, Error> {
         let header = self.header(config)?;
         let (mut master, ticks) = self.build(config)?;
-        for name in &config.columns {
+        let columns = self.columns(config)?;
+        for name in &columns {
             if !master.columns().iter().any(|c| &c.name == name)
                 && !master.fixed_names().any(|n| n == name)
             {
@@ -923,8 +952,7 @@ impl System {
             }
         }
         let (staged, file) = crate::output::Staged::create(path)?;
-        let mut csv =
-            CsvObserver::from_writer(path, Box::new(file), header).select(config.columns.clone());
+        let mut csv = CsvObserver::from_writer(path, Box::new(file), header).select(columns);
         let result = master.run(ticks, &mut [&mut csv]);
         drop(csv);
         match result {

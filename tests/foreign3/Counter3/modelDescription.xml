@@ -1,9 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="Counter3" instantiationToken="{c0a7e3-counter3-1}"
     generationTool="drape tests (hand-written)">
-  <CoSimulation modelIdentifier="Counter3" canHandleVariableCommunicationStepSize="true"/>
+  <CoSimulation modelIdentifier="Counter3" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="true"/>
   <TypeDefinitions>
     <EnumerationType name="Mode"><Item name="slow" value="1"/><Item name="fast" value="2"/></EnumerationType>
+    <EnumerationType name="FailKind"><Item name="discard" value="1"/><Item name="error" value="2"/><Item name="fatal" value="3"/></EnumerationType>
   </TypeDefinitions>
   <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
   <ModelVariables>
@@ -21,6 +22,12 @@
     <String name="label" valueReference="11" causality="output"/>
     <Enumeration name="mode" valueReference="12" causality="input" declaredType="Mode" start="1"/>
     <Enumeration name="mode_out" valueReference="13" causality="output" declaredType="Mode"/>
+    <UInt64 name="n" valueReference="14" causality="structuralParameter" variability="fixed" start="3"/>
+    <Float64 name="w" valueReference="15" causality="parameter" variability="fixed" start="1 2 3"><Dimension valueReference="14"/></Float64>
+    <Float64 name="yv" valueReference="16" causality="output"><Dimension valueReference="14"/></Float64>
+    <Float64 name="fail_at" valueReference="17" causality="parameter" variability="fixed" start="1e300"/>
+    <Enumeration name="fail_kind" valueReference="18" causality="parameter" variability="fixed" declaredType="FailKind" start="1"/>
+    <Float64 name="fail_h" valueReference="19" causality="parameter" variability="fixed" start="0.05"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="4" dependencies=""/>
@@ -31,5 +38,6 @@
     <Output valueReference="9" dependencies=""/>
     <Output valueReference="11" dependencies=""/>
     <Output valueReference="13" dependencies="12"/>
+    <Output valueReference="16" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>

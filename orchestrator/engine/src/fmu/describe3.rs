@@ -1,11 +1,13 @@
 //! An FMI 3.0 model description as the master sees every model: [`ModelInfo`], the one data
 //! model of both versions. Each FMI 3.0 number joins one of the engine's four spaces (Float32
 //! and Float64 are Reals; Int8 … UInt64 Integers, carried as 32-bit values), `<Alias>`es are
-//! local aliases of their variable, and what the engine cannot carry yet (arrays, Binary,
-//! Clock, an integer start beyond 32 bits) is listed in [`ModelInfo::unsupported`] so that
-//! naming it is refused with the reason.
+//! local aliases of their variable, arrays of Float64, Float32, Int32 and Boolean are
+//! [`crate::arrays`] (one scalar variable per element, sized by their dimensions), and what
+//! the engine cannot carry yet (other arrays, Binary, Clock, an integer start beyond 32 bits)
+//! is listed in [`ModelInfo::unsupported`] so that naming it is refused with the reason.
 
 use super::error::FmuProblem;
+use crate::arrays::{ArrayVariable, Extent};
 use crate::slave::{
     Causality, DefaultExperiment, EnumItem, FmiVersion, ModelInfo, Unsupported, Value, VarType,
     Variable,
@@ -63,11 +65,15 @@ fn start(ty: T, text: &str) -> Result<Value, String> {
 
 /// Why a variable is left out of the engine's variables, if it is.
 fn unsupported_reason(v: &md3::Variable) -> Option<String> {
-    if v.is_array() {
+    let array_type = matches!(v.ty, T::Float64 | T::Float32 | T::Int32 | T::Boolean);
+    if v.is_array() && !array_type {
         return Some(format!(
-            "an FMI 3.0 array of {} dimension(s); drape does not support arrays yet",
-            v.dimensions.len()
+            "an FMI 3.0 {} array; drape carries arrays of Float64, Float32, Int32 and Boolean only",
+            v.ty
         ));
+    }
+    if v.is_array() && !v.aliases.is_empty() {
+        return Some("an FMI 3.0 array with aliases; drape does not alias arrays".into());
     }
     match v.ty {
         T::Binary => Some("a Binary variable; drape does not support Binary values yet".into()),
@@ -102,7 +108,7 @@ fn variable(md: &md3::ModelDescription, v: &md3::Variable) -> Result<Variable, S
     }
     let ty = engine_type(v.ty).ok_or_else(|| format!("a {} variable", v.ty))?;
     let start = match v.start.as_deref() {
-        Some([s]) => Some(start(v.ty, s)?),
+        Some([s]) if !v.is_array() => Some(start(v.ty, s)?),
         _ => None,
     };
     let (min, max) = bounds(md, v);
@@ -122,6 +128,37 @@ fn variable(md: &md3::ModelDescription, v: &md3::Variable) -> Result<Variable, S
         max,
         fmi3_type: Some(v.ty),
         structural: v.causality == Causality3::StructuralParameter,
+    })
+}
+
+/// An array variable (not yet sized): its dimensions and flattened start values.
+fn array(v: &md3::Variable, var: Variable, at: usize) -> Result<ArrayVariable, String> {
+    let dims = v
+        .dimensions
+        .iter()
+        .map(|d| match (d.start, d.value_reference) {
+            (Some(s), None) => Ok(Extent::Fixed(s)),
+            (None, Some(vr)) => Ok(Extent::Variable(vr)),
+            _ => Err(format!(
+                "an FMI 3.0 array whose <Dimension> (line {}) has not exactly one of start and valueReference",
+                d.line
+            )),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let start = v
+        .start
+        .iter()
+        .flatten()
+        .map(|s| start(v.ty, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(ArrayVariable {
+        var,
+        // No elements until sized.
+        shape: vec![0; dims.len()],
+        dims,
+        start,
+        first: 0,
+        at,
     })
 }
 
@@ -172,8 +209,16 @@ pub fn model_info3(md: &md3::ModelDescription, problems: &mut Vec<FmuProblem>) -
     };
     let mut variables = Vec::new();
     let mut unsupported = Vec::new();
+    let mut arrays = Vec::new();
     for v in &md.model_variables {
         match variable(md, v) {
+            Ok(var) if v.is_array() => match array(v, var, variables.len()) {
+                Ok(a) => arrays.push(a),
+                Err(why) => unsupported.push(Unsupported {
+                    name: v.name.clone(),
+                    why,
+                }),
+            },
             Ok(var) => {
                 let extra: Vec<Variable> = aliases(v, &var).collect();
                 variables.push(var);
@@ -189,7 +234,7 @@ pub fn model_info3(md: &md3::ModelDescription, problems: &mut Vec<FmuProblem>) -
         }
     }
     let de = md.default_experiment.unwrap_or_default();
-    ModelInfo {
+    let info = ModelInfo {
         fmi_version: FmiVersion::V3,
         model_name: md.model_name.clone(),
         model_identifier: cs.model_identifier.clone(),
@@ -208,6 +253,35 @@ pub fn model_info3(md: &md3::ModelDescription, problems: &mut Vec<FmuProblem>) -
         can_get_and_set_state: cs.can_get_and_set_fmu_state,
         can_handle_variable_step: cs.can_handle_variable_communication_step_size,
         unsupported,
+        arrays,
+    };
+    sized_at_start(info)
+}
+
+/// The model with its arrays at their start sizes; an array that has none (a structural
+/// parameter without start) is listed as unsupported instead.
+fn sized_at_start(mut info: ModelInfo) -> ModelInfo {
+    loop {
+        match info.sized(&[]) {
+            Ok(sized) => return sized,
+            Err(e) => {
+                let bad = match &e {
+                    crate::arrays::SizeError::NoSize { array, .. }
+                    | crate::arrays::SizeError::TooLarge { array, .. } => Some(array.clone()),
+                    crate::arrays::SizeError::NoValueReferences => None,
+                };
+                let names: Vec<String> = match bad {
+                    Some(a) => vec![a],
+                    None => info.arrays.iter().map(|a| a.var.name.clone()).collect(),
+                };
+                info.arrays.retain(|a| !names.contains(&a.var.name));
+                info.unsupported
+                    .extend(names.into_iter().map(|name| Unsupported {
+                        name,
+                        why: e.to_string(),
+                    }));
+            }
+        }
     }
 }
 
@@ -248,19 +322,38 @@ mod tests {
             (Some(0.0), Some(255.0), Some(Value::Integer(200)))
         );
         assert!(k.is_settable());
-        // Structural parameters are set in Configuration Mode only, which drape does not enter.
-        assert!(!info.variable("n").unwrap().is_settable());
+        // A structural parameter is settable (in Configuration Mode, by the FMI 3.0 slave).
+        let n = info.variable("n").unwrap();
+        assert!(n.structural && n.is_settable());
         // A Float32 start is the f32 the FMU holds.
         assert_eq!(
             info.variable("u").unwrap().start,
             Some(Value::Real(f64::from(0.1f32)))
         );
+        // The array is its elements, sized by n's start, with engine value references
+        // above the model's own.
         assert!(info.variable("a").is_none());
         assert!(
             info.missing_note("a").contains("array"),
             "{}",
             info.missing_note("a")
         );
+        let a = info.array("a").unwrap();
+        assert_eq!((a.shape.clone(), a.len(), a.first), (vec![2], 2, 7));
+        let a2 = info.variable("a[2]").unwrap();
+        assert_eq!((a2.vr, a2.start.clone()), (8, Some(Value::Real(2.0))));
+        assert_eq!(info.element(8).map(|(a, k)| (a.var.vr, k)), Some((4, 1)));
+        assert!(info.variable("a[3]").is_none());
+        assert!(info.missing_note("a[3]").contains("2 element(s)"));
+        // Sized for n = 4: four elements without start (the model gives two).
+        let four = info.sized(&[(3, 4)]).unwrap();
+        let names: Vec<&str> = four.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["time", "y", "y2", "k", "n", "a[1]", "a[2]", "a[3]", "a[4]", "u"]
+        );
+        assert_eq!(four.variable("a[4]").unwrap().start, None);
+        assert!(four.element(10).is_some() && four.element(11).is_none());
         assert!(
             info.missing_note("big").contains("32-bit"),
             "{}",

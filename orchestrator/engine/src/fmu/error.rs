@@ -105,4 +105,12 @@ pub enum FmuError {
     },
     #[error("{path}: instance name {instance:?} contains a NUL byte")]
     BadInstanceName { path: PathBuf, instance: String },
+    /// Setting structural parameters in FMI 3.0 Configuration Mode failed, or the arrays
+    /// they size could not be sized.
+    #[error("{path}: instance {instance:?}: structural parameters (Configuration Mode): {detail}")]
+    Configure {
+        path: PathBuf,
+        instance: String,
+        detail: String,
+    },
 }

@@ -48,6 +48,10 @@ pub struct InstanceOptions {
     pub logging_on: bool,
     /// Print messages with status Warning or worse to stderr as they arrive.
     pub echo_warnings: bool,
+    /// FMI 3.0 structural parameters (value reference, value) set in Configuration Mode
+    /// right after instantiation; they size the instance's arrays. Empty: Configuration Mode
+    /// is not entered.
+    pub structural: Vec<(crate::slave::ValueRef, u64)>,
 }
 
 /// The most recent log messages of one instance (bounded), attached to errors.
@@ -55,6 +59,8 @@ pub struct InstanceOptions {
 pub(crate) struct LogState {
     instance: String,
     echo: bool,
+    /// Statuses are named as FMI 3.0 names them (`fmi3Error`).
+    fmi3: bool,
     recent: Mutex<VecDeque<String>>,
 }
 
@@ -65,7 +71,16 @@ impl LogState {
         LogState {
             instance: instance.into(),
             echo,
+            fmi3: false,
             recent: Mutex::new(VecDeque::with_capacity(RECENT_MESSAGES)),
+        }
+    }
+
+    /// The log of an FMI 3.0 instance.
+    pub(super) fn new3(instance: &str, echo: bool) -> LogState {
+        LogState {
+            fmi3: true,
+            ..LogState::new(instance, echo)
         }
     }
 
@@ -75,7 +90,10 @@ impl LogState {
 
     pub(super) fn push(&self, status: c_int, category: &str, message: &str) {
         let status = map_status(status);
-        let line = format!("[{status} {category}] {message}");
+        let line = format!(
+            "[{} {category}] {message}",
+            crate::slave::status_name(status, self.fmi3)
+        );
         if self.echo && status >= FmiStatus::Warning {
             eprintln!("{}: {line}", self.instance);
         }
@@ -673,6 +691,7 @@ mod tests {
         let state = LogState {
             instance: "t".into(),
             echo: false,
+            fmi3: false,
             recent: Mutex::new(VecDeque::new()),
         };
         let env = LogEnv {

@@ -13,10 +13,16 @@
 //! (the step reported as Discard, [`Slave::terminated`] true, `lastSuccessfulTime` kept).
 //! The safety rules of FMI 2.0's instance hold here too (checked lengths, statuses read as
 //! `int`, nothing after fmi3Fatal, boxed logger state owned by the instance).
+//!
+//! Structural parameters given in [`InstanceOptions::structural`](super::InstanceOptions)
+//! are set in Configuration Mode right after instantiation, and size the instance's arrays
+//! ([`crate::arrays`]): the master gets and sets their elements as scalars, each array
+//! crosses in one call with all its values (a set of some elements sends the others as last
+//! set or read, as FMI 3.0 sets whole arrays).
 
 use super::instance::{function, map_status, Health, LogState};
 use super::{Description, Fmu, FmuError};
-use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, ValueRef};
+use crate::slave::{check_len, FmiStatus, ModelInfo, Slave, SlaveError, Value, ValueRef};
 use drape_fmi3::abi::{
     fmi3Boolean, fmi3FMUState, fmi3Instance, fmi3InstanceEnvironment, fmi3Status, fmi3String,
     fmi3ValueReference, Fmi3Symbols,
@@ -116,6 +122,24 @@ struct StepReport {
     last_successful_time: Option<f64>,
 }
 
+/// The values of one array, as last set or read.
+#[derive(Debug, Clone)]
+enum Shadow {
+    Real(Vec<f64>),
+    Int(Vec<i32>),
+    Bool(Vec<bool>),
+}
+
+/// One array of the instance.
+#[derive(Debug)]
+struct ArraySlot {
+    vr: ValueRef,
+    ty: T,
+    shadow: Shadow,
+    /// Does `shadow` hold the FMU's values (every start given, or read since)?
+    known: bool,
+}
+
 /// One FMI 3.0 instance. Not `Send`: create it on the thread that runs it.
 pub struct Fmu3Slave {
     api: Fmi3Symbols,
@@ -132,6 +156,13 @@ pub struct Fmu3Slave {
     cstr_buf: Vec<CString>,
     ptr_buf: Vec<*const c_char>,
     log: Box<LogState>,
+    /// The model with this instance's array sizes.
+    info: ModelInfo,
+    arrays: Vec<ArraySlot>,
+    /// Each element's value reference: its array (index into `arrays`) and flat position.
+    elements: HashMap<ValueRef, (usize, usize)>,
+    /// In or past Initialization Mode: a set of some elements reads the array first.
+    initializing: bool,
     library: Option<Library>,
     fmu: Arc<Fmu>,
 }
@@ -155,6 +186,48 @@ fn value_types(fmu: &Fmu) -> HashMap<ValueRef, T> {
             .collect(),
         Description::Fmi2(_) => HashMap::new(),
     }
+}
+
+/// The arrays of a sized model, with their start values, and where each element is.
+fn array_slots(info: &ModelInfo) -> (Vec<ArraySlot>, HashMap<ValueRef, (usize, usize)>) {
+    let mut slots = Vec::with_capacity(info.arrays.len());
+    let mut elements = HashMap::new();
+    for (i, a) in info.arrays.iter().enumerate() {
+        let n = a.len();
+        let known = a.start.len() == n;
+        let at = |k: usize| known.then(|| &a.start[k]);
+        let shadow = match a.var.ty.space() {
+            crate::slave::Space::Real => Shadow::Real(
+                (0..n)
+                    .map(|k| match at(k) {
+                        Some(Value::Real(x)) => *x,
+                        _ => 0.0,
+                    })
+                    .collect(),
+            ),
+            crate::slave::Space::Boolean => Shadow::Bool(
+                (0..n)
+                    .map(|k| matches!(at(k), Some(Value::Boolean(true))))
+                    .collect(),
+            ),
+            _ => Shadow::Int(
+                (0..n)
+                    .map(|k| match at(k) {
+                        Some(Value::Integer(x)) => *x,
+                        _ => 0,
+                    })
+                    .collect(),
+            ),
+        };
+        slots.push(ArraySlot {
+            vr: a.var.vr,
+            ty: a.var.fmi3_type.unwrap_or(T::Float64),
+            shadow,
+            known,
+        });
+        elements.extend((0..n).map(|k| (a.first + k as ValueRef, (i, k))));
+    }
+    (slots, elements)
 }
 
 /// The resource path FMI 3.0 passes: an absolute directory path with a trailing separator.
@@ -193,7 +266,17 @@ impl Fmu3Slave {
                 detail: "instantiationToken contains a NUL byte".into(),
             })?;
         let resources = resource_path(&fmu);
-        let log = Box::new(LogState::new(instance_name, options.echo_warnings));
+        let configure_err = |detail: String| FmuError::Configure {
+            path: path.clone(),
+            instance: instance_name.into(),
+            detail,
+        };
+        let info = fmu
+            .info()
+            .sized(&options.structural)
+            .map_err(|e| configure_err(e.to_string()))?;
+        let (arrays, elements) = array_slots(&info);
+        let log = Box::new(LogState::new3(instance_name, options.echo_warnings));
         let instantiate = api
             .fmi3InstantiateCoSimulation
             .ok_or(FmuError::MissingSymbol {
@@ -227,7 +310,7 @@ impl Fmu3Slave {
                 messages: log.take(),
             });
         }
-        Ok(Fmu3Slave {
+        let mut slave = Fmu3Slave {
             api,
             instance,
             saved_state: std::ptr::null_mut(),
@@ -239,9 +322,199 @@ impl Fmu3Slave {
             cstr_buf: Vec::new(),
             ptr_buf: Vec::new(),
             log,
+            info,
+            arrays,
+            elements,
+            initializing: false,
             library: Some(library),
             fmu,
-        })
+        };
+        slave
+            .configure(&options.structural)
+            .map_err(|e| configure_err(e.to_string()))?;
+        Ok(slave)
+    }
+
+    /// Sets the structural parameters in Configuration Mode (not entered when there are none).
+    fn configure(&mut self, values: &[(ValueRef, u64)]) -> Result<(), SlaveError> {
+        if values.is_empty() {
+            return Ok(());
+        }
+        let enter = function(
+            self.api.fmi3EnterConfigurationMode,
+            "fmi3EnterConfigurationMode",
+        )?;
+        // SAFETY: instance is live and Instantiated.
+        let s = unsafe { enter(self.instance) };
+        self.check("fmi3EnterConfigurationMode", s)?;
+        for &(vr, x) in values {
+            let x = i32::try_from(x).map_err(|_| SlaveError::OutOfRange {
+                function: "fmi3EnterConfigurationMode",
+                vr,
+                value: x.to_string(),
+            })?;
+            self.set_integer(&[vr], &[x])?;
+        }
+        let exit = function(
+            self.api.fmi3ExitConfigurationMode,
+            "fmi3ExitConfigurationMode",
+        )?;
+        // SAFETY: instance is live and in Configuration Mode.
+        let s = unsafe { exit(self.instance) };
+        self.check("fmi3ExitConfigurationMode", s)
+    }
+
+    /// The end of the run of array elements starting at `from` (`from` if it is none).
+    fn element_run(&self, vrs: &[ValueRef], from: usize) -> usize {
+        let mut end = from;
+        while end < vrs.len() && self.elements.contains_key(&vrs[end]) {
+            end += 1;
+        }
+        end
+    }
+
+    /// The end of the run of scalars (no array elements) starting at `from`.
+    fn scalar_run(&self, vrs: &[ValueRef], from: usize) -> usize {
+        let mut end = from;
+        while end < vrs.len() && !self.elements.contains_key(&vrs[end]) {
+            end += 1;
+        }
+        end
+    }
+
+    /// All values of one array, read with one call.
+    fn get_array<V: Copy + Default>(
+        &mut self,
+        name: &'static str,
+        f: Option<Getter<V>>,
+        vr: ValueRef,
+        n: usize,
+    ) -> Result<Vec<V>, SlaveError> {
+        let call = function(f, name)?;
+        let mut out = vec![V::default(); n];
+        // SAFETY: one value reference of an array of n values; `out` has room for n.
+        let s = unsafe { call(self.instance, &vr, 1, out.as_mut_ptr(), n) };
+        self.check(name, s)?;
+        Ok(out)
+    }
+
+    /// All values of one array, set with one call.
+    fn set_array<V: Copy>(
+        &mut self,
+        name: &'static str,
+        f: Option<Setter<V>>,
+        vr: ValueRef,
+        values: &[V],
+    ) -> Result<(), SlaveError> {
+        let call = function(f, name)?;
+        // SAFETY: one value reference of an array of values.len() values.
+        let s = unsafe { call(self.instance, &vr, 1, values.as_ptr(), values.len()) };
+        self.check(name, s)
+    }
+
+    /// Reads array `slot` from the FMU into its shadow.
+    fn fetch(&mut self, slot: usize) -> Result<(), SlaveError> {
+        let (vr, ty) = (self.arrays[slot].vr, self.arrays[slot].ty);
+        let n = match &self.arrays[slot].shadow {
+            Shadow::Real(v) => v.len(),
+            Shadow::Int(v) => v.len(),
+            Shadow::Bool(v) => v.len(),
+        };
+        let api = self.api;
+        let shadow = match ty {
+            T::Float32 => Shadow::Real(
+                self.get_array("fmi3GetFloat32", api.fmi3GetFloat32, vr, n)?
+                    .into_iter()
+                    .map(f64::from)
+                    .collect(),
+            ),
+            T::Int32 => Shadow::Int(self.get_array("fmi3GetInt32", api.fmi3GetInt32, vr, n)?),
+            T::Boolean => Shadow::Bool(
+                self.get_array("fmi3GetBoolean", api.fmi3GetBoolean, vr, n)?
+                    .into_iter()
+                    .map(|b: fmi3Boolean| b != 0)
+                    .collect(),
+            ),
+            _ => Shadow::Real(self.get_array("fmi3GetFloat64", api.fmi3GetFloat64, vr, n)?),
+        };
+        self.arrays[slot].shadow = shadow;
+        self.arrays[slot].known = true;
+        Ok(())
+    }
+
+    /// Sets array `slot` from its shadow.
+    fn store(&mut self, slot: usize) -> Result<(), SlaveError> {
+        let (vr, ty) = (self.arrays[slot].vr, self.arrays[slot].ty);
+        let api = self.api;
+        match self.arrays[slot].shadow.clone() {
+            Shadow::Real(v) if ty == T::Float32 => {
+                let v: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+                self.set_array("fmi3SetFloat32", api.fmi3SetFloat32, vr, &v)
+            }
+            Shadow::Real(v) => self.set_array("fmi3SetFloat64", api.fmi3SetFloat64, vr, &v),
+            Shadow::Int(v) => self.set_array("fmi3SetInt32", api.fmi3SetInt32, vr, &v),
+            Shadow::Bool(v) => {
+                let v: Vec<fmi3Boolean> = v.iter().map(|&b| b as fmi3Boolean).collect();
+                self.set_array("fmi3SetBoolean", api.fmi3SetBoolean, vr, &v)
+            }
+        }
+    }
+
+    /// Gets array elements: each array read once, each element picked from it.
+    fn get_elements<O>(
+        &mut self,
+        function: &'static str,
+        vrs: &[ValueRef],
+        out: &mut [O],
+        pick: impl Fn(&Shadow, usize) -> Option<O>,
+    ) -> Result<(), SlaveError> {
+        let mut fetched: Vec<usize> = Vec::new();
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            let (slot, k) = self.elements[vr];
+            if !fetched.contains(&slot) {
+                self.fetch(slot)?;
+                fetched.push(slot);
+            }
+            *o = pick(&self.arrays[slot].shadow, k).ok_or(SlaveError::UnknownValueRef {
+                function,
+                space: self.info.arrays[slot].var.ty.space(),
+                vr: *vr,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Sets array elements: each array touched is sent whole, once.
+    fn set_elements<I: Copy>(
+        &mut self,
+        function: &'static str,
+        vrs: &[ValueRef],
+        values: &[I],
+        put: impl Fn(&mut Shadow, usize, I) -> bool,
+    ) -> Result<(), SlaveError> {
+        let mut touched: Vec<usize> = Vec::new();
+        for (x, vr) in values.iter().zip(vrs) {
+            let (slot, k) = self.elements[vr];
+            if !touched.contains(&slot) {
+                // Before initialization the FMU's values are the starts (getters are not
+                // allowed yet); after, the FMU may have changed them.
+                if self.initializing || !self.arrays[slot].known {
+                    self.fetch(slot)?;
+                }
+                touched.push(slot);
+            }
+            if !put(&mut self.arrays[slot].shadow, k, *x) {
+                return Err(SlaveError::UnknownValueRef {
+                    function,
+                    space: self.info.arrays[slot].var.ty.space(),
+                    vr: *vr,
+                });
+            }
+        }
+        for slot in touched {
+            self.store(slot)?;
+        }
+        Ok(())
     }
 
     pub fn fmu(&self) -> &Arc<Fmu> {
@@ -391,7 +664,7 @@ macro_rules! integer_run {
 
 impl Slave for Fmu3Slave {
     fn info(&self) -> &ModelInfo {
-        self.fmu.info()
+        &self.info
     }
 
     /// FMI 3.0 has no fmi2SetupExperiment: start and stop go to fmi3EnterInitializationMode.
@@ -412,6 +685,7 @@ impl Slave for Fmu3Slave {
             "fmi3EnterInitializationMode",
         )?;
         let (start, stop) = self.experiment;
+        self.initializing = true;
         // SAFETY: instance is live; no tolerance (a fixed-step master).
         let s = unsafe {
             call(
@@ -442,6 +716,23 @@ impl Slave for Fmu3Slave {
         self.alive("fmi3SetFloat64")?;
         let mut i = 0;
         while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.set_elements(
+                    "fmi3SetFloat64",
+                    &vrs[i..e],
+                    &values[i..e],
+                    |s, k, x| match s {
+                        Shadow::Real(v) => {
+                            v[k] = x;
+                            true
+                        }
+                        _ => false,
+                    },
+                )?;
+                i = e;
+                continue;
+            }
             let (ty, end) = self.run_end("fmi3SetFloat64", vrs, i)?;
             let (r, v) = (&vrs[i..end], &values[i..end]);
             if ty == T::Float32 {
@@ -461,6 +752,23 @@ impl Slave for Fmu3Slave {
         self.alive("fmi3SetInt32")?;
         let mut i = 0;
         while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.set_elements(
+                    "fmi3SetInt32",
+                    &vrs[i..e],
+                    &values[i..e],
+                    |s, k, x| match s {
+                        Shadow::Int(v) => {
+                            v[k] = x;
+                            true
+                        }
+                        _ => false,
+                    },
+                )?;
+                i = e;
+                continue;
+            }
             let (ty, end) = self.run_end("fmi3SetInt32", vrs, i)?;
             integer_run!(self, ty, &vrs[i..end], &values[i..end], set)?;
             i = end;
@@ -471,10 +779,37 @@ impl Slave for Fmu3Slave {
     fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError> {
         check_len("fmi3SetBoolean", vrs.len(), values.len())?;
         self.alive("fmi3SetBoolean")?;
-        let f = self.api.fmi3SetBoolean;
-        self.set_typed("fmi3SetBoolean", f, vrs, values, |b: bool| {
-            Some(b as fmi3Boolean)
-        })
+        let mut i = 0;
+        while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.set_elements(
+                    "fmi3SetBoolean",
+                    &vrs[i..e],
+                    &values[i..e],
+                    |s, k, x| match s {
+                        Shadow::Bool(v) => {
+                            v[k] = x;
+                            true
+                        }
+                        _ => false,
+                    },
+                )?;
+                i = e;
+                continue;
+            }
+            let end = self.scalar_run(vrs, i);
+            let f = self.api.fmi3SetBoolean;
+            self.set_typed(
+                "fmi3SetBoolean",
+                f,
+                &vrs[i..end],
+                &values[i..end],
+                |b: bool| Some(b as fmi3Boolean),
+            )?;
+            i = end;
+        }
+        Ok(())
     }
 
     fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {
@@ -510,6 +845,20 @@ impl Slave for Fmu3Slave {
         self.alive("fmi3GetFloat64")?;
         let mut i = 0;
         while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.get_elements(
+                    "fmi3GetFloat64",
+                    &vrs[i..e],
+                    &mut out[i..e],
+                    |s, k| match s {
+                        Shadow::Real(v) => Some(v[k]),
+                        _ => None,
+                    },
+                )?;
+                i = e;
+                continue;
+            }
             let (ty, end) = self.run_end("fmi3GetFloat64", vrs, i)?;
             let (r, o) = (&vrs[i..end], &mut out[i..end]);
             if ty == T::Float32 {
@@ -529,6 +878,15 @@ impl Slave for Fmu3Slave {
         self.alive("fmi3GetInt32")?;
         let mut i = 0;
         while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.get_elements("fmi3GetInt32", &vrs[i..e], &mut out[i..e], |s, k| match s {
+                    Shadow::Int(v) => Some(v[k]),
+                    _ => None,
+                })?;
+                i = e;
+                continue;
+            }
             let (ty, end) = self.run_end("fmi3GetInt32", vrs, i)?;
             integer_run!(self, ty, &vrs[i..end], &mut out[i..end], get)?;
             i = end;
@@ -539,8 +897,34 @@ impl Slave for Fmu3Slave {
     fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError> {
         check_len("fmi3GetBoolean", vrs.len(), out.len())?;
         self.alive("fmi3GetBoolean")?;
-        let f = self.api.fmi3GetBoolean;
-        self.get_typed("fmi3GetBoolean", f, vrs, out, |b: fmi3Boolean| Some(b != 0))
+        let mut i = 0;
+        while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            if e > i {
+                self.get_elements(
+                    "fmi3GetBoolean",
+                    &vrs[i..e],
+                    &mut out[i..e],
+                    |s, k| match s {
+                        Shadow::Bool(v) => Some(v[k]),
+                        _ => None,
+                    },
+                )?;
+                i = e;
+                continue;
+            }
+            let end = self.scalar_run(vrs, i);
+            let f = self.api.fmi3GetBoolean;
+            self.get_typed(
+                "fmi3GetBoolean",
+                f,
+                &vrs[i..end],
+                &mut out[i..end],
+                |b: fmi3Boolean| Some(b != 0),
+            )?;
+            i = end;
+        }
+        Ok(())
     }
 
     fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError> {

@@ -472,6 +472,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
         can_get_and_set_state: cs.can_get_and_set_fmu_state,
         can_handle_variable_step: cs.can_handle_variable_communication_step_size,
         unsupported: Vec::new(),
+        arrays: Vec::new(),
     }
 }
 

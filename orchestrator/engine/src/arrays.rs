@@ -1,0 +1,217 @@
+//! FMI 3.0 arrays as the master sees them: one scalar variable per element, named
+//! `a[1]` … `a[n]` (1-based, row-major; `a[i,j]` for more dimensions), with value references
+//! of the engine's own above every value reference of the model. The master, observers and
+//! CSV columns treat elements as any scalar; only the FMI 3.0 slave knows they are one array
+//! and makes one call with all of its values. Sizes come from the dimensions' fixed `start`
+//! or from structural parameters (what a run sets, else their start), so [`ModelInfo::sized`]
+//! makes a model's variables for one run.
+
+use crate::slave::{ModelInfo, Value, ValueRef, Variable};
+
+/// Most elements drape gives one array (a structural parameter of 2^40 is refused by name).
+pub const MAX_ELEMENTS: u64 = 1 << 24;
+
+/// One dimension of an array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extent {
+    /// `<Dimension start="3"/>`.
+    Fixed(u64),
+    /// `<Dimension valueReference="…"/>`: the value of that (structural) parameter.
+    Variable(ValueRef),
+}
+
+/// An array variable of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrayVariable {
+    /// The array as one variable (its own value reference, type, causality, …; no start).
+    pub var: Variable,
+    pub dims: Vec<Extent>,
+    /// The start values as the model description gives them, flattened row-major.
+    pub start: Vec<Value>,
+    /// The size of each dimension in this [`ModelInfo`].
+    pub shape: Vec<u64>,
+    /// The value reference of the first element (the others follow).
+    pub first: ValueRef,
+    /// How many of the model's scalar variables precede it (so elements keep its place).
+    pub at: usize,
+}
+
+impl ArrayVariable {
+    /// The number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product::<u64>() as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The name of the element at flat (row-major) position `k`: `a[1]` is the first.
+    pub fn element_name(&self, k: usize) -> String {
+        let mut index = vec![0u64; self.shape.len()];
+        let mut rest = k as u64;
+        for (d, size) in self.shape.iter().enumerate().rev() {
+            index[d] = rest % size.max(&1) + 1;
+            rest /= size.max(&1);
+        }
+        let parts: Vec<String> = index.iter().map(u64::to_string).collect();
+        format!("{}[{}]", self.var.name, parts.join(","))
+    }
+
+    /// The dimensions with their sizes in this model: `[3]`, `[n=3]`.
+    pub fn shape_text(&self, info: &ModelInfo) -> String {
+        let names = self.dims_text(info);
+        let names = names.trim_start_matches('[').trim_end_matches(']');
+        let parts: Vec<String> = names
+            .split(',')
+            .zip(&self.dims)
+            .zip(&self.shape)
+            .map(|((n, d), s)| match d {
+                Extent::Fixed(_) => s.to_string(),
+                Extent::Variable(_) => format!("{n}={s}"),
+            })
+            .collect();
+        format!("[{}]", parts.join(","))
+    }
+
+    /// Does `vr` name one of its elements? Its flat position, if so.
+    pub fn position(&self, vr: ValueRef) -> Option<usize> {
+        let k = vr.checked_sub(self.first)? as usize;
+        (k < self.len()).then_some(k)
+    }
+
+    /// The dimensions as text, each a size or the parameter that sizes it: `[n]`, `[3]`.
+    pub fn dims_text(&self, info: &ModelInfo) -> String {
+        let parts: Vec<String> = self
+            .dims
+            .iter()
+            .map(|d| match d {
+                Extent::Fixed(s) => s.to_string(),
+                Extent::Variable(vr) => info
+                    .variables
+                    .iter()
+                    .find(|v| v.vr == *vr && info.element(v.vr).is_none())
+                    .map_or(format!("vr {vr}"), |v| v.name.clone()),
+            })
+            .collect();
+        format!("[{}]", parts.join(","))
+    }
+}
+
+/// Why an array cannot be sized.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SizeError {
+    #[error("array {array:?}: its dimension {dimension} has no size (no start value)")]
+    NoSize { array: String, dimension: String },
+    #[error(
+        "array {array:?}: {size} elements are more than drape gives one array ({MAX_ELEMENTS})"
+    )]
+    TooLarge { array: String, size: u128 },
+    #[error("the model's value references leave no room for the elements of its arrays")]
+    NoValueReferences,
+}
+
+impl ModelInfo {
+    /// The array named `name`.
+    pub fn array(&self, name: &str) -> Option<&ArrayVariable> {
+        self.arrays.iter().find(|a| a.var.name == name)
+    }
+
+    /// The array `vr` is an element of, with the element's flat position.
+    pub fn element(&self, vr: ValueRef) -> Option<(&ArrayVariable, usize)> {
+        self.arrays
+            .iter()
+            .find_map(|a| a.position(vr).map(|k| (a, k)))
+    }
+
+    /// The size of one dimension: a structural parameter's value in `values`, else its start.
+    fn extent_size(&self, e: Extent, values: &[(ValueRef, u64)]) -> Option<u64> {
+        match e {
+            Extent::Fixed(s) => Some(s),
+            Extent::Variable(vr) => {
+                values
+                    .iter()
+                    .find(|(r, _)| *r == vr)
+                    .map(|x| x.1)
+                    .or_else(|| match self.variables.iter().find(|v| v.vr == vr)?.start {
+                        Some(Value::Integer(i)) => u64::try_from(i).ok(),
+                        _ => None,
+                    })
+            }
+        }
+    }
+
+    /// The model with its arrays sized by the structural parameter values `values` (the
+    /// others at their start): each array's elements among the variables, at its place.
+    pub fn sized(&self, values: &[(ValueRef, u64)]) -> Result<ModelInfo, SizeError> {
+        if self.arrays.is_empty() {
+            return Ok(self.clone());
+        }
+        let scalars: Vec<&Variable> = self
+            .variables
+            .iter()
+            .filter(|v| self.element(v.vr).is_none())
+            .collect();
+        let top = scalars
+            .iter()
+            .map(|v| v.vr)
+            .chain(self.arrays.iter().map(|a| a.var.vr))
+            .max()
+            .unwrap_or(0);
+        let mut next = u64::from(top) + 1;
+        let mut arrays = self.arrays.clone();
+        for a in &mut arrays {
+            let mut shape = Vec::with_capacity(a.dims.len());
+            for (d, e) in a.dims.iter().enumerate() {
+                let size = self
+                    .extent_size(*e, values)
+                    .ok_or_else(|| SizeError::NoSize {
+                        array: a.var.name.clone(),
+                        dimension: format!("{} of {}", d + 1, a.dims_text(self)),
+                    })?;
+                shape.push(size);
+            }
+            let size: u128 = shape.iter().map(|&s| u128::from(s)).product();
+            if size > u128::from(MAX_ELEMENTS) {
+                return Err(SizeError::TooLarge {
+                    array: a.var.name.clone(),
+                    size,
+                });
+            }
+            a.shape = shape;
+            a.first = ValueRef::try_from(next).map_err(|_| SizeError::NoValueReferences)?;
+            next += size as u64;
+        }
+        if next > u64::from(ValueRef::MAX) + 1 {
+            return Err(SizeError::NoValueReferences);
+        }
+        let mut variables = Vec::with_capacity(scalars.len());
+        let mut pending = arrays.iter().peekable();
+        for (i, v) in scalars.iter().enumerate() {
+            while let Some(a) = pending.next_if(|a| a.at <= i) {
+                variables.extend(elements(a));
+            }
+            variables.push((*v).clone());
+        }
+        for a in pending {
+            variables.extend(elements(a));
+        }
+        Ok(ModelInfo {
+            variables,
+            arrays,
+            ..self.clone()
+        })
+    }
+}
+
+/// The element variables of a sized array (each with its start when the model gives one
+/// per element).
+fn elements(a: &ArrayVariable) -> impl Iterator<Item = Variable> + '_ {
+    let n = a.len();
+    (0..n).map(move |k| Variable {
+        name: a.element_name(k),
+        vr: a.first + k as ValueRef,
+        start: (a.start.len() == n).then(|| a.start[k].clone()),
+        ..a.var.clone()
+    })
+}
