@@ -438,3 +438,292 @@ fn the_committed_fmi3_and_mixed_systems_reproduce_the_fmi2_csv_bit_for_bit() {
         }
     }
 }
+
+/// `drape run Counter3.fmu -q -o <out> ARGS` (exit status and stderr returned).
+fn run_counter(out: &Path, args: &[&str]) -> std::process::Output {
+    let mut all = vec!["run", common::path_str(counter3()), "-q"];
+    all.extend(["-o", common::path_str(out)]);
+    all.extend(args);
+    common::drape(&all)
+}
+
+/// `--set Counter3.w="…"` sets the whole array (n, which nothing else sets, follows its
+/// length, in Configuration Mode: the FMU refuses n anywhere else), `--columns Counter3.yv`
+/// records every element, 1-based, and each is w[i]·y as the FMU computes it.
+#[test]
+fn an_fmi3_array_is_set_whole_and_recorded_element_by_element() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.csv");
+    let w = [0.5, -1.0, 2.0, 4.0];
+    let o = run_counter(
+        &out,
+        &[
+            "--set",
+            "Counter3.u=1",
+            "--set",
+            "Counter3.w=0.5 -1 2 4",
+            "--columns",
+            "Counter3.y,Counter3.yv,Counter3.n,Counter3.w",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let csv = common::Csv::read(&out);
+    let names: Vec<String> = (1..=4).map(|i| format!("Counter3.yv[{i}]")).collect();
+    assert_eq!(csv.names[2..], names[..]);
+    let y = csv.column("Counter3.y");
+    assert_eq!(y.len(), 11);
+    assert!((y[10] - 1.0).abs() < 1e-12, "{}", y[10]);
+    for (i, wi) in w.iter().enumerate() {
+        let yv = csv.column(&names[i]);
+        for k in 0..y.len() {
+            assert_eq!(yv[k], wi * y[k], "yv[{}] row {k}", i + 1);
+        }
+    }
+    // n as inferred, and as the FMU reads it back after initialization; w likewise.
+    for line in [
+        "# parameter Counter3.n: 4 [inferred from --set Counter3.w]",
+        "# value Counter3.n: 4",
+        "# parameter Counter3.w[4]: 4 [--set]",
+        "# value Counter3.w[2]: -1",
+        "# value Counter3.w[4]: 4",
+    ] {
+        assert!(
+            csv.comments.iter().any(|c| c == line),
+            "{line}: {:?}",
+            csv.comments
+        );
+    }
+    // A set file takes the array comma-separated; the default columns hold every element.
+    let set = dir.path().join("w.set");
+    std::fs::write(&set, "Counter3.n=2\nCounter3.w=3,5\nCounter3.u=2\n").unwrap();
+    let all = dir.path().join("all.csv");
+    let o = run_counter(&all, &["--set-file", common::path_str(&set)]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = std::fs::read_to_string(&all).unwrap();
+    let header = text.lines().find(|l| l.starts_with("time,")).unwrap();
+    assert!(
+        header.ends_with(",Counter3.yv[1],Counter3.yv[2]"),
+        "{header}"
+    );
+    let last = text.lines().filter(|l| !l.starts_with('#')).last().unwrap();
+    let last: Vec<&str> = last.split(',').collect();
+    let y: f64 = last[1].parse().unwrap();
+    let yv: Vec<f64> = last[last.len() - 2..]
+        .iter()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(yv, [3.0 * y, 5.0 * y]);
+}
+
+/// A structural parameter the run sets sizes the array: a `--set` of another length is
+/// refused naming both, one element may be set and recorded alone, and an element beyond
+/// the size is refused with it.
+#[test]
+fn an_fmi3_array_s_structural_parameter_is_honoured_and_conflicts_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.csv");
+    let o = run_counter(
+        &out,
+        &["--set", "Counter3.n=3", "--set", "Counter3.w=1 2 3 4"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", common::stderr(&o));
+    let err = common::stderr(&o);
+    for part in [
+        "Counter3.w takes 3 value(s)",
+        "Counter3.n = 3",
+        "4 were given",
+    ] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    // Without n the start (3) sizes a fixed-length --set just as well: 2 values are refused.
+    let o = run_counter(&out, &["--set", "Counter3.w=1 2", "--set", "Counter3.n=3"]);
+    assert_eq!(o.status.code(), Some(1), "{}", common::stderr(&o));
+    // n = 5: the fifth element exists, w[2] alone is set, both are columns.
+    let o = run_counter(
+        &out,
+        &[
+            "--set",
+            "Counter3.n=5",
+            "--set",
+            "Counter3.w[2]=7",
+            "--set",
+            "Counter3.u=1",
+            "--columns",
+            "Counter3.y,Counter3.yv[2],Counter3.yv[5],Counter3.w[2]",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let csv = common::Csv::read(&out);
+    assert_eq!(
+        csv.names,
+        ["time", "Counter3.y", "Counter3.yv[2]", "Counter3.yv[5]"]
+    );
+    let (y, yv2, yv5) = (
+        csv.column("Counter3.y"),
+        csv.column("Counter3.yv[2]"),
+        csv.column("Counter3.yv[5]"),
+    );
+    for k in 0..y.len() {
+        // w starts 1 2 … n in the FMU; w[2] was set to 7.
+        assert_eq!((yv2[k], yv5[k]), (7.0 * y[k], 5.0 * y[k]), "row {k}");
+    }
+    assert!(csv.comments.iter().any(|c| c == "# value Counter3.w[2]: 7"));
+    let o = run_counter(&out, &["--set", "Counter3.w[4]=1"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = common::stderr(&o);
+    assert!(err.contains("has 3 element(s) in this run"), "{err}");
+}
+
+#[test]
+fn inspect_and_check_show_fmi3_arrays_with_their_dimensions() {
+    let fmu = common::path_str(counter3());
+    let o = common::drape(&["inspect", fmu]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let w = out.lines().find(|l| l.starts_with("w ")).unwrap();
+    assert!(w.contains("Float64[n=3]") && w.ends_with("1 2 3"), "{w}");
+    assert!(
+        !out.contains("unsupported") && !out.contains("not usable"),
+        "{out}"
+    );
+    let o = common::drape(&["inspect", "--json", fmu]);
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let effective = doc["effective"].as_array().unwrap();
+    let yv = effective.iter().find(|v| v["name"] == "yv").unwrap();
+    assert_eq!(
+        yv["dimensions"],
+        serde_json::json!([{ "size": 3, "valueReference": 14, "variable": "n" }])
+    );
+    assert_eq!(
+        yv["elements"],
+        serde_json::json!(["yv[1]", "yv[2]", "yv[3]"])
+    );
+    assert!(effective.iter().all(|v| v.get("unsupported").is_none()));
+    let o = common::drape(&["check", fmu]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+}
+
+/// Connections carry scalars: an array, or one of its elements, at either end is refused.
+#[test]
+fn connections_to_fmi3_arrays_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(counter3(), dir.path().join("Counter3.fmu")).unwrap();
+    std::fs::copy(
+        common::fmu("PassThrough"),
+        dir.path().join("PassThrough.fmu"),
+    )
+    .unwrap();
+    for end in ["yv", "yv[1]"] {
+        let ssd = dir.path().join("arr.ssd");
+        let text = MIXED.replace(
+            r#"startElement="c" startConnector="y""#,
+            &format!(r#"startElement="c" startConnector="{end}""#),
+        );
+        std::fs::write(&ssd, text).unwrap();
+        let o = common::drape(&["check", common::path_str(&ssd)]);
+        assert_eq!(o.status.code(), Some(1), "{end}");
+        let all = format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            common::stderr(&o)
+        );
+        assert!(
+            all.contains(&format!("c.{end} is an"))
+                && all.contains("drape does not connect FMI 3.0 arrays"),
+            "{end}: {all}"
+        );
+    }
+}
+
+/// fmi3Error and fmi3Fatal mid-run end the run as FMI 2.0's do: exit 3, a message naming
+/// the component, the time and the FMI 3.0 status, the rows before kept in `.partial`.
+#[test]
+fn fmi3_error_and_fatal_mid_run_fail_naming_them_and_keep_the_rows() {
+    for (kind, status) in [("error", "fmi3Error"), ("fatal", "fmi3Fatal")] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("f.csv");
+        let o = run_counter(
+            &out,
+            &[
+                "--set",
+                "Counter3.u=1",
+                "--set",
+                "Counter3.fail_at=0.35",
+                "--set",
+                &format!("Counter3.fail_kind={kind}"),
+                "--columns",
+                "Counter3.count",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
+        let err = common::stderr(&o);
+        for part in [
+            "component \"Counter3\" failed at t = 0.3 s (tick 3) during fmi3DoStep",
+            &format!("fmi3DoStep returned {status}"),
+            &format!("fail_at passed (fail_kind = {kind})"),
+            "f.csv.partial holds 4 rows (t0 and 3 completed steps)",
+        ] {
+            assert!(err.contains(part), "{kind}: {part}: {err}");
+        }
+        assert!(!out.exists());
+        let csv = common::Csv::read(&dir.path().join("f.csv.partial"));
+        assert_eq!(csv.column("Counter3.count"), [0.0, 1.0, 2.0, 3.0], "{kind}");
+        assert!(
+            csv.status()
+                .starts_with("# status: failed after 3 completed steps"),
+            "{kind}: {}",
+            csv.status()
+        );
+    }
+}
+
+/// fmi3Discard: without `--retry-discard` the run fails naming it; with it the master
+/// restores the FMU state (fmi3GetFMUState / fmi3SetFMUState) and redoes the step as two
+/// halves, which pass (the FMU counts both); when halves are still too long, it fails.
+#[test]
+fn an_fmi3_discard_is_retried_with_retry_discard_and_fails_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d.csv");
+    let base = [
+        "--set",
+        "Counter3.u=1",
+        "--set",
+        "Counter3.fail_at=0.35",
+        "--columns",
+        "Counter3.count,Counter3.y",
+    ];
+    let o = run_counter(&out, &base);
+    assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
+    let err = common::stderr(&o);
+    assert!(
+        err.contains(
+            "failed at t = 0.3 s (tick 3) during fmi3DoStep: fmi3DoStep returned fmi3Discard"
+        ),
+        "{err}"
+    );
+    let mut retry = base.to_vec();
+    retry.extend(["--retry-discard", "1"]);
+    let o = run_counter(&out, &retry);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let csv = common::Csv::read(&out);
+    assert_eq!(csv.status(), "# status: completed (10 steps)");
+    let count = csv.column("Counter3.count");
+    assert_eq!(
+        count,
+        [0.0, 1.0, 2.0, 3.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0]
+    );
+    let y = csv.column("Counter3.y");
+    for (k, yk) in y.iter().enumerate() {
+        assert!((yk - 0.1 * k as f64).abs() < 1e-12, "row {k}: {yk}");
+    }
+    retry.extend(["--set", "Counter3.fail_h=0.01"]);
+    let o = run_counter(&out, &retry);
+    assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
+    let err = common::stderr(&o);
+    assert!(
+        err.contains(
+            "fmi3DoStep (still discarded after halving the step): fmi3DoStep returned fmi3Discard"
+        ),
+        "{err}"
+    );
+}
