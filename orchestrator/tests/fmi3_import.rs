@@ -505,7 +505,7 @@ fn an_fmi3_array_is_set_whole_and_recorded_element_by_element() {
         header.ends_with(",Counter3.yv[1],Counter3.yv[2]"),
         "{header}"
     );
-    let last = text.lines().filter(|l| !l.starts_with('#')).last().unwrap();
+    let last = text.lines().rfind(|l| !l.starts_with('#')).unwrap();
     let last: Vec<&str> = last.split(',').collect();
     let y: f64 = last[1].parse().unwrap();
     let yv: Vec<f64> = last[last.len() - 2..]

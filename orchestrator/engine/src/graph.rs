@@ -185,6 +185,22 @@ pub enum Loops {
     Allow,
 }
 
+/// What an endpoint naming an FMI 3.0 array or one of its elements names (connections
+/// carry scalars, so both are refused).
+fn array_endpoint(
+    info: &crate::slave::ModelInfo,
+    variable: &str,
+    want: Causality,
+) -> Option<String> {
+    let array = info.array(variable).map(|a| (a, "an FMI 3.0 array"));
+    let (a, what) = array.or_else(|| {
+        let v = info.variable_as(variable, want)?;
+        info.element(v.vr)
+            .map(|(a, _)| (a, "an element of the FMI 3.0 array"))
+    })?;
+    Some(format!("{what} {}{}", a.var.name, a.dims_text(info)))
+}
+
 /// [`check`] with the treatment of loops given.
 pub fn check_with(
     components: &[ComponentDecl<'_>],
@@ -211,18 +227,11 @@ pub fn check_with(
                 return None;
             };
             let info = components[ci].info;
-            // Connections carry scalars: an FMI 3.0 array and its elements are refused.
-            let array = info.array(&ep.variable).map(|a| (a, "an FMI 3.0 array"));
-            let array = array.or_else(|| {
-                let v = info.variable_as(&ep.variable, want)?;
-                info.element(v.vr)
-                    .map(|(a, _)| (a, "an element of the FMI 3.0 array"))
-            });
-            if let Some((a, what)) = array {
+            if let Some(what) = array_endpoint(info, &ep.variable, want) {
                 errors.push(ConnectionError::ArrayEndpoint {
                     connection: cname.clone(),
                     endpoint: ep.to_string(),
-                    what: format!("{what} {}{}", a.var.name, a.dims_text(info)),
+                    what,
                 });
                 return None;
             }

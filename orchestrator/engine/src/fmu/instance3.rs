@@ -275,7 +275,6 @@ impl Fmu3Slave {
             .info()
             .sized(&options.structural)
             .map_err(|e| configure_err(e.to_string()))?;
-        let (arrays, elements) = array_slots(&info);
         let log = Box::new(LogState::new3(instance_name, options.echo_warnings));
         let instantiate = api
             .fmi3InstantiateCoSimulation
@@ -310,7 +309,24 @@ impl Fmu3Slave {
                 messages: log.take(),
             });
         }
-        let mut slave = Fmu3Slave {
+        let mut slave = Fmu3Slave::assemble(api, instance, log, info, library, fmu);
+        slave
+            .configure(&options.structural)
+            .map_err(|e| configure_err(e.to_string()))?;
+        Ok(slave)
+    }
+
+    /// The instance's state around a live `instance`.
+    fn assemble(
+        api: Fmi3Symbols,
+        instance: fmi3Instance,
+        log: Box<LogState>,
+        info: ModelInfo,
+        library: Library,
+        fmu: Arc<Fmu>,
+    ) -> Fmu3Slave {
+        let (arrays, elements) = array_slots(&info);
+        Fmu3Slave {
             api,
             instance,
             saved_state: std::ptr::null_mut(),
@@ -328,11 +344,7 @@ impl Fmu3Slave {
             initializing: false,
             library: Some(library),
             fmu,
-        };
-        slave
-            .configure(&options.structural)
-            .map_err(|e| configure_err(e.to_string()))?;
-        Ok(slave)
+        }
     }
 
     /// Sets the structural parameters in Configuration Mode (not entered when there are none).
