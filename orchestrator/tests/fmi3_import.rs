@@ -727,3 +727,62 @@ fn an_fmi3_discard_is_retried_with_retry_discard_and_fails_without() {
         "{err}"
     );
 }
+
+const TWO_COUNTERS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="two">
+  <ssd:System name="two">
+    <ssd:Elements>
+      <ssd:Component name="a" source="FMU.fmu"/>
+      <ssd:Component name="b" source="FMU.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.5"/>
+</ssd:SystemStructureDescription>
+"#;
+
+/// Two components of one FMI 3.0 FMU size their arrays each for itself (one unpacked copy,
+/// two instances, two sizes), and `canBeInstantiatedOnlyOncePerProcess` gives each
+/// component its own copy, as for FMI 2.0.
+#[test]
+fn components_of_one_fmi3_fmu_size_their_arrays_apart_and_once_per_process_is_honoured() {
+    let dir = tempfile::tempdir().unwrap();
+    let once = dir.path().join("once");
+    let shared = dir.path().join("shared");
+    for d in [&once, &shared] {
+        std::fs::create_dir(d).unwrap();
+        std::fs::write(d.join("two.ssd"), TWO_COUNTERS).unwrap();
+    }
+    std::fs::copy(counter3(), shared.join("FMU.fmu")).unwrap();
+    common::edited_fmu(counter3(), &once.join("FMU.fmu"), |x| {
+        x.replacen(
+            "<CoSimulation",
+            r#"<CoSimulation canBeInstantiatedOnlyOncePerProcess="true""#,
+            1,
+        )
+    });
+    for (d, is_shared) in [(&shared, true), (&once, false)] {
+        let ssd = d.join("two.ssd");
+        let system = drape::System::load(&ssd, &drape::LoadOptions::default()).unwrap();
+        let (a, b) = (&system.components[0].fmu, &system.components[1].fmu);
+        assert_eq!(a.unzip_dir() == b.unzip_dir(), is_shared, "{}", d.display());
+        let config = drape::RunConfig::default()
+            .set("a.u", "1")
+            .set("a.w", "1 2")
+            .set("b.w", "1,2,3,4");
+        let rec = system.run_in_memory(&config).unwrap();
+        let (ay, by) = (rec.column("a.y").unwrap(), rec.column("b.y").unwrap());
+        assert!(rec.column("a.yv[3]").is_none() && rec.column("b.yv[5]").is_none());
+        for k in 0..ay.len() {
+            // b integrates a's y of the same tick (Gauss-Seidel).
+            if k > 0 {
+                assert_eq!(by[k], by[k - 1] + ay[k] * 0.1, "row {k}");
+            }
+            assert_eq!(rec.column("a.yv[2]").unwrap()[k], 2.0 * ay[k]);
+            assert_eq!(rec.column("b.yv[4]").unwrap()[k], 4.0 * by[k]);
+        }
+        assert!(by[5] > 0.0);
+    }
+}

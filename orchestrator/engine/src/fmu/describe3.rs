@@ -305,7 +305,7 @@ mod tests {
 </fmiModelDescription>"#;
 
     #[test]
-    fn fmi3_variables_join_the_engine_s_spaces_and_arrays_are_named_as_unsupported() {
+    fn fmi3_variables_join_the_engine_s_spaces_and_arrays_their_elements() {
         let (info, problems) = parse_model_description(MD).unwrap();
         assert!(problems.is_empty(), "{problems:?}");
         assert_eq!(info.fmi_version, FmiVersion::V3);
