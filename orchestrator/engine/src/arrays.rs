@@ -215,3 +215,85 @@ fn elements(a: &ArrayVariable) -> impl Iterator<Item = Variable> + '_ {
         ..a.var.clone()
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slave::{Causality, VarType, Variability};
+
+    fn var(name: &str, vr: ValueRef, start: Option<Value>) -> Variable {
+        Variable {
+            name: name.into(),
+            vr,
+            ty: VarType::Real,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: None,
+            start,
+            unit: None,
+            display_unit: None,
+            description: None,
+            declared_type: None,
+            min: None,
+            max: None,
+            fmi3_type: None,
+            structural: false,
+        }
+    }
+
+    fn model(dims: Vec<Extent>, n_start: Option<Value>) -> ModelInfo {
+        let n = Variable {
+            structural: true,
+            ty: VarType::Integer,
+            ..var("n", 1, n_start)
+        };
+        ModelInfo {
+            variables: vec![var("k", 0, None), n],
+            arrays: vec![ArrayVariable {
+                shape: vec![0; dims.len()],
+                var: var("a", 2, None),
+                dims,
+                start: (1..=6).map(|x| Value::Real(f64::from(x))).collect(),
+                first: 0,
+                at: 1,
+            }],
+            ..ModelInfo::default()
+        }
+    }
+
+    #[test]
+    fn a_two_dimensional_array_is_named_row_major_and_one_based() {
+        let info = model(vec![Extent::Fixed(2), Extent::Variable(1)], None)
+            .sized(&[(1, 3)])
+            .unwrap();
+        let names: Vec<&str> = info.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["k", "a[1,1]", "a[1,2]", "a[1,3]", "a[2,1]", "a[2,2]", "a[2,3]", "n"]
+        );
+        // Six starts for six elements; engine value references above the model's (2).
+        let a23 = info.variable("a[2,3]").unwrap();
+        assert_eq!((a23.vr, a23.start.clone()), (8, Some(Value::Real(6.0))));
+        let a = info.array("a").unwrap();
+        assert_eq!((a.position(3), a.position(9)), (Some(0), None));
+        assert_eq!(a.shape_text(&info), "[2,n=3]");
+        // Resized: the same model for another run, no start per element any more.
+        let four = info.sized(&[(1, 4)]).unwrap();
+        assert_eq!(four.array("a").unwrap().len(), 8);
+        assert_eq!(four.variable("a[2,4]").unwrap().start, None);
+        assert_eq!(four.variables.len(), 2 + 8);
+    }
+
+    #[test]
+    fn an_array_without_a_size_or_beyond_the_limit_is_refused_by_name() {
+        let m = model(vec![Extent::Variable(1)], None);
+        assert!(matches!(m.sized(&[]), Err(SizeError::NoSize { array, .. }) if array == "a"));
+        let m = model(vec![Extent::Variable(1)], Some(Value::Integer(2)));
+        assert_eq!(m.sized(&[]).unwrap().array("a").unwrap().len(), 2);
+        let e = m.sized(&[(1, MAX_ELEMENTS + 1)]).unwrap_err();
+        assert!(
+            e.to_string().contains("more than drape gives one array"),
+            "{e}"
+        );
+    }
+}

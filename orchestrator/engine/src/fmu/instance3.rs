@@ -587,7 +587,11 @@ impl Fmu3Slave {
     ) -> Result<(T, usize), SlaveError> {
         let ty = self.type_of(function, vrs[from])?;
         let mut end = from + 1;
-        while end < vrs.len() && self.types.get(&vrs[end]) == Some(&ty) {
+        // An element's engine value reference may be a model's one drape does not carry.
+        while end < vrs.len()
+            && self.types.get(&vrs[end]) == Some(&ty)
+            && !self.elements.contains_key(&vrs[end])
+        {
             end += 1;
         }
         Ok((ty, end))
