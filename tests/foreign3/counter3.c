@@ -8,6 +8,7 @@
  *   label (String output)   = the String parameter name;  mode_out = the Enumeration input mode
  *   stop_at (Float64 parameter): the step that would pass it ends at stop_at with
  *   terminateSimulation = true and lastSuccessfulTime = stop_at (status fmi3OK).
+ *   Getters are refused before fmi3EnterInitializationMode (FMI 3.0 allows none there).
  *   n (UInt64 structural parameter, 1 … MAXN, settable in Configuration Mode only) sizes
  *   w[n] (Float64 array parameter, start 1 2 … n) and yv[n] (Float64 array output) = w[i] * y.
  *   fail_at, fail_kind (discard / error / fatal), fail_h: the step that passes fail_at returns
@@ -42,7 +43,7 @@ typedef struct {
     double w[MAXN];
     double fail_at, fail_h;
     int64_t fail_kind;
-    bool configuring;
+    bool configuring, initialized;
     char label[64];
     fmi3InstanceEnvironment env;
     fmi3LogMessageCallback log;
@@ -79,6 +80,7 @@ EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean tolDef
         fmi3Boolean stopDef, double stop) {
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
     ((Counter *)i)->time = start;
+    ((Counter *)i)->initialized = true;
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance i) { (void)i; return fmi3OK; }
@@ -128,15 +130,17 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, double t, double h, fmi3Boolean noS
 }
 
 /* Values are consumed in order: one per scalar, n per array (p counts them). */
-#define ACCESSOR(NAME, T, CONST, BODY) \
+#define ACCESSOR(NAME, T, CONST, PRE, BODY) \
 EXPORT fmi3Status NAME(fmi3Instance i, const fmi3ValueReference *vr, size_t n, CONST T *v, size_t nv) { \
-    Counter *c = i; size_t p = 0; \
+    Counter *c = i; size_t p = 0; PRE \
     for (size_t j = 0; j < n; j++) { \
         if (p >= nv) return bad(c, "nValues"); \
         switch (vr[j]) { BODY default: return bad(c, "bad value reference for " #NAME); } } \
     return p == nv ? fmi3OK : bad(c, "nValues"); }
-#define GETTER(NAME, T, BODY) ACCESSOR(NAME, T, , BODY)
-#define SETTER(NAME, T, BODY) ACCESSOR(NAME, T, const, BODY)
+/* FMI 3.0 allows no getter in the Instantiated state. */
+#define GETTER(NAME, T, BODY) \
+    ACCESSOR(NAME, T, , if (!c->initialized) return bad(c, #NAME " before fmi3EnterInitializationMode");, BODY)
+#define SETTER(NAME, T, BODY) ACCESSOR(NAME, T, const, , BODY)
 #define ARRAY(P) if (p + c->n > nv) return bad(c, "nValues of an array"); for (size_t e = 0; e < c->n; e++, p++) P
 
 GETTER(fmi3GetFloat64, double,

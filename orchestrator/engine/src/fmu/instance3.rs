@@ -136,8 +136,29 @@ struct ArraySlot {
     vr: ValueRef,
     ty: T,
     shadow: Shadow,
-    /// Does `shadow` hold the FMU's values (every start given, or read since)?
-    known: bool,
+    /// Which elements of `shadow` are the FMU's values or values to send (a start given,
+    /// set, or read).
+    defined: Vec<bool>,
+    /// Set before initialization and not sent yet: sent whole, once, when Initialization
+    /// Mode is entered (getters are not allowed before it).
+    pending: bool,
+}
+
+/// `into[k] = from[k]` wherever `keep[k]`.
+fn merge(into: &mut Shadow, from: &Shadow, keep: &[bool]) {
+    fn copy<V: Copy>(into: &mut [V], from: &[V], keep: &[bool]) {
+        for ((i, f), k) in into.iter_mut().zip(from).zip(keep) {
+            if *k {
+                *i = *f;
+            }
+        }
+    }
+    match (into, from) {
+        (Shadow::Real(i), Shadow::Real(f)) => copy(i, f, keep),
+        (Shadow::Int(i), Shadow::Int(f)) => copy(i, f, keep),
+        (Shadow::Bool(i), Shadow::Bool(f)) => copy(i, f, keep),
+        _ => {}
+    }
 }
 
 /// One FMI 3.0 instance. Not `Send`: create it on the thread that runs it.
@@ -223,7 +244,8 @@ fn array_slots(info: &ModelInfo) -> (Vec<ArraySlot>, HashMap<ValueRef, (usize, u
             vr: a.var.vr,
             ty: a.var.fmi3_type.unwrap_or(T::Float64),
             shadow,
-            known,
+            defined: vec![known; n],
+            pending: false,
         });
         elements.extend((0..n).map(|k| (a.first + k as ValueRef, (i, k))));
     }
@@ -450,7 +472,7 @@ impl Fmu3Slave {
             _ => Shadow::Real(self.get_array("fmi3GetFloat64", api.fmi3GetFloat64, vr, n)?),
         };
         self.arrays[slot].shadow = shadow;
-        self.arrays[slot].known = true;
+        self.arrays[slot].defined.fill(true);
         Ok(())
     }
 
@@ -484,6 +506,7 @@ impl Fmu3Slave {
         for (o, vr) in out.iter_mut().zip(vrs) {
             let (slot, k) = self.elements[vr];
             if !fetched.contains(&slot) {
+                self.flush(slot)?;
                 self.fetch(slot)?;
                 fetched.push(slot);
             }
@@ -496,7 +519,9 @@ impl Fmu3Slave {
         Ok(())
     }
 
-    /// Sets array elements: each array touched is sent whole, once.
+    /// Sets array elements. Before initialization they are kept and each array is sent
+    /// whole when Initialization Mode is entered ([`Fmu3Slave::flush`]); after, each array
+    /// touched is read, patched and sent whole, once.
     fn set_elements<I: Copy>(
         &mut self,
         function: &'static str,
@@ -508,9 +533,7 @@ impl Fmu3Slave {
         for (x, vr) in values.iter().zip(vrs) {
             let (slot, k) = self.elements[vr];
             if !touched.contains(&slot) {
-                // Before initialization the FMU's values are the starts (getters are not
-                // allowed yet); after, the FMU may have changed them.
-                if self.initializing || !self.arrays[slot].known {
+                if self.initializing {
                     self.fetch(slot)?;
                 }
                 touched.push(slot);
@@ -522,10 +545,38 @@ impl Fmu3Slave {
                     vr: *vr,
                 });
             }
+            self.arrays[slot].defined[k] = true;
         }
         for slot in touched {
-            self.store(slot)?;
+            if self.initializing {
+                self.store(slot)?;
+            } else {
+                self.arrays[slot].pending = true;
+            }
         }
+        Ok(())
+    }
+
+    /// Sends array `slot` if it was set before initialization and not sent yet: whole; one
+    /// with elements neither set nor given a start only once the FMU can be read (in
+    /// Initialization Mode, where its fixed parameters may still be set), those read first.
+    fn flush(&mut self, slot: usize) -> Result<(), SlaveError> {
+        if !self.arrays[slot].pending {
+            return Ok(());
+        }
+        if !self.arrays[slot].defined.iter().all(|d| *d) {
+            if !self.initializing {
+                return Ok(());
+            }
+            let (mine, keep) = (
+                self.arrays[slot].shadow.clone(),
+                self.arrays[slot].defined.clone(),
+            );
+            self.fetch(slot)?;
+            merge(&mut self.arrays[slot].shadow, &mine, &keep);
+        }
+        self.store(slot)?;
+        self.arrays[slot].pending = false;
         Ok(())
     }
 
@@ -701,7 +752,10 @@ impl Slave for Fmu3Slave {
             "fmi3EnterInitializationMode",
         )?;
         let (start, stop) = self.experiment;
-        self.initializing = true;
+        // The arrays set as parameters go in the Instantiated state, as the others did.
+        for slot in 0..self.arrays.len() {
+            self.flush(slot)?;
+        }
         // SAFETY: instance is live; no tolerance (a fixed-step master).
         let s = unsafe {
             call(
@@ -713,7 +767,12 @@ impl Slave for Fmu3Slave {
                 stop.unwrap_or(0.0),
             )
         };
-        self.check("fmi3EnterInitializationMode", s)
+        self.check("fmi3EnterInitializationMode", s)?;
+        self.initializing = true;
+        for slot in 0..self.arrays.len() {
+            self.flush(slot)?;
+        }
+        Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), SlaveError> {
