@@ -40,6 +40,12 @@ pub enum ConnectionError {
         /// Why, when the model has the name but drape cannot use it (an FMI 3.0 array, …).
         note: String,
     },
+    #[error("connection {connection}: {endpoint} is {what}; drape does not connect FMI 3.0 arrays or their elements (set them with --set, record them with --columns)")]
+    ArrayEndpoint {
+        connection: String,
+        endpoint: String,
+        what: String,
+    },
     #[error("connection {connection}: {endpoint} has causality {causality}; a connection must start at an output")]
     StartNotOutput {
         connection: String,
@@ -179,6 +185,22 @@ pub enum Loops {
     Allow,
 }
 
+/// What an endpoint naming an FMI 3.0 array or one of its elements names (connections
+/// carry scalars, so both are refused).
+fn array_endpoint(
+    info: &crate::slave::ModelInfo,
+    variable: &str,
+    want: Causality,
+) -> Option<String> {
+    let array = info.array(variable).map(|a| (a, "an FMI 3.0 array"));
+    let (a, what) = array.or_else(|| {
+        let v = info.variable_as(variable, want)?;
+        info.element(v.vr)
+            .map(|(a, _)| (a, "an element of the FMI 3.0 array"))
+    })?;
+    Some(format!("{what} {}{}", a.var.name, a.dims_text(info)))
+}
+
 /// [`check`] with the treatment of loops given.
 pub fn check_with(
     components: &[ComponentDecl<'_>],
@@ -204,7 +226,16 @@ pub fn check_with(
                 });
                 return None;
             };
-            match components[ci].info.variable_as(&ep.variable, want) {
+            let info = components[ci].info;
+            if let Some(what) = array_endpoint(info, &ep.variable, want) {
+                errors.push(ConnectionError::ArrayEndpoint {
+                    connection: cname.clone(),
+                    endpoint: ep.to_string(),
+                    what,
+                });
+                return None;
+            }
+            match info.variable_as(&ep.variable, want) {
                 Some(v) => Some((ci, v)),
                 None => {
                     errors.push(ConnectionError::UnknownVariable {
