@@ -10,7 +10,17 @@
 //! * value references unique across types ([`crate::xml3::vr3`]), translated back to the
 //!   table's, and `time` ([`TIME_VR`]), read-only;
 //! * Enumerations through fmi3GetInt64/fmi3SetInt64, Integers through Int32;
-//! * `nValues` beside `nValueReferences` (equal: drape has no array variables);
+//! * `nValues` beside `nValueReferences`: equal, except that an FMI 3.0 array parameter
+//!   ([`crate::table::Shape::Array`]) counts its current length in fmi3GetFloat64 and
+//!   fmi3SetFloat64 (a call's `nValues` is the sum; another count is refused naming the
+//!   arrays and their lengths);
+//! * Configuration Mode (fmi3EnterConfigurationMode from Instantiated, fmi3ExitConfigurationMode
+//!   back) for FMUs with structural parameters: fmi3SetUInt64 sets them there and nowhere
+//!   else (at most [`crate::table::MAX_ARRAY_LEN`]), and resizes their arrays (new elements
+//!   0); fmi3GetUInt64 reads them in any state. Arrays are fixed parameters: set in
+//!   Instantiated or Initialization Mode, every element finite; the model reads them at
+//!   fmi3ExitInitializationMode like every parameter, and FMU states carry them. The FMI 2.0
+//!   build has neither (fmi2 calls on their value references are unknown ones);
 //! * fmi3DoStep's `terminateSimulation` (a model's [`crate::StepOutcome::Terminate`] or the
 //!   `terminate` fault) and `lastSuccessfulTime` (the instance time after the call);
 //! * every other function of the header returns fmi3Error with a log message: hosts such as
@@ -26,11 +36,11 @@ use crate::ffi::{
     install_panic_hook, null_arg, serialize_state, serialized_size, set_debug_logging,
     set_fmu_state, slice, slice_mut, with, CheckedTable, Handle, Kit, Linkage, HANDLE_MAGIC,
 };
-use crate::instance::{Instance, Version, NONE};
+use crate::instance::{Instance, Version, ANY_BUT_FATAL, NONE};
 use crate::logger::{Callback, Logger};
 use crate::model::Model;
 use crate::table::{Space, VarType};
-use crate::xml3::{from_vr3, TIME_VR};
+use crate::xml3::{from_vr3, structural_from_vr3, TIME_VR};
 use crate::Status;
 pub use drape_fmi3::abi::Fmi3Api;
 use drape_fmi3::abi::*;
@@ -92,6 +102,8 @@ enum Target {
     Time,
     /// The slot in the kind's space, and the FMI 2.0 value reference.
     Slot(usize, u32),
+    /// An FMI 3.0 array (Float64 only): its slot in `Values::arrays`.
+    Array(usize),
 }
 
 /// The FMI 3.0 value references of a call, checked against `kind`; the first bad one is
@@ -116,13 +128,17 @@ fn targets<M: Model>(
             out.push(Target::Time);
             continue;
         }
-        let slot = from_vr3(vr)
-            .filter(|(space, _)| *space == kind.space())
+        let in_space = from_vr3(vr).filter(|(space, _)| *space == kind.space());
+        let slot = in_space
             .and_then(|(space, vr2)| idx.slot(space, vr2).map(|s| (s, vr2)))
             .filter(|(s, _)| kind.accepts(idx.var_at(kind.space(), *s).ty));
-        match slot {
-            Some((s, vr2)) => out.push(Target::Slot(s, vr2)),
-            None => {
+        let array = in_space
+            .filter(|_| kind == Kind::Float64)
+            .and_then(|(_, vr2)| idx.array_slot(vr2));
+        match (slot, array) {
+            (Some((s, vr2)), _) => out.push(Target::Slot(s, vr2)),
+            (None, Some(a)) => out.push(Target::Array(a)),
+            (None, None) => {
                 inst.log.error(&format!(
                     "{func}: value reference {vr} is not a {} variable of this FMU",
                     kind.name()
@@ -134,14 +150,152 @@ fn targets<M: Model>(
     Some(out)
 }
 
-/// FMI 3.0's `nValues`: drape's variables are scalars, so it must equal `nValueReferences`.
+/// FMI 3.0's `nValues` for a type without arrays (all but Float64): `nValueReferences`.
 fn scalar_count<M: Model>(inst: &Instance<M>, func: &str, nvr: usize, nvalues: usize) -> bool {
     if nvr != nvalues {
         inst.log.error(&format!(
-            "{func}: nValues = {nvalues} differs from nValueReferences = {nvr} (every variable of this FMU is a scalar)"
+            "{func}: nValues = {nvalues} differs from nValueReferences = {nvr} (every variable of this type is a scalar)"
         ));
     }
     nvr == nvalues
+}
+
+/// FMI 3.0's `nValues` of a Float64 call: one per scalar, an array's current length; a
+/// mismatch is logged naming the arrays of the call and their lengths.
+fn float64_count<M: Model>(inst: &Instance<M>, func: &str, ts: &[Target], nvalues: usize) -> bool {
+    let len = |t: &Target| match t {
+        Target::Array(a) => inst.s.values.arrays[*a].len(),
+        _ => 1,
+    };
+    let n: usize = ts.iter().map(len).sum();
+    if n != nvalues {
+        let idx = inst.s.values.index();
+        let arrays: Vec<String> = ts
+            .iter()
+            .filter_map(|t| match t {
+                Target::Array(a) => Some(format!(
+                    "array `{}` has {} elements now",
+                    idx.arrays[*a].0.name,
+                    len(t)
+                )),
+                _ => None,
+            })
+            .collect();
+        let detail = if arrays.is_empty() {
+            "every variable named is a scalar".to_string()
+        } else {
+            arrays.join(", ")
+        };
+        inst.log.error(&format!(
+            "{func}: nValues = {nvalues} differs from the {n} values of the {} value reference(s) ({detail})",
+            ts.len()
+        ));
+    }
+    n == nvalues
+}
+
+/// fmi3GetFloat64: scalars, `time` and arrays (each its current length) in call order.
+unsafe fn get_float64<M: Model>(
+    c: fmi3Instance,
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    (out, nvalues): (*mut fmi3Float64, usize),
+) -> fmi3Status {
+    const F: &str = "fmi3GetFloat64";
+    with::<M>(c, F, |inst| {
+        let st = inst.begin_get(F);
+        if st > Status::Warning {
+            return st;
+        }
+        let Some(vrs) = slice(vr, nvr) else {
+            return null_arg(inst, F, "valueReferences");
+        };
+        let Some(ts) = targets(inst, F, Kind::Float64, vrs, false) else {
+            return Status::Error;
+        };
+        if !float64_count(inst, F, &ts, nvalues) {
+            return Status::Error;
+        }
+        let Some(out) = slice_mut(out, nvalues) else {
+            return null_arg(inst, F, "values");
+        };
+        let mut k = 0;
+        for t in ts {
+            match t {
+                Target::Time => out[k] = inst.s.time,
+                Target::Slot(s, _) => out[k] = inst.s.values.reals[s],
+                Target::Array(a) => {
+                    let x = &inst.s.values.arrays[a];
+                    out[k..k + x.len()].copy_from_slice(x);
+                    k += x.len();
+                    continue;
+                }
+            }
+            k += 1;
+        }
+        st
+    })
+}
+
+/// fmi3SetFloat64: scalars through the instance's Real setter (its fast path when the call
+/// names no array), arrays with them in one all-or-nothing call.
+unsafe fn set_float64<M: Model>(
+    c: fmi3Instance,
+    (vr, nvr): (*const fmi3ValueReference, usize),
+    (v, nvalues): (*const fmi3Float64, usize),
+) -> fmi3Status {
+    const F: &str = "fmi3SetFloat64";
+    with::<M>(c, F, |inst| {
+        let Some(vrs) = slice(vr, nvr) else {
+            return null_arg(inst, F, "valueReferences");
+        };
+        let Some(ts) = targets(inst, F, Kind::Float64, vrs, true) else {
+            return Status::Error;
+        };
+        if !float64_count(inst, F, &ts, nvalues) {
+            return Status::Error;
+        }
+        let Some(vals) = slice(v, nvalues) else {
+            return null_arg(inst, F, "values");
+        };
+        let (mut vr2, mut xs, mut arrays) = (Vec::with_capacity(nvr), Vec::new(), Vec::new());
+        let mut k = 0;
+        for t in ts {
+            match t {
+                Target::Slot(_, r) => {
+                    vr2.push(r);
+                    xs.push(vals[k]);
+                    k += 1;
+                }
+                Target::Array(a) => {
+                    let n = inst.s.values.arrays[a].len();
+                    arrays.push((a, &vals[k..k + n]));
+                    k += n;
+                }
+                Target::Time => return Status::Error,
+            }
+        }
+        if arrays.is_empty() {
+            inst.set_reals(F, &vr2, vals)
+        } else {
+            inst.set_reals_and_arrays(F, (&vr2, &xs), &arrays)
+        }
+    })
+}
+
+/// The structural-parameter slots of FMI 3.0 value references; the first unknown is logged.
+fn structural_targets<M: Model>(inst: &Instance<M>, func: &str, vrs: &[u32]) -> Option<Vec<usize>> {
+    let idx = inst.s.values.index();
+    vrs.iter()
+        .map(|&vr| {
+            let s = structural_from_vr3(vr).and_then(|r| idx.structural_slot(r));
+            if s.is_none() {
+                inst.log.error(&format!(
+                    "{func}: value reference {vr} is not a UInt64 (structural parameter) variable of this FMU"
+                ));
+            }
+            s
+        })
+        .collect()
 }
 
 /// A get call of `kind`: state check, arguments, then `read` for each variable.
@@ -220,7 +374,7 @@ unsafe fn set<M: Model, T: Copy, U>(
 fn slot_of(t: Target) -> usize {
     match t {
         Target::Slot(s, _) => s,
-        Target::Time => 0,
+        Target::Time | Target::Array(_) => 0,
     }
 }
 
@@ -496,17 +650,7 @@ impl<M: Model, L: Linkage> Fmi3Api for Kit<M, L> {
         out: *mut fmi3Float64,
         nvalues: usize,
     ) -> fmi3Status {
-        get::<M, f64>(
-            c,
-            "fmi3GetFloat64",
-            Kind::Float64,
-            (vr, nvr),
-            (out, nvalues),
-            |i, t| match t {
-                Target::Time => i.s.time,
-                Target::Slot(s, _) => i.s.values.reals[s],
-            },
-        )
+        get_float64::<M>(c, (vr, nvr), (out, nvalues))
     }
 
     no_such_type!(fmi3GetInt8, fmi3Int8, *mut fmi3Int8, "Int8");
@@ -550,7 +694,31 @@ impl<M: Model, L: Linkage> Fmi3Api for Kit<M, L> {
         )
     }
 
-    no_such_type!(fmi3GetUInt64, fmi3UInt64, *mut fmi3UInt64, "UInt64");
+    unsafe extern "C" fn fmi3GetUInt64(
+        c: fmi3Instance,
+        vr: *const fmi3ValueReference,
+        nvr: usize,
+        out: *mut fmi3UInt64,
+        nvalues: usize,
+    ) -> fmi3Status {
+        const F: &str = "fmi3GetUInt64";
+        with::<M>(c, F, |inst| {
+            // A structural parameter is a stored value: readable in every state.
+            if !inst.allowed(F, ANY_BUT_FATAL) || !scalar_count(inst, F, nvr, nvalues) {
+                return Status::Error;
+            }
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(out, nvr)) else {
+                return null_arg(inst, F, "valueReferences/values");
+            };
+            let Some(slots) = structural_targets(inst, F, vrs) else {
+                return Status::Error;
+            };
+            for (o, k) in out.iter_mut().zip(slots) {
+                *o = inst.s.values.structurals[k];
+            }
+            Status::Ok
+        })
+    }
 
     unsafe extern "C" fn fmi3GetBoolean(
         c: fmi3Instance,
@@ -643,16 +811,7 @@ impl<M: Model, L: Linkage> Fmi3Api for Kit<M, L> {
         v: *const fmi3Float64,
         nvalues: usize,
     ) -> fmi3Status {
-        const F: &str = "fmi3SetFloat64";
-        set::<M, f64, f64>(
-            c,
-            F,
-            Kind::Float64,
-            (vr, nvr),
-            (v, nvalues),
-            |_, x| Ok(x),
-            |i, vrs, xs| i.set_reals(F, vrs, xs),
-        )
+        set_float64::<M>(c, (vr, nvr), (v, nvalues))
     }
 
     no_such_type!(fmi3SetInt8, fmi3Int8, *const fmi3Int8, "Int8");
@@ -703,7 +862,27 @@ impl<M: Model, L: Linkage> Fmi3Api for Kit<M, L> {
         )
     }
 
-    no_such_type!(fmi3SetUInt64, fmi3UInt64, *const fmi3UInt64, "UInt64");
+    unsafe extern "C" fn fmi3SetUInt64(
+        c: fmi3Instance,
+        vr: *const fmi3ValueReference,
+        nvr: usize,
+        v: *const fmi3UInt64,
+        nvalues: usize,
+    ) -> fmi3Status {
+        const F: &str = "fmi3SetUInt64";
+        with::<M>(c, F, |inst| {
+            if !scalar_count(inst, F, nvr, nvalues) {
+                return Status::Error;
+            }
+            let (Some(vrs), Some(vals)) = (slice(vr, nvr), slice(v, nvr)) else {
+                return null_arg(inst, F, "valueReferences/values");
+            };
+            let Some(slots) = structural_targets(inst, F, vrs) else {
+                return Status::Error;
+            };
+            inst.set_structurals(F, &slots, vals)
+        })
+    }
 
     unsafe extern "C" fn fmi3SetBoolean(
         c: fmi3Instance,
@@ -853,14 +1032,25 @@ impl<M: Model, L: Linkage> Fmi3Api for Kit<M, L> {
         "providesAdjointDerivatives is false in modelDescription.xml"
     );
 
-    unsupported3!(
-        fmi3EnterConfigurationMode(),
-        "it has no structural parameters"
-    );
-    unsupported3!(
-        fmi3ExitConfigurationMode(),
-        "it has no structural parameters"
-    );
+    unsafe extern "C" fn fmi3EnterConfigurationMode(c: fmi3Instance) -> fmi3Status {
+        const F: &str = "fmi3EnterConfigurationMode";
+        with::<M>(c, F, |inst| {
+            if !M::TABLE.has_arrays() {
+                return not_supported(inst, F, "it has no structural parameters");
+            }
+            inst.enter_configuration_mode(F)
+        })
+    }
+
+    unsafe extern "C" fn fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status {
+        const F: &str = "fmi3ExitConfigurationMode";
+        with::<M>(c, F, |inst| {
+            if !M::TABLE.has_arrays() {
+                return not_supported(inst, F, "it has no structural parameters");
+            }
+            inst.exit_configuration_mode(F)
+        })
+    }
 
     unsupported3!(
         fmi3GetIntervalDecimal(

@@ -10,7 +10,7 @@
 
 use crate::logger::Logger;
 use crate::model::{Ctx, Model, ModelError, StepOutcome, MAX_WORK_PER_STEP};
-use crate::table::{Causality, Space, Var, VarType, Variability, FAULT_INJECTION};
+use crate::table::{Causality, Space, Var, VarType, Variability, FAULT_INJECTION, MAX_ARRAY_LEN};
 use crate::values::Values;
 use crate::Status;
 use serde::{Deserialize, Serialize};
@@ -27,6 +27,9 @@ pub enum FmuState {
     Terminated,
     Error,
     Fatal,
+    /// FMI 3.0 only (fmi3EnterConfigurationMode from Instantiated, fmi3ExitConfigurationMode
+    /// back): the structural parameters may be set.
+    ConfigurationMode,
 }
 
 /// Which states a function may be called in.
@@ -52,12 +55,14 @@ macro_rules! allowed {
 use FmuState::*;
 pub(crate) const ANY_BUT_FATAL: Allowed = allowed!(
     Instantiated,
+    ConfigurationMode,
     InitializationMode,
     StepComplete,
     StepFailed,
     Terminated,
     Error,
 );
+pub(crate) const ONLY_CONFIGURATION: Allowed = allowed!(ConfigurationMode);
 pub(crate) const GETTERS: Allowed = allowed!(
     InitializationMode,
     StepComplete,
@@ -397,6 +402,101 @@ impl<M: Model> Instance<M> {
             );
         }
         st
+    }
+
+    /// fmi3EnterConfigurationMode: from Instantiated, for the structural parameters.
+    pub(crate) fn enter_configuration_mode(&mut self, func: &str) -> Status {
+        if !self.allowed(func, ONLY_INSTANTIATED) {
+            return Status::Error;
+        }
+        self.s.state = ConfigurationMode;
+        Status::Ok
+    }
+
+    /// fmi3ExitConfigurationMode: back to Instantiated, the arrays at their new lengths.
+    pub(crate) fn exit_configuration_mode(&mut self, func: &str) -> Status {
+        if !self.allowed(func, ONLY_CONFIGURATION) {
+            return Status::Error;
+        }
+        self.s.state = Instantiated;
+        self.s.outputs_stale = true;
+        Status::Ok
+    }
+
+    /// Set structural parameters (table slots `slots`) in Configuration Mode only (FMI 3.0:
+    /// a fixed structural parameter changes there and nowhere else); each at most
+    /// [`MAX_ARRAY_LEN`]. All checked before any is set.
+    pub(crate) fn set_structurals(&mut self, func: &str, slots: &[usize], vals: &[u64]) -> Status {
+        let idx = self.s.values.index_arc();
+        let Some(idx) = idx else {
+            return Status::Error;
+        };
+        for (&k, &n) in slots.iter().zip(vals) {
+            let v = idx.structurals[k];
+            let why = if self.s.state != ConfigurationMode {
+                Some(format!(
+                    "is a structural parameter: it can only be set in Configuration Mode (fmi3EnterConfigurationMode after instantiation), not in state {:?}",
+                    self.s.state
+                ))
+            } else if n > MAX_ARRAY_LEN {
+                Some(format!(
+                    "{n} is above the largest array length {MAX_ARRAY_LEN}"
+                ))
+            } else {
+                None
+            };
+            if let Some(w) = why {
+                let _ = self.allowed(func, ANY_BUT_FATAL);
+                self.log
+                    .error(&format!("{func}: {}", bad_value(v.name, &w)));
+                return Status::Error;
+            }
+        }
+        self.log.call(func);
+        for (&k, &n) in slots.iter().zip(vals) {
+            self.s.values.set_uint64(idx.structurals[k], n);
+        }
+        Status::Ok
+    }
+
+    /// Set FMI 3.0 arrays (slots `arrays`, each with its part of `vals`) and scalar Reals
+    /// (`vrs`, `xs`) of one fmi3SetFloat64 call: arrays are fixed parameters (before the end
+    /// of initialization, every element finite); nothing is set unless everything may be.
+    pub(crate) fn set_reals_and_arrays(
+        &mut self,
+        func: &str,
+        (vrs, xs): (&[u32], &[f64]),
+        arrays: &[(usize, &[f64])],
+    ) -> Status {
+        if !self.allowed(func, SETTERS) {
+            return Status::Error;
+        }
+        let idx = self.s.values.index_arc();
+        let Some(idx) = idx else {
+            return Status::Error;
+        };
+        for &(k, x) in arrays {
+            let v = idx.arrays[k].0;
+            let why = if self.s.state == StepComplete {
+                Some("is a fixed parameter and cannot be set after initialization".to_string())
+            } else {
+                x.iter()
+                    .position(|e| !e.is_finite())
+                    .map(|i| format!("element {i} = {} is not finite", x[i]))
+            };
+            if let Some(w) = why {
+                self.log
+                    .error(&format!("{func}: {}", bad_value(v.name, &w)));
+                return Status::Error;
+            }
+        }
+        if !vrs.is_empty() && self.set_reals(func, vrs, xs) > Status::Warning {
+            return Status::Error;
+        }
+        for &(k, x) in arrays {
+            self.s.values.set_real_array(idx.arrays[k].0, x);
+        }
+        self.after_set(func, true)
     }
 
     pub(crate) fn terminate(&mut self) -> Status {

@@ -37,8 +37,8 @@ pub use instance::{parse_fault, Fault, FaultKind, FmuState};
 pub use logger::Logger;
 pub use model::{Ctx, Model, ModelError, StepOutcome, MAX_WORK_PER_STEP};
 pub use table::{
-    Causality, DefaultExperiment, Dep, DepKind, EnumType, Initial, Space, Start, Table, TableError,
-    Var, VarType, Variability, FAULT_INJECTION,
+    Causality, DefaultExperiment, Dep, DepKind, EnumType, Initial, Shape, Space, Start, Table,
+    TableError, Var, VarType, Variability, FAULT_INJECTION, MAX_ARRAY_LEN,
 };
 pub use values::Values;
 

@@ -120,7 +120,23 @@ impl Dep {
     }
 }
 
-/// One scalar variable. Build with the `const fn` constructors and modifiers.
+/// What a variable holds: FMI 2.0 knows scalars only; the other two exist in the FMI 3.0
+/// build only (left out of the FMI 2.0 XML, its GUID and the fmi2 functions).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    Scalar,
+    /// A UInt64 structural parameter (`causality="structuralParameter"`, fixed, start 0):
+    /// the length of the arrays that name it. Set in Configuration Mode only.
+    Structural,
+    /// A 1-D Float64 fixed parameter whose length is the structural parameter given.
+    Array(&'static Var),
+}
+
+/// Most elements an array may have (8 MB of f64): a structural parameter above it is refused,
+/// so no host can make the FMU allocate without bound.
+pub const MAX_ARRAY_LEN: u64 = 1 << 20;
+
+/// One variable. Build with the `const fn` constructors and modifiers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Var {
     pub vr: u32,
@@ -143,6 +159,8 @@ pub struct Var {
     /// inputs set in Initialization Mode). Written to ModelStructure/InitialUnknowns.
     /// Both lists name inputs only (see docs/architecture.md, "Dependencies").
     pub initial_deps: &'static [Dep],
+    /// Scalar, or one of the FMI 3.0-only kinds.
+    pub shape: Shape,
 }
 
 impl Var {
@@ -162,6 +180,7 @@ impl Var {
             max: None,
             output_deps: &[],
             initial_deps: &[],
+            shape: Shape::Scalar,
         }
     }
     pub const fn real(vr: u32, name: &'static str) -> Var {
@@ -186,6 +205,40 @@ impl Var {
         let mut v = Var::base(vr, name, VarType::Enumeration(ty));
         v.variability = Variability::Discrete;
         v
+    }
+
+    /// An FMI 3.0 structural parameter: a UInt64, fixed, start 0, the length of the arrays
+    /// that name it ([`Var::real_array`]). Its value reference lives in its own FMI 3.0
+    /// space ([`crate::xml3::vr3`]); FMI 2.0 does not see it.
+    pub const fn structural(vr: u32, name: &'static str) -> Var {
+        let mut v = Var::base(vr, name, VarType::Integer).parameter();
+        v.start = Start::Integer(0);
+        v.shape = Shape::Structural;
+        v
+    }
+
+    /// An FMI 3.0 Float64 array parameter (fixed) of `len` elements, `len` a
+    /// [`Var::structural`] of the same table; its value reference is a Real one. Until a host
+    /// sets it, its elements are 0. FMI 2.0 does not see it.
+    pub const fn real_array(vr: u32, name: &'static str, len: &'static Var) -> Var {
+        let mut v = Var::base(vr, name, VarType::Real).parameter();
+        v.shape = Shape::Array(len);
+        v
+    }
+
+    /// Whether FMI 2.0 sees this variable (the FMI 3.0-only shapes are not scalars).
+    #[inline]
+    pub const fn is_scalar(&self) -> bool {
+        matches!(self.shape, Shape::Scalar)
+    }
+
+    /// The name of this variable's FMI 3.0 value-reference space (FMI 2.0's for scalars and
+    /// arrays, `UInt64` for structural parameters): value references are unique within one.
+    pub fn vr_space_name(&self) -> &'static str {
+        match self.shape {
+            Shape::Structural => "UInt64",
+            _ => self.space().name(),
+        }
     }
 
     /// An Enumeration of the Rust enum `E` ([`crate::fmi_enum!`]), starting at `E::DEFAULT`.
@@ -369,17 +422,44 @@ pub enum TableError {
         name: &'static str,
         ty: &'static str,
     },
+    #[error("array `{name}`: its length `{len}` is not a variable of this table")]
+    LengthNotInTable {
+        name: &'static str,
+        len: &'static str,
+    },
+    #[error("array `{name}`: its length `{len}` is not a structural parameter (Var::structural)")]
+    LengthNotStructural {
+        name: &'static str,
+        len: &'static str,
+    },
+    #[error("array `{name}`: {reason}")]
+    BadArray {
+        name: &'static str,
+        reason: &'static str,
+    },
+    #[error("structural parameter `{name}`: {reason}")]
+    BadStructural {
+        name: &'static str,
+        reason: &'static str,
+    },
 }
 
 impl Table {
-    /// The table's variables followed by the kit's own.
+    /// The FMI 2.0 view: the table's scalar variables followed by the kit's own.
     pub fn all_variables(&self) -> impl Iterator<Item = &Var> {
+        self.fmi3_variables().filter(|v| v.is_scalar())
+    }
+
+    /// The FMI 3.0 view: every variable of the table (structural parameters and arrays
+    /// included) followed by the kit's own.
+    pub fn fmi3_variables(&self) -> impl Iterator<Item = &Var> {
         self.variables
             .iter()
             .chain(std::iter::once(&FAULT_INJECTION))
     }
 
-    /// Check the table against the FMI 2.0 rules the kit relies on.
+    /// Check the table against the FMI 2.0 rules the kit relies on, and its FMI 3.0-only
+    /// variables against theirs ([`Table::validate_shape`]).
     pub fn validate(&self) -> Result<(), TableError> {
         let mut seen: Vec<&Var> = Vec::new();
         for v in self.variables {
@@ -390,21 +470,27 @@ impl Table {
                 });
             }
         }
-        for v in self.all_variables() {
+        for v in self.fmi3_variables() {
             for o in &seen {
                 if o.name == v.name {
                     return Err(TableError::DuplicateName(v.name));
                 }
-                if o.vr == v.vr && o.space() == v.space() {
+                if o.vr == v.vr && o.vr_space_name() == v.vr_space_name() {
                     return Err(TableError::DuplicateVr {
                         name: v.name,
                         other: o.name,
-                        space: v.space().name(),
+                        space: v.vr_space_name(),
                         vr: v.vr,
                     });
                 }
             }
             seen.push(v);
+            self.validate_shape(v)?;
+            self.validate_deps(v)?;
+            self.validate_display_unit(v)?;
+            if !v.is_scalar() {
+                continue;
+            }
             let needs_start = matches!(v.causality, Causality::Parameter | Causality::Input)
                 || v.initial == Some(Initial::Exact)
                 || v.initial == Some(Initial::Approx);
@@ -467,22 +553,6 @@ impl Table {
                     reason: "only Real variables can be continuous",
                 });
             }
-            if let (Some(d), Some(u)) = (v.display_unit, v.unit) {
-                if !u.display.iter().any(|du| du.name == d) {
-                    return Err(TableError::UnknownDisplayUnit {
-                        name: v.name,
-                        display: d,
-                        unit: u.name,
-                    });
-                }
-            }
-            if v.display_unit.is_some() && v.unit.is_none() {
-                return Err(TableError::Invalid {
-                    name: v.name,
-                    reason: "a display unit needs a unit",
-                });
-            }
-            self.validate_deps(v)?;
             if let Start::Real(x) = v.start {
                 if !x.is_finite() {
                     return Err(TableError::Invalid {
@@ -497,6 +567,88 @@ impl Table {
                     });
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The FMI 3.0-only kinds: an array is a unit-only fixed Real parameter whose length is a
+    /// structural parameter of this table; a structural parameter is what
+    /// [`Var::structural`] makes and is the length of some array.
+    fn validate_shape(&self, v: &Var) -> Result<(), TableError> {
+        let fixed_param =
+            v.causality == Causality::Parameter && v.variability == Variability::Fixed;
+        match v.shape {
+            Shape::Scalar => Ok(()),
+            Shape::Array(len) => {
+                let bad = |reason| TableError::BadArray {
+                    name: v.name,
+                    reason,
+                };
+                if v.ty != VarType::Real {
+                    return Err(bad("only Float64 (Real) arrays are supported"));
+                }
+                if !fixed_param || v.initial != Some(Initial::Exact) {
+                    return Err(bad("an array must be a fixed parameter"));
+                }
+                if v.start != Start::None || v.min.is_some() || v.max.is_some() {
+                    return Err(bad(
+                        "an array has no start, min or max (its length starts at 0)",
+                    ));
+                }
+                if !self.variables.iter().any(|x| x == len) {
+                    return Err(TableError::LengthNotInTable {
+                        name: v.name,
+                        len: len.name,
+                    });
+                }
+                if len.shape != Shape::Structural {
+                    return Err(TableError::LengthNotStructural {
+                        name: v.name,
+                        len: len.name,
+                    });
+                }
+                Ok(())
+            }
+            Shape::Structural => {
+                let bad = |reason| TableError::BadStructural {
+                    name: v.name,
+                    reason,
+                };
+                if v.ty != VarType::Integer || !fixed_param || v.start != Start::Integer(0) {
+                    return Err(bad(
+                        "must be a fixed Integer parameter starting at 0 (Var::structural)",
+                    ));
+                }
+                if v.unit.is_some() || v.min.is_some() || v.max.is_some() {
+                    return Err(bad("has no unit, min or max"));
+                }
+                if !self
+                    .variables
+                    .iter()
+                    .any(|a| matches!(a.shape, Shape::Array(l) if l == v))
+                {
+                    return Err(bad("no array of this table has it as its length"));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn validate_display_unit(&self, v: &Var) -> Result<(), TableError> {
+        if let (Some(d), Some(u)) = (v.display_unit, v.unit) {
+            if !u.display.iter().any(|du| du.name == d) {
+                return Err(TableError::UnknownDisplayUnit {
+                    name: v.name,
+                    display: d,
+                    unit: u.name,
+                });
+            }
+        }
+        if v.display_unit.is_some() && v.unit.is_none() {
+            return Err(TableError::Invalid {
+                name: v.name,
+                reason: "a display unit needs a unit",
+            });
         }
         Ok(())
     }
@@ -542,8 +694,13 @@ impl Table {
             .map(|i| i + 1)
     }
 
-    /// Find a variable by name.
+    /// Find a scalar variable by name (the FMI 2.0 view).
     pub fn by_name(&self, name: &str) -> Option<&Var> {
         self.all_variables().find(|v| v.name == name)
+    }
+
+    /// Whether the table has FMI 3.0 arrays.
+    pub fn has_arrays(&self) -> bool {
+        self.variables.iter().any(|v| !v.is_scalar())
     }
 }

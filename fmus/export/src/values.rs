@@ -1,6 +1,6 @@
 //! The current value of every variable of one instance, indexed by value reference.
 
-use crate::table::{Space, Start, Table, Var};
+use crate::table::{Shape, Space, Start, Table, Var};
 use serde::{Deserialize, Serialize};
 
 const NONE: u32 = u32::MAX;
@@ -42,6 +42,11 @@ pub(crate) struct Index {
     pub(crate) vars: [Vec<&'static Var>; 4],
     /// Each slot's permission bits (`SET_*`, `HAS_BOUNDS`, `IS_PARAM`), per space.
     flags: [Vec<u8>; 4],
+    /// The FMI 3.0 structural parameters, in table order (slots of `Values::structurals`).
+    pub(crate) structurals: Vec<&'static Var>,
+    /// The FMI 3.0 arrays, in table order (slots of `Values::arrays`), each with the slot of
+    /// its length.
+    pub(crate) arrays: Vec<(&'static Var, usize)>,
 }
 
 #[inline]
@@ -88,6 +93,17 @@ impl Index {
     pub(crate) fn var(&self, s: Space, vr: u32) -> Option<&'static Var> {
         self.slot(s, vr).map(|i| self.vars[space_idx(s)][i])
     }
+
+    /// Slot of the structural parameter with (table) value reference `vr`.
+    pub(crate) fn structural_slot(&self, vr: u32) -> Option<usize> {
+        self.structurals.iter().position(|v| v.vr == vr)
+    }
+
+    /// Slot of the array with (Real) value reference `vr`.
+    #[inline]
+    pub(crate) fn array_slot(&self, vr: u32) -> Option<usize> {
+        self.arrays.iter().position(|(v, _)| v.vr == vr)
+    }
 }
 
 /// Variable values of one instance. Models read parameters and inputs and write outputs here.
@@ -97,6 +113,10 @@ pub struct Values {
     pub(crate) integers: Vec<i32>,
     pub(crate) booleans: Vec<bool>,
     pub(crate) strings: Vec<String>,
+    /// FMI 3.0 structural parameters (array lengths), by [`Index::structurals`] slot.
+    pub(crate) structurals: Vec<u64>,
+    /// FMI 3.0 arrays, by [`Index::arrays`] slot; each as long as its structural parameter.
+    pub(crate) arrays: Vec<Vec<f64>>,
     #[serde(skip)]
     index: Option<std::sync::Arc<Index>>,
 }
@@ -108,6 +128,8 @@ impl PartialEq for Values {
             && self.integers == o.integers
             && self.booleans == o.booleans
             && self.strings == o.strings
+            && self.structurals == o.structurals
+            && self.arrays == o.arrays
     }
 }
 
@@ -121,6 +143,8 @@ impl Values {
             integers: Vec::new(),
             booleans: Vec::new(),
             strings: Vec::new(),
+            structurals: Vec::new(),
+            arrays: Vec::new(),
             index: None,
         };
         let all: Vec<&'static Var> = table
@@ -128,7 +152,25 @@ impl Values {
             .iter()
             .chain(std::iter::once(&crate::table::FAULT_INJECTION))
             .collect();
-        for var in all {
+        let structurals: Vec<&'static Var> = all
+            .iter()
+            .copied()
+            .filter(|v| v.shape == Shape::Structural)
+            .collect();
+        // An array whose length is not a structural of the table is refused by
+        // Table::validate before any instance exists; slot 0 keeps this total.
+        let arrays: Vec<(&'static Var, usize)> = all
+            .iter()
+            .filter_map(|v| match v.shape {
+                Shape::Array(len) => {
+                    Some((*v, structurals.iter().position(|s| *s == len).unwrap_or(0)))
+                }
+                _ => None,
+            })
+            .collect();
+        v.structurals = vec![0; structurals.len()];
+        v.arrays = vec![Vec::new(); arrays.len()];
+        for var in all.into_iter().filter(|v| v.is_scalar()) {
             let si = space_idx(var.space());
             let slot = vars[si].len() as u32;
             let map = &mut maps[si];
@@ -157,6 +199,8 @@ impl Values {
             string,
             vars,
             flags,
+            structurals,
+            arrays,
         }));
         v
     }
@@ -235,6 +279,49 @@ impl Values {
         let i = self.slot(v, Space::Boolean);
         self.booleans[i] = x;
     }
+    /// Value of an FMI 3.0 structural parameter (0 in the FMI 2.0 build, which has none).
+    pub fn uint64(&self, v: &Var) -> u64 {
+        match self.index().structural_slot(v.vr) {
+            Some(i) if v.shape == Shape::Structural => self.structurals[i],
+            _ => not_in_table(v, Space::Integer),
+        }
+    }
+    /// Elements of an FMI 3.0 array (empty until its length is set).
+    pub fn real_array(&self, v: &Var) -> &[f64] {
+        match self.index().array_slot(v.vr) {
+            Some(i) if matches!(v.shape, Shape::Array(_)) => &self.arrays[i],
+            _ => not_in_table(v, Space::Real),
+        }
+    }
+    /// Set an FMI 3.0 structural parameter; its arrays take the new length (new elements
+    /// 0, kept ones unchanged).
+    pub fn set_uint64(&mut self, v: &Var, n: u64) {
+        let Some(i) = self.index().structural_slot(v.vr) else {
+            not_in_table(v, Space::Integer)
+        };
+        self.structurals[i] = n;
+        let len = usize::try_from(n).unwrap_or(usize::MAX);
+        let idx = self.index.clone();
+        if let Some(idx) = idx {
+            for (k, (_, l)) in idx.arrays.iter().enumerate() {
+                if *l == i {
+                    self.arrays[k].resize(len, 0.0);
+                }
+            }
+        }
+    }
+    /// Set an FMI 3.0 array; `x` must have its current length (the kit checks it first).
+    pub fn set_real_array(&mut self, v: &Var, x: &[f64]) {
+        let Some(i) = self.index().array_slot(v.vr) else {
+            not_in_table(v, Space::Real)
+        };
+        let a = &mut self.arrays[i];
+        if a.len() == x.len() {
+            a.copy_from_slice(x);
+        } else {
+            bad_length(v, a.len(), x.len())
+        }
+    }
     pub fn string(&self, v: &Var) -> &str {
         &self.strings[self.slot(v, Space::String)]
     }
@@ -248,6 +335,15 @@ impl Values {
 #[inline(never)]
 fn no_index() -> ! {
     panic!("drape-export: Values used without an index (internal error)")
+}
+
+#[cold]
+#[inline(never)]
+fn bad_length(v: &Var, len: usize, got: usize) -> ! {
+    panic!(
+        "drape-export: array `{}` has {len} elements, set with {got} (model bug)",
+        v.name
+    )
 }
 
 #[cold]

@@ -35,9 +35,10 @@ pub(crate) fn fmt_real(x: f64) -> String {
     format!("{x}")
 }
 
-pub(crate) fn units_used(table: &Table) -> Vec<&'static Unit> {
+/// The units of `vars` (a table's FMI 2.0 or FMI 3.0 view), by name.
+pub(crate) fn units_used<'a>(vars: impl Iterator<Item = &'a Var>) -> Vec<&'static Unit> {
     let mut out: Vec<&'static Unit> = Vec::new();
-    for v in table.all_variables() {
+    for v in vars {
         if let Some(u) = v.unit {
             if !out.iter().any(|o| o.name == u.name) {
                 out.push(u);
@@ -124,9 +125,8 @@ fn type_element(v: &Var) -> &'static str {
     v.ty.base().name()
 }
 
-/// `<UnitDefinitions>` of the units `table` uses (the same element in FMI 2.0 and 3.0).
-pub(crate) fn unit_definitions(w: &mut W, table: &Table) {
-    let units = units_used(table);
+/// `<UnitDefinitions>` of `units` (the same element in FMI 2.0 and 3.0).
+pub(crate) fn unit_definitions(w: &mut W, units: Vec<&'static Unit>) {
     if !units.is_empty() {
         start(w, "UnitDefinitions", &[]);
         for u in units {
@@ -207,7 +207,7 @@ fn generate_with_guid(table: &Table, guid: &str) -> String {
             ("providesDirectionalDerivative", "false".into()),
         ],
     );
-    unit_definitions(&mut w, table);
+    unit_definitions(&mut w, units_used(table.all_variables()));
     if !table.enum_types.is_empty() {
         start(&mut w, "TypeDefinitions", &[]);
         for e in table.enum_types {

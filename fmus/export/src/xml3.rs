@@ -9,13 +9,20 @@
 //!   [`vr3`] = its type space's offset + its FMI 2.0 value reference (Reals keep theirs);
 //! * the one `causality="independent"` variable FMI 3.0 requires, `time`, at [`TIME_VR`];
 //! * FMI 3.0 types: Real → Float64, Integer → Int32, Enumeration → Enumeration (Int64 in the
-//!   C API), Boolean, String.
+//!   C API), Boolean, String;
+//! * what only FMI 3.0 has ([`crate::table::Shape`]): a structural parameter is a
+//!   `<UInt64 causality="structuralParameter" variability="fixed" start="0">` whose value
+//!   reference is in a fifth space, [`STRUCTURAL_OFFSET`] + its table value reference; an
+//!   array is a `<Float64>` fixed parameter (a Real value reference, unique among the Reals)
+//!   with an empty start (its length starts at 0) and a `<Dimension valueReference>` naming
+//!   its structural parameter. Neither is an unknown of the ModelStructure (FMI 3.0 lists
+//!   outputs, derivatives, event indicators and calculated parameters there).
 //!
 //! The instantiation token is the SHA-256 of the XML written with an empty token, like the
 //! FMI 2.0 GUID; the two XMLs differ, so token and GUID differ.
 
-use crate::table::{Causality, Dep, Initial, Space, Start, Table, Var, VarType};
-use crate::xml::{self, empty, end, fmt_real, start, unit_definitions, W};
+use crate::table::{Causality, Dep, Initial, Shape, Space, Start, Table, Var, VarType};
+use crate::xml::{self, empty, end, fmt_real, start, unit_definitions, units_used, W};
 use crate::xml::{guid_format, LOG_CATEGORIES};
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
@@ -24,9 +31,12 @@ use quick_xml::Writer;
 pub const TIME_VR: u32 = 0;
 
 /// FMI 3.0 value references of one type space are `SPACE_STRIDE · k + vr` (k: Real 0,
-/// Integer and Enumeration 1, Boolean 2, String 3); every FMI 2.0 value reference of a
-/// table is below it ([`check`]).
+/// Integer and Enumeration 1, Boolean 2, String 3, UInt64 structural parameters 4); every
+/// table value reference is below it ([`check`]).
 pub const SPACE_STRIDE: u32 = 1_000_000;
+
+/// The offset of the FMI 3.0 structural parameters' value references (k = 4).
+pub const STRUCTURAL_OFFSET: u32 = 4 * SPACE_STRIDE;
 
 const SPACES: [Space; 4] = [Space::Real, Space::Integer, Space::Boolean, Space::String];
 
@@ -41,7 +51,15 @@ fn space_offset(space: Space) -> u32 {
 
 /// The FMI 3.0 value reference of `v`.
 pub fn vr3(v: &Var) -> u32 {
-    space_offset(v.space()) + v.vr
+    match v.shape {
+        Shape::Structural => STRUCTURAL_OFFSET + v.vr,
+        _ => space_offset(v.space()) + v.vr,
+    }
+}
+
+/// The table value reference of a structural parameter behind an FMI 3.0 one, if in its space.
+pub fn structural_from_vr3(vr: u32) -> Option<u32> {
+    (vr / SPACE_STRIDE == 4).then_some(vr % SPACE_STRIDE)
 }
 
 /// The type space and FMI 2.0 value reference behind an FMI 3.0 value reference (`None` for
@@ -54,7 +72,7 @@ pub fn from_vr3(vr: u32) -> Option<(Space, u32)> {
 /// Whether the FMI 3.0 numbering works for `table`: every value reference below
 /// [`SPACE_STRIDE`], none on [`TIME_VR`], and no variable called `time`.
 pub fn check(table: &Table) -> Result<(), String> {
-    for v in table.all_variables() {
+    for v in table.fmi3_variables() {
         if v.vr >= SPACE_STRIDE {
             return Err(format!(
                 "variable `{}`: value reference {} is not below {SPACE_STRIDE} (the FMI 3.0 numbering)",
@@ -72,6 +90,9 @@ pub fn check(table: &Table) -> Result<(), String> {
 }
 
 fn element(v: &Var) -> &'static str {
+    if v.shape == Shape::Structural {
+        return "UInt64";
+    }
     match v.ty {
         VarType::Real => "Float64",
         VarType::Integer => "Int32",
@@ -84,6 +105,19 @@ fn element(v: &Var) -> &'static str {
 /// FMI 2.0's variable and type attributes on one element, with the FMI 3.0 value reference;
 /// a String's start is a child element here (`variable`), not an attribute.
 fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
+    if v.shape == Shape::Structural {
+        let mut a = vec![
+            ("name", v.name.to_string()),
+            ("valueReference", vr3(v).to_string()),
+        ];
+        if !v.description.is_empty() {
+            a.push(("description", v.description.to_string()));
+        }
+        a.push(("causality", "structuralParameter".into()));
+        a.push(("variability", "fixed".into()));
+        a.push(("start", "0".into()));
+        return a;
+    }
     let mut a = xml::var_attrs(v, vr3(v));
     let string_start = matches!(v.start, Start::String(_));
     a.extend(
@@ -95,7 +129,14 @@ fn var_attrs(v: &Var) -> Vec<(&'static str, String)> {
 }
 
 fn variable(w: &mut W, v: &Var) {
-    if let Start::String(s) = v.start {
+    if let Shape::Array(len) = v.shape {
+        // initial="exact" needs a start: the empty list, the length's start being 0.
+        let mut a = var_attrs(v);
+        a.push(("start", String::new()));
+        start(w, element(v), &a);
+        empty(w, "Dimension", &[("valueReference", vr3(len).to_string())]);
+        end(w, element(v));
+    } else if let Start::String(s) = v.start {
         start(w, element(v), &var_attrs(v));
         empty(w, "Start", &[("value", s.to_string())]);
         end(w, element(v));
@@ -185,7 +226,7 @@ fn type_definitions(w: &mut W, table: &Table) {
 
 fn model_structure(w: &mut W, table: &Table) {
     start(w, "ModelStructure", &[]);
-    let vars: Vec<&Var> = table.all_variables().collect();
+    let vars: Vec<&Var> = table.fmi3_variables().collect();
     for v in vars.iter().filter(|v| v.causality == Causality::Output) {
         empty(w, "Output", &unknown_attrs(v, v.output_deps));
     }
@@ -203,7 +244,7 @@ fn model_structure(w: &mut W, table: &Table) {
 fn generate_with_token(table: &Table, token: &str) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     header(&mut w, table, token);
-    unit_definitions(&mut w, table);
+    unit_definitions(&mut w, units_used(table.fmi3_variables()));
     type_definitions(&mut w, table);
     start(&mut w, "LogCategories", &[]);
     for (n, d) in LOG_CATEGORIES {
@@ -237,7 +278,7 @@ fn generate_with_token(table: &Table, token: &str) -> String {
             ("variability", "continuous".into()),
         ],
     );
-    for v in table.all_variables() {
+    for v in table.fmi3_variables() {
         variable(&mut w, v);
     }
     end(&mut w, "ModelVariables");
