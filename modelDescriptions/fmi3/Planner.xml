@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="Planner" instantiationToken="{85d85080-be30-c360-c2e1-bcdd912ea11a}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="Planner" instantiationToken="{18405eed-a6c6-1a3f-a00f-c95ece8c1c02}" description="Depth setpoint: constant depth, constant altitude, or the smoothed predictive planner of §V (eqs 16-21)" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="Planner" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="1/s2">
@@ -113,6 +113,13 @@
     <Float64 name="map_bias_window" valueReference="130" description="optimal: time constant of the online offset measured seafloor − map (clamped to ±map_error)" causality="parameter" variability="fixed" initial="exact" unit="s" start="600"/>
     <Float64 name="replan_period" valueReference="131" description="optimal: period of the QP updates; &gt;= plan_dt, horizon_distance &gt;= 2 speed replan_period" causality="parameter" variability="fixed" initial="exact" unit="s" start="60"/>
     <Float64 name="map_clearance" valueReference="132" description="optimal: lowest planned altitude above map − map_error; its safety layer engages at map_clearance − safety_margin" causality="parameter" variability="fixed" initial="exact" unit="m" start="10"/>
+    <UInt64 name="prior_map_n" valueReference="4000001" description="optimal (FMI 3.0): number of nodes of prior_map_x and prior_map_depth; 0 = none (the prior map comes from prior_map_csv or prior_map_file); set in Configuration Mode" causality="structuralParameter" variability="fixed" start="0"/>
+    <Float64 name="prior_map_x" valueReference="134" description="optimal (FMI 3.0): prior map nodes&apos; x, strictly increasing, at least 2; the same profile as prior_map_csv&apos;s rows; not with prior_map_csv or prior_map_file" causality="parameter" variability="fixed" initial="exact" unit="m" start="">
+      <Dimension valueReference="4000001"/>
+    </Float64>
+    <Float64 name="prior_map_depth" valueReference="135" description="optimal (FMI 3.0): prior map depth (positive down) at each prior_map_x" causality="parameter" variability="fixed" initial="exact" unit="m" start="">
+      <Dimension valueReference="4000001"/>
+    </Float64>
     <String name="fault_injection" valueReference="3009000" description="Testing hook: &apos;&lt;error|discard|fatal|panic&gt;@&lt;n&gt;&apos; fails the n-th (0-based) doStep, &apos;terminate@&lt;n&gt;&apos; ends the simulation there (fmi2Discard, fmi2Terminated = true); empty = off" causality="parameter" variability="fixed" initial="exact">
       <Start value=""/>
     </String>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="SensorSuite" instantiationToken="{03f59c19-8e0d-574a-732b-626b4a31feed}" description="World (seafloor, gravity sources, normal gradient) and the 10 Hz sensors: gravimeter, depth, DVL, PHINS, with truth channels" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="SensorSuite" instantiationToken="{64a07662-2e67-4b2d-2e40-d543d8576b70}" description="World (seafloor, gravity sources, normal gradient) and the 10 Hz sensors: gravimeter, depth, DVL, PHINS, with truth channels" author="drape developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="drape-export 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="SensorSuite" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="(m/s2)/m">
@@ -125,6 +125,13 @@
     <Float64 name="reference_depth" valueReference="152" description="Depth of the gravimeter&apos;s reference value (normal gravity there reads 0)" causality="parameter" variability="fixed" initial="exact" unit="m" start="0"/>
     <Boolean name="relief_gravity" valueReference="2000153" description="Add the gravity of the seafloor relief (2-D body, off as in the paper)" causality="parameter" variability="fixed" initial="exact" start="false"/>
     <Float64 name="relief_density_contrast" valueReference="154" description="Rock − water density of the relief (2670 − 1027 kg/m³)" causality="parameter" variability="fixed" initial="exact" unit="kg/m3" start="1643"/>
+    <UInt64 name="seafloor_n" valueReference="4000001" description="FMI 3.0: number of nodes of seafloor_x and seafloor_depth; 0 = none (seafloor_csv or synthetic); set in Configuration Mode" causality="structuralParameter" variability="fixed" start="0"/>
+    <Float64 name="seafloor_x" valueReference="160" description="FMI 3.0: seafloor profile nodes&apos; x for the default world, strictly increasing, at least 2; the same profile as seafloor_csv&apos;s rows; not with seafloor_csv" causality="parameter" variability="fixed" initial="exact" unit="m" start="">
+      <Dimension valueReference="4000001"/>
+    </Float64>
+    <Float64 name="seafloor_depth" valueReference="161" description="FMI 3.0: seafloor depth (positive down) at each seafloor_x" causality="parameter" variability="fixed" initial="exact" unit="m" start="">
+      <Dimension valueReference="4000001"/>
+    </Float64>
     <String name="fault_injection" valueReference="3009000" description="Testing hook: &apos;&lt;error|discard|fatal|panic&gt;@&lt;n&gt;&apos; fails the n-th (0-based) doStep, &apos;terminate@&lt;n&gt;&apos; ends the simulation there (fmi2Discard, fmi2Terminated = true); empty = off" causality="parameter" variability="fixed" initial="exact">
       <Start value=""/>
     </String>

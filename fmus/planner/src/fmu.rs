@@ -199,6 +199,15 @@ pub const PRIOR_MAP_STEP: Var = Var::real(133, "prior_map_step")
     .start(0.0)
     .unit(&M)
     .describe("optimal: spacing of the samples of prior_map_file along prior_map_line (the line is split evenly, at most this); 0 = the map's cell size");
+// FMI 3.0 only: the prior map as arrays, with no file (the FMI 2.0 build has prior_map_csv).
+pub const PRIOR_MAP_N: Var = Var::structural(1, "prior_map_n")
+    .describe("optimal (FMI 3.0): number of nodes of prior_map_x and prior_map_depth; 0 = none (the prior map comes from prior_map_csv or prior_map_file); set in Configuration Mode");
+pub const PRIOR_MAP_X: Var = Var::real_array(134, "prior_map_x", &PRIOR_MAP_N)
+    .unit(&M)
+    .describe("optimal (FMI 3.0): prior map nodes' x, strictly increasing, at least 2; the same profile as prior_map_csv's rows; not with prior_map_csv or prior_map_file");
+pub const PRIOR_MAP_DEPTH: Var = Var::real_array(135, "prior_map_depth", &PRIOR_MAP_N)
+    .unit(&M)
+    .describe("optimal (FMI 3.0): prior map depth (positive down) at each prior_map_x");
 pub const JERK_WEIGHT: Var = Var::real(120, "jerk_weight")
     .parameter()
     .start(Params::DEFAULT.jerk_weight)
@@ -319,6 +328,9 @@ pub const TABLE: Table = Table {
         MAP_BIAS_WINDOW,
         REPLAN_PERIOD,
         MAP_CLEARANCE,
+        PRIOR_MAP_N,
+        PRIOR_MAP_X,
+        PRIOR_MAP_DEPTH,
     ],
     enum_types: &[Mode::TYPE, EnvelopeSource::TYPE],
     default_experiment: DefaultExperiment {
@@ -494,10 +506,26 @@ fn resolve(file: &str, resource_dir: Option<&Path>) -> PathBuf {
     }
 }
 
-/// The prior map from `prior_map_csv` or `prior_map_file` (at most one; neither: none).
+/// The prior map from `prior_map_csv`, `prior_map_file` or (FMI 3.0) the arrays
+/// `prior_map_x`/`prior_map_depth` (at most one; none: no map).
 fn load_map(values: &Values, resource_dir: Option<&Path>) -> Result<Option<PriorMap>, ModelError> {
     let csv = values.string(&PRIOR_MAP_CSV).trim();
     let file = values.string(&PRIOR_MAP_FILE).trim();
+    if values.uint64(&PRIOR_MAP_N) > 0 {
+        if !(csv.is_empty() && file.is_empty()) {
+            return Err(ModelError::parameter(
+                PRIOR_MAP_N.name,
+                "set either the arrays prior_map_x/prior_map_depth or prior_map_csv/prior_map_file, not both",
+            ));
+        }
+        return PriorMap::from_nodes(
+            values.real_array(&PRIOR_MAP_X),
+            values.real_array(&PRIOR_MAP_DEPTH),
+            Path::new("prior_map_x, prior_map_depth"),
+        )
+        .map(Some)
+        .map_err(|e| ModelError::parameter(PRIOR_MAP_X.name, e.to_string()));
+    }
     match (csv.is_empty(), file.is_empty()) {
         (true, true) => Ok(None),
         (false, false) => Err(ModelError::parameter(

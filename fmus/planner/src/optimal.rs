@@ -66,6 +66,24 @@ impl PriorMap {
         Ok(PriorMap { xs, depths })
     }
 
+    /// A map from nodes given as numbers (the FMI 3.0 arrays): every value finite, as the
+    /// CSV reader requires of its rows, then the rules of [`PriorMap::new`].
+    pub fn from_nodes(xs: &[f64], depths: &[f64], path: &Path) -> Result<Self, MapError> {
+        let bad = xs.iter().chain(depths).position(|v| !v.is_finite());
+        if let Some(i) = bad {
+            let (col, row) = if i < xs.len() {
+                ("x", i)
+            } else {
+                ("depth", i - xs.len())
+            };
+            return Err(MapError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("non-finite {col} at node {row}"),
+            });
+        }
+        Self::new(xs.to_vec(), depths.to_vec(), path)
+    }
+
     /// Read a CSV of `x, depth` rows (m): optional header line, `#` comments and blank lines
     /// skipped; anything else that is not two finite numbers is an error naming the line.
     pub fn from_csv_path(path: &Path) -> Result<Self, MapError> {

@@ -381,3 +381,205 @@ fn fmu_states_round_trip_and_foreign_states_are_refused() {
         assert_eq!(i.free_state(&mut s2), OK, "{id}");
     });
 }
+
+/// The FMUs with FMI 3.0 array parameters: the structural parameter and its two arrays
+/// (x strictly increasing, depth), and a valid profile for each (covering the default
+/// world's track and sphere for the SensorSuite).
+const ARRAYS: [(&str, &str, [&str; 2]); 2] = [
+    ("Planner", "prior_map_n", ["prior_map_x", "prior_map_depth"]),
+    (
+        "SensorSuite",
+        "seafloor_n",
+        ["seafloor_x", "seafloor_depth"],
+    ),
+];
+const PROFILE: [f64; 6] = [-1000.0, 1500.0, 6000.0, 1990.0, 2010.0, 1995.0];
+
+fn set_u64(i: &Instance3, vr: u32, n: u64) -> i32 {
+    unsafe { (i.fmu.api.fmi3SetUInt64)(i.c, &vr, 1, &n, 1) }
+}
+
+fn get_u64(i: &Instance3, vr: u32) -> (i32, u64) {
+    let mut n = u64::MAX;
+    let st = unsafe { (i.fmu.api.fmi3GetUInt64)(i.c, &vr, 1, &mut n, 1) };
+    (st, n)
+}
+
+fn set_f64s(i: &Instance3, vrs: &[u32], vals: &[f64]) -> i32 {
+    unsafe { (i.fmu.api.fmi3SetFloat64)(i.c, vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len()) }
+}
+
+fn get_f64s(i: &Instance3, vrs: &[u32], n: usize) -> (i32, Vec<f64>) {
+    let mut out = vec![f64::NAN; n];
+    let st =
+        unsafe { (i.fmu.api.fmi3GetFloat64)(i.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), n) };
+    (st, out)
+}
+
+/// Configuration Mode, then `n` for the structural parameter `len`.
+fn configure(i: &Instance3, len: u32, n: u64) {
+    assert_eq!(unsafe { (i.fmu.api.fmi3EnterConfigurationMode)(i.c) }, OK);
+    assert_eq!(set_u64(i, len, n), OK, "{:?}", i.logs());
+    assert_eq!(unsafe { (i.fmu.api.fmi3ExitConfigurationMode)(i.c) }, OK);
+}
+
+#[test]
+fn structural_parameters_are_set_in_configuration_mode_only() {
+    for (id, n, [xs, ds]) in ARRAYS {
+        let f = Fmu3::load(id);
+        let i = f.instantiate("x").expect(id);
+        let len = f.vr(n);
+        assert_eq!(set_u64(&i, len, 3), ERROR, "{id}: in Instantiated");
+        let msg = i.last_message();
+        assert!(
+            msg.contains(&format!("`{n}`")) && msg.contains("Configuration Mode"),
+            "{id}: {msg}"
+        );
+        assert_eq!(get_u64(&i, len), (OK, 0), "{id}: start 0");
+        let enter = || unsafe { (f.api.fmi3EnterConfigurationMode)(i.c) };
+        let exit = || unsafe { (f.api.fmi3ExitConfigurationMode)(i.c) };
+        assert_eq!(exit(), ERROR, "{id}: not in Configuration Mode");
+        assert_eq!(enter(), OK, "{id}");
+        assert_eq!(
+            i.enter_init(0.0),
+            ERROR,
+            "{id}: exit Configuration Mode first"
+        );
+        assert_eq!(
+            set_u64(&i, len, 1 << 40),
+            ERROR,
+            "{id}: beyond MAX_ARRAY_LEN"
+        );
+        assert!(i.last_message().contains("largest array length"), "{id}");
+        assert_eq!(set_u64(&i, len + 1, 3), ERROR, "{id}: no such UInt64");
+        assert_eq!(set_u64(&i, len, 3), OK, "{id}");
+        assert_eq!(get_u64(&i, len), (OK, 3), "{id}");
+        assert_eq!(exit(), OK, "{id}");
+        assert_eq!(set_u64(&i, len, 4), ERROR, "{id}: back in Instantiated");
+        assert_eq!(get_u64(&i, len), (OK, 3), "{id}: unchanged by the refusal");
+        // Three elements of 0 are no profile (x not increasing): the model says so.
+        assert_eq!(i.init(), ERROR, "{id}");
+        assert_eq!(i.reset(), OK, "{id}");
+        configure(&i, len, 3);
+        assert_eq!(set_f64s(&i, &[f.vr(xs), f.vr(ds)], &PROFILE), OK, "{id}");
+        assert!(fine(i.init()), "{id}: {:?}", i.logs());
+        assert_eq!(enter(), ERROR, "{id}: only from Instantiated");
+        assert_eq!(set_u64(&i, len, 4), ERROR, "{id}: after initialization");
+        assert_eq!(i.reset(), OK, "{id}");
+        assert_eq!(get_u64(&i, len), (OK, 0), "{id}: reset to the start");
+        // The FMI 2.0 build of the same binary has neither variable.
+        let f2 = drape_testhost::Fmu::load(id);
+        assert!(!f2.model_description.contains(&format!("\"{n}\"")), "{id}");
+    }
+    let v = Fmu3::load("Vehicle");
+    let i = v.instantiate("x").expect("Vehicle");
+    assert_eq!(unsafe { (v.api.fmi3EnterConfigurationMode)(i.c) }, ERROR);
+    assert!(i.last_message().contains("no structural parameters"));
+}
+
+#[test]
+fn arrays_take_their_length_in_values_round_trip_and_ride_in_fmu_states() {
+    for (id, n, [xs, ds]) in ARRAYS {
+        let f = Fmu3::load(id);
+        let i = f.instantiate("x").expect(id);
+        let (len, xa, da) = (f.vr(n), f.vr(xs), f.vr(ds));
+        assert_eq!(set_f64s(&i, &[xa], &[]), OK, "{id}: length 0, no values");
+        assert_eq!(
+            set_f64s(&i, &[xa], &[1.0]),
+            ERROR,
+            "{id}: one value for none"
+        );
+        configure(&i, len, 3);
+        // nValues = 3 + 3: one per value reference, or one short, is refused naming the array.
+        for bad in [2, 5, 7] {
+            let vals = vec![1.0; bad];
+            assert_eq!(set_f64s(&i, &[xa, da], &vals), ERROR, "{id}: {bad} values");
+            let msg = i.last_message();
+            assert!(
+                msg.contains("nValues") && msg.contains(&format!("`{xs}` has 3 elements")),
+                "{id}: {msg}"
+            );
+        }
+        let mut nan = PROFILE;
+        nan[4] = f64::NAN;
+        assert_eq!(set_f64s(&i, &[xa, da], &nan), ERROR, "{id}: NaN");
+        assert!(i.last_message().contains(&format!("`{ds}`")), "{id}");
+        assert_eq!(
+            set_f64s(&i, &[xa, da], &PROFILE),
+            OK,
+            "{id}: {:?}",
+            i.logs()
+        );
+        assert!(fine(i.init()), "{id}: {:?}", i.logs());
+        assert_eq!(get_f64s(&i, &[xa, da], 6), (OK, PROFILE.to_vec()), "{id}");
+        assert_eq!(get_f64s(&i, &[da], 3).1, PROFILE[3..].to_vec(), "{id}");
+        assert_eq!(get_f64s(&i, &[xa, da], 2).0, ERROR, "{id}: nValues = nvr");
+        assert_eq!(
+            set_f64s(&i, &[xa, da], &PROFILE),
+            ERROR,
+            "{id}: a fixed parameter after initialization"
+        );
+        assert!(fine(i.do_step(0.0, 0.1).status), "{id}: {:?}", i.logs());
+        let (st, mut s) = i.get_state();
+        assert_eq!(st, OK, "{id}");
+        let (st, bytes) = i.serialize(s);
+        assert_eq!(st, OK, "{id}");
+        assert_eq!(i.reset(), OK, "{id}");
+        assert_eq!(get_u64(&i, len), (OK, 0), "{id}");
+        assert_eq!(i.set_state(s), OK, "{id}");
+        assert_eq!(get_u64(&i, len), (OK, 3), "{id}");
+        assert_eq!(get_f64s(&i, &[xa, da], 6), (OK, PROFILE.to_vec()), "{id}");
+        assert_eq!(i.reset(), OK, "{id}");
+        let (st, mut s2) = i.deserialize(&bytes);
+        assert_eq!(st, OK, "{id}");
+        assert_eq!(i.set_state(s2), OK, "{id}");
+        assert_eq!(get_f64s(&i, &[xa, da], 6), (OK, PROFILE.to_vec()), "{id}");
+        assert!(fine(i.do_step(0.1, 0.1).status), "{id}: {:?}", i.logs());
+        assert_eq!(i.free_state(&mut s), OK, "{id}");
+        assert_eq!(i.free_state(&mut s2), OK, "{id}");
+        // fmi2 calls on an array's value reference: unknown in the FMI 2.0 build.
+        let f2 = drape_testhost::Fmu::load(id);
+        let j = f2.instantiate("y", None).expect(id);
+        assert_eq!(j.set_real(xa, 1.0), ERROR, "{id}");
+        assert!(j.log_text().contains("unknown"), "{id}: {}", j.log_text());
+    }
+}
+
+#[test]
+fn the_model_refuses_an_invalid_profile_and_arrays_beside_a_csv() {
+    for (id, n, [xs, ds]) in ARRAYS {
+        let f = Fmu3::load(id);
+        let (len, xa, da) = (f.vr(n), f.vr(xs), f.vr(ds));
+        let i = f.instantiate("x").expect(id);
+        configure(&i, len, 3);
+        let mut unsorted = PROFILE;
+        unsorted.swap(0, 1);
+        assert_eq!(set_f64s(&i, &[xa, da], &unsorted), OK, "{id}");
+        assert_eq!(i.init(), ERROR, "{id}: x not increasing");
+        assert!(
+            i.logs()
+                .iter()
+                .any(|l| l.message.contains(&format!("`{xs}`"))),
+            "{id}"
+        );
+        let i = f.instantiate("y").expect(id);
+        configure(&i, len, 1);
+        assert_eq!(set_f64s(&i, &[xa, da], &[0.0, 100.0]), OK, "{id}");
+        assert_eq!(i.init(), ERROR, "{id}: one node");
+        let i = f.instantiate("z").expect(id);
+        configure(&i, len, 3);
+        assert_eq!(set_f64s(&i, &[xa, da], &PROFILE), OK, "{id}");
+        let csv = if id == "Planner" {
+            "prior_map_csv"
+        } else {
+            "seafloor_csv"
+        };
+        assert_eq!(i.set_string(f.vr(csv), "profile.csv"), OK, "{id}");
+        assert_eq!(i.init(), ERROR, "{id}: arrays and a CSV");
+        assert!(
+            i.logs().iter().any(|l| l.message.contains("not both")),
+            "{id}: {:?}",
+            i.logs()
+        );
+    }
+}

@@ -255,6 +255,16 @@ pub const SEAFLOOR_CSV: Var = Var::string(121, "seafloor_csv")
     .describe(
         "CSV profile (x, depth) for the default world; empty = synthetic; relative to resources/",
     );
+// FMI 3.0 only: the profile as arrays, with no file (the FMI 2.0 build has seafloor_csv).
+pub const SEAFLOOR_N: Var = Var::structural(1, "seafloor_n").describe(
+    "FMI 3.0: number of nodes of seafloor_x and seafloor_depth; 0 = none (seafloor_csv or synthetic); set in Configuration Mode",
+);
+pub const SEAFLOOR_X: Var = Var::real_array(160, "seafloor_x", &SEAFLOOR_N)
+    .unit(&M)
+    .describe("FMI 3.0: seafloor profile nodes' x for the default world, strictly increasing, at least 2; the same profile as seafloor_csv's rows; not with seafloor_csv");
+pub const SEAFLOOR_DEPTH: Var = Var::real_array(161, "seafloor_depth", &SEAFLOOR_N)
+    .unit(&M)
+    .describe("FMI 3.0: seafloor depth (positive down) at each seafloor_x");
 pub const SEAFLOOR_MEAN_DEPTH: Var = Var::real(122, "seafloor_mean_depth")
     .parameter()
     .start(DEFAULT_SEAFLOOR.mean_depth)
@@ -370,6 +380,7 @@ pub const TABLE: Table = Table {
         SEAFLOOR_SLOPE, SEAFLOOR_X_MIN, SEAFLOOR_X_MAX, SEAFLOOR_DX, SEAFLOOR_SEED, TRACK_Y,
         SPHERE_ENABLED, SPHERE_X, SPHERE_Y, SPHERE_RADIUS, SPHERE_DENSITY_CONTRAST, SPHERE_MBSF_VAR,
         NORMAL_GRADIENT_ENABLED, NORMAL_GRADIENT_VAR, REFERENCE_DEPTH, RELIEF_GRAVITY, RELIEF_DENSITY_CONTRAST,
+        SEAFLOOR_N, SEAFLOOR_X, SEAFLOOR_DEPTH,
     ],
     enum_types: &[Sampling::TYPE],
     default_experiment: DefaultExperiment {
@@ -428,6 +439,10 @@ pub fn world_params(v: &Values) -> WorldParams {
     };
     let seafloor = match nonempty(v.string(&SEAFLOOR_CSV)) {
         Some(file) => SeafloorChoice::Csv(file),
+        None if v.uint64(&SEAFLOOR_N) > 0 => SeafloorChoice::Nodes(
+            v.real_array(&SEAFLOOR_X).to_vec(),
+            v.real_array(&SEAFLOOR_DEPTH).to_vec(),
+        ),
         None => SeafloorChoice::Synthetic(VonKarman {
             mean_depth: v.real(&SEAFLOOR_MEAN_DEPTH),
             rms_height: v.real(&SEAFLOOR_RMS),
@@ -522,7 +537,22 @@ impl Model for SensorSuiteFmu {
     fn initialize(values: &Values, ctx: &mut Ctx) -> Result<Self, ModelError> {
         let sp = sensor_params(values)?;
         let wp = world_params(values);
-        let world = build_world(&wp, ctx.resource_dir()).map_err(build_error)?;
+        let arrays = values.uint64(&SEAFLOOR_N) > 0;
+        if arrays && !values.string(&SEAFLOOR_CSV).trim().is_empty() {
+            return Err(ModelError::parameter(
+                SEAFLOOR_N.name,
+                "set either the arrays seafloor_x/seafloor_depth or seafloor_csv, not both",
+            ));
+        }
+        let world = build_world(&wp, ctx.resource_dir()).map_err(|e| match e {
+            // The profile's own rules, broken by the arrays: name them, not seafloor_csv.
+            BuildError::Seafloor(SeafloorError::Invalid { .. })
+                if arrays && wp.scenario.is_none() =>
+            {
+                ModelError::parameter(SEAFLOOR_X.name, e.to_string())
+            }
+            e => build_error(e),
+        })?;
         // The start time is not known here; the suite starts at 0 and is shifted on the
         // first step if the host starts elsewhere.
         let suite = SensorSuite::new(sp, world, wp.seed, vehicle_sample(values, 0.0))

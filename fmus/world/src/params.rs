@@ -36,6 +36,9 @@ pub enum SeafloorChoice {
     Synthetic(VonKarman),
     /// A CSV file (relative paths resolve against the resources folder).
     Csv(String),
+    /// The nodes themselves (x, depth, m), as a CSV's rows would give them (the SensorSuite's
+    /// FMI 3.0 arrays); validated as a CSV's.
+    Nodes(Vec<f64>, Vec<f64>),
 }
 
 /// The default world's sphere.
@@ -107,6 +110,7 @@ pub fn build_world(p: &WorldParams, resource_dir: Option<&Path>) -> Result<World
                 SeafloorChoice::Csv(file) => {
                     Profile::from_csv_path(&resolve_path(file, resource_dir))?
                 }
+                SeafloorChoice::Nodes(xs, depths) => Profile::new(xs.clone(), depths.clone())?,
             };
             let mut sources = Vec::new();
             if let Some(s) = &p.sphere {
