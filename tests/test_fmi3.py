@@ -33,13 +33,22 @@ def test_every_fmi3_fmu_validates(fmu_dir):
         assert problems == [], f"{name}: {problems}"
 
 
+# FMI 3.0's extras besides `time`: the array parameters and their lengths (tests/test_fmi3_arrays.py).
+FMI3_ONLY = {
+    "Planner": {"prior_map_n", "prior_map_x", "prior_map_depth"},
+    "SensorSuite": {"seafloor_n", "seafloor_x", "seafloor_depth"},
+}
+
+
 def test_one_table_two_descriptions(fmu_dir):
-    """Same variables (names, units, starts, causalities) in both; time is FMI 3.0's extra."""
+    """Same variables (names, units, starts, causalities) in both; FMI 3.0 adds time and the
+    arrays."""
     for name in EXPECTED_FMUS:
         v2 = {v.name: v for v in fmpy.read_model_description(fmu_path(name)).modelVariables}
         md3 = fmpy.read_model_description(fmi3_path(name))
         v3 = {v.name: v for v in md3.modelVariables}
-        assert set(v3) - set(v2) == {"time"} and v3["time"].causality == "independent"
+        assert set(v3) - set(v2) == {"time"} | FMI3_ONLY.get(name, set())
+        assert set(v2) <= set(v3) and v3["time"].causality == "independent"
         for n, a in v2.items():
             b = v3[n]
             assert (a.causality, a.variability, a.unit, a.description) == \
