@@ -421,8 +421,17 @@ fn the_committed_fmi3_and_mixed_systems_reproduce_the_fmi2_csv_bit_for_bit() {
             name == "auv_survey.ssd" || csv.contains("/fmi3/Vehicle.fmu"),
             "{name} must run the FMI 3.0 Vehicle"
         );
+        // The FMI 3.0 Planner and SensorSuite have a structural parameter each (their array
+        // parameters' length, start 0) that FMI 2.0 has not: its provenance line is the only
+        // other difference.
+        let fmi3_only = ["planner.prior_map_n:", "sensors.seafloor_n:"];
         csv.lines()
             .filter(|l| !l.starts_with("# system") && !l.starts_with("# component "))
+            .filter(|l| {
+                !fmi3_only
+                    .iter()
+                    .any(|p| l.starts_with(&format!("# parameter {p} 0 ")))
+            })
             .map(str::to_string)
             .collect()
     };

@@ -531,11 +531,7 @@ pub(crate) unsafe fn deserialize_state<M: Model>(
             ));
             return Status::Error;
         }
-        if snap.values.reals.len() != inst.s.values.reals.len()
-            || snap.values.integers.len() != inst.s.values.integers.len()
-            || snap.values.booleans.len() != inst.s.values.booleans.len()
-            || snap.values.strings.len() != inst.s.values.strings.len()
-        {
+        if !snap.values.same_layout(&inst.s.values) {
             inst.log.error(&format!(
                 "{func}: serialized state has the wrong number of variables"
             ));

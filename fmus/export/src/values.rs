@@ -205,6 +205,25 @@ impl Values {
         v
     }
 
+    /// Whether `self` (a deserialized state) holds the variables of `like` (this instance's
+    /// values): as many of each type, and each array as long as its structural parameter.
+    pub(crate) fn same_layout(&self, like: &Values) -> bool {
+        let arrays_fit = || {
+            like.index().arrays.iter().zip(&self.arrays).all(|((_, l), a)| {
+                self.structurals
+                    .get(*l)
+                    .is_some_and(|&n| n == a.len() as u64)
+            })
+        };
+        self.reals.len() == like.reals.len()
+            && self.integers.len() == like.integers.len()
+            && self.booleans.len() == like.booleans.len()
+            && self.strings.len() == like.strings.len()
+            && self.structurals.len() == like.structurals.len()
+            && self.arrays.len() == like.arrays.len()
+            && arrays_fit()
+    }
+
     #[inline]
     pub(crate) fn index(&self) -> &Index {
         // Always set by from_table; restored by `restore_index` after deserialization.
