@@ -209,11 +209,15 @@ impl Values {
     /// values): as many of each type, and each array as long as its structural parameter.
     pub(crate) fn same_layout(&self, like: &Values) -> bool {
         let arrays_fit = || {
-            like.index().arrays.iter().zip(&self.arrays).all(|((_, l), a)| {
-                self.structurals
-                    .get(*l)
-                    .is_some_and(|&n| n == a.len() as u64)
-            })
+            like.index()
+                .arrays
+                .iter()
+                .zip(&self.arrays)
+                .all(|((_, l), a)| {
+                    self.structurals
+                        .get(*l)
+                        .is_some_and(|&n| n == a.len() as u64)
+                })
         };
         self.reals.len() == like.reals.len()
             && self.integers.len() == like.integers.len()
