@@ -26,7 +26,7 @@ pub enum PlannerError {
     #[error("time {time} is not after the previous communication point {previous}")]
     InvalidTime { time: f64, previous: f64 },
     /// Mode `optimal` needs a prior map.
-    #[error("mode `optimal` needs a prior map (parameter `prior_map_csv`, or `prior_map_file` with `prior_map_line`)")]
+    #[error("mode `optimal` needs a prior map (parameter `prior_map_csv`, or `prior_map_file` with `prior_map_line`, or in the FMI 3.0 build `prior_map_n` with the arrays `prior_map_x` and `prior_map_depth`)")]
     MissingPriorMap,
 }
 
