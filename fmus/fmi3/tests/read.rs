@@ -208,7 +208,7 @@ fn deep_nesting_is_refused_without_recursion() {
 }
 
 /// drape's own FMUs' FMI 3.0 model descriptions (written by the export kit) read without a
-/// problem, every variable a scalar with a value reference of its own.
+/// problem, every variable with a value reference of its own, and arrays only where drape declares them.
 #[test]
 fn drape_s_own_fmi3_model_descriptions_read_without_problems() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescriptions/fmi3");
@@ -224,7 +224,20 @@ fn drape_s_own_fmi3_model_descriptions_read_without_problems() {
         let md = ModelDescription::from_text(&text).unwrap();
         assert_eq!(md.validate(), vec![], "{name}");
         assert_eq!(md.co_simulation.as_ref().unwrap().model_identifier, name);
-        assert!(md.model_variables.iter().all(|v| !v.is_array()), "{name}");
+        // Arrays only where drape declares them (the profiles of the Planner and the
+        // SensorSuite), each sized by a UInt64 structural parameter.
+        let arrays: Vec<&str> = md
+            .model_variables
+            .iter()
+            .filter(|v| v.is_array())
+            .map(|v| v.name.as_str())
+            .collect();
+        let expected: &[&str] = match name {
+            "Planner" => &["prior_map_x", "prior_map_depth"],
+            "SensorSuite" => &["seafloor_x", "seafloor_depth"],
+            _ => &[],
+        };
+        assert_eq!(arrays, expected, "{name}");
         n += md.model_variables.len();
     }
     assert!(n > 100, "{n} variables");
