@@ -795,3 +795,121 @@ fn components_of_one_fmi3_fmu_size_their_arrays_apart_and_once_per_process_is_ho
         assert!(by[5] > 0.0);
     }
 }
+
+/// Our own FMI 3.0 Planner and SensorSuite take their profiles as Float64 arrays through the
+/// master: the FMI 3.0 system in mode optimal, its prior map given as `prior_map_x` /
+/// `prior_map_depth` (the structural `prior_map_n` inferred) and the SensorSuite's seafloor as
+/// `seafloor_x` / `seafloor_depth`, flies every sample exactly as with the same profiles as
+/// CSV files; another map flies differently.
+#[test]
+fn our_fmi3_fmus_fly_their_profiles_given_as_arrays_as_from_csv_files() {
+    common::fmu("fmi3/Planner");
+    let ssd = common::auv_system()
+        .parent()
+        .unwrap()
+        .join("auv_survey_fmi3.ssd");
+    let map = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/regression/prior_map.csv");
+    let text = std::fs::read_to_string(&map).unwrap();
+    let rows: Vec<(String, String)> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('x'))
+        .map(|l| {
+            let (x, d) = l.split_once(',').unwrap();
+            (x.to_string(), d.to_string())
+        })
+        .collect();
+    let join =
+        |f: &dyn Fn(&(String, String)) -> String| rows.iter().map(f).collect::<Vec<_>>().join(" ");
+    let xs = join(&|r| r.0.clone());
+    let ds = join(&|r| r.1.clone());
+    let deeper = join(&|r| format!("{}", r.1.parse::<f64>().unwrap() + 3.0));
+    // The SensorSuite's truth: the same profile 2 m deeper, then flat on to the gravity
+    // source's x (1500 m), as a CSV file and as arrays.
+    let dir = tempfile::tempdir().unwrap();
+    let sea_csv = dir.path().join("seafloor.csv");
+    let mut sea: Vec<(String, String)> = rows
+        .iter()
+        .map(|(x, d)| (x.clone(), format!("{}", d.parse::<f64>().unwrap() + 2.0)))
+        .collect();
+    let last = sea[sea.len() - 1].1.clone();
+    sea.extend((10..=40).map(|k| (format!("{}", 50 * k), last.clone())));
+    let mut body = String::from("x,depth\n");
+    for (x, d) in &sea {
+        body += &format!("{x},{d}\n");
+    }
+    std::fs::write(&sea_csv, body).unwrap();
+    let sea_xs = sea
+        .iter()
+        .map(|r| r.0.clone())
+        .collect::<Vec<_>>()
+        .join(",");
+    let sea_ds = sea
+        .iter()
+        .map(|r| r.1.clone())
+        .collect::<Vec<_>>()
+        .join(",");
+    let run = |name: &str, sets: &[String]| -> (Vec<String>, String) {
+        let out = dir.path().join(format!("{name}.csv"));
+        let mut args: Vec<String> = vec![
+            "run".into(),
+            common::path_str(&ssd).into(),
+            "--stop-time".into(),
+            "120".into(),
+            "-q".into(),
+            "--set".into(),
+            "planner.mode=optimal".into(),
+            "-o".into(),
+            common::path_str(&out).into(),
+        ];
+        for s in sets {
+            args.push("--set".into());
+            args.push(s.clone());
+        }
+        let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let o = common::drape(&a);
+        assert!(o.status.success(), "{name}: {}", common::stderr(&o));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let data = csv
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(str::to_string)
+            .collect();
+        (data, csv)
+    };
+    let csv_sets = [
+        format!("planner.prior_map_csv={}", common::path_str(&map)),
+        format!("sensors.seafloor_csv={}", common::path_str(&sea_csv)),
+    ];
+    let (from_csv, _) = run("csv", &csv_sets);
+    let array_sets = [
+        format!("planner.prior_map_x={xs}"),
+        format!("planner.prior_map_depth={ds}"),
+        format!("sensors.seafloor_x={sea_xs}"),
+        format!("sensors.seafloor_depth={sea_ds}"),
+    ];
+    let (from_arrays, header) = run("arrays", &array_sets);
+    assert_eq!(from_csv.len(), 1202, "header + 1201 rows");
+    assert_eq!(from_arrays, from_csv);
+    let n = rows.len();
+    assert!(
+        header.contains(&format!("# parameter planner.prior_map_n: {n} [inferred")),
+        "{header}"
+    );
+    let m = sea.len();
+    assert!(header.contains(&format!("# parameter sensors.seafloor_n: {m} [inferred")));
+    let mut other = array_sets.clone();
+    other[1] = format!("planner.prior_map_depth={deeper}");
+    let (from_other, _) = run("other", &other);
+    assert_ne!(from_other, from_csv, "the array map must be the one flown");
+    let mut other_sea = array_sets.clone();
+    let sea_deeper: Vec<String> = sea
+        .iter()
+        .map(|r| format!("{}", r.1.parse::<f64>().unwrap() + 1.0))
+        .collect();
+    other_sea[3] = format!("sensors.seafloor_depth={}", sea_deeper.join(","));
+    let (from_other_sea, _) = run("other-sea", &other_sea);
+    assert_ne!(
+        from_other_sea, from_csv,
+        "the array seafloor must be the truth"
+    );
+}
