@@ -160,7 +160,7 @@ pub struct ModelInfo {
     /// types drape does not carry as arrays).
     pub unsupported: Vec<Unsupported>,
     /// FMI 3.0 arrays: their elements are among [`ModelInfo::variables`] ([`crate::arrays`]).
-    pub arrays: Vec<crate::arrays::ArrayVariable>,
+    pub arrays: Vec<ArrayVariable>,
 }
 
 impl ModelInfo {
@@ -459,6 +459,93 @@ pub fn get_value(slave: &mut dyn Slave, var: &Variable) -> Result<Value, SlaveEr
             Value::String(s)
         }
     })
+}
+
+/// One dimension of an array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extent {
+    /// `<Dimension start="3"/>`.
+    Fixed(u64),
+    /// `<Dimension valueReference="…"/>`: the value of that (structural) parameter.
+    Variable(ValueRef),
+}
+
+/// An array variable of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrayVariable {
+    /// The array as one variable (its own value reference, type, causality, …; no start).
+    pub var: Variable,
+    pub dims: Vec<Extent>,
+    /// The start values as the model description gives them, flattened row-major.
+    pub start: Vec<Value>,
+    /// The size of each dimension in this [`ModelInfo`].
+    pub shape: Vec<u64>,
+    /// The value reference of the first element (the others follow).
+    pub first: ValueRef,
+    /// How many of the model's scalar variables precede it (so elements keep its place).
+    pub at: usize,
+}
+
+impl ArrayVariable {
+    /// The number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product::<u64>() as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The name of the element at flat (row-major) position `k`: `a[1]` is the first.
+    pub fn element_name(&self, k: usize) -> String {
+        let mut index = vec![0u64; self.shape.len()];
+        let mut rest = k as u64;
+        for (d, size) in self.shape.iter().enumerate().rev() {
+            index[d] = rest % size.max(&1) + 1;
+            rest /= size.max(&1);
+        }
+        let parts: Vec<String> = index.iter().map(u64::to_string).collect();
+        format!("{}[{}]", self.var.name, parts.join(","))
+    }
+
+    /// The dimensions with their sizes in this model: `[3]`, `[n=3]`.
+    pub fn shape_text(&self, info: &ModelInfo) -> String {
+        let names = self.dims_text(info);
+        let names = names.trim_start_matches('[').trim_end_matches(']');
+        let parts: Vec<String> = names
+            .split(',')
+            .zip(&self.dims)
+            .zip(&self.shape)
+            .map(|((n, d), s)| match d {
+                Extent::Fixed(_) => s.to_string(),
+                Extent::Variable(_) => format!("{n}={s}"),
+            })
+            .collect();
+        format!("[{}]", parts.join(","))
+    }
+
+    /// Does `vr` name one of its elements? Its flat position, if so.
+    pub fn position(&self, vr: ValueRef) -> Option<usize> {
+        let k = vr.checked_sub(self.first)? as usize;
+        (k < self.len()).then_some(k)
+    }
+
+    /// The dimensions as text, each a size or the parameter that sizes it: `[n]`, `[3]`.
+    pub fn dims_text(&self, info: &ModelInfo) -> String {
+        let parts: Vec<String> = self
+            .dims
+            .iter()
+            .map(|d| match d {
+                Extent::Fixed(s) => s.to_string(),
+                Extent::Variable(vr) => info
+                    .variables
+                    .iter()
+                    .find(|v| v.vr == *vr && info.element(v.vr).is_none())
+                    .map_or(format!("vr {vr}"), |v| v.name.clone()),
+            })
+            .collect();
+        format!("[{}]", parts.join(","))
+    }
 }
 
 #[cfg(test)]

@@ -744,7 +744,7 @@ impl System {
             let options = InstanceOptions {
                 logging_on: false,
                 echo_warnings: config.echo_fmu_log,
-                structural: arrays::structural_of(&bindings, ci),
+                structural: System::structural_of(&bindings, ci),
             };
             let slave = c.fmu.instantiate_slave(&c.name, &options)?;
             let mut s = ComponentSetup::new(&c.name, slave).multiplier(mult[ci]);

@@ -18,19 +18,19 @@ pub(super) fn array_values(text: &str) -> Vec<&str> {
         .collect()
 }
 
-/// The structural parameter values of one component's bindings.
-pub(super) fn structural_of(bindings: &[Binding], ci: usize) -> Vec<(ValueRef, u64)> {
-    bindings
-        .iter()
-        .filter(|b| b.0 == ci && b.1.structural)
-        .filter_map(|b| match b.2 {
-            Value::Integer(i) => Some((b.1.vr, u64::try_from(i).ok()?)),
-            _ => None,
-        })
-        .collect()
-}
-
 impl System {
+    /// The structural parameter values of one component's bindings.
+    pub(super) fn structural_of(bindings: &[Binding], ci: usize) -> Vec<(ValueRef, u64)> {
+        bindings
+            .iter()
+            .filter(|b| b.0 == ci && b.1.structural)
+            .filter_map(|b| match b.2 {
+                Value::Integer(i) => Some((b.1.vr, u64::try_from(i).ok()?)),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// The component and variable a `component.variable` text names (the longest component
     /// name that prefixes it: variable names contain dots).
     pub(super) fn split_name<'a>(&self, name: &'a str) -> Option<(usize, &'a str)> {
@@ -58,7 +58,7 @@ impl System {
                 if info.arrays.is_empty() {
                     return Ok(Cow::Borrowed(info));
                 }
-                info.sized(&structural_of(bindings, ci))
+                info.sized(&Self::structural_of(bindings, ci))
                     .map(Cow::Owned)
                     .map_err(|e| ConfigError::ArraySize {
                         component: c.name.clone(),
