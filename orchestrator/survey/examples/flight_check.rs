@@ -83,7 +83,8 @@ fn spec(a: &Args, detail: f64) -> FlightSpec {
         planner_sets,
         sensor_sets,
         seeds: 1..a.seeds + 1,
-        dask: None,
+        system: drape_survey::survey::runner::default_system_path(),
+        load: drape_engine::LoadOptions::from_env(),
     }
 }
 

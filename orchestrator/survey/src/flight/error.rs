@@ -13,6 +13,4 @@ pub enum FlightError {
     Seeds { start: u64, end: u64, max: u64 },
     #[error("flight setting `{name}`: {reason}")]
     Setting { name: String, reason: String },
-    #[error("flight through the scale-out (scheduler {0}) is not implemented; fly without dask")]
-    DaskUnsupported(String),
 }

@@ -18,12 +18,18 @@
 //! stays 0.251 up to rms 2 m (lowest clearance 7.6 m), 0.60 at 4 m (6.1 m, the safety layer).
 //! So a flight flies the map as given ([`AS_PLANNED`]: `map_bias_window` = 0, no offset), as
 //! `drape plan` computed the plan; `--set planner.map_bias_window=600` flies the online offset.
+//!
+//! [`fly`] runs the flight here; [`scaleout`] writes its runs as the survey's scale-out tasks
+//! and merges their per-run files into the same [`FlightResult`].
 
 pub mod error;
+pub mod scaleout;
 #[cfg(test)]
 mod tests;
 
 pub use error::FlightError;
+
+use std::path::PathBuf;
 
 use drape_engine::LoadOptions;
 
@@ -31,7 +37,7 @@ use crate::reduce::{Stencil, MGAL};
 use crate::survey::aggregate;
 use crate::survey::error::SurveyError;
 use crate::survey::plan::HEADLINE_SAMPLING;
-use crate::survey::runner::{default_system_path, RunSpec, Survey, PLANNER, SENSORS};
+use crate::survey::runner::{RunResult, RunSpec, Survey, PLANNER, SENSORS};
 use crate::survey::scenario::Scenario;
 use crate::survey::site::{Site, DETAIL_DX};
 
@@ -72,8 +78,9 @@ pub struct FlightSpec {
     /// `sensors.*` overrides (gravimeter sigma, delay, sampling…), as `--set sensors.*`.
     pub sensor_sets: Vec<(String, String)>,
     pub seeds: std::ops::Range<u64>,
-    /// Scheduler address of the scale-out, when asked (not implemented: refused).
-    pub dask: Option<String>,
+    /// The system flown (its FMUs found through `load`).
+    pub system: PathBuf,
+    pub load: LoadOptions,
 }
 
 /// One planner on one seed.
@@ -109,12 +116,23 @@ pub struct FlightResult {
     pub overrides: Vec<(String, String)>,
 }
 
-/// Fly `spec`: every planner of [`PLANNERS`] on every seed, in parallel on the rayon pool.
-pub fn fly(spec: &FlightSpec) -> Result<FlightResult, SurveyError> {
+/// A flight made ready: its survey and every run in order, nothing flown yet.
+pub struct Flight {
+    pub survey: Survey,
+    /// Planner-major, then seed.
+    pub specs: Vec<RunSpec>,
+    /// The system file as given (a scale-out task names it).
+    pub system: PathBuf,
+    sampling: String,
+    extra: Vec<(String, String)>,
+    seeds: Vec<u64>,
+    detail_rms: f64,
+    speed: f64,
+}
+
+/// Check `spec`, load its survey and make every run of [`PLANNERS`] × seeds.
+pub fn prepare(spec: &FlightSpec) -> Result<Flight, SurveyError> {
     check(spec)?;
-    if let Some(addr) = &spec.dask {
-        return Err(FlightError::DaskUnsupported(addr.clone()).into());
-    }
     let (sv, extra) = survey(spec)?;
     let seeds: Vec<u64> = spec.seeds.clone().collect();
     let sampling = extra
@@ -131,34 +149,58 @@ pub fn fly(spec: &FlightSpec) -> Result<FlightResult, SurveyError> {
             specs.push(s);
         }
     }
-    let runs = crate::survey::batch::collect(sv.run_all(&specs, &|| {}))?;
-    let floor_m = sv.scenario.survey.altitude_min_safe;
-    let rows = runs
-        .iter()
-        .map(|r| FlightRow {
-            planner: r.spec.planner.clone(),
-            seed: u64::from(r.spec.seed),
-            std_mgal: r.three_point.std / MGAL,
-            min_clearance_m: r.min_altitude,
-            below_floor: r.min_altitude < floor_m,
-            inband_jerk: r.inband_jerk_rms,
-        })
-        .collect();
-    let sensors = sv.sensor_params(&extra)?;
-    let sf = &sv.scenario.seafloor;
-    Ok(FlightResult {
-        rows,
-        seeds,
-        planners: PLANNERS.iter().map(|p| p.to_string()).collect(),
+    Ok(Flight {
+        survey: sv,
+        specs,
+        system: spec.system.clone(),
         sampling,
-        detail: format!(
-            "von Kármán, rms {:?} m, length {:?} m, Hurst {:?}, dx {DETAIL_DX:?} m",
-            spec.detail_rms, sf.length, sf.hurst
-        ),
-        safety_floor_m: floor_m,
-        noise_floor_mgal: aggregate::floor(&sensors, Stencil::ThreePoint, spec.speed)? / MGAL,
-        overrides: extra,
+        extra,
+        seeds,
+        detail_rms: spec.detail_rms,
+        speed: spec.speed,
     })
+}
+
+/// Fly `spec`: every planner of [`PLANNERS`] on every seed, in parallel on the rayon pool.
+pub fn fly(spec: &FlightSpec) -> Result<FlightResult, SurveyError> {
+    let f = prepare(spec)?;
+    let runs = crate::survey::batch::collect(f.survey.run_all(&f.specs, &|| {}))?;
+    f.result(&runs)
+}
+
+impl Flight {
+    /// The rows of `runs` (the results of [`Flight::specs`], in their order), however they
+    /// were run.
+    pub fn result(&self, runs: &[RunResult]) -> Result<FlightResult, SurveyError> {
+        let sv = &self.survey;
+        let floor_m = sv.scenario.survey.altitude_min_safe;
+        let rows = runs
+            .iter()
+            .map(|r| FlightRow {
+                planner: r.spec.planner.clone(),
+                seed: u64::from(r.spec.seed),
+                std_mgal: r.three_point.std / MGAL,
+                min_clearance_m: r.min_altitude,
+                below_floor: r.min_altitude < floor_m,
+                inband_jerk: r.inband_jerk_rms,
+            })
+            .collect();
+        let sensors = sv.sensor_params(&self.extra)?;
+        let sf = &sv.scenario.seafloor;
+        Ok(FlightResult {
+            rows,
+            seeds: self.seeds.clone(),
+            planners: PLANNERS.iter().map(|p| p.to_string()).collect(),
+            sampling: self.sampling.clone(),
+            detail: format!(
+                "von Kármán, rms {:?} m, length {:?} m, Hurst {:?}, dx {DETAIL_DX:?} m",
+                self.detail_rms, sf.length, sf.hurst
+            ),
+            safety_floor_m: floor_m,
+            noise_floor_mgal: aggregate::floor(&sensors, Stencil::ThreePoint, self.speed)? / MGAL,
+            overrides: self.extra.clone(),
+        })
+    }
 }
 
 /// Refuse what cannot be flown, naming the field.
@@ -245,7 +287,7 @@ fn survey(spec: &FlightSpec) -> Result<(Survey, Vec<(String, String)>), SurveyEr
     }
     sc.validate()?;
     extra.extend(spec.sensor_sets.iter().cloned());
-    let mut sv = Survey::new(&default_system_path(), &LoadOptions::from_env(), sc)?;
+    let mut sv = Survey::new(&spec.system, &spec.load, sc)?;
     // The raw reduction only: no response estimates, no calibration line.
     sv.responses = Vec::new();
     for (name, _) in &extra {

@@ -15,7 +15,8 @@ fn spec(detail_rms: f64, seeds: std::ops::Range<u64>) -> FlightSpec {
         planner_sets: vec![("planner.jerk_weight".into(), "1e7".into())],
         sensor_sets: vec![("sensors.gravimeter_sigma".into(), "1e-6".into())],
         seeds,
-        dask: None,
+        system: crate::survey::runner::default_system_path(),
+        load: LoadOptions::from_env(),
     }
 }
 
@@ -157,8 +158,4 @@ fn bad_specs_are_refused_by_field() {
             "{e}"
         );
     }
-    assert!(matches!(
-        refused(&|s| s.dask = Some("tcp://h:8786".into())),
-        FlightError::DaskUnsupported(_)
-    ));
 }

@@ -1,7 +1,7 @@
 //! `drape plan MAP --line X0,Y0:X1,Y1 … -o DIR` (docs/plan.md): arguments, the gravimeter
 //! read from the shipped system's SensorSuite, compute, print.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
@@ -58,9 +58,18 @@ pub struct PlanArgs {
     /// rms of the check's sub-grid detail, m.
     #[arg(long = "detail-rms", value_name = "M")]
     pub detail_rms: Option<f64>,
-    /// Run the check's flights on a Dask scheduler at ADDR.
+    /// Refused, naming the command that runs the check on a Dask scheduler at ADDR
+    /// (`python -m drape_dask plan … --scheduler ADDR`, docs/scale-out.md).
     #[arg(long, value_name = "ADDR")]
     pub dask: Option<String>,
+    /// With --check: write the check's runs as task lines to FILE (for `drape task`) and run
+    /// nothing; with --merge, the plan to check the per-run files against.
+    #[arg(long, value_name = "FILE", requires = "check")]
+    pub plan: Option<PathBuf>,
+    /// With --check: the check's runs from the per-run files of `drape task` in DIR instead
+    /// of flying them here.
+    #[arg(long, value_name = "DIR", requires = "check")]
+    pub merge: Option<PathBuf>,
     /// System file whose SensorSuite the prediction reads (default systems/auv_survey.ssd).
     #[arg(long)]
     pub system: Option<PathBuf>,
@@ -127,13 +136,13 @@ pub fn gravimeter(system: &System) -> Result<Gravimeter, SurveyError> {
 }
 
 /// The check's flight of `plan`: the map as the Planner's prior map, the same `planner.*`
-/// settings and speed, the gravimeter σ_g asked for.
+/// settings and speed, the gravimeter σ_g asked for, on the system of the prediction.
 fn flight_spec(
     plan: &LinePlan,
     req: &PlanRequest,
     detail_rms: f64,
     seeds: std::ops::Range<u64>,
-    dask: Option<String>,
+    (system, load): (PathBuf, LoadOptions),
 ) -> FlightSpec {
     let m = &plan.map;
     let sensor_sets = req
@@ -161,20 +170,61 @@ fn flight_spec(
             .collect(),
         sensor_sets,
         seeds,
-        dask,
+        system,
+        load,
     }
 }
 
-/// The command line as run, for the provenance.
-fn command_line() -> String {
-    std::env::args()
-        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
-        .collect::<Vec<_>>()
-        .join(" ")
+/// `args` as one shell line (an argument with a space quoted), without each `--NAME VALUE`
+/// (or `--NAME=VALUE`) of `drop`.
+fn shell_line(args: impl Iterator<Item = String>, drop: &[&str]) -> String {
+    let mut out = Vec::new();
+    let mut skip = false;
+    for a in args {
+        if std::mem::take(&mut skip) {
+            continue;
+        }
+        if let Some(name) = drop
+            .iter()
+            .find(|d| a == **d || a.starts_with(&format!("{d}=")))
+        {
+            skip = a == *name;
+            continue;
+        }
+        out.push(if a.contains(' ') { format!("'{a}'") } else { a });
+    }
+    out.join(" ")
 }
 
-/// Read, compute and print; the files written.
-pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
+/// The command line as run, for the provenance, without the scale-out's `--merge DIR` and
+/// `--plan FILE`: a merge's outputs name the local command whose outputs they equal.
+fn command_line() -> String {
+    shell_line(std::env::args(), &["--merge", "--plan"])
+}
+
+/// What `drape plan` did.
+#[derive(Debug)]
+pub enum Done {
+    /// The plan's outputs were written (the check flown here or merged).
+    Wrote(Vec<PathBuf>),
+    /// `--check --plan FILE`: the check's runs written as tasks, nothing run.
+    Planned { runs: usize, file: PathBuf },
+}
+
+/// `--dask ADDR` is refused: drape does not talk to Dask, the runner does (as for `drape
+/// survey`). The refusal names its command: these arguments, `--scheduler ADDR` for `--dask`.
+fn refuse_dask(addr: &str) -> PlanError {
+    let args = shell_line(std::env::args().skip(1), &["--dask"]);
+    PlanError::Options(format!(
+        "--dask {addr}: drape plan does not talk to Dask itself; the check runs on a Dask cluster through the drape_dask runner (it plans with --plan, runs `drape task`, merges with --merge; docs/scale-out.md): python -m drape_dask {args} --scheduler {addr}"
+    ))
+}
+
+/// Read, compute and print (or, with `--check --plan FILE` alone, write the check's tasks).
+pub fn run(a: &PlanArgs) -> Result<Done, PlanError> {
+    if let Some(addr) = &a.dask {
+        return Err(refuse_dask(addr));
+    }
     let planner_sets = planner_sets(&a.set)?;
     if a.check && a.detail_rms.is_none() {
         return Err(PlanError::Options(
@@ -183,8 +233,8 @@ pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
     }
     let map = map::load(&a.map, a.map_values, a.line.as_deref(), a.step)?;
     let system_path = a.system.clone().unwrap_or_else(default_system_path);
-    let system = System::load(&system_path, &LoadOptions::from_env_with(&a.fmu_dirs))
-        .map_err(SurveyError::from)?;
+    let load = LoadOptions::from_env_with(&a.fmu_dirs);
+    let system = System::load(&system_path, &load).map_err(SurveyError::from)?;
     let gravimeter = gravimeter(&system)?;
     let req = PlanRequest {
         map,
@@ -199,29 +249,45 @@ pub fn run(a: &PlanArgs) -> Result<Vec<PathBuf>, PlanError> {
     let mut plan = compute::plan(&req)?;
     let seeds = 1..a.seeds + 1;
     if let (true, Some(detail_rms)) = (a.check, a.detail_rms) {
-        plan.check = Some(flight::fly(&flight_spec(
-            &plan,
-            &req,
-            detail_rms,
-            seeds.clone(),
-            a.dask.clone(),
-        ))?);
+        let spec = flight_spec(&plan, &req, detail_rms, seeds.clone(), (system_path, load));
+        plan.check = Some(match (&a.merge, &a.plan) {
+            (None, Some(file)) => {
+                let runs = flight::scaleout::write_plan(&spec, file)?;
+                let file = file.clone();
+                return Ok(Done::Planned { runs, file });
+            }
+            (Some(dir), file) => flight::scaleout::merge(&spec, dir, file.as_deref())?,
+            (None, None) => flight::fly(&spec)?,
+        });
     }
     let prov = Provenance {
         command: command_line(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         seeds: a.check.then_some(seeds),
     };
-    print::write_all(&plan, &prov, &a.output)
+    print::write_all(&plan, &prov, &a.output).map(Done::Wrote)
+}
+
+/// What to print after `--check --plan FILE`: the next two steps.
+fn planned_message(runs: usize, file: &Path) -> String {
+    let f = file.display();
+    let args = shell_line(std::env::args().skip(1), &["--plan"]);
+    format!(
+        "drape plan: planned {runs} runs of the check -> {f} (run them with `drape task {f} --index I -o DIR`, then `drape {args} --merge DIR --plan {f}`)"
+    )
 }
 
 /// Handle `drape plan`: exit 0 with the files written, 1 with the refusal.
 pub fn main(a: &PlanArgs) -> ExitCode {
     match run(a) {
-        Ok(files) => {
+        Ok(Done::Wrote(files)) => {
             for f in &files {
                 eprintln!("drape plan: wrote {}", f.display());
             }
+            ExitCode::SUCCESS
+        }
+        Ok(Done::Planned { runs, file }) => {
+            eprintln!("{}", planned_message(runs, &file));
             ExitCode::SUCCESS
         }
         Err(e) => {

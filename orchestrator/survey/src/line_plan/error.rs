@@ -34,6 +34,9 @@ pub enum PlanError {
     /// A command-line value out of range (names the option).
     #[error("{0}")]
     Options(String),
+    /// The check's scale-out (its tasks, or the per-run files merged) failed or was refused.
+    #[error(transparent)]
+    Scaleout(#[from] crate::survey::scaleout::ScaleoutError),
     /// The survey's machinery (system, reduction filters, files, figures) failed.
     #[error(transparent)]
     Survey(#[from] crate::survey::SurveyError),

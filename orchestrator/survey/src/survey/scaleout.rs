@@ -34,6 +34,7 @@ use super::finite;
 use super::plan::{self, SurveyOptions, SurveyPlan};
 use super::report::{self, SurveyOutput};
 use super::runner::{RunResult, RunSpec, Survey};
+use super::scenario::Scenario;
 use super::study::{self, StudyOptions, StudyPlan};
 use crate::reduce::ResponseModel;
 use drape_engine::fmu::sha256_hex;
@@ -73,6 +74,11 @@ pub struct Task {
     pub scenario: String,
     /// The track-length override of the survey, if any (m).
     pub track_length: Option<f64>,
+    /// The whole scenario, when the run's is not a built-in one as named: a `drape plan
+    /// --check` flight's (the built-in `scenario` on the line's site, with the line's length
+    /// and speed and the envelope asked for). Absent from a survey's or study's task.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inline_scenario: Option<Box<Scenario>>,
     /// The system file as planned (`drape task --system` replaces it on a worker).
     pub system: PathBuf,
     /// SHA-256 of the system file as planned (a worker's system file must have it too).
@@ -248,6 +254,9 @@ struct Identity<'a> {
     drape_version: &'a str,
     scenario: &'a str,
     track_length: Option<f64>,
+    /// Left out when absent, so a survey's identity is what it was before flights had one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    inline_scenario: Option<&'a Scenario>,
     system_sha256: &'a str,
     responses: &'a [String],
     fmus: &'a BTreeMap<String, String>,
@@ -258,7 +267,8 @@ struct Identity<'a> {
 }
 
 /// The identity of a plan: SHA-256 (hex) of the JSON of everything that makes its results,
-/// the drape version and task format, scenario, track length, system file hash, responses,
+/// the drape version and task format, scenario, track length, the inline scenario (a
+/// flight's), system file hash, responses,
 /// every FMU's GUID and archive hash, and every run's spec in order (sampling, seeds,
 /// planners, estimator, seafloor, overrides). The system file's path is left out (it may
 /// differ between machines; its content is in).
@@ -266,6 +276,7 @@ struct Identity<'a> {
 pub fn plan_identity(
     scenario: &str,
     track_length: Option<f64>,
+    inline_scenario: Option<&Scenario>,
     system_sha256: &str,
     responses: &[String],
     fmus: &BTreeMap<String, String>,
@@ -277,6 +288,7 @@ pub fn plan_identity(
         drape_version: VERSION,
         scenario,
         track_length,
+        inline_scenario,
         system_sha256,
         responses,
         fmus,
@@ -300,16 +312,29 @@ pub fn tasks(
     make_tasks(
         &opt.scenario,
         opt.track_length,
+        None,
         &opt.system,
         sv,
         &plan.specs,
     )
 }
 
-/// The tasks of `specs` (a survey's or a study's runs), in order.
+/// The tasks of `specs` on `sv`, whose scenario each task carries whole (a flight's: its site
+/// is no built-in scenario), in order.
+pub fn inline_tasks(
+    system: &Path,
+    sv: &Survey,
+    specs: &[RunSpec],
+) -> Result<Vec<Task>, ScaleoutError> {
+    let sc = &sv.scenario;
+    make_tasks(&sc.name, None, Some(sc), system, sv, specs)
+}
+
+/// The tasks of `specs` (a survey's, a study's or a flight's runs), in order.
 pub fn make_tasks(
     scenario: &str,
     track_length: Option<f64>,
+    inline_scenario: Option<&Scenario>,
     system: &Path,
     sv: &Survey,
     specs: &[RunSpec],
@@ -320,6 +345,7 @@ pub fn make_tasks(
     let plan = plan_identity(
         scenario,
         track_length,
+        inline_scenario,
         &sv.system.sha256,
         &responses,
         &fmus,
@@ -341,6 +367,7 @@ pub fn make_tasks(
                 label,
                 scenario: scenario.to_string(),
                 track_length,
+                inline_scenario: inline_scenario.map(|s| Box::new(s.clone())),
                 system: system.to_path_buf(),
                 system_sha256: sv.system.sha256.clone(),
                 responses: responses.clone(),
@@ -670,7 +697,13 @@ pub struct TaskOptions {
 }
 
 /// What loads a [`Survey`]: tasks that agree on it share one.
-type LoadKey = (String, Option<u64>, PathBuf, Vec<String>);
+type LoadKey = (
+    String,
+    Option<u64>,
+    Option<Box<Scenario>>,
+    PathBuf,
+    Vec<String>,
+);
 
 /// Surveys loaded by [`run_tasks_cached`], by what loaded them: `drape task --serve` keeps
 /// them across batches, so a batch pays no FMU unpacking, hashing or loading.
@@ -681,6 +714,7 @@ fn load_key(t: &Task) -> LoadKey {
     (
         t.scenario.clone(),
         t.track_length.map(f64::to_bits),
+        t.inline_scenario.clone(),
         t.system.clone(),
         t.responses.clone(),
     )
@@ -768,7 +802,13 @@ impl SurveyCache {
             Some(i) => i,
             None => {
                 let system = opt.system.clone().unwrap_or_else(|| first.system.clone());
-                let sv = plan::prepare(&first.scenario, first.track_length, &system, &opt.load)?;
+                let sv = match &first.inline_scenario {
+                    Some(sc) => {
+                        sc.validate()?;
+                        Survey::new(&system, &opt.load, sc.as_ref().clone())?
+                    }
+                    None => plan::prepare(&first.scenario, first.track_length, &system, &opt.load)?,
+                };
                 self.0.push((key.clone(), sv));
                 self.0.len() - 1
             }
@@ -912,6 +952,7 @@ fn task_difference(a: &Task, b: &Task, plan_first: bool) -> Option<(String, Stri
         "drape_version",
         "scenario",
         "track_length",
+        "inline_scenario",
         "system_sha256",
         "responses",
         "fmus",
@@ -930,6 +971,13 @@ fn task_difference(a: &Task, b: &Task, plan_first: bool) -> Option<(String, Stri
         if k == "system" || k == "plan" || x.get(&k) == y.get(&k) {
             continue;
         }
+        if k == "inline_scenario" {
+            // A flight's scenario is named down to the value that differs
+            // (`inline_scenario.site.detail_rms`, `inline_scenario.site.map.17`).
+            let (path, p, q) =
+                leaf_difference(k, x.get("inline_scenario"), y.get("inline_scenario"));
+            return Some((path, show(p), show(q)));
+        }
         if let (Some(Value::Object(sx)), Some(Value::Object(sy))) = (x.get(&k), y.get(&k)) {
             for sk in sx.keys().chain(sy.keys()) {
                 if sx.get(sk) != sy.get(sk) {
@@ -940,6 +988,37 @@ fn task_difference(a: &Task, b: &Task, plan_first: bool) -> Option<(String, Stri
         return Some((k.clone(), show(x.get(&k)), show(y.get(&k))));
     }
     None
+}
+
+/// Where `a` and `b` (which differ) first differ below `path`: into objects, and arrays of
+/// one length, as far as they go.
+fn leaf_difference<'v>(
+    path: String,
+    a: Option<&'v serde_json::Value>,
+    b: Option<&'v serde_json::Value>,
+) -> (
+    String,
+    Option<&'v serde_json::Value>,
+    Option<&'v serde_json::Value>,
+) {
+    use serde_json::Value;
+    let inner = match (a, b) {
+        (Some(Value::Object(x)), Some(Value::Object(y))) => x
+            .keys()
+            .chain(y.keys())
+            .find(|k| x.get(*k) != y.get(*k))
+            .map(|k| (k.clone(), x.get(k), y.get(k))),
+        (Some(Value::Array(x)), Some(Value::Array(y))) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .position(|(p, q)| p != q)
+            .map(|i| (i.to_string(), x.get(i), y.get(i))),
+        _ => None,
+    };
+    match inner {
+        Some((k, p, q)) => leaf_difference(format!("{path}.{k}"), p, q),
+        None => (path, a, b),
+    }
 }
 
 /// Read and check the per-run file of `t` in `dir`: `None` if there is none. In order: a
@@ -1193,6 +1272,19 @@ fn gather(
     Ok((results, missing, notes))
 }
 
+/// The results of `tasks` (a flight's) from their per-run files in `dir`, in the tasks'
+/// order: every run must be there, each file checked as a survey's merge checks it, and the
+/// plan file (if given) against `tasks` as well.
+pub fn gather_complete(
+    sv: &Survey,
+    tasks: &[Task],
+    dir: &Path,
+    plan_file: Option<&Path>,
+) -> Result<Vec<RunResult>, ScaleoutError> {
+    let planned = read_plan(sv, plan_file)?;
+    Ok(gather(tasks, dir, planned, false)?.0)
+}
+
 /// The tasks of a study plan, in the plan's order.
 pub fn study_tasks(
     opt: &StudyOptions,
@@ -1202,6 +1294,7 @@ pub fn study_tasks(
     make_tasks(
         &opt.scenario,
         opt.track_length,
+        None,
         &opt.system,
         sv,
         &plan.specs(),
@@ -1599,6 +1692,7 @@ mod tests {
             label: String::new(),
             scenario: String::new(),
             track_length: None,
+            inline_scenario: None,
             system: PathBuf::new(),
             system_sha256: String::new(),
             responses: Vec::new(),
