@@ -233,3 +233,48 @@ def test_a_fifo_or_device_as_the_plan_file_is_refused_not_waited_on(tmp_path):
                            env=env, timeout=60)
         assert r.returncode == 0, r.stderr
         assert str(p) in r.stdout and "not a regular file" in r.stdout, r.stdout
+
+
+def ridge_csv(path, length=1200.0):
+    """A ridge profile (x, depth): 2000 m ± 30 m, wavelength 600 m, every 5 m (the Rust
+    tests' `ridge_csv`)."""
+    import math
+
+    rows = ["x,depth"]
+    for k in range(int(length / 5.0) + 1):
+        x = k * 5.0
+        rows.append(f"{x!r},{2000.0 + 30.0 * math.sin(2.0 * math.pi * x / 600.0)!r}")
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_the_cli_runs_a_plan_s_check_as_the_local_check(fmu_dir, tmp_path):
+    """`python -m drape_dask plan MAP --check …` (its own LocalCluster): drape plan --plan
+    writes the check's 6 runs (3 planners × 2 seeds) as tasks, the workers run them, drape plan
+    --merge writes check.csv and plan.md byte for byte as a local `drape plan --check` with
+    the same arguments (run in another directory, so `-o out` is the same argument)."""
+    drape = str(drape_binary())
+    ridge = ridge_csv(tmp_path / "ridge.csv")
+    args = [str(ridge), "--line", "0,0:1200,0", "--check", "--seeds", "2", "--detail-rms", "1",
+            "--fmu-dir", str(fmu_dir), "--system", str(ROOT / "systems" / "auv_survey.ssd"),
+            "-o", "out"]
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    local.mkdir()
+    dask.mkdir()
+    r = subprocess.run([drape, "plan", *args], cwd=local, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python" / "drape_dask"))
+    cli = [sys.executable, "-m", "drape_dask", "plan", "--drape", drape, "--workers", "2",
+           "--chunk", "2", "--work", str(tmp_path / "work"), "--worker-fmu-dir", str(fmu_dir),
+           "--scratch", str(tmp_path), *args]
+    r = subprocess.run(cli, cwd=dask, capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "6/6 runs (3/3 chunks)" in r.stderr, r.stderr
+    assert len(list((tmp_path / "work" / "part").glob("*.json"))) == 6
+    for f in ("check.csv", "plan.md"):
+        assert (dask / "out" / f).read_bytes() == (local / "out" / f).read_bytes(), f
+    check = (dask / "out" / "check.csv").read_text()
+    assert check.count("\noptimal,") == 2 and "# seeds: 1..3" in check, check
+    # A plan's check merges every run or none: --partial is refused before anything runs.
+    r = subprocess.run([*cli, "--partial"], cwd=dask, capture_output=True, text=True, env=env)
+    assert r.returncode == 1 and "--partial" in r.stderr and "--resume" in r.stderr, r.stderr

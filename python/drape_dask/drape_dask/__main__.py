@@ -1,7 +1,9 @@
-"""`python -m drape_dask survey|study [drape survey/study options] [runner options]`.
+"""`python -m drape_dask survey|study|plan [drape options] [runner options]`.
 
-Every option this runner does not know is handed to `drape survey` (for the plan and the
-merge), e.g. `--seeds 100 --scenario magma_chamber -o results`.
+Every option this runner does not know is handed to `drape survey`, `drape study` or `drape
+plan` (for the plan and the merge), e.g. `--seeds 100 --scenario magma_chamber -o results`, or
+`MAP --line X0,Y0:X1,Y1 --check --seeds 20 --detail-rms 2 -o DIR` for a plan's closed-loop
+check.
 """
 from __future__ import annotations
 
@@ -9,18 +11,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from .core import DrapeError, Options, find_drape, run, start_plan
+from .core import DrapeError, Options, check_options, find_drape, run, start_plan
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m drape_dask", allow_abbrev=False,
-        description="Run a drape survey on a Dask cluster: plan, run chunks of tasks, merge. "
-                    "Unknown options go to `drape survey`.")
+        description="Run a drape survey, study or plan check on a Dask cluster: plan, run "
+                    "chunks of tasks, merge. Unknown options go to drape.")
     sub = p.add_subparsers(dest="command", required=True)
-    for name in ("survey", "study"):
+    for name, what in (("survey", "drape survey"), ("study", "drape study"),
+                       ("plan", "drape plan MAP --check's flights")):
         add_options(sub.add_parser(name, allow_abbrev=False,
-                                   help=f"drape {name} on Dask (unknown options go to "
+                                   help=f"{what} on Dask (unknown options go to "
                                         f"`drape {name}`)"))
     return p
 
@@ -47,7 +50,8 @@ def add_options(s: argparse.ArgumentParser) -> None:
     s.add_argument("--plan", dest="plan_file",
                    help="use this task file instead of planning (e.g. resubmit)")
     s.add_argument("--partial", action="store_true",
-                   help="merge even if chunks failed (summary.md names the missing runs)")
+                   help="merge even if chunks failed (summary.md names the missing runs; "
+                        "not for plan, whose check merges every run)")
     s.add_argument("--resume", action="store_true",
                    help="skip tasks whose per-run file is already in WORK/part")
     s.add_argument("--worker-drape", help="drape binary on the workers (default: --drape)")
@@ -85,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
                       partial=args.partial, resume=args.resume,
                       scratch=args.scratch, command=args.command,
                       serve=args.serve)
+        check_options(opt)
         # The plan runs while Dask is imported and the cluster starts.
         planning = None if opt.plan_file else start_plan(
             drape, survey_args, opt.work / "tasks.jsonl", args.command)

@@ -1,7 +1,8 @@
 """Plan with drape, run chunks of tasks on Dask workers, merge with drape.
 
 drape does the work: `drape survey … --plan` lists the runs, `drape task` runs some of them,
-`drape survey … --merge` writes the same summary as a local survey. This module only hands
+`drape survey … --merge` writes the same summary as a local survey (`drape study`, and `drape
+plan MAP … --check` for a plan's closed-loop check, the same way). This module only hands
 chunks of task lines to a `dask.distributed.Client` and brings the per-run files back.
 
 The task lines travel to the workers through Dask and the per-run files come back the same
@@ -41,12 +42,12 @@ def _drape(cmd: Sequence[str], **kw) -> subprocess.CompletedProcess:
 
 
 def plan(drape: str, survey_args: Sequence[str], tasks: Path, command: str = "survey") -> list[str]:
-    """`drape survey|study <survey_args> --plan tasks`; returns the task lines."""
+    """`drape survey|study|plan <survey_args> --plan tasks`; returns the task lines."""
     return start_plan(drape, survey_args, tasks, command).lines()
 
 
 class Planning:
-    """`drape survey|study … --plan` running in the background (the runner starts it before
+    """`drape survey|study|plan … --plan` running in the background (the runner starts it before
     the cluster, so the two overlap); `lines()` waits for it."""
 
     def __init__(self, cmd: list[str], tasks: Path):
@@ -64,7 +65,7 @@ class Planning:
 
 def start_plan(drape: str, survey_args: Sequence[str], tasks: Path,
                command: str = "survey") -> Planning:
-    """Start `drape survey|study <survey_args> --plan tasks` without waiting for it."""
+    """Start `drape survey|study|plan <survey_args> --plan tasks` without waiting for it."""
     Path(tasks).parent.mkdir(parents=True, exist_ok=True)
     return Planning([drape, command, *survey_args, "--plan", str(tasks)], tasks)
 
@@ -167,7 +168,8 @@ def print_progress(p: Progress) -> None:
 class Options:
     """How to run: the binary, the cluster and the chunking."""
     drape: str
-    #: `drape survey` arguments (scenario, --seeds, --set …, -o DIR), for the plan and the merge.
+    #: `drape survey` arguments (scenario, --seeds, --set …, -o DIR), for the plan and the merge
+    #: (`drape study`'s, or `drape plan`'s `MAP --line … --check …`, with that `command`).
     survey_args: list[str]
     #: Where the plan and the per-run files go (`tasks.jsonl`, `part/`).
     work: Path
@@ -187,11 +189,27 @@ class Options:
     #: merge still checks every file against the plan.
     resume: bool = False
     scratch: str | None = None
-    #: `survey` or `study`: the drape subcommand that plans and merges.
+    #: `survey`, `study` or `plan`: the drape subcommand that plans and merges.
     command: str = "survey"
     #: Keep a `drape task --serve` per worker thread for all its chunks (the FMUs loaded once
     #: per worker); False starts one `drape task` per chunk.
     serve: bool = True
+
+
+#: The drape subcommands that plan and merge.
+COMMANDS = ("survey", "study", "plan")
+
+
+def check_options(opt: Options) -> None:
+    """Refuse what drape would refuse only after every chunk ran: another subcommand, or
+    `partial` for a plan's check (its merge takes every run or none)."""
+    if opt.command not in COMMANDS:
+        raise ValueError(f"command {opt.command!r}: drape_dask runs {', '.join(COMMANDS)}")
+    if opt.partial and opt.command == "plan":
+        raise ValueError("--partial: drape plan --check merges every run of the check or "
+                         "none; use --resume to run only what is missing")
+    if opt.chunk < 1:
+        raise ValueError("chunk must be at least 1")
 
 
 def run(client, opt: Options,
@@ -203,6 +221,7 @@ def run(client, opt: Options,
     the merge's CompletedProcess. `release` is called once the chunks are done and the merge
     has started (e.g. to close a cluster while drape merges)."""
     started = time.monotonic()
+    check_options(opt)
     opt.work.mkdir(parents=True, exist_ok=True)
     part = opt.work / "part"
     part.mkdir(exist_ok=True)
@@ -212,8 +231,6 @@ def run(client, opt: Options,
     else:
         planning = planning or start_plan(opt.drape, opt.survey_args, tasks, opt.command)
         lines = planning.lines()
-    if opt.chunk < 1:
-        raise ValueError("chunk must be at least 1")
     # Every id is checked before anything is submitted.
     ids = [task_id(l) for l in lines]
     todo = lines
