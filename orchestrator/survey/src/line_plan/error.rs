@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+use crate::survey::scaleout::ScaleoutError;
+use crate::survey::SurveyError;
+
 /// Why `drape plan` refused or failed; each message says which input is at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
@@ -34,16 +37,30 @@ pub enum PlanError {
     /// A command-line value out of range (names the option).
     #[error("{0}")]
     Options(String),
-    /// The check's scale-out (its tasks, or the per-run files merged) failed or was refused.
+    /// The check's scale-out (its tasks, or the per-run files merged) failed or was refused
+    /// (boxed: it is the largest of these errors, and every `Result` carries its size).
     #[error(transparent)]
-    Scaleout(#[from] crate::survey::scaleout::ScaleoutError),
-    /// The survey's machinery (system, reduction filters, files, figures) failed.
+    Scaleout(Box<ScaleoutError>),
+    /// The survey's machinery (system, reduction filters, files, figures) failed (boxed,
+    /// as the next largest).
     #[error(transparent)]
-    Survey(#[from] crate::survey::SurveyError),
+    Survey(Box<SurveyError>),
     /// The closed loop the prediction linearises could not be read or is not modelled.
     #[error("closed-loop prediction: {0}")]
     ClosedLoop(#[from] super::closed_loop::ClosedLoopError),
     /// The reduction's filters refused the trajectory (e.g. too short a line).
     #[error("in-band jerk: {0}")]
     Reduce(#[from] crate::reduce::ReduceError),
+}
+
+impl From<ScaleoutError> for PlanError {
+    fn from(e: ScaleoutError) -> Self {
+        PlanError::Scaleout(Box::new(e))
+    }
+}
+
+impl From<SurveyError> for PlanError {
+    fn from(e: SurveyError) -> Self {
+        PlanError::Survey(Box::new(e))
+    }
 }
