@@ -296,13 +296,16 @@ fn refusals(
 }
 
 /// `--dask ADDR` is refused before anything is read, naming the runner's command with these
-/// arguments and `--scheduler ADDR`.
+/// arguments (less `--merge`: the runner merges) and `--scheduler ADDR`.
 #[test]
 fn dask_is_refused_naming_the_runner_s_command() {
     let tmp = tempfile::tempdir().unwrap();
     let map = ridge_csv(tmp.path());
     let args = check_args(&map, "1");
-    let o = drape_in(tmp.path(), &with(&args, &["--dask", "tcp://sched:8786"]));
+    let o = drape_in(
+        tmp.path(),
+        &with(&args, &["--dask", "tcp://sched:8786", "--merge", "part"]),
+    );
     let local = args.join(" ");
     refused(
         &o,

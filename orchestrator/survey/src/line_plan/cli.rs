@@ -212,9 +212,10 @@ pub enum Done {
 }
 
 /// `--dask ADDR` is refused: drape does not talk to Dask, the runner does (as for `drape
-/// survey`). The refusal names its command: these arguments, `--scheduler ADDR` for `--dask`.
+/// survey`). The refusal names its command: these arguments, `--scheduler ADDR` for `--dask`
+/// (and no `--plan` or `--merge`: the runner plans and merges itself).
 fn refuse_dask(addr: &str) -> PlanError {
-    let args = shell_line(std::env::args().skip(1), &["--dask"]);
+    let args = shell_line(std::env::args().skip(1), &["--dask", "--plan", "--merge"]);
     PlanError::Options(format!(
         "--dask {addr}: drape plan does not talk to Dask itself; the check runs on a Dask cluster through the drape_dask runner (it plans with --plan, runs `drape task`, merges with --merge; docs/scale-out.md): python -m drape_dask {args} --scheduler {addr}"
     ))
