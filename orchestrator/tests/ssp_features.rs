@@ -31,9 +31,9 @@ fn source() -> MockSlave {
             let k = (t / h).round() as i32;
             let i = k % 3 + 1;
             io.set_real("r", f64::from(k + 1));
-            io.set("i", Value::Integer(i));
+            io.set("i", Value::Integer(i.into()));
             io.set("b", Value::Boolean(i == 2));
-            io.set("e", Value::Integer(i));
+            io.set("e", Value::Integer(i.into()));
             Ok(())
         })
         .on_init(|io| {

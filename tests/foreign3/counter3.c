@@ -3,7 +3,8 @@
  *
  *   y     (Float64 output) += k * u * h each step (u a Float64 input, k a parameter)
  *   y32   (Float32 output)  = (float) y
- *   count (Int32 output)    = steps done;  big (Int64 output) = 3000000 * count
+ *   count (Int32 output)    = steps done;  big (Int64 output) = 3000000 * count + offset
+ *   offset (Int64 input), tiny (UInt8 input), wide (UInt64 input): kept, read back as set
  *   small (UInt8 output)    = count % 256; odd (Boolean output) = count is odd
  *   label (String output)   = the String parameter name;  mode_out = the Enumeration input mode
  *   stop_at (Float64 parameter): the step that would pass it ends at stop_at with
@@ -42,7 +43,9 @@ typedef struct {
     uint64_t n;
     double w[MAXN];
     double fail_at, fail_h;
-    int64_t fail_kind;
+    int64_t fail_kind, offset;
+    uint8_t tiny;
+    uint64_t wide;
     bool configuring, initialized;
     char label[64];
     fmi3InstanceEnvironment env;
@@ -50,7 +53,7 @@ typedef struct {
 } Counter;
 
 enum { VR_TIME, VR_K, VR_STOP, VR_U, VR_Y, VR_Y32, VR_COUNT, VR_BIG, VR_SMALL, VR_ODD, VR_NAME, VR_LABEL, VR_MODE, VR_MODE_OUT,
-       VR_N, VR_W, VR_YV, VR_FAIL_AT, VR_FAIL_KIND, VR_FAIL_H };
+       VR_N, VR_W, VR_YV, VR_FAIL_AT, VR_FAIL_KIND, VR_FAIL_H, VR_OFFSET, VR_TINY, VR_WIDE };
 
 static fmi3Status bad(Counter *c, const char *what) {
     if (c->log) c->log(c->env, fmi3Error, "logStatusError", what);
@@ -155,15 +158,18 @@ SETTER(fmi3SetFloat64, double,
 GETTER(fmi3GetFloat32, float, case VR_Y32: v[p++] = (float)c->y; break;)
 GETTER(fmi3GetInt32, int32_t, case VR_COUNT: v[p++] = c->count; break;)
 GETTER(fmi3GetInt64, int64_t,
-    case VR_BIG: v[p++] = 3000000LL * c->count; break; case VR_MODE: v[p++] = c->mode; break; case VR_MODE_OUT: v[p++] = c->mode; break;
+    case VR_BIG: v[p++] = 3000000LL * c->count + c->offset; break; case VR_OFFSET: v[p++] = c->offset; break; case VR_MODE: v[p++] = c->mode; break; case VR_MODE_OUT: v[p++] = c->mode; break;
     case VR_FAIL_KIND: v[p++] = c->fail_kind; break;)
-SETTER(fmi3SetInt64, int64_t, case VR_MODE: c->mode = (int32_t)v[p++]; break; case VR_FAIL_KIND: c->fail_kind = v[p++]; break;)
-GETTER(fmi3GetUInt64, uint64_t, case VR_N: v[p++] = c->n; break;)
+SETTER(fmi3SetInt64, int64_t, case VR_MODE: c->mode = (int32_t)v[p++]; break; case VR_FAIL_KIND: c->fail_kind = v[p++]; break;
+    case VR_OFFSET: c->offset = v[p++]; break;)
+GETTER(fmi3GetUInt64, uint64_t, case VR_N: v[p++] = c->n; break; case VR_WIDE: v[p++] = c->wide; break;)
 /* n is structural: only Configuration Mode may change it. */
 SETTER(fmi3SetUInt64, uint64_t,
     case VR_N: if (!c->configuring) return bad(c, "n set outside Configuration Mode");
-        if (v[p] < 1 || v[p] > MAXN) return bad(c, "n out of range"); c->n = v[p++]; break;)
-GETTER(fmi3GetUInt8, uint8_t, case VR_SMALL: v[p++] = (uint8_t)(c->count % 256); break;)
+        if (v[p] < 1 || v[p] > MAXN) return bad(c, "n out of range"); c->n = v[p++]; break;
+    case VR_WIDE: c->wide = v[p++]; break;)
+GETTER(fmi3GetUInt8, uint8_t, case VR_SMALL: v[p++] = (uint8_t)(c->count % 256); break; case VR_TINY: v[p++] = c->tiny; break;)
+SETTER(fmi3SetUInt8, uint8_t, case VR_TINY: c->tiny = v[p++]; break;)
 GETTER(fmi3GetBoolean, fmi3Boolean, case VR_ODD: v[p++] = (c->count % 2) == 1; break;)
 SETTER(fmi3SetBoolean, fmi3Boolean, )
 GETTER(fmi3GetString, fmi3String, case VR_NAME: v[p++] = c->label; break; case VR_LABEL: v[p++] = c->label; break;)

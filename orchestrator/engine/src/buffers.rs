@@ -10,7 +10,7 @@ pub(crate) struct Buffers {
     pub real_vrs: Vec<ValueRef>,
     pub real: Vec<f64>,
     pub int_vrs: Vec<ValueRef>,
-    pub int: Vec<i32>,
+    pub int: Vec<i64>,
     pub bool_vrs: Vec<ValueRef>,
     pub bool: Vec<bool>,
     pub str_vrs: Vec<ValueRef>,

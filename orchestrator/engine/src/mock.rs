@@ -57,10 +57,10 @@ impl MockIo {
             _ => f64::NAN,
         }
     }
-    pub fn integer(&self, name: &str) -> i32 {
+    pub fn integer(&self, name: &str) -> i64 {
         match self.by_name.get(name).map(|&i| &self.values[i]) {
             Some(Value::Integer(x)) => *x,
-            _ => i32::MIN,
+            _ => i64::MIN,
         }
     }
     /// The Boolean value of `name` (false if there is no such Boolean).
@@ -167,7 +167,7 @@ impl MockBuilder {
         name: &str,
         causality: Causality,
         type_name: &str,
-        start: i32,
+        start: i64,
     ) -> Self {
         self = self.var(name, causality, Value::Integer(start), None);
         if let Some(v) = self.info.variables.last_mut() {
@@ -178,7 +178,7 @@ impl MockBuilder {
     }
 
     /// Declares an enumeration type with `(item name, value)` items.
-    pub fn enumeration_type(mut self, type_name: &str, items: &[(&str, i32)]) -> Self {
+    pub fn enumeration_type(mut self, type_name: &str, items: &[(&str, i64)]) -> Self {
         self.info.enumerations.push((
             type_name.into(),
             items
@@ -371,7 +371,7 @@ impl Slave for MockSlave {
             values.iter().map(|x| Value::Real(*x)),
         )
     }
-    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
         check_len("fmi2SetInteger", vrs.len(), values.len())?;
         self.set_values(
             "fmi2SetInteger",
@@ -405,7 +405,7 @@ impl Slave for MockSlave {
             _ => f64::NAN,
         })
     }
-    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i64]) -> Result<(), SlaveError> {
         self.get_values("fmi2GetInteger", Space::Integer, vrs, out, |v| match v {
             Value::Integer(x) => *x,
             _ => 0,

@@ -37,7 +37,7 @@ pub struct Sample<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SampleValue<'a> {
     Real(f64),
-    Integer(i32),
+    Integer(i64),
     Boolean(bool),
     String(&'a str),
 }
@@ -57,7 +57,7 @@ impl<'a> Sample<'a> {
     pub fn real(&self, c: &Column) -> f64 {
         match self.value(c) {
             SampleValue::Real(x) => x,
-            SampleValue::Integer(i) => f64::from(i),
+            SampleValue::Integer(i) => i as f64,
             SampleValue::Boolean(b) => f64::from(u8::from(b)),
             SampleValue::String(_) => f64::NAN,
         }
@@ -205,7 +205,7 @@ pub struct CsvObserver {
 /// One recorded value, owned, on its way to the writer thread.
 enum Cell {
     Real(f64),
-    Integer(i32),
+    Integer(i64),
     Boolean(bool),
     String(Box<str>),
 }
@@ -646,7 +646,7 @@ mod tests {
         let rows = (0..rows)
             .map(|k| Buffers {
                 real: vec![k as f64 * 1e-4, -(k as f64) / 3.0],
-                int: vec![k as i32 - 7],
+                int: vec![k as i64 - 7],
                 bool: vec![k % 2 == 1],
                 str: vec![format!("say \"{k}\", then ,")],
                 ..Buffers::default()

@@ -22,7 +22,7 @@ pub use drape_fmi2::{
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Real(f64),
-    Integer(i32),
+    Integer(i64),
     Boolean(bool),
     String(String),
 }
@@ -64,7 +64,7 @@ impl fmt::Display for Value {
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnumItem {
     pub name: String,
-    pub value: i32,
+    pub value: i64,
     pub description: Option<String>,
 }
 
@@ -166,6 +166,15 @@ pub struct ModelInfo {
 impl ModelInfo {
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The name of the Integer-space variable with value reference `vr`, for messages
+    /// (the first alias; `value reference N` if there is none).
+    pub fn integer_name(&self, vr: ValueRef) -> String {
+        self.variables
+            .iter()
+            .find(|v| v.vr == vr && v.ty.space() == Space::Integer)
+            .map_or_else(|| format!("value reference {vr}"), |v| v.name.clone())
     }
 
     /// Why `name` is not among the variables though the model has it (" (…)" for a
@@ -302,13 +311,15 @@ pub enum SlaveError {
     /// A String value contained a NUL byte and cannot cross the C interface.
     #[error("{function}: string value contains a NUL byte")]
     NulInString { function: &'static str },
-    /// An FMI 3.0 integer that drape's 32-bit Integer values cannot hold, or a value the
-    /// variable's type cannot (a negative number for a UInt).
-    #[error("{function}: value reference {vr} holds {value}, beyond what drape's 32-bit Integers and the variable's type both hold")]
+    /// An integer the variable's type cannot hold: beyond fmi2Integer's 32 bits, beyond an
+    /// FMI 3.0 Int8..UInt32's range or negative for a UInt, or a UInt64 above `i64::MAX`
+    /// (beyond drape's 64-bit signed Integers). Never wrapped.
+    #[error("{function}: {} (value reference {vr}) cannot hold {}, beyond its type {}", what.variable, what.value, what.ty)]
     OutOfRange {
         function: &'static str,
         vr: ValueRef,
-        value: String,
+        /// Boxed: rare, and every result of the hot path carries a SlaveError.
+        what: Box<OutOfRange>,
     },
     /// A call made in the wrong state (a bug in the caller, reported instead of panicking).
     #[error("{function} called in state {state}")]
@@ -318,7 +329,34 @@ pub enum SlaveError {
     },
 }
 
+/// What [`SlaveError::OutOfRange`] names: the variable, the value and the type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutOfRange {
+    pub variable: String,
+    pub value: String,
+    pub ty: &'static str,
+}
+
 impl SlaveError {
+    /// `value` does not fit `info`'s Integer-space variable `vr` of type `ty`.
+    pub fn out_of_range(
+        function: &'static str,
+        info: &ModelInfo,
+        vr: ValueRef,
+        value: impl fmt::Display,
+        ty: &'static str,
+    ) -> SlaveError {
+        SlaveError::OutOfRange {
+            function,
+            vr,
+            what: Box::new(OutOfRange {
+                variable: info.integer_name(vr),
+                value: value.to_string(),
+                ty,
+            }),
+        }
+    }
+
     /// The function that failed.
     pub fn function(&self) -> &'static str {
         match self {
@@ -378,12 +416,12 @@ pub trait Slave {
     fn exit_initialization_mode(&mut self) -> Result<(), SlaveError>;
 
     fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError>;
-    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError>;
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError>;
     fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError>;
     fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError>;
 
     fn get_real(&mut self, vrs: &[ValueRef], out: &mut [f64]) -> Result<(), SlaveError>;
-    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError>;
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i64]) -> Result<(), SlaveError>;
     fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError>;
     fn get_string(&mut self, vrs: &[ValueRef], out: &mut [String]) -> Result<(), SlaveError>;
 

@@ -235,7 +235,7 @@ pub enum Transformation {
     /// `(source, target)` entries; unmapped values are kept.
     BooleanMap(Vec<(bool, bool)>),
     /// `(source, target)` entries; unmapped values are kept.
-    IntegerMap(Vec<(i32, i32)>),
+    IntegerMap(Vec<(i64, i64)>),
     /// `(source item, target item)` names; unmapped items keep their name.
     EnumerationMap(Vec<(String, String)>),
 }
@@ -675,11 +675,11 @@ fn transformation(
         "IntegerMappingTransformation" => {
             let mut map = Vec::new();
             for (s, g) in entries()? {
-                match (s.trim().parse::<i32>(), g.trim().parse::<i32>()) {
+                match (s.trim().parse::<i64>(), g.trim().parse::<i64>()) {
                     (Ok(s), Ok(g)) => map.push((s, g)),
                     _ => {
                         return Err(bad(format!(
-                            "has <ssc:MapEntry source={s:?} target={g:?}>: not 32-bit integers"
+                            "has <ssc:MapEntry source={s:?} target={g:?}>: not 64-bit integers"
                         )))
                     }
                 }
@@ -1493,7 +1493,7 @@ mod tests {
             ),
             (
                 r#"<ssc:IntegerMappingTransformation><ssc:MapEntry source="1.5" target="2"/></ssc:IntegerMappingTransformation>"#,
-                "source=\"1.5\" target=\"2\">: not 32-bit integers",
+                "source=\"1.5\" target=\"2\">: not 64-bit integers",
             ),
             (
                 r#"<ssc:BooleanMappingTransformation><ssc:MapEntry source="yes" target="no"/></ssc:BooleanMappingTransformation>"#,

@@ -307,7 +307,7 @@ pub fn parse_value(info: &ModelInfo, var: &Variable, text: &str) -> Option<Value
             .ok()
             .filter(|x| x.is_finite())
             .map(Value::Real),
-        VarType::Integer => t.parse::<i32>().ok().map(Value::Integer),
+        VarType::Integer => t.parse::<i64>().ok().map(Value::Integer),
         VarType::Boolean => match t {
             "true" | "1" => Some(Value::Boolean(true)),
             "false" | "0" => Some(Value::Boolean(false)),
@@ -320,7 +320,7 @@ pub fn parse_value(info: &ModelInfo, var: &Variable, text: &str) -> Option<Value
                 .as_deref()
                 .and_then(|d| info.enumeration(d))
                 .unwrap_or(&[]);
-            if let Ok(i) = t.parse::<i32>() {
+            if let Ok(i) = t.parse::<i64>() {
                 (items.is_empty() || items.iter().any(|it| it.value == i))
                     .then_some(Value::Integer(i))
             } else {
@@ -559,7 +559,8 @@ impl System {
         };
         let number = match value {
             Value::Real(x) => Some(x),
-            Value::Integer(i) => Some(f64::from(i)),
+            // Exact up to 2^53; the bounds of 64-bit types are only as exact in f64.
+            Value::Integer(i) => Some(i as f64),
             Value::Boolean(_) | Value::String(_) => None,
         };
         if let Some(x) = number {

@@ -150,14 +150,14 @@ pub enum Conversion {
     Affine(Affine),
     /// Integer or Enumeration: `(source, target)` pairs sorted by source; a value with no
     /// entry is kept unchanged (SSP 1.0 §4.5.2.3/4: partial mappings keep unmapped values).
-    Integers(Vec<(i32, i32)>),
+    Integers(Vec<(i64, i64)>),
     /// Boolean: the target of `false` and of `true` (unmapped values keep themselves).
     Booleans { if_false: bool, if_true: bool },
 }
 
 impl Conversion {
     /// Sorts and keeps an integer map (entries are unique by source).
-    pub fn integers(mut map: Vec<(i32, i32)>) -> Conversion {
+    pub fn integers(mut map: Vec<(i64, i64)>) -> Conversion {
         map.sort_unstable();
         map.dedup_by_key(|e| e.0);
         Conversion::Integers(map)
@@ -172,7 +172,7 @@ impl Conversion {
     }
 
     #[inline]
-    pub fn integer(&self, x: i32) -> i32 {
+    pub fn integer(&self, x: i64) -> i64 {
         match self {
             Conversion::Integers(map) => match map.binary_search_by_key(&x, |e| e.0) {
                 Ok(i) => map[i].1,
@@ -430,13 +430,13 @@ fn item_list(items: &[EnumItem]) -> String {
 fn check_enum_map(
     from: &End<'_>,
     to: &End<'_>,
-    map: &[(i32, i32)],
+    map: &[(i64, i64)],
     conn: &ConnectionSpec,
 ) -> Result<(), String> {
     let (Some(si), Some(ti)) = (from.items(), to.items()) else {
         return Ok(());
     };
-    let valid = |items: &[EnumItem], v: i32| items.iter().any(|i| i.value == v);
+    let valid = |items: &[EnumItem], v: i64| items.iter().any(|i| i.value == v);
     for (s, _) in map {
         if !valid(si, *s) {
             return Err(format!(

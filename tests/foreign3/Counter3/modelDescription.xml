@@ -28,6 +28,9 @@
     <Float64 name="fail_at" valueReference="17" causality="parameter" variability="fixed" start="1e300"/>
     <Enumeration name="fail_kind" valueReference="18" causality="parameter" variability="fixed" declaredType="FailKind" start="1"/>
     <Float64 name="fail_h" valueReference="19" causality="parameter" variability="fixed" start="0.05"/>
+    <Int64 name="offset" valueReference="20" causality="input" start="0"/>
+    <UInt8 name="tiny" valueReference="21" causality="input" start="0"/>
+    <UInt64 name="wide" valueReference="22" causality="input" start="0"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="4" dependencies=""/>

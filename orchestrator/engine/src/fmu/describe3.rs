@@ -1,9 +1,9 @@
 //! An FMI 3.0 model description as the master sees every model: [`ModelInfo`], the one data
 //! model of both versions. Each FMI 3.0 number joins one of the engine's four spaces (Float32
-//! and Float64 are Reals; Int8 … UInt64 Integers, carried as 32-bit values), `<Alias>`es are
+//! and Float64 are Reals; Int8 … UInt64 Integers, carried as 64-bit signed values), `<Alias>`es are
 //! local aliases of their variable, arrays of Float64, Float32, Int32 and Boolean are
 //! [`crate::arrays`] (one scalar variable per element, sized by their dimensions), and what
-//! the engine cannot carry yet (other arrays, Binary, Clock, an integer start beyond 32 bits)
+//! the engine cannot carry yet (other arrays, Binary, Clock, a UInt64 start above `i64::MAX`)
 //! is listed in [`ModelInfo::unsupported`] so that naming it is refused with the reason.
 
 use super::error::FmuProblem;
@@ -56,8 +56,14 @@ fn start(ty: T, text: &str) -> Result<Value, String> {
         T::String => Ok(Value::String(text.to_owned())),
         _ => {
             let x: i128 = t.parse().map_err(|_| bad())?;
-            i32::try_from(x).map(Value::Integer).map_err(|_| {
-                format!("a {ty} whose start value {x} does not fit drape's 32-bit integers")
+            let (lo, hi) = ty
+                .integer_range()
+                .unwrap_or((i64::MIN.into(), i64::MAX.into()));
+            if !(lo..=hi).contains(&x) {
+                return Err(bad());
+            }
+            i64::try_from(x).map(Value::Integer).map_err(|_| {
+                format!("a {ty} whose start value {x} does not fit drape's 64-bit integers")
             })
         }
     }
@@ -83,15 +89,15 @@ fn unsupported_reason(v: &md3::Variable) -> Option<String> {
 }
 
 /// Declared bounds, with the type's applied, intersected with what the type and drape's
-/// 32-bit integers can hold (so `--set u8=300` is refused as out of bounds).
+/// 64-bit integers can hold (so `--set u8=300` is refused as out of bounds).
 fn bounds(md: &md3::ModelDescription, v: &md3::Variable) -> (Option<f64>, Option<f64>) {
     let num = |s: Option<String>| s.and_then(|t| t.trim().parse::<f64>().ok());
     let min = num(md.effective(v, |v| &v.min, |t| &t.min));
     let max = num(md.effective(v, |v| &v.max, |t| &t.max));
     match v.ty.integer_range() {
         Some((lo, hi)) if v.ty != T::Enumeration => {
-            let lo = lo.max(i32::MIN.into()) as f64;
-            let hi = hi.min(i32::MAX.into()) as f64;
+            let lo = lo.max(i64::MIN.into()) as f64;
+            let hi = hi.min(i64::MAX.into()) as f64;
             (
                 Some(min.map_or(lo, |m| m.max(lo))),
                 Some(max.map_or(hi, |m| m.min(hi))),
@@ -186,12 +192,10 @@ fn enumerations(md: &md3::ModelDescription) -> Vec<(String, Vec<EnumItem>)> {
             let items = t
                 .items
                 .iter()
-                .filter_map(|i| {
-                    Some(EnumItem {
-                        name: i.name.clone(),
-                        value: i32::try_from(i.value).ok()?,
-                        description: i.description.clone(),
-                    })
+                .map(|i| EnumItem {
+                    name: i.name.clone(),
+                    value: i.value,
+                    description: i.description.clone(),
                 })
                 .collect();
             (t.name.clone(), items)
@@ -350,16 +354,43 @@ mod tests {
         let names: Vec<&str> = four.variables.iter().map(|v| v.name.as_str()).collect();
         assert_eq!(
             names,
-            ["time", "y", "y2", "k", "n", "a[1]", "a[2]", "a[3]", "a[4]", "u"]
+            ["time", "y", "y2", "k", "n", "a[1]", "a[2]", "a[3]", "a[4]", "big", "u"]
         );
         assert_eq!(four.variable("a[4]").unwrap().start, None);
         assert!(four.element(10).is_some() && four.element(11).is_none());
-        assert!(
-            info.missing_note("big").contains("32-bit"),
-            "{}",
-            info.missing_note("big")
-        );
+        // An Int64 start beyond 32 bits is carried exactly.
+        let big = info.variable("big").unwrap();
+        assert_eq!(big.start, Some(Value::Integer(5_000_000_000)));
         assert_eq!(info.missing_note("nope"), "");
+        // A UInt64 above i64::MAX cannot be, nor a start beyond its type.
+        for (ty, start, why) in [
+            ("UInt64", "10000000000000000000", "64-bit"),
+            ("UInt8", "300", "not a valid UInt8"),
+        ] {
+            let md = MD.replace(
+                r#"<Int64 name="big" valueReference="5" causality="parameter" variability="fixed" start="5000000000"/>"#,
+                &format!(r#"<{ty} name="big" valueReference="5" causality="parameter" variability="fixed" start="{start}"/>"#),
+            );
+            let (info, _) = parse_model_description(&md).unwrap();
+            let note = info.missing_note("big");
+            assert!(
+                info.variable("big").is_none() && note.contains(why),
+                "{note}"
+            );
+        }
+    }
+
+    #[test]
+    fn integer_bounds_are_the_type_s_within_64_bits() {
+        let (info, _) = parse_model_description(MD).unwrap();
+        let b = |name: &str| {
+            let v = info.variable(name).unwrap();
+            (v.min, v.max)
+        };
+        assert_eq!(b("k"), (Some(0.0), Some(255.0)));
+        assert_eq!(b("big"), (Some(i64::MIN as f64), Some(i64::MAX as f64)));
+        // A UInt64 holds up to i64::MAX in drape: above is out of bounds, never wrapped.
+        assert_eq!(b("n"), (Some(0.0), Some(i64::MAX as f64)));
     }
 
     #[test]

@@ -148,6 +148,24 @@ pub(super) fn map_status(s: fmi2Status) -> FmiStatus {
     FmiStatus::from_raw(s).unwrap_or(FmiStatus::Fatal)
 }
 
+/// drape's 64-bit Integers as fmi2Integer cells into `out` (reused, so the step does not
+/// allocate): fmi2Integer is 32-bit, a wider value is refused naming the variable, never
+/// wrapped.
+fn narrow(
+    info: &ModelInfo,
+    vrs: &[ValueRef],
+    values: &[i64],
+    out: &mut Vec<i32>,
+) -> Result<(), SlaveError> {
+    out.clear();
+    for (&vr, &x) in vrs.iter().zip(values) {
+        let cell = i32::try_from(x)
+            .map_err(|_| SlaveError::out_of_range("fmi2SetInteger", info, vr, x, "fmi2Integer"))?;
+        out.push(cell);
+    }
+    Ok(())
+}
+
 /// The functions an FMU must export to be run at all. The rest of drape-fmi2's table is
 /// optional: the state functions are used only when canGetAndSetFMUstate is true, and an
 /// FMU without fmi2GetBooleanStatus only loses termination requests.
@@ -213,6 +231,8 @@ pub struct FmuSlave {
     health: Health,
     /// Reused buffers, so batched Boolean/String calls do not allocate per step.
     bool_buf: Vec<fmi2Boolean>,
+    /// fmi2Integer cells: drape's Integers are 64-bit, narrowed (checked) and widened here.
+    int_buf: Vec<i32>,
     cstr_buf: Vec<CString>,
     ptr_buf: Vec<*const c_char>,
     // Owned by the instance for its whole life (pointers to them were given to the FMU).
@@ -359,6 +379,7 @@ impl FmuSlave {
             saved_state: std::ptr::null_mut(),
             health: Health::Alive,
             bool_buf: Vec::new(),
+            int_buf: Vec::new(),
             cstr_buf: Vec::new(),
             ptr_buf: Vec::new(),
             _callbacks: callbacks,
@@ -467,12 +488,20 @@ impl Slave for FmuSlave {
         self.check("fmi2SetReal", s)
     }
 
-    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
         check_len("fmi2SetInteger", vrs.len(), values.len())?;
         self.alive("fmi2SetInteger")?;
         let call = function(self.api.fmi2SetInteger, "fmi2SetInteger")?;
+        narrow(self.fmu.info(), vrs, values, &mut self.int_buf)?;
         // SAFETY: equal lengths checked above.
-        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s = unsafe {
+            call(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.int_buf.as_ptr(),
+            )
+        };
         self.check("fmi2SetInteger", s)
     }
 
@@ -531,13 +560,26 @@ impl Slave for FmuSlave {
         self.check("fmi2GetReal", s)
     }
 
-    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i64]) -> Result<(), SlaveError> {
         check_len("fmi2GetInteger", vrs.len(), out.len())?;
         self.alive("fmi2GetInteger")?;
         let call = function(self.api.fmi2GetInteger, "fmi2GetInteger")?;
+        self.int_buf.clear();
+        self.int_buf.resize(vrs.len(), 0);
         // SAFETY: equal lengths checked above.
-        let s = unsafe { call(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        self.check("fmi2GetInteger", s)
+        let s = unsafe {
+            call(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.int_buf.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetInteger", s)?;
+        for (o, &x) in out.iter_mut().zip(&self.int_buf) {
+            *o = x.into();
+        }
+        Ok(())
     }
 
     fn get_boolean(&mut self, vrs: &[ValueRef], out: &mut [bool]) -> Result<(), SlaveError> {
@@ -684,6 +726,30 @@ mod tests {
 
     unsafe extern "C" {
         fn drape_test_call_logger(env: *mut c_void, fmt: *const c_char, d: c_int, s: *const c_char);
+    }
+
+    #[test]
+    fn integers_beyond_32_bits_are_refused_for_fmi2_naming_the_variable() {
+        use crate::slave::{Causality, Value};
+        let m = crate::mock::MockBuilder::new("m")
+            .var("seed", Causality::Parameter, Value::Integer(1), None)
+            .var("n", Causality::Parameter, Value::Integer(2), None)
+            .build(|_, _, _| Ok(()));
+        let info = m.info();
+        let (seed, n) = (info.variables[0].vr, info.variables[1].vr);
+        let mut cells = vec![7; 5];
+        let ends = [i64::from(i32::MIN), i64::from(i32::MAX)];
+        narrow(info, &[seed, n], &ends, &mut cells).unwrap();
+        assert_eq!(cells, [i32::MIN, i32::MAX]);
+        for x in [i64::from(i32::MAX) + 1, i64::from(i32::MIN) - 1, i64::MAX] {
+            let e = narrow(info, &[seed, n], &[0, x], &mut cells).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                text.starts_with("fmi2SetInteger: n (value reference")
+                    && text.contains(&format!("cannot hold {x}, beyond its type fmi2Integer")),
+                "{text}"
+            );
+        }
     }
 
     #[test]

@@ -6,8 +6,9 @@
 //! `get_real` over Float64 and Float32 variables becomes one fmi3GetFloat64 and one
 //! fmi3GetFloat32 call per run of equal types (value references are unique in FMI 3.0, so
 //! each one's type is known from the model description); Int8 … UInt64 and Enumerations
-//! (Int64) are carried as 32-bit Integers, a value beyond that is an error naming it, never
-//! wrapped. Instantiated with `eventModeUsed = false` and `earlyReturnAllowed = false`: the
+//! (Int64) are carried as the engine's 64-bit Integers: a value set beyond the variable's type
+//! (300 into a UInt8, a negative into a UInt32) and a UInt64 read or set above `i64::MAX` are
+//! errors naming the variable, never wrapped. Instantiated with `eventModeUsed = false` and `earlyReturnAllowed = false`: the
 //! FMU handles its events inside fmi3DoStep, and a step always reaches its end or reports
 //! why. `terminateSimulation` becomes the termination request the master already honours
 //! (the step reported as Discard, [`Slave::terminated`] true, `lastSuccessfulTime` kept).
@@ -234,7 +235,8 @@ fn array_slots(info: &ModelInfo) -> (Vec<ArraySlot>, HashMap<ValueRef, (usize, u
             _ => Shadow::Int(
                 (0..n)
                     .map(|k| match at(k) {
-                        Some(Value::Integer(x)) => *x,
+                        // Int32 arrays: their starts were read as Int32.
+                        Some(Value::Integer(x)) => i32::try_from(*x).unwrap_or_default(),
                         _ => 0,
                     })
                     .collect(),
@@ -382,10 +384,8 @@ impl Fmu3Slave {
         let s = unsafe { enter(self.instance) };
         self.check("fmi3EnterConfigurationMode", s)?;
         for &(vr, x) in values {
-            let x = i32::try_from(x).map_err(|_| SlaveError::OutOfRange {
-                function: "fmi3EnterConfigurationMode",
-                vr,
-                value: x.to_string(),
+            let x = i64::try_from(x).map_err(|_| {
+                SlaveError::out_of_range("fmi3EnterConfigurationMode", &self.info, vr, x, "UInt64")
             })?;
             self.set_integer(&[vr], &[x])?;
         }
@@ -557,6 +557,22 @@ impl Fmu3Slave {
         Ok(())
     }
 
+    /// Array elements of the integer space are Int32 ones: each value must fit.
+    fn check_int32_elements(&self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
+        for (&vr, &x) in vrs.iter().zip(values) {
+            if i32::try_from(x).is_err() {
+                return Err(SlaveError::out_of_range(
+                    "fmi3SetInt32",
+                    &self.info,
+                    vr,
+                    x,
+                    "Int32",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Sends array `slot` if it was set before initialization and not sent yet: whole; one
     /// with elements neither set nor given a start only once the FMU can be read (in
     /// Initialization Mode, where its fixed parameters may still be set), those read first.
@@ -668,10 +684,8 @@ impl Fmu3Slave {
         for (i, (o, vr)) in out.iter_mut().zip(vrs).enumerate() {
             // SAFETY: the FMU wrote vrs.len() values of V; i is below that.
             let v = unsafe { *cells.add(i) };
-            *o = convert(v).ok_or_else(|| SlaveError::OutOfRange {
-                function: name,
-                vr: *vr,
-                value: v.to_string(),
+            *o = convert(v).ok_or_else(|| {
+                SlaveError::out_of_range(name, &self.info, *vr, v, type_of_function(name))
             })?;
         }
         Ok(())
@@ -692,10 +706,8 @@ impl Fmu3Slave {
         self.scratch.resize(vrs.len(), 0);
         let cells = self.scratch.as_mut_ptr() as *mut V;
         for (i, (x, vr)) in values.iter().zip(vrs).enumerate() {
-            let v = convert(*x).ok_or_else(|| SlaveError::OutOfRange {
-                function: name,
-                vr: *vr,
-                value: x.to_string(),
+            let v = convert(*x).ok_or_else(|| {
+                SlaveError::out_of_range(name, &self.info, *vr, x, type_of_function(name))
             })?;
             // SAFETY: `cells` has room for vrs.len() values of V; i is below that.
             unsafe { cells.add(i).write(v) };
@@ -704,6 +716,13 @@ impl Fmu3Slave {
         let s = unsafe { call(self.instance, vrs.as_ptr(), vrs.len(), cells, vrs.len()) };
         self.check(name, s)
     }
+}
+
+/// The FMI 3.0 type a typed getter or setter is named after (`fmi3SetUInt8` → `UInt8`).
+fn type_of_function(name: &'static str) -> &'static str {
+    name.strip_prefix("fmi3Get")
+        .or_else(|| name.strip_prefix("fmi3Set"))
+        .unwrap_or(name)
 }
 
 /// Dispatches one run of integer-space value references on its FMI 3.0 type.
@@ -722,10 +741,10 @@ macro_rules! integer_run {
         }
     }};
     (@get $self:ident, $name:literal, $get:expr, $set:expr, $vrs:expr, $data:expr, $t:ty) => {
-        $self.get_typed(concat!("fmi3Get", $name), $get, $vrs, $data, |v: $t| i32::try_from(v).ok())
+        $self.get_typed(concat!("fmi3Get", $name), $get, $vrs, $data, |v: $t| i64::try_from(v).ok())
     };
     (@set $self:ident, $name:literal, $get:expr, $set:expr, $vrs:expr, $data:expr, $t:ty) => {
-        $self.set_typed(concat!("fmi3Set", $name), $set, $vrs, $data, |v: i32| <$t>::try_from(v).ok())
+        $self.set_typed(concat!("fmi3Set", $name), $set, $vrs, $data, |v: i64| <$t>::try_from(v).ok())
     };
 }
 
@@ -822,20 +841,22 @@ impl Slave for Fmu3Slave {
         Ok(())
     }
 
-    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i32]) -> Result<(), SlaveError> {
+    fn set_integer(&mut self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
         check_len("fmi3SetInt32", vrs.len(), values.len())?;
         self.alive("fmi3SetInt32")?;
         let mut i = 0;
         while i < vrs.len() {
             let e = self.element_run(vrs, i);
             if e > i {
+                self.check_int32_elements(&vrs[i..e], &values[i..e])?;
                 self.set_elements(
                     "fmi3SetInt32",
                     &vrs[i..e],
                     &values[i..e],
                     |s, k, x| match s {
                         Shadow::Int(v) => {
-                            v[k] = x;
+                            // Checked above: arrays of integers are Int32 ones.
+                            v[k] = x as i32;
                             true
                         }
                         _ => false,
@@ -948,7 +969,7 @@ impl Slave for Fmu3Slave {
         Ok(())
     }
 
-    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i32]) -> Result<(), SlaveError> {
+    fn get_integer(&mut self, vrs: &[ValueRef], out: &mut [i64]) -> Result<(), SlaveError> {
         check_len("fmi3GetInt32", vrs.len(), out.len())?;
         self.alive("fmi3GetInt32")?;
         let mut i = 0;
@@ -956,7 +977,7 @@ impl Slave for Fmu3Slave {
             let e = self.element_run(vrs, i);
             if e > i {
                 self.get_elements("fmi3GetInt32", &vrs[i..e], &mut out[i..e], |s, k| match s {
-                    Shadow::Int(v) => Some(v[k]),
+                    Shadow::Int(v) => Some(i64::from(v[k])),
                     _ => None,
                 })?;
                 i = e;

@@ -445,7 +445,7 @@ fn model_info(md: &md2::ModelDescription, problems: &mut Vec<FmuProblem>) -> Mod
                     .iter()
                     .map(|i| EnumItem {
                         name: i.name.clone(),
-                        value: i.value,
+                        value: i.value.into(),
                         description: i.description.clone(),
                     })
                     .collect(),

@@ -118,7 +118,7 @@ impl System {
             let given = array_values(text).len();
             let comp = &self.components[ci].name;
             match out.iter().find(|b| b.0 == ci && b.1.vr == p) {
-                Some(b) if b.2 != Value::Integer(given as i32) => {
+                Some(b) if b.2 != Value::Integer(given as i64) => {
                     return Err(ConfigError::ArrayLength {
                         origin: format!("--set {name}"),
                         array: format!("{comp}.{var}"),
@@ -132,7 +132,7 @@ impl System {
                 }
                 Some(_) => {}
                 None => {
-                    let n = i32::try_from(given).unwrap_or(i32::MAX);
+                    let n = i64::try_from(given).unwrap_or(i64::MAX);
                     let origin = format!("inferred from --set {name}");
                     put(&mut out, (ci, param.clone(), Value::Integer(n), origin));
                 }
