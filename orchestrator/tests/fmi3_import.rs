@@ -153,11 +153,27 @@ fn terminate_simulation_ends_the_run_cleanly_at_the_last_successful_time() {
     assert_eq!(csv.rows.len(), 6, "t = 0 … 0.4, then the row at 0.45");
 }
 
+/// The integer columns of a result CSV, read from their text (exact at any width).
+fn int_columns(path: &Path, names: &[&str]) -> Vec<Vec<i64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap())
+        .collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    at.iter()
+        .map(|&j| rows.iter().map(|r| r[j].parse().unwrap()).collect())
+        .collect()
+}
+
+/// Int64 values beyond 32 bits are carried at full width: big = 3e6 · count passes 2^31 at
+/// step 716 and is recorded exactly, as is an Int64 input and a UInt64 one set beyond 32 bits.
 #[test]
-fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
+fn an_int64_beyond_32_bits_is_recorded_exactly_and_bad_names_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("big.csv");
-    // big = 3e6 · count passes 2^31 at step 716.
     let o = common::drape(&[
         "run",
         common::path_str(counter3()),
@@ -166,13 +182,48 @@ fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
         common::path_str(&out),
         "--stop-time",
         "100",
+        "--set",
+        "Counter3.offset=5000000000",
+        "--set",
+        "Counter3.wide=9000000000000000000",
+        "--set",
+        "Counter3.tiny=255",
+        "--columns",
+        "Counter3.count,Counter3.big,Counter3.wide,Counter3.tiny",
     ]);
-    assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
-    let err = common::stderr(&o);
-    assert!(
-        err.contains("fmi3GetInt64: value reference 7 holds 2148000000"),
-        "{err}"
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let cols = int_columns(
+        &out,
+        &[
+            "Counter3.count",
+            "Counter3.big",
+            "Counter3.wide",
+            "Counter3.tiny",
+        ],
     );
+    let (count, big) = (&cols[0], &cols[1]);
+    assert_eq!(count.len(), 1001);
+    assert_eq!(*count.last().unwrap(), 1000);
+    for (c, b) in count.iter().zip(big) {
+        assert_eq!(*b, 3_000_000 * c + 5_000_000_000, "count {c}");
+    }
+    assert!(cols[2].iter().all(|&w| w == 9_000_000_000_000_000_000));
+    assert!(cols[3].iter().all(|&t| t == 255));
+    // Without the offset, the last value is 3e9, beyond i32::MAX.
+    let o = common::drape(&[
+        "run",
+        common::path_str(counter3()),
+        "-q",
+        "-o",
+        common::path_str(&out),
+        "--stop-time",
+        "100",
+        "--columns",
+        "Counter3.big",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("\n100,3000000000\n"), "{text}");
     let o = common::drape(&[
         "run",
         common::path_str(counter3()),
@@ -181,6 +232,138 @@ fn an_int64_beyond_32_bits_fails_the_run_naming_it_and_bad_names_are_refused() {
     ]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+/// A UInt8 input set beyond its type, or a UInt64 beyond drape's 64-bit signed Integers, is
+/// refused before the run naming it (never wrapped).
+#[test]
+fn integers_set_beyond_their_fmi3_type_are_refused_naming_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.csv");
+    for (set, why) in [
+        (
+            "Counter3.tiny=256",
+            "Counter3.tiny = 256 is outside its declared bounds [0, 255]",
+        ),
+        (
+            "Counter3.tiny=-1",
+            "Counter3.tiny = -1 is outside its declared bounds [0, 255]",
+        ),
+        ("Counter3.wide=9223372036854775808", "Counter3.wide"),
+    ] {
+        let o = common::drape(&[
+            "run",
+            common::path_str(counter3()),
+            "-q",
+            "-o",
+            common::path_str(&out),
+            "--set",
+            set,
+        ]);
+        let err = common::stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{set}: {err}");
+        assert!(err.contains(why), "{set}: {err}");
+    }
+}
+
+/// fmi2Integer is 32-bit: a value beyond it set into an FMI 2.0 FMU is refused naming the
+/// variable and the value; the widest 32-bit value still runs.
+#[test]
+fn an_fmi2_integer_set_beyond_32_bits_is_refused_naming_it() {
+    let fmu = common::fmu("SensorSuite");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let o = common::drape(&[
+        "run",
+        common::path_str(&fmu),
+        "-q",
+        "--stop-time",
+        "0.1",
+        "-o",
+        common::path_str(&out),
+        "--set",
+        "SensorSuite.seed=4294967297",
+    ]);
+    let err = common::stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("fmi2SetInteger: seed (value reference 100) cannot hold 4294967297, beyond its type fmi2Integer"),
+        "{err}"
+    );
+    let o = common::drape(&[
+        "run",
+        common::path_str(&fmu),
+        "-q",
+        "--stop-time",
+        "0.1",
+        "-o",
+        common::path_str(&out),
+        "--set",
+        "SensorSuite.seed=2147483647",
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+}
+
+/// An Int64 connection between two FMI 3.0 components keeps full width: a's big (offset by
+/// 2^62) feeds b's offset, so b's big is 3e6 · count + a's big of this tick (Gauss-Seidel)
+/// or of the tick before (Jacobi), exactly.
+#[test]
+fn an_int64_connection_between_fmi3_components_keeps_full_width() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(counter3(), dir.path().join("Counter3.fmu")).unwrap();
+    let ssd = dir.path().join("pair.ssd");
+    std::fs::write(&ssd, PAIR).unwrap();
+    for jacobi in [false, true] {
+        let out = dir.path().join(format!("p{jacobi}.csv"));
+        let mut args = vec![
+            "run",
+            common::path_str(&ssd),
+            "-q",
+            "-o",
+            common::path_str(&out),
+        ];
+        args.extend([
+            "--set",
+            "a.offset=4611686018427387904",
+            "--columns",
+            "a.big,b.count,b.big",
+        ]);
+        if jacobi {
+            args.push("--jacobi");
+        }
+        let o = common::drape(&args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let cols = int_columns(&out, &["a.big", "b.count", "b.big"]);
+        let (a, count, b) = (&cols[0], &cols[1], &cols[2]);
+        assert_eq!(a.len(), 11);
+        for k in 1..a.len() {
+            let seen = if jacobi { a[k - 1] } else { a[k] };
+            assert_eq!(
+                b[k],
+                3_000_000 * count[k] + seen,
+                "jacobi={jacobi} tick {k}"
+            );
+            assert!(b[k] > 1 << 62, "jacobi={jacobi} tick {k}");
+        }
+    }
+}
+
+const PAIR: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0" name="pair">
+  <ssd:System name="pair">
+    <ssd:Elements>
+      <ssd:Component name="a" source="Counter3.fmu"/>
+      <ssd:Component name="b" source="Counter3.fmu"/>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="big" endElement="b" endConnector="offset"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1">
+    <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:FixedStepAlgorithm xmlns:osp="https://opensimulationplatform.com/SSP/OSPAnnotations" baseStepSize="0.1"/></ssc:Annotation></ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"#;
 
 fn counter_and_source(algorithm: Algorithm) -> Vec<(f64, f64)> {
     let fmu = Fmu::open(counter3()).unwrap();
