@@ -1,7 +1,7 @@
 //! An FMI 3.0 model description as the master sees every model: [`ModelInfo`], the one data
 //! model of both versions. Each FMI 3.0 number joins one of the engine's four spaces (Float32
-//! and Float64 are Reals; Int8 … UInt64 Integers, carried as 64-bit signed values), `<Alias>`es are
-//! local aliases of their variable, arrays of Float64, Float32, Int32 and Boolean are
+//! and Float64 are Reals; Int8 … UInt64 Integers, carried as 64-bit signed values),
+//! `<Alias>`es are local aliases of their variable, arrays of Float64, Float32, Int32 and Boolean are
 //! [`crate::arrays`] (one scalar variable per element, sized by their dimensions), and what
 //! the engine cannot carry yet (other arrays, Binary, Clock, a UInt64 start above `i64::MAX`)
 //! is listed in [`ModelInfo::unsupported`] so that naming it is refused with the reason.

@@ -6,12 +6,13 @@
 //! `get_real` over Float64 and Float32 variables becomes one fmi3GetFloat64 and one
 //! fmi3GetFloat32 call per run of equal types (value references are unique in FMI 3.0, so
 //! each one's type is known from the model description); Int8 … UInt64 and Enumerations
-//! (Int64) are carried as the engine's 64-bit Integers: a value set beyond the variable's type
-//! (300 into a UInt8, a negative into a UInt32) and a UInt64 read or set above `i64::MAX` are
-//! errors naming the variable, never wrapped. Instantiated with `eventModeUsed = false` and `earlyReturnAllowed = false`: the
-//! FMU handles its events inside fmi3DoStep, and a step always reaches its end or reports
-//! why. `terminateSimulation` becomes the termination request the master already honours
-//! (the step reported as Discard, [`Slave::terminated`] true, `lastSuccessfulTime` kept).
+//! (Int64) are carried as the engine's 64-bit Integers: a value set beyond the variable's
+//! type (300 into a UInt8, a negative into a UInt32) and a UInt64 read or set above
+//! `i64::MAX` are errors naming the variable, never wrapped. Instantiated with
+//! `eventModeUsed = false` and `earlyReturnAllowed = false`: the FMU handles its events
+//! inside fmi3DoStep, and a step always reaches its end or reports why.
+//! `terminateSimulation` becomes the termination request the master already honours (the
+//! step reported as Discard, [`Slave::terminated`] true, `lastSuccessfulTime` kept).
 //! The safety rules of FMI 2.0's instance hold here too (checked lengths, statuses read as
 //! `int`, nothing after fmi3Fatal, boxed logger state owned by the instance).
 //!
