@@ -520,6 +520,31 @@ impl Fmu3Slave {
         Ok(())
     }
 
+    /// Sets `values` run by run: each run of array elements through [`Self::set_elements`]
+    /// with `put`, each run of scalars with `scalars(self, vrs, values, from)`, which returns
+    /// where its run ends.
+    fn set_runs<I: Copy>(
+        &mut self,
+        function: &'static str,
+        (vrs, values): (&[ValueRef], &[I]),
+        put: impl Fn(&mut Shadow, usize, I) -> bool,
+        mut scalars: impl FnMut(&mut Self, &[ValueRef], &[I], usize) -> Result<usize, SlaveError>,
+    ) -> Result<(), SlaveError> {
+        check_len(function, vrs.len(), values.len())?;
+        self.alive(function)?;
+        let mut i = 0;
+        while i < vrs.len() {
+            let e = self.element_run(vrs, i);
+            i = if e > i {
+                self.set_elements(function, &vrs[i..e], &values[i..e], &put)?;
+                e
+            } else {
+                scalars(self, vrs, values, i)?
+            };
+        }
+        Ok(())
+    }
+
     /// Sets array elements. Before initialization they are kept and each array is sent
     /// whole when Initialization Mode is entered ([`Fmu3Slave::flush`]); after, each array
     /// touched is read, patched and sent whole, once.
@@ -561,7 +586,7 @@ impl Fmu3Slave {
     /// Array elements of the integer space are Int32 ones: each value must fit.
     fn check_int32_elements(&self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
         for (&vr, &x) in vrs.iter().zip(values) {
-            if i32::try_from(x).is_err() {
+            if self.elements.contains_key(&vr) && i32::try_from(x).is_err() {
                 return Err(SlaveError::out_of_range(
                     "fmi3SetInt32",
                     &self.info,
@@ -807,106 +832,69 @@ impl Slave for Fmu3Slave {
     }
 
     fn set_real(&mut self, vrs: &[ValueRef], values: &[f64]) -> Result<(), SlaveError> {
-        check_len("fmi3SetFloat64", vrs.len(), values.len())?;
-        self.alive("fmi3SetFloat64")?;
-        let mut i = 0;
-        while i < vrs.len() {
-            let e = self.element_run(vrs, i);
-            if e > i {
-                self.set_elements(
-                    "fmi3SetFloat64",
-                    &vrs[i..e],
-                    &values[i..e],
-                    |s, k, x| match s {
-                        Shadow::Real(v) => {
-                            v[k] = x;
-                            true
-                        }
-                        _ => false,
-                    },
-                )?;
-                i = e;
-                continue;
+        let put = |s: &mut Shadow, k, x| match s {
+            Shadow::Real(v) => {
+                v[k] = x;
+                true
             }
-            let (ty, end) = self.run_end("fmi3SetFloat64", vrs, i)?;
-            let (r, v) = (&vrs[i..end], &values[i..end]);
-            if ty == T::Float32 {
-                let f = self.api.fmi3SetFloat32;
-                self.set_typed("fmi3SetFloat32", f, r, v, |x: f64| Some(x as f32))?;
-            } else {
-                let f = self.api.fmi3SetFloat64;
-                self.set_typed("fmi3SetFloat64", f, r, v, Some)?;
-            }
-            i = end;
-        }
-        Ok(())
+            _ => false,
+        };
+        self.set_runs(
+            "fmi3SetFloat64",
+            (vrs, values),
+            put,
+            |me, vrs, values, i| {
+                let (ty, end) = me.run_end("fmi3SetFloat64", vrs, i)?;
+                let (r, v) = (&vrs[i..end], &values[i..end]);
+                if ty == T::Float32 {
+                    let f = me.api.fmi3SetFloat32;
+                    me.set_typed("fmi3SetFloat32", f, r, v, |x: f64| Some(x as f32))?;
+                } else {
+                    let f = me.api.fmi3SetFloat64;
+                    me.set_typed("fmi3SetFloat64", f, r, v, Some)?;
+                }
+                Ok(end)
+            },
+        )
     }
 
     fn set_integer(&mut self, vrs: &[ValueRef], values: &[i64]) -> Result<(), SlaveError> {
-        check_len("fmi3SetInt32", vrs.len(), values.len())?;
-        self.alive("fmi3SetInt32")?;
-        let mut i = 0;
-        while i < vrs.len() {
-            let e = self.element_run(vrs, i);
-            if e > i {
-                self.check_int32_elements(&vrs[i..e], &values[i..e])?;
-                self.set_elements(
-                    "fmi3SetInt32",
-                    &vrs[i..e],
-                    &values[i..e],
-                    |s, k, x| match s {
-                        Shadow::Int(v) => {
-                            // Checked above: arrays of integers are Int32 ones.
-                            v[k] = x as i32;
-                            true
-                        }
-                        _ => false,
-                    },
-                )?;
-                i = e;
-                continue;
+        // Arrays of integers are Int32 ones: every element is range-checked first.
+        self.check_int32_elements(vrs, values)?;
+        let put = |s: &mut Shadow, k, x: i64| match s {
+            Shadow::Int(v) => {
+                v[k] = x as i32;
+                true
             }
-            let (ty, end) = self.run_end("fmi3SetInt32", vrs, i)?;
-            integer_run!(self, ty, &vrs[i..end], &values[i..end], set)?;
-            i = end;
-        }
-        Ok(())
+            _ => false,
+        };
+        self.set_runs("fmi3SetInt32", (vrs, values), put, |me, vrs, values, i| {
+            let (ty, end) = me.run_end("fmi3SetInt32", vrs, i)?;
+            integer_run!(me, ty, &vrs[i..end], &values[i..end], set)?;
+            Ok(end)
+        })
     }
 
     fn set_boolean(&mut self, vrs: &[ValueRef], values: &[bool]) -> Result<(), SlaveError> {
-        check_len("fmi3SetBoolean", vrs.len(), values.len())?;
-        self.alive("fmi3SetBoolean")?;
-        let mut i = 0;
-        while i < vrs.len() {
-            let e = self.element_run(vrs, i);
-            if e > i {
-                self.set_elements(
-                    "fmi3SetBoolean",
-                    &vrs[i..e],
-                    &values[i..e],
-                    |s, k, x| match s {
-                        Shadow::Bool(v) => {
-                            v[k] = x;
-                            true
-                        }
-                        _ => false,
-                    },
-                )?;
-                i = e;
-                continue;
+        let put = |s: &mut Shadow, k, x| match s {
+            Shadow::Bool(v) => {
+                v[k] = x;
+                true
             }
-            let end = self.scalar_run(vrs, i);
-            let f = self.api.fmi3SetBoolean;
-            self.set_typed(
-                "fmi3SetBoolean",
-                f,
-                &vrs[i..end],
-                &values[i..end],
-                |b: bool| Some(b as fmi3Boolean),
-            )?;
-            i = end;
-        }
-        Ok(())
+            _ => false,
+        };
+        self.set_runs(
+            "fmi3SetBoolean",
+            (vrs, values),
+            put,
+            |me, vrs, values, i| {
+                let end = me.scalar_run(vrs, i);
+                let f = me.api.fmi3SetBoolean;
+                let (r, v) = (&vrs[i..end], &values[i..end]);
+                me.set_typed("fmi3SetBoolean", f, r, v, |b: bool| Some(b as fmi3Boolean))?;
+                Ok(end)
+            },
+        )
     }
 
     fn set_string(&mut self, vrs: &[ValueRef], values: &[String]) -> Result<(), SlaveError> {
