@@ -655,13 +655,13 @@ fn an_fmi3_array_is_set_whole_and_recorded_element_by_element() {
             "--set",
             "Counter3.w=0.5 -1 2 4",
             "--columns",
-            "Counter3.y,Counter3.yv,Counter3.n,Counter3.w",
+            "Counter3.y,Counter3.yv,Counter3.n,Counter3.w,Counter3.configured",
         ],
     );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let csv = common::Csv::read(&out);
     let names: Vec<String> = (1..=4).map(|i| format!("Counter3.yv[{i}]")).collect();
-    assert_eq!(csv.names[2..], names[..]);
+    assert_eq!(csv.names[2..6], names[..]);
     let y = csv.column("Counter3.y");
     assert_eq!(y.len(), 11);
     assert!((y[10] - 1.0).abs() < 1e-12, "{}", y[10]);
@@ -685,6 +685,35 @@ fn an_fmi3_array_is_set_whole_and_recorded_element_by_element() {
             csv.comments
         );
     }
+    // A new length is set in Configuration Mode, once; the start length needs none.
+    assert_eq!(csv.column("Counter3.configured")[10], 1.0);
+    let same = dir.path().join("same.csv");
+    let o = run_counter(
+        &same,
+        &[
+            "--set",
+            "Counter3.w=7 8 9",
+            "--columns",
+            "Counter3.yv,Counter3.configured",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let same = common::Csv::read(&same);
+    assert_eq!(same.column("Counter3.configured")[10], 0.0);
+    assert!(
+        same.comments
+            .iter()
+            .any(|c| c == "# parameter Counter3.n: 3 [start value]"),
+        "{:?}",
+        same.comments
+    );
+    assert!(
+        same.comments
+            .iter()
+            .any(|c| c == "# parameter Counter3.w[3]: 9 [--set]"),
+        "{:?}",
+        same.comments
+    );
     // A set file takes the array comma-separated; the default columns hold every element.
     let set = dir.path().join("w.set");
     std::fs::write(&set, "Counter3.n=2\nCounter3.w=3,5\nCounter3.u=2\n").unwrap();

@@ -4,6 +4,7 @@
  *   y     (Float64 output) += k * u * h each step (u a Float64 input, k a parameter)
  *   y32   (Float32 output)  = (float) y
  *   count (Int32 output)    = steps done;  big (Int64 output) = 3000000 * count + offset
+ *   configured (Int32 output) = how many times fmi3EnterConfigurationMode was called
  *   offset (Int64 input), tiny (UInt8 input), wide (UInt64 input): kept, read back as set
  *   small (UInt8 output)    = count % 256; odd (Boolean output) = count is odd
  *   label (String output)   = the String parameter name;  mode_out = the Enumeration input mode
@@ -39,7 +40,7 @@ enum { FAIL_DISCARD = 1, FAIL_ERROR, FAIL_FATAL };
 
 typedef struct {
     double k, stop_at, u, y, time;
-    int32_t count, mode;
+    int32_t count, mode, configured;
     uint64_t n;
     double w[MAXN];
     double fail_at, fail_h;
@@ -53,7 +54,7 @@ typedef struct {
 } Counter;
 
 enum { VR_TIME, VR_K, VR_STOP, VR_U, VR_Y, VR_Y32, VR_COUNT, VR_BIG, VR_SMALL, VR_ODD, VR_NAME, VR_LABEL, VR_MODE, VR_MODE_OUT,
-       VR_N, VR_W, VR_YV, VR_FAIL_AT, VR_FAIL_KIND, VR_FAIL_H, VR_OFFSET, VR_TINY, VR_WIDE };
+       VR_N, VR_W, VR_YV, VR_FAIL_AT, VR_FAIL_KIND, VR_FAIL_H, VR_OFFSET, VR_TINY, VR_WIDE, VR_CONFIGURED };
 
 static fmi3Status bad(Counter *c, const char *what) {
     if (c->log) c->log(c->env, fmi3Error, "logStatusError", what);
@@ -87,7 +88,7 @@ EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean tolDef
     return fmi3OK;
 }
 EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance i) { (void)i; return fmi3OK; }
-EXPORT fmi3Status fmi3EnterConfigurationMode(fmi3Instance i) { ((Counter *)i)->configuring = true; return fmi3OK; }
+EXPORT fmi3Status fmi3EnterConfigurationMode(fmi3Instance i) { ((Counter *)i)->configuring = true; ((Counter *)i)->configured++; return fmi3OK; }
 EXPORT fmi3Status fmi3ExitConfigurationMode(fmi3Instance i) { ((Counter *)i)->configuring = false; return fmi3OK; }
 
 typedef void *fmi3FMUState;
@@ -156,7 +157,7 @@ SETTER(fmi3SetFloat64, double,
     case VR_FAIL_AT: c->fail_at = v[p++]; break; case VR_FAIL_H: c->fail_h = v[p++]; break;
     case VR_W: ARRAY(c->w[e] = v[p];) break;)
 GETTER(fmi3GetFloat32, float, case VR_Y32: v[p++] = (float)c->y; break;)
-GETTER(fmi3GetInt32, int32_t, case VR_COUNT: v[p++] = c->count; break;)
+GETTER(fmi3GetInt32, int32_t, case VR_COUNT: v[p++] = c->count; break; case VR_CONFIGURED: v[p++] = c->configured; break;)
 GETTER(fmi3GetInt64, int64_t,
     case VR_BIG: v[p++] = 3000000LL * c->count + c->offset; break; case VR_OFFSET: v[p++] = c->offset; break; case VR_MODE: v[p++] = c->mode; break; case VR_MODE_OUT: v[p++] = c->mode; break;
     case VR_FAIL_KIND: v[p++] = c->fail_kind; break;)

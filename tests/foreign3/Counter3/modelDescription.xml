@@ -15,6 +15,7 @@
     <Float64 name="y" valueReference="4" causality="output" initial="exact" start="0"><Alias name="y_alias"/></Float64>
     <Float32 name="y32" valueReference="5" causality="output"/>
     <Int32 name="count" valueReference="6" causality="output"/>
+    <Int32 name="configured" valueReference="23" causality="output" description="times Configuration Mode was entered"/>
     <Int64 name="big" valueReference="7" causality="output"/>
     <UInt8 name="small" valueReference="8" causality="output"/>
     <Boolean name="odd" valueReference="9" causality="output"/>
@@ -36,6 +37,7 @@
     <Output valueReference="4" dependencies=""/>
     <Output valueReference="5" dependencies=""/>
     <Output valueReference="6" dependencies=""/>
+    <Output valueReference="23" dependencies=""/>
     <Output valueReference="7" dependencies=""/>
     <Output valueReference="8" dependencies=""/>
     <Output valueReference="9" dependencies=""/>

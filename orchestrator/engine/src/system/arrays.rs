@@ -132,9 +132,13 @@ impl System {
                 }
                 Some(_) => {}
                 None => {
-                    let n = i64::try_from(given).unwrap_or(i64::MAX);
-                    let origin = format!("inferred from --set {name}");
-                    put(&mut out, (ci, param.clone(), Value::Integer(n), origin));
+                    // A length equal to the start needs no Configuration Mode (an FMU may
+                    // not offer one, or mishandle it): only a different one is set.
+                    let n = Value::Integer(i64::try_from(given).unwrap_or(i64::MAX));
+                    if param.start.as_ref() != Some(&n) {
+                        let origin = format!("inferred from --set {name}");
+                        put(&mut out, (ci, param.clone(), n, origin));
+                    }
                 }
             }
         }
