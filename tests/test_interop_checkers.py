@@ -113,3 +113,31 @@ def test_documentation_inside_the_fmu_lists_every_variable(fmu_dir, name):
     assert "<h2>Equations</h2>" in page
     if name in PAPER_FMUS:
         assert re.search(r"\beqs? \d+", page), f"{name}: no equation of the paper cited"
+
+
+@pytest.mark.parametrize("name", EXPECTED_FMUS)
+def test_documentation_inside_the_fmi3_fmu_lists_its_own_variables(fmu_dir, name):
+    """The FMI 3.0 build's page is its own: every variable of its modelDescription.xml but the
+    independent `time`, with the FMI 3.0 value reference, type (Float64…, arrays with the
+    structural parameter that sizes them) and causality, and the instantiationToken."""
+    path = str(FMU_DIR / "fmi3" / f"{name}.fmu")
+    with zipfile.ZipFile(path) as z:
+        page = z.read("documentation/index.html").decode("utf-8")
+    parser = _Tables()
+    parser.feed(page)
+    header = next(r for r in parser.rows if r and r[0] == "name")
+    rows = {r[0]: dict(zip(header, r)) for r in parser.rows if r and r[0] != "name"}
+    md = fmpy.read_model_description(path)
+    assert md.guid in page and "FMI 3.0" in page
+    by_vr = {v.valueReference: v for v in md.modelVariables}
+    variables = [v for v in md.modelVariables if v.causality != "independent"]
+    for v in variables:
+        assert v.name in rows, f"{name}: {v.name} missing from the FMI 3.0 page"
+        row = rows[v.name]
+        assert int(row["vr"]) == v.valueReference, (name, v.name)
+        assert row["causality"] == v.causality, (name, v.name)
+        want = v.type
+        if v.dimensions:
+            want += "[" + ",".join(by_vr[d.valueReference].name for d in v.dimensions) + "]"
+        assert row["type"].split(" ")[0] == want, (name, v.name, row["type"], want)
+    assert len(rows) == len(variables)

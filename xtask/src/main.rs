@@ -228,7 +228,6 @@ fn fmus() -> Result<()> {
         let so = target_dir().join("release").join(&f.lib_file);
         let read =
             |p: PathBuf| std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()));
-        let doc = read(generated.join(id).join("documentation").join("index.html"))?;
         // FMI 2.0 first: its tree keeps the library's debug info (one copy is enough).
         let tree = out_dir.join(id);
         let _ = std::fs::remove_dir_all(&tree);
@@ -247,6 +246,8 @@ fn fmus() -> Result<()> {
             ),
         ] {
             let xml = read(md.join("modelDescription.xml"))?;
+            // Each standard's own page: the FMI 3.0 one lists its arrays and tokens.
+            let doc = read(md.join("documentation").join("index.html"))?;
             let fmu_path = tree.with_extension("fmu");
             let pkg = Package {
                 id,

@@ -89,7 +89,8 @@ pub fn check(table: &Table) -> Result<(), String> {
     Ok(())
 }
 
-fn element(v: &Var) -> &'static str {
+/// The FMI 3.0 element name of `v` (`Float64`, `Int32`, `UInt64` for a structural parameter…).
+pub(crate) fn element(v: &Var) -> &'static str {
     if v.shape == Shape::Structural {
         return "UInt64";
     }

@@ -5,7 +5,8 @@
 //!   (FMI 3.0) from each table (with `--check`, only compare and exit 1 naming the files that
 //!   drift)
 //! * `drape-fmus generate DIR` — write `DIR/<Id>/modelDescription.xml`,
-//!   `DIR/<Id>/documentation/index.html` and `DIR/fmi3/<Id>/modelDescription.xml` (what
+//!   `DIR/<Id>/documentation/index.html`, `DIR/fmi3/<Id>/modelDescription.xml` and
+//!   `DIR/fmi3/<Id>/documentation/index.html` (what
 //!   `cargo xtask fmus` packages)
 
 use std::path::Path;
@@ -72,6 +73,11 @@ fn generate(dir: &Path) -> Result<(), String> {
         let html = docs.join("index.html");
         std::fs::write(&html, drape_export::docs::index_html(f.table))
             .map_err(|e| format!("{}: {e}", html.display()))?;
+        let docs3 = md3_dir.join("documentation");
+        std::fs::create_dir_all(&docs3).map_err(|e| format!("{}: {e}", docs3.display()))?;
+        let html3 = docs3.join("index.html");
+        let page3 = drape_export::docs::index_html_for(f.table, drape_export::docs::Standard::Fmi3);
+        std::fs::write(&html3, page3).map_err(|e| format!("{}: {e}", html3.display()))?;
     }
     Ok(())
 }
