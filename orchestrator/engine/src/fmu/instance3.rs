@@ -511,7 +511,7 @@ impl Fmu3Slave {
                 self.fetch(slot)?;
                 fetched.push(slot);
             }
-            *o = pick(&self.arrays[slot].shadow, k).ok_or(SlaveError::UnknownValueRef {
+            *o = pick(&self.arrays[slot].shadow, k).ok_or_else(|| SlaveError::UnknownValueRef {
                 function,
                 space: self.info.arrays[slot].var.ty.space(),
                 vr: *vr,
@@ -660,11 +660,13 @@ impl Fmu3Slave {
         }
     }
 
+    // Lazily, against clippy's advice: on the hot path (see `instance::function`).
+    #[allow(clippy::unnecessary_lazy_evaluations)]
     fn type_of(&self, function: &'static str, vr: ValueRef) -> Result<T, SlaveError> {
         self.types
             .get(&vr)
             .copied()
-            .ok_or(SlaveError::UnknownValueRef {
+            .ok_or_else(|| SlaveError::UnknownValueRef {
                 function,
                 space: crate::slave::Space::Real,
                 vr,
