@@ -26,7 +26,7 @@
 use sci_rs::signal::filter::design::{
     butter_dyn, DigitalFilter, FilterBandType, FilterOutputType, Sos,
 };
-use sci_rs::signal::filter::sosfiltfilt_dyn;
+use sci_rs::signal::filter::sosfilt_zi_dyn;
 
 use super::error::ReduceError;
 
@@ -61,6 +61,8 @@ pub struct Butterworth {
     cutoff_hz: f64,
     sample_rate_hz: f64,
     sos: Vec<Sos<f64>>,
+    /// sci-rs's steady-state initial conditions for a unit step (`sosfilt_zi`), once.
+    zi: Vec<[f64; 2]>,
 }
 
 impl Butterworth {
@@ -107,11 +109,14 @@ impl Butterworth {
         {
             return Err(ReduceError::FilterDesign);
         }
+        let mut init = sos.sos.clone();
+        sosfilt_zi_dyn::<_, _, Sos<f64>>(init.iter_mut());
         Ok(Self {
             order,
             cutoff_hz,
             sample_rate_hz,
             sos: sos.sos,
+            zi: init.iter().map(|s| [s.zi0, s.zi1]).collect(),
         })
     }
 
@@ -176,7 +181,49 @@ impl Butterworth {
                 value,
             });
         }
-        Ok(sosfiltfilt_dyn(x.iter(), &self.sos))
+        Ok(self.forward_backward(x))
+    }
+
+    /// sci-rs's `sosfiltfilt_dyn` on a slice, with its arithmetic in its order (the same bits,
+    /// tested), in one buffer: the odd extension, the forward pass from the steady state of
+    /// the first sample, the backward pass from that of the last output, the extension cut.
+    /// sci-rs builds the extension as an nalgebra matrix and collects every pass into a new
+    /// vector, which took 3× the instructions (callgrind) of this loop.
+    fn forward_backward(&self, x: &[f64]) -> Vec<f64> {
+        let (n, edge) = (x.len(), self.padlen());
+        let mut y = Vec::with_capacity(n + 2 * edge);
+        y.extend((0..edge).map(|i| 2.0 * x[0] - x[edge - i]));
+        y.extend_from_slice(x);
+        y.extend((0..edge).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
+        let mut state: Vec<[f64; 2]> = Vec::with_capacity(self.sos.len());
+        let start = |state: &mut Vec<[f64; 2]>, v: f64| {
+            state.clear();
+            state.extend(self.zi.iter().map(|z| [z[0] * v, z[1] * v]));
+        };
+        start(&mut state, y[0]);
+        for v in y.iter_mut() {
+            *v = self.section_pass(&mut state, *v);
+        }
+        start(&mut state, y[y.len() - 1]);
+        for v in y.iter_mut().rev() {
+            *v = self.section_pass(&mut state, *v);
+        }
+        y.drain(..edge);
+        y.truncate(n);
+        y
+    }
+
+    /// One sample through the sections (direct form II transposed, as sci-rs's `sosfilt`).
+    #[inline(always)]
+    fn section_pass(&self, state: &mut [[f64; 2]], x: f64) -> f64 {
+        let mut x_curr = x;
+        for (s, z) in self.sos.iter().zip(state.iter_mut()) {
+            let x_new = s.b[0] * x_curr + z[0];
+            z[0] = s.b[1] * x_curr - s.a[1] * x_new + z[1];
+            z[1] = s.b[2] * x_curr - s.a[2] * x_new;
+            x_curr = x_new;
+        }
+        x_curr
     }
 
     /// Single-pass magnitude |H(e^{iω})| at frequency `f_hz`; the forward-backward filter's
@@ -267,6 +314,32 @@ mod tests {
             sos,
             x,
             y,
+        }
+    }
+
+    /// The slice filter is sci-rs's `sosfiltfilt_dyn` bit for bit, for every order and for
+    /// the shortest signal accepted; changing its arithmetic order fails this test.
+    #[test]
+    fn filtfilt_is_sci_rs_sosfiltfilt_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        for order in 1..=20 {
+            let f = Butterworth::lowpass(order, 0.1 + 0.01 * order as f64, 10.0).unwrap();
+            for len in [f.min_len(), f.min_len() + 1, 1000] {
+                let x: Vec<f64> = (0..len)
+                    .map(|i| (0.01 * i as f64).sin() + rng.random_range(-1.0..1.0))
+                    .collect();
+                let ours = f.filtfilt(&x).unwrap();
+                let theirs = sci_rs::signal::filter::sosfiltfilt_dyn(x.iter(), &f.sos);
+                assert_eq!(ours.len(), theirs.len());
+                for (k, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "order {order}, len {len}, sample {k}"
+                    );
+                }
+            }
         }
     }
 

@@ -547,19 +547,11 @@ impl<'a> Prepared<'a> {
 
         // 1–2: VIGA on the stencil interior
         let stencil = opt.stencil;
-        let viga = viga::viga(stencil, ch.depth, attitude, &opt.lever, dt)?;
+        // The gravimeter's vertical offset on the interior (eq 3) comes with the VIGA, from
+        // the same sin_cos pair: the free-water correction and the response estimate need it.
+        let (viga, offsets) = viga::viga_and_offsets(stencil, ch.depth, attitude, &opt.lever, dt)?;
         let h = stencil.half_width();
         let interior = h..n - h;
-
-        // The gravimeter's vertical offset on the interior (eq 3), once: the free-water
-        // correction and the response estimate both need it (two trig pairs per sample).
-        let offsets: Vec<f64> = match attitude {
-            Some(a) => interior
-                .clone()
-                .map(|i| opt.lever.vertical_offset(a.pitch[i], a.roll[i]))
-                .collect(),
-            None => vec![opt.lever.vertical_offset(0.0, 0.0); interior.len()],
-        };
         // 3–4: free water and eq 2
         let free_water: Vec<f64> = interior
             .clone()

@@ -200,6 +200,11 @@ pub struct ResponseOptions {
     pub level: f64,
     /// Warn when the delay's interval is wider than ± this (s, default 0.005).
     pub warn_half_width: f64,
+    /// Trim the evaluation window to the longest even length whose prime factors are 2, 3, 5
+    /// and 7 (default true; at most 1 % of the window at survey lengths, taken equally from
+    /// both ends), so the spectra are mixed-radix FFTs instead of Bluestein's algorithm for
+    /// a large prime factor (18999 = 3²·2111: 16× the instructions). `false`: the whole window.
+    pub smooth_window: bool,
 }
 
 impl Default for ResponseOptions {
@@ -210,6 +215,7 @@ impl Default for ResponseOptions {
             min_bins: 24,
             level: 0.95,
             warn_half_width: 0.005,
+            smooth_window: true,
         }
     }
 }
@@ -295,8 +301,9 @@ impl ResponseEstimate {
 struct Core {
     /// Indices of the band's bins in the segment's full spectrum.
     bins: std::ops::Range<usize>,
-    /// Angular frequency (rad/s) and weight of each bin.
+    /// Angular frequency (rad/s) and weight of each bin, and the bins' spacing (rad/s).
     omega: Vec<f64>,
+    d_omega: f64,
     weight: Vec<f64>,
     d: Vec<Complex64>,
     v: Vec<Complex64>,
@@ -328,8 +335,31 @@ pub(crate) struct Shared {
     regressors: RefCell<HashMap<usize, Rc<Vec<Vec<f64>>>>>,
 }
 
+thread_local! {
+    /// The last Hann taper made on this thread: the spectra of a window (data, VIGA, FIR
+    /// regressors) and of the next run's window of the same length all take the same one.
+    static HANN: RefCell<Rc<Vec<f64>>> = RefCell::new(Rc::new(Vec::new()));
+}
+
+/// The Hann taper `½ − ½·cos(2πi/(n − 1))` of `n` samples.
+fn hann(n: usize) -> Rc<Vec<f64>> {
+    HANN.with(|cell| {
+        let mut w = cell.borrow_mut();
+        if w.len() != n {
+            let nf = n as f64;
+            *w = Rc::new(
+                (0..n)
+                    .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (nf - 1.0)).cos())
+                    .collect(),
+            );
+        }
+        w.clone()
+    })
+}
+
 fn detrend_taper(x: &[f64]) -> Vec<f64> {
     let n = x.len();
+    let taper = hann(n);
     let nf = n as f64;
     let tm = (nf - 1.0) / 2.0;
     let mean = x.iter().sum::<f64>() / nf;
@@ -341,10 +371,10 @@ fn detrend_taper(x: &[f64]) -> Vec<f64> {
     }
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     x.iter()
+        .zip(taper.iter())
         .enumerate()
-        .map(|(i, &v)| {
+        .map(|(i, (&v, &w))| {
             let t = i as f64 - tm;
-            let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (nf - 1.0)).cos();
             (v - mean - slope * t) * w
         })
         .collect()
@@ -375,6 +405,7 @@ fn core_spectra(
     let mut c = Core {
         bins: bins.clone(),
         omega: Vec::with_capacity(bins.len()),
+        d_omega: 2.0 * std::f64::consts::PI * df,
         weight: Vec::with_capacity(bins.len()),
         d: dd[bins.clone()].to_vec(),
         v: vv[bins.clone()].to_vec(),
@@ -433,7 +464,14 @@ impl BandSpectra {
         j
     }
     fn delay_criterion(&self, delay: f64) -> f64 {
-        self.criterion(|w| Complex64::from_polar(1.0, -w * delay))
+        let c = &*self.c;
+        let mut phasor = Phasor::new(c.d_omega, delay);
+        let mut j = 0.0;
+        for k in 0..c.omega.len() {
+            let r = c.d[k] - phasor.next(c.omega[k]) * c.v[k];
+            j += c.weight[k] * r.norm_sqr();
+        }
+        j
     }
     fn lag_criterion(&self, tau: f64, delay: f64) -> f64 {
         self.criterion(|w| lag_response(w, tau, delay))
@@ -682,6 +720,41 @@ fn sandwich_variance(
     }
 }
 
+/// `e^{−iω_kδ}` on equally spaced bins `ω_k`, rotated from bin to bin and re-anchored
+/// exactly every [`Phasor::ANCHOR`] bins: one sincos per anchor instead of one per bin, the
+/// rotation's rounding drift under 1e-14 between anchors.
+struct Phasor {
+    bin: usize,
+    delay: f64,
+    step: Complex64,
+    value: Complex64,
+}
+
+impl Phasor {
+    const ANCHOR: usize = 32;
+
+    /// For bins `d_omega` (rad/s) apart and the delay `delay` (s).
+    fn new(d_omega: f64, delay: f64) -> Self {
+        Self {
+            bin: 0,
+            delay,
+            step: Complex64::from_polar(1.0, -d_omega * delay),
+            value: Complex64::new(1.0, 0.0),
+        }
+    }
+
+    /// `e^{−iωδ}` at the next bin, whose angular frequency is `omega`.
+    fn next(&mut self, omega: f64) -> Complex64 {
+        self.value = if self.bin.is_multiple_of(Self::ANCHOR) {
+            Complex64::from_polar(1.0, -omega * self.delay)
+        } else {
+            self.value * self.step
+        };
+        self.bin += 1;
+        self.value
+    }
+}
+
 fn lag_response(w: f64, tau: f64, delay: f64) -> Complex64 {
     Complex64::from_polar(1.0, -w * delay) / Complex64::new(1.0, w * tau)
 }
@@ -788,6 +861,11 @@ pub(crate) fn estimate(
         ResponseModel::CalibratedDelay => return Err(ReduceError::UncalibratedResponse),
         _ => {}
     }
+    let window = if opt.smooth_window {
+        smooth_window(window)
+    } else {
+        window
+    };
     check_duration(window.len() as f64 * seg.dt, band, opt)?;
     let est = Estimator::new(seg, filter, base_stencil, model, band, shared);
     let whole = est.spectra(window)?;
@@ -834,6 +912,51 @@ pub(crate) fn estimate(
         criterion_fitted,
         warnings,
     }))
+}
+
+/// Whether `n`'s prime factors are all 2, 3, 5 or 7.
+fn is_7_smooth(mut n: usize) -> bool {
+    if n == 0 {
+        return false;
+    }
+    for p in [2, 3, 5, 7] {
+        while n.is_multiple_of(p) {
+            n /= p;
+        }
+    }
+    n == 1
+}
+
+/// The longest even length ≤ `n` with prime factors 2, 3, 5 and 7 only (`n` itself when
+/// there is none, below 2).
+pub(crate) fn smooth_len_below(n: usize) -> usize {
+    (2..=n)
+        .rev()
+        .find(|&m| m.is_multiple_of(2) && is_7_smooth(m))
+        .unwrap_or(n)
+}
+
+/// The shortest length ≥ `n` of the form 2^k, 3·2^k or 5·2^k: a coarse set, so runs of
+/// about the same length share one kept plan, and at most 4/3 of `n` (a power of two can be 2×).
+pub(crate) fn padded_len(n: usize) -> usize {
+    [1, 3, 5]
+        .iter()
+        .map(|&m| {
+            let mut len = m;
+            while len < n {
+                len *= 2;
+            }
+            len
+        })
+        .min()
+        .unwrap_or(n)
+}
+
+/// `window` trimmed equally at both ends to [`smooth_len_below`] its length.
+fn smooth_window(window: std::ops::Range<usize>) -> std::ops::Range<usize> {
+    let m = smooth_len_below(window.len());
+    let start = window.start + (window.len() - m) / 2;
+    start..start + m
 }
 
 /// The response band (Hz): `opt.band_fractions` of the low-pass cutoff, inside Nyquist.
@@ -1154,16 +1277,19 @@ pub fn apply(est: &ResponseEstimate, viga: &[f64], zg: &[f64], dt: f64) -> Vec<f
         _ => {
             let d = est.delay.as_ref().map_or(0.0, |p| p.value);
             let tau = est.time_constant.as_ref().map_or(0.0, |p| p.value);
-            filter_frequency_domain(viga, dt, |w| lag_response(w, tau, d), d.abs() + 20.0 * tau)
+            let lag = |w: f64| Complex64::new(1.0, w * tau).inv();
+            filter_frequency_domain(viga, dt, d, lag, d.abs() + 20.0 * tau)
         }
     }
 }
 
-/// `y = IFFT(H · FFT(x − mean)) + H(0)·mean`, zero-padded by at least `pad_s` seconds (and
-/// 64 samples) so that nothing wraps around into the series.
+/// `y = IFFT(H · FFT(x − mean)) + H(0)·mean` with `H(ω) = e^{−iωδ}·h(ω)` (`δ = delay`, s),
+/// zero-padded by at least `pad_s` seconds (and 64 samples) so that nothing wraps around
+/// into the series.
 pub fn filter_frequency_domain(
     x: &[f64],
     dt: f64,
+    delay: f64,
     h: impl Fn(f64) -> Complex64,
     pad_s: f64,
 ) -> Vec<f64> {
@@ -1172,7 +1298,8 @@ pub fn filter_frequency_domain(
         return Vec::new();
     }
     let pad = ((pad_s / dt).ceil() as usize).max(64);
-    let len = (n + pad).next_power_of_two();
+    // any length ≥ n + pad is exact: the shortest with small prime factors is the cheapest
+    let len = padded_len(n + pad);
     let mean = x.iter().sum::<f64>() / n as f64;
     let (fwd, inv) = (forward_plan(len), inverse_plan(len));
     let mut buf = vec![0.0; len];
@@ -1185,9 +1312,10 @@ pub fn filter_frequency_domain(
     }
     let df = 1.0 / (len as f64 * dt);
     let last = spec.len() - 1;
+    let mut phasor = Phasor::new(2.0 * std::f64::consts::PI * df, delay);
     for (k, s) in spec.iter_mut().enumerate() {
         let w = 2.0 * std::f64::consts::PI * k as f64 * df;
-        *s *= h(w);
+        *s *= phasor.next(w) * h(w);
         if k == 0 || (len.is_multiple_of(2) && k == last) {
             s.im = 0.0; // the inverse real FFT needs real DC and Nyquist bins
         }

@@ -362,7 +362,7 @@ fn known_fir_is_recovered_within_its_interval() {
 fn fractional_delay_in_the_frequency_domain_is_exact_in_band() {
     let w = 2.0 * std::f64::consts::PI * 0.07;
     let x: Vec<f64> = (0..5000).map(|i| (w * i as f64 * DT).sin()).collect();
-    let y = filter_frequency_domain(&x, DT, |om| Complex64::from_polar(1.0, -om * 0.0437), 1.0);
+    let y = filter_frequency_domain(&x, DT, 0.0437, |_| Complex64::new(1.0, 0.0), 1.0);
     for (i, yi) in y.iter().enumerate().take(4500).skip(500) {
         let e = (w * (i as f64 * DT - 0.0437)).sin();
         assert!((yi - e).abs() < 1e-3, "{i}: {yi} vs {e}");

@@ -88,8 +88,10 @@ impl LeverArm {
 
     /// `f(θ, φ)`: depth of the gravimeter below the centre of motion (m, positive down).
     pub fn vertical_offset(&self, pitch: f64, roll: f64) -> f64 {
-        let (st, ct) = pitch.sin_cos();
-        let (sp, cp) = roll.sin_cos();
+        self.offset_of(Trig::new(pitch, roll))
+    }
+
+    fn offset_of(&self, Trig { st, ct, sp, cp }: Trig) -> f64 {
         -self.x * st + self.y * ct * sp + self.z * ct * cp
     }
 
@@ -120,7 +122,10 @@ impl LeverArm {
     /// `J1 θ̈ + J2 φ̈ + J̇1 θ̇ + J̇2 φ̇` (eq 3 without z̈).
     pub fn vertical_acceleration(&self, a: &AttitudeState) -> f64 {
         // One sin_cos pair for both (the same values `jacobian` and `hessian` compute).
-        let trig = Trig::new(a.pitch, a.roll);
+        self.acceleration_of(Trig::new(a.pitch, a.roll), a)
+    }
+
+    fn acceleration_of(&self, trig: Trig, a: &AttitudeState) -> f64 {
         let (j1, j2) = self.jacobian_of(trig);
         let (ftt, ftp, fpp) = self.hessian_of(trig);
         let j1_dot = ftt * a.pitch_rate + ftp * a.roll_rate;
@@ -172,12 +177,31 @@ pub fn viga(
     lever: &LeverArm,
     dt: f64,
 ) -> Result<Vec<f64>, ReduceError> {
+    Ok(viga_and_offsets(stencil, depth, attitude, lever, dt)?.0)
+}
+
+/// [`viga`] and the gravimeter's vertical offset `f(θ, φ)` on the same interior samples,
+/// from one sin_cos pair per sample (the same bits as [`LeverArm::vertical_offset`]).
+pub fn viga_and_offsets(
+    stencil: Stencil,
+    depth: &[f64],
+    attitude: Option<&AttitudeSeries<'_>>,
+    lever: &LeverArm,
+    dt: f64,
+) -> Result<(Vec<f64>, Vec<f64>), ReduceError> {
     let z_ddot = stencil.second_derivative(depth, dt)?;
+    let h = stencil.half_width();
     let Some(att) = attitude.filter(|_| !lever.is_zero()) else {
         if !lever.is_zero() {
             return Err(ReduceError::MissingAttitude);
         }
-        return Ok(z_ddot.into_iter().map(|a| -a).collect());
+        let offsets = (0..z_ddot.len())
+            .map(|j| match attitude {
+                Some(a) => lever.vertical_offset(a.pitch[j + h], a.roll[j + h]),
+                None => lever.vertical_offset(0.0, 0.0),
+            })
+            .collect();
+        return Ok((z_ddot.into_iter().map(|a| -a).collect(), offsets));
     };
     for (name, s) in [
         ("pitch", att.pitch),
@@ -195,8 +219,8 @@ pub fn viga(
     }
     let pitch_accel = stencil.first_derivative(att.pitch_rate, dt)?;
     let roll_accel = stencil.first_derivative(att.roll_rate, dt)?;
-    let h = stencil.half_width();
-    Ok(z_ddot
+    let mut offsets = Vec::with_capacity(z_ddot.len());
+    let viga = z_ddot
         .iter()
         .enumerate()
         .map(|(j, zdd)| {
@@ -209,9 +233,12 @@ pub fn viga(
                 pitch_accel: pitch_accel[j],
                 roll_accel: roll_accel[j],
             };
-            -(zdd + lever.vertical_acceleration(&a))
+            let trig = Trig::new(a.pitch, a.roll);
+            offsets.push(lever.offset_of(trig));
+            -(zdd + lever.acceleration_of(trig, &a))
         })
-        .collect())
+        .collect();
+    Ok((viga, offsets))
 }
 
 #[cfg(test)]
