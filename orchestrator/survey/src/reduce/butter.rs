@@ -195,35 +195,59 @@ impl Butterworth {
         y.extend((0..edge).map(|i| 2.0 * x[0] - x[edge - i]));
         y.extend_from_slice(x);
         y.extend((0..edge).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
-        let mut state: Vec<[f64; 2]> = Vec::with_capacity(self.sos.len());
-        let start = |state: &mut Vec<[f64; 2]>, v: f64| {
-            state.clear();
-            state.extend(self.zi.iter().map(|z| [z[0] * v, z[1] * v]));
-        };
-        start(&mut state, y[0]);
-        for v in y.iter_mut() {
-            *v = self.section_pass(&mut state, *v);
-        }
-        start(&mut state, y[y.len() - 1]);
-        for v in y.iter_mut().rev() {
-            *v = self.section_pass(&mut state, *v);
+        // The sections' count as a constant, so their states stay in registers.
+        match self.sos.len() {
+            1 => self.passes::<1>(&mut y),
+            2 => self.passes::<2>(&mut y),
+            3 => self.passes::<3>(&mut y),
+            4 => self.passes::<4>(&mut y),
+            5 => self.passes::<5>(&mut y),
+            6 => self.passes::<6>(&mut y),
+            7 => self.passes::<7>(&mut y),
+            8 => self.passes::<8>(&mut y),
+            9 => self.passes::<9>(&mut y),
+            _ => self.passes::<10>(&mut y), // orders ≤ 20: at most 10 sections
         }
         y.drain(..edge);
         y.truncate(n);
         y
     }
 
-    /// One sample through the sections (direct form II transposed, as sci-rs's `sosfilt`).
-    #[inline(always)]
-    fn section_pass(&self, state: &mut [[f64; 2]], x: f64) -> f64 {
-        let mut x_curr = x;
-        for (s, z) in self.sos.iter().zip(state.iter_mut()) {
-            let x_new = s.b[0] * x_curr + z[0];
-            z[0] = s.b[1] * x_curr - s.a[1] * x_new + z[1];
-            z[1] = s.b[2] * x_curr - s.a[2] * x_new;
-            x_curr = x_new;
+    /// The forward pass from the steady state of the first sample, then the backward pass
+    /// from that of the last output, in place, for `N` sections.
+    fn passes<const N: usize>(&self, y: &mut [f64]) {
+        let mut b = [[0.0; 3]; N];
+        let mut a = [[0.0; 2]; N];
+        for (k, s) in self.sos.iter().take(N).enumerate() {
+            b[k] = s.b;
+            a[k] = [s.a[1], s.a[2]];
         }
-        x_curr
+        let start = |v: f64| {
+            let mut z = [[0.0; 2]; N];
+            for (zk, zi) in z.iter_mut().zip(&self.zi) {
+                *zk = [zi[0] * v, zi[1] * v];
+            }
+            z
+        };
+        // direct form II transposed, as sci-rs's `sosfilt`
+        let step = |z: &mut [[f64; 2]; N], x: f64| {
+            let mut x_curr = x;
+            for k in 0..N {
+                let x_new = b[k][0] * x_curr + z[k][0];
+                z[k][0] = b[k][1] * x_curr - a[k][0] * x_new + z[k][1];
+                z[k][1] = b[k][2] * x_curr - a[k][1] * x_new;
+                x_curr = x_new;
+            }
+            x_curr
+        };
+        let mut z = start(y[0]);
+        for v in y.iter_mut() {
+            *v = step(&mut z, *v);
+        }
+        let mut z = start(y[y.len() - 1]);
+        for v in y.iter_mut().rev() {
+            *v = step(&mut z, *v);
+        }
     }
 
     /// Single-pass magnitude |H(e^{iω})| at frequency `f_hz`; the forward-backward filter's

@@ -389,6 +389,9 @@ pub fn reduce(ch: &Channels<'_>, opt: &ReduceOptions) -> Result<Reduction, Reduc
 /// spectra and delay fit. Every result is the same bits as [`reduce`] with those options.
 pub struct Reducer<'a> {
     ch: Channels<'a>,
+    /// sin/cos of the attitude rows, by (pitch, roll) slice address and length: the channels
+    /// are borrowed and immutable for `'a`, so the same slice is the same data.
+    trig: RefCell<Vec<(TrigKey, Rc<Vec<viga::Trig>>)>>,
     /// Prepared steps, by options with the response reset to its default.
     prepared: RefCell<Vec<(ReduceOptions, Rc<Prepared<'a>>)>>,
 }
@@ -397,6 +400,7 @@ impl<'a> Reducer<'a> {
     pub fn new(ch: Channels<'a>) -> Self {
         Self {
             ch,
+            trig: RefCell::new(Vec::new()),
             prepared: RefCell::new(Vec::new()),
         }
     }
@@ -414,14 +418,34 @@ impl<'a> Reducer<'a> {
         let p = match cached {
             Some(p) => p,
             None => {
-                let p = Rc::new(Prepared::new(&self.ch, opt)?);
+                let p = Rc::new(Prepared::new(&self.ch, opt, &|a| self.trig_of(a))?);
                 self.prepared.borrow_mut().push((key, p.clone()));
                 p
             }
         };
         p.finish(opt)
     }
+
+    /// The [`viga::trig_table`] of `att`, made once per attitude slice.
+    fn trig_of(&self, att: &AttitudeSeries<'_>) -> Rc<Vec<viga::Trig>> {
+        let key = (
+            att.pitch.as_ptr() as usize,
+            att.roll.as_ptr() as usize,
+            att.pitch.len().min(att.roll.len()),
+        );
+        if let Some((_, t)) = self.trig.borrow().iter().find(|(k, _)| *k == key) {
+            return t.clone();
+        }
+        let t = Rc::new(viga::trig_table(att));
+        self.trig.borrow_mut().push((key, t.clone()));
+        t
+    }
 }
+
+/// An attitude series' identity: pitch and roll addresses and the rows.
+type TrigKey = (usize, usize, usize);
+/// The trig table of an attitude series, from the reducer's cache.
+type TrigOf<'f> = &'f dyn Fn(&AttitudeSeries<'_>) -> Rc<Vec<viga::Trig>>;
 
 /// The VIGA a reduction subtracts, with the response applied when there is one.
 struct Responded {
@@ -471,9 +495,13 @@ struct Prepared<'a> {
 
 impl<'a> Prepared<'a> {
     /// Align the gravimeter to its time tags (if any), then the steps before the response.
-    fn new(ch: &Channels<'a>, opt: &ReduceOptions) -> Result<Self, ReduceError> {
+    fn new(
+        ch: &Channels<'a>,
+        opt: &ReduceOptions,
+        trig_of: TrigOf<'_>,
+    ) -> Result<Self, ReduceError> {
         let Some(gt) = ch.gravimeter_time else {
-            return Self::aligned(*ch, opt, 0, 0);
+            return Self::aligned(*ch, opt, 0, 0, trig_of);
         };
         let n = ch.time.len();
         let mut lens = vec![
@@ -527,7 +555,7 @@ impl<'a> Prepared<'a> {
             x: ch.x.map(|x| &x[a..b]),
         };
         let (lag, lead) = if shift >= 0 { (k, 0) } else { (0, k) };
-        Self::aligned(trimmed, opt, lag, lead)
+        Self::aligned(trimmed, opt, lag, lead, trig_of)
     }
 
     fn aligned(
@@ -535,6 +563,7 @@ impl<'a> Prepared<'a> {
         opt: &ReduceOptions,
         gravimeter_lag: usize,
         lead: usize,
+        trig_of: TrigOf<'_>,
     ) -> Result<Self, ReduceError> {
         check_options(opt)?;
         let attitude = check_channels(&ch, opt)?;
@@ -549,7 +578,21 @@ impl<'a> Prepared<'a> {
         let stencil = opt.stencil;
         // The gravimeter's vertical offset on the interior (eq 3) comes with the VIGA, from
         // the same sin_cos pair: the free-water correction and the response estimate need it.
-        let (viga, offsets) = viga::viga_and_offsets(stencil, ch.depth, attitude, &opt.lever, dt)?;
+        let trig = attitude
+            .filter(|a| {
+                !opt.lever.is_zero()
+                    && a.pitch.len() == ch.depth.len()
+                    && a.roll.len() == ch.depth.len()
+            })
+            .map(trig_of);
+        let (viga, offsets) = viga::viga_and_offsets(
+            stencil,
+            ch.depth,
+            attitude,
+            &opt.lever,
+            dt,
+            trig.as_deref().map(|t| t.as_slice()),
+        )?;
         let h = stencil.half_width();
         let interior = h..n - h;
         // 3–4: free water and eq 2

@@ -65,7 +65,7 @@ pub struct AttitudeSeries<'a> {
 
 /// sin and cos of pitch (θ) and roll (φ).
 #[derive(Clone, Copy)]
-struct Trig {
+pub(crate) struct Trig {
     st: f64,
     ct: f64,
     sp: f64,
@@ -177,17 +177,29 @@ pub fn viga(
     lever: &LeverArm,
     dt: f64,
 ) -> Result<Vec<f64>, ReduceError> {
-    Ok(viga_and_offsets(stencil, depth, attitude, lever, dt)?.0)
+    Ok(viga_and_offsets(stencil, depth, attitude, lever, dt, None)?.0)
+}
+
+/// [`Trig`] of every row of an attitude series (one sin_cos pair a row): the reductions of
+/// one record with two stencils share it.
+pub(crate) fn trig_table(att: &AttitudeSeries<'_>) -> Vec<Trig> {
+    att.pitch
+        .iter()
+        .zip(att.roll)
+        .map(|(&pitch, &roll)| Trig::new(pitch, roll))
+        .collect()
 }
 
 /// [`viga`] and the gravimeter's vertical offset `f(θ, φ)` on the same interior samples,
-/// from one sin_cos pair per sample (the same bits as [`LeverArm::vertical_offset`]).
-pub fn viga_and_offsets(
+/// from one sin_cos pair per sample (the same bits as [`LeverArm::vertical_offset`]), or
+/// from `trig`, the [`trig_table`] of `attitude` when the caller holds it.
+pub(crate) fn viga_and_offsets(
     stencil: Stencil,
     depth: &[f64],
     attitude: Option<&AttitudeSeries<'_>>,
     lever: &LeverArm,
     dt: f64,
+    trig: Option<&[Trig]>,
 ) -> Result<(Vec<f64>, Vec<f64>), ReduceError> {
     let z_ddot = stencil.second_derivative(depth, dt)?;
     let h = stencil.half_width();
@@ -233,7 +245,10 @@ pub fn viga_and_offsets(
                 pitch_accel: pitch_accel[j],
                 roll_accel: roll_accel[j],
             };
-            let trig = Trig::new(a.pitch, a.roll);
+            let trig = match trig {
+                Some(t) => t[i],
+                None => Trig::new(a.pitch, a.roll),
+            };
             offsets.push(lever.offset_of(trig));
             -(zdd + lever.acceleration_of(trig, &a))
         })
