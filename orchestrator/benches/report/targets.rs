@@ -27,6 +27,12 @@ enum Figure {
         key: &'static str,
         unit: &'static str,
     },
+    /// A value computed from several figures, `digits` decimals, then `unit`.
+    Computed {
+        value: fn(&Figures) -> Option<f64>,
+        digits: usize,
+        unit: &'static str,
+    },
     /// Printed by a function, never checked.
     Text(fn(&Figures) -> String),
 }
@@ -142,6 +148,9 @@ const fn value(key: &'static str, per: f64, digits: usize, unit: &'static str) -
     }
 }
 
+/// The planners of section 4a.
+const PLANNERS: [&str; 4] = ["constant_depth", "constant_altitude", "smoothed", "optimal"];
+
 const TARGETS: &[Target] = &[
     Target {
         figure: "survey run CPU, default mix, 2000 s track, one thread (section 4)",
@@ -176,9 +185,36 @@ const TARGETS: &[Target] = &[
     Target {
         figure: "master + FMI overhead per component-step (section 2)",
         measured: range("overhead_ns_per_component_step", 1.0, 0, " ns"),
-        target: "≤ 100 ns",
-        check: Check::AtMost(100.0),
+        target: "≤ 40 ns",
+        check: Check::AtMost(40.0),
         why: Why::Fixed("PassThrough chains: the master's three FMI calls per component and the shell's checks"),
+    },
+    Target {
+        figure: "SensorSuite model step, plain loop, default system (section 1a)",
+        measured: Figure::Computed {
+            value: |j| Some(j.prof("sensors")).filter(|v| v.is_finite()),
+            digits: 0,
+            unit: " ns",
+        },
+        target: "≤ 150 ns",
+        check: Check::AtMost(150.0),
+        why: Why::Fixed("the lever-arm terms, the field of every source and the seafloor lookup at each step"),
+    },
+    Target {
+        figure: "one survey run's reduction, slowest planner's median (section 4a)",
+        measured: Figure::Computed {
+            value: |j| {
+                PLANNERS
+                    .iter()
+                    .map(|p| j.med(&format!("run_reduce_ms_{p}")))
+                    .try_fold(f64::NEG_INFINITY, |m, v| v.map(|v| m.max(v)))
+            },
+            digits: 1,
+            unit: " ms",
+        },
+        target: "≤ 5 ms",
+        check: Check::AtMost(5.0),
+        why: Why::Fixed("six reductions a run, each a zero-phase Butterworth over 20 000 samples (a serial recurrence) and the response spectra (section 4a)"),
     },
     Target {
         figure: "master through the FMUs / plain loop (section 1)",
@@ -192,6 +228,13 @@ const TARGETS: &[Target] = &[
             j.fmi(),
             f(j.med("overhead_ns_per_component_step").map(|o| 4.0 * o / 1e3), 2)
         )),
+    },
+    Target {
+        figure: "`drape run` CSV output per step, 28 columns, CPU of both threads (section 9)",
+        measured: range("csv_output_cpu_per_step_s", 1e9, 0, " ns"),
+        target: "≤ 1 µs",
+        check: Check::AtMost(1e-6),
+        why: Why::Fixed("the master's thread copies each row into a batch; the writer thread formats 28 reals (shortest round-trip digits) and writes them"),
     },
     Target {
         figure: "`drape run` CSV output per step, 28 columns, wall (section 9)",
@@ -315,6 +358,14 @@ impl Target {
             Figure::PerStep { key, unit } => {
                 let v = j.per_step(key);
                 (format!("{}{unit}", f(v, 2)), v)
+            }
+            Figure::Computed {
+                value,
+                digits,
+                unit,
+            } => {
+                let v = value(j);
+                (format!("{}{unit}", f(v, digits)), v)
             }
             Figure::Text(text) => (text(j), None),
         }
