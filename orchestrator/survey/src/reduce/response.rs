@@ -362,13 +362,23 @@ fn detrend_taper(x: &[f64]) -> Vec<f64> {
     let taper = hann(n);
     let nf = n as f64;
     let tm = (nf - 1.0) / 2.0;
-    let mean = x.iter().sum::<f64>() / nf;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let t = i as f64 - tm;
-        sxy += t * (v - mean);
-        sxx += t * t;
+    let mean = super::stats::sum_of(x, |v| v) / nf;
+    // Σ t(v − mean) in four lanes (as `sum_of`); Σ t² = n(n² − 1)/12 exactly for t = i − tm.
+    let term = |i: usize, v: f64| (i as f64 - tm) * (v - mean);
+    let mut lanes = [0.0; 4];
+    let mut chunks = x.chunks_exact(4);
+    for (c, q) in (&mut chunks).zip((0..).step_by(4)) {
+        lanes[0] += term(q, c[0]);
+        lanes[1] += term(q + 1, c[1]);
+        lanes[2] += term(q + 2, c[2]);
+        lanes[3] += term(q + 3, c[3]);
     }
+    let done = x.len() - chunks.remainder().len();
+    for (k, &v) in chunks.remainder().iter().enumerate() {
+        lanes[k] += term(done + k, v);
+    }
+    let sxy = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+    let sxx = nf * (nf * nf - 1.0) / 12.0;
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     x.iter()
         .zip(taper.iter())
@@ -1300,7 +1310,7 @@ pub fn filter_frequency_domain(
     let pad = ((pad_s / dt).ceil() as usize).max(64);
     // any length ≥ n + pad is exact: the shortest with small prime factors is the cheapest
     let len = padded_len(n + pad);
-    let mean = x.iter().sum::<f64>() / n as f64;
+    let mean = super::stats::sum_of(x, |v| v) / n as f64;
     let (fwd, inv) = (forward_plan(len), inverse_plan(len));
     let mut buf = vec![0.0; len];
     for (b, v) in buf.iter_mut().zip(x) {
