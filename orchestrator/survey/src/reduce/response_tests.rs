@@ -421,3 +421,47 @@ fn response_models_parse_and_print() {
         assert!(s.parse::<ResponseModel>().is_err(), "{s}");
     }
 }
+
+/// The trimmed window's length is the longest even 7-smooth one (checked against a brute
+/// search), the padded FFT length the shortest 2^k, 3·2^k or 5·2^k above.
+#[test]
+fn fft_lengths_are_the_smooth_ones() {
+    let smooth = |mut m: usize| {
+        for p in [2, 3, 5, 7] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        m == 1
+    };
+    for n in (2..3000).chain([18_999, 20_000, 37_997]) {
+        let m = smooth_len_below(n);
+        assert!(m <= n && m % 2 == 0 && smooth(m), "{n} -> {m}");
+        assert!(
+            ((m + 1)..=n).all(|k| k % 2 == 1 || !smooth(k)),
+            "{n} -> {m}"
+        );
+        let p = padded_len(n);
+        assert!(p >= n && p * 3 <= n * 4 + 4, "{n} -> {p}");
+        let mut q = p;
+        while q % 2 == 0 {
+            q /= 2;
+        }
+        assert!([1, 3, 5].contains(&q), "{n} -> {p}");
+    }
+    assert_eq!(smooth_len_below(18_999), 18_900);
+    assert_eq!(smooth_window(100..19_099), 149..19_049);
+}
+
+/// The rotated phasor stays within 1e-14 of `e^{−iωδ}` on every bin of a long band.
+#[test]
+fn phasor_rotation_matches_from_polar() {
+    let (dw, delay) = (2.0 * std::f64::consts::PI / 1890.0, 0.0503);
+    let mut ph = Phasor::new(dw, delay);
+    for k in 47..3000 {
+        let w = k as f64 * dw;
+        let exact = Complex64::from_polar(1.0, -w * delay);
+        let got = ph.next(w);
+        assert!((got - exact).norm() < 1e-14, "bin {k}: {got} vs {exact}");
+    }
+}
