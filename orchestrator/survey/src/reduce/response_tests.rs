@@ -428,7 +428,7 @@ fn response_models_parse_and_print() {
 fn fft_lengths_are_the_smooth_ones() {
     let smooth = |mut m: usize| {
         for p in [2, 3, 5, 7] {
-            while m % p == 0 {
+            while m.is_multiple_of(p) {
                 m /= p;
             }
         }
@@ -436,7 +436,7 @@ fn fft_lengths_are_the_smooth_ones() {
     };
     for n in (2..3000).chain([18_999, 20_000, 37_997]) {
         let m = smooth_len_below(n);
-        assert!(m <= n && m % 2 == 0 && smooth(m), "{n} -> {m}");
+        assert!(m <= n && m.is_multiple_of(2) && smooth(m), "{n} -> {m}");
         assert!(
             ((m + 1)..=n).all(|k| k % 2 == 1 || !smooth(k)),
             "{n} -> {m}"
@@ -444,7 +444,7 @@ fn fft_lengths_are_the_smooth_ones() {
         let p = padded_len(n);
         assert!(p >= n && p * 3 <= n * 4 + 4, "{n} -> {p}");
         let mut q = p;
-        while q % 2 == 0 {
+        while q.is_multiple_of(2) {
             q /= 2;
         }
         assert!([1, 3, 5].contains(&q), "{n} -> {p}");
