@@ -581,7 +581,7 @@ impl Model for SensorSuiteFmu {
     /// Every sample period in the step is evaluated: a step of 1e9 s at 10 Hz would run for
     /// hours, so the kit refuses steps with more than `MAX_WORK_PER_STEP` samples.
     fn step_cost(&self, h: f64) -> Option<(f64, &'static str)> {
-        Some((h / self.suite.params().period(), "sensor samples"))
+        Some((h / self.suite.period(), "sensor samples"))
     }
 
     fn do_step(

@@ -44,13 +44,16 @@ impl NoiseStream {
         }
     }
 
-    /// One standard normal deviate.
+    /// One standard normal deviate. (Inline: eight a step in the SensorSuite; the call
+    /// crossed crates.)
+    #[inline]
     pub fn standard_normal(&mut self) -> f64 {
         self.rng.sample(StandardNormal)
     }
 
     /// One N(0, σ²) deviate. A deviate is drawn even for σ = 0, so the stream's position
     /// does not depend on σ.
+    #[inline]
     pub fn normal(&mut self, sigma: f64) -> f64 {
         sigma * self.standard_normal()
     }

@@ -508,6 +508,45 @@ mod tests {
         assert!(p.depth_near(f64::NAN, &mut h).is_err());
     }
 
+    #[test]
+    fn hinted_depth_survives_random_jumps_ends_and_nan() {
+        // Random positions: small moves along the track mixed with jumps back and forth,
+        // beyond either end and NaN; after every query (refused or not) the carried hint
+        // gives the unhinted answer bit for bit, on a uniform and on a clustered grid.
+        let uniform: Vec<f64> = (0..=3000).map(|i| -1000.0 + 2.0 * i as f64).collect();
+        let clustered: Vec<f64> = (0..400).map(|i| (i as f64 / 40.0).powi(3)).collect();
+        for xs in [uniform, clustered] {
+            let depths: Vec<f64> = xs
+                .iter()
+                .map(|x| 2000.0 + 25.0 * (x / 53.0).cos())
+                .collect();
+            let p = Profile::new(xs.clone(), depths).unwrap();
+            let (a, b) = p.range();
+            let mut rng = NoiseStream::new(11, "hint");
+            let mut hint = 0;
+            let mut x = a;
+            for k in 0..20_000 {
+                let r = rng.standard_normal();
+                x = match k % 50 {
+                    7 => a - 1.0 - r.abs(),
+                    19 => b + 1.0 + r.abs(),
+                    23 => f64::NAN,
+                    31 => a,
+                    37 => b,
+                    41 => xs[(r.abs() * 97.0) as usize % xs.len()],
+                    0 | 13 | 29 => a + (b - a) * (0.5 + 0.2 * r).clamp(0.0, 1.0),
+                    _ if x.is_nan() || x < a || x > b => 0.5 * (a + b),
+                    _ => (x + 0.7 * r).clamp(a, b),
+                };
+                match (p.depth_at(x), p.depth_near(x, &mut hint)) {
+                    (Ok(want), Ok(got)) => assert_eq!(got.to_bits(), want.to_bits(), "x = {x}"),
+                    (Err(want), Err(got)) => assert_eq!(got.to_string(), want.to_string()),
+                    (want, got) => panic!("x = {x}: {got:?}, unhinted {want:?}"),
+                }
+            }
+        }
+    }
+
     /// |X_m|² of the forward DFT X_m = Σ_j x_j e^{−2πi mj/N}, m = 0..=N/2 (`realfft`).
     fn periodogram(x: &[f64]) -> Vec<f64> {
         let fwd = RealFftPlanner::<f64>::new().plan_fft_forward(x.len());

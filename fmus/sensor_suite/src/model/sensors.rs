@@ -121,6 +121,43 @@ impl SensorParams {
     };
 }
 
+/// The parameters with the two values every sample needs, derived once: the sample period
+/// and the time tolerance. Saved as the bare [`SensorParams`] (the state's format) and
+/// derived again when restored, so they cannot disagree with the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "SensorParams", into = "SensorParams")]
+struct Timed {
+    p: SensorParams,
+    /// [`SensorParams::period`], s.
+    period: f64,
+    /// Times closer than this are the same instant, s.
+    eps: f64,
+}
+
+impl From<SensorParams> for Timed {
+    fn from(p: SensorParams) -> Timed {
+        let period = p.period();
+        Timed {
+            p,
+            period,
+            eps: 1e-6 * period,
+        }
+    }
+}
+
+impl From<Timed> for SensorParams {
+    fn from(t: Timed) -> SensorParams {
+        t.p
+    }
+}
+
+impl std::ops::Deref for Timed {
+    type Target = SensorParams;
+    fn deref(&self) -> &SensorParams {
+        &self.p
+    }
+}
+
 /// Errors of the sensor model.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SensorError {
@@ -231,6 +268,19 @@ pub struct Outputs {
 /// Number of sub-intervals of the exact first-order-lag update inside one interval.
 const LAG_NODES: usize = 8;
 
+type LagNodes = [[f64; 4]; LAG_NODES + 1];
+
+/// The lag nodes of the last pruned interval, for the next interval to fill: a cache, not
+/// state (not saved, and equal whatever it holds).
+#[derive(Debug, Clone, Default)]
+struct SpareLag(Option<Box<LagNodes>>);
+
+impl PartialEq for SpareLag {
+    fn eq(&self, _: &SpareLag) -> bool {
+        true
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Interval {
     t0: f64,
@@ -245,8 +295,9 @@ struct Interval {
     /// made: every sample at a communication point reads it.
     end: Point,
     /// Lag mode: (input u, lagged u, input VIGA, lagged VIGA) at LAG_NODES + 1 nodes.
-    /// (A fixed array, not a Vec: no allocation per step.)
-    lag: Option<[[f64; 4]; LAG_NODES + 1]>,
+    /// Boxed so the interval copied into the history each step is small in the other modes;
+    /// the box of a pruned interval is reused ([`SpareLag`]): no allocation per step.
+    lag: Option<Box<LagNodes>>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -322,7 +373,7 @@ impl Streams {
 /// whole state (RNG included) can be saved and restored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SensorSuite {
-    params: SensorParams,
+    params: Timed,
     world: World,
     t_start: f64,
     t_now: f64,
@@ -338,6 +389,8 @@ pub struct SensorSuite {
     /// The last depth query that succeeded, (x, depth): the depth and the truth outputs ask
     /// for the same x in most steps.
     sea_last: Option<(f64, f64)>,
+    #[serde(skip)]
+    spare_lag: SpareLag,
 }
 
 impl SensorSuite {
@@ -390,10 +443,10 @@ impl SensorSuite {
         };
         iv.end = end_point(&iv, &lever);
         if params.gravimeter_sampling == Sampling::FirstOrderLag {
-            iv.lag = Some([[u, u, -zg_ddot, -zg_ddot]; LAG_NODES + 1]);
+            iv.lag = Some(Box::new([[u, u, -zg_ddot, -zg_ddot]; LAG_NODES + 1]));
         }
         let mut suite = SensorSuite {
-            params,
+            params: Timed::from(params),
             world,
             t_start: s.t,
             t_now: s.t,
@@ -406,6 +459,7 @@ impl SensorSuite {
             out: Outputs::default(),
             sea_hint: 0,
             sea_last: None,
+            spare_lag: SpareLag::default(),
         };
         suite.emit()?;
         if suite.n_grav == 0 {
@@ -436,7 +490,12 @@ impl SensorSuite {
 
     /// The parameters.
     pub fn params(&self) -> &SensorParams {
-        &self.params
+        &self.params.p
+    }
+
+    /// Sample period of every sensor, s ([`SensorParams::period`], derived once).
+    pub fn period(&self) -> f64 {
+        self.params.period
     }
 
     /// Current time, s.
@@ -529,7 +588,14 @@ impl SensorSuite {
         };
         iv.end = end_point(&iv, &lever);
         if self.params.gravimeter_sampling == Sampling::FirstOrderLag {
-            iv.lag = Some(self.lag_nodes(&iv, h));
+            let nodes = self.lag_nodes(&iv, h);
+            iv.lag = Some(match self.spare_lag.0.take() {
+                Some(mut b) => {
+                    *b = nodes;
+                    b
+                }
+                None => Box::new(nodes),
+            });
         }
         self.history.push_back(iv);
         self.t_now = t1;
@@ -542,7 +608,7 @@ impl SensorSuite {
 
     /// Lag mode: the nodes of the new interval `iv` (of length `h`), advancing the lagged
     /// state `lag_now` to its end.
-    fn lag_nodes(&mut self, iv: &Interval, h: f64) -> [[f64; 4]; LAG_NODES + 1] {
+    fn lag_nodes(&mut self, iv: &Interval, h: f64) -> LagNodes {
         let tau = self.params.gravimeter_lag;
         let mut nodes = [[0.0; 4]; LAG_NODES + 1];
         let (mut y, mut yv) = (self.lag_now[0], self.lag_now[1]);
@@ -578,7 +644,7 @@ impl SensorSuite {
     }
 
     fn eps(&self) -> f64 {
-        1e-6 * self.params.period()
+        self.params.eps
     }
 
     /// Find the interval containing `t` (on the given side at an interval boundary) and the
@@ -600,24 +666,19 @@ impl SensorSuite {
                 Side::Left => t > iv.t0 + eps && t <= iv.t1 + eps,
                 Side::Right => t >= iv.t0 - eps && t < iv.t1 - eps,
             };
-            if inside {
-                idx = i;
-                break;
-            }
-            if t <= iv.t0 {
+            if inside || t <= iv.t0 {
                 idx = i;
                 break;
             }
         }
         let iv = &self.history[idx];
-        let s = ((t - iv.t0) / (iv.t1 - iv.t0)).clamp(0.0, 1.0);
-        // Snap to the ends so boundary values are exact.
+        // Snap to the ends so boundary values are exact (the fraction only when not snapped).
         let s = if (t - iv.t0).abs() <= eps {
             0.0
         } else if (t - iv.t1).abs() <= eps {
             1.0
         } else {
-            s
+            ((t - iv.t0) / (iv.t1 - iv.t0)).clamp(0.0, 1.0)
         };
         (iv, s)
     }
@@ -643,7 +704,13 @@ impl SensorSuite {
     fn field_integral(&self, a: f64, b: f64, w: impl Fn(f64) -> f64) -> Field {
         let mut acc = Field::default();
         use drape_world::gravity::{GL8_W as W, GL8_X as X};
-        for iv in &self.history {
+        // Intervals ending by `a` add nothing (hi ≤ lo below); ends increase along the
+        // history, so they are a prefix, passed from the back.
+        let mut first = self.history.len();
+        while first > 0 && self.history[first - 1].t1 > a {
+            first -= 1;
+        }
+        for iv in self.history.range(first..) {
             let lo = a.max(iv.t0);
             let hi = b.min(iv.t1);
             if hi <= lo {
@@ -692,7 +759,7 @@ impl SensorSuite {
                 tp <= self.t_now + eps
             }
             Sampling::AfterCommand => tp < self.t_now - eps,
-            Sampling::StencilMatched => tp + self.params.period() <= self.t_now + eps,
+            Sampling::StencilMatched => tp + self.params.period <= self.t_now + eps,
         }
     }
 
@@ -700,7 +767,7 @@ impl SensorSuite {
     /// point already evaluated in this emission (time, point).
     fn grav_sample(&self, tau: f64, known: Option<(f64, Point)>) -> (f64, f64) {
         let tp = tau - self.params.gravimeter_delay;
-        let big_t = self.params.period();
+        let big_t = self.params.period;
         match self.params.gravimeter_sampling {
             Sampling::BeforeCommand | Sampling::AfterCommand => {
                 let side = if self.params.gravimeter_sampling == Sampling::BeforeCommand {
@@ -734,7 +801,7 @@ impl SensorSuite {
 
     /// Emit every sample that has become available.
     fn emit(&mut self) -> Result<(), SensorError> {
-        let period = self.params.period();
+        let period = self.params.period;
         let eps = self.eps();
         // The last point read here, for the gravimeter's samples below (the same instant
         // when the gravimeter has no delay).
@@ -781,9 +848,11 @@ impl SensorSuite {
     }
 
     fn prune(&mut self) {
-        let keep_from = self.t_now - self.params.gravimeter_delay - 3.0 * self.params.period();
+        let keep_from = self.t_now - self.params.gravimeter_delay - 3.0 * self.params.period;
         while self.history.len() > 1 && self.history[0].t1 < keep_from {
-            self.history.pop_front();
+            if let Some(Interval { lag: Some(b), .. }) = self.history.pop_front() {
+                self.spare_lag.0 = Some(b);
+            }
         }
     }
 
@@ -801,6 +870,20 @@ impl SensorSuite {
 }
 
 fn check_sample(s: &VehicleSample) -> Result<(), SensorError> {
+    // One test on the common path: 0·v is ±0 for a finite v and NaN for ±inf or NaN, and
+    // a NaN carries through the sum. The names only for a bad value.
+    let d = |v: f64| 0.0 * v;
+    let sum = d(s.t)
+        + d(s.x)
+        + d(s.z)
+        + d(s.z_dot)
+        + d(s.z_ddot)
+        + d(s.theta)
+        + d(s.theta_dot)
+        + d(s.theta_ddot);
+    if sum == 0.0 {
+        return Ok(());
+    }
     for (name, value) in [
         ("time", s.t),
         ("x", s.x),
@@ -1012,6 +1095,177 @@ mod tests {
                 };
                 suite.step(end, start).unwrap();
                 check(&suite);
+            }
+        }
+    }
+
+    /// The loop `field_integral` had before it skipped the intervals ending by `a`.
+    fn field_integral_full(suite: &SensorSuite, a: f64, b: f64, w: impl Fn(f64) -> f64) -> Field {
+        let mut acc = Field::default();
+        use drape_world::gravity::{GL8_W as W, GL8_X as X};
+        for iv in &suite.history {
+            let lo = a.max(iv.t0);
+            let hi = b.min(iv.t1);
+            if hi <= lo {
+                continue;
+            }
+            let mid = 0.5 * (lo + hi);
+            let half = 0.5 * (hi - lo);
+            for i in 0..4 {
+                for t in [mid - half * X[i], mid + half * X[i]] {
+                    let s = (t - iv.t0) / (iv.t1 - iv.t0);
+                    let f = lerp_field(&iv.field0, &iv.field1, s);
+                    let k = W[i] * half * w(t);
+                    acc.anomaly += k * f.anomaly;
+                    acc.normal += k * f.normal;
+                }
+            }
+        }
+        acc
+    }
+
+    fn sloped_world() -> World {
+        World {
+            seafloor: Profile::new(vec![-1e4, 1e4], vec![2000.0, 2100.0]).unwrap(),
+            sources: vec![drape_world::world::Source::Sphere(
+                drape_world::gravity::Sphere {
+                    centre: [3.0, 0.0, 2500.0],
+                    radius: 300.0,
+                    density_contrast: -600.0,
+                },
+            )],
+            track_y: 0.0,
+            normal: Some(drape_world::world::NormalGradient {
+                gradient: 2.2e-6,
+                reference_depth: 0.0,
+            }),
+            relief: None,
+        }
+    }
+
+    #[test]
+    fn field_integral_skips_only_intervals_that_add_nothing() {
+        let mut params = SensorParams::DEFAULT;
+        params.gravimeter_delay = 0.23;
+        let mut suite =
+            SensorSuite::new(params, sloped_world(), 3, VehicleSample::default()).unwrap();
+        // Uneven steps, so windows straddle several intervals and end on their boundaries.
+        let mut t = 0.0;
+        for k in 1..60 {
+            t += [0.1, 0.03, 0.07, 0.1, 0.25][k % 5];
+            let end = VehicleSample {
+                t,
+                x: 1.2 * t,
+                z: 1900.0 + 0.3 * t,
+                z_dot: 0.3,
+                ..VehicleSample::default()
+            };
+            suite.step(end, StepStart::default()).unwrap();
+            let (lo, hi) = (suite.history[0].t0 - 0.05, suite.t_now + 0.05);
+            let mut ends: Vec<f64> = (0..=40).map(|j| lo + (hi - lo) * j as f64 / 40.0).collect();
+            ends.extend(suite.history.iter().flat_map(|iv| [iv.t0, iv.t1]));
+            for &a in &ends {
+                for &b in &ends {
+                    let hat = |x: f64| (1.0 - ((x - b) / 0.1).abs()).max(0.0) / 0.1;
+                    let (want, got) = (
+                        field_integral_full(&suite, a, b, hat),
+                        suite.field_integral(a, b, hat),
+                    );
+                    assert_eq!(want.anomaly.to_bits(), got.anomaly.to_bits(), "[{a}, {b}]");
+                    assert_eq!(want.normal.to_bits(), got.normal.to_bits(), "[{a}, {b}]");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn saved_parameters_are_the_bare_sensor_params() {
+        let mut p = SensorParams::DEFAULT;
+        p.sample_rate = 7.0;
+        let timed = Timed::from(p.clone());
+        assert_eq!(timed.period.to_bits(), p.period().to_bits());
+        assert_eq!(timed.eps.to_bits(), (1e-6 * p.period()).to_bits());
+        // The state's format is unchanged, and restoring derives the two values again.
+        let bytes = postcard::to_allocvec(&timed).unwrap();
+        assert_eq!(bytes, postcard::to_allocvec(&p).unwrap());
+        let back: Timed = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(back, timed);
+    }
+
+    #[test]
+    fn every_non_finite_input_is_named() {
+        let names = [
+            "time",
+            "x",
+            "z",
+            "z_dot",
+            "z_ddot",
+            "theta",
+            "theta_dot",
+            "theta_ddot",
+        ];
+        let with = |i: usize, v: f64| {
+            let mut a = [1.0, -2.0, 1900.0, 0.1, -0.01, -0.1, 0.02, 0.003];
+            a[i] = v;
+            VehicleSample {
+                t: a[0],
+                x: a[1],
+                z: a[2],
+                z_dot: a[3],
+                z_ddot: a[4],
+                theta: a[5],
+                theta_dot: a[6],
+                theta_ddot: a[7],
+            }
+        };
+        for (i, name) in names.iter().enumerate() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                match check_sample(&with(i, bad)) {
+                    Err(SensorError::Input { name: n, value }) => {
+                        assert_eq!((n, value.to_bits()), (*name, bad.to_bits()))
+                    }
+                    other => panic!("{name} = {bad}: {other:?}"),
+                }
+            }
+            for fine in [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 0.0, -0.0, 5e-324] {
+                assert_eq!(check_sample(&with(i, fine)), Ok(()), "{name} = {fine}");
+            }
+        }
+    }
+
+    #[test]
+    fn reused_lag_boxes_change_nothing() {
+        let mut params = SensorParams::DEFAULT;
+        params.gravimeter_sampling = Sampling::FirstOrderLag;
+        params.gravimeter_delay = 0.13;
+        let start = VehicleSample {
+            z: 1900.0,
+            ..VehicleSample::default()
+        };
+        let mut a = SensorSuite::new(params.clone(), sloped_world(), 5, start).unwrap();
+        let mut b = SensorSuite::new(params, sloped_world(), 5, start).unwrap();
+        for k in 1..80 {
+            let t = 0.1 * k as f64;
+            let end = VehicleSample {
+                t,
+                x: 1.1 * t,
+                z: 1900.0 + (0.4 * t).sin(),
+                z_dot: 0.4 * (0.4 * t).cos(),
+                z_ddot: -0.16 * (0.4 * t).sin(),
+                ..VehicleSample::default()
+            };
+            let st = StepStart {
+                z_ddot: end.z_ddot + 0.02,
+                theta_ddot: None,
+            };
+            // `b` allocates every interval's nodes afresh.
+            b.spare_lag = SpareLag::default();
+            a.step(end, st).unwrap();
+            b.step(end, st).unwrap();
+            assert_eq!(a.outputs(), b.outputs());
+            assert_eq!(a.history, b.history);
+            if k > 10 {
+                assert!(a.spare_lag.0.is_some(), "a pruned interval's box is kept");
             }
         }
     }
