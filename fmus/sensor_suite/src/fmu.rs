@@ -561,7 +561,7 @@ impl Model for SensorSuiteFmu {
     }
 
     fn calculate_outputs(&mut self, values: &mut Values) {
-        let o = *self.suite.outputs();
+        let o = self.suite.outputs();
         values.set_real(&GRAVIMETER, o.gravimeter);
         values.set_real(&GRAVIMETER_TIME, o.gravimeter_time);
         values.set_real(&GRAVIMETER_VIGA, o.gravimeter_viga);

@@ -98,6 +98,7 @@ impl Sphere {
     /// Vertical attraction at `p`: the vertical component of GM/d² (eq 4, with d of eq 4),
     /// `g_z = G M (z_c − z) / d³` outside; inside the sphere the uniform-ball field
     /// `4/3 π G Δρ (z_c − z)`.
+    #[inline]
     pub fn gz(&self, p: [f64; 3]) -> f64 {
         let dx = self.centre[0] - p[0];
         let dy = self.centre[1] - p[1];

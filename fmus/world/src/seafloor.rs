@@ -199,6 +199,7 @@ impl Profile {
     /// [`Profile::depth_at`] with a hint: `hint` holds the node found for the previous query
     /// and is updated. A track moves little between queries, so the segment is usually the
     /// hinted one or the next; the answer (and its arithmetic) is the same as without it.
+    #[inline]
     pub fn depth_near(&self, x: f64, hint: &mut usize) -> Result<f64, SeafloorError> {
         self.check_in_range(x)?;
         let xs = &self.xs;
@@ -219,6 +220,7 @@ impl Profile {
 
     /// Linear interpolation at `x` on the segment ending at node `first_above` (the first
     /// node strictly greater than x), clamped so [i-1, i] is a valid segment.
+    #[inline]
     fn interpolate(&self, x: f64, first_above: usize) -> f64 {
         let i = first_above.clamp(1, self.xs.len() - 1);
         let (x0, x1) = (self.xs[i - 1], self.xs[i]);

@@ -18,6 +18,7 @@ pub enum Source {
 
 impl Source {
     /// Vertical attraction at `p`, m/s², positive down.
+    #[inline]
     pub fn gz(&self, p: [f64; 3]) -> f64 {
         match self {
             Source::Sphere(s) => s.gz(p),
@@ -107,11 +108,14 @@ impl World {
 
     /// [`World::seafloor_depth`] for a caller that keeps the last segment found in `hint`
     /// ([`Profile::depth_near`]): the same value, found faster along a track.
+    #[inline]
     pub fn seafloor_depth_near(&self, x: f64, hint: &mut usize) -> Result<f64, SeafloorError> {
         self.seafloor.depth_near(x, hint)
     }
 
-    /// Gravity at `p = [x, y, z]`.
+    /// Gravity at `p = [x, y, z]`. (Inline, with the sphere's: `p` stays in registers
+    /// instead of being stored by the caller and reloaded wider here.)
+    #[inline]
     pub fn field(&self, p: [f64; 3]) -> Field {
         let mut anomaly: f64 = self.sources.iter().map(|s| s.gz(p)).sum();
         if let Some(r) = &self.relief {

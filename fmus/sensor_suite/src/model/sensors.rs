@@ -540,6 +540,10 @@ impl SensorSuite {
         }
         let h = t1 - t0;
         let prev = self.last;
+        // Stored first (nothing below reads them before `emit`): written after the field's
+        // long computation, the wider reloads in `emit` and `truth` would wait for them.
+        self.t_now = t1;
+        self.last = end;
         let z = Channel {
             q0: prev.z,
             q1: end.z,
@@ -598,8 +602,6 @@ impl SensorSuite {
             });
         }
         self.history.push_back(iv);
-        self.t_now = t1;
-        self.last = end;
         self.emit()?;
         self.prune();
         // `end` is now `self.last`: its lever terms and field are the ones just computed.
@@ -649,7 +651,41 @@ impl SensorSuite {
 
     /// Find the interval containing `t` (on the given side at an interval boundary) and the
     /// fraction inside it; clamps to the stored history.
+    #[inline]
     fn locate(&self, t: f64, side: Side) -> (&Interval, f64) {
+        if let Side::Left = side {
+            if let Some(iv) = self.end_of_recent(t) {
+                return (iv, 1.0);
+            }
+        }
+        self.locate_scan(t, side)
+    }
+
+    /// The interval of one of the two newest whose end `t` is (left side), when the scan of
+    /// [`Self::locate_scan`] would find it and snap `t` to its end; the samples at
+    /// communication points are there. `None`: ask the scan. Same tests, same answer.
+    #[inline]
+    fn end_of_recent(&self, t: f64) -> Option<&Interval> {
+        let eps = self.params.eps;
+        let n = self.history.len();
+        // The scan's walk from the back passes interval k while t ≤ t1 + eps, and starts
+        // at k when the one before ends more than eps before t.
+        for k in (n.saturating_sub(2)..n).rev() {
+            let iv = &self.history[k];
+            if t > iv.t1 + eps {
+                return None;
+            }
+            if k == 0 || t > self.history[k - 1].t1 + eps {
+                let inside = t > iv.t0 + eps;
+                let snaps_to_end = (t - iv.t0).abs() > eps && (t - iv.t1).abs() <= eps;
+                return (inside && snaps_to_end).then_some(iv);
+            }
+        }
+        None
+    }
+
+    /// [`Self::locate`]'s general case: a scan of the history.
+    fn locate_scan(&self, t: f64, side: Side) -> (&Interval, f64) {
         let eps = self.eps();
         let n = self.history.len();
         // An interval that ends more than eps before t holds neither side of t and starts
@@ -870,18 +906,20 @@ impl SensorSuite {
 }
 
 fn check_sample(s: &VehicleSample) -> Result<(), SensorError> {
-    // One test on the common path: 0·v is ±0 for a finite v and NaN for ±inf or NaN, and
-    // a NaN carries through the sum. The names only for a bad value.
-    let d = |v: f64| 0.0 * v;
-    let sum = d(s.t)
-        + d(s.x)
-        + d(s.z)
-        + d(s.z_dot)
-        + d(s.z_ddot)
-        + d(s.theta)
-        + d(s.theta_dot)
-        + d(s.theta_ddot);
-    if sum == 0.0 {
+    // One test on the common path, on the bits (±inf and NaN have every exponent bit set),
+    // no early exit; the names only for a bad value. (Scalar loads: the sample was just
+    // written field by field, and a wider load of it would wait for those stores.)
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let bad = |v: f64| v.to_bits() & EXP == EXP;
+    if !(bad(s.t)
+        | bad(s.x)
+        | bad(s.z)
+        | bad(s.z_dot)
+        | bad(s.z_ddot)
+        | bad(s.theta)
+        | bad(s.theta_dot)
+        | bad(s.theta_ddot))
+    {
         return Ok(());
     }
     for (name, value) in [
@@ -920,6 +958,7 @@ fn gravimeter_position(world: &World, x: f64, z: f64, lever: &LeverTerms) -> [f6
 
 /// The gravimeter at fraction `s` of `iv`: the stored end point at s = 1 (the same bits as
 /// evaluating it, [`end_point`]).
+#[inline]
 fn eval_point(lever: &LeverArm, iv: &Interval, s: f64) -> Point {
     if s >= 1.0 {
         return iv.end;
@@ -1013,8 +1052,19 @@ mod tests {
             for &t in &probes {
                 for side in [Side::Left, Side::Right] {
                     let want = locate_by_full_scan(&suite, t, side);
-                    let (iv, _) = suite.locate(t, side);
+                    let (iv, s) = suite.locate(t, side);
                     assert!(std::ptr::eq(iv, &suite.history[want]), "t = {t}");
+                    // The fraction of the first version: computed, clamped, then snapped.
+                    let e = suite.eps();
+                    let frac = ((t - iv.t0) / (iv.t1 - iv.t0)).clamp(0.0, 1.0);
+                    let snapped = if (t - iv.t0).abs() <= e {
+                        0.0
+                    } else if (t - iv.t1).abs() <= e {
+                        1.0
+                    } else {
+                        frac
+                    };
+                    assert_eq!(s.to_bits(), snapped.to_bits(), "t = {t}");
                 }
             }
         }
