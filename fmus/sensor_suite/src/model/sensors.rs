@@ -592,20 +592,25 @@ impl SensorSuite {
         };
         iv.end = end_point(&iv, &lever);
         if self.params.gravimeter_sampling == Sampling::FirstOrderLag {
-            let nodes = self.lag_nodes(&iv, h);
-            iv.lag = Some(match self.spare_lag.0.take() {
-                Some(mut b) => {
-                    *b = nodes;
-                    b
-                }
-                None => Box::new(nodes),
-            });
+            iv.lag = Some(self.boxed_lag_nodes(&iv, h));
         }
         self.history.push_back(iv);
         self.emit()?;
         self.prune();
         // `end` is now `self.last`: its lever terms and field are the ones just computed.
         self.truth(&lever, field1)
+    }
+
+    /// [`Self::lag_nodes`] in the spare box when there is one.
+    fn boxed_lag_nodes(&mut self, iv: &Interval, h: f64) -> Box<LagNodes> {
+        let nodes = self.lag_nodes(iv, h);
+        match self.spare_lag.0.take() {
+            Some(mut b) => {
+                *b = nodes;
+                b
+            }
+            None => Box::new(nodes),
+        }
     }
 
     /// Lag mode: the nodes of the new interval `iv` (of length `h`), advancing the lagged
