@@ -113,9 +113,10 @@ impl World {
         self.seafloor.depth_near(x, hint)
     }
 
-    /// Gravity at `p = [x, y, z]`. (Inline, with the sphere's: `p` stays in registers
-    /// instead of being stored by the caller and reloaded wider here.)
-    #[inline]
+    /// Gravity at `p = [x, y, z]`. (Always inline, with the sphere's: `p` stays in
+    /// registers instead of being stored by the caller and reloaded wider here; `#[inline]`
+    /// alone left it a call.)
+    #[inline(always)]
     pub fn field(&self, p: [f64; 3]) -> Field {
         let mut anomaly: f64 = self.sources.iter().map(|s| s.gz(p)).sum();
         if let Some(r) = &self.relief {
