@@ -561,7 +561,7 @@ impl Model for SensorSuiteFmu {
     }
 
     fn calculate_outputs(&mut self, values: &mut Values) {
-        let o = *self.suite.outputs();
+        let o = self.suite.outputs();
         values.set_real(&GRAVIMETER, o.gravimeter);
         values.set_real(&GRAVIMETER_TIME, o.gravimeter_time);
         values.set_real(&GRAVIMETER_VIGA, o.gravimeter_viga);
@@ -581,7 +581,7 @@ impl Model for SensorSuiteFmu {
     /// Every sample period in the step is evaluated: a step of 1e9 s at 10 Hz would run for
     /// hours, so the kit refuses steps with more than `MAX_WORK_PER_STEP` samples.
     fn step_cost(&self, h: f64) -> Option<(f64, &'static str)> {
-        Some((h / self.suite.params().period(), "sensor samples"))
+        Some((h / self.suite.period(), "sensor samples"))
     }
 
     fn do_step(
