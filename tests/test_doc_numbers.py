@@ -423,7 +423,7 @@ def test_rounding_and_scales():
                + " metric=inband_jerk_rms_m_per_s3 : value/1e-6")
     check_link(CASE_STUDY, "0.00", TIMING, "planner=optimal : min(excess_mgal)")
     check_link(CASE_STUDY, "1.26", TIMING, "planner=optimal : max(excess_mgal)")
-    check_link(CASE_STUDY, "218.1", "../results/seeds100/magma_chamber/summary.md",
+    check_link(CASE_STUDY, "138.4", "../results/seeds100/magma_chamber/summary.md",
                r"re:Pareto sweep .* in ([0-9.]+) s on 2 threads")
     with pytest.raises(DocNumberError, match="quotes"):
         check_link(CASE_STUDY, "232.5", "../results/seeds100/magma_chamber/summary.md",
