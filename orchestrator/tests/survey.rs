@@ -607,6 +607,41 @@ fn drape_reduce_cli_estimates_the_response() {
         "{}",
         String::from_utf8_lossy(&warn.stderr)
     );
+    // The whole window (not trimmed to an FFT-friendly length) is another estimate of the
+    // same response: a different interval, the same delay within it.
+    let line = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
+            .args(["reduce"])
+            .args(args)
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        text.lines()
+            .find(|l| l.contains("response fir:5, delay "))
+            .unwrap_or_else(|| panic!("{text}"))
+            .to_string()
+    };
+    // "delay 50.12 ms [49.90, 50.34]" -> (50.12, 49.90, 50.34)
+    let delay = |l: &str| -> [f64; 3] {
+        let rest = &l[l.find("delay ").unwrap() + 6..];
+        let nums: Vec<f64> = rest
+            .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+            .filter(|t| !t.is_empty())
+            .take(3)
+            .map(|t| t.parse().unwrap())
+            .collect();
+        [nums[0], nums[1], nums[2]]
+    };
+    let (whole, trimmed) = (line(&["--response-whole-window"]), line(&[]));
+    assert_ne!(whole, trimmed);
+    let (w, t) = (delay(&whole), delay(&trimmed));
+    assert!(w[1] <= t[0] && t[0] <= w[2], "{whole} / {trimmed}");
     // `cal:delay` needs a survey's calibration line: refused, naming what to give instead.
     let cal = std::process::Command::new(env!("CARGO_BIN_EXE_drape"))
         .args(["reduce", "--response", "cal:delay"])

@@ -37,6 +37,10 @@ pub struct ReduceArgs {
     /// the three in every cell of the 100-seed survey but first_order_lag's (docs/case-study.md).
     #[arg(long, default_value = "fir:5")]
     pub response: String,
+    /// Estimate the response on the whole evaluation window, not on the window trimmed to
+    /// an FFT-friendly length (at most 1 % shorter; docs/post-processing.md, "Criterion and band").
+    #[arg(long)]
+    pub response_whole_window: bool,
     /// Spatial resolution (m, full wavelength: fc = u/λ).
     #[arg(long, default_value_t = 10.0)]
     pub resolution: f64,
@@ -165,6 +169,7 @@ pub fn reduce_options(a: &ReduceArgs) -> Result<ReduceOptions, String> {
         },
         response: reduce::ResponseOptions {
             model,
+            smooth_window: !a.response_whole_window,
             ..reduce::ResponseOptions::default()
         },
         ..ReduceOptions::default()
