@@ -103,6 +103,7 @@ fn reduce_args(csv: &Path, response: &str) -> ReduceArgs {
         reference_depth: None,
         speed: None,
         response: response.to_string(),
+        response_whole_window: false,
         resolution: 10.0,
         output: None,
         allow_partial: false,
