@@ -29,6 +29,9 @@ fn same_values(a: &Path, b: &Path) -> bool {
         })
 }
 
+/// Runs of drape per timing, the best kept.
+const DRAPE_BEST_OF: usize = 7;
+
 /// Per-step cost from two run lengths: (t(long) − t(short)) / (steps(long) − steps(short)),
 /// so process start-up (Python importing fmpy, drape unzipping and hashing) cancels.
 pub fn python_master(rep: &mut Report, reps: usize, stops: (f64, f64)) -> Result<(), String> {
@@ -49,14 +52,20 @@ pub fn python_master(rep: &mut Report, reps: usize, stops: (f64, f64)) -> Result
                 .args(["--stop-time", &format!("{stop}")]),
         )
     };
-    let rs_run = |stop: f64| {
-        timed(
-            Command::new(&drape)
-                .arg("run")
-                .arg(&ssd)
-                .args(["--stop-time", &format!("{stop}"), "--quiet", "-o"])
-                .arg(dir.path().join(format!("rs{stop}.csv"))),
-        )
+    // drape's whole process is ~10 ms longer at the long stop, while its start-up varies by
+    // tens of ms on a busy host: each drape time is the best of `DRAPE_BEST_OF` runs.
+    let rs_run = |stop: f64| -> Result<f64, String> {
+        let mut best = f64::INFINITY;
+        for _ in 0..DRAPE_BEST_OF {
+            best = best.min(timed(
+                Command::new(&drape)
+                    .arg("run")
+                    .arg(&ssd)
+                    .args(["--stop-time", &format!("{stop}"), "--quiet", "-o"])
+                    .arg(dir.path().join(format!("rs{stop}.csv"))),
+            )?);
+        }
+        Ok(best)
     };
     let steps = (stops.1 - stops.0) / 0.1;
     let (mut pa, mut pb, mut whole) = (Vec::new(), Vec::new(), Vec::new());
@@ -75,7 +84,7 @@ pub fn python_master(rep: &mut Report, reps: usize, stops: (f64, f64)) -> Result
     let (sr, sw) = (spread(&ratios(&pa, &pb)), spread(&whole));
     rep.section("3. The same four FMUs stepped by a Python master (fmpy FMU2Slave) vs ours");
     rep.line(&format!(
-        "Default survey through `tests/examples/fmpy_master.py` (fmpy's FMU2Slave, same order and semantics) and `drape run`, whole processes writing CSV, at {} s and {} s; per-step cost = difference / {steps} steps, so start-up cancels. Values identical in both CSVs: {}.\n",
+        "Default survey through `tests/examples/fmpy_master.py` (fmpy's FMU2Slave, same order and semantics) and `drape run` (each drape time the best of {DRAPE_BEST_OF} runs), whole processes writing CSV, at {} s and {} s; per-step cost = difference / {steps} steps, so start-up cancels. Values identical in both CSVs: {}.\n",
         stops.0,
         stops.1,
         if same { "yes, bit for bit" } else { "NO" }
