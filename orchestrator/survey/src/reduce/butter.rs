@@ -188,7 +188,8 @@ impl Butterworth {
     /// tested), in one buffer: the odd extension, the forward pass from the steady state of
     /// the first sample, the backward pass from that of the last output, the extension cut.
     /// sci-rs builds the extension as an nalgebra matrix and collects every pass into a new
-    /// vector, which took 3× the instructions (callgrind) of this loop.
+    /// vector; with the sections' count a constant this loop takes 0.77× its instructions
+    /// (callgrind, a survey run's filters).
     fn forward_backward(&self, x: &[f64]) -> Vec<f64> {
         let (n, edge) = (x.len(), self.padlen());
         let mut y = Vec::with_capacity(n + 2 * edge);

@@ -363,21 +363,8 @@ fn detrend_taper(x: &[f64]) -> Vec<f64> {
     let nf = n as f64;
     let tm = (nf - 1.0) / 2.0;
     let mean = super::stats::sum_of(x, |v| v) / nf;
-    // Σ t(v − mean) in four lanes (as `sum_of`); Σ t² = n(n² − 1)/12 exactly for t = i − tm.
-    let term = |i: usize, v: f64| (i as f64 - tm) * (v - mean);
-    let mut lanes = [0.0; 4];
-    let mut chunks = x.chunks_exact(4);
-    for (c, q) in (&mut chunks).zip((0..).step_by(4)) {
-        lanes[0] += term(q, c[0]);
-        lanes[1] += term(q + 1, c[1]);
-        lanes[2] += term(q + 2, c[2]);
-        lanes[3] += term(q + 3, c[3]);
-    }
-    let done = x.len() - chunks.remainder().len();
-    for (k, &v) in chunks.remainder().iter().enumerate() {
-        lanes[k] += term(done + k, v);
-    }
-    let sxy = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+    // Σ t² = n(n² − 1)/12 exactly for t = i − tm
+    let sxy = super::stats::sum_of_indexed(x, |i, v| (i as f64 - tm) * (v - mean));
     let sxx = nf * (nf * nf - 1.0) / 12.0;
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     x.iter()

@@ -47,25 +47,31 @@ pub struct Stats {
     pub std_residual_filtered_truth: Option<f64>,
 }
 
-/// Arithmetic mean; error on an empty slice.
 /// `Σ f(x_i)` in four interleaved partial sums, added pairwise at the end. A left-to-right
 /// sum waits on each addition's latency; four chains keep the adder busy (4× on a window of
 /// 19 000 samples). The rounding differs from the left-to-right sum's by a few ulps.
 pub fn sum_of(x: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    sum_of_indexed(x, |_, v| f(v))
+}
+
+/// [`sum_of`] with each sample's index: `Σ f(i, x_i)`, the same lanes.
+pub fn sum_of_indexed(x: &[f64], f: impl Fn(usize, f64) -> f64) -> f64 {
     let mut s = [0.0; 4];
     let mut chunks = x.chunks_exact(4);
-    for c in &mut chunks {
-        s[0] += f(c[0]);
-        s[1] += f(c[1]);
-        s[2] += f(c[2]);
-        s[3] += f(c[3]);
+    for (c, q) in (&mut chunks).zip((0..).step_by(4)) {
+        s[0] += f(q, c[0]);
+        s[1] += f(q + 1, c[1]);
+        s[2] += f(q + 2, c[2]);
+        s[3] += f(q + 3, c[3]);
     }
+    let done = x.len() - chunks.remainder().len();
     for (k, &v) in chunks.remainder().iter().enumerate() {
-        s[k] += f(v);
+        s[k] += f(done + k, v);
     }
     (s[0] + s[1]) + (s[2] + s[3])
 }
 
+/// Arithmetic mean; error on an empty slice.
 pub fn mean(x: &[f64]) -> Result<f64, ReduceError> {
     if x.is_empty() {
         return Err(ReduceError::TooShort {
