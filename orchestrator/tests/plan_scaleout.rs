@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::stderr;
+use common::{ok, refused};
 
 /// A ridge: 2000 m ± 30 m, wavelength 600 m, over 1200 m every 5 m (241 rows).
 fn ridge_csv(dir: &Path) -> PathBuf {
@@ -34,23 +34,27 @@ fn drape_in(cwd: &Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
-#[track_caller]
-fn ok(o: &Output) {
-    assert!(o.status.success(), "drape failed: {}", stderr(o));
-}
-
-#[track_caller]
-fn refused(o: &Output, needles: &[&str]) {
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "expected a refusal: {}",
-        stderr(o)
-    );
-    let e = stderr(o);
-    for n in needles {
-        assert!(e.contains(n), "message lacks `{n}`: {e}");
-    }
+/// `drape survey --plan PLAN` in `cwd`: one seed of a 400 m line, `interval_mean`, these
+/// planners, no Pareto sweep.
+fn survey_plan_in(cwd: &Path, planners: &str, plan: &str) -> Output {
+    drape_in(
+        cwd,
+        &[
+            "survey",
+            "--seeds",
+            "1",
+            "--track-length",
+            "400",
+            "--sampling",
+            "interval_mean",
+            "--planners",
+            planners,
+            "--pareto-lambdas",
+            "",
+            "--plan",
+            plan,
+        ],
+    )
 }
 
 /// The check's arguments (the same for the local run, the plan and the merge), detail rms
@@ -227,24 +231,7 @@ fn refusals(
 
     // A survey's per-run file under this flight's name.
     let survey_plan = t.join("survey.jsonl").display().to_string();
-    ok(&drape_in(
-        t,
-        &[
-            "survey",
-            "--seeds",
-            "1",
-            "--track-length",
-            "400",
-            "--sampling",
-            "interval_mean",
-            "--planners",
-            "optimal",
-            "--pareto-lambdas",
-            "",
-            "--plan",
-            &survey_plan,
-        ],
-    ));
+    ok(&survey_plan_in(t, "optimal", &survey_plan));
     let survey_part = t.join("survey_part");
     let sp = survey_part.display().to_string();
     ok(&drape_in(
@@ -357,23 +344,10 @@ fn a_survey_s_tasks_keep_their_shape_and_identity() {
     use drape::survey::scaleout::Task;
     let tmp = tempfile::tempdir().unwrap();
     let plan = tmp.path().join("tasks.jsonl");
-    ok(&drape_in(
+    ok(&survey_plan_in(
         tmp.path(),
-        &[
-            "survey",
-            "--seeds",
-            "1",
-            "--track-length",
-            "400",
-            "--sampling",
-            "interval_mean",
-            "--planners",
-            "optimal,constant_depth",
-            "--pareto-lambdas",
-            "",
-            "--plan",
-            common::path_str(&plan),
-        ],
+        "optimal,constant_depth",
+        common::path_str(&plan),
     ));
     let text = std::fs::read_to_string(&plan).unwrap();
     let tasks: Vec<Task> = text

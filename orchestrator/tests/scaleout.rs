@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::stderr;
+use common::{ok, refused};
 
 use std::io::Write;
 use std::path::Path;
@@ -30,25 +30,6 @@ fn drape(args: &[&str], stdin: Option<&[u8]>) -> Output {
             .expect("write stdin");
     }
     child.wait_with_output().expect("drape ends")
-}
-
-#[track_caller]
-fn ok(o: &Output) {
-    assert!(o.status.success(), "drape failed: {}", stderr(o));
-}
-
-#[track_caller]
-fn refused(o: &Output, needles: &[&str]) {
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "expected a refusal: {}",
-        stderr(o)
-    );
-    let e = stderr(o);
-    for n in needles {
-        assert!(e.contains(n), "message lacks `{n}`: {e}");
-    }
 }
 
 /// What every plan → task → merge test starts from: a scratch directory, the FMU directory

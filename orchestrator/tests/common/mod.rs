@@ -49,6 +49,27 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A `drape` run that succeeded; else its stderr in the failure.
+#[track_caller]
+pub fn ok(o: &Output) {
+    assert!(o.status.success(), "drape failed: {}", stderr(o));
+}
+
+/// A `drape` run refused as bad input (exit 1), its message naming every one of `needles`.
+#[track_caller]
+pub fn refused(o: &Output, needles: &[&str]) {
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "expected a refusal: {}",
+        stderr(o)
+    );
+    let e = stderr(o);
+    for n in needles {
+        assert!(e.contains(n), "message lacks `{n}`: {e}");
+    }
+}
+
 /// A path as a command-line argument.
 pub fn path_str(p: &Path) -> &str {
     p.to_str().unwrap()
